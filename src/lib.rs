@@ -1,0 +1,18 @@
+//! # mmp — Maximum Margin Planning
+//!
+//! Learn the cost (reward) function of a planner from expert demonstrations by Maximum Margin
+//! Planning (Ratliff, Bagnell & Zinkevich, ICML 2006), then plan with it in new environments.
+//!
+//! * [`mdp`] — the MDP model (sparse transitions over state-action rows), features, grid worlds.
+//! * [`plan`] — the planning oracle: value iteration, visitation frequencies, Dijkstra/A* on
+//!   deterministic MDPs and an implicit-grid shortest-path planner. No I/O.
+//! * [`learn`] — the max-margin objective, the subgradient learner and the QP learner.
+//! * [`nav`] — 2-D navigation: grid maps, terrain generation, evaluation.
+//! * [`io`] — dataset, model and `.npy` files; PNG pictures.
+//!
+//! Definitions (objective, flows, losses, positivity) follow `DESIGN.md`; the code map and its
+//! invariants are in `ARCHITECTURE.md`.
+
+pub mod mdp;
+pub mod plan;
+pub mod io;

@@ -1,0 +1,42 @@
+//! The `mmp` command-line tool. Library errors are typed; `anyhow` is used only here.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Maximum Margin Planning: learn a planner's cost function from expert demonstrations,
+/// then plan with it in environments it has never seen.
+#[derive(Parser)]
+#[command(name = "mmp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan optimally in a grid world: prints the policy as arrows and the values.
+    Solve {
+        /// Grid-world JSON: {"rewards": [[...]], "terminals": [[r, c], ...], "discount": 1.0, "slip": 0.0}
+        file: PathBuf,
+        /// Print {"values": [[...]], "policy": [["up"|"down"|"left"|"right"|null]]} instead.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Solve { file, json } => cli::solve::run(&file, json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

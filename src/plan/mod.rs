@@ -1,0 +1,106 @@
+//! The planning oracle: given a reward per state-action row, return the optimal value, a
+//! greedy policy and the visitation frequencies μ of that policy from the start distribution,
+//! i.e. a maximiser of r·μ over the flow polytope G (DESIGN §1). No I/O happens here.
+
+mod dijkstra;
+pub mod grid;
+mod value_iteration;
+mod visitation;
+
+pub use dijkstra::{astar, DeterministicPlanner};
+pub use grid::{Connectivity, GridPath, GridPlanner, GridSearch};
+pub use value_iteration::ValueIteration;
+pub use visitation::{visitation, Policy, VisitationOptions};
+
+use crate::mdp::Mdp;
+use thiserror::Error;
+
+/// The result of planning with reward `r` on an MDP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Optimal value V*(x) per state (0 at terminals), in reward units.
+    pub values: Vec<f64>,
+    /// Greedy policy: the chosen state-action row per state (`None` at terminals).
+    pub policy: Vec<Option<usize>>,
+    /// Discounted visitation frequencies μ(x, a) of the policy from the start distribution,
+    /// one per state-action row; μ satisfies the Bellman-flow equations.
+    pub visitation: Vec<f64>,
+    /// r·μ, the expected discounted return of the policy from the start distribution.
+    pub objective: f64,
+    /// Certified bound on V* − V^π in the max norm, when the planner can give one
+    /// (0 for exact planners).
+    pub suboptimality_bound: Option<f64>,
+}
+
+/// Anything that maximises r·μ over the flow polytope of an MDP.
+pub trait Planner: Send + Sync {
+    /// Plans with `reward` (one entry per state-action row of `mdp`).
+    fn plan(&self, mdp: &Mdp, reward: &[f64]) -> Result<Plan, PlanError>;
+}
+
+/// Why planning failed. Each variant names the state (and action) at fault.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlanError {
+    #[error("reward has {got} entries, the MDP has {expected} state-action rows")]
+    RewardLength { got: usize, expected: usize },
+    #[error("reward of state {state}, action {action} is {value}: not finite")]
+    RewardNotFinite { state: usize, action: u32, value: f64 },
+    #[error("cost of state {state}, action {action} is {cost}: shortest-path planners need every cost > 0")]
+    NonPositiveCost { state: usize, action: u32, cost: f64 },
+    #[error("cell ({row}, {col}) has cost {cost}: grid costs must be > 0 (use +inf for blocked cells)")]
+    NonPositiveCellCost { row: usize, col: usize, cost: f64 },
+    #[error("state {state}, action {action} has {successors} successors: this planner needs deterministic dynamics")]
+    NotDeterministic {
+        state: usize,
+        action: u32,
+        successors: usize,
+    },
+    #[error("this planner needs discount 1 (shortest paths to terminals), the MDP has {0}")]
+    Discounted(f64),
+    #[error("value iteration did not converge in {sweeps} sweeps (last change {residual:e})")]
+    NotConverged { sweeps: usize, residual: f64 },
+    #[error("visitation frequencies did not converge in {iterations} iterations (last change {residual:e}); the policy may never reach a terminal")]
+    VisitationNotConverged { iterations: usize, residual: f64 },
+    #[error("state {state} has no path to a terminal under this policy or reward")]
+    Unreachable { state: usize },
+    #[error("cell ({row}, {col}) is outside the {rows}×{cols} map")]
+    CellOutOfMap {
+        row: usize,
+        col: usize,
+        rows: usize,
+        cols: usize,
+    },
+    #[error("cell ({row}, {col}) is blocked")]
+    CellBlocked { row: usize, col: usize },
+    #[error("no path from ({}, {}) to ({}, {})", from.0, from.1, to.0, to.1)]
+    NoPath {
+        from: (usize, usize),
+        to: (usize, usize),
+    },
+    #[error("cost map has {got} cells, the map has {expected}")]
+    CostLength { got: usize, expected: usize },
+}
+
+pub(crate) fn check_reward(mdp: &Mdp, reward: &[f64]) -> Result<(), PlanError> {
+    if reward.len() != mdp.n_rows() {
+        return Err(PlanError::RewardLength {
+            got: reward.len(),
+            expected: mdp.n_rows(),
+        });
+    }
+    if let Some(sa) = reward.iter().position(|r| !r.is_finite()) {
+        return Err(PlanError::RewardNotFinite {
+            state: mdp.state_of_row(sa),
+            action: mdp.action_of_row(sa),
+            value: reward[sa],
+        });
+    }
+    Ok(())
+}
+
+/// Q-values `r(sa) + γ Σ p v` for every row: handy for inspecting ties.
+pub fn q_values(mdp: &Mdp, reward: &[f64], values: &[f64]) -> Vec<f64> {
+    (0..mdp.n_rows())
+        .map(|sa| reward[sa] + mdp.discount() * mdp.expect(sa, values))
+        .collect()
+}
