@@ -1,1 +1,67 @@
-fn main(){}
+//! Kernel benchmarks: single-query grid shortest path (8-connected, random positive costs)
+//! and one value-iteration sweep / full solve on a stochastic grid world.
+//! Run: `cargo bench --bench planners`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use mmp::mdp::gridworld::GridWorld;
+use mmp::plan::{GridPlanner, GridSearch, Planner, ValueIteration};
+use std::hint::black_box;
+
+fn random_costs(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n * n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            1.0 + 9.0 * ((s >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect()
+}
+
+fn grid_shortest_path(c: &mut Criterion) {
+    let mut g = c.benchmark_group("grid_shortest_path");
+    g.sample_size(10);
+    for n in [256usize, 1024, 4096] {
+        let cost = random_costs(n, 42);
+        let gp = GridPlanner::new(n, n);
+        let mut ws = GridSearch::new(n * n);
+        g.throughput(Throughput::Elements((n * n) as u64));
+        g.bench_with_input(BenchmarkId::new("corner_to_corner", n), &n, |b, &n| {
+            b.iter(|| {
+                black_box(
+                    gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws)
+                        .unwrap()
+                        .cost,
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+fn value_iteration(c: &mut Criterion) {
+    let mut g = c.benchmark_group("value_iteration");
+    g.sample_size(10);
+    for n in [64usize, 256] {
+        let rewards = vec![vec![-1.0; n]; n];
+        let world = GridWorld::new(rewards, &[(0, n - 1)], 0.95, 0.3).unwrap();
+        let (mdp, reward) = world.to_mdp().unwrap();
+        let vi = ValueIteration::default();
+        let v = vec![0.0; mdp.n_states()];
+        let mut out = vec![0.0; mdp.n_states()];
+        g.throughput(Throughput::Elements(mdp.n_transitions() as u64));
+        g.bench_with_input(BenchmarkId::new("sweep", n), &n, |b, _| {
+            b.iter(|| black_box(vi.sweep(&mdp, &reward, &v, &mut out)))
+        });
+        if n == 64 {
+            g.bench_with_input(BenchmarkId::new("solve", n), &n, |b, _| {
+                b.iter(|| black_box(vi.plan(&mdp, &reward).unwrap().objective))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, grid_shortest_path, value_iteration);
+criterion_main!(benches);

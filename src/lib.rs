@@ -13,6 +13,6 @@
 //! Definitions (objective, flows, losses, positivity) follow `DESIGN.md`; the code map and its
 //! invariants are in `ARCHITECTURE.md`.
 
+pub mod io;
 pub mod mdp;
 pub mod plan;
-pub mod io;

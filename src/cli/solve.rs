@@ -73,7 +73,11 @@ pub fn render_text(world: &GridWorld, sol: &Solution) -> String {
 
 pub fn render_json(world: &GridWorld, sol: &Solution) -> String {
     let values: Vec<Vec<f64>> = (0..world.rows)
-        .map(|r| (0..world.cols).map(|c| clean(sol.values[r * world.cols + c])).collect())
+        .map(|r| {
+            (0..world.cols)
+                .map(|c| clean(sol.values[r * world.cols + c]))
+                .collect()
+        })
         .collect();
     let policy: Vec<Vec<Option<&str>>> = (0..world.rows)
         .map(|r| {

@@ -102,7 +102,10 @@ impl MdpBuilder {
         }
         for &(s, a, next, p) in &self.transitions {
             if s >= n {
-                return Err(MdpError::StateOutOfRange { state: s, n_states: n });
+                return Err(MdpError::StateOutOfRange {
+                    state: s,
+                    n_states: n,
+                });
             }
             if let Some(na) = self.n_actions {
                 if a as usize >= na {
@@ -130,7 +133,10 @@ impl MdpBuilder {
                 });
             }
             if terminal[s] {
-                return Err(MdpError::TerminalWithActions { state: s, action: a });
+                return Err(MdpError::TerminalWithActions {
+                    state: s,
+                    action: a,
+                });
             }
         }
         let mut tr = self.transitions;
@@ -149,7 +155,9 @@ impl MdpBuilder {
                 while i < tr.len() && tr[i].0 == s && tr[i].1 == a {
                     let (_, _, next, p) = tr[i];
                     sum += p;
-                    if succ.len() > *sa_ptr.last().unwrap() && *succ.last().unwrap() as usize == next {
+                    if succ.len() > *sa_ptr.last().unwrap()
+                        && *succ.last().unwrap() as usize == next
+                    {
                         *prob.last_mut().unwrap() += p;
                     } else if p > 0.0 {
                         succ.push(next as u32);
@@ -180,7 +188,10 @@ impl MdpBuilder {
             }
             None => {
                 let k = terminal.iter().filter(|&&t| !t).count().max(1) as f64;
-                terminal.iter().map(|&t| if t { 0.0 } else { 1.0 / k }).collect()
+                terminal
+                    .iter()
+                    .map(|&t| if t { 0.0 } else { 1.0 / k })
+                    .collect()
             }
         };
         let mdp = Mdp {

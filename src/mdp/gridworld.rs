@@ -73,7 +73,9 @@ impl GridWorld {
     ) -> Result<Self, MdpError> {
         let rows = rewards.len();
         if rows == 0 || rewards[0].is_empty() {
-            return Err(MdpError::Grid("rewards must be a non-empty 2-D array".into()));
+            return Err(MdpError::Grid(
+                "rewards must be a non-empty 2-D array".into(),
+            ));
         }
         let cols = rewards[0].len();
         for (r, row) in rewards.iter().enumerate() {

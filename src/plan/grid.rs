@@ -5,9 +5,8 @@
 //! Without corner cutting (the default, as in the MovingAI benchmarks) a diagonal move is
 //! allowed only when both cells it passes beside are passable.
 
+use super::radix_heap::RadixHeap;
 use super::PlanError;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 /// Neighbourhood of a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,37 +63,48 @@ pub struct GridPath {
     pub cost: f64,
 }
 
+/// Per-cell search state, packed so that relaxing a neighbour touches one cache line.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    dist: f64,
+    /// 2g: opened in generation g; 2g + 1: closed in generation g.
+    stamp: u32,
+    parent: u32,
+}
+
 /// Reusable search buffers: one allocation per map size, reused across queries. A
 /// generation stamp per cell makes starting a new query O(1) instead of O(cells).
 #[derive(Debug, Default, Clone)]
 pub struct GridSearch {
-    stamp: Vec<u32>,
+    nodes: Vec<Node>,
     generation: u32,
-    dist: Vec<f64>,
-    parent: Vec<u32>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    heap: RadixHeap,
 }
 
 impl GridSearch {
     /// Buffers for maps of `cells` cells.
     pub fn new(cells: usize) -> Self {
         GridSearch {
-            stamp: vec![0; cells],
+            nodes: vec![
+                Node {
+                    dist: f64::INFINITY,
+                    stamp: 0,
+                    parent: u32::MAX
+                };
+                cells
+            ],
             generation: 0,
-            dist: vec![f64::INFINITY; cells],
-            parent: vec![u32::MAX; cells],
-            heap: BinaryHeap::new(),
+            heap: RadixHeap::default(),
         }
     }
 
     fn reset(&mut self, cells: usize) {
-        if self.stamp.len() != cells {
+        if self.nodes.len() != cells {
             *self = GridSearch::new(cells);
         }
         self.heap.clear();
-        // stamps 2g (open) and 2g+1 (closed) belong to generation g
         if self.generation >= u32::MAX / 2 - 1 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.nodes.iter_mut().for_each(|n| n.stamp = 0);
             self.generation = 0;
         }
         self.generation += 1;
@@ -102,15 +112,12 @@ impl GridSearch {
 
     #[inline]
     fn g(&self, x: usize) -> f64 {
-        if self.stamp[x] >> 1 == self.generation {
-            self.dist[x]
+        let n = &self.nodes[x];
+        if n.stamp >> 1 == self.generation {
+            n.dist
         } else {
             f64::INFINITY
         }
-    }
-    #[inline]
-    fn closed(&self, x: usize) -> bool {
-        self.stamp[x] == 2 * self.generation + 1
     }
 }
 
@@ -132,6 +139,11 @@ impl GridPlanner {
     /// Checks a cost map (every cell > 0, +∞ = blocked, no NaN) and returns the smallest
     /// passable cost (+∞ if every cell is blocked).
     pub fn check_costs(&self, cost: &[f64]) -> Result<f64, PlanError> {
+        self.cost_range(cost).map(|r| r.0)
+    }
+
+    /// Like [`GridPlanner::check_costs`], returning the smallest and largest passable cost.
+    pub fn cost_range(&self, cost: &[f64]) -> Result<(f64, f64), PlanError> {
         if cost.len() != self.cells() {
             return Err(PlanError::CostLength {
                 got: cost.len(),
@@ -139,11 +151,15 @@ impl GridPlanner {
             });
         }
         let mut min = f64::INFINITY;
+        let mut max: f64 = 0.0;
         let mut bad = false;
         for &c in cost {
             // NaN and ≤ 0 both fail `c > 0`
             bad |= !(c > 0.0);
             min = min.min(c);
+            if c < f64::INFINITY {
+                max = max.max(c);
+            }
         }
         if bad {
             let i = cost.iter().position(|&c| !(c > 0.0)).unwrap();
@@ -153,7 +169,7 @@ impl GridPlanner {
                 cost: cost[i],
             });
         }
-        Ok(min)
+        Ok((min, max))
     }
 
     fn check_cell(&self, cost: &[f64], (r, c): (usize, usize)) -> Result<usize, PlanError> {
@@ -207,22 +223,13 @@ impl GridPlanner {
             .sum()
     }
 
-    /// Octile distance between cells in move lengths.
-    #[inline]
-    fn octile(&self, a: usize, b: usize) -> f64 {
-        let (ar, ac) = ((a / self.cols) as isize, (a % self.cols) as isize);
-        let (br, bc) = ((b / self.cols) as isize, (b % self.cols) as isize);
-        let dr = (ar - br).unsigned_abs() as f64;
-        let dc = (ac - bc).unsigned_abs() as f64;
-        match self.connectivity {
-            Connectivity::Eight => dr.max(dc) + (SQRT2 - 1.0) * dr.min(dc),
-            Connectivity::Four => dr + dc,
-        }
-    }
-
-    /// Optimal path from `start` to `goal` by A* with the heuristic
-    /// `octile(x, goal) · min_cost` (admissible and consistent: every move of length len
-    /// costs at least len · min_cost).
+    /// Optimal path from `start` to `goal`.
+    ///
+    /// When the passable costs lie within a factor 2 of each other the search is A* with
+    /// the heuristic `octile(x, goal) · min_cost` (admissible and consistent: every move of
+    /// length len costs at least len · min_cost), which is then informative. Otherwise the
+    /// heuristic would barely prune, and a bucketed Dijkstra with early exit at the goal is
+    /// faster. Both return an optimal path.
     pub fn shortest_path(
         &self,
         cost: &[f64],
@@ -230,10 +237,11 @@ impl GridPlanner {
         goal: (usize, usize),
         ws: &mut GridSearch,
     ) -> Result<GridPath, PlanError> {
-        let floor = self.check_costs(cost)?;
+        let (floor, ceiling) = self.cost_range(cost)?;
         let s = self.check_cell(cost, start)?;
         let t = self.check_cell(cost, goal)?;
-        let found = self.search(cost, s, Some(t), floor, ws);
+        let astar = ceiling <= 2.0 * floor;
+        let found = self.search(cost, s, Some(t), floor, astar, ws);
         if !found {
             return Err(PlanError::NoPath {
                 from: start,
@@ -243,13 +251,13 @@ impl GridPlanner {
         let mut cells = vec![goal];
         let mut c = t;
         while c != s {
-            c = ws.parent[c] as usize;
+            c = ws.nodes[c].parent as usize;
             cells.push((c / self.cols, c % self.cols));
         }
         cells.reverse();
         Ok(GridPath {
             cells,
-            cost: ws.dist[t],
+            cost: ws.nodes[t].dist,
         })
     }
 
@@ -262,9 +270,9 @@ impl GridPlanner {
         goal: (usize, usize),
         ws: &mut GridSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        self.check_costs(cost)?;
+        let floor = self.check_costs(cost)?;
         let t = self.check_cell(cost, goal)?;
-        self.search(cost, t, None, 0.0, ws);
+        self.search(cost, t, None, floor, false, ws);
         Ok((0..self.cells()).map(|x| ws.g(x)).collect())
     }
 
@@ -276,31 +284,66 @@ impl GridPlanner {
         s: usize,
         target: Option<usize>,
         floor: f64,
+        heuristic: bool,
         ws: &mut GridSearch,
     ) -> bool {
         let n = self.cells();
         ws.reset(n);
         let gen = ws.generation;
+        let (open, closed) = (2 * gen, 2 * gen + 1);
         let (rows, cols) = (self.rows, self.cols);
         let k = self.connectivity.count() as usize;
-        let h = |x: usize| match target {
-            Some(t) if floor.is_finite() => floor * self.octile(x, t),
-            _ => 0.0,
+        let octile = self.connectivity == Connectivity::Eight;
+        let (tr, tc) = target.map_or((0, 0), |t| (t / cols, t % cols));
+        let use_h = heuristic && target.is_some() && floor.is_finite();
+        // Without a heuristic, keys are distances in units of 0.999·(cheapest move); two
+        // labels in one unit differ by less than any move, so neither can improve the other
+        // and the search stays exact (Dial's buckets of width ≤ the minimum edge weight).
+        let inv_q = if floor.is_finite() && floor > 0.0 {
+            1.0 / (0.999 * floor)
+        } else {
+            1.0
         };
-        ws.stamp[s] = 2 * gen;
-        ws.dist[s] = 0.0;
-        ws.parent[s] = u32::MAX;
-        ws.heap.push(Reverse((h(s).to_bits(), s as u32)));
-        while let Some(Reverse((_, x))) = ws.heap.pop() {
+        let key = |d: f64, hy: f64| -> u64 {
+            if use_h {
+                (d + hy).to_bits()
+            } else {
+                (d * inv_q) as u64
+            }
+        };
+        let h = |r: usize, c: usize| -> f64 {
+            if !use_h {
+                return 0.0;
+            }
+            let dr = r.abs_diff(tr) as f64;
+            let dc = c.abs_diff(tc) as f64;
+            floor
+                * if octile {
+                    dr.max(dc) + (SQRT2 - 1.0) * dr.min(dc)
+                } else {
+                    dr + dc
+                }
+        };
+        let w = cols as isize;
+        let offsets: [isize; 8] = [-w, w, -1, 1, -w - 1, -w + 1, w - 1, w + 1];
+        let nodes = &mut ws.nodes;
+        let heap = &mut ws.heap;
+        nodes[s] = Node {
+            dist: 0.0,
+            stamp: open,
+            parent: u32::MAX,
+        };
+        heap.push(key(0.0, h(s / cols, s % cols)), s as u32);
+        while let Some((_, x)) = heap.pop() {
             let x = x as usize;
-            if ws.stamp[x] == 2 * gen + 1 {
+            if nodes[x].stamp == closed {
                 continue;
             }
-            ws.stamp[x] = 2 * gen + 1;
+            nodes[x].stamp = closed;
             if Some(x) == target {
                 return true;
             }
-            let gx = ws.dist[x];
+            let gx = nodes[x].dist;
             let cx = cost[x];
             let (r, c) = (x / cols, x % cols);
             let up = r > 0;
@@ -317,28 +360,44 @@ impl GridPlanner {
                 down && left,
                 down && right,
             ];
-            for (m, &(dr, dc, len)) in MOVES.iter().enumerate().take(k) {
+            for m in 0..k {
                 if !ok[m] {
                     continue;
                 }
-                let y = (x as isize + dr * cols as isize + dc) as usize;
+                let y = (x as isize + offsets[m]) as usize;
                 let cy = cost[y];
-                if cy == f64::INFINITY || ws.closed(y) {
+                if cy == f64::INFINITY {
                     continue;
                 }
-                if m >= 4 && !self.corner_cutting {
-                    let s1 = cost[(x as isize + dr * cols as isize) as usize];
-                    let s2 = cost[(x as isize + dc) as usize];
-                    if s1 == f64::INFINITY || s2 == f64::INFINITY {
-                        continue;
+                let len = if m >= 4 {
+                    if !self.corner_cutting {
+                        let (dr, dc) = (MOVES[m].0, MOVES[m].1);
+                        let s1 = cost[(x as isize + dr * w) as usize];
+                        let s2 = cost[(x as isize + dc) as usize];
+                        if s1 == f64::INFINITY || s2 == f64::INFINITY {
+                            continue;
+                        }
                     }
+                    SQRT2
+                } else {
+                    1.0
+                };
+                let ny = &mut nodes[y];
+                if ny.stamp == closed {
+                    continue;
                 }
                 let d = gx + len * 0.5 * (cx + cy);
-                if d < ws.g(y) {
-                    ws.stamp[y] = 2 * gen;
-                    ws.dist[y] = d;
-                    ws.parent[y] = x as u32;
-                    ws.heap.push(Reverse(((d + h(y)).to_bits(), y as u32)));
+                if ny.stamp != open || d < ny.dist {
+                    *ny = Node {
+                        dist: d,
+                        stamp: open,
+                        parent: x as u32,
+                    };
+                    let (ry, cy) = (
+                        (r as isize + MOVES[m].0) as usize,
+                        (c as isize + MOVES[m].1) as usize,
+                    );
+                    heap.push(key(d, h(ry, cy)), y as u32);
                 }
             }
         }
@@ -383,5 +442,56 @@ impl GridPlanner {
             cells.push((x / self.cols, x % self.cols));
         }
         Ok(GridPath { cells, cost: total })
+    }
+}
+
+impl GridPlanner {
+    /// The same problem as an explicit deterministic MDP (for the generic planners, the QP
+    /// and tests): states are cells, actions are the legal moves (action id = move index:
+    /// up, down, left, right, then the diagonals up-left, up-right, down-left, down-right),
+    /// `goal` is the absorbing terminal, blocked cells are terminals that no move enters,
+    /// γ = 1, and the start distribution is the point mass on `start`. The returned reward is
+    /// −(move cost) per state-action row.
+    pub fn to_mdp(
+        &self,
+        cost: &[f64],
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<(crate::mdp::Mdp, Vec<f64>), crate::mdp::MdpError> {
+        use crate::mdp::MdpBuilder;
+        let n = self.cells();
+        let g = goal.0 * self.cols + goal.1;
+        let mut b = MdpBuilder::new(n).discount(1.0);
+        let mut start_v = vec![0.0; n];
+        start_v[(start.0 * self.cols + start.1).min(n - 1)] = 1.0;
+        b = b.start(start_v);
+        let mut rewards = Vec::new();
+        for x in 0..n {
+            if x == g || cost[x].is_infinite() {
+                b = b.terminal(x);
+                continue;
+            }
+            let a = (x / self.cols, x % self.cols);
+            for (m, &(dr, dc, _)) in MOVES
+                .iter()
+                .enumerate()
+                .take(self.connectivity.count() as usize)
+            {
+                let (r, c) = (a.0 as isize + dr, a.1 as isize + dc);
+                if r < 0 || c < 0 || r >= self.rows as isize || c >= self.cols as isize {
+                    continue;
+                }
+                let bcell = (r as usize, c as usize);
+                let mc = self.move_cost(cost, a, bcell);
+                if mc.is_finite() {
+                    b.push_transition(x, m as u32, bcell.0 * self.cols + bcell.1, 1.0);
+                    rewards.push((x, m as u32, -mc));
+                }
+            }
+        }
+        let mdp = b.build()?;
+        // builder sorts rows by (state, action); `rewards` was pushed in the same order
+        let reward = rewards.into_iter().map(|(_, _, r)| r).collect();
+        Ok((mdp, reward))
     }
 }

@@ -4,11 +4,13 @@
 
 mod dijkstra;
 pub mod grid;
+mod radix_heap;
 mod value_iteration;
 mod visitation;
 
 pub use dijkstra::{astar, DeterministicPlanner};
 pub use grid::{Connectivity, GridPath, GridPlanner, GridSearch};
+pub use radix_heap::RadixHeap;
 pub use value_iteration::ValueIteration;
 pub use visitation::{visitation, Policy, VisitationOptions};
 
@@ -44,10 +46,20 @@ pub enum PlanError {
     #[error("reward has {got} entries, the MDP has {expected} state-action rows")]
     RewardLength { got: usize, expected: usize },
     #[error("reward of state {state}, action {action} is {value}: not finite")]
-    RewardNotFinite { state: usize, action: u32, value: f64 },
+    RewardNotFinite {
+        state: usize,
+        action: u32,
+        value: f64,
+    },
     #[error("cost of state {state}, action {action} is {cost}: shortest-path planners need every cost > 0")]
-    NonPositiveCost { state: usize, action: u32, cost: f64 },
-    #[error("cell ({row}, {col}) has cost {cost}: grid costs must be > 0 (use +inf for blocked cells)")]
+    NonPositiveCost {
+        state: usize,
+        action: u32,
+        cost: f64,
+    },
+    #[error(
+        "cell ({row}, {col}) has cost {cost}: grid costs must be > 0 (use +inf for blocked cells)"
+    )]
     NonPositiveCellCost { row: usize, col: usize, cost: f64 },
     #[error("state {state}, action {action} has {successors} successors: this planner needs deterministic dynamics")]
     NotDeterministic {

@@ -137,7 +137,11 @@ impl Planner for ValueIteration {
     fn plan(&self, mdp: &Mdp, reward: &[f64]) -> Result<Plan, PlanError> {
         let (values, delta, _) = self.values(mdp, reward)?;
         let policy = greedy(mdp, reward, &values);
-        let mu = visitation(mdp, &Policy::Deterministic(policy.clone()), &self.visitation)?;
+        let mu = visitation(
+            mdp,
+            &Policy::Deterministic(policy.clone()),
+            &self.visitation,
+        )?;
         let objective = reward.iter().zip(&mu).map(|(r, m)| r * m).sum();
         let g = mdp.discount;
         let bound = (g < 1.0).then(|| 2.0 * g * delta / (1.0 - g));

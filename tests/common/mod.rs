@@ -1,0 +1,118 @@
+//! Shared helpers for integration tests: small random MDPs, brute force, a seeded RNG.
+#![allow(dead_code)]
+
+use mmp::mdp::{Mdp, MdpBuilder};
+
+/// SplitMix64: a tiny deterministic generator for test data.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
+/// A random MDP: `n` states, 1..=max_actions actions each, up to 3 successors per row.
+pub fn random_mdp(rng: &mut Rng, n: usize, max_actions: usize, gamma: f64) -> Mdp {
+    let mut b = MdpBuilder::new(n).discount(gamma);
+    for x in 0..n {
+        let na = 1 + rng.below(max_actions);
+        for a in 0..na {
+            let k = 1 + rng.below(3);
+            let ws: Vec<f64> = (0..k).map(|_| 0.1 + rng.uniform()).collect();
+            let sum: f64 = ws.iter().sum();
+            for w in ws {
+                b.push_transition(x, a as u32, rng.below(n), w / sum);
+            }
+        }
+    }
+    let mut start: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+    let s: f64 = start.iter().sum();
+    start.iter_mut().for_each(|p| *p /= s);
+    b.start(start).build().unwrap()
+}
+
+/// Solves the dense linear system A x = b by Gaussian elimination with partial pivoting.
+pub fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[i][k].abs().partial_cmp(&a[j][k].abs()).unwrap())
+            .unwrap();
+        a.swap(k, p);
+        b.swap(k, p);
+        for i in k + 1..n {
+            let f = a[i][k] / a[k][k];
+            for j in k..n {
+                a[i][j] -= f * a[k][j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for k in (0..n).rev() {
+        let s: f64 = (k + 1..n).map(|j| a[k][j] * x[j]).sum();
+        x[k] = (b[k] - s) / a[k][k];
+    }
+    x
+}
+
+/// Exact value of a deterministic policy (row per state; `None` for terminals):
+/// (I − γ P_π) V = r_π.
+pub fn policy_value(mdp: &Mdp, reward: &[f64], policy: &[Option<usize>]) -> Vec<f64> {
+    let n = mdp.n_states();
+    let g = mdp.discount();
+    let mut a = vec![vec![0.0; n]; n];
+    let mut b = vec![0.0; n];
+    for x in 0..n {
+        a[x][x] = 1.0;
+        if let Some(sa) = policy[x] {
+            b[x] = reward[sa];
+            for (y, p) in mdp.successors(sa) {
+                a[x][y] -= g * p;
+            }
+        }
+    }
+    solve_dense(a, b)
+}
+
+/// Optimal values by enumerating every deterministic policy (small MDPs only).
+pub fn brute_force_values(mdp: &Mdp, reward: &[f64]) -> Vec<f64> {
+    let n = mdp.n_states();
+    let mut best = vec![f64::NEG_INFINITY; n];
+    let mut choice: Vec<usize> = vec![0; n];
+    loop {
+        let policy: Vec<Option<usize>> = (0..n)
+            .map(|x| {
+                let r = mdp.rows(x);
+                (!r.is_empty()).then(|| r.start + choice[x])
+            })
+            .collect();
+        let v = policy_value(mdp, reward, &policy);
+        for x in 0..n {
+            best[x] = best[x].max(v[x]);
+        }
+        // next combination
+        let mut x = 0;
+        loop {
+            if x == n {
+                return best;
+            }
+            choice[x] += 1;
+            if choice[x] < mdp.rows(x).len().max(1) {
+                break;
+            }
+            choice[x] = 0;
+            x += 1;
+        }
+    }
+}

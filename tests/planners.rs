@@ -1,0 +1,418 @@
+//! Planner correctness: value iteration vs brute force, flows, Dijkstra/A* vs value
+//! iteration, the grid planner vs generic graph Dijkstra, MovingAI optimal lengths.
+
+mod common;
+use common::*;
+use mmp::mdp::gridworld::GridWorld;
+use mmp::mdp::MdpBuilder;
+use mmp::plan::{
+    astar, visitation, Connectivity, DeterministicPlanner, GridPlanner, GridSearch, PlanError,
+    Planner, Policy, ValueIteration, VisitationOptions,
+};
+use proptest::prelude::*;
+
+fn check_flow(mdp: &mmp::mdp::Mdp, mu: &[f64], tol: f64) {
+    let n = mdp.n_states();
+    let mut inflow = mdp.start().to_vec();
+    for x in 0..n {
+        for sa in mdp.rows(x) {
+            for (y, p) in mdp.successors(sa) {
+                inflow[y] += mdp.discount() * p * mu[sa];
+            }
+        }
+    }
+    for x in (0..n).filter(|&x| !mdp.is_terminal(x)) {
+        let out: f64 = mdp.rows(x).map(|sa| mu[sa]).sum();
+        assert!(
+            (out - inflow[x]).abs() <= tol,
+            "flow at state {x}: out {out} in {}",
+            inflow[x]
+        );
+    }
+    assert!(mu.iter().all(|&m| m >= 0.0));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn value_iteration_matches_brute_force(seed in any::<u64>(), n in 2usize..6, gamma in 0.5f64..0.95) {
+        let mut rng = Rng(seed);
+        let mdp = random_mdp(&mut rng, n, 3, gamma);
+        let reward: Vec<f64> = (0..mdp.n_rows()).map(|_| rng.uniform() * 2.0 - 1.0).collect();
+        let plan = ValueIteration::default().plan(&mdp, &reward).unwrap();
+        let best = brute_force_values(&mdp, &reward);
+        for x in 0..n {
+            prop_assert!((plan.values[x] - best[x]).abs() < 1e-7, "state {x}: {} vs {}", plan.values[x], best[x]);
+        }
+        // the greedy policy is optimal: its exact value equals the optimum
+        let v = policy_value(&mdp, &reward, &plan.policy);
+        for x in 0..n {
+            prop_assert!((v[x] - best[x]).abs() < 1e-7);
+        }
+        check_flow(&mdp, &plan.visitation, 1e-9);
+        let sv: f64 = mdp.start().iter().zip(&plan.values).map(|(s, v)| s * v).sum();
+        prop_assert!((sv - plan.objective).abs() < 1e-7);
+        prop_assert!(plan.suboptimality_bound.unwrap() <= 1e-9);
+    }
+
+    #[test]
+    fn stochastic_policy_flows_conserve(seed in any::<u64>(), n in 2usize..40, gamma in 0.3f64..0.99) {
+        let mut rng = Rng(seed);
+        let mdp = random_mdp(&mut rng, n, 4, gamma);
+        let mut pi = vec![0.0; mdp.n_rows()];
+        for x in 0..n {
+            let r = mdp.rows(x);
+            let ws: Vec<f64> = r.clone().map(|_| rng.uniform() + 0.01).collect();
+            let s: f64 = ws.iter().sum();
+            for (sa, w) in r.zip(ws) { pi[sa] = w / s; }
+        }
+        let mu = visitation(&mdp, &Policy::Stochastic(pi), &VisitationOptions::default()).unwrap();
+        check_flow(&mdp, &mu, 1e-9);
+        let total: f64 = mu.iter().sum();
+        prop_assert!((total - 1.0 / (1.0 - gamma)).abs() < 1e-8 * total);
+    }
+
+    #[test]
+    fn grid_planner_matches_generic_dijkstra(seed in any::<u64>(), rows in 2usize..12, cols in 2usize..12,
+                                             eight in any::<bool>(), cut in any::<bool>(), narrow in any::<bool>()) {
+        let mut rng = Rng(seed);
+        // narrow cost ranges take the A* branch, wide ones the bucketed Dijkstra
+        let spread = if narrow { 0.5 } else { 4.0 };
+        let cost: Vec<f64> = (0..rows * cols)
+            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { 0.5 + spread * rng.uniform() })
+            .collect();
+        let mut gp = GridPlanner::new(rows, cols);
+        gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
+        gp.corner_cutting = cut;
+        let open: Vec<usize> = (0..rows * cols).filter(|&i| cost[i].is_finite()).collect();
+        prop_assume!(open.len() >= 2);
+        let s = open[rng.below(open.len())];
+        let t = open[rng.below(open.len())];
+        let (sc, tc) = ((s / cols, s % cols), (t / cols, t % cols));
+        let mut ws = GridSearch::default();
+        let to_go = gp.cost_to_go(&cost, tc, &mut ws).unwrap();
+        // generic graph Dijkstra on the explicit MDP (only where every open cell reaches t)
+        let connected = open.iter().all(|&i| to_go[i].is_finite());
+        if connected {
+            let (mdp, reward) = gp.to_mdp(&cost, sc, tc).unwrap();
+            let plan = DeterministicPlanner.plan(&mdp, &reward).unwrap();
+            for &i in &open {
+                prop_assert!((plan.values[i] + to_go[i]).abs() < 1e-9 * (1.0 + to_go[i]));
+            }
+            // and value iteration agrees with both
+            let vi = ValueIteration::default().plan(&mdp, &reward).unwrap();
+            for &i in &open {
+                prop_assert!((vi.values[i] - plan.values[i]).abs() < 1e-6);
+            }
+            check_flow(&mdp, &plan.visitation, 1e-12);
+            // A* on the MDP with the zero heuristic
+            let (_, c) = astar(&mdp, &reward, s, |_| 0.0).unwrap();
+            prop_assert!((c - to_go[s]).abs() < 1e-9 * (1.0 + c));
+        }
+        match gp.shortest_path(&cost, sc, tc, &mut ws) {
+            Ok(p) => {
+                prop_assert!((p.cost - to_go[s]).abs() < 1e-9 * (1.0 + p.cost));
+                prop_assert!((gp.path_cost(&cost, &p.cells) - p.cost).abs() < 1e-9 * (1.0 + p.cost));
+                prop_assert_eq!(p.cells[0], sc);
+                prop_assert_eq!(*p.cells.last().unwrap(), tc);
+                let d = gp.descend(&cost, &to_go, sc).unwrap();
+                prop_assert!((d.cost - p.cost).abs() < 1e-9 * (1.0 + p.cost));
+            }
+            Err(PlanError::NoPath { .. }) => prop_assert!(!to_go[s].is_finite()),
+            Err(e) => prop_assert!(false, "unexpected {e}"),
+        }
+    }
+}
+
+#[test]
+fn dijkstra_matches_value_iteration_on_deterministic_grid() {
+    let mut rng = Rng(7);
+    let (rows, cols) = (20, 30);
+    let cost: Vec<f64> = (0..rows * cols)
+        .map(|_| 1.0 + 9.0 * rng.uniform())
+        .collect();
+    let gp = GridPlanner::new(rows, cols);
+    let (mdp, reward) = gp.to_mdp(&cost, (0, 0), (rows - 1, cols - 1)).unwrap();
+    let d = DeterministicPlanner.plan(&mdp, &reward).unwrap();
+    let v = ValueIteration::default().plan(&mdp, &reward).unwrap();
+    for x in 0..mdp.n_states() {
+        assert!((d.values[x] - v.values[x]).abs() < 1e-6);
+    }
+    assert!((d.objective - v.objective).abs() < 1e-6);
+    for (a, b) in d.visitation.iter().zip(&v.visitation) {
+        assert!((a - b).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn astar_with_admissible_heuristic_is_optimal() {
+    let mut rng = Rng(11);
+    let (rows, cols) = (25, 25);
+    let cost: Vec<f64> = (0..rows * cols)
+        .map(|_| 1.0 + 3.0 * rng.uniform())
+        .collect();
+    let gp = GridPlanner::new(rows, cols);
+    let goal = (3, 20);
+    let (mdp, reward) = gp.to_mdp(&cost, (22, 1), goal).unwrap();
+    let octile = |x: usize| {
+        let (dr, dc) = (
+            (x / cols).abs_diff(goal.0) as f64,
+            (x % cols).abs_diff(goal.1) as f64,
+        );
+        dr.max(dc) + (2f64.sqrt() - 1.0) * dr.min(dc)
+    };
+    let (path, c) = astar(&mdp, &reward, 22 * cols + 1, octile).unwrap();
+    let plan = DeterministicPlanner.plan(&mdp, &reward).unwrap();
+    assert!((c + plan.values[22 * cols + 1]).abs() < 1e-9);
+    assert_eq!(*path.last().unwrap(), goal.0 * cols + goal.1);
+}
+
+#[test]
+fn shortest_path_planners_reject_bad_costs() {
+    let gp = GridPlanner::new(3, 3);
+    let mut ws = GridSearch::default();
+    let mut cost = vec![1.0; 9];
+    cost[4] = 0.0;
+    assert!(matches!(
+        gp.shortest_path(&cost, (0, 0), (2, 2), &mut ws),
+        Err(PlanError::NonPositiveCellCost { row: 1, col: 1, .. })
+    ));
+    cost[4] = -2.0;
+    assert!(gp.cost_to_go(&cost, (0, 0), &mut ws).is_err());
+    cost[4] = f64::NAN;
+    assert!(gp.shortest_path(&cost, (0, 0), (2, 2), &mut ws).is_err());
+    cost[4] = f64::INFINITY;
+    assert!(matches!(
+        gp.shortest_path(&cost, (1, 1), (2, 2), &mut ws),
+        Err(PlanError::CellBlocked { row: 1, col: 1 })
+    ));
+    assert!(matches!(
+        gp.shortest_path(&cost, (0, 0), (5, 2), &mut ws),
+        Err(PlanError::CellOutOfMap { row: 5, .. })
+    ));
+    // walled-off goal
+    let mut wall = vec![1.0; 9];
+    wall[1] = f64::INFINITY;
+    wall[3] = f64::INFINITY;
+    wall[4] = f64::INFINITY;
+    assert!(matches!(
+        gp.shortest_path(&wall, (0, 0), (2, 2), &mut ws),
+        Err(PlanError::NoPath { .. })
+    ));
+    // Dijkstra on an MDP with a zero-cost action
+    let mdp = MdpBuilder::new(2)
+        .terminal(1)
+        .transition(0, 0, 1, 1.0)
+        .build()
+        .unwrap();
+    assert!(matches!(
+        DeterministicPlanner.plan(&mdp, &[0.0]),
+        Err(PlanError::NonPositiveCost {
+            state: 0,
+            action: 0,
+            ..
+        })
+    ));
+    assert!(matches!(
+        DeterministicPlanner.plan(&mdp, &[1.0, 2.0]),
+        Err(PlanError::RewardLength {
+            got: 2,
+            expected: 1
+        })
+    ));
+    let stoch = MdpBuilder::new(2)
+        .terminal(1)
+        .transition(0, 0, 1, 0.5)
+        .transition(0, 0, 0, 0.5)
+        .build()
+        .unwrap();
+    assert!(matches!(
+        DeterministicPlanner.plan(&stoch, &[-1.0]),
+        Err(PlanError::NotDeterministic { state: 0, .. })
+    ));
+    let disc = MdpBuilder::new(1)
+        .discount(0.9)
+        .transition(0, 0, 0, 1.0)
+        .build()
+        .unwrap();
+    assert!(matches!(
+        DeterministicPlanner.plan(&disc, &[-1.0]),
+        Err(PlanError::Discounted(_))
+    ));
+    assert!(matches!(
+        ValueIteration::default().plan(&disc, &[f64::NAN]),
+        Err(PlanError::RewardNotFinite { state: 0, .. })
+    ));
+}
+
+#[test]
+fn value_iteration_reports_non_convergence() {
+    let mdp = MdpBuilder::new(1)
+        .discount(0.999)
+        .transition(0, 0, 0, 1.0)
+        .build()
+        .unwrap();
+    let vi = ValueIteration {
+        max_sweeps: 10,
+        ..Default::default()
+    };
+    assert!(matches!(
+        vi.plan(&mdp, &[1.0]),
+        Err(PlanError::NotConverged { sweeps: 10, .. })
+    ));
+}
+
+#[test]
+fn parallel_sweeps_equal_serial_sweeps() {
+    let mut rng = Rng(3);
+    let mdp = random_mdp(&mut rng, 3000, 4, 0.95);
+    let reward: Vec<f64> = (0..mdp.n_rows()).map(|_| rng.uniform()).collect();
+    let serial = ValueIteration {
+        parallel_min_states: usize::MAX,
+        ..Default::default()
+    };
+    let par = ValueIteration {
+        parallel_min_states: 1,
+        ..Default::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let a = serial.plan(&mdp, &reward).unwrap();
+    let b = pool.install(|| par.plan(&mdp, &reward)).unwrap();
+    assert_eq!(a, b);
+}
+
+/// The slides' 5×5 activity: −1 per step, +100 goal top-right, −50 and −80 pits (terminal).
+#[test]
+fn activity_policy_is_optimal_and_matches_slides() {
+    let world = mmp::io::gridworld::read_gridworld("examples/activity.json".as_ref()).unwrap();
+    let (mdp, reward) = world.to_mdp().unwrap();
+    let plan = ValueIteration::default().plan(&mdp, &reward).unwrap();
+    // exact values: 100 − (steps − 1) to the goal
+    let expected = [
+        [97, 98, 99, 100, 0],
+        [96, 97, 98, 99, 100],
+        [95, 96, 0, 98, 99],
+        [94, 95, 96, 97, 0],
+        [93, 94, 95, 96, 95],
+    ];
+    for r in 0..5 {
+        for c in 0..5 {
+            assert_eq!(
+                plan.values[r * 5 + c],
+                expected[r][c] as f64,
+                "value at ({r}, {c})"
+            );
+        }
+    }
+    // The slides' solution (u d l r; '.' terminal).
+    let slides = ["rrrr.", "uuuuu", "uu.uu", "urru.", "urrul"];
+    let q = mmp::plan::q_values(&mdp, &reward, &plan.values);
+    let code = |a: u32| b"udlr"[a as usize];
+    for x in 0..25 {
+        let s = slides[x / 5].as_bytes()[x % 5];
+        if mdp.is_terminal(x) {
+            assert_eq!(s, b'.');
+            continue;
+        }
+        let best = mdp
+            .rows(x)
+            .map(|sa| q[sa])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let optimal: Vec<u8> = mdp
+            .rows(x)
+            .filter(|&sa| q[sa] == best)
+            .map(|sa| code(mdp.action_of_row(sa)))
+            .collect();
+        // our greedy action is optimal
+        let ours = code(mdp.action_of_row(plan.policy[x].unwrap()));
+        assert!(optimal.contains(&ours));
+        // the slides' action is optimal too, and where the optimum is unique they agree
+        assert!(optimal.contains(&s), "slides' action at {x} is not optimal");
+        if optimal.len() == 1 {
+            assert_eq!(ours, s, "cell {x}");
+        }
+    }
+}
+
+#[test]
+fn slip_distributes_probability_as_in_the_slides() {
+    let world = GridWorld::new(vec![vec![0.0; 3]; 3], &[], 0.9, 0.3).unwrap();
+    let (mdp, _) = world.to_mdp().unwrap();
+    // centre cell, action "up": 0.7 up, 0.1 each other way
+    let sa = mdp.row_of(4, 0).unwrap();
+    let mut succ: Vec<(usize, f64)> = mdp.successors(sa).collect();
+    succ.sort_by_key(|s| s.0);
+    let expect = [(1, 0.7), (3, 0.1), (5, 0.1), (7, 0.1)];
+    for ((y, p), (ey, ep)) in succ.iter().zip(expect) {
+        assert_eq!(*y, ey);
+        assert!((p - ep).abs() < 1e-12);
+    }
+    // corner (0,0), action "up": off-grid → stays, with 0.7 + the 0.1 of "left"
+    let sa = mdp.row_of(0, 0).unwrap();
+    let stay: f64 = mdp.successors(sa).filter(|s| s.0 == 0).map(|s| s.1).sum();
+    assert!((stay - 0.8).abs() < 1e-12);
+}
+
+/// Every optimal length of the MovingAI `arena` scenarios (octile, no corner cutting).
+#[test]
+fn movingai_arena_optimal_lengths() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/movingai");
+    let map =
+        std::fs::read_to_string(dir.join("arena.map")).expect("shared/data/movingai/arena.map");
+    let mut lines = map.lines();
+    let mut h = 0;
+    let mut w = 0;
+    for l in lines.by_ref() {
+        if let Some(v) = l.strip_prefix("height ") {
+            h = v.trim().parse().unwrap();
+        }
+        if let Some(v) = l.strip_prefix("width ") {
+            w = v.trim().parse().unwrap();
+        }
+        if l.trim() == "map" {
+            break;
+        }
+    }
+    let mut cost = Vec::with_capacity(h * w);
+    for l in lines.take(h) {
+        for ch in l.chars().take(w) {
+            cost.push(if matches!(ch, '.' | 'G' | 'S') {
+                1.0
+            } else {
+                f64::INFINITY
+            });
+        }
+    }
+    assert_eq!(cost.len(), h * w);
+    let gp = GridPlanner::new(h, w);
+    let mut ws = GridSearch::default();
+    let scen = std::fs::read_to_string(dir.join("arena.map.scen")).unwrap();
+    let mut n = 0;
+    for l in scen.lines().skip(1) {
+        let f: Vec<&str> = l.split('\t').collect();
+        if f.len() < 9 {
+            continue;
+        }
+        let (sx, sy, gx, gy): (usize, usize, usize, usize) = (
+            f[4].parse().unwrap(),
+            f[5].parse().unwrap(),
+            f[6].parse().unwrap(),
+            f[7].parse().unwrap(),
+        );
+        let opt: f64 = f[8].parse().unwrap();
+        let p = gp
+            .shortest_path(&cost, (sy, sx), (gy, gx), &mut ws)
+            .unwrap();
+        assert!(
+            (p.cost - opt).abs() < 1e-4,
+            "scenario {l}: {} vs {opt}",
+            p.cost
+        );
+        n += 1;
+    }
+    assert!(n > 50, "read {n} scenarios");
+}
