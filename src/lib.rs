@@ -13,6 +13,10 @@
 //! Definitions (objective, flows, losses, positivity) follow `DESIGN.md`; the code map and its
 //! invariants are in `ARCHITECTURE.md`.
 
+pub mod data;
 pub mod io;
+pub mod learn;
 pub mod mdp;
+pub mod model;
 pub mod plan;
+pub mod synth;

@@ -25,12 +25,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Learn cost/reward weights from demonstrations by Maximum Margin Planning.
+    Train(cli::train::TrainArgs),
+    /// Generate synthetic datasets.
+    #[command(subcommand)]
+    Gen(cli::gen::GenCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    cli::install_interrupt_handler();
     let result = match cli.command {
         Command::Solve { file, json } => cli::solve::run(&file, json),
+        Command::Train(args) => cli::train::run(&args),
+        Command::Gen(cmd) => cli::gen::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Every validation error of the MDP builder, the features and grid worlds.
 
 use mmp::mdp::gridworld::GridWorld;

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Planner correctness: value iteration vs brute force, flows, Dijkstra/A* vs value
 //! iteration, the grid planner vs generic graph Dijkstra, MovingAI optimal lengths.
 

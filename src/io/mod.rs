@@ -2,7 +2,11 @@
 //! Every reader validates what it reads and reports the file, the field and the index.
 //! Every writer writes atomically (temporary file in the same folder, then rename).
 
+pub mod grid;
 pub mod gridworld;
+pub mod json;
+pub mod npy;
+pub mod tabular;
 
 use std::path::{Path, PathBuf};
 use thiserror::Error;

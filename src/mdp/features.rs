@@ -15,7 +15,7 @@ impl Features {
     pub fn new(n_rows: usize, dim: usize, data: Vec<f64>) -> Result<Self, MdpError> {
         if data.len() != n_rows * dim {
             return Err(MdpError::FeatureRows {
-                rows: if dim == 0 { 0 } else { data.len() / dim },
+                rows: data.len().checked_div(dim).unwrap_or(0),
                 expected: n_rows,
             });
         }

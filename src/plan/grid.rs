@@ -46,6 +46,11 @@ const MOVES: [(isize, isize, f64); 8] = [
     (1, 1, SQRT2),
 ];
 
+/// The move index (action id in [`GridPlanner::to_mdp`]) of the step (dr, dc).
+pub fn move_index(dr: isize, dc: isize) -> Option<usize> {
+    MOVES.iter().position(|m| m.0 == dr && m.1 == dc)
+}
+
 /// A grid shape and move rules. Cheap to copy; holds no buffers (see [`GridSearch`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GridPlanner {
@@ -155,14 +160,14 @@ impl GridPlanner {
         let mut bad = false;
         for &c in cost {
             // NaN and ≤ 0 both fail `c > 0`
-            bad |= !(c > 0.0);
+            bad |= c.is_nan() || c <= 0.0;
             min = min.min(c);
             if c < f64::INFINITY {
                 max = max.max(c);
             }
         }
         if bad {
-            let i = cost.iter().position(|&c| !(c > 0.0)).unwrap();
+            let i = cost.iter().position(|&c| c.is_nan() || c <= 0.0).unwrap();
             return Err(PlanError::NonPositiveCellCost {
                 row: i / self.cols,
                 col: i % self.cols,

@@ -76,9 +76,9 @@ pub fn visitation(
                 }
             }
         }
-        for x in 0..n {
+        for (x, v) in next.iter_mut().enumerate() {
             if mdp.is_terminal(x) {
-                next[x] = 0.0;
+                *v = 0.0;
             }
         }
         residual = rho.iter().zip(&next).map(|(a, b)| (a - b).abs()).sum();

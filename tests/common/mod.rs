@@ -1,5 +1,6 @@
-//! Shared helpers for integration tests: small random MDPs, brute force, a seeded RNG.
 #![allow(dead_code)]
+#![allow(clippy::needless_range_loop)]
+//! Shared helpers for integration tests: small random MDPs, brute force, a seeded RNG.
 
 use mmp::mdp::{Mdp, MdpBuilder};
 

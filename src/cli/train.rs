@@ -1,0 +1,434 @@
+//! `mmp train DATASET --output MODEL.json`.
+
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mmp::data::{GridDataset, TabularDataset};
+use mmp::learn::qp::QpParams;
+use mmp::learn::subgradient::{
+    Control, IterationRecord, Mode, Observer, StepRule, SubgradientFit, SubgradientParams,
+};
+use mmp::learn::{Bounds, GridLoss, LossKind, MarginExample, TabularExample};
+use mmp::model::{LossSpec, Model, ModelKind, MODEL_FORMAT};
+use serde_json::json;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Margin ε of the positivity constraint: loss-augmented grid costs stay ≥ ε.
+pub const POSITIVITY_EPSILON: f64 = 0.01;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrainArgs {
+    /// Dataset: a grid manifest (mmp-grid/1) or a tabular JSON file (mmp-tabular/1).
+    pub dataset: PathBuf,
+    /// Where to write the model JSON (written atomically).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Learner: the subgradient method or the problem-specific QP (Clarabel).
+    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp"])]
+    pub algo: String,
+    /// Regularisation λ of λ/2‖w‖².
+    #[arg(long, default_value_t = 0.01)]
+    pub lambda: f64,
+    /// Loss: state | action (tabular) | smoothed (grid; grows with distance from the path).
+    /// Default: the dataset's own (tabular), state (grid).
+    #[arg(long)]
+    pub loss: Option<String>,
+    /// Loss scale ℓ. Default: the dataset's own (tabular), 1 (grid).
+    #[arg(long)]
+    pub loss_scale: Option<f64>,
+    /// Width σ (cells) of the smoothed grid loss.
+    #[arg(long, default_value_t = 2.0)]
+    pub loss_sigma: f64,
+    /// Subgradient iterations (epochs in online mode).
+    #[arg(long, default_value_t = 200)]
+    pub iterations: usize,
+    /// Step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
+    #[arg(long, default_value = "1/t")]
+    pub step: String,
+    /// batch: all examples per step; online: one example per step, shuffled by --seed.
+    #[arg(long, default_value = "batch")]
+    pub mode: String,
+    /// Seed of the online order.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop once the certified relative gap falls below this (0: run all iterations).
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+    /// Worker threads for per-example planning (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write one JSON line per iteration to this file.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The dataset's format tag, read cheaply.
+pub fn sniff_format(path: &Path) -> Result<String> {
+    let v: serde_json::Value = mmp::io::read_json(path)?;
+    match v.get("format").and_then(|f| f.as_str()) {
+        Some(f) => Ok(f.to_string()),
+        None => bail!(
+            "{}: format: missing field \"format\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")",
+            path.display()
+        ),
+    }
+}
+
+/// One point of the convergence history: (iteration, objective at w_t, mean loss-augmented
+/// loss at w_t).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HistoryPoint {
+    pub iteration: usize,
+    pub objective: f64,
+    pub mean_loss: f64,
+}
+
+/// Progress bar, JSON-lines log and early stop, kept apart from the learner.
+pub struct TrainObserver {
+    bar: ProgressBar,
+    log: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
+    start: Instant,
+    pub history: Vec<HistoryPoint>,
+}
+
+impl TrainObserver {
+    pub fn new(iterations: usize, log: Option<&Path>, quiet: bool) -> Result<Self> {
+        let bar = if quiet || !std::io::stderr().is_terminal() {
+            ProgressBar::with_draw_target(Some(iterations as u64), ProgressDrawTarget::hidden())
+        } else {
+            ProgressBar::new(iterations as u64)
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} [{elapsed_precise}] {per_sec} {msg}",
+            )
+            .unwrap(),
+        );
+        let log = match log {
+            Some(p) => {
+                let f = std::fs::File::create(p)
+                    .with_context(|| format!("{}: cannot create the log file", p.display()))?;
+                Some((p.to_path_buf(), std::io::BufWriter::new(f)))
+            }
+            None => None,
+        };
+        Ok(TrainObserver {
+            bar,
+            log,
+            start: Instant::now(),
+            history: Vec::new(),
+        })
+    }
+    pub fn finish(&mut self) -> Result<()> {
+        self.bar.finish_and_clear();
+        if let Some((p, w)) = &mut self.log {
+            w.flush()
+                .with_context(|| format!("{}: cannot write the log", p.display()))?;
+        }
+        Ok(())
+    }
+}
+
+impl Observer for TrainObserver {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        self.bar.set_position(r.iteration as u64);
+        self.bar.set_message(format!(
+            "objective {:.6} gap {:.2e}",
+            r.best_objective, r.gap
+        ));
+        self.history.push(HistoryPoint {
+            iteration: r.iteration,
+            objective: r.objective,
+            mean_loss: r.mean_loss,
+        });
+        if let Some((_, w)) = &mut self.log {
+            let line = json!({
+                "iteration": r.iteration,
+                "objective": r.objective,
+                "best_objective": r.best_objective,
+                "lower_bound": finite_or_null(r.lower_bound),
+                "gap": finite_or_null(r.gap),
+                "mean_loss": r.mean_loss,
+                "step_size": r.step_size,
+                "subgradient_norm": r.subgradient_norm,
+                "elapsed_s": self.start.elapsed().as_secs_f64(),
+            });
+            if writeln!(w, "{line}").is_err() {
+                return Control::Stop;
+            }
+        }
+        if crate::cli::interrupted() {
+            return Control::Stop;
+        }
+        Control::Continue
+    }
+}
+
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// The outcome of training, independent of the dataset kind.
+pub struct Trained {
+    pub model: Model,
+    #[allow(dead_code)] // read by `mmp demo`
+    pub history: Vec<HistoryPoint>,
+    pub seconds: f64,
+}
+
+fn subgradient_params(a: &TrainArgs) -> Result<SubgradientParams> {
+    Ok(SubgradientParams {
+        lambda: a.lambda,
+        iterations: a.iterations,
+        step: a.step.parse::<StepRule>().map_err(anyhow::Error::msg)?,
+        mode: a.mode.parse::<Mode>().map_err(anyhow::Error::msg)?,
+        seed: a.seed,
+        tolerance: a.tolerance,
+    })
+}
+
+fn run_subgradient<E: MarginExample>(
+    a: &TrainArgs,
+    examples: &[E],
+    bounds: &Bounds,
+) -> Result<(SubgradientFit, Vec<HistoryPoint>)> {
+    let learner = subgradient_params(a)?.validate()?;
+    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.quiet)?;
+    let fit = learner.fit(examples, bounds, &mut obs);
+    obs.finish()?;
+    Ok((fit?, std::mem::take(&mut obs.history)))
+}
+
+fn fill_model(
+    a: &TrainArgs,
+    kind: ModelKind,
+    feature_names: Vec<String>,
+    theta: &[f64],
+    loss: LossSpec,
+    connectivity: Option<u32>,
+) -> Model {
+    let (bias, weights) = match kind {
+        ModelKind::Grid => (theta[0], theta[1..].to_vec()),
+        ModelKind::Tabular => (0.0, theta.to_vec()),
+    };
+    Model {
+        format: MODEL_FORMAT.into(),
+        kind,
+        feature_names,
+        weights,
+        bias,
+        algorithm: a.algo.clone(),
+        lambda: a.lambda,
+        objective: f64::NAN,
+        iterations: 0,
+        connectivity,
+        loss,
+        training: json!({}),
+    }
+}
+
+/// Trains on a dataset of either format; does not write anything.
+pub fn train(a: &TrainArgs) -> Result<Trained> {
+    let start = Instant::now();
+    let format = sniff_format(&a.dataset)?;
+    let mut history = Vec::new();
+    let mut model;
+    match format.as_str() {
+        "mmp-grid/1" => {
+            let ds: GridDataset = mmp::io::grid::read_grid(&a.dataset)?;
+            let scale = a.loss_scale.unwrap_or(1.0);
+            let loss = match a.loss.as_deref().unwrap_or("state") {
+                "state" => GridLoss::State,
+                "smoothed" => GridLoss::Smoothed {
+                    sigma: a.loss_sigma,
+                },
+                other => bail!("--loss {other}: grid datasets take state or smoothed"),
+            };
+            let examples = ds
+                .examples(loss, scale)
+                .with_context(|| format!("{}", a.dataset.display()))?;
+            let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
+            let spec = LossSpec {
+                kind: a.loss.clone().unwrap_or_else(|| "state".into()),
+                scale,
+            };
+            let conn = Some(ds.connectivity.count());
+            match a.algo.as_str() {
+                "qp" => {
+                    let tab: Vec<TabularExample> = examples
+                        .iter()
+                        .enumerate()
+                        .map(|(i, e)| {
+                            e.to_tabular()
+                                .map_err(|m| anyhow::anyhow!("example {i}: {m}"))
+                        })
+                        .collect::<Result<_>>()?;
+                    let fit = QpParams {
+                        lambda: a.lambda,
+                        ..Default::default()
+                    }
+                    .fit(&tab, &bounds)?;
+                    model = fill_model(
+                        a,
+                        ModelKind::Grid,
+                        ds.feature_names.clone(),
+                        &fit.weights,
+                        spec,
+                        conn,
+                    );
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations as usize;
+                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                }
+                _ => {
+                    let (fit, h) = run_subgradient(a, &examples, &bounds)?;
+                    history = h;
+                    model = fill_model(
+                        a,
+                        ModelKind::Grid,
+                        ds.feature_names.clone(),
+                        &fit.weights,
+                        spec,
+                        conn,
+                    );
+                    record_fit(a, &mut model, &fit);
+                }
+            }
+            model.training["examples"] = json!(examples.len());
+            model.training["maps"] = json!(ds.maps.len());
+        }
+        "mmp-tabular/1" => {
+            let ds: TabularDataset = mmp::io::tabular::read_tabular(&a.dataset)?;
+            let kind = a
+                .loss
+                .as_deref()
+                .map(|s| s.parse::<LossKind>().map_err(anyhow::Error::msg))
+                .transpose()?;
+            let examples = ds
+                .examples(kind, a.loss_scale)
+                .with_context(|| format!("{}", a.dataset.display()))?;
+            let bounds = ds.bounds();
+            let spec = LossSpec {
+                kind: kind.unwrap_or(ds.loss).name().into(),
+                scale: a.loss_scale.unwrap_or(ds.loss_scale),
+            };
+            let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
+            match a.algo.as_str() {
+                "qp" => {
+                    let fit = QpParams {
+                        lambda: a.lambda,
+                        ..Default::default()
+                    }
+                    .fit(&examples, &bounds)?;
+                    model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations as usize;
+                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                }
+                _ => {
+                    let (fit, h) = run_subgradient(a, &examples, &bounds)?;
+                    history = h;
+                    model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    record_fit(a, &mut model, &fit);
+                }
+            }
+            model.training["examples"] = json!(examples.len());
+            // how far the demonstrated actions are from optimal under the learned reward
+            let theta = model.theta();
+            let mut gaps = Vec::new();
+            for (i, (e, r)) in examples.iter().zip(&ds.examples).enumerate() {
+                let g = e.policy_gap(&theta, &r.demos).map_err(|err| err.at(i))?;
+                gaps.push(
+                    json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}),
+                );
+            }
+            model.training["expert_policy_gap"] = json!(gaps);
+        }
+        other => bail!(
+            "{}: format: unknown format \"{other}\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")",
+            a.dataset.display()
+        ),
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    model.training["seconds"] = json!(seconds);
+    model.training["dataset"] = json!(a.dataset.display().to_string());
+    Ok(Trained {
+        model,
+        history,
+        seconds,
+    })
+}
+
+fn record_fit(a: &TrainArgs, model: &mut Model, fit: &SubgradientFit) {
+    model.objective = fit.objective;
+    model.iterations = fit.iterations;
+    model.training = json!({
+        "step": a.step,
+        "mode": a.mode,
+        "seed": a.seed,
+        "tolerance": a.tolerance,
+        "stop": fit.stop,
+        "best_objective": fit.best_objective,
+        "averaged_objective": fit.averaged_objective,
+        "lower_bound": finite_or_null(fit.lower_bound),
+        "gap": finite_or_null(fit.gap),
+    });
+}
+
+pub fn run(a: &TrainArgs) -> Result<()> {
+    if let Some(n) = a.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+            .ok();
+    }
+    let t = train(a)?;
+    t.model.write(&a.output)?;
+    if !a.quiet {
+        let m = &t.model;
+        println!(
+            "trained {} ({}) on {}: objective {:.6} after {} iterations in {:.2} s",
+            m.algorithm,
+            match m.kind {
+                ModelKind::Grid => "grid",
+                ModelKind::Tabular => "tabular",
+            },
+            a.dataset.display(),
+            m.objective,
+            m.iterations,
+            t.seconds
+        );
+        if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
+            println!("certified gap {g:.3e}");
+        }
+        if m.kind == ModelKind::Grid {
+            println!("bias {:.4}", m.bias);
+        }
+        if let Some(gaps) = m
+            .training
+            .get("expert_policy_gap")
+            .and_then(|g| g.as_array())
+        {
+            for (i, g) in gaps.iter().enumerate() {
+                println!(
+                    "example {i}: demonstrated actions optimal under the learned reward: {:.1}% (max Q-gap {:.3e})",
+                    100.0 * g["agreement"].as_f64().unwrap_or(0.0),
+                    g["max_gap"].as_f64().unwrap_or(0.0)
+                );
+            }
+        }
+        for (n, w) in m.feature_names.iter().zip(&m.weights) {
+            println!("  {n:>12} {w:>10.4}");
+        }
+        println!("model written to {}", a.output.display());
+    }
+    Ok(())
+}

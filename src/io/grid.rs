@@ -1,0 +1,216 @@
+//! The grid dataset `mmp-grid/1`: a JSON manifest with `.npy` arrays beside it (DESIGN §3).
+//!
+//! ```json
+//! {"format": "mmp-grid/1", "feature_names": ["road", ...], "connectivity": 8,
+//!  "maps": [{"features": "map0.npy", "paths": [[[r, c], ...], ...], "weight": 1.0,
+//!            "blocked": "map0_blocked.npy", "true_cost": "map0_cost.npy"}]}
+//! ```
+
+use super::json::{read_value, Located};
+use super::npy::{read_f32, read_f64_2d, read_mask, write_f32, write_f64, write_mask};
+use super::tabular::check_format;
+use super::{write_json, IoError};
+use crate::data::{GridDataset, GridRecord};
+use crate::learn::{GridExample, GridLoss, GridMap};
+use crate::plan::{Connectivity, GridPlanner};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The format tag.
+pub const GRID_FORMAT: &str = "mmp-grid/1";
+
+fn beside(manifest: &Path, rel: &str) -> PathBuf {
+    manifest.parent().unwrap_or(Path::new(".")).join(rel)
+}
+
+/// Reads one feature map (H, W, d) and its optional mask, checking them against `dim`.
+pub fn read_map(
+    features: &Path,
+    blocked: Option<&Path>,
+    dim: Option<usize>,
+) -> Result<GridMap, IoError> {
+    let arr = read_f32(features, 3)?;
+    let (h, w, d) = (arr.shape[0], arr.shape[1], arr.shape[2]);
+    if let Some(expected) = dim {
+        if d != expected {
+            return Err(IoError::invalid(
+                features,
+                "(npy shape)",
+                format!("{d} feature layers, but feature_names lists {expected}"),
+            ));
+        }
+    }
+    let mask = match blocked {
+        Some(bp) => {
+            let m = read_mask(bp)?;
+            if m.shape != [h, w] {
+                return Err(IoError::invalid(
+                    bp,
+                    "(npy shape)",
+                    format!("mask shape {:?} differs from the map's {h}×{w}", m.shape),
+                ));
+            }
+            Some(m.data)
+        }
+        None => None,
+    };
+    GridMap::new(h, w, d, arr.data, mask).map_err(|m| IoError::invalid(features, "(npy data)", m))
+}
+
+/// Reads and validates a grid dataset, including every path against its map.
+pub fn read_grid(path: &Path) -> Result<GridDataset, IoError> {
+    let value: Value = read_value(path)?;
+    let root = Located::root(&value, path);
+    check_format(&root, GRID_FORMAT)?;
+    let names_node = root.get("feature_names")?;
+    let feature_names: Vec<String> = names_node
+        .items()?
+        .iter()
+        .map(|n| n.str().map(str::to_string))
+        .collect::<Result<_, _>>()?;
+    if feature_names.is_empty() {
+        return Err(names_node.err("at least one feature is needed"));
+    }
+    let connectivity = match root.opt("connectivity")? {
+        Some(c) => {
+            let k = c.usize()?;
+            Connectivity::from_count(k as u32)
+                .ok_or_else(|| c.err(format!("{k} must be 4 or 8")))?
+        }
+        None => Connectivity::Eight,
+    };
+    let maps_node = root.get("maps")?;
+    let items = maps_node.items()?;
+    if items.is_empty() {
+        return Err(maps_node.err("the dataset has no maps"));
+    }
+    let mut maps = Vec::with_capacity(items.len());
+    for m in &items {
+        let fp = beside(path, m.get("features")?.str()?);
+        let bp = m
+            .opt("blocked")?
+            .map(|b| b.str().map(|s| beside(path, s)))
+            .transpose()?;
+        let map = Arc::new(read_map(&fp, bp.as_deref(), Some(feature_names.len()))?);
+        let planner = GridPlanner {
+            rows: map.rows,
+            cols: map.cols,
+            connectivity,
+            corner_cutting: false,
+        };
+        let weight = match m.opt("weight")? {
+            Some(w) => {
+                let v = w.f64()?;
+                if v < 0.0 {
+                    return Err(w.err(format!("{v} must be ≥ 0")));
+                }
+                v
+            }
+            None => 1.0,
+        };
+        let pnode = m.get("paths")?;
+        let mut paths = Vec::new();
+        for p in pnode.items()? {
+            let cells: Vec<(usize, usize)> = p
+                .items()?
+                .iter()
+                .map(|c| c.pair("[row, col]"))
+                .collect::<Result<_, _>>()?;
+            GridExample::new(
+                map.clone(),
+                cells.clone(),
+                planner,
+                GridLoss::State,
+                0.0,
+                weight,
+            )
+            .map_err(|e| match e.cell {
+                Some(i) => IoError::invalid(path, format!("{}[{i}]", p.path()), e.message),
+                None => p.err(e.message),
+            })?;
+            paths.push(cells);
+        }
+        let true_cost = match m.opt("true_cost")? {
+            Some(tc) => {
+                let tp = beside(path, tc.str()?);
+                let arr = read_f64_2d(&tp)?;
+                if arr.shape != [map.rows, map.cols] {
+                    return Err(IoError::invalid(
+                        &tp,
+                        "(npy shape)",
+                        format!(
+                            "shape {:?} differs from the map's {}×{}",
+                            arr.shape, map.rows, map.cols
+                        ),
+                    ));
+                }
+                if let Some(i) = arr.data.iter().position(|&c| c.is_nan() || c <= 0.0) {
+                    return Err(IoError::invalid(
+                        &tp,
+                        "(npy data)",
+                        format!(
+                            "true cost at cell ({}, {}) is {}: must be > 0",
+                            i / map.cols,
+                            i % map.cols,
+                            arr.data[i]
+                        ),
+                    ));
+                }
+                Some(arr.data)
+            }
+            None => None,
+        };
+        maps.push(GridRecord {
+            map,
+            paths,
+            weight,
+            true_cost,
+        });
+    }
+    Ok(GridDataset {
+        feature_names,
+        connectivity,
+        maps,
+    })
+}
+
+/// Writes a grid dataset: `map{k}.npy` (float32), optional `map{k}_blocked.npy` and
+/// `map{k}_cost.npy` beside the manifest, then the manifest (each atomically).
+pub fn write_grid(manifest: &Path, ds: &GridDataset) -> Result<(), IoError> {
+    let mut maps = Vec::new();
+    for (k, rec) in ds.maps.iter().enumerate() {
+        let m = &rec.map;
+        let fname = format!("map{k}.npy");
+        write_f32(
+            &beside(manifest, &fname),
+            &[m.rows, m.cols, m.dim],
+            &m.features,
+        )?;
+        let mut entry = json!({
+            "features": fname,
+            "paths": rec.paths.iter().map(|p| p.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "weight": rec.weight,
+        });
+        if let Some(b) = &m.blocked {
+            let bname = format!("map{k}_blocked.npy");
+            write_mask(&beside(manifest, &bname), &[m.rows, m.cols], b)?;
+            entry["blocked"] = json!(bname);
+        }
+        if let Some(tc) = &rec.true_cost {
+            let cname = format!("map{k}_cost.npy");
+            write_f64(&beside(manifest, &cname), &[m.rows, m.cols], tc)?;
+            entry["true_cost"] = json!(cname);
+        }
+        maps.push(entry);
+    }
+    write_json(
+        manifest,
+        &json!({
+            "format": GRID_FORMAT,
+            "feature_names": ds.feature_names,
+            "connectivity": ds.connectivity.count(),
+            "maps": maps,
+        }),
+    )
+}

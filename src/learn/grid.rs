@@ -1,0 +1,424 @@
+//! Grid examples (DESIGN §2): one expert path on a feature map; costs are
+//! `c(x) = b + w·φ(x)` and the learners see rewards −cost.
+//!
+//! Weight layout: θ = (b, w_1, …, w_d), so `dim = d + 1`. The feature vector of a move
+//! x → x' of length len is ψ = len · (1, (φ(x) + φ(x'))/2), and its reward-form feature row
+//! is −ψ; loss-augmented planning is shortest-path planning on `c − ℓ·m`.
+
+use super::{dot, Augmented, LearnError, MarginExample};
+use crate::mdp::{Features, MdpError};
+use crate::plan::grid::move_index;
+use crate::plan::{GridPlanner, GridSearch};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// A feature map: H×W cells with d nonnegative layers, stored cell-major (`(r·W + c)·d + j`)
+/// in one contiguous `f32` block, and an optional blocked mask.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridMap {
+    pub rows: usize,
+    pub cols: usize,
+    pub dim: usize,
+    pub features: Vec<f32>,
+    pub blocked: Option<Vec<bool>>,
+}
+
+impl GridMap {
+    /// Validates the shape and that every feature is finite and ≥ 0 (positivity needs it).
+    pub fn new(
+        rows: usize,
+        cols: usize,
+        dim: usize,
+        features: Vec<f32>,
+        blocked: Option<Vec<bool>>,
+    ) -> Result<Self, String> {
+        if rows == 0 || cols == 0 || dim == 0 {
+            return Err(format!(
+                "map shape {rows}×{cols}×{dim} has an empty dimension"
+            ));
+        }
+        if features.len() != rows * cols * dim {
+            return Err(format!(
+                "{} feature values, expected {rows}×{cols}×{dim}",
+                features.len()
+            ));
+        }
+        if let Some(i) = features.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            let (cell, j) = (i / dim, i % dim);
+            return Err(format!(
+                "feature {j} at cell ({}, {}) is {}: features must be finite and ≥ 0 so that learned costs stay positive",
+                cell / cols,
+                cell % cols,
+                features[i]
+            ));
+        }
+        if let Some(b) = &blocked {
+            if b.len() != rows * cols {
+                return Err(format!(
+                    "blocked mask has {} cells, expected {}",
+                    b.len(),
+                    rows * cols
+                ));
+            }
+        }
+        Ok(GridMap {
+            rows,
+            cols,
+            dim,
+            features,
+            blocked,
+        })
+    }
+    /// Features of cell index `x`.
+    #[inline]
+    pub fn cell(&self, x: usize) -> &[f32] {
+        &self.features[x * self.dim..(x + 1) * self.dim]
+    }
+    /// Whether cell index `x` is blocked.
+    #[inline]
+    pub fn is_blocked(&self, x: usize) -> bool {
+        self.blocked.as_ref().is_some_and(|b| b[x])
+    }
+    /// Writes the cost map `b + w·φ(x)` (θ = (b, w)) into `out`, +∞ on blocked cells.
+    pub fn cost_map_into(&self, theta: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.reserve(self.rows * self.cols);
+        let b = theta[0];
+        let w = &theta[1..];
+        for (x, phi) in self.features.chunks_exact(self.dim).enumerate() {
+            let mut c = b;
+            for (wj, f) in w.iter().zip(phi) {
+                c += wj * *f as f64;
+            }
+            out.push(if self.is_blocked(x) { f64::INFINITY } else { c });
+        }
+    }
+    /// The cost map as a new vector.
+    pub fn cost_map(&self, theta: &[f64]) -> Vec<f64> {
+        let mut v = Vec::new();
+        self.cost_map_into(theta, &mut v);
+        v
+    }
+}
+
+/// The loss over cells for a grid example.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GridLoss {
+    /// m(x) = 1 off the expert's path, 0 on it.
+    State,
+    /// m(x) = 1 − exp(−d(x)²/(2σ²)), d = octile distance in cells to the nearest path cell:
+    /// the loss grows with the distance from the expert's path.
+    Smoothed { sigma: f64 },
+}
+
+/// A problem with an expert path or example settings; `cell` is the index into the path of
+/// the offending cell, when one is at fault.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathError {
+    pub cell: Option<usize>,
+    pub message: String,
+}
+
+impl std::fmt::Display for PathError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.cell {
+            Some(i) => write!(f, "cell {i}: {}", self.message),
+            None => write!(f, "{}", self.message),
+        }
+    }
+}
+
+fn path_err(cell: Option<usize>, message: String) -> PathError {
+    PathError { cell, message }
+}
+
+/// One expert path on a shared map.
+#[derive(Debug, Clone)]
+pub struct GridExample {
+    pub map: Arc<GridMap>,
+    pub path: Vec<(usize, usize)>,
+    pub weight: f64,
+    pub loss_scale: f64,
+    pub loss: GridLoss,
+    pub planner: GridPlanner,
+    /// m(x) per cell (0 on the path).
+    margin_map: Vec<f32>,
+    expert_counts: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<(Vec<f64>, GridSearch)> = RefCell::new((Vec::new(), GridSearch::default()));
+}
+
+impl GridExample {
+    /// Validates the path (≥ 2 cells, inside the map, not blocked, each step a legal move)
+    /// and precomputes the loss map and the expert's feature counts. Errors name the index
+    /// of the offending cell in the path.
+    pub fn new(
+        map: Arc<GridMap>,
+        path: Vec<(usize, usize)>,
+        planner: GridPlanner,
+        loss: GridLoss,
+        loss_scale: f64,
+        weight: f64,
+    ) -> Result<Self, PathError> {
+        if path.len() < 2 {
+            return Err(path_err(
+                None,
+                format!(
+                    "a path needs at least 2 cells (start and goal), this one has {}",
+                    path.len()
+                ),
+            ));
+        }
+        let unit: Vec<f64> = (0..map.rows * map.cols)
+            .map(|x| {
+                if map.is_blocked(x) {
+                    f64::INFINITY
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        for (k, &(r, c)) in path.iter().enumerate() {
+            if r >= map.rows || c >= map.cols {
+                return Err(path_err(
+                    Some(k),
+                    format!("[{r}, {c}] is outside the {}×{} map", map.rows, map.cols),
+                ));
+            }
+            if map.is_blocked(r * map.cols + c) {
+                return Err(path_err(Some(k), format!("[{r}, {c}] is a blocked cell")));
+            }
+            if k > 0 && !planner.move_cost(&unit, path[k - 1], (r, c)).is_finite() {
+                let (pr, pc) = path[k - 1];
+                return Err(path_err(Some(k), format!(
+                    "[{r}, {c}] is not a legal {}-connected move from [{pr}, {pc}] (steps must go to an adjacent free cell, without cutting corners)",
+                    planner.connectivity.count()
+                )));
+            }
+        }
+        if !(loss_scale.is_finite() && loss_scale >= 0.0) {
+            return Err(path_err(
+                None,
+                format!("loss scale {loss_scale} must be finite and ≥ 0"),
+            ));
+        }
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(path_err(
+                None,
+                format!("weight {weight} must be finite and ≥ 0"),
+            ));
+        }
+        let margin_map = margin_map(&map, &path, loss);
+        let mut e = GridExample {
+            map,
+            path,
+            weight,
+            loss_scale,
+            loss,
+            planner,
+            margin_map,
+            expert_counts: Vec::new(),
+        };
+        e.expert_counts = e.reward_features(&e.path);
+        Ok(e)
+    }
+
+    /// Start cell.
+    pub fn start(&self) -> (usize, usize) {
+        self.path[0]
+    }
+    /// Goal cell.
+    pub fn goal(&self) -> (usize, usize) {
+        *self.path.last().unwrap()
+    }
+    /// m(x) per cell.
+    pub fn margin_map(&self) -> &[f32] {
+        &self.margin_map
+    }
+
+    /// Reward-form feature counts −ψ(path) = −Σ_moves len · (1, (φ(x) + φ(x'))/2).
+    pub fn reward_features(&self, path: &[(usize, usize)]) -> Vec<f64> {
+        let m = &self.map;
+        let mut out = vec![0.0; m.dim + 1];
+        for w in path.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = if a.0 != b.0 && a.1 != b.1 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
+            out[0] -= len;
+            let (fa, fb) = (m.cell(a.0 * m.cols + a.1), m.cell(b.0 * m.cols + b.1));
+            for j in 0..m.dim {
+                out[j + 1] -= len * 0.5 * (fa[j] as f64 + fb[j] as f64);
+            }
+        }
+        out
+    }
+
+    /// Loss of a path: Σ_moves len · ℓ (m(x) + m(x'))/2.
+    pub fn path_loss(&self, path: &[(usize, usize)]) -> f64 {
+        let cols = self.map.cols;
+        path.windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let len = if a.0 != b.0 && a.1 != b.1 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
+                len * 0.5
+                    * self.loss_scale
+                    * (self.margin_map[a.0 * cols + a.1] as f64
+                        + self.margin_map[b.0 * cols + b.1] as f64)
+            })
+            .sum()
+    }
+
+    /// The planned path (loss-augmented or not) at weights θ.
+    pub fn plan_path(
+        &self,
+        theta: &[f64],
+        with_loss: bool,
+    ) -> Result<Vec<(usize, usize)>, LearnError> {
+        SCRATCH.with(|s| {
+            let (cost, ws) = &mut *s.borrow_mut();
+            self.map.cost_map_into(theta, cost);
+            if with_loss && self.loss_scale > 0.0 {
+                for (c, m) in cost.iter_mut().zip(&self.margin_map) {
+                    *c -= self.loss_scale * *m as f64;
+                }
+            }
+            self.planner
+                .shortest_path(cost, self.start(), self.goal(), ws)
+                .map(|p| p.cells)
+                .map_err(|source| LearnError::Plan { example: 0, source })
+        })
+    }
+
+    /// The same example as an explicit tabular MDP (one state per cell, one row per legal
+    /// move), for the QP learner on small maps.
+    pub fn to_tabular(&self) -> Result<super::TabularExample, String> {
+        let m = &self.map;
+        let unit: Vec<f64> = (0..m.rows * m.cols)
+            .map(|x| if m.is_blocked(x) { f64::INFINITY } else { 1.0 })
+            .collect();
+        let (mdp, _) = self
+            .planner
+            .to_mdp(&unit, self.start(), self.goal())
+            .map_err(|e: MdpError| e.to_string())?;
+        let d = m.dim + 1;
+        let mut data = Vec::with_capacity(mdp.n_rows() * d);
+        let mut loss = Vec::with_capacity(mdp.n_rows());
+        for x in 0..mdp.n_states() {
+            for sa in mdp.rows(x) {
+                let (y, _) = mdp.successors(sa).next().unwrap();
+                let a = (x / m.cols, x % m.cols);
+                let b = (y / m.cols, y % m.cols);
+                data.extend(self.reward_features(&[a, b]));
+                loss.push(self.path_loss(&[a, b]));
+            }
+        }
+        let features = Features::new(mdp.n_rows(), d, data).map_err(|e| e.to_string())?;
+        let mut mu = vec![0.0; mdp.n_rows()];
+        for w in self.path.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let mv = move_index(b.0 as isize - a.0 as isize, b.1 as isize - a.1 as isize)
+                .expect("validated path");
+            let sa = mdp
+                .row_of(a.0 * m.cols + a.1, mv as u32)
+                .ok_or("path passes through its own goal")?;
+            mu[sa] += 1.0;
+        }
+        super::TabularExample::new(mdp, features, mu, loss, self.weight)
+    }
+}
+
+impl MarginExample for GridExample {
+    fn dim(&self) -> usize {
+        self.map.dim + 1
+    }
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+    fn expert_feature_counts(&self) -> &[f64] {
+        &self.expert_counts
+    }
+    fn plan(&self, theta: &[f64], with_loss: bool) -> Result<Augmented, LearnError> {
+        let path = self.plan_path(theta, with_loss)?;
+        let feature_counts = self.reward_features(&path);
+        let loss = if with_loss {
+            self.path_loss(&path)
+        } else {
+            0.0
+        };
+        Ok(Augmented {
+            value: dot(theta, &feature_counts) + loss,
+            feature_counts,
+            loss,
+        })
+    }
+}
+
+/// m(x) per cell for the chosen loss (multi-source Dijkstra with octile steps from the
+/// path cells for the smoothed loss).
+fn margin_map(map: &GridMap, path: &[(usize, usize)], loss: GridLoss) -> Vec<f32> {
+    let n = map.rows * map.cols;
+    let mut m = vec![1.0f32; n];
+    for &(r, c) in path {
+        m[r * map.cols + c] = 0.0;
+    }
+    if let GridLoss::Smoothed { sigma } = loss {
+        // distance transform by a two-pass chamfer (octile weights 1, √2)
+        let (h, w) = (map.rows, map.cols);
+        let mut d: Vec<f64> = m
+            .iter()
+            .map(|&v| if v == 0.0 { 0.0 } else { f64::INFINITY })
+            .collect();
+        let s2 = std::f64::consts::SQRT_2;
+        for r in 0..h {
+            for c in 0..w {
+                let i = r * w + c;
+                let mut v = d[i];
+                if c > 0 {
+                    v = v.min(d[i - 1] + 1.0);
+                }
+                if r > 0 {
+                    v = v.min(d[i - w] + 1.0);
+                    if c > 0 {
+                        v = v.min(d[i - w - 1] + s2);
+                    }
+                    if c + 1 < w {
+                        v = v.min(d[i - w + 1] + s2);
+                    }
+                }
+                d[i] = v;
+            }
+        }
+        for r in (0..h).rev() {
+            for c in (0..w).rev() {
+                let i = r * w + c;
+                let mut v = d[i];
+                if c + 1 < w {
+                    v = v.min(d[i + 1] + 1.0);
+                }
+                if r + 1 < h {
+                    v = v.min(d[i + w] + 1.0);
+                    if c + 1 < w {
+                        v = v.min(d[i + w + 1] + s2);
+                    }
+                    if c > 0 {
+                        v = v.min(d[i + w - 1] + s2);
+                    }
+                }
+                d[i] = v;
+            }
+        }
+        for (mi, di) in m.iter_mut().zip(&d) {
+            *mi = (1.0 - (-di * di / (2.0 * sigma * sigma)).exp()) as f32;
+        }
+    }
+    m
+}

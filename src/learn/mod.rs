@@ -1,0 +1,93 @@
+//! Maximum Margin Planning learners (DESIGN §1).
+//!
+//! The objective over reward weights w ∈ W (a box, see [`Bounds`]) is
+//!
+//! ```text
+//! c(w) = λ/2 ‖w‖² + (1/n) Σ_i β_i · max(0, max_{μ∈G_i} (F_i w + l_i)·μ − (F_i w)·μ_i)
+//! ```
+//!
+//! Every example exposes only loss-augmented planning ([`MarginExample`]), so the same
+//! learners run on tabular MDPs ([`TabularExample`]) and on grid maps ([`GridExample`]).
+//! The bias of grid costs is the first weight and is regularised like the others.
+
+mod bounds;
+mod example;
+mod grid;
+mod objective;
+pub mod qp;
+pub mod subgradient;
+
+pub use bounds::Bounds;
+pub use example::{
+    demo_rows, empirical_start, expert_visitation, loss_vector, Demo, LossKind, PolicyGap,
+    TabularExample,
+};
+pub use grid::{GridExample, GridLoss, GridMap, PathError};
+pub use objective::{evaluate, Evaluation};
+
+use crate::mdp::MdpError;
+use crate::plan::PlanError;
+use thiserror::Error;
+
+/// The result of loss-augmented planning for one example at weights w.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Augmented {
+    /// max_{μ∈G} (F w + l)·μ.
+    pub value: f64,
+    /// Fᵀμ* of the maximiser μ*.
+    pub feature_counts: Vec<f64>,
+    /// l·μ*, the loss of the loss-augmented solution.
+    pub loss: f64,
+}
+
+/// One training example as the learners see it.
+pub trait MarginExample: Sync {
+    /// Weight dimension d.
+    fn dim(&self) -> usize;
+    /// Example weight β_i.
+    fn weight(&self) -> f64;
+    /// The expert's feature counts F_iᵀμ_i.
+    fn expert_feature_counts(&self) -> &[f64];
+    /// Loss-augmented planning at `w` (set `with_loss = false` for plain planning).
+    fn plan(&self, w: &[f64], with_loss: bool) -> Result<Augmented, LearnError>;
+}
+
+/// Why learning failed.
+#[derive(Debug, Error)]
+pub enum LearnError {
+    #[error("invalid parameter {name}: {message}")]
+    Param { name: &'static str, message: String },
+    #[error("the dataset has no examples")]
+    NoExamples,
+    #[error("example {example}: {message}")]
+    Example { example: usize, message: String },
+    #[error("example {example}: planning failed: {source}")]
+    Plan { example: usize, source: PlanError },
+    #[error("example {example}: {source}")]
+    Mdp { example: usize, source: MdpError },
+    #[error("weights diverged at iteration {iteration} (‖w‖ = {norm:e}); lower the step size")]
+    Diverged { iteration: usize, norm: f64 },
+    #[error("QP solver: {status}; {advice}")]
+    Qp { status: String, advice: String },
+    #[error("stopped by the caller after iteration {0}")]
+    Interrupted(usize),
+}
+
+impl LearnError {
+    /// Attaches the example index to per-example errors.
+    pub fn at(self, i: usize) -> Self {
+        match self {
+            LearnError::Plan { source, .. } => LearnError::Plan { example: i, source },
+            LearnError::Example { message, .. } => LearnError::Example {
+                example: i,
+                message,
+            },
+            LearnError::Mdp { source, .. } => LearnError::Mdp { example: i, source },
+            e => e,
+        }
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}

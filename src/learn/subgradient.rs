@@ -1,0 +1,474 @@
+//! The subgradient learner of Ratliff, Bagnell & Zinkevich (2006).
+//!
+//! Batch mode: g_t = λ w_t + (1/n) Σ_{active i} β_i F_iᵀ(μ*_i − μ_i) and
+//! w_{t+1} = P_W(w_t − α_t g_t). Online mode: one example per step in a seeded shuffled
+//! order; one *iteration* is then one pass (epoch) over the examples, after which the full
+//! objective is evaluated.
+//!
+//! Step rules: constant α ≤ 1/λ (linear convergence to a ball of radius √(αG²/λ) around
+//! w*), α_t = 1/(λt) (convergence to w*), α_t = c/√t.
+//!
+//! Certificate: for any w and subgradient g at w, strong convexity gives
+//! c(w*) ≥ c(w) + gᵀ(u − w) + λ/2‖u − w‖² with u = P_W(w − g/λ) (the minimiser of that
+//! quadratic model over the box). The best such bound seen is the reported lower bound, and
+//! `gap = best objective − lower bound` certifies the suboptimality of the best iterate.
+
+use super::objective::{evaluate, example_subgradient};
+use super::{dot, Bounds, LearnError, MarginExample};
+use serde::{Deserialize, Serialize};
+
+/// Step-size rule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", content = "value", rename_all = "kebab-case")]
+pub enum StepRule {
+    /// α_t = α (must satisfy 0 < α ≤ 1/λ).
+    Constant(f64),
+    /// α_t = 1/(λ t).
+    InverseT,
+    /// α_t = c/√t.
+    InverseSqrt(f64),
+}
+
+impl StepRule {
+    /// α_t for step t ≥ 1.
+    pub fn at(self, t: u64, lambda: f64) -> f64 {
+        match self {
+            StepRule::Constant(a) => a,
+            StepRule::InverseT => 1.0 / (lambda * t as f64),
+            StepRule::InverseSqrt(c) => c / (t as f64).sqrt(),
+        }
+    }
+}
+
+impl std::str::FromStr for StepRule {
+    type Err = String;
+    /// `1/t`, `const:0.01`, `sqrt:0.5` (c/√t).
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parse = |v: &str| v.parse::<f64>().map_err(|e| format!("step {s:?}: {e}"));
+        if s == "1/t" || s == "inverse-t" {
+            Ok(StepRule::InverseT)
+        } else if let Some(v) = s.strip_prefix("const:") {
+            Ok(StepRule::Constant(parse(v)?))
+        } else if let Some(v) = s.strip_prefix("sqrt:") {
+            Ok(StepRule::InverseSqrt(parse(v)?))
+        } else {
+            Err(format!(
+                "unknown step rule {s:?} (expected 1/t, const:ALPHA or sqrt:C)"
+            ))
+        }
+    }
+}
+
+impl std::fmt::Display for StepRule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepRule::Constant(a) => write!(f, "const:{a}"),
+            StepRule::InverseT => write!(f, "1/t"),
+            StepRule::InverseSqrt(c) => write!(f, "sqrt:{c}"),
+        }
+    }
+}
+
+/// Batch (all examples per step) or online (one example per step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    Batch,
+    Online,
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "batch" => Ok(Mode::Batch),
+            "online" => Ok(Mode::Online),
+            _ => Err(format!("unknown mode {s:?} (expected batch or online)")),
+        }
+    }
+}
+
+/// Hyper-parameters of the subgradient learner (validate with [`SubgradientParams::validate`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SubgradientParams {
+    /// Regularisation λ > 0.
+    pub lambda: f64,
+    /// Iteration budget (epochs in online mode).
+    pub iterations: usize,
+    pub step: StepRule,
+    pub mode: Mode,
+    /// Seed of the online shuffling.
+    pub seed: u64,
+    /// Stop when gap ≤ tolerance · max(1, |objective|); 0 disables.
+    pub tolerance: f64,
+}
+
+impl Default for SubgradientParams {
+    fn default() -> Self {
+        SubgradientParams {
+            lambda: 0.01,
+            iterations: 200,
+            step: StepRule::InverseT,
+            mode: Mode::Batch,
+            seed: 0,
+            tolerance: 1e-6,
+        }
+    }
+}
+
+/// Validated parameters: the learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubgradientLearner {
+    params: SubgradientParams,
+}
+
+impl SubgradientParams {
+    /// Checks λ > 0, iterations ≥ 1, a positive step with α ≤ 1/λ for constant steps, and
+    /// tolerance ≥ 0.
+    pub fn validate(self) -> Result<SubgradientLearner, LearnError> {
+        let bad = |name, message: String| Err(LearnError::Param { name, message });
+        if !(self.lambda.is_finite() && self.lambda > 0.0) {
+            return bad("lambda", format!("{} must be finite and > 0", self.lambda));
+        }
+        if self.iterations == 0 {
+            return bad("iterations", "must be at least 1".into());
+        }
+        match self.step {
+            StepRule::Constant(a) if !(a > 0.0 && a <= 1.0 / self.lambda) => {
+                return bad(
+                    "step",
+                    format!(
+                        "constant step {a} must lie in (0, 1/λ] = (0, {}] for the convergence guarantee",
+                        1.0 / self.lambda
+                    ),
+                )
+            }
+            StepRule::InverseSqrt(c) if !(c.is_finite() && c > 0.0) => {
+                return bad("step", format!("c/√t needs c > 0, got {c}"))
+            }
+            _ => {}
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return bad("tolerance", format!("{} must be ≥ 0", self.tolerance));
+        }
+        Ok(SubgradientLearner { params: self })
+    }
+}
+
+/// What an observer sees after every iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationRecord<'a> {
+    pub iteration: usize,
+    /// c(w_t) at the current iterate.
+    pub objective: f64,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    /// Mean loss l_i·μ*_i of the loss-augmented solutions at w_t.
+    pub mean_loss: f64,
+    pub step_size: f64,
+    pub subgradient_norm: f64,
+    pub weights: &'a [f64],
+    pub state: &'a LearnerState,
+}
+
+/// Whether to go on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
+/// Receives progress; kept apart from the step (progress bars, logs, checkpoints, Ctrl-C).
+pub trait Observer {
+    fn observe(&mut self, record: &IterationRecord) -> Control;
+}
+
+/// An observer that does nothing.
+pub struct Silent;
+impl Observer for Silent {
+    fn observe(&mut self, _: &IterationRecord) -> Control {
+        Control::Continue
+    }
+}
+
+impl<F: FnMut(&IterationRecord) -> Control> Observer for F {
+    fn observe(&mut self, record: &IterationRecord) -> Control {
+        self(record)
+    }
+}
+
+/// Everything needed to continue a run exactly where it stopped (serialisable for
+/// checkpoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnerState {
+    /// Completed iterations.
+    pub iteration: usize,
+    /// Completed individual steps (t of the step rule).
+    pub steps: u64,
+    pub weights: Vec<f64>,
+    pub best_weights: Vec<f64>,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    /// Σ_t t·w_t and Σ_t t (the t-weighted average of Lacoste-Julien et al. 2012).
+    pub weighted_sum: Vec<f64>,
+    pub weight_total: f64,
+    pub rng: u64,
+}
+
+impl LearnerState {
+    /// A fresh state at `w0`.
+    pub fn new(w0: Vec<f64>, seed: u64) -> Self {
+        LearnerState {
+            iteration: 0,
+            steps: 0,
+            best_weights: w0.clone(),
+            weighted_sum: vec![0.0; w0.len()],
+            weights: w0,
+            best_objective: f64::INFINITY,
+            lower_bound: f64::NEG_INFINITY,
+            weight_total: 0.0,
+            rng: seed ^ 0x9E37_79B9_7F4A_7C15,
+        }
+    }
+    /// The averaged iterate (or the current one before any step).
+    pub fn averaged(&self) -> Vec<f64> {
+        if self.weight_total == 0.0 {
+            self.weights.clone()
+        } else {
+            self.weighted_sum
+                .iter()
+                .map(|s| s / self.weight_total)
+                .collect()
+        }
+    }
+}
+
+/// Why a fit stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    Iterations,
+    Converged,
+    Interrupted,
+}
+
+/// The outcome of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubgradientFit {
+    /// The better of the best and the averaged iterate.
+    pub weights: Vec<f64>,
+    pub objective: f64,
+    pub best_weights: Vec<f64>,
+    pub best_objective: f64,
+    pub averaged_weights: Vec<f64>,
+    pub averaged_objective: f64,
+    pub lower_bound: f64,
+    /// objective − lower bound (≥ the true suboptimality of `weights`).
+    pub gap: f64,
+    pub iterations: usize,
+    pub stop: StopReason,
+    pub state: LearnerState,
+}
+
+fn splitmix(s: &mut u64) -> u64 {
+    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *s;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn norm(v: &[f64]) -> f64 {
+    dot(v, v).sqrt()
+}
+
+/// The strong-convexity lower bound at `w` with subgradient `g` over the box.
+pub fn lower_bound(objective: f64, w: &[f64], g: &[f64], lambda: f64, bounds: &Bounds) -> f64 {
+    let mut u: Vec<f64> = w.iter().zip(g).map(|(x, gj)| x - gj / lambda).collect();
+    bounds.project(&mut u);
+    let mut lb = objective;
+    for ((uj, wj), gj) in u.iter().zip(w).zip(g) {
+        let d = uj - wj;
+        lb += gj * d + 0.5 * lambda * d * d;
+    }
+    lb
+}
+
+impl SubgradientLearner {
+    /// The parameters.
+    pub fn params(&self) -> &SubgradientParams {
+        &self.params
+    }
+
+    /// Fits from the start of the box ([`Bounds::origin`]).
+    pub fn fit<E: MarginExample>(
+        &self,
+        examples: &[E],
+        bounds: &Bounds,
+        observer: &mut dyn Observer,
+    ) -> Result<SubgradientFit, LearnError> {
+        let state = LearnerState::new(bounds.origin(), self.params.seed);
+        self.resume(examples, bounds, state, observer)
+    }
+
+    /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
+    /// as an uninterrupted run.
+    pub fn resume<E: MarginExample>(
+        &self,
+        examples: &[E],
+        bounds: &Bounds,
+        mut st: LearnerState,
+        observer: &mut dyn Observer,
+    ) -> Result<SubgradientFit, LearnError> {
+        let p = &self.params;
+        if examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        bounds.validate()?;
+        let d = examples[0].dim();
+        if let Some(i) = examples.iter().position(|e| e.dim() != d) {
+            return Err(LearnError::Example {
+                example: i,
+                message: format!("has {} features, example 0 has {d}", examples[i].dim()),
+            });
+        }
+        if bounds.dim() != d || st.weights.len() != d {
+            return Err(LearnError::Param {
+                name: "bounds",
+                message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
+            });
+        }
+        let lambda = p.lambda;
+        let n = examples.len();
+        let mut stop = StopReason::Iterations;
+        while st.iteration < p.iterations {
+            let mut step_size = 0.0;
+            let eval = match p.mode {
+                Mode::Batch => {
+                    let ev = evaluate(examples, &st.weights, lambda)?;
+                    self.account(&mut st, &ev.subgradient, ev.objective, bounds);
+                    st.steps += 1;
+                    step_size = p.step.at(st.steps, lambda);
+                    for (w, g) in st.weights.iter_mut().zip(&ev.subgradient) {
+                        *w -= step_size * g;
+                    }
+                    bounds.project(&mut st.weights);
+                    ev
+                }
+                Mode::Online => {
+                    let mut order: Vec<usize> = (0..n).collect();
+                    for i in (1..n).rev() {
+                        let j = (splitmix(&mut st.rng) % (i as u64 + 1)) as usize;
+                        order.swap(i, j);
+                    }
+                    for &i in &order {
+                        let g = example_subgradient(&examples[i], &st.weights, lambda)
+                            .map_err(|e| e.at(i))?;
+                        st.steps += 1;
+                        step_size = p.step.at(st.steps, lambda);
+                        for (w, gj) in st.weights.iter_mut().zip(&g) {
+                            *w -= step_size * gj;
+                        }
+                        bounds.project(&mut st.weights);
+                        self.accumulate(&mut st);
+                        self.check_divergence(&st)?;
+                    }
+                    let ev = evaluate(examples, &st.weights, lambda)?;
+                    self.account(&mut st, &ev.subgradient, ev.objective, bounds);
+                    ev
+                }
+            };
+            if p.mode == Mode::Batch {
+                self.accumulate(&mut st);
+            }
+            self.check_divergence(&st)?;
+            st.iteration += 1;
+            let gap = st.best_objective - st.lower_bound;
+            let record = IterationRecord {
+                iteration: st.iteration,
+                objective: eval.objective,
+                best_objective: st.best_objective,
+                lower_bound: st.lower_bound,
+                gap,
+                mean_loss: eval.losses.iter().sum::<f64>() / n as f64,
+                step_size,
+                subgradient_norm: norm(&eval.subgradient),
+                weights: &st.weights,
+                state: &st,
+            };
+            if observer.observe(&record) == Control::Stop {
+                stop = StopReason::Interrupted;
+                break;
+            }
+            if p.tolerance > 0.0 && gap <= p.tolerance * st.best_objective.abs().max(1.0) {
+                stop = StopReason::Converged;
+                break;
+            }
+        }
+        let averaged = st.averaged();
+        let av = evaluate(examples, &averaged, lambda)?;
+        self.account_at(&mut st, &averaged, &av.subgradient, av.objective, bounds);
+        let (weights, objective) = if av.objective < st.best_objective {
+            (averaged.clone(), av.objective)
+        } else {
+            (st.best_weights.clone(), st.best_objective)
+        };
+        Ok(SubgradientFit {
+            weights,
+            objective,
+            best_weights: st.best_weights.clone(),
+            best_objective: st.best_objective,
+            averaged_weights: averaged,
+            averaged_objective: av.objective,
+            lower_bound: st.lower_bound,
+            gap: objective - st.lower_bound,
+            iterations: st.iteration,
+            stop,
+            state: st,
+        })
+    }
+
+    /// Records c(w_t) and its bound for the current iterate (batch step).
+    fn account(&self, st: &mut LearnerState, g: &[f64], objective: f64, bounds: &Bounds) {
+        let w = st.weights.clone();
+        self.account_at(st, &w, g, objective, bounds);
+    }
+
+    fn account_at(
+        &self,
+        st: &mut LearnerState,
+        w: &[f64],
+        g: &[f64],
+        objective: f64,
+        bounds: &Bounds,
+    ) {
+        if objective < st.best_objective {
+            st.best_objective = objective;
+            st.best_weights = w.to_vec();
+        }
+        let lb = lower_bound(objective, w, g, self.params.lambda, bounds);
+        if lb > st.lower_bound {
+            st.lower_bound = lb;
+        }
+    }
+
+    fn accumulate(&self, st: &mut LearnerState) {
+        let t = st.steps as f64;
+        for (s, w) in st.weighted_sum.iter_mut().zip(&st.weights) {
+            *s += t * w;
+        }
+        st.weight_total += t;
+    }
+
+    fn check_divergence(&self, st: &LearnerState) -> Result<(), LearnError> {
+        let nrm = norm(&st.weights);
+        if !nrm.is_finite() || nrm > 1e12 {
+            return Err(LearnError::Diverged {
+                iteration: st.iteration + 1,
+                norm: nrm,
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,107 @@
+//! The learned model (`mmp-model/1`, DESIGN §3): weights, bias and how they were obtained.
+
+use crate::io::{read_json, write_json, IoError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The format tag.
+pub const MODEL_FORMAT: &str = "mmp-model/1";
+
+/// What the weights apply to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// Cell cost `bias + Σ_j weights[j]·φ_j` on grid maps.
+    Grid,
+    /// Reward `Σ_j weights[j]·f_j` of a tabular state-action.
+    Tabular,
+}
+
+/// A trained model as stored on disk.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    pub format: String,
+    pub kind: ModelKind,
+    pub feature_names: Vec<String>,
+    pub weights: Vec<f64>,
+    pub bias: f64,
+    pub algorithm: String,
+    pub lambda: f64,
+    /// c(w) of the stored weights on the training set.
+    pub objective: f64,
+    pub iterations: usize,
+    /// Grid models: 4 or 8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub connectivity: Option<u32>,
+    pub loss: LossSpec,
+    /// Everything else about the run (step rule, mode, seed, gap, timings, dataset sizes).
+    #[serde(default)]
+    pub training: serde_json::Value,
+}
+
+/// The loss used in training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LossSpec {
+    pub kind: String,
+    pub scale: f64,
+}
+
+impl Model {
+    /// θ = (bias, weights…) for grid models, the weights for tabular ones.
+    pub fn theta(&self) -> Vec<f64> {
+        match self.kind {
+            ModelKind::Grid => std::iter::once(self.bias)
+                .chain(self.weights.iter().copied())
+                .collect(),
+            ModelKind::Tabular => self.weights.clone(),
+        }
+    }
+
+    /// Reads and validates a model file.
+    pub fn read(path: &Path) -> Result<Model, IoError> {
+        let m: Model = read_json(path)?;
+        let bad = |field: &str, msg: String| IoError::invalid(path, field, msg);
+        if m.format != MODEL_FORMAT {
+            return Err(bad(
+                "format",
+                format!("expected \"{MODEL_FORMAT}\", found \"{}\"", m.format),
+            ));
+        }
+        if m.weights.len() != m.feature_names.len() {
+            return Err(bad(
+                "weights",
+                format!(
+                    "{} weights for {} feature names",
+                    m.weights.len(),
+                    m.feature_names.len()
+                ),
+            ));
+        }
+        if let Some(i) = m.weights.iter().position(|w| !w.is_finite()) {
+            return Err(bad(&format!("weights[{i}]"), "not a finite number".into()));
+        }
+        if !m.bias.is_finite() {
+            return Err(bad("bias", "not a finite number".into()));
+        }
+        if m.kind == ModelKind::Grid {
+            if m.bias <= 0.0 {
+                return Err(bad(
+                    "bias",
+                    format!("{} must be > 0 for grid costs to be positive", m.bias),
+                ));
+            }
+            if let Some(i) = m.weights.iter().position(|&w| w < 0.0) {
+                return Err(bad(
+                    &format!("weights[{i}]"),
+                    format!("{} is negative: grid costs need weights ≥ 0", m.weights[i]),
+                ));
+            }
+        }
+        Ok(m)
+    }
+
+    /// Writes the model atomically.
+    pub fn write(&self, path: &Path) -> Result<(), IoError> {
+        write_json(path, self)
+    }
+}

@@ -1,0 +1,150 @@
+//! Synthetic problems with known answers: seeded random tabular grid worlds with experts
+//! that act optimally under a hidden reward in the span of the features.
+
+use crate::data::{TabularDataset, TabularRecord};
+use crate::learn::{Demo, LossKind};
+use crate::mdp::gridworld::GridWorld;
+use crate::mdp::{Features, Mdp};
+use crate::plan::{Planner, ValueIteration};
+
+/// SplitMix64, a small seeded generator (deterministic across platforms).
+#[derive(Debug, Clone)]
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u = self.uniform().max(1e-300);
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// Samples a successor of row `sa`.
+pub fn sample_next(mdp: &Mdp, sa: usize, rng: &mut Rng) -> usize {
+    let u = rng.uniform();
+    let mut acc = 0.0;
+    let mut last = 0;
+    for (y, p) in mdp.successors(sa) {
+        acc += p;
+        last = y;
+        if u < acc {
+            return y;
+        }
+    }
+    last
+}
+
+/// Follows `policy` from `start` for at most `len` steps (stopping at a terminal).
+pub fn rollout(
+    mdp: &Mdp,
+    policy: &[Option<usize>],
+    start: usize,
+    len: usize,
+    rng: &mut Rng,
+) -> Demo {
+    let mut demo = Vec::with_capacity(len);
+    let mut x = start;
+    for _ in 0..len {
+        let Some(sa) = policy[x] else { break };
+        demo.push((x, mdp.action_of_row(sa)));
+        x = sample_next(mdp, sa, rng);
+    }
+    demo
+}
+
+/// Settings of [`tabular_gridworlds`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TabularSynth {
+    pub size: usize,
+    pub examples: usize,
+    pub dim: usize,
+    pub slip: f64,
+    pub discount: f64,
+    pub demos_per_example: usize,
+    pub demo_len: usize,
+    pub seed: u64,
+}
+
+impl Default for TabularSynth {
+    fn default() -> Self {
+        TabularSynth {
+            size: 5,
+            examples: 3,
+            dim: 4,
+            slip: 0.3,
+            discount: 0.9,
+            demos_per_example: 8,
+            demo_len: 60,
+            seed: 1,
+        }
+    }
+}
+
+/// Random stochastic grid worlds (each with its own random state features φ(x) ∈ [0,1]^d)
+/// and demonstrations by the optimal policy for the hidden reward w_true·f, where the
+/// feature of a state-action is the expected next-state feature f(x,a) = Σ p(x'|x,a) φ(x').
+/// Returns the dataset and w_true.
+pub fn tabular_gridworlds(s: &TabularSynth) -> (TabularDataset, Vec<f64>) {
+    let mut rng = Rng(s.seed);
+    let w_true: Vec<f64> = (0..s.dim).map(|_| rng.normal()).collect();
+    let world = GridWorld::new(vec![vec![0.0; s.size]; s.size], &[], s.discount, s.slip)
+        .expect("valid grid world");
+    let (mdp, _) = world.to_mdp().expect("valid MDP");
+    let mut examples = Vec::with_capacity(s.examples);
+    for _ in 0..s.examples {
+        let phi: Vec<f64> = (0..mdp.n_states() * s.dim).map(|_| rng.uniform()).collect();
+        let mut data = Vec::with_capacity(mdp.n_rows() * s.dim);
+        for sa in 0..mdp.n_rows() {
+            let mut f = vec![0.0; s.dim];
+            for (y, p) in mdp.successors(sa) {
+                for j in 0..s.dim {
+                    f[j] += p * phi[y * s.dim + j];
+                }
+            }
+            data.extend(f);
+        }
+        let features = Features::new(mdp.n_rows(), s.dim, data).expect("finite");
+        let reward = features.dot(&w_true);
+        let plan = ValueIteration::default()
+            .plan(&mdp, &reward)
+            .expect("solvable");
+        let demos = (0..s.demos_per_example)
+            .map(|_| {
+                let x0 = rng.below(mdp.n_states());
+                rollout(&mdp, &plan.policy, x0, s.demo_len, &mut rng)
+            })
+            .collect();
+        examples.push(TabularRecord {
+            mdp: mdp.clone(),
+            n_actions: 4,
+            features,
+            demos,
+            start: None,
+            weight: 1.0,
+        });
+    }
+    (
+        TabularDataset {
+            loss: LossKind::State,
+            loss_scale: 1.0,
+            examples,
+        },
+        w_true,
+    )
+}
