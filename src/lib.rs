@@ -18,5 +18,6 @@ pub mod io;
 pub mod learn;
 pub mod mdp;
 pub mod model;
+pub mod nav;
 pub mod plan;
 pub mod synth;

@@ -27,6 +27,8 @@ enum Command {
     },
     /// Learn cost/reward weights from demonstrations by Maximum Margin Planning.
     Train(cli::train::TrainArgs),
+    /// Score a grid model on a dataset: cost ratio under the true cost, loss, overlap.
+    Eval(cli::eval::EvalArgs),
     /// Generate synthetic datasets.
     #[command(subcommand)]
     Gen(cli::gen::GenCommand),
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Solve { file, json } => cli::solve::run(&file, json),
         Command::Train(args) => cli::train::run(&args),
         Command::Gen(cmd) => cli::gen::run(&cmd),
+        Command::Eval(args) => cli::eval::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

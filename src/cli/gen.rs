@@ -1,11 +1,39 @@
 //! `mmp gen tabular|nav`: synthetic datasets with known answers.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use mmp::nav::{generate_dataset, Behaviour, NavSynth};
 use mmp::synth::{tabular_gridworlds, TabularSynth};
 use std::path::PathBuf;
 
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum GenCommand {
+    /// Overhead-map-like terrain with expert paths: DIR/train and DIR/test grid datasets
+    /// (mmp-grid/1 with true costs for scoring).
+    Nav {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Map side in cells.
+        #[arg(long, default_value_t = 128)]
+        size: usize,
+        /// Training maps.
+        #[arg(long, default_value_t = 2)]
+        maps: usize,
+        /// Expert paths per map.
+        #[arg(long, default_value_t = 4)]
+        paths: usize,
+        /// Held-out maps (default: as many as --maps).
+        #[arg(long)]
+        test_maps: Option<usize>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Behaviour: roads (keeps to roads) or trees (hides in the trees).
+        #[arg(long, default_value = "roads")]
+        expert: String,
+        /// σ of the expert's log-normal cost noise (0: a perfect expert).
+        #[arg(long, default_value_t = 0.0)]
+        noise: f64,
+    },
     /// Stochastic grid worlds with demos of the optimal policy for a hidden linear reward
     /// (written as one mmp-tabular/1 file; the hidden weights go to FILE.truth.json).
     Tabular {
@@ -38,8 +66,58 @@ pub enum GenCommand {
     },
 }
 
+/// Writes a train and a held-out test dataset for one behaviour.
+pub fn write_nav(
+    out: &std::path::Path,
+    s: &NavSynth,
+    test_maps: usize,
+) -> Result<(PathBuf, PathBuf)> {
+    anyhow::ensure!(s.size >= 16, "--size {} is too small (at least 16)", s.size);
+    anyhow::ensure!(
+        s.maps >= 1 && s.paths >= 1,
+        "--maps and --paths must be at least 1"
+    );
+    anyhow::ensure!(s.noise >= 0.0 && s.noise.is_finite(), "--noise must be ≥ 0");
+    let train = generate_dataset(s)?;
+    let test = generate_dataset(&NavSynth {
+        maps: test_maps,
+        seed: s.seed.wrapping_add(7777),
+        ..s.clone()
+    })?;
+    let (tr, te) = (out.join("train"), out.join("test"));
+    for d in [&tr, &te] {
+        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+    }
+    let (trm, tem) = (tr.join("manifest.json"), te.join("manifest.json"));
+    mmp::io::grid::write_grid(&trm, &train)?;
+    mmp::io::grid::write_grid(&tem, &test)?;
+    Ok((trm, tem))
+}
+
 pub fn run(cmd: &GenCommand) -> Result<()> {
     match cmd {
+        GenCommand::Nav {
+            out,
+            size,
+            maps,
+            paths,
+            test_maps,
+            seed,
+            expert,
+            noise,
+        } => {
+            let s = NavSynth {
+                size: *size,
+                maps: *maps,
+                paths: *paths,
+                seed: *seed,
+                behaviour: expert.parse::<Behaviour>().map_err(anyhow::Error::msg)?,
+                noise: *noise,
+            };
+            let (a, b) = write_nav(out, &s, test_maps.unwrap_or(*maps))?;
+            println!("wrote {} and {}", a.display(), b.display());
+            Ok(())
+        }
         GenCommand::Tabular {
             out,
             size,

@@ -1,5 +1,6 @@
 //! Subcommands of the `mmp` binary.
 
+pub mod eval;
 pub mod gen;
 pub mod solve;
 pub mod train;

@@ -41,7 +41,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 2.0)]
     pub loss_sigma: f64,
     /// Subgradient iterations (epochs in online mode).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 500)]
     pub iterations: usize,
     /// Step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
     #[arg(long, default_value = "1/t")]

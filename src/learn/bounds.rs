@@ -40,6 +40,40 @@ impl Bounds {
             *x = x.clamp(*lo, *hi);
         }
     }
+    /// Euclidean projection onto the box ∩ {‖w‖ ≤ radius}. The KKT conditions give
+    /// u(τ) = clip(w/(1+τ)) for the smallest τ ≥ 0 with ‖u(τ)‖ ≤ radius, found by bisection
+    /// (‖u(τ)‖ is non-increasing in τ). If the box lies outside the ball the box is kept.
+    pub fn project_ball(&self, w: &mut [f64], radius: f64) {
+        self.project(w);
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !(radius.is_finite()) || norm(w) <= radius {
+            return;
+        }
+        let y = w.to_vec();
+        let at = |tau: f64, out: &mut [f64]| {
+            for (o, yi) in out.iter_mut().zip(&y) {
+                *o = yi / (1.0 + tau);
+            }
+            self.project(out);
+        };
+        let mut u = vec![0.0; y.len()];
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        at(hi, &mut u);
+        while norm(&u) > radius && hi < 1e300 {
+            hi *= 2.0;
+            at(hi, &mut u);
+        }
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            at(mid, &mut u);
+            if norm(&u) > radius {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        at(hi, w);
+    }
     /// The point of the box nearest to the origin (the natural start).
     pub fn origin(&self) -> Vec<f64> {
         let mut w = vec![0.0; self.dim()];

@@ -8,6 +8,11 @@
 //! Step rules: constant α ≤ 1/λ (linear convergence to a ball of radius √(αG²/λ) around
 //! w*), α_t = 1/(λt) (convergence to w*), α_t = c/√t.
 //!
+//! Iterates are projected onto W ∩ {‖w‖ ≤ R} with R = √(2 c(w_0)/λ): since
+//! λ/2‖w*‖² ≤ c(w*) ≤ c(w_0), that ball contains the optimum, so the problem is unchanged,
+//! but the large early steps of the 1/(λt) rule can no longer throw the iterate far away
+//! (the device of Pegasos, Shalev-Shwartz et al. 2007).
+//!
 //! Certificate: for any w and subgradient g at w, strong convexity gives
 //! c(w*) ≥ c(w) + gᵀ(u − w) + λ/2‖u − w‖² with u = P_W(w − g/λ) (the minimiser of that
 //! quadratic model over the box). The best such bound seen is the reported lower bound, and
@@ -107,7 +112,7 @@ impl Default for SubgradientParams {
     fn default() -> Self {
         SubgradientParams {
             lambda: 0.01,
-            iterations: 200,
+            iterations: 500,
             step: StepRule::InverseT,
             mode: Mode::Batch,
             seed: 0,
@@ -214,6 +219,13 @@ pub struct LearnerState {
     pub weighted_sum: Vec<f64>,
     pub weight_total: f64,
     pub rng: u64,
+    /// R = √(2 c(w_0)/λ), set at the first evaluation (∞ before).
+    #[serde(default = "infinite")]
+    pub radius: f64,
+}
+
+fn infinite() -> f64 {
+    f64::INFINITY
 }
 
 impl LearnerState {
@@ -229,6 +241,7 @@ impl LearnerState {
             lower_bound: f64::NEG_INFINITY,
             weight_total: 0.0,
             rng: seed ^ 0x9E37_79B9_7F4A_7C15,
+            radius: f64::INFINITY,
         }
     }
     /// The averaged iterate (or the current one before any step).
@@ -342,6 +355,10 @@ impl SubgradientLearner {
         let lambda = p.lambda;
         let n = examples.len();
         let mut stop = StopReason::Iterations;
+        if !st.radius.is_finite() {
+            let c0 = evaluate(examples, &st.weights, lambda)?.objective;
+            st.radius = (2.0 * c0 / lambda).sqrt();
+        }
         while st.iteration < p.iterations {
             let mut step_size = 0.0;
             let eval = match p.mode {
@@ -353,7 +370,7 @@ impl SubgradientLearner {
                     for (w, g) in st.weights.iter_mut().zip(&ev.subgradient) {
                         *w -= step_size * g;
                     }
-                    bounds.project(&mut st.weights);
+                    bounds.project_ball(&mut st.weights, st.radius);
                     ev
                 }
                 Mode::Online => {
@@ -370,7 +387,7 @@ impl SubgradientLearner {
                         for (w, gj) in st.weights.iter_mut().zip(&g) {
                             *w -= step_size * gj;
                         }
-                        bounds.project(&mut st.weights);
+                        bounds.project_ball(&mut st.weights, st.radius);
                         self.accumulate(&mut st);
                         self.check_divergence(&st)?;
                     }

@@ -1,0 +1,87 @@
+//! `mmp eval --model M.json DATASET`: per-path and mean cost ratio, loss and overlap.
+
+use anyhow::{bail, Context, Result};
+use mmp::model::{Model, ModelKind};
+use mmp::nav::{evaluate, summarise, EvalSummary, PathEval};
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct EvalArgs {
+    /// Model JSON written by `mmp train`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Grid dataset manifest (mmp-grid/1); per-map "true_cost" enables the cost ratio.
+    pub dataset: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Loads a grid model and checks it against the dataset's features.
+pub fn load_grid_model(path: &Path, feature_names: &[String]) -> Result<Model> {
+    let model = Model::read(path)?;
+    if model.kind != ModelKind::Grid {
+        bail!(
+            "{}: kind: this is a tabular model; grid evaluation needs a grid model",
+            path.display()
+        );
+    }
+    if model.feature_names != feature_names {
+        bail!(
+            "{}: feature_names: the model was trained on {:?}, the data has {:?}",
+            path.display(),
+            model.feature_names,
+            feature_names
+        );
+    }
+    Ok(model)
+}
+
+/// Evaluates a model on a grid dataset.
+pub fn eval(model_path: &Path, dataset: &Path) -> Result<(Vec<PathEval>, EvalSummary)> {
+    let ds = mmp::io::grid::read_grid(dataset)?;
+    let model = load_grid_model(model_path, &ds.feature_names)?;
+    let evals = evaluate(&ds, &model.theta())
+        .map_err(|(k, p, e)| anyhow::anyhow!("{}: maps[{k}].paths[{p}]: {e}", dataset.display()))?;
+    let summary = summarise(&evals);
+    Ok((evals, summary))
+}
+
+pub fn run(a: &EvalArgs) -> Result<()> {
+    let (evals, summary) = eval(&a.model, &a.dataset).context("evaluation failed")?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"paths": evals, "mean": summary}))?
+        );
+        return Ok(());
+    }
+    println!(
+        "{:>4} {:>5} {:>11} {:>8} {:>8} {:>8} {:>8}",
+        "map", "path", "cost_ratio", "loss", "overlap", "planned", "expert"
+    );
+    for e in &evals {
+        println!(
+            "{:>4} {:>5} {:>11} {:>8.3} {:>8.3} {:>8} {:>8}",
+            e.map,
+            e.path,
+            e.cost_ratio.map_or("-".into(), |r| format!("{r:.4}")),
+            e.loss,
+            e.overlap,
+            e.planned_cells,
+            e.expert_cells
+        );
+    }
+    println!(
+        "mean over {} paths: cost ratio {}, loss {:.3}, overlap {:.3}",
+        summary.paths,
+        summary
+            .mean_cost_ratio
+            .map_or("- (no true_cost in the dataset)".into(), |r| format!(
+                "{r:.4}"
+            )),
+        summary.mean_loss,
+        summary.mean_overlap
+    );
+    Ok(())
+}

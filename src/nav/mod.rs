@@ -1,0 +1,263 @@
+//! 2-D navigation (DESIGN §2): generated terrain, experts with hidden costs, datasets, and
+//! evaluation of learned cost maps on held-out maps.
+
+pub mod terrain;
+
+use crate::data::{GridDataset, GridRecord};
+use crate::learn::GridMap;
+use crate::plan::{Connectivity, GridPath, GridPlanner, GridSearch, PlanError};
+use crate::synth::Rng;
+use rayon::prelude::*;
+use std::sync::Arc;
+use terrain::{generate, Terrain, FEATURE_NAMES};
+
+/// The demonstrator's preferences: its hidden cost is `bias + w·φ` over the terrain layers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Behaviour {
+    /// Keeps to roads; avoids water, trees and steep ground.
+    Roads,
+    /// Hides in the trees; avoids roads and open grass.
+    Trees,
+}
+
+impl std::str::FromStr for Behaviour {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "roads" => Ok(Behaviour::Roads),
+            "trees" => Ok(Behaviour::Trees),
+            _ => Err(format!("unknown expert {s:?} (expected roads or trees)")),
+        }
+    }
+}
+
+impl Behaviour {
+    /// Name used in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Behaviour::Roads => "roads",
+            Behaviour::Trees => "trees",
+        }
+    }
+    /// θ = (bias, w) of the hidden true cost, in the layer order of [`FEATURE_NAMES`].
+    pub fn true_theta(self) -> Vec<f64> {
+        match self {
+            //                 bias road trees water grass slope nroad ntrees nwater
+            Behaviour::Roads => vec![1.0, 0.0, 5.0, 15.0, 2.0, 3.0, 0.0, 0.0, 1.0],
+            Behaviour::Trees => vec![1.0, 6.0, 0.0, 15.0, 4.0, 2.0, 3.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// Settings of [`generate_dataset`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavSynth {
+    pub size: usize,
+    pub maps: usize,
+    pub paths: usize,
+    pub seed: u64,
+    pub behaviour: Behaviour,
+    /// σ of the expert's multiplicative log-normal cost noise (0: a perfect expert).
+    pub noise: f64,
+}
+
+impl Default for NavSynth {
+    fn default() -> Self {
+        NavSynth {
+            size: 128,
+            maps: 2,
+            paths: 4,
+            seed: 1,
+            behaviour: Behaviour::Roads,
+            noise: 0.0,
+        }
+    }
+}
+
+/// The true cost map of a behaviour on a terrain (+∞ on blocked cells).
+pub fn true_cost(t: &Terrain, behaviour: Behaviour) -> Vec<f64> {
+    let map = t.to_map();
+    map.cost_map(&behaviour.true_theta())
+}
+
+/// Smooth unit-variance noise field (blurred Gaussian noise).
+fn noise_field(n: usize, rng: &mut Rng) -> Vec<f32> {
+    let white: Vec<f32> = (0..n * n).map(|_| rng.normal() as f32).collect();
+    let r = 2;
+    let blurred = terrain::box_blur(n, &white, r);
+    let k = (2 * r + 1) as f32;
+    blurred.into_iter().map(|v| v * k).collect()
+}
+
+/// Start/goal pairs at least `size/2` apart (Euclidean), on free cells.
+fn endpoints(t: &Terrain, count: usize, rng: &mut Rng) -> Vec<((usize, usize), (usize, usize))> {
+    let n = t.size;
+    let free = |rng: &mut Rng| loop {
+        let x = rng.below(n * n);
+        if !t.blocked[x] {
+            return (x / n, x % n);
+        }
+    };
+    (0..count)
+        .map(|_| {
+            let mut best = (free(rng), free(rng));
+            for _ in 0..200 {
+                let (a, b) = (free(rng), free(rng));
+                let d =
+                    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
+                if d >= 0.5 * n as f64 {
+                    best = (a, b);
+                    break;
+                }
+            }
+            best
+        })
+        .collect()
+}
+
+/// Generates `maps` terrains with `paths` expert demonstrations each; the expert plans
+/// optimally under its (optionally noisy) hidden cost. The true cost is stored per map for
+/// evaluation. Map k uses terrain seed `seed·1000 + k`.
+pub fn generate_dataset(s: &NavSynth) -> Result<GridDataset, PlanError> {
+    let records = (0..s.maps)
+        .into_par_iter()
+        .map(|k| {
+            let t = generate(s.size, s.seed.wrapping_mul(1000).wrapping_add(k as u64));
+            let truth = true_cost(&t, s.behaviour);
+            let mut rng = Rng(s.seed ^ (k as u64).wrapping_mul(0x51_7CC1_B727_220A));
+            let expert_cost: Vec<f64> = if s.noise > 0.0 {
+                let z = noise_field(s.size, &mut rng);
+                truth
+                    .iter()
+                    .zip(&z)
+                    .map(|(c, z)| c * (s.noise * *z as f64).exp())
+                    .collect()
+            } else {
+                truth.clone()
+            };
+            let planner = GridPlanner::new(s.size, s.size);
+            let mut ws = GridSearch::new(s.size * s.size);
+            let mut paths = Vec::with_capacity(s.paths);
+            for (a, b) in endpoints(&t, s.paths, &mut rng) {
+                let p = planner.shortest_path(&expert_cost, a, b, &mut ws)?;
+                paths.push(p.cells);
+            }
+            Ok(GridRecord {
+                map: Arc::new(t.to_map()),
+                paths,
+                weight: 1.0,
+                true_cost: Some(truth),
+            })
+        })
+        .collect::<Result<Vec<_>, PlanError>>()?;
+    Ok(GridDataset {
+        feature_names: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+        connectivity: Connectivity::Eight,
+        maps: records,
+    })
+}
+
+/// Metrics of one planned path against the expert's.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PathEval {
+    pub map: usize,
+    pub path: usize,
+    /// True cost of the planned path / true cost of the expert's path (1 is perfect;
+    /// below 1 when a noisy expert was itself suboptimal). `None` without a true cost.
+    pub cost_ratio: Option<f64>,
+    /// Fraction of the expert's cells that the planned path misses.
+    pub loss: f64,
+    /// |planned ∩ expert| / |planned ∪ expert| over cells (Jaccard overlap).
+    pub overlap: f64,
+    pub planned_cells: usize,
+    pub expert_cells: usize,
+}
+
+/// Mean metrics over paths.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EvalSummary {
+    pub paths: usize,
+    pub mean_cost_ratio: Option<f64>,
+    pub mean_loss: f64,
+    pub mean_overlap: f64,
+}
+
+/// Summarises per-path metrics.
+pub fn summarise(evals: &[PathEval]) -> EvalSummary {
+    let n = evals.len().max(1) as f64;
+    let ratios: Vec<f64> = evals.iter().filter_map(|e| e.cost_ratio).collect();
+    EvalSummary {
+        paths: evals.len(),
+        mean_cost_ratio: (!ratios.is_empty() && ratios.len() == evals.len())
+            .then(|| ratios.iter().sum::<f64>() / ratios.len() as f64),
+        mean_loss: evals.iter().map(|e| e.loss).sum::<f64>() / n,
+        mean_overlap: evals.iter().map(|e| e.overlap).sum::<f64>() / n,
+    }
+}
+
+/// Plans every path's start → goal on the learned cost map `θ` and compares with the
+/// expert. Errors name the map and path.
+pub fn evaluate(
+    ds: &GridDataset,
+    theta: &[f64],
+) -> Result<Vec<PathEval>, (usize, usize, PlanError)> {
+    let jobs: Vec<(usize, usize)> = ds
+        .maps
+        .iter()
+        .enumerate()
+        .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
+        .collect();
+    let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| m.map.cost_map(theta)).collect();
+    jobs.par_iter()
+        .map_init(GridSearch::default, |ws, &(k, p)| {
+            let rec = &ds.maps[k];
+            let expert = &rec.paths[p];
+            let planner = ds.planner(k);
+            let planned = planner
+                .shortest_path(&costs[k], expert[0], *expert.last().unwrap(), ws)
+                .map_err(|e| (k, p, e))?;
+            Ok(compare(
+                &planner,
+                &rec.map,
+                rec.true_cost.as_deref(),
+                k,
+                p,
+                &planned,
+                expert,
+            ))
+        })
+        .collect()
+}
+
+fn compare(
+    planner: &GridPlanner,
+    map: &GridMap,
+    truth: Option<&[f64]>,
+    k: usize,
+    p: usize,
+    planned: &GridPath,
+    expert: &[(usize, usize)],
+) -> PathEval {
+    use std::collections::HashSet;
+    let e: HashSet<(usize, usize)> = expert.iter().copied().collect();
+    let q: HashSet<(usize, usize)> = planned.cells.iter().copied().collect();
+    let inter = e.intersection(&q).count();
+    let union = e.union(&q).count();
+    let cost_ratio = truth.map(|t| {
+        let blocked: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(x, &c)| if map.is_blocked(x) { f64::INFINITY } else { c })
+            .collect();
+        planner.path_cost(&blocked, &planned.cells) / planner.path_cost(&blocked, expert)
+    });
+    PathEval {
+        map: k,
+        path: p,
+        cost_ratio,
+        loss: 1.0 - inter as f64 / e.len() as f64,
+        overlap: inter as f64 / union as f64,
+        planned_cells: planned.cells.len(),
+        expert_cells: expert.len(),
+    }
+}
