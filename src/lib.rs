@@ -20,4 +20,5 @@ pub mod mdp;
 pub mod model;
 pub mod nav;
 pub mod plan;
+pub mod render;
 pub mod synth;

@@ -17,6 +17,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the 2-D navigation experiment end to end on built-in defaults: generate data,
+    /// train, evaluate on held-out maps, and write pictures and a report.
+    Demo(cli::demo::DemoArgs),
     /// Plan optimally in a grid world: prints the policy as arrows and the values.
     Solve {
         /// Grid-world JSON: {"rewards": [[...]], "terminals": [[r, c], ...], "discount": 1.0, "slip": 0.0}
@@ -27,6 +30,8 @@ enum Command {
     },
     /// Learn cost/reward weights from demonstrations by Maximum Margin Planning.
     Train(cli::train::TrainArgs),
+    /// Plan a path on a feature map with a learned grid model.
+    Plan(cli::plan::PlanArgs),
     /// Score a grid model on a dataset: cost ratio under the true cost, loss, overlap.
     Eval(cli::eval::EvalArgs),
     /// Generate synthetic datasets.
@@ -38,10 +43,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     cli::install_interrupt_handler();
     let result = match cli.command {
+        Command::Demo(args) => cli::demo::run(&args),
         Command::Solve { file, json } => cli::solve::run(&file, json),
         Command::Train(args) => cli::train::run(&args),
         Command::Gen(cmd) => cli::gen::run(&cmd),
         Command::Eval(args) => cli::eval::run(&args),
+        Command::Plan(args) => cli::plan::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

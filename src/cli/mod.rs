@@ -1,7 +1,9 @@
 //! Subcommands of the `mmp` binary.
 
+pub mod demo;
 pub mod eval;
 pub mod gen;
+pub mod plan;
 pub mod solve;
 pub mod train;
 

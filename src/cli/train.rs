@@ -78,25 +78,35 @@ pub fn sniff_format(path: &Path) -> Result<String> {
     }
 }
 
-/// One point of the convergence history: (iteration, objective at w_t, mean loss-augmented
-/// loss at w_t).
+/// One point of the convergence history: iteration, objective at w_t, best objective so
+/// far, mean loss-augmented loss at w_t.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HistoryPoint {
     pub iteration: usize,
     pub objective: f64,
+    pub best_objective: f64,
     pub mean_loss: f64,
 }
 
+/// Called after every iteration with (iteration, weights θ).
+pub type Hook<'a> = &'a mut dyn FnMut(usize, &[f64]);
+
 /// Progress bar, JSON-lines log and early stop, kept apart from the learner.
-pub struct TrainObserver {
+pub struct TrainObserver<'a> {
+    hook: Option<Hook<'a>>,
     bar: ProgressBar,
     log: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
     start: Instant,
     pub history: Vec<HistoryPoint>,
 }
 
-impl TrainObserver {
-    pub fn new(iterations: usize, log: Option<&Path>, quiet: bool) -> Result<Self> {
+impl<'a> TrainObserver<'a> {
+    pub fn new(
+        iterations: usize,
+        log: Option<&Path>,
+        quiet: bool,
+        hook: Option<Hook<'a>>,
+    ) -> Result<Self> {
         let bar = if quiet || !std::io::stderr().is_terminal() {
             ProgressBar::with_draw_target(Some(iterations as u64), ProgressDrawTarget::hidden())
         } else {
@@ -117,6 +127,7 @@ impl TrainObserver {
             None => None,
         };
         Ok(TrainObserver {
+            hook,
             bar,
             log,
             start: Instant::now(),
@@ -133,8 +144,11 @@ impl TrainObserver {
     }
 }
 
-impl Observer for TrainObserver {
+impl Observer for TrainObserver<'_> {
     fn observe(&mut self, r: &IterationRecord) -> Control {
+        if let Some(h) = &mut self.hook {
+            h(r.iteration, r.weights);
+        }
         self.bar.set_position(r.iteration as u64);
         self.bar.set_message(format!(
             "objective {:.6} gap {:.2e}",
@@ -143,6 +157,7 @@ impl Observer for TrainObserver {
         self.history.push(HistoryPoint {
             iteration: r.iteration,
             objective: r.objective,
+            best_objective: r.best_objective,
             mean_loss: r.mean_loss,
         });
         if let Some((_, w)) = &mut self.log {
@@ -179,7 +194,6 @@ fn finite_or_null(x: f64) -> serde_json::Value {
 /// The outcome of training, independent of the dataset kind.
 pub struct Trained {
     pub model: Model,
-    #[allow(dead_code)] // read by `mmp demo`
     pub history: Vec<HistoryPoint>,
     pub seconds: f64,
 }
@@ -199,9 +213,10 @@ fn run_subgradient<E: MarginExample>(
     a: &TrainArgs,
     examples: &[E],
     bounds: &Bounds,
+    hook: Option<Hook>,
 ) -> Result<(SubgradientFit, Vec<HistoryPoint>)> {
     let learner = subgradient_params(a)?.validate()?;
-    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.quiet)?;
+    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.quiet, hook)?;
     let fit = learner.fit(examples, bounds, &mut obs);
     obs.finish()?;
     Ok((fit?, std::mem::take(&mut obs.history)))
@@ -235,8 +250,9 @@ fn fill_model(
     }
 }
 
-/// Trains on a dataset of either format; does not write anything.
-pub fn train(a: &TrainArgs) -> Result<Trained> {
+/// Trains on a dataset of either format; does not write anything. `hook` sees the
+/// weights after every subgradient iteration.
+pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
     let start = Instant::now();
     let format = sniff_format(&a.dataset)?;
     let mut history = Vec::new();
@@ -289,7 +305,7 @@ pub fn train(a: &TrainArgs) -> Result<Trained> {
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
                 _ => {
-                    let (fit, h) = run_subgradient(a, &examples, &bounds)?;
+                    let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(
                         a,
@@ -334,7 +350,7 @@ pub fn train(a: &TrainArgs) -> Result<Trained> {
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
                 _ => {
-                    let (fit, h) = run_subgradient(a, &examples, &bounds)?;
+                    let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     record_fit(a, &mut model, &fit);
@@ -390,7 +406,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
             .build_global()
             .ok();
     }
-    let t = train(a)?;
+    let t = train(a, None)?;
     t.model.write(&a.output)?;
     if !a.quiet {
         let m = &t.model;

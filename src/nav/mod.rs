@@ -261,3 +261,47 @@ fn compare(
         expert_cells: expert.len(),
     }
 }
+
+/// An overhead-map picture of a feature map. Maps with the generated terrain layers get
+/// class colours (road grey, trees dark green, water blue, grass light green, buildings
+/// black) shaded by slope; other maps show their first three layers as red, green, blue.
+pub fn feature_image(map: &GridMap, names: &[String], scale: usize) -> crate::render::Canvas {
+    use crate::render::Canvas;
+    let standard =
+        names.len() == FEATURE_NAMES.len() && names.iter().zip(FEATURE_NAMES).all(|(a, b)| a == b);
+    let mut img = Canvas::new(map.cols * scale, map.rows * scale, [0, 0, 0]);
+    for x in 0..map.rows * map.cols {
+        let f = map.cell(x);
+        let col: [u8; 3] = if map.is_blocked(x) {
+            [30, 30, 30]
+        } else if standard {
+            use terrain::layer::*;
+            let base: [f32; 3] = if f[ROAD] > 0.5 {
+                [105.0, 95.0, 90.0]
+            } else if f[WATER] > 0.5 {
+                [60.0, 110.0, 200.0]
+            } else if f[TREES] > 0.5 {
+                [30.0, 100.0, 40.0]
+            } else {
+                [140.0, 190.0, 100.0]
+            };
+            let shade = 1.0 - 0.45 * f[SLOPE];
+            [
+                (base[0] * shade) as u8,
+                (base[1] * shade) as u8,
+                (base[2] * shade) as u8,
+            ]
+        } else {
+            let g = |j: usize| (f.get(j).copied().unwrap_or(0.0).clamp(0.0, 1.0) * 255.0) as u8;
+            [g(0), g(1), g(2)]
+        };
+        img.rect(
+            ((x % map.cols) * scale) as isize,
+            ((x / map.cols) * scale) as isize,
+            scale,
+            scale,
+            col,
+        );
+    }
+    img
+}

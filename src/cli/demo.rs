@@ -1,0 +1,567 @@
+//! `mmp demo [--out DIR]`: the paper's 2-D navigation experiment end to end, on built-in
+//! defaults — generate terrain and expert paths, train with `mmp train`'s defaults, evaluate
+//! on held-out maps, and write pictures, `metrics.json`, `report.md` and `index.html`.
+
+use super::gen::write_nav;
+use super::train::{train, TrainArgs};
+use anyhow::{Context, Result};
+use clap::Parser;
+use mmp::data::GridDataset;
+use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::{GridExample, GridLoss};
+use mmp::nav::terrain::generate;
+use mmp::nav::{evaluate, feature_image, summarise, true_cost, Behaviour, NavSynth};
+use mmp::plan::{GridPlanner, GridSearch};
+use mmp::render::{
+    cell_scale, cost_image, draw_path, legend, line_plot, panels, stack, Canvas, Series, AUGMENTED,
+    EXPERT, PLANNED,
+};
+use serde_json::json;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct DemoArgs {
+    /// Output folder (created if needed).
+    #[arg(long, default_value = "mmp-demo")]
+    pub out: PathBuf,
+    /// Map side in cells.
+    #[arg(long, default_value_t = 128)]
+    pub size: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Parser)]
+struct TrainCli {
+    #[command(flatten)]
+    args: TrainArgs,
+}
+
+/// `mmp train`'s defaults, exactly as the command line would set them.
+fn default_train_args(dataset: &Path, output: &Path) -> TrainArgs {
+    let mut a = TrainCli::parse_from([
+        "train".as_ref(),
+        dataset.as_os_str(),
+        "--output".as_ref(),
+        output.as_os_str(),
+    ])
+    .args;
+    a.quiet = true;
+    a
+}
+
+fn png(out: &Path, name: &str, img: &Canvas, written: &mut Vec<PathBuf>) -> Result<()> {
+    let p = out.join(name);
+    mmp::io::png::write_png(&p, img)?;
+    written.push(p);
+    Ok(())
+}
+
+/// Trains one single-demonstration model with the default learner (library call).
+fn single_demo_model(
+    map: &Arc<mmp::learn::GridMap>,
+    path: &[(usize, usize)],
+    planner: GridPlanner,
+    dim: usize,
+) -> Result<Vec<f64>> {
+    let ex = GridExample::new(
+        map.clone(),
+        path.to_vec(),
+        planner,
+        GridLoss::State,
+        1.0,
+        1.0,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, super::train::POSITIVITY_EPSILON);
+    let fit = SubgradientParams::default()
+        .validate()?
+        .fit(&[ex], &bounds, &mut Silent)?;
+    Ok(fit.weights)
+}
+
+pub fn run(a: &DemoArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let out = &a.out;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut written: Vec<PathBuf> = Vec::new();
+    let say = |s: &str| eprintln!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64());
+
+    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths
+    let synth = NavSynth {
+        size: a.size,
+        maps: 2,
+        paths: 4,
+        seed: a.seed,
+        behaviour: Behaviour::Roads,
+        noise: 0.0,
+    };
+    let (train_manifest, test_manifest) = write_nav(&out.join("data"), &synth, 4)?;
+    say(&format!(
+        "generated {} and {}",
+        train_manifest.display(),
+        test_manifest.display()
+    ));
+    let test: GridDataset = mmp::io::grid::read_grid(&test_manifest)?;
+    let train_ds: GridDataset = mmp::io::grid::read_grid(&train_manifest)?;
+
+    // 2. train with mmp train's defaults, tracking held-out loss along the way
+    let model_path = out.join("model.json");
+    let targs = default_train_args(&train_manifest, &model_path);
+    let heldout = RefCell::new(Vec::<(f64, f64, f64)>::new());
+    let every = (targs.iterations / 50).max(1);
+    let mut hook = |it: usize, w: &[f64]| {
+        if it == 1 || it % every == 0 {
+            if let Ok(e) = evaluate(&test, w) {
+                let s = summarise(&e);
+                heldout.borrow_mut().push((
+                    it as f64,
+                    s.mean_loss,
+                    s.mean_cost_ratio.unwrap_or(f64::NAN),
+                ));
+            }
+        }
+    };
+    let trained = train(&targs, Some(&mut hook))?;
+    trained.model.write(&model_path)?;
+    written.push(model_path.clone());
+    say(&format!(
+        "trained in {:.1} s ({} iterations)",
+        trained.seconds, trained.model.iterations
+    ));
+    let theta = trained.model.theta();
+
+    // 3. held-out evaluation
+    let evals = evaluate(&test, &theta)
+        .map_err(|(k, p, e)| anyhow::anyhow!("maps[{k}].paths[{p}]: {e}"))?;
+    let summary = summarise(&evals);
+    let train_summary = summarise(
+        &evaluate(&train_ds, &theta)
+            .map_err(|(k, p, e)| anyhow::anyhow!("maps[{k}].paths[{p}]: {e}"))?,
+    );
+    say(&format!(
+        "held-out mean cost ratio {:.4}",
+        summary.mean_cost_ratio.unwrap_or(f64::NAN)
+    ));
+
+    // 4. more demonstrations: 1, 2, 4, 8 training paths
+    let mut curve = Vec::new();
+    for k in [1usize, 2, 4, 8] {
+        let mut sub = train_ds.clone();
+        let mut left = k;
+        for m in &mut sub.maps {
+            let take = left.min(m.paths.len());
+            m.paths.truncate(take);
+            left -= take;
+        }
+        sub.maps.retain(|m| !m.paths.is_empty());
+        let ex = sub.examples(GridLoss::State, 1.0)?;
+        let fit = SubgradientParams::default().validate()?.fit(
+            &ex,
+            &sub.bounds(1.0, super::train::POSITIVITY_EPSILON),
+            &mut Silent,
+        )?;
+        let e = evaluate(&test, &fit.weights)
+            .map_err(|(k, p, e)| anyhow::anyhow!("maps[{k}].paths[{p}]: {e}"))?;
+        let s = summarise(&e);
+        curve.push(json!({"demonstrations": k, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss}));
+    }
+    say("learning curve done");
+
+    // 5. pictures of the main experiment
+    let rec = &train_ds.maps[0];
+    let map = &rec.map;
+    let s = cell_scale(map.rows.max(map.cols), 512);
+    let lw = (s as f64 * 0.55).max(2.0);
+    let names = &train_ds.feature_names;
+    let features = feature_image(map, names, s);
+    let leg = legend(
+        &[
+            ([105, 95, 90], "road"),
+            ([30, 100, 40], "trees"),
+            ([60, 110, 200], "water"),
+            ([140, 190, 100], "grass"),
+            ([30, 30, 30], "building"),
+        ],
+        features.width.max(560),
+    );
+    png(
+        out,
+        "features.png",
+        &stack(&[&features, &leg]),
+        &mut written,
+    )?;
+    let expert_path = &rec.paths[0];
+    let mut demo_img = features.clone();
+    draw_path(&mut demo_img, expert_path, s, EXPERT, lw);
+    png(out, "expert_demo.png", &demo_img, &mut written)?;
+    let learned_cost = map.cost_map(&theta);
+    let mut cost_img = cost_image(map.rows, map.cols, &learned_cost, s);
+    draw_path(&mut cost_img, expert_path, s, EXPERT, lw);
+    png(out, "learned_cost.png", &cost_img, &mut written)?;
+    let planner = train_ds.planner(0);
+    let ex0 = GridExample::new(
+        map.clone(),
+        expert_path.clone(),
+        planner,
+        GridLoss::State,
+        1.0,
+        1.0,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let aug = ex0.plan_path(&theta, true)?;
+    let mut aug_img = cost_image(map.rows, map.cols, &learned_cost, s);
+    draw_path(&mut aug_img, expert_path, s, EXPERT, lw);
+    draw_path(&mut aug_img, &aug, s, AUGMENTED, lw);
+    let aug_leg = legend(
+        &[(EXPERT, "expert"), (AUGMENTED, "loss-augmented plan")],
+        aug_img.width,
+    );
+    png(
+        out,
+        "loss_augmented.png",
+        &stack(&[&aug_img, &aug_leg]),
+        &mut written,
+    )?;
+    // planning in a new environment
+    let trec = &test.maps[0];
+    let tmap = &trec.map;
+    let tcost = tmap.cost_map(&theta);
+    let tplanner = test.planner(0);
+    let mut ws = GridSearch::default();
+    let texp = &trec.paths[0];
+    let tplan = tplanner.shortest_path(&tcost, texp[0], *texp.last().unwrap(), &mut ws)?;
+    let mut new_img = feature_image(tmap, names, s);
+    draw_path(&mut new_img, texp, s, EXPERT, lw * 1.6);
+    draw_path(&mut new_img, &tplan.cells, s, PLANNED, lw * 0.8);
+    let trip = panels(&[
+        ("expert's demonstration", &demo_img),
+        ("learned cost", &cost_img),
+        ("planning in a new map", &new_img),
+    ]);
+    let trip_leg = legend(
+        &[
+            (EXPERT, "expert"),
+            (PLANNED, "planned with the learned cost"),
+        ],
+        trip.width,
+    );
+    png(
+        out,
+        "triptych.png",
+        &stack(&[&trip, &trip_leg]),
+        &mut written,
+    )?;
+    say("pictures of the main experiment written");
+
+    // 6. two behaviours from one map: roads vs trees, one demonstration each
+    let terrain = generate(a.size, a.seed.wrapping_mul(1000));
+    let bmap = Arc::new(terrain.to_map());
+    let bplanner = GridPlanner::new(a.size, a.size);
+    let (st, gl) = (
+        (a.size / 10, a.size / 10),
+        (a.size - 1 - a.size / 10, a.size - 1 - a.size / 8),
+    );
+    let held = generate(a.size, a.seed.wrapping_mul(1000).wrapping_add(999_331));
+    let hmap = Arc::new(held.to_map());
+    let free = |m: &mmp::learn::GridMap, c: (usize, usize)| -> (usize, usize) {
+        // nearest free cell scanning outward
+        for r in 0..m.rows {
+            for dr in [0isize, r as isize, -(r as isize)] {
+                for dc in -(r as isize)..=(r as isize) {
+                    let (y, x) = (c.0 as isize + dr, c.1 as isize + dc);
+                    if y >= 0
+                        && x >= 0
+                        && (y as usize) < m.rows
+                        && (x as usize) < m.cols
+                        && !m.is_blocked(y as usize * m.cols + x as usize)
+                    {
+                        return (y as usize, x as usize);
+                    }
+                }
+            }
+        }
+        c
+    };
+    let (st, gl) = (free(&bmap, st), free(&bmap, gl));
+    let (hst, hgl) = (
+        (a.size - 1 - a.size / 10, a.size / 10),
+        (a.size / 10, a.size - 1 - a.size / 10),
+    );
+    let (hst, hgl) = (free(&hmap, hst), free(&hmap, hgl));
+    let mut rows_img = Vec::new();
+    let mut behaviours = Vec::new();
+    for b in [Behaviour::Roads, Behaviour::Trees] {
+        let truth = true_cost(&terrain, b);
+        let demo = bplanner.shortest_path(&truth, st, gl, &mut ws)?.cells;
+        let w = single_demo_model(&bmap, &demo, bplanner, names.len())?;
+        let learned = bmap.cost_map(&w);
+        let htruth = true_cost(&held, b);
+        let hexpert = bplanner.shortest_path(&htruth, hst, hgl, &mut ws)?;
+        let hplan = bplanner.shortest_path(&hmap.cost_map(&w), hst, hgl, &mut ws)?;
+        let ratio = bplanner.path_cost(&htruth, &hplan.cells) / hexpert.cost;
+        let mut d = feature_image(&bmap, names, s);
+        draw_path(&mut d, &demo, s, EXPERT, lw * 1.3);
+        let mut c = cost_image(bmap.rows, bmap.cols, &learned, s);
+        draw_path(&mut c, &demo, s, EXPERT, lw);
+        let mut h = feature_image(&hmap, names, s);
+        draw_path(&mut h, &hexpert.cells, s, EXPERT, lw * 1.6);
+        draw_path(&mut h, &hplan.cells, s, PLANNED, lw * 0.8);
+        let t1 = format!("{} expert: demonstration", b.name());
+        let t3 = format!("new map: cost ratio {ratio:.3}");
+        rows_img.push(panels(&[
+            (t1.as_str(), &d),
+            ("learned cost", &c),
+            (t3.as_str(), &h),
+        ]));
+        let on = |cells: &[(usize, usize)], layer: usize| {
+            cells
+                .iter()
+                .filter(|&&(r, c)| hmap.cell(r * hmap.cols + c)[layer] > 0.5)
+                .count() as f64
+                / cells.len() as f64
+        };
+        use mmp::nav::terrain::layer::{ROAD, TREES};
+        behaviours.push(json!({
+            "expert": b.name(),
+            "learned_bias": w[0],
+            "learned_weights": names.iter().zip(&w[1..]).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            "heldout_cost_ratio": ratio,
+            "heldout_fraction_on_road": on(&hplan.cells, ROAD),
+            "heldout_fraction_in_trees": on(&hplan.cells, TREES),
+        }));
+    }
+    let refs: Vec<&Canvas> = rows_img.iter().collect();
+    let beh_leg = legend(
+        &[
+            (EXPERT, "expert"),
+            (PLANNED, "planned with the learned cost"),
+        ],
+        rows_img[0].width,
+    );
+    let mut all = refs.clone();
+    all.push(&beh_leg);
+    png(out, "behaviours.png", &stack(&all), &mut written)?;
+    say("two behaviours done");
+
+    // 7. convergence plot
+    let best: Vec<(f64, f64)> = trained
+        .history
+        .iter()
+        .map(|h| (h.iteration as f64, h.best_objective.log10()))
+        .collect();
+    let ho = heldout.borrow();
+    let hl: Vec<(f64, f64)> = ho.iter().map(|h| (h.0, h.1)).collect();
+    let plot = line_plot(
+        "convergence: best objective (left) and held-out loss (right)",
+        "iteration",
+        &[
+            Series {
+                label: "log10 best objective",
+                color: [30, 90, 200],
+                points: &best,
+            },
+            Series {
+                label: "held-out loss",
+                color: [220, 60, 40],
+                points: &hl,
+            },
+        ],
+        900,
+        420,
+    );
+    png(out, "convergence.png", &plot, &mut written)?;
+
+    // 8. metrics and report
+    let metrics = json!({
+        "dataset": {
+            "map_size": a.size,
+            "train_maps": train_ds.maps.len(),
+            "train_paths": train_ds.maps.iter().map(|m| m.paths.len()).sum::<usize>(),
+            "test_maps": test.maps.len(),
+            "test_paths": summary.paths,
+            "expert": "roads",
+            "features": names,
+        },
+        "training": {
+            "algorithm": trained.model.algorithm,
+            "lambda": trained.model.lambda,
+            "iterations": trained.model.iterations,
+            "objective": trained.model.objective,
+            "seconds": trained.seconds,
+        },
+        "train": summary_json(&train_summary),
+        "heldout": summary_json(&summary),
+        "heldout_paths": evals,
+        "learning_curve": curve,
+        "behaviours": behaviours,
+        "heldout_history": ho.iter().map(|h| json!({"iteration": h.0, "mean_loss": h.1, "mean_cost_ratio": h.2})).collect::<Vec<_>>(),
+        "seconds": t0.elapsed().as_secs_f64(),
+    });
+    let mp = out.join("metrics.json");
+    mmp::io::write_json(&mp, &metrics)?;
+    written.push(mp);
+    let report = report_md(&metrics);
+    let rp = out.join("report.md");
+    mmp::io::write_atomic(&rp, report.as_bytes())?;
+    written.push(rp);
+    let hp = out.join("index.html");
+    mmp::io::write_atomic(&hp, report_html(&report).as_bytes())?;
+    written.push(hp);
+    println!(
+        "mmp demo: held-out mean cost ratio {:.4} over {} paths (1.0 = as good as the expert), mean loss {:.3}, overlap {:.3}; {:.1} s",
+        summary.mean_cost_ratio.unwrap_or(f64::NAN),
+        summary.paths,
+        summary.mean_loss,
+        summary.mean_overlap,
+        t0.elapsed().as_secs_f64()
+    );
+    println!("wrote:");
+    for w in &written {
+        println!("  {}", w.display());
+    }
+    println!("  {} (datasets)", out.join("data").display());
+    Ok(())
+}
+
+fn summary_json(s: &mmp::nav::EvalSummary) -> serde_json::Value {
+    json!({"paths": s.paths, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss, "mean_overlap": s.mean_overlap})
+}
+
+fn f(v: &serde_json::Value) -> String {
+    v.as_f64().map_or("-".into(), |x| format!("{x:.4}"))
+}
+
+fn report_md(m: &serde_json::Value) -> String {
+    let d = &m["dataset"];
+    let mut s = String::new();
+    s.push_str("# mmp demo: learning a cost map from demonstrations\n\n");
+    s.push_str(&format!(
+        "An expert who keeps to roads drove {} paths on {} generated {}×{} maps. Maximum Margin \
+         Planning (subgradient, `mmp train` defaults: λ = {}, {} iterations, {:.1} s) learned a \
+         linear cost over {} terrain features; the learned planner was then run on {} paths of {} \
+         held-out maps.\n\n",
+        d["train_paths"],
+        d["train_maps"],
+        d["map_size"],
+        d["map_size"],
+        m["training"]["lambda"],
+        m["training"]["iterations"],
+        m["training"]["seconds"].as_f64().unwrap_or(0.0),
+        d["features"].as_array().map_or(0, |a| a.len()),
+        d["test_paths"],
+        d["test_maps"]
+    ));
+    s.push_str("| set | mean cost ratio | mean loss | mean overlap |\n|---|---|---|---|\n");
+    for (name, k) in [("training", "train"), ("held-out", "heldout")] {
+        s.push_str(&format!(
+            "| {name} | {} | {} | {} |\n",
+            f(&m[k]["mean_cost_ratio"]),
+            f(&m[k]["mean_loss"]),
+            f(&m[k]["mean_overlap"])
+        ));
+    }
+    s.push_str(
+        "\nCost ratio = true cost of the planned path / true cost of the expert's path (1.0 is \
+                as good as the expert); loss = fraction of the expert's cells the plan misses; \
+                overlap = |plan ∩ expert| / |plan ∪ expert|.\n\n",
+    );
+    s.push_str("![triptych](triptych.png)\n\n*Left: the expert's demonstration (white) over the terrain \
+                (road dark grey, trees dark green, water blue, grass light green, buildings black). Middle: the \
+                learned cost (dark = cheap). Right: a held-out map, the expert's path (white) and the path \
+                planned with the learned cost (magenta).*\n\n");
+    s.push_str("![loss-augmented](loss_augmented.png)\n\n*The loss-augmented plan (orange) at the final \
+                weights: the best path once every cell off the expert's path is made cheaper by the loss.*\n\n");
+    s.push_str("## Two behaviours from one map\n\nOne demonstration each, same start and goal: an expert who \
+                keeps to roads and one who hides in the trees.\n\n![behaviours](behaviours.png)\n\n");
+    s.push_str("| expert | held-out cost ratio | planned path on road | planned path in trees |\n|---|---|---|---|\n");
+    for b in m["behaviours"].as_array().into_iter().flatten() {
+        s.push_str(&format!(
+            "| {} | {} | {:.0}% | {:.0}% |\n",
+            b["expert"].as_str().unwrap_or(""),
+            f(&b["heldout_cost_ratio"]),
+            100.0 * b["heldout_fraction_on_road"].as_f64().unwrap_or(0.0),
+            100.0 * b["heldout_fraction_in_trees"].as_f64().unwrap_or(0.0)
+        ));
+    }
+    s.push_str("\n## More demonstrations\n\n| demonstrations | held-out mean cost ratio | held-out mean loss |\n|---|---|---|\n");
+    for c in m["learning_curve"].as_array().into_iter().flatten() {
+        s.push_str(&format!(
+            "| {} | {} | {} |\n",
+            c["demonstrations"],
+            f(&c["mean_cost_ratio"]),
+            f(&c["mean_loss"])
+        ));
+    }
+    s.push_str("\n## Convergence\n\n![convergence](convergence.png)\n\nFeatures alone: ![features](features.png)\n");
+    s
+}
+
+fn report_html(md: &str) -> String {
+    // a minimal rendering: headings, paragraphs, images and tables
+    let mut h = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>mmp demo</title>\
+        <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}\
+        img{max-width:100%}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:4px 10px}</style></head><body>\n");
+    let esc = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut in_table = false;
+    for line in md.lines() {
+        if let Some(t) = line.strip_prefix("# ") {
+            h.push_str(&format!("<h1>{}</h1>\n", esc(t)));
+        } else if let Some(t) = line.strip_prefix("## ") {
+            h.push_str(&format!("<h2>{}</h2>\n", esc(t)));
+        } else if line.starts_with('|') {
+            if line.contains("---") {
+                continue;
+            }
+            if !in_table {
+                h.push_str("<table>\n");
+                in_table = true;
+            }
+            let cells: Vec<String> = line
+                .trim_matches('|')
+                .split('|')
+                .map(|c| format!("<td>{}</td>", esc(c.trim())))
+                .collect();
+            h.push_str(&format!("<tr>{}</tr>\n", cells.concat()));
+            continue;
+        } else if line.contains("![") {
+            let mut rest = line;
+            while let Some(i) = rest.find("![") {
+                h.push_str(&esc(&rest[..i]));
+                let Some(j) = rest[i..].find("](") else { break };
+                let Some(k) = rest[i + j..].find(')') else {
+                    break;
+                };
+                let src = &rest[i + j + 2..i + j + k];
+                h.push_str(&format!("<p><img src=\"{src}\" alt=\"{src}\"></p>"));
+                rest = &rest[i + j + k + 1..];
+            }
+            h.push_str(&esc(rest));
+            h.push('\n');
+        } else if !line.trim().is_empty() {
+            let t = esc(line);
+            let t = if t.starts_with('*') && t.ends_with('*') {
+                format!("<em>{}</em>", &t[1..t.len() - 1])
+            } else {
+                t
+            };
+            h.push_str(&format!("<p>{t}</p>\n"));
+        }
+        if in_table && !line.starts_with('|') {
+            h.push_str("</table>\n");
+            in_table = false;
+        }
+    }
+    if in_table {
+        h.push_str("</table>\n");
+    }
+    h.push_str("</body></html>\n");
+    h
+}

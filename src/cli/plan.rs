@@ -1,0 +1,83 @@
+//! `mmp plan --model M.json --features MAP.npy --start R,C --goal R,C`.
+
+use anyhow::{Context, Result};
+use mmp::plan::{Connectivity, GridPlanner, GridSearch};
+use mmp::render::{cell_scale, cost_image, draw_path, PLANNED};
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct PlanArgs {
+    /// Grid model JSON written by `mmp train`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Feature map: .npy of shape (H, W, d), float32 or float64, d as in the model.
+    #[arg(long)]
+    pub features: PathBuf,
+    /// Optional blocked mask: .npy bool of shape (H, W).
+    #[arg(long)]
+    pub blocked: Option<PathBuf>,
+    /// Start cell "row,col".
+    #[arg(long, value_parser = parse_cell)]
+    pub start: (usize, usize),
+    /// Goal cell "row,col".
+    #[arg(long, value_parser = parse_cell)]
+    pub goal: (usize, usize),
+    /// Draw the path over the learned cost map into this PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+fn parse_cell(s: &str) -> Result<(usize, usize), String> {
+    let (r, c) = s
+        .split_once(',')
+        .ok_or_else(|| format!("{s:?}: expected ROW,COL"))?;
+    let p = |v: &str| v.trim().parse::<usize>().map_err(|e| format!("{s:?}: {e}"));
+    Ok((p(r)?, p(c)?))
+}
+
+pub fn run(a: &PlanArgs) -> Result<()> {
+    let map = mmp::io::grid::read_map(&a.features, a.blocked.as_deref(), None)?;
+    let model = mmp::model::Model::read(&a.model)?;
+    anyhow::ensure!(
+        model.kind == mmp::model::ModelKind::Grid,
+        "{}: kind: a tabular model cannot plan on a grid map",
+        a.model.display()
+    );
+    anyhow::ensure!(
+        model.weights.len() == map.dim,
+        "{}: the map has {} feature layers, the model {} ({:?})",
+        a.features.display(),
+        map.dim,
+        model.weights.len(),
+        model.feature_names
+    );
+    let cost = map.cost_map(&model.theta());
+    let planner = GridPlanner {
+        rows: map.rows,
+        cols: map.cols,
+        connectivity: Connectivity::from_count(model.connectivity.unwrap_or(8))
+            .unwrap_or(Connectivity::Eight),
+        corner_cutting: false,
+    };
+    let path = planner
+        .shortest_path(&cost, a.start, a.goal, &mut GridSearch::default())
+        .with_context(|| format!("planning from {:?} to {:?}", a.start, a.goal))?;
+    if let Some(png) = &a.png {
+        let s = cell_scale(map.rows.max(map.cols), 768);
+        let mut img = cost_image(map.rows, map.cols, &cost, s);
+        draw_path(&mut img, &path.cells, s, PLANNED, (s as f64 * 0.6).max(2.0));
+        mmp::io::png::write_png(png, &img)?;
+    }
+    println!(
+        "{}",
+        serde_json::to_string(&json!({
+            "start": [a.start.0, a.start.1],
+            "goal": [a.goal.0, a.goal.1],
+            "cost": path.cost,
+            "cells": path.cells.len(),
+            "path": path.cells.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>(),
+        }))?
+    );
+    Ok(())
+}
