@@ -1,0 +1,519 @@
+//! End-to-end tests of the `mmp` binary: the README's commands, both learners on the shipped
+//! datasets of each format, planning, evaluation, the demo, and clear errors on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mmp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mmp"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run mmp")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = mmp(args);
+    assert!(
+        o.status.success(),
+        "mmp {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Runs mmp expecting failure; returns stderr after checking it is a clean error.
+fn fails(args: &[&str]) -> String {
+    let o = mmp(args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!o.status.success(), "mmp {args:?} should have failed");
+    assert!(!err.contains("panicked"), "mmp {args:?} panicked: {err}");
+    assert!(
+        err.starts_with("error:") || err.contains("error:"),
+        "no error line: {err}"
+    );
+    err
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+#[test]
+fn solve_prints_the_activity_policy_and_values() {
+    let out = ok(&["solve", "examples/activity.json"]);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "policy:");
+    let row0: Vec<&str> = lines[1].split_whitespace().collect();
+    assert_eq!(row0, ["→", "→", "→", "→", "100"]);
+    let row4: Vec<&str> = lines[5].split_whitespace().collect();
+    assert_eq!(row4.last(), Some(&"←"));
+    assert!(out.contains("values:"));
+    let j: serde_json::Value =
+        serde_json::from_str(&ok(&["solve", "examples/activity.json", "--json"])).unwrap();
+    assert_eq!(j["values"][0][3], 100.0);
+    assert_eq!(j["values"][4][0], 93.0);
+    assert_eq!(j["policy"][0][4], serde_json::Value::Null);
+    assert_eq!(j["policy"][4][4], "left");
+}
+
+#[test]
+fn train_both_algorithms_on_the_shipped_tabular_dataset() {
+    let d = tmp();
+    let (sg, qp) = (d.path().join("sg.json"), d.path().join("qp.json"));
+    ok(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&sg),
+        "--lambda",
+        "1",
+        "--iterations",
+        "3000",
+        "--tolerance",
+        "0",
+        "-q",
+    ]);
+    ok(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&qp),
+        "--lambda",
+        "1",
+        "--algo",
+        "qp",
+        "-q",
+    ]);
+    let (a, b) = (json(&sg), json(&qp));
+    assert_eq!(a["format"], "mmp-model/1");
+    assert_eq!(a["kind"], "tabular");
+    let (oa, ob) = (
+        a["objective"].as_f64().unwrap(),
+        b["objective"].as_f64().unwrap(),
+    );
+    assert!((oa - ob).abs() / ob < 1e-4, "{oa} vs {ob}");
+    assert_eq!(a["iterations"], 3000);
+    assert_eq!(a["lambda"], 1.0);
+    assert!(a["training"]["expert_policy_gap"].as_array().unwrap().len() == 3);
+    // online mode and a log file
+    let log = d.path().join("log.jsonl");
+    ok(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&sg),
+        "--mode",
+        "online",
+        "--iterations",
+        "20",
+        "--log",
+        s(&log),
+        "-q",
+    ]);
+    let lines = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(lines.lines().count(), 20);
+    let first: serde_json::Value = serde_json::from_str(lines.lines().next().unwrap()).unwrap();
+    assert!(first["objective"].is_number() && first["iteration"] == 1);
+}
+
+#[test]
+fn train_plan_and_eval_on_the_shipped_grid_dataset() {
+    let d = tmp();
+    let (sg, qp) = (d.path().join("sg.json"), d.path().join("qp.json"));
+    let train = "examples/nav/train/manifest.json";
+    ok(&[
+        "train",
+        train,
+        "-o",
+        s(&sg),
+        "--iterations",
+        "3000",
+        "--tolerance",
+        "0",
+        "-q",
+    ]);
+    ok(&["train", train, "-o", s(&qp), "--algo", "qp", "-q"]);
+    let (a, b) = (json(&sg), json(&qp));
+    assert_eq!(a["kind"], "grid");
+    let (oa, ob) = (
+        a["objective"].as_f64().unwrap(),
+        b["objective"].as_f64().unwrap(),
+    );
+    assert!((oa - ob).abs() / ob < 1e-3, "{oa} vs {ob}");
+    assert!(
+        a["bias"].as_f64().unwrap() >= 1.01 - 1e-9,
+        "positivity: bias ≥ ℓ + ε"
+    );
+    assert!(a["weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|w| w.as_f64().unwrap() >= 0.0));
+    // eval
+    let e: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval",
+        "--model",
+        s(&sg),
+        "examples/nav/test/manifest.json",
+        "--json",
+    ]))
+    .unwrap();
+    let r = e["mean"]["mean_cost_ratio"].as_f64().unwrap();
+    assert!(
+        r >= 0.999,
+        "an optimal expert cannot be beaten under its own cost: {r}"
+    );
+    assert_eq!(e["paths"].as_array().unwrap().len(), 3);
+    let table = ok(&["eval", "--model", s(&sg), "examples/nav/test/manifest.json"]);
+    assert!(table.contains("mean over 3 paths"));
+    // plan, with a picture, between the endpoints of the held-out expert path (free cells)
+    let manifest = json(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples/nav/test/manifest.json")
+            .as_path(),
+    );
+    let path = manifest["maps"][0]["paths"][0].as_array().unwrap().clone();
+    let cell = |v: &serde_json::Value| format!("{},{}", v[0], v[1]);
+    let (start, goal) = (cell(&path[0]), cell(path.last().unwrap()));
+    let png = d.path().join("p.png");
+    let p: serde_json::Value = serde_json::from_str(&ok(&[
+        "plan",
+        "--model",
+        s(&sg),
+        "--features",
+        "examples/nav/test/map0.npy",
+        "--blocked",
+        "examples/nav/test/map0_blocked.npy",
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--png",
+        s(&png),
+    ]))
+    .unwrap();
+    assert_eq!(p["path"][0], path[0]);
+    assert_eq!(p["path"].as_array().unwrap().last(), path.last());
+    assert!(p["cost"].as_f64().unwrap() > 0.0);
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn plan_rejects_bad_endpoints() {
+    let d = tmp();
+    let m = d.path().join("m.json");
+    ok(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&m),
+        "--iterations",
+        "5",
+        "-q",
+    ]);
+    let base = [
+        "plan",
+        "--model",
+        s(&m),
+        "--features",
+        "examples/nav/test/map0.npy",
+    ];
+    let mut a = base.to_vec();
+    a.extend(["--start", "0,0", "--goal", "40,3"]);
+    assert!(fails(&a).contains("outside the 32×32 map"));
+    let mut a = base.to_vec();
+    a.extend(["--start", "0;0", "--goal", "1,1"]);
+    fails(&a);
+    // a blocked goal: find one in the mask
+    let mask = std::fs::read("examples/nav/test/map0_blocked.npy").unwrap();
+    let hdr = mask.iter().position(|&b| b == b'\n').unwrap() + 1;
+    if let Some(i) = mask[hdr..].iter().position(|&b| b == 1) {
+        let goal = format!("{},{}", i / 32, i % 32);
+        let mut a = base.to_vec();
+        a.extend([
+            "--blocked",
+            "examples/nav/test/map0_blocked.npy",
+            "--start",
+            "0,0",
+            "--goal",
+            &goal,
+        ]);
+        let err = fails(&a);
+        assert!(err.contains("blocked"), "{err}");
+    }
+}
+
+#[test]
+fn gen_writes_datasets_that_load() {
+    let d = tmp();
+    let t = d.path().join("t.json");
+    ok(&[
+        "gen",
+        "tabular",
+        "--out",
+        s(&t),
+        "--size",
+        "3",
+        "--examples",
+        "2",
+        "--demos",
+        "2",
+        "--demo-len",
+        "5",
+    ]);
+    assert_eq!(json(&t)["examples"].as_array().unwrap().len(), 2);
+    let nav = d.path().join("nav");
+    ok(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&nav),
+        "--size",
+        "24",
+        "--maps",
+        "2",
+        "--paths",
+        "2",
+        "--expert",
+        "trees",
+        "--noise",
+        "0.3",
+    ]);
+    let m = json(&nav.join("train/manifest.json"));
+    assert_eq!(m["format"], "mmp-grid/1");
+    assert_eq!(m["maps"].as_array().unwrap().len(), 2);
+    let model = d.path().join("m.json");
+    ok(&[
+        "train",
+        s(&nav.join("train/manifest.json")),
+        "-o",
+        s(&model),
+        "--iterations",
+        "10",
+        "--loss",
+        "smoothed",
+        "-q",
+    ]);
+    ok(&[
+        "eval",
+        "--model",
+        s(&model),
+        s(&nav.join("test/manifest.json")),
+    ]);
+    fails(&["gen", "nav", "--out", s(&nav), "--size", "4"]);
+    fails(&["gen", "nav", "--out", s(&nav), "--expert", "pirate"]);
+}
+
+#[test]
+fn demo_runs_end_to_end_and_meets_the_quality_bar() {
+    let d = tmp();
+    let out = d.path().join("demo");
+    let stdout = ok(&["demo", "--out", s(&out)]);
+    assert!(stdout.contains("held-out mean cost ratio"));
+    for f in [
+        "model.json",
+        "features.png",
+        "expert_demo.png",
+        "learned_cost.png",
+        "loss_augmented.png",
+        "triptych.png",
+        "behaviours.png",
+        "convergence.png",
+        "metrics.json",
+        "report.md",
+        "index.html",
+    ] {
+        let p = out.join(f);
+        assert!(p.exists(), "{f} missing");
+        assert!(stdout.contains(s(&p)), "demo does not say where {f} went");
+    }
+    let m = json(&out.join("metrics.json"));
+    let r = m["heldout"]["mean_cost_ratio"].as_f64().unwrap();
+    assert!((0.999..=1.03).contains(&r), "held-out mean cost ratio {r}");
+    // more demonstrations do not make it worse
+    let curve: Vec<f64> = m["learning_curve"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["mean_cost_ratio"].as_f64().unwrap())
+        .collect();
+    assert!(curve.last().unwrap() <= &(curve[0] + 1e-9), "{curve:?}");
+    // two behaviours: the road expert's plan uses roads more, the tree expert's trees more
+    let b = m["behaviours"].as_array().unwrap();
+    assert!(b[0]["heldout_fraction_on_road"].as_f64() > b[1]["heldout_fraction_on_road"].as_f64());
+    assert!(
+        b[1]["heldout_fraction_in_trees"].as_f64() > b[0]["heldout_fraction_in_trees"].as_f64()
+    );
+    let w0 = &b[0]["learned_weights"];
+    let w1 = &b[1]["learned_weights"];
+    assert!(w0["road"].as_f64().unwrap() < w1["road"].as_f64().unwrap());
+    assert!(w0["trees"].as_f64().unwrap() > w1["trees"].as_f64().unwrap());
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let d = tmp();
+    let dir = d.path();
+    let out = dir.join("m.json");
+    let o = s(&out);
+    let train = |p: &Path| fails(&["train", s(p), "-o", o]);
+    // missing file
+    assert!(train(&dir.join("nope.json")).contains("cannot read"));
+    // truncated JSON
+    let p = write(dir, "trunc.json", r#"{"format": "mmp-grid/1", "maps": ["#);
+    assert!(train(&p).contains("trunc.json"));
+    // missing / wrong format tag
+    let p = write(dir, "nofmt.json", r#"{"maps": []}"#);
+    assert!(train(&p).contains("format"));
+    let p = write(dir, "badfmt.json", r#"{"format": "mmp-grid/9"}"#);
+    assert!(train(&p).contains("unknown format"));
+    // empty dataset
+    let p = write(
+        dir,
+        "empty.json",
+        r#"{"format": "mmp-tabular/1", "examples": []}"#,
+    );
+    assert!(train(&p).contains("no examples"));
+    let tab = |ex: &str| format!(r#"{{"format": "mmp-tabular/1", "examples": [{ex}]}}"#);
+    let good = r#"{"n_states": 2, "n_actions": 1, "discount": 0.9, "transitions": [[0, 0, 1, 1.0], [1, 0, 0, 1.0]], "state_features": [[1.0], [0.0]], "demos": [[[0, 0], [1, 0]]]}"#;
+    let p = write(dir, "good.json", &tab(good));
+    ok(&["train", s(&p), "-o", o, "--iterations", "3", "-q"]);
+    let cases = [
+        (
+            good.replace("[0, 0, 1, 1.0]", "[0, 0, 5, 1.0]"),
+            "examples[0].transitions[0][2]",
+        ),
+        (
+            good.replace("[0, 0, 1, 1.0]", "[0, 3, 1, 1.0]"),
+            "examples[0].transitions[0][1]",
+        ),
+        (
+            good.replace("[0, 0, 1, 1.0]", "[0, 0, 1, -1.0]"),
+            "negative",
+        ),
+        (
+            good.replace("[0, 0, 1, 1.0]", "[0, 0, 1, 0.5]"),
+            "sum to 0.5",
+        ),
+        (
+            good.replace("\"discount\": 0.9", "\"discount\": 1.5"),
+            "examples[0].discount",
+        ),
+        (
+            good.replace("\"discount\": 0.9", "\"discount\": 1.0"),
+            "terminal",
+        ),
+        (
+            good.replace("[[[0, 0], [1, 0]]]", "[[[0, 2]]]"),
+            "action 2 does not exist",
+        ),
+        (
+            good.replace("[[[0, 0], [1, 0]]]", "[[[0, 0], [0, 0]]]"),
+            "demos[0][1]",
+        ),
+        (
+            good.replace("[[[0, 0], [1, 0]]]", "[[[0]]]"),
+            "examples[0].demos[0][0]",
+        ),
+        (
+            good.replace("[[1.0], [0.0]]", "[[1.0]]"),
+            "examples[0].state_features",
+        ),
+        (
+            good.replace("[[1.0], [0.0]]", "[[1.0], [1.0, 2.0]]"),
+            "examples[0].state_features[1]",
+        ),
+        (
+            good.replace("\"n_states\": 2", "\"n_states\": -2"),
+            "examples[0].n_states",
+        ),
+    ];
+    for (i, (ex, needle)) in cases.iter().enumerate() {
+        let p = write(dir, &format!("bad{i}.json"), &tab(ex));
+        let err = train(&p);
+        assert!(
+            err.contains(needle),
+            "case {i}: expected {needle:?} in {err}"
+        );
+        assert!(
+            err.contains(&format!("bad{i}.json")),
+            "case {i}: file not named: {err}"
+        );
+    }
+    // grid datasets: bad paths and arrays
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/nav/train");
+    for f in ["map0.npy", "map0_blocked.npy", "map0_cost.npy"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let grid = |paths: &str, features: &str| {
+        format!(
+            r#"{{"format": "mmp-grid/1", "feature_names": ["road","trees","water","grass","slope","near_road","near_trees","near_water"], "maps": [{{"features": "{features}", "paths": {paths}}}]}}"#
+        )
+    };
+    let cases = [
+        (grid("[[[0,0],[5,5]]]", "map0.npy"), "maps[0].paths[0][1]"),
+        (grid("[[[0,0]]]", "map0.npy"), "at least 2 cells"),
+        (
+            grid("[[[0,0],[40,0]]]", "map0.npy"),
+            "outside the 32×32 map",
+        ),
+        (grid("[[[0,0,1],[0,1]]]", "map0.npy"), "maps[0].paths[0][0]"),
+        (grid("[[[0,0],[0,1]]]", "missing.npy"), "missing.npy"),
+        (
+            grid("[[[0,0],[0,1]]]", "map0_cost.npy"),
+            "expected 3 dimensions",
+        ),
+        (
+            grid("[]", "map0.npy").replace("\"road\",", ""),
+            "feature_names lists 7",
+        ),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let p = write(dir, &format!("grid{i}.json"), text);
+        let err = train(&p);
+        assert!(
+            err.contains(needle),
+            "grid case {i}: expected {needle:?} in {err}"
+        );
+    }
+    // not a model
+    fails(&[
+        "eval",
+        "--model",
+        s(&dir.join("grid0.json")),
+        "examples/nav/test/manifest.json",
+    ]);
+    // bad parameters
+    let p = write(dir, "good2.json", &tab(good));
+    assert!(fails(&["train", s(&p), "-o", o, "--lambda", "0"]).contains("lambda"));
+    assert!(fails(&[
+        "train",
+        s(&p),
+        "-o",
+        o,
+        "--lambda",
+        "1",
+        "--step",
+        "const:5"
+    ])
+    .contains("1/λ"));
+    assert!(fails(&["train", s(&p), "-o", o, "--loss", "smoothed"]).contains("unknown loss"));
+    // nothing half-written: the failed runs left no model behind
+    assert!(!out.exists() || json(&out)["format"] == "mmp-model/1");
+}
