@@ -63,5 +63,22 @@ fn value_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, grid_shortest_path, value_iteration);
+/// The machine's copy bandwidth, to put the kernels' memory traffic in proportion.
+fn memcpy(c: &mut Criterion) {
+    let mut g = c.benchmark_group("memcpy");
+    g.sample_size(10);
+    let n = 64 * 1024 * 1024 / 8;
+    let src = vec![1.0f64; n];
+    let mut dst = vec![0.0f64; n];
+    g.throughput(Throughput::Bytes((2 * n * 8) as u64));
+    g.bench_function("64MiB_read_plus_write", |b| {
+        b.iter(|| {
+            dst.copy_from_slice(black_box(&src));
+            black_box(dst[n / 2])
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, grid_shortest_path, value_iteration, memcpy);
 criterion_main!(benches);
