@@ -5,7 +5,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::data::{GridDataset, TabularDataset};
 use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{
-    Control, IterationRecord, Mode, Observer, StepRule, SubgradientFit, SubgradientParams,
+    Control, IterationRecord, LearnerState, Mode, Observer, StepRule, StopReason, SubgradientFit,
+    SubgradientParams,
 };
 use mmp::learn::{Bounds, GridLoss, LossKind, MarginExample, TabularExample};
 use mmp::model::{LossSpec, Model, ModelKind, MODEL_FORMAT};
@@ -58,13 +59,37 @@ pub struct TrainArgs {
     /// Worker threads for per-example planning (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Write one JSON line per iteration to this file.
+    /// Write one JSON line per iteration to this file (appended to when resuming).
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Save the learner's state to this file (atomically) every --checkpoint-every
+    /// iterations, so that a killed run can be continued with --resume.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Iterations between checkpoints.
+    #[arg(long, default_value_t = 10)]
+    pub checkpoint_every: usize,
+    /// Continue from a checkpoint written by --checkpoint (same dataset and parameters; the
+    /// result equals that of an uninterrupted run).
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
 }
+
+/// The checkpoint file.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Checkpoint {
+    format: String,
+    dataset: String,
+    params: SubgradientParams,
+    loss: Option<String>,
+    loss_scale: Option<f64>,
+    state: LearnerState,
+}
+
+const CHECKPOINT_FORMAT: &str = "mmp-checkpoint/1";
 
 /// The dataset's format tag, read cheaply.
 pub fn sniff_format(path: &Path) -> Result<String> {
@@ -94,6 +119,8 @@ pub type Hook<'a> = &'a mut dyn FnMut(usize, &[f64]);
 /// Progress bar, JSON-lines log and early stop, kept apart from the learner.
 pub struct TrainObserver<'a> {
     hook: Option<Hook<'a>>,
+    checkpoint: Option<(PathBuf, usize, Checkpoint)>,
+    checkpoint_error: Option<anyhow::Error>,
     bar: ProgressBar,
     log: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
     start: Instant,
@@ -104,6 +131,7 @@ impl<'a> TrainObserver<'a> {
     pub fn new(
         iterations: usize,
         log: Option<&Path>,
+        append: bool,
         quiet: bool,
         hook: Option<Hook<'a>>,
     ) -> Result<Self> {
@@ -120,7 +148,12 @@ impl<'a> TrainObserver<'a> {
         );
         let log = match log {
             Some(p) => {
-                let f = std::fs::File::create(p)
+                let f = std::fs::OpenOptions::new()
+                    .create(true)
+                    .write(true)
+                    .append(append)
+                    .truncate(!append)
+                    .open(p)
                     .with_context(|| format!("{}: cannot create the log file", p.display()))?;
                 Some((p.to_path_buf(), std::io::BufWriter::new(f)))
             }
@@ -128,6 +161,8 @@ impl<'a> TrainObserver<'a> {
         };
         Ok(TrainObserver {
             hook,
+            checkpoint: None,
+            checkpoint_error: None,
             bar,
             log,
             start: Instant::now(),
@@ -176,6 +211,15 @@ impl Observer for TrainObserver<'_> {
                 return Control::Stop;
             }
         }
+        if let Some((path, every, ck)) = &mut self.checkpoint {
+            if r.iteration % (*every).max(1) == 0 {
+                ck.state = r.state.clone();
+                if let Err(e) = mmp::io::write_json(path, ck) {
+                    self.checkpoint_error = Some(e.into());
+                    return Control::Stop;
+                }
+            }
+        }
         if crate::cli::interrupted() {
             return Control::Stop;
         }
@@ -215,10 +259,73 @@ fn run_subgradient<E: MarginExample>(
     bounds: &Bounds,
     hook: Option<Hook>,
 ) -> Result<(SubgradientFit, Vec<HistoryPoint>)> {
-    let learner = subgradient_params(a)?.validate()?;
-    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.quiet, hook)?;
-    let fit = learner.fit(examples, bounds, &mut obs);
+    let params = subgradient_params(a)?;
+    let learner = params.clone().validate()?;
+    let mut obs = TrainObserver::new(
+        a.iterations,
+        a.log.as_deref(),
+        a.resume.is_some(),
+        a.quiet,
+        hook,
+    )?;
+    let dataset = a.dataset.display().to_string();
+    let start = match &a.resume {
+        Some(p) => {
+            let ck: Checkpoint = mmp::io::read_json(p)?;
+            let bad = |field: &str, msg: String| anyhow::anyhow!("{}: {field}: {msg}", p.display());
+            if ck.format != CHECKPOINT_FORMAT {
+                return Err(bad(
+                    "format",
+                    format!("expected \"{CHECKPOINT_FORMAT}\", found \"{}\"", ck.format),
+                ));
+            }
+            let same = SubgradientParams {
+                iterations: params.iterations,
+                ..ck.params.clone()
+            } == params;
+            if !same || ck.loss != a.loss || ck.loss_scale != a.loss_scale {
+                return Err(bad(
+                    "params",
+                    format!("the checkpoint was written with {:?} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", ck.params, ck.loss, ck.loss_scale),
+                ));
+            }
+            if ck.state.weights.len() != bounds.dim() {
+                return Err(bad(
+                    "state.weights",
+                    format!(
+                        "{} weights, the dataset needs {}",
+                        ck.state.weights.len(),
+                        bounds.dim()
+                    ),
+                ));
+            }
+            obs.bar.set_position(ck.state.iteration as u64);
+            Some(ck.state)
+        }
+        None => None,
+    };
+    if let Some(p) = &a.checkpoint {
+        obs.checkpoint = Some((
+            p.clone(),
+            a.checkpoint_every,
+            Checkpoint {
+                format: CHECKPOINT_FORMAT.into(),
+                dataset,
+                params: params.clone(),
+                loss: a.loss.clone(),
+                loss_scale: a.loss_scale,
+                state: LearnerState::new(bounds.origin(), params.seed),
+            },
+        ));
+    }
+    let fit = match start {
+        Some(state) => learner.resume(examples, bounds, state, &mut obs),
+        None => learner.fit(examples, bounds, &mut obs),
+    };
     obs.finish()?;
+    if let Some(e) = obs.checkpoint_error.take() {
+        return Err(e.context("writing the checkpoint"));
+    }
     Ok((fit?, std::mem::take(&mut obs.history)))
 }
 
@@ -408,6 +515,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     let t = train(a, None)?;
     t.model.write(&a.output)?;
+    let interrupted = t.model.training.get("stop") == Some(&json!(StopReason::Interrupted));
     if !a.quiet {
         let m = &t.model;
         println!(
@@ -445,6 +553,14 @@ pub fn run(a: &TrainArgs) -> Result<()> {
             println!("  {n:>12} {w:>10.4}");
         }
         println!("model written to {}", a.output.display());
+    }
+    if interrupted {
+        eprintln!(
+            "interrupted after {} iterations: the best model so far was written to {}",
+            t.model.iterations,
+            a.output.display()
+        );
+        std::process::exit(130);
     }
     Ok(())
 }

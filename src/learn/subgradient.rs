@@ -204,7 +204,8 @@ impl<F: FnMut(&IterationRecord) -> Control> Observer for F {
 }
 
 /// Everything needed to continue a run exactly where it stopped (serialisable for
-/// checkpoints).
+/// checkpoints; non-finite numbers are stored as the strings "inf", "-inf", "nan", since JSON
+/// has no such numbers, and finite ones round-trip exactly).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnerState {
     /// Completed iterations.
@@ -213,19 +214,51 @@ pub struct LearnerState {
     pub steps: u64,
     pub weights: Vec<f64>,
     pub best_weights: Vec<f64>,
+    #[serde(with = "extended_f64")]
     pub best_objective: f64,
+    #[serde(with = "extended_f64")]
     pub lower_bound: f64,
     /// Σ_t t·w_t and Σ_t t (the t-weighted average of Lacoste-Julien et al. 2012).
     pub weighted_sum: Vec<f64>,
     pub weight_total: f64,
     pub rng: u64,
     /// R = √(2 c(w_0)/λ), set at the first evaluation (∞ before).
-    #[serde(default = "infinite")]
+    #[serde(with = "extended_f64")]
     pub radius: f64,
 }
 
-fn infinite() -> f64 {
-    f64::INFINITY
+mod extended_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else if v.is_nan() {
+            s.serialize_str("nan")
+        } else if *v > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_str("-inf")
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Num {
+            F(f64),
+            S(String),
+        }
+        match Num::deserialize(d)? {
+            Num::F(x) => Ok(x),
+            Num::S(s) => match s.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "nan" => Ok(f64::NAN),
+                _ => Err(serde::de::Error::custom(format!("not a number: {s:?}"))),
+            },
+        }
+    }
 }
 
 impl LearnerState {

@@ -1,0 +1,393 @@
+//! Reliability: interrupted runs lose nothing, results are deterministic across thread
+//! counts, divergence and positivity are handled, and bad arrays are reported clearly.
+
+use mmp::learn::subgradient::{Control, IterationRecord, StepRule, SubgradientParams};
+use mmp::learn::{Bounds, GridExample, GridLoss, GridMap, LearnError};
+use mmp::plan::GridPlanner;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mmp"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    bin().args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+/// A dataset slow enough (~3 ms per iteration) to interrupt mid-run.
+fn dataset(dir: &Path) -> std::path::PathBuf {
+    let out = run(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&dir.join("nav")),
+        "--size",
+        "96",
+        "--maps",
+        "2",
+        "--paths",
+        "4",
+    ]);
+    assert!(out.status.success());
+    dir.join("nav/train/manifest.json")
+}
+
+fn wait_for_checkpoint(ck: &Path, at_least: u64) {
+    let t0 = Instant::now();
+    loop {
+        if let Ok(bytes) = std::fs::read(ck) {
+            if let Ok(v) = serde_json::from_slice::<serde_json::Value>(&bytes) {
+                if v["state"]["iteration"].as_u64().unwrap_or(0) >= at_least {
+                    return;
+                }
+            }
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+#[test]
+fn kill_9_then_resume_gives_the_uninterrupted_model() {
+    let d = tempfile::tempdir().unwrap();
+    let data = dataset(d.path());
+    let (full, resumed, ck) = (
+        d.path().join("full.json"),
+        d.path().join("resumed.json"),
+        d.path().join("ck.json"),
+    );
+    let common = ["--iterations", "400", "--tolerance", "0", "-q"];
+    let mut a = vec!["train", s(&data), "-o", s(&full)];
+    a.extend(common);
+    assert!(run(&a).status.success());
+    let mut a = vec![
+        "train",
+        s(&data),
+        "-o",
+        s(&resumed),
+        "--checkpoint",
+        s(&ck),
+        "--checkpoint-every",
+        "7",
+    ];
+    a.extend(common);
+    let mut child = bin()
+        .args(&a)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_checkpoint(&ck, 50);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(
+        !resumed.exists(),
+        "a killed run must not leave a model behind"
+    );
+    let it = json(&ck)["state"]["iteration"].as_u64().unwrap();
+    assert!(it < 400, "the run finished before it was killed");
+    let mut a = vec!["train", s(&data), "-o", s(&resumed), "--resume", s(&ck)];
+    a.extend(common);
+    let o = run(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (x, y) = (json(&full), json(&resumed));
+    assert_eq!(x["weights"], y["weights"]);
+    assert_eq!(x["bias"], y["bias"]);
+    assert_eq!(x["objective"], y["objective"]);
+    assert_eq!(y["iterations"], 400);
+    // resuming with other parameters is refused
+    let o = run(&[
+        "train",
+        s(&data),
+        "-o",
+        s(&resumed),
+        "--resume",
+        s(&ck),
+        "--lambda",
+        "0.5",
+        "-q",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("same parameters"));
+}
+
+#[test]
+fn sigint_stops_after_the_iteration_and_writes_the_best_model() {
+    let d = tempfile::tempdir().unwrap();
+    let data = dataset(d.path());
+    let (m, ck) = (d.path().join("m.json"), d.path().join("ck.json"));
+    let mut child = bin()
+        .args([
+            "train",
+            s(&data),
+            "-o",
+            s(&m),
+            "--iterations",
+            "100000",
+            "--tolerance",
+            "0",
+            "-q",
+            "--checkpoint",
+            s(&ck),
+            "--checkpoint-every",
+            "5",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_checkpoint(&ck, 10);
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("best model so far"), "{err}");
+    let model = json(&m);
+    assert_eq!(model["training"]["stop"], "interrupted");
+    assert!(model["iterations"].as_u64().unwrap() >= 10);
+}
+
+#[test]
+fn models_are_identical_for_any_thread_count() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a.json"), d.path().join("b.json"));
+    for (t, m) in [("1", &a), ("2", &b)] {
+        let o = run(&[
+            "train",
+            "examples/nav/train/manifest.json",
+            "-o",
+            s(m),
+            "--iterations",
+            "300",
+            "--threads",
+            t,
+            "-q",
+        ]);
+        assert!(o.status.success());
+    }
+    let (x, y) = (json(&a), json(&b));
+    assert_eq!(x["weights"], y["weights"]);
+    assert_eq!(x["bias"], y["bias"]);
+    assert_eq!(x["objective"], y["objective"]);
+    for (t, m) in [("1", &a), ("2", &b)] {
+        let o = run(&[
+            "train",
+            "examples/tabular.json",
+            "-o",
+            s(m),
+            "--iterations",
+            "50",
+            "--mode",
+            "online",
+            "--seed",
+            "9",
+            "--threads",
+            t,
+            "-q",
+        ]);
+        assert!(o.status.success());
+    }
+    assert_eq!(json(&a)["weights"], json(&b)["weights"]);
+}
+
+fn adversarial() -> (Arc<GridMap>, Vec<GridExample>) {
+    // mostly-zero features with a few huge spikes, and a large loss scale
+    let (h, w, d) = (12, 12, 3);
+    let mut f = vec![0f32; h * w * d];
+    for i in (0..h * w).step_by(7) {
+        f[i * d + i % d] = 1e4;
+    }
+    let map = Arc::new(GridMap::new(h, w, d, f, None).unwrap());
+    let planner = GridPlanner::new(h, w);
+    let path: Vec<(usize, usize)> = (0..h).map(|i| (i, i)).collect();
+    let ex =
+        vec![GridExample::new(map.clone(), path, planner, GridLoss::State, 50.0, 1.0).unwrap()];
+    (map, ex)
+}
+
+#[test]
+fn projection_keeps_loss_augmented_costs_positive_on_adversarial_features() {
+    let (map, ex) = adversarial();
+    let eps = 0.01;
+    let bounds = Bounds::positive_costs(4, 50.0, eps);
+    let mut worst = f64::INFINITY;
+    let mut obs = |r: &IterationRecord| {
+        let cost = map.cost_map(r.weights);
+        let margin = ex[0].margin_map();
+        let min = cost
+            .iter()
+            .zip(margin)
+            .map(|(c, m)| c - 50.0 * *m as f64)
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.min(min);
+        Control::Continue
+    };
+    for step in [
+        StepRule::InverseT,
+        StepRule::InverseSqrt(100.0),
+        StepRule::Constant(1.0),
+    ] {
+        SubgradientParams {
+            lambda: 0.5,
+            iterations: 100,
+            step,
+            tolerance: 0.0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap()
+        .fit(&ex, &bounds, &mut obs)
+        .unwrap();
+    }
+    assert!(worst >= eps - 1e-9, "a loss-augmented cost reached {worst}");
+    // negative features, which would break positivity, are refused up front
+    assert!(GridMap::new(1, 2, 1, vec![0.5, -0.1], None)
+        .unwrap_err()
+        .contains("≥ 0"));
+}
+
+#[test]
+fn divergence_is_detected() {
+    let (_, ex) = adversarial();
+    let bounds = Bounds::positive_costs(4, 50.0, 0.01);
+    let r = SubgradientParams {
+        lambda: 0.5,
+        iterations: 10,
+        step: StepRule::InverseSqrt(1e307),
+        tolerance: 0.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap()
+    .fit(&ex, &bounds, &mut mmp::learn::subgradient::Silent);
+    match r {
+        Err(LearnError::Diverged { .. }) => {}
+        other => panic!("expected divergence, got {other:?}"),
+    }
+}
+
+fn npy_header(descr: &str, shape: &str) -> Vec<u8> {
+    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    while (h.len() + 11) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h.as_bytes());
+    out
+}
+
+#[test]
+fn bad_arrays_are_reported_with_file_and_cause() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let manifest = |name: &str, features: &str, blocked: Option<&str>, paths: &str| {
+        let b = blocked.map_or(String::new(), |b| format!(r#", "blocked": "{b}""#));
+        let p = dir.join(name);
+        std::fs::write(&p, format!(r#"{{"format": "mmp-grid/1", "feature_names": ["a", "b"], "maps": [{{"features": "{features}"{b}, "paths": {paths}}}]}}"#)).unwrap();
+        p
+    };
+    let check = |p: &Path, needle: &str| {
+        let o = run(&["train", s(p), "-o", s(&dir.join("m.json"))]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && !err.contains("panicked"), "{err}");
+        assert!(err.contains(needle), "expected {needle:?} in {err}");
+    };
+    // NaN feature
+    let mut f = vec![0.5f32; 4 * 4 * 2];
+    f[2 * 2 + 1] = f32::NAN;
+    mmp::io::npy::write_f32(&dir.join("nan.npy"), &[4, 4, 2], &f).unwrap();
+    check(
+        &manifest("m1.json", "nan.npy", None, "[[[0,0],[0,1]]]"),
+        "feature 1 at cell (0, 2) is NaN",
+    );
+    // infinite and negative features
+    f[2 * 2 + 1] = f32::INFINITY;
+    mmp::io::npy::write_f32(&dir.join("inf.npy"), &[4, 4, 2], &f).unwrap();
+    check(
+        &manifest("m2.json", "inf.npy", None, "[[[0,0],[0,1]]]"),
+        "is inf",
+    );
+    f[2 * 2 + 1] = -1.0;
+    mmp::io::npy::write_f32(&dir.join("neg.npy"), &[4, 4, 2], &f).unwrap();
+    check(
+        &manifest("m3.json", "neg.npy", None, "[[[0,0],[0,1]]]"),
+        "must be finite and ≥ 0",
+    );
+    // wrong dtype
+    let mut int = npy_header("<i8", "(4, 4, 2)");
+    int.extend(vec![0u8; 4 * 4 * 2 * 8]);
+    std::fs::write(dir.join("int.npy"), int).unwrap();
+    check(
+        &manifest("m4.json", "int.npy", None, "[[[0,0],[0,1]]]"),
+        "dtype <i8 is not supported",
+    );
+    // truncated data
+    let mut short = npy_header("<f4", "(4, 4, 2)");
+    short.extend(vec![0u8; 10]);
+    std::fs::write(dir.join("short.npy"), short).unwrap();
+    check(
+        &manifest("m5.json", "short.npy", None, "[[[0,0],[0,1]]]"),
+        "short.npy",
+    );
+    // not an npy at all
+    std::fs::write(dir.join("junk.npy"), b"hello").unwrap();
+    check(
+        &manifest("m6.json", "junk.npy", None, "[[[0,0],[0,1]]]"),
+        "not a valid .npy file",
+    );
+    // blocked cell on the path, and a mask of the wrong shape
+    let good = vec![0.5f32; 4 * 4 * 2];
+    mmp::io::npy::write_f32(&dir.join("good.npy"), &[4, 4, 2], &good).unwrap();
+    let mut mask = vec![false; 16];
+    mask[1] = true;
+    mmp::io::npy::write_mask(&dir.join("mask.npy"), &[4, 4], &mask).unwrap();
+    check(
+        &manifest(
+            "m7.json",
+            "good.npy",
+            Some("mask.npy"),
+            "[[[0,0],[0,1],[0,2]]]",
+        ),
+        "maps[0].paths[0][1]",
+    );
+    mmp::io::npy::write_mask(&dir.join("mask3.npy"), &[3, 4], &[false; 12]).unwrap();
+    check(
+        &manifest("m8.json", "good.npy", Some("mask3.npy"), "[[[0,0],[0,1]]]"),
+        "differs from the map's 4×4",
+    );
+    // non-adjacent step, and a path entry that is not a pair
+    check(
+        &manifest("m9.json", "good.npy", None, "[[[0,0],[2,2]]]"),
+        "not a legal 8-connected move",
+    );
+    check(
+        &manifest("m10.json", "good.npy", None, "[[[0,0],\"x\"]]"),
+        "maps[0].paths[0][1]",
+    );
+    // a manifest that is not JSON
+    let p = dir.join("m11.json");
+    std::fs::write(&p, "maps: none").unwrap();
+    check(&p, "not valid JSON");
+}
