@@ -44,12 +44,12 @@ impl Bounds {
     /// u(τ) = clip(w/(1+τ)) for the smallest τ ≥ 0 with ‖u(τ)‖ ≤ radius, found by bisection
     /// (‖u(τ)‖ is non-increasing in τ). If the box lies outside the ball the box is kept.
     pub fn project_ball(&self, w: &mut [f64], radius: f64) {
+        let y = w.to_vec();
         self.project(w);
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         if !(radius.is_finite()) || norm(w) <= radius {
             return;
         }
-        let y = w.to_vec();
         let at = |tau: f64, out: &mut [f64]| {
             for (o, yi) in out.iter_mut().zip(&y) {
                 *o = yi / (1.0 + tau);

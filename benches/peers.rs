@@ -1,0 +1,281 @@
+//! Peer comparison harness: the same work done by mmp, the `pathfinding` crate and the
+//! Python peers in `bench/peers/peers.py` (SciPy, NumPy, CVXPY + Clarabel), side by side on
+//! the same data, with the results checked for agreement. Prints ratios and writes
+//! `target/peers/results.json`.
+//!
+//! Run: `bash bench/peers/setup.sh && cargo bench --bench peers` (without the virtual
+//! environment only the Rust-side comparisons run). mmp runs on one thread unless noted.
+
+use mmp::learn::qp::QpParams;
+use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::{GridLoss, MarginExample};
+use mmp::mdp::gridworld::GridWorld;
+use mmp::nav::{generate_dataset, NavSynth};
+use mmp::plan::{GridPlanner, GridSearch, ValueIteration};
+use ordered_float::OrderedFloat;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..n {
+        let t = Instant::now();
+        let v = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        out = Some(v);
+    }
+    (best, out.unwrap())
+}
+
+fn python(root: &Path) -> Option<PathBuf> {
+    let p = root.join("bench/peers/.venv/bin/python");
+    p.exists().then_some(p)
+}
+
+fn peer(py: &Option<PathBuf>, root: &Path, cmd: &str, dir: &Path) -> Option<Value> {
+    let py = py.as_ref()?;
+    let out = Command::new(py)
+        .arg(root.join("bench/peers/peers.py"))
+        .arg(cmd)
+        .arg(dir)
+        .env_remove("OPENBLAS_CORETYPE")
+        .env_remove("OPENBLAS_L2_SIZE")
+        .output()
+        .expect("run python");
+    if !out.status.success() {
+        eprintln!("peer {cmd} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        return None;
+    }
+    serde_json::from_slice(&out.stdout).ok()
+}
+
+fn random_costs(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = mmp::synth::Rng(seed);
+    (0..n * n).map(|_| 1.0 + 9.0 * rng.uniform()).collect()
+}
+
+fn ratio(peer: Option<f64>, ours: f64) -> Value {
+    peer.map_or(Value::Null, |p| json!(p / ours))
+}
+
+fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
+    let cost = random_costs(n, 42);
+    mmp::io::npy::write_f64(&dir.join("costs.npy"), &[n, n], &cost).unwrap();
+    let (s, t) = (0usize, n * n - 1);
+    std::fs::write(dir.join("grid.json"), json!({"source": s, "target": t, "repeat": 3}).to_string()).unwrap();
+    let gp = GridPlanner::new(n, n);
+    let mut ws = GridSearch::new(n * n);
+    let (ours_single, path) = best_of(5, || gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws).unwrap());
+    let (ours_full, to_go) = best_of(3, || gp.cost_to_go(&cost, (0, 0), &mut ws).unwrap());
+    // the pathfinding crate on the same implicit grid (OrderedFloat costs)
+    let succ = |&x: &usize| {
+        let (r, c) = ((x / n) as isize, (x % n) as isize);
+        let mut v = Vec::with_capacity(8);
+        for (dr, dc) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+            let (rr, cc) = (r + dr, c + dc);
+            if rr >= 0 && cc >= 0 && rr < n as isize && cc < n as isize {
+                let y = rr as usize * n + cc as usize;
+                let len = if dr != 0 && dc != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                v.push((y, OrderedFloat(len * 0.5 * (cost[x] + cost[y]))));
+            }
+        }
+        v
+    };
+    let (pf_dijkstra, pd) = best_of(3, || pathfinding::prelude::dijkstra(&s, succ, |&x| x == t).unwrap());
+    let floor = 1.0;
+    let h = |&x: &usize| {
+        let (dr, dc) = ((x / n).abs_diff(n - 1) as f64, (x % n).abs_diff(n - 1) as f64);
+        OrderedFloat(floor * (dr.max(dc) + (std::f64::consts::SQRT_2 - 1.0) * dr.min(dc)))
+    };
+    let (pf_astar, pa) = best_of(3, || pathfinding::prelude::astar(&s, succ, h, |&x| x == t).unwrap());
+    let rel = |a: f64| (a - path.cost).abs() / path.cost;
+    assert!(rel(pd.1 .0) < 1e-9 && rel(pa.1 .0) < 1e-9 && rel(to_go[t]) < 1e-9, "path costs disagree");
+    let sp = peer(py, root, "grid", dir);
+    let scipy = sp.as_ref().map(|v| v["scipy_dijkstra_full_s"].as_f64().unwrap());
+    if let Some(v) = &sp {
+        assert!((v["dist_to_target"].as_f64().unwrap() - path.cost).abs() / path.cost < 1e-9, "scipy disagrees");
+    }
+    json!({
+        "map": format!("{n}x{n}, 8-connected, random costs in [1, 10]"),
+        "path_cost": path.cost,
+        "mmp_single_query_s": ours_single,
+        "mmp_full_dijkstra_s": ours_full,
+        "pathfinding_dijkstra_s": pf_dijkstra,
+        "pathfinding_astar_s": pf_astar,
+        "scipy_dijkstra_full_s": scipy,
+        "ratio_pathfinding_dijkstra_vs_mmp_single": pf_dijkstra / ours_single,
+        "ratio_pathfinding_astar_vs_mmp_single": pf_astar / ours_single,
+        "ratio_scipy_full_vs_mmp_full": ratio(scipy, ours_full),
+        "ratio_scipy_full_vs_mmp_single": ratio(scipy, ours_single),
+    })
+}
+
+fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
+    let mut rng = mmp::synth::Rng(5);
+    let rewards: Vec<Vec<f64>> = (0..n).map(|_| (0..n).map(|_| -rng.uniform()).collect()).collect();
+    let world = GridWorld::new(rewards, &[], 0.95, 0.3).unwrap();
+    let (mdp, reward) = world.to_mdp().unwrap();
+    let (mut rows, mut succ, mut prob) = (Vec::new(), Vec::new(), Vec::new());
+    for sa in 0..mdp.n_rows() {
+        for (y, p) in mdp.successors(sa) {
+            rows.push(sa as f64);
+            succ.push(y as f64);
+            prob.push(p);
+        }
+    }
+    let m = rows.len();
+    mmp::io::npy::write_f64(&dir.join("vi_rows.npy"), &[m], &rows).unwrap();
+    mmp::io::npy::write_f64(&dir.join("vi_succ.npy"), &[m], &succ).unwrap();
+    mmp::io::npy::write_f64(&dir.join("vi_prob.npy"), &[m], &prob).unwrap();
+    mmp::io::npy::write_f64(&dir.join("vi_reward.npy"), &[mdp.n_rows()], &reward).unwrap();
+    let tol = 1e-6;
+    std::fs::write(
+        dir.join("vi.json"),
+        json!({"states": mdp.n_states(), "actions": 4, "discount": 0.95, "tolerance": tol, "repeat": 9}).to_string(),
+    )
+    .unwrap();
+    let vi = ValueIteration { tolerance: tol, ..Default::default() };
+    let v0 = vec![0.0; mdp.n_states()];
+    let mut out = vec![0.0; mdp.n_states()];
+    let (sweep, _) = best_of(20, || vi.sweep(&mdp, &reward, &v0, &mut out));
+    let (solve, (values, _, sweeps)) = best_of(3, || vi.values(&mdp, &reward).unwrap());
+    let np = peer(py, root, "vi", dir);
+    if let Some(v) = &np {
+        let sum: f64 = values.iter().sum();
+        let theirs = v["value_sum"].as_f64().unwrap();
+        assert!((sum - theirs).abs() <= 1e-6 * sum.abs(), "value iteration disagrees: {sum} vs {theirs}");
+        assert_eq!(v["sweeps"].as_u64().unwrap() as usize, sweeps);
+    }
+    let f = |k: &str| np.as_ref().map(|v| v[k].as_f64().unwrap());
+    json!({
+        "world": format!("{n}x{n}, slip 0.3, discount 0.95, {} transitions", mdp.n_transitions()),
+        "mmp_sweep_s": sweep,
+        "mmp_solve_s": solve,
+        "sweeps": sweeps,
+        "numpy_sweep_s": f("numpy_sweep_s"),
+        "numpy_solve_s": f("numpy_solve_s"),
+        "ratio_numpy_vs_mmp_sweep": ratio(f("numpy_sweep_s"), sweep),
+        "ratio_numpy_vs_mmp_solve": ratio(f("numpy_solve_s"), solve),
+    })
+}
+
+fn mmp_training(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
+    let (size, iterations, lambda) = (96usize, 30usize, 0.01);
+    let ds = generate_dataset(&NavSynth { size, maps: 2, paths: 2, seed: 4, ..Default::default() }).unwrap();
+    let manifest = dir.join("nav.json");
+    mmp::io::grid::write_grid(&manifest, &ds).unwrap();
+    let m: Value = serde_json::from_slice(&std::fs::read(&manifest).unwrap()).unwrap();
+    std::fs::write(
+        dir.join("mmp.json"),
+        json!({"lambda": lambda, "iterations": iterations, "loss_scale": 1.0, "epsilon": 0.01, "maps": m["maps"]}).to_string(),
+    )
+    .unwrap();
+    let ex = ds.examples(GridLoss::State, 1.0).unwrap();
+    let bounds = ds.bounds(1.0, 0.01);
+    let learner = SubgradientParams { lambda, iterations, tolerance: 0.0, ..Default::default() }.validate().unwrap();
+    let (secs, fit) = best_of(3, || learner.fit(&ex, &bounds, &mut Silent).unwrap());
+    let np = peer(py, root, "mmp", dir);
+    let mut agree = Value::Null;
+    if let Some(v) = &np {
+        let theirs: Vec<f64> = v["best_weights"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let diff = theirs.iter().zip(&fit.best_weights).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let scale = fit.best_weights.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        agree = json!(diff / scale);
+        assert!(diff / scale < 1e-6, "learners disagree: relative weight difference {}", diff / scale);
+        assert!((v["best_objective"].as_f64().unwrap() - fit.best_objective).abs() < 1e-6 * fit.best_objective);
+    }
+    let theirs = np.as_ref().map(|v| v["numpy_train_s"].as_f64().unwrap());
+    json!({
+        "dataset": format!("2 maps {size}x{size}, 2 paths each, {} features", ds.dim()),
+        "iterations": iterations,
+        "mmp_train_s": secs,
+        "mmp_per_iteration_s": secs / (iterations + 2) as f64,
+        "numpy_train_s": theirs,
+        "relative_weight_difference": agree,
+        "ratio_numpy_vs_mmp": ratio(theirs, secs),
+        "examples": ex.len(),
+        "dim": ex[0].dim(),
+    })
+}
+
+fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
+    let ds = mmp::io::tabular::read_tabular(&root.join("examples/tabular.json")).unwrap();
+    let ex = ds.examples(None, None).unwrap();
+    let b = ds.bounds();
+    let lambda = 1.0;
+    let mut exported = Vec::new();
+    for e in &ex {
+        let m = &e.mdp;
+        let (mut t_row, mut t_next, mut t_prob, mut owner, mut feats) = (vec![], vec![], vec![], vec![], vec![]);
+        for x in 0..m.n_states() {
+            for sa in m.rows(x) {
+                owner.push(x);
+                feats.push(e.features.row(sa).to_vec());
+                for (y, p) in m.successors(sa) {
+                    t_row.push(sa);
+                    t_next.push(y);
+                    t_prob.push(p);
+                }
+            }
+        }
+        exported.push(json!({
+            "n_states": m.n_states(), "discount": m.discount(), "features": feats, "owner": owner,
+            "t_row": t_row, "t_next": t_next, "t_prob": t_prob, "loss": e.loss,
+            "terminals": (0..m.n_states()).filter(|&x| m.is_terminal(x)).collect::<Vec<_>>(),
+            "start": m.start(), "expert_counts": e.expert_feature_counts(),
+        }));
+    }
+    std::fs::write(
+        dir.join("qp.json"),
+        json!({"lambda": lambda, "dim": ex[0].dim(), "examples": exported, "repeat": 3}).to_string(),
+    )
+    .unwrap();
+    let p = QpParams { lambda, ..Default::default() };
+    let (total, fit) = best_of(5, || p.fit(&ex, &b).unwrap());
+    let cv = peer(py, root, "qp", dir);
+    if let Some(v) = &cv {
+        let o = v["objective"].as_f64().unwrap();
+        assert!((o - fit.objective).abs() < 1e-6 * fit.objective.abs(), "QP optima differ: {o} vs {}", fit.objective);
+    }
+    let f = |k: &str| cv.as_ref().map(|v| v[k].as_f64().unwrap());
+    json!({
+        "problem": format!("examples/tabular.json: {} variables, {} constraints", fit.n_variables, fit.n_constraints),
+        "objective": fit.objective,
+        "mmp_total_s": total,
+        "mmp_solve_s": fit.solve_seconds,
+        "cvxpy_total_s": f("cvxpy_total_s"),
+        "cvxpy_clarabel_solve_s": f("clarabel_solve_s"),
+        "ratio_cvxpy_vs_mmp_total": ratio(f("cvxpy_total_s"), total),
+        "ratio_cvxpy_vs_mmp_solve": ratio(f("clarabel_solve_s"), fit.solve_seconds),
+    })
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return; // cargo bench --list
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("target/peers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let py = python(&root);
+    if py.is_none() {
+        eprintln!("no bench/peers/.venv: run `bash bench/peers/setup.sh` for the Python peers; running the Rust-side comparisons only");
+    }
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let n_grid: usize = std::env::var("MMP_PEERS_GRID").ok().and_then(|v| v.parse().ok()).unwrap_or(1024);
+    let results = one.install(|| {
+        json!({
+            "grid_shortest_path": grid(&dir, &py, &root, n_grid),
+            "value_iteration_128": vi(&dir, &py, &root, 128),
+            "value_iteration_256": vi(&dir, &py, &root, 256),
+            "mmp_training": mmp_training(&dir, &py, &root),
+            "qp": qp(&dir, &py, &root),
+        })
+    });
+    let text = serde_json::to_string_pretty(&results).unwrap();
+    println!("{text}");
+    std::fs::write(dir.join("results.json"), text).unwrap();
+}
