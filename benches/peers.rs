@@ -46,7 +46,10 @@ fn peer(py: &Option<PathBuf>, root: &Path, cmd: &str, dir: &Path) -> Option<Valu
         .output()
         .expect("run python");
     if !out.status.success() {
-        eprintln!("peer {cmd} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        eprintln!(
+            "peer {cmd} failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         return None;
     }
     serde_json::from_slice(&out.stdout).ok()
@@ -65,38 +68,73 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     let cost = random_costs(n, 42);
     mmp::io::npy::write_f64(&dir.join("costs.npy"), &[n, n], &cost).unwrap();
     let (s, t) = (0usize, n * n - 1);
-    std::fs::write(dir.join("grid.json"), json!({"source": s, "target": t, "repeat": 3}).to_string()).unwrap();
+    std::fs::write(
+        dir.join("grid.json"),
+        json!({"source": s, "target": t, "repeat": 3}).to_string(),
+    )
+    .unwrap();
     let gp = GridPlanner::new(n, n);
     let mut ws = GridSearch::new(n * n);
-    let (ours_single, path) = best_of(5, || gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws).unwrap());
+    let (ours_single, path) = best_of(5, || {
+        gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws)
+            .unwrap()
+    });
     let (ours_full, to_go) = best_of(3, || gp.cost_to_go(&cost, (0, 0), &mut ws).unwrap());
     // the pathfinding crate on the same implicit grid (OrderedFloat costs)
     let succ = |&x: &usize| {
         let (r, c) = ((x / n) as isize, (x % n) as isize);
         let mut v = Vec::with_capacity(8);
-        for (dr, dc) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+        for (dr, dc) in [
+            (-1, 0),
+            (1, 0),
+            (0, -1),
+            (0, 1),
+            (-1, -1),
+            (-1, 1),
+            (1, -1),
+            (1, 1),
+        ] {
             let (rr, cc) = (r + dr, c + dc);
             if rr >= 0 && cc >= 0 && rr < n as isize && cc < n as isize {
                 let y = rr as usize * n + cc as usize;
-                let len = if dr != 0 && dc != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                let len = if dr != 0 && dc != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
                 v.push((y, OrderedFloat(len * 0.5 * (cost[x] + cost[y]))));
             }
         }
         v
     };
-    let (pf_dijkstra, pd) = best_of(3, || pathfinding::prelude::dijkstra(&s, succ, |&x| x == t).unwrap());
+    let (pf_dijkstra, pd) = best_of(3, || {
+        pathfinding::prelude::dijkstra(&s, succ, |&x| x == t).unwrap()
+    });
     let floor = 1.0;
     let h = |&x: &usize| {
-        let (dr, dc) = ((x / n).abs_diff(n - 1) as f64, (x % n).abs_diff(n - 1) as f64);
+        let (dr, dc) = (
+            (x / n).abs_diff(n - 1) as f64,
+            (x % n).abs_diff(n - 1) as f64,
+        );
         OrderedFloat(floor * (dr.max(dc) + (std::f64::consts::SQRT_2 - 1.0) * dr.min(dc)))
     };
-    let (pf_astar, pa) = best_of(3, || pathfinding::prelude::astar(&s, succ, h, |&x| x == t).unwrap());
+    let (pf_astar, pa) = best_of(3, || {
+        pathfinding::prelude::astar(&s, succ, h, |&x| x == t).unwrap()
+    });
     let rel = |a: f64| (a - path.cost).abs() / path.cost;
-    assert!(rel(pd.1 .0) < 1e-9 && rel(pa.1 .0) < 1e-9 && rel(to_go[t]) < 1e-9, "path costs disagree");
+    assert!(
+        rel(pd.1 .0) < 1e-9 && rel(pa.1 .0) < 1e-9 && rel(to_go[t]) < 1e-9,
+        "path costs disagree"
+    );
     let sp = peer(py, root, "grid", dir);
-    let scipy = sp.as_ref().map(|v| v["scipy_dijkstra_full_s"].as_f64().unwrap());
+    let scipy = sp
+        .as_ref()
+        .map(|v| v["scipy_dijkstra_full_s"].as_f64().unwrap());
     if let Some(v) = &sp {
-        assert!((v["dist_to_target"].as_f64().unwrap() - path.cost).abs() / path.cost < 1e-9, "scipy disagrees");
+        assert!(
+            (v["dist_to_target"].as_f64().unwrap() - path.cost).abs() / path.cost < 1e-9,
+            "scipy disagrees"
+        );
     }
     json!({
         "map": format!("{n}x{n}, 8-connected, random costs in [1, 10]"),
@@ -115,7 +153,9 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
 
 fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     let mut rng = mmp::synth::Rng(5);
-    let rewards: Vec<Vec<f64>> = (0..n).map(|_| (0..n).map(|_| -rng.uniform()).collect()).collect();
+    let rewards: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..n).map(|_| -rng.uniform()).collect())
+        .collect();
     let world = GridWorld::new(rewards, &[], 0.95, 0.3).unwrap();
     let (mdp, reward) = world.to_mdp().unwrap();
     let (mut rows, mut succ, mut prob) = (Vec::new(), Vec::new(), Vec::new());
@@ -137,7 +177,10 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         json!({"states": mdp.n_states(), "actions": 4, "discount": 0.95, "tolerance": tol, "repeat": 9}).to_string(),
     )
     .unwrap();
-    let vi = ValueIteration { tolerance: tol, ..Default::default() };
+    let vi = ValueIteration {
+        tolerance: tol,
+        ..Default::default()
+    };
     let v0 = vec![0.0; mdp.n_states()];
     let mut out = vec![0.0; mdp.n_states()];
     let (sweep, _) = best_of(20, || vi.sweep(&mdp, &reward, &v0, &mut out));
@@ -146,7 +189,10 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     if let Some(v) = &np {
         let sum: f64 = values.iter().sum();
         let theirs = v["value_sum"].as_f64().unwrap();
-        assert!((sum - theirs).abs() <= 1e-6 * sum.abs(), "value iteration disagrees: {sum} vs {theirs}");
+        assert!(
+            (sum - theirs).abs() <= 1e-6 * sum.abs(),
+            "value iteration disagrees: {sum} vs {theirs}"
+        );
         assert_eq!(v["sweeps"].as_u64().unwrap() as usize, sweeps);
     }
     let f = |k: &str| np.as_ref().map(|v| v[k].as_f64().unwrap());
@@ -164,7 +210,14 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
 
 fn mmp_training(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     let (size, iterations, lambda) = (96usize, 30usize, 0.01);
-    let ds = generate_dataset(&NavSynth { size, maps: 2, paths: 2, seed: 4, ..Default::default() }).unwrap();
+    let ds = generate_dataset(&NavSynth {
+        size,
+        maps: 2,
+        paths: 2,
+        seed: 4,
+        ..Default::default()
+    })
+    .unwrap();
     let manifest = dir.join("nav.json");
     mmp::io::grid::write_grid(&manifest, &ds).unwrap();
     let m: Value = serde_json::from_slice(&std::fs::read(&manifest).unwrap()).unwrap();
@@ -175,17 +228,40 @@ fn mmp_training(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     .unwrap();
     let ex = ds.examples(GridLoss::State, 1.0).unwrap();
     let bounds = ds.bounds(1.0, 0.01);
-    let learner = SubgradientParams { lambda, iterations, tolerance: 0.0, ..Default::default() }.validate().unwrap();
+    let learner = SubgradientParams {
+        lambda,
+        iterations,
+        tolerance: 0.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap();
     let (secs, fit) = best_of(3, || learner.fit(&ex, &bounds, &mut Silent).unwrap());
     let np = peer(py, root, "mmp", dir);
     let mut agree = Value::Null;
     if let Some(v) = &np {
-        let theirs: Vec<f64> = v["best_weights"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-        let diff = theirs.iter().zip(&fit.best_weights).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let theirs: Vec<f64> = v["best_weights"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let diff = theirs
+            .iter()
+            .zip(&fit.best_weights)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         let scale = fit.best_weights.iter().map(|x| x.abs()).fold(0.0, f64::max);
         agree = json!(diff / scale);
-        assert!(diff / scale < 1e-6, "learners disagree: relative weight difference {}", diff / scale);
-        assert!((v["best_objective"].as_f64().unwrap() - fit.best_objective).abs() < 1e-6 * fit.best_objective);
+        assert!(
+            diff / scale < 1e-6,
+            "learners disagree: relative weight difference {}",
+            diff / scale
+        );
+        assert!(
+            (v["best_objective"].as_f64().unwrap() - fit.best_objective).abs()
+                < 1e-6 * fit.best_objective
+        );
     }
     let theirs = np.as_ref().map(|v| v["numpy_train_s"].as_f64().unwrap());
     json!({
@@ -209,7 +285,8 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     let mut exported = Vec::new();
     for e in &ex {
         let m = &e.mdp;
-        let (mut t_row, mut t_next, mut t_prob, mut owner, mut feats) = (vec![], vec![], vec![], vec![], vec![]);
+        let (mut t_row, mut t_next, mut t_prob, mut owner, mut feats) =
+            (vec![], vec![], vec![], vec![], vec![]);
         for x in 0..m.n_states() {
             for sa in m.rows(x) {
                 owner.push(x);
@@ -230,15 +307,23 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     }
     std::fs::write(
         dir.join("qp.json"),
-        json!({"lambda": lambda, "dim": ex[0].dim(), "examples": exported, "repeat": 3}).to_string(),
+        json!({"lambda": lambda, "dim": ex[0].dim(), "examples": exported, "repeat": 3})
+            .to_string(),
     )
     .unwrap();
-    let p = QpParams { lambda, ..Default::default() };
+    let p = QpParams {
+        lambda,
+        ..Default::default()
+    };
     let (total, fit) = best_of(5, || p.fit(&ex, &b).unwrap());
     let cv = peer(py, root, "qp", dir);
     if let Some(v) = &cv {
         let o = v["objective"].as_f64().unwrap();
-        assert!((o - fit.objective).abs() < 1e-6 * fit.objective.abs(), "QP optima differ: {o} vs {}", fit.objective);
+        assert!(
+            (o - fit.objective).abs() < 1e-6 * fit.objective.abs(),
+            "QP optima differ: {o} vs {}",
+            fit.objective
+        );
     }
     let f = |k: &str| cv.as_ref().map(|v| v[k].as_f64().unwrap());
     json!({
@@ -264,8 +349,14 @@ fn main() {
     if py.is_none() {
         eprintln!("no bench/peers/.venv: run `bash bench/peers/setup.sh` for the Python peers; running the Rust-side comparisons only");
     }
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let n_grid: usize = std::env::var("MMP_PEERS_GRID").ok().and_then(|v| v.parse().ok()).unwrap_or(1024);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let n_grid: usize = std::env::var("MMP_PEERS_GRID")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1024);
     let results = one.install(|| {
         json!({
             "grid_shortest_path": grid(&dir, &py, &root, n_grid),

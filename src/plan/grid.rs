@@ -5,7 +5,7 @@
 //! Without corner cutting (the default, as in the MovingAI benchmarks) a diagonal move is
 //! allowed only when both cells it passes beside are passable.
 
-use super::radix_heap::RadixHeap;
+use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
 use super::PlanError;
 
 /// Neighbourhood of a cell.
@@ -84,6 +84,7 @@ pub struct GridSearch {
     nodes: Vec<Node>,
     generation: u32,
     heap: RadixHeap,
+    buckets: BucketQueue,
 }
 
 impl GridSearch {
@@ -100,6 +101,7 @@ impl GridSearch {
             ],
             generation: 0,
             heap: RadixHeap::default(),
+            buckets: BucketQueue::default(),
         }
     }
 
@@ -246,7 +248,7 @@ impl GridPlanner {
         let s = self.check_cell(cost, start)?;
         let t = self.check_cell(cost, goal)?;
         let astar = ceiling <= 2.0 * floor;
-        let found = self.search(cost, s, Some(t), floor, astar, ws);
+        let found = self.search(cost, s, Some(t), (floor, ceiling), astar, ws);
         if !found {
             return Err(PlanError::NoPath {
                 from: start,
@@ -275,32 +277,66 @@ impl GridPlanner {
         goal: (usize, usize),
         ws: &mut GridSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        let floor = self.check_costs(cost)?;
+        let range = self.cost_range(cost)?;
         let t = self.check_cell(cost, goal)?;
-        self.search(cost, t, None, floor, false, ws);
+        self.search(cost, t, None, range, false, ws);
         Ok((0..self.cells()).map(|x| ws.g(x)).collect())
     }
 
-    /// The core search. With `target`, A* with heuristic weight `floor`; without, Dijkstra
-    /// to exhaustion. Returns whether the target was reached.
+    /// The core search: A* with heuristic weight `floor` (the cheapest cell) when
+    /// `heuristic`, else Dijkstra with integer keys, on Dial's bucket ring when the cost range
+    /// keeps it short and on the radix heap otherwise. Stops at `target` if given. Returns
+    /// whether the target was reached.
     fn search(
         &self,
         cost: &[f64],
         s: usize,
         target: Option<usize>,
-        floor: f64,
+        (floor, ceiling): (f64, f64),
         heuristic: bool,
         ws: &mut GridSearch,
     ) -> bool {
         let n = self.cells();
         ws.reset(n);
+        let use_h = heuristic && target.is_some() && floor.is_finite();
+        // the largest move in key units (keys = distance / (0.999 · floor))
+        let span = if floor.is_finite() && floor > 0.0 {
+            (SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0
+        } else {
+            f64::INFINITY
+        };
+        if !use_h && span <= (1 << 16) as f64 {
+            let mut q = std::mem::take(&mut ws.buckets);
+            q.reset(span as usize);
+            let r = self.search_with(cost, s, target, floor, false, ws, &mut q);
+            ws.buckets = q;
+            r
+        } else {
+            let mut q = std::mem::take(&mut ws.heap);
+            q.clear();
+            let r = self.search_with(cost, s, target, floor, use_h, ws, &mut q);
+            ws.heap = q;
+            r
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn search_with<Q: MonotoneQueue>(
+        &self,
+        cost: &[f64],
+        s: usize,
+        target: Option<usize>,
+        floor: f64,
+        use_h: bool,
+        ws: &mut GridSearch,
+        heap: &mut Q,
+    ) -> bool {
         let gen = ws.generation;
         let (open, closed) = (2 * gen, 2 * gen + 1);
         let (rows, cols) = (self.rows, self.cols);
         let k = self.connectivity.count() as usize;
         let octile = self.connectivity == Connectivity::Eight;
         let (tr, tc) = target.map_or((0, 0), |t| (t / cols, t % cols));
-        let use_h = heuristic && target.is_some() && floor.is_finite();
         // Without a heuristic, keys are distances in units of 0.999·(cheapest move); two
         // labels in one unit differ by less than any move, so neither can improve the other
         // and the search stays exact (Dial's buckets of width ≤ the minimum edge weight).
@@ -332,7 +368,6 @@ impl GridPlanner {
         let w = cols as isize;
         let offsets: [isize; 8] = [-w, w, -1, 1, -w - 1, -w + 1, w - 1, w + 1];
         let nodes = &mut ws.nodes;
-        let heap = &mut ws.heap;
         nodes[s] = Node {
             dist: 0.0,
             stamp: open,

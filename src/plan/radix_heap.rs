@@ -116,3 +116,72 @@ mod tests {
         assert!(h.is_empty());
     }
 }
+
+/// A monotone priority queue over integer keys, as the grid search needs it.
+pub trait MonotoneQueue {
+    /// Inserts `value` at `key` (≥ the last popped key).
+    fn push(&mut self, key: u64, value: u32);
+    /// Removes an entry with the smallest key.
+    fn pop(&mut self) -> Option<(u64, u32)>;
+}
+
+impl MonotoneQueue for RadixHeap {
+    #[inline]
+    fn push(&mut self, key: u64, value: u32) {
+        RadixHeap::push(self, key, value)
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        RadixHeap::pop(self)
+    }
+}
+
+/// Dial's bucket queue on a ring of `span` buckets: valid when every live key lies in
+/// `[last popped, last popped + span)`, which holds for Dijkstra when keys are distances in
+/// units of at most the cheapest edge and `span` exceeds the largest edge in those units.
+/// Push and pop are O(1) (pop scans at most `span` empty buckets).
+#[derive(Debug, Clone, Default)]
+pub struct BucketQueue {
+    buckets: Vec<Vec<u32>>,
+    current: u64,
+    len: usize,
+}
+
+impl BucketQueue {
+    /// Empties the queue and sizes the ring to `span` buckets (allocations are kept).
+    pub fn reset(&mut self, span: usize) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        if self.buckets.len() != span {
+            self.buckets.resize_with(span, Vec::new);
+        }
+        self.current = 0;
+        self.len = 0;
+    }
+}
+
+impl MonotoneQueue for BucketQueue {
+    #[inline]
+    fn push(&mut self, key: u64, value: u32) {
+        debug_assert!(key >= self.current && key < self.current + self.buckets.len() as u64);
+        let span = self.buckets.len() as u64;
+        self.buckets[(key % span) as usize].push(value);
+        self.len += 1;
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(u64, u32)> {
+        if self.len == 0 {
+            return None;
+        }
+        let span = self.buckets.len() as u64;
+        loop {
+            let b = &mut self.buckets[(self.current % span) as usize];
+            if let Some(v) = b.pop() {
+                self.len -= 1;
+                return Some((self.current, v));
+            }
+            self.current += 1;
+        }
+    }
+}
