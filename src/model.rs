@@ -1,6 +1,6 @@
 //! The learned model (`mmp-model/1`, DESIGN §3): weights, bias and how they were obtained.
 
-use crate::io::{read_json, write_json, IoError};
+use crate::io::{write_json, IoError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -59,7 +59,12 @@ impl Model {
 
     /// Reads and validates a model file.
     pub fn read(path: &Path) -> Result<Model, IoError> {
-        let m: Model = read_json(path)?;
+        Model::parse(&crate::io::read_bytes(path)?, path)
+    }
+
+    /// [`Model::read`] on bytes already in memory (`path` is only named in errors).
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<Model, IoError> {
+        let m: Model = crate::io::parse_json(bytes, path)?;
         let bad = |field: &str, msg: String| IoError::invalid(path, field, msg);
         if m.format != MODEL_FORMAT {
             return Err(bad(

@@ -3,6 +3,8 @@
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::data::{GridDataset, TabularDataset};
+use mmp::learn::maxent::{Horizon, MaxEntParams};
+use mmp::learn::projection::ProjectionParams;
 use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{
     Control, IterationRecord, LearnerState, Mode, Observer, StepRule, StopReason, SubgradientFit,
@@ -25,9 +27,14 @@ pub struct TrainArgs {
     /// Where to write the model JSON (written atomically).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Learner: the subgradient method or the problem-specific QP (Clarabel).
-    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp"])]
+    /// Learner: the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
+    /// causal entropy IRL (L-BFGS; tabular data) or Abbeel & Ng's projection method (tabular).
+    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection"])]
     pub algo: String,
+    /// MaxEnt: soft-Bellman horizon in steps (default: infinite, discounted; needed when the
+    /// discount is 1).
+    #[arg(long)]
+    pub horizon: Option<usize>,
     /// Regularisation λ of λ/2‖w‖².
     #[arg(long, default_value_t = 0.01)]
     pub lambda: f64,
@@ -384,6 +391,12 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 scale,
             };
             let conn = Some(ds.connectivity.count());
+            if matches!(a.algo.as_str(), "maxent" | "projection") {
+                bail!(
+                    "--algo {}: grid datasets train with subgradient or qp (MaxEnt and the projection method take tabular datasets)",
+                    a.algo
+                );
+            }
             match a.algo.as_str() {
                 "qp" => {
                     let tab: Vec<TabularExample> = examples
@@ -411,7 +424,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model.iterations = fit.iterations as usize;
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
-                _ => {
+                "subgradient" => {
                     let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(
@@ -424,6 +437,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     );
                     record_fit(a, &mut model, &fit);
                 }
+                other => bail!("--algo {other}: unknown learner"),
             }
             model.training["examples"] = json!(examples.len());
             model.training["maps"] = json!(ds.maps.len());
@@ -445,6 +459,46 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             };
             let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
             match a.algo.as_str() {
+                "maxent" => {
+                    let horizon = match a.horizon {
+                        Some(h) => Horizon::Finite(h.max(1)),
+                        None => {
+                            if let Some(i) = examples.iter().position(|e| e.mdp.discount() >= 1.0) {
+                                bail!("example {i} has discount 1: MaxEnt needs --horizon H (steps)");
+                            }
+                            Horizon::Discounted { tolerance: 1e-10 }
+                        }
+                    };
+                    let fit = MaxEntParams {
+                        lambda: a.lambda,
+                        iterations: a.iterations,
+                        horizon,
+                        ..Default::default()
+                    }
+                    .fit(&examples)?;
+                    model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations;
+                    model.training = json!({"gradient_norm": fit.gradient_norm, "horizon": a.horizon});
+                }
+                "projection" => {
+                    let fit = ProjectionParams {
+                        epsilon: a.tolerance.max(1e-12),
+                        max_iterations: a.iterations,
+                    }
+                    .fit(&examples)?;
+                    model = fill_model(a, ModelKind::Tabular, names, &fit.best_reward, spec, None);
+                    model.objective = fit.best_distance;
+                    model.iterations = fit.margins.len();
+                    model.training = json!({
+                        "objective_is": "distance of the best single reward's feature expectations to the expert's",
+                        "converged": fit.converged,
+                        "margins": fit.margins,
+                        "mixture": fit.mixture,
+                        "mixture_distance": fit.mixture_distance,
+                        "rewards": fit.rewards,
+                    });
+                }
                 "qp" => {
                     let fit = QpParams {
                         lambda: a.lambda,
@@ -456,12 +510,13 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model.iterations = fit.iterations as usize;
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
-                _ => {
+                "subgradient" => {
                     let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     record_fit(a, &mut model, &fit);
                 }
+                other => bail!("--algo {other}: unknown learner"),
             }
             model.training["examples"] = json!(examples.len());
             // how far the demonstrated actions are from optimal under the learned reward

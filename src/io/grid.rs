@@ -6,7 +6,7 @@
 //!            "blocked": "map0_blocked.npy", "true_cost": "map0_cost.npy"}]}
 //! ```
 
-use super::json::{read_value, Located};
+use super::json::Located;
 use super::npy::{read_f32, read_f64_2d, read_mask, write_f32, write_f64, write_mask};
 use super::tabular::check_format;
 use super::{write_json, IoError};
@@ -60,7 +60,12 @@ pub fn read_map(
 
 /// Reads and validates a grid dataset, including every path against its map.
 pub fn read_grid(path: &Path) -> Result<GridDataset, IoError> {
-    let value: Value = read_value(path)?;
+    parse_grid(&super::read_bytes(path)?, path)
+}
+
+/// [`read_grid`] on manifest bytes already in memory; arrays are read relative to `path`.
+pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
+    let value: Value = super::parse_json(bytes, path)?;
     let root = Located::root(&value, path);
     check_format(&root, GRID_FORMAT)?;
     let names_node = root.get("feature_names")?;

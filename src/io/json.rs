@@ -140,8 +140,3 @@ fn show(v: &Value) -> String {
         s
     }
 }
-
-/// Parses a JSON file into a `Value`, naming the file, line and column on syntax errors.
-pub fn read_value(path: &Path) -> Result<Value, IoError> {
-    super::read_json(path)
-}

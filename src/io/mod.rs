@@ -59,8 +59,12 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
 
 /// Parses JSON with the file named in the error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, IoError> {
-    let bytes = read_bytes(path)?;
-    serde_json::from_slice(&bytes).map_err(|source| IoError::Json {
+    parse_json(&read_bytes(path)?, path)
+}
+
+/// Parses JSON bytes said to come from `path` (named in errors).
+pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T, IoError> {
+    serde_json::from_slice(bytes).map_err(|source| IoError::Json {
         path: path.to_path_buf(),
         source,
     })

@@ -11,6 +11,21 @@ pub struct NpyArray<T> {
 }
 
 fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
+    // Only plain dtypes are supported: reject structured ones (lists in 'descr') before the
+    // general header parser sees them (deeply nested lists make it very slow).
+    let bad = |m: &str| IoError::invalid(path, "(npy header)", m.to_string());
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(bad("not a valid .npy file: missing the \\x93NUMPY magic"));
+    }
+    let (start, len) = match bytes[6] {
+        1 => (10usize, u16::from_le_bytes([bytes[8], bytes[9]]) as usize),
+        2 | 3 if bytes.len() >= 12 => (12, u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize),
+        v => return Err(bad(&format!("not a valid .npy file: unknown format version {v}"))),
+    };
+    let text = bytes.get(start..start.saturating_add(len)).ok_or_else(|| bad("not a valid .npy file: truncated header"))?;
+    if text.contains(&b'[') {
+        return Err(bad("structured dtypes are not supported: use float32 or float64 (bool for masks)"));
+    }
     let npy = npyz::NpyFile::new(bytes).map_err(|e| {
         IoError::invalid(path, "(npy header)", format!("not a valid .npy file: {e}"))
     })?;
@@ -22,14 +37,40 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
         ));
     }
     let dtype = npy.dtype().descr().trim_matches('\'').to_string();
-    let shape = npy.shape().iter().map(|&s| s as usize).collect();
+    let shape: Vec<usize> = npy.shape().iter().map(|&s| s as usize).collect();
+    // check the data length against the header before anything is allocated from it
+    let offset = match bytes.get(6) {
+        Some(1) => 10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize,
+        _ => 12 + bytes.get(8..12).map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize),
+    };
+    let item = match dtype.as_str() {
+        "<f8" | ">f8" | "<i8" | ">i8" | "<u8" | ">u8" => 8,
+        "<f4" | ">f4" | "<i4" | ">i4" | "<u4" | ">u4" => 4,
+        _ => 1,
+    };
+    let expected = shape
+        .iter()
+        .try_fold(item, |acc: usize, &s| acc.checked_mul(s))
+        .ok_or_else(|| IoError::invalid(path, "(npy shape)", format!("shape {shape:?} is too large")))?;
+    let available = bytes.len().saturating_sub(offset);
+    if expected != available {
+        return Err(IoError::invalid(
+            path,
+            "(npy data)",
+            format!("the header's shape {shape:?} needs {expected} bytes of data, the file has {available}: truncated or corrupt"),
+        ));
+    }
     Ok((dtype, shape))
 }
 
 /// Reads a float32 or float64 array as `f32`, with `ndim` dimensions.
 pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
-    let bytes = read_bytes(path)?;
-    let (dtype, shape) = header(path, &bytes)?;
+    parse_f32(&read_bytes(path)?, path, ndim)
+}
+
+/// [`read_f32`] on bytes already in memory (`path` is only named in errors).
+pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
+    let (dtype, shape) = header(path, bytes)?;
     if shape.len() != ndim {
         return Err(IoError::invalid(
             path,
@@ -82,8 +123,12 @@ pub fn read_f64_2d(path: &Path) -> Result<NpyArray<f64>, IoError> {
 
 /// Reads a 2-D bool mask (dtype `|b1`; uint8 0/1 accepted too).
 pub fn read_mask(path: &Path) -> Result<NpyArray<bool>, IoError> {
-    let bytes = read_bytes(path)?;
-    let (dtype, shape) = header(path, &bytes)?;
+    parse_mask(&read_bytes(path)?, path)
+}
+
+/// [`read_mask`] on bytes already in memory (`path` is only named in errors).
+pub fn parse_mask(bytes: &[u8], path: &Path) -> Result<NpyArray<bool>, IoError> {
+    let (dtype, shape) = header(path, bytes)?;
     if shape.len() != 2 {
         return Err(IoError::invalid(
             path,

@@ -1,6 +1,6 @@
 //! The tabular dataset file `mmp-tabular/1` (DESIGN §3).
 
-use super::json::{read_value, Located};
+use super::json::Located;
 use super::{write_json, IoError};
 use crate::data::{TabularDataset, TabularRecord};
 use crate::learn::{demo_rows, LossKind};
@@ -45,7 +45,12 @@ pub(crate) fn read_loss(root: &Located) -> Result<(LossKind, f64), IoError> {
 /// terminals, start distribution and demonstrations are all checked here, and every error
 /// names the file and the field path.
 pub fn read_tabular(path: &Path) -> Result<TabularDataset, IoError> {
-    let value: Value = read_value(path)?;
+    parse_tabular(&super::read_bytes(path)?, path)
+}
+
+/// [`read_tabular`] on bytes already in memory (`path` is only named in errors).
+pub fn parse_tabular(bytes: &[u8], path: &Path) -> Result<TabularDataset, IoError> {
+    let value: Value = super::parse_json(bytes, path)?;
     let root = Located::root(&value, path);
     check_format(&root, TABULAR_FORMAT)?;
     let (loss, loss_scale) = read_loss(&root)?;
@@ -66,6 +71,34 @@ pub fn read_tabular(path: &Path) -> Result<TabularDataset, IoError> {
         let n_actions = na.usize()?;
         if n_actions == 0 {
             return Err(na.err("must be at least 1"));
+        }
+        // features: s·A + a rows, or state features
+        let (frows, per_state, fnode) = match (ex.opt("features")?, ex.opt("state_features")?) {
+            (Some(f), None) => (f.items()?, false, f),
+            (None, Some(f)) => (f.items()?, true, f),
+            (Some(_), Some(_)) => {
+                return Err(ex.err("give either \"features\" or \"state_features\", not both"))
+            }
+            (None, None) => {
+                return Err(ex.err("missing field \"features\" (or \"state_features\")"))
+            }
+        };
+        let expected = if per_state {
+            Some(n_states)
+        } else {
+            n_states.checked_mul(n_actions)
+        };
+        let expected = expected.unwrap_or(usize::MAX);
+        if frows.len() != expected {
+            return Err(fnode.err(format!(
+                "{} rows, expected {expected} ({})",
+                frows.len(),
+                if per_state {
+                    "one per state"
+                } else {
+                    "one per state-action pair, row s·n_actions + a"
+                }
+            )));
         }
         let disc = ex.get("discount")?;
         let discount = disc.f64()?;
@@ -121,33 +154,6 @@ pub fn read_tabular(path: &Path) -> Result<TabularDataset, IoError> {
             b = b.start(st.f64s()?);
         }
         let mdp = b.build().map_err(|e| ex.err(e.to_string()))?;
-        // features: s·A + a rows, or state features
-        let (frows, per_state, fnode) = match (ex.opt("features")?, ex.opt("state_features")?) {
-            (Some(f), None) => (f.items()?, false, f),
-            (None, Some(f)) => (f.items()?, true, f),
-            (Some(_), Some(_)) => {
-                return Err(ex.err("give either \"features\" or \"state_features\", not both"))
-            }
-            (None, None) => {
-                return Err(ex.err("missing field \"features\" (or \"state_features\")"))
-            }
-        };
-        let expected = if per_state {
-            n_states
-        } else {
-            n_states * n_actions
-        };
-        if frows.len() != expected {
-            return Err(fnode.err(format!(
-                "{} rows, expected {expected} ({})",
-                frows.len(),
-                if per_state {
-                    "one per state"
-                } else {
-                    "one per state-action pair, row s·n_actions + a"
-                }
-            )));
-        }
         let mut table: Vec<Vec<f64>> = Vec::with_capacity(frows.len());
         for r in &frows {
             let row = r.f64s()?;

@@ -13,6 +13,8 @@
 mod bounds;
 mod example;
 mod grid;
+pub mod maxent;
+pub mod projection;
 mod objective;
 pub mod qp;
 pub mod subgradient;

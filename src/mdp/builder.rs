@@ -87,6 +87,12 @@ impl MdpBuilder {
         if n == 0 {
             return Err(MdpError::NoStates);
         }
+        if n > u32::MAX as usize {
+            return Err(MdpError::StateOutOfRange {
+                state: n,
+                n_states: u32::MAX as usize,
+            });
+        }
         if !(self.discount > 0.0 && self.discount <= 1.0) {
             return Err(MdpError::Discount(self.discount));
         }

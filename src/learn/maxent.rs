@@ -1,0 +1,289 @@
+//! Maximum (causal) entropy IRL (Ziebart et al. 2008, 2010) on tabular MDPs.
+//!
+//! Soft value iteration: Q(x,a) = r(x,a) + γ Σ_x' p(x'|x,a) V(x'), V(x) = log Σ_a exp Q(x,a)
+//! (a numerically stable log-sum-exp), π(a|x) = exp(Q(x,a) − V(x)). With γ < 1 the soft
+//! backup is a γ-contraction; with a finite horizon H the values are non-stationary
+//! (V_H = 0) and the policy depends on the time step.
+//!
+//! The learner minimises the convex dual of the maximum causal entropy problem,
+//!
+//! ```text
+//! J(w) = λ/2 ‖w‖² + (1/n) Σ_i β_i [ s_iᵀ V_soft,i(w) − w·F_iᵀ μ_i ]
+//! ```
+//!
+//! (the negative log-likelihood of complete demonstrations), whose gradient is exactly
+//! λ w + (1/n) Σ_i β_i F_iᵀ(μ_π,i − μ_i): expected minus expert feature counts. It is smooth
+//! and convex; L-BFGS with a backtracking (Armijo) line search minimises it.
+
+use super::{dot, LearnError, TabularExample};
+use crate::mdp::Mdp;
+use crate::plan::{visitation, Policy, VisitationOptions};
+use rayon::prelude::*;
+
+/// Planning horizon of the soft Bellman backups.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Horizon {
+    /// Infinite horizon with the MDP's discount (< 1), solved to this sup-norm tolerance.
+    Discounted { tolerance: f64 },
+    /// H steps (any discount, including 1).
+    Finite(usize),
+}
+
+/// Soft values and the soft-optimal (stochastic) policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SoftPlan {
+    /// s·V_soft (at time 0 for finite horizons).
+    pub value: f64,
+    /// Expected discounted visitation μ_π per state-action row (summed over time).
+    pub visitation: Vec<f64>,
+}
+
+#[inline]
+fn logsumexp(q: impl Iterator<Item = f64> + Clone) -> f64 {
+    let m = q.clone().fold(f64::NEG_INFINITY, f64::max);
+    if m == f64::NEG_INFINITY {
+        return m;
+    }
+    m + q.map(|v| (v - m).exp()).sum::<f64>().ln()
+}
+
+/// Soft value iteration and the visitation of its policy from the MDP's start distribution.
+pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan, String> {
+    let n = mdp.n_states();
+    let g = mdp.discount();
+    let q_of = |v: &[f64], sa: usize| reward[sa] + g * mdp.expect(sa, v);
+    match horizon {
+        Horizon::Discounted { tolerance } => {
+            if g >= 1.0 {
+                return Err("the discounted soft backup needs a discount below 1; use a finite horizon".into());
+            }
+            let mut v = vec![0.0; n];
+            let mut next = vec![0.0; n];
+            let mut k = 0usize;
+            loop {
+                let mut delta: f64 = 0.0;
+                for x in 0..n {
+                    let r = mdp.rows(x);
+                    next[x] = if r.is_empty() { 0.0 } else { logsumexp(r.map(|sa| q_of(&v, sa))) };
+                    delta = delta.max((next[x] - v[x]).abs());
+                }
+                std::mem::swap(&mut v, &mut next);
+                k += 1;
+                if !delta.is_finite() {
+                    return Err("soft values diverged".into());
+                }
+                if delta <= tolerance * (1.0 - g) {
+                    break;
+                }
+                if k > 10_000_000 {
+                    return Err("soft value iteration did not converge".into());
+                }
+            }
+            let mut pi = vec![0.0; mdp.n_rows()];
+            for x in 0..n {
+                for sa in mdp.rows(x) {
+                    pi[sa] = (q_of(&v, sa) - v[x]).exp();
+                }
+                // renormalise away the rounding of the fixed point
+                let s: f64 = mdp.rows(x).map(|sa| pi[sa]).sum();
+                for sa in mdp.rows(x) {
+                    pi[sa] /= s;
+                }
+            }
+            let opts = VisitationOptions { tolerance: 1e-12, ..Default::default() };
+            let mu = visitation(mdp, &Policy::Stochastic(pi), &opts).map_err(|e| e.to_string())?;
+            // s·V of the renormalised policy: r·μ + entropy terms; use the fixed point value
+            let value = dot(mdp.start(), &v);
+            Ok(SoftPlan { value, visitation: mu })
+        }
+        Horizon::Finite(h) => {
+            // backward: V_t for t = h..0, keep the per-step policies
+            let mut v = vec![0.0; n];
+            let mut policies: Vec<Vec<f64>> = Vec::with_capacity(h);
+            for _ in 0..h {
+                let mut nv = vec![0.0; n];
+                let mut pi = vec![0.0; mdp.n_rows()];
+                for x in 0..n {
+                    let r = mdp.rows(x);
+                    if r.is_empty() {
+                        continue;
+                    }
+                    nv[x] = logsumexp(r.clone().map(|sa| q_of(&v, sa)));
+                    for sa in r {
+                        pi[sa] = (q_of(&v, sa) - nv[x]).exp();
+                    }
+                }
+                policies.push(pi);
+                v = nv;
+            }
+            policies.reverse(); // policies[t] acts at time t
+            let value = dot(mdp.start(), &v);
+            // forward: state distribution at each time, discounted
+            let mut rho = mdp.start().to_vec();
+            let mut mu = vec![0.0; mdp.n_rows()];
+            let mut disc = 1.0;
+            for pi in &policies {
+                let mut next = vec![0.0; n];
+                for x in 0..n {
+                    if rho[x] == 0.0 {
+                        continue;
+                    }
+                    for sa in mdp.rows(x) {
+                        let m = rho[x] * pi[sa];
+                        mu[sa] += disc * m;
+                        for (y, p) in mdp.successors(sa) {
+                            next[y] += m * p;
+                        }
+                    }
+                }
+                rho = next;
+                disc *= g;
+            }
+            Ok(SoftPlan { value, visitation: mu })
+        }
+    }
+}
+
+/// Hyper-parameters of the MaxEnt learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaxEntParams {
+    pub lambda: f64,
+    pub iterations: usize,
+    pub horizon: Horizon,
+    /// Stop when ‖∇J‖ falls below this.
+    pub gradient_tolerance: f64,
+    /// L-BFGS memory.
+    pub memory: usize,
+}
+
+impl Default for MaxEntParams {
+    fn default() -> Self {
+        MaxEntParams {
+            lambda: 0.01,
+            iterations: 100,
+            horizon: Horizon::Discounted { tolerance: 1e-10 },
+            gradient_tolerance: 1e-6,
+            memory: 10,
+        }
+    }
+}
+
+/// The outcome of a MaxEnt fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaxEntFit {
+    pub weights: Vec<f64>,
+    pub objective: f64,
+    pub gradient_norm: f64,
+    pub iterations: usize,
+}
+
+/// J(w) and ∇J(w) over the examples (planned in parallel, reduced in order).
+pub fn objective(
+    examples: &[TabularExample],
+    w: &[f64],
+    lambda: f64,
+    horizon: Horizon,
+) -> Result<(f64, Vec<f64>), LearnError> {
+    if examples.is_empty() {
+        return Err(LearnError::NoExamples);
+    }
+    let plans: Vec<Result<SoftPlan, LearnError>> = examples
+        .par_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            soft_plan(&e.mdp, &e.reward(w, false), horizon)
+                .map_err(|message| LearnError::Example { example: i, message })
+        })
+        .collect();
+    let n = examples.len() as f64;
+    let mut j = 0.5 * lambda * dot(w, w);
+    let mut g: Vec<f64> = w.iter().map(|x| lambda * x).collect();
+    for (e, p) in examples.iter().zip(plans) {
+        let p = p?;
+        let expert = super::MarginExample::expert_feature_counts(e);
+        let expected = e.features.weighted_sum(&p.visitation);
+        let s = e.weight / n;
+        j += s * (p.value - dot(w, expert));
+        for ((gj, a), b) in g.iter_mut().zip(&expected).zip(expert) {
+            *gj += s * (a - b);
+        }
+    }
+    Ok((j, g))
+}
+
+impl MaxEntParams {
+    /// Minimises J by L-BFGS from w = 0.
+    pub fn fit(&self, examples: &[TabularExample]) -> Result<MaxEntFit, LearnError> {
+        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
+            return Err(LearnError::Param { name: "lambda", message: format!("{} must be ≥ 0", self.lambda) });
+        }
+        if examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        let d = examples[0].features.dim();
+        let mut w = vec![0.0; d];
+        let (mut f, mut g) = objective(examples, &w, self.lambda, self.horizon)?;
+        let mut s_hist: Vec<Vec<f64>> = Vec::new();
+        let mut y_hist: Vec<Vec<f64>> = Vec::new();
+        let mut it = 0;
+        while it < self.iterations && dot(&g, &g).sqrt() > self.gradient_tolerance {
+            it += 1;
+            // two-loop recursion
+            let mut q = g.clone();
+            let mut alphas = Vec::with_capacity(s_hist.len());
+            for (s, y) in s_hist.iter().zip(&y_hist).rev() {
+                let rho = 1.0 / dot(y, s);
+                let a = rho * dot(s, &q);
+                q.iter_mut().zip(y).for_each(|(qi, yi)| *qi -= a * yi);
+                alphas.push((a, rho));
+            }
+            if let (Some(s), Some(y)) = (s_hist.last(), y_hist.last()) {
+                let gamma = dot(s, y) / dot(y, y);
+                q.iter_mut().for_each(|qi| *qi *= gamma);
+            }
+            for ((s, y), (a, rho)) in s_hist.iter().zip(&y_hist).zip(alphas.into_iter().rev()) {
+                let b = rho * dot(y, &q);
+                q.iter_mut().zip(s).for_each(|(qi, si)| *qi += (a - b) * si);
+            }
+            let mut dir: Vec<f64> = q.iter().map(|v| -v).collect();
+            if dot(&dir, &g) >= 0.0 {
+                dir = g.iter().map(|v| -v).collect(); // not a descent direction: reset
+                s_hist.clear();
+                y_hist.clear();
+            }
+            // backtracking line search (Armijo)
+            let slope = dot(&dir, &g);
+            let mut step = 1.0;
+            let (mut nw, nf, ng);
+            loop {
+                nw = w.iter().zip(&dir).map(|(a, b)| a + step * b).collect::<Vec<f64>>();
+                match objective(examples, &nw, self.lambda, self.horizon) {
+                    Ok((fv, gv)) if fv.is_finite() && fv <= f + 1e-4 * step * slope => {
+                        nf = fv;
+                        ng = gv;
+                        break;
+                    }
+                    _ => {}
+                }
+                step *= 0.5;
+                if step < 1e-12 {
+                    return Ok(MaxEntFit { gradient_norm: dot(&g, &g).sqrt(), weights: w, objective: f, iterations: it });
+                }
+            }
+            let s: Vec<f64> = nw.iter().zip(&w).map(|(a, b)| a - b).collect();
+            let y: Vec<f64> = ng.iter().zip(&g).map(|(a, b)| a - b).collect();
+            if dot(&s, &y) > 1e-12 {
+                s_hist.push(s);
+                y_hist.push(y);
+                if s_hist.len() > self.memory {
+                    s_hist.remove(0);
+                    y_hist.remove(0);
+                }
+            }
+            w = nw;
+            f = nf;
+            g = ng;
+        }
+        Ok(MaxEntFit { gradient_norm: dot(&g, &g).sqrt(), weights: w, objective: f, iterations: it })
+    }
+}
