@@ -19,6 +19,7 @@ pub mod learn;
 pub mod mdp;
 pub mod model;
 pub mod nav;
+pub mod objectworld;
 pub mod plan;
 pub mod render;
 pub mod synth;

@@ -34,6 +34,9 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Score a grid model on a dataset: cost ratio under the true cost, loss, overlap.
     Eval(cli::eval::EvalArgs),
+    /// Benchmarks that compare learners on standard problems.
+    #[command(subcommand)]
+    Bench(cli::bench::BenchCommand),
     /// Generate synthetic datasets.
     #[command(subcommand)]
     Gen(cli::gen::GenCommand),
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
         Command::Solve { file, json } => cli::solve::run(&file, json),
         Command::Train(args) => cli::train::run(&args),
         Command::Gen(cmd) => cli::gen::run(&cmd),
+        Command::Bench(cmd) => cli::bench::run(&cmd),
         Command::Eval(args) => cli::eval::run(&args),
         Command::Plan(args) => cli::plan::run(&args),
     };

@@ -1,5 +1,6 @@
 //! Subcommands of the `mmp` binary.
 
+pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod gen;

@@ -26,6 +26,10 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     if text.contains(&b'[') {
         return Err(bad("structured dtypes are not supported: use float32 or float64 (bool for masks)"));
     }
+    let count = |c: u8| text.iter().filter(|&&b| b == c).count();
+    if count(b'{') != 1 || count(b'}') != 1 || count(b'(') != 1 || count(b')') != 1 {
+        return Err(bad("not a valid .npy file: the header is not one dict with one shape tuple"));
+    }
     let npy = npyz::NpyFile::new(bytes).map_err(|e| {
         IoError::invalid(path, "(npy header)", format!("not a valid .npy file: {e}"))
     })?;

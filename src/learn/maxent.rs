@@ -246,8 +246,10 @@ impl MaxEntParams {
                 q.iter_mut().zip(s).for_each(|(qi, si)| *qi += (a - b) * si);
             }
             let mut dir: Vec<f64> = q.iter().map(|v| -v).collect();
-            if dot(&dir, &g) >= 0.0 {
-                dir = g.iter().map(|v| -v).collect(); // not a descent direction: reset
+            if s_hist.is_empty() || dot(&dir, &g) >= 0.0 {
+                // first step, or not a descent direction: a unit-length steepest-descent step
+                let gn = dot(&g, &g).sqrt();
+                dir = g.iter().map(|v| -v / gn).collect();
                 s_hist.clear();
                 y_hist.clear();
             }

@@ -1,0 +1,188 @@
+//! `mmp bench objectworld`: EVD against the number of demonstrations for every learner.
+
+use anyhow::{Context, Result};
+use mmp::learn::maxent::{Horizon, MaxEntParams};
+use mmp::learn::projection::ProjectionParams;
+use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::{Bounds, LossKind};
+use mmp::objectworld::{generate, FeatureKind};
+use mmp::render::{line_plot, Series};
+use mmp::synth::Rng;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Subcommand, Debug, Clone)]
+pub enum BenchCommand {
+    /// The objectworld benchmark (Levine et al. 2011): expected value difference (EVD) and
+    /// misprediction rate against the number of 8-step demonstrations, on the training world
+    /// and on freshly generated transfer worlds, for each learner, with time per fit. Learners
+    /// train on the 8-step time-unrolled MDP (so the demonstrations' flow is feasible) and
+    /// are scored with the infinite-horizon optimal policy of the learned reward.
+    Objectworld {
+        /// Comma-separated numbers of demonstrations.
+        #[arg(long, default_value = "4,8,16,32,64,128")]
+        demos: String,
+        /// Worlds per setting (mean and standard deviation are reported).
+        #[arg(long, default_value_t = 8)]
+        restarts: usize,
+        /// Grid side.
+        #[arg(long, default_value_t = 32)]
+        size: usize,
+        /// continuous or discrete features.
+        #[arg(long, default_value = "continuous")]
+        features: String,
+        /// Comma-separated learners: mmp (subgradient, --loss), maxent, projection.
+        #[arg(long, default_value = "mmp,maxent,projection")]
+        learners: String,
+        /// MMP loss: state (default) or action. (With the action loss the max-margin optimum
+        /// on this protocol is w ≈ 0, whose policy is arbitrary: EVD ≈ 37, as the reference's
+        /// ≈ 38.)
+        #[arg(long, default_value = "state")]
+        loss: String,
+        /// MMP loss scale ℓ.
+        #[arg(long, default_value_t = 1.0)]
+        loss_scale: f64,
+        /// Regularisation λ for mmp and maxent.
+        #[arg(long, default_value_t = 0.01)]
+        lambda: f64,
+        /// Iterations for mmp (subgradient) and maxent (L-BFGS).
+        #[arg(long, default_value_t = 200)]
+        iterations: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Folder for objectworld.json and objectworld.png.
+        #[arg(long, default_value = "mmp-bench")]
+        out: PathBuf,
+    },
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
+    (m, s)
+}
+
+pub fn run(cmd: &BenchCommand) -> Result<()> {
+    let BenchCommand::Objectworld { demos, restarts, size, features, learners, loss, loss_scale, lambda, iterations, seed, out } = cmd;
+    let loss_kind: LossKind = loss.parse().map_err(anyhow::Error::msg)?;
+    let counts: Vec<usize> = demos
+        .split(',')
+        .map(|s| s.trim().parse::<usize>().with_context(|| format!("--demos: {s:?} is not a number")))
+        .collect::<Result<_>>()?;
+    let kind = match features.as_str() {
+        "continuous" => FeatureKind::Continuous,
+        "discrete" => FeatureKind::Discrete,
+        other => anyhow::bail!("--features {other}: expected continuous or discrete"),
+    };
+    let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
+    for n in &names {
+        anyhow::ensure!(matches!(n.as_str(), "mmp" | "maxent" | "projection"), "--learners: unknown learner {n:?}");
+    }
+    anyhow::ensure!(*size >= 4 && *restarts >= 1 && !counts.is_empty(), "--size ≥ 4, --restarts ≥ 1 and at least one --demos count");
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    // results[learner][count] = (evd, transfer evd, misprediction, seconds) per restart
+    let mut results = vec![vec![Vec::new(); counts.len()]; names.len()];
+    let t0 = Instant::now();
+    for r in 0..*restarts {
+        let world = generate(*size, kind, seed.wrapping_mul(7919).wrapping_add(r as u64));
+        let transfer = generate(*size, kind, seed.wrapping_mul(7919).wrapping_add(100_000 + r as u64));
+        for (ci, &k) in counts.iter().enumerate() {
+            let mut rng = Rng(seed ^ ((r as u64) << 20) ^ k as u64);
+            let demos = world.demos(k, 8, &mut rng);
+            let ex = world.unrolled_example(&demos, loss_kind, *loss_scale, 8);
+            for (li, name) in names.iter().enumerate() {
+                let t = Instant::now();
+                let w = match name.as_str() {
+                    "mmp" => {
+                        SubgradientParams { lambda: *lambda, iterations: *iterations, tolerance: 0.0, ..Default::default() }
+                            .validate()?
+                            .fit(std::slice::from_ref(&ex), &Bounds::free(ex.features.dim()), &mut Silent)?
+                            .weights
+                    }
+                    "maxent" => {
+                        MaxEntParams { lambda: *lambda, iterations: *iterations, horizon: Horizon::Discounted { tolerance: 1e-10 }, ..Default::default() }
+                            .fit(std::slice::from_ref(&ex))?
+                            .weights
+                    }
+                    _ => ProjectionParams { epsilon: 1e-3, max_iterations: 30 }.fit(std::slice::from_ref(&ex))?.best_reward,
+                };
+                let secs = t.elapsed().as_secs_f64();
+                let (evd, mis) = world.score(&world.features.dot(&w));
+                let (tevd, _) = transfer.score(&transfer.features.dot(&w));
+                results[li][ci].push((evd, tevd, mis, secs));
+            }
+            if crate::cli::interrupted() {
+                anyhow::bail!("interrupted");
+            }
+        }
+        eprintln!("[{:6.1} s] restart {}/{} done", t0.elapsed().as_secs_f64(), r + 1, restarts);
+    }
+    // table
+    println!(
+        "objectworld {size}×{size}, {} features, {restarts} restarts, 8-step demonstrations; EVD mean ± std (transfer EVD), misprediction, seconds per fit",
+        features
+    );
+    print!("{:>6}", "demos");
+    for n in &names {
+        print!(" | {:^44}", n);
+    }
+    println!();
+    let mut table = Vec::new();
+    for (ci, &k) in counts.iter().enumerate() {
+        print!("{k:>6}");
+        let mut row = json!({"demos": k});
+        for (li, n) in names.iter().enumerate() {
+            let v = &results[li][ci];
+            let (e, es) = mean_std(&v.iter().map(|x| x.0).collect::<Vec<_>>());
+            let (te, _) = mean_std(&v.iter().map(|x| x.1).collect::<Vec<_>>());
+            let (mi, _) = mean_std(&v.iter().map(|x| x.2).collect::<Vec<_>>());
+            let (s, _) = mean_std(&v.iter().map(|x| x.3).collect::<Vec<_>>());
+            print!(" | {:>7.2} ± {:>5.2} ({:>7.2}) {:>5.1}% {:>7.3}s", e, es, te, 100.0 * mi, s);
+            row[n] = json!({"evd": e, "evd_std": es, "transfer_evd": te, "misprediction": mi, "seconds": s});
+        }
+        println!();
+        table.push(row);
+    }
+    let colours = [[30, 90, 200], [220, 60, 40], [40, 160, 60]];
+    let pts: Vec<Vec<(f64, f64)>> = (0..names.len())
+        .map(|li| counts.iter().enumerate().map(|(ci, &k)| ((k as f64).log2(), mean_std(&results[li][ci].iter().map(|x| x.0).collect::<Vec<_>>()).0)).collect())
+        .collect();
+    let series: Vec<Series> = names
+        .iter()
+        .enumerate()
+        .map(|(li, n)| Series { label: n.as_str(), color: colours[li % 3], points: &pts[li] })
+        .collect();
+    // one shared scale: plot each learner against the common EVD range by padding
+    let img = line_plot_shared("objectworld: EVD vs log2(demonstrations)", "log2 demonstrations", &series);
+    let png = out.join("objectworld.png");
+    mmp::io::png::write_png(&png, &img)?;
+    let js = out.join("objectworld.json");
+    mmp::io::write_json(&js, &json!({"size": size, "features": features, "restarts": restarts, "lambda": lambda, "iterations": iterations, "table": table}))?;
+    println!("wrote {} and {} ({:.1} s)", js.display(), png.display(), t0.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// All series on one vertical scale (the plotter scales each series to its own range, so
+/// every series is given the shared minimum and maximum as invisible end points).
+fn line_plot_shared(title: &str, x_label: &str, series: &[Series]) -> mmp::render::Canvas {
+    let lo = series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).fold(f64::INFINITY, f64::min).min(0.0);
+    let hi = series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).fold(f64::NEG_INFINITY, f64::max);
+    let padded: Vec<Vec<(f64, f64)>> = series
+        .iter()
+        .map(|s| {
+            let mut v = vec![(s.points[0].0, lo), (s.points[0].0, f64::NAN)];
+            v.extend_from_slice(s.points);
+            v.push((s.points[s.points.len() - 1].0, f64::NAN));
+            v.push((s.points[s.points.len() - 1].0, hi));
+            v
+        })
+        .collect();
+    let with: Vec<Series> = series
+        .iter()
+        .zip(&padded)
+        .map(|(s, p)| Series { label: s.label, color: s.color, points: p })
+        .collect();
+    line_plot(title, x_label, &with, 900, 420)
+}

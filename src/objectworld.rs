@@ -1,0 +1,238 @@
+//! The objectworld benchmark (Levine, Popović & Koltun 2011), as fixed by this project.
+//!
+//! An N×N grid; 5 actions (stay, up, down, left, right) that succeed with probability 0.7 and
+//! otherwise go to one of the other four outcomes uniformly (0.075 each); moves off the grid
+//! stay. Each cell holds an object with probability 0.05; an object has one of 2 outer and one
+//! of 2 inner colours. Distances are Euclidean between cell centres. Features per state:
+//! *continuous* — the distance to the nearest object of each outer and each inner colour
+//! (4 features, scaled by 1/N; distance N·√2 when a colour is absent); *discrete* —
+//! indicators "distance < d" for d = 1..N−1 for each of the 4 colours. True reward: +5 within
+//! distance 3 of outer colour 0 and within 2 of outer colour 1; −10 within 3 of outer colour 0
+//! only; 0 otherwise. γ = 0.9. Demonstrations: 8 steps from uniformly random starts by the
+//! optimal policy for the true reward.
+
+use crate::learn::{Demo, LossKind, TabularExample};
+use crate::mdp::{Features, Mdp, MdpBuilder};
+use crate::plan::{q_values, Planner, Policy, ValueIteration};
+use crate::synth::{rollout, Rng};
+
+/// Which feature set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FeatureKind {
+    Continuous,
+    Discrete,
+}
+
+/// One generated world.
+#[derive(Debug, Clone)]
+pub struct ObjectWorld {
+    pub size: usize,
+    /// (cell, outer colour, inner colour).
+    pub objects: Vec<(usize, usize, usize)>,
+    pub mdp: Mdp,
+    /// State features repeated for every action row.
+    pub features: Features,
+    /// True reward per state-action row.
+    pub reward: Vec<f64>,
+    /// True optimal values and policy.
+    pub values: Vec<f64>,
+    pub q: Vec<f64>,
+    pub policy: Vec<Option<usize>>,
+}
+
+const SUCCESS: f64 = 0.7;
+/// stay, up, down, left, right
+const MOVES: [(isize, isize); 5] = [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1)];
+
+fn dynamics(n: usize) -> Mdp {
+    let mut b = MdpBuilder::new(n * n).n_actions(5).discount(0.9);
+    b.reserve(n * n * 25);
+    for x in 0..n * n {
+        let (r, c) = ((x / n) as isize, (x % n) as isize);
+        let go = |(dr, dc): (isize, isize)| {
+            let (rr, cc) = (r + dr, c + dc);
+            if rr < 0 || cc < 0 || rr >= n as isize || cc >= n as isize {
+                x
+            } else {
+                rr as usize * n + cc as usize
+            }
+        };
+        for (a, &m) in MOVES.iter().enumerate() {
+            for (o, &other) in MOVES.iter().enumerate() {
+                let p = if o == a { SUCCESS } else { (1.0 - SUCCESS) / 4.0 };
+                b.push_transition(x, a as u32, go(if o == a { m } else { other }), p);
+            }
+        }
+    }
+    b.build().expect("valid objectworld dynamics")
+}
+
+/// Generates a world from `seed`.
+pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
+    let n = size;
+    let mut rng = Rng(seed ^ 0x0B1E_C7_u64);
+    let mut objects = Vec::new();
+    for x in 0..n * n {
+        if rng.uniform() < 0.05 {
+            objects.push((x, rng.below(2), rng.below(2)));
+        }
+    }
+    let mdp = dynamics(n);
+    // nearest distance per colour: [outer0, outer1, inner0, inner1]
+    let far = n as f64 * std::f64::consts::SQRT_2;
+    let mut dist = vec![[far; 4]; n * n];
+    for x in 0..n * n {
+        let (r, c) = ((x / n) as f64, (x % n) as f64);
+        for &(y, o, i) in &objects {
+            let (yr, yc) = ((y / n) as f64, (y % n) as f64);
+            let d = ((r - yr).powi(2) + (c - yc).powi(2)).sqrt();
+            dist[x][o] = dist[x][o].min(d);
+            dist[x][2 + i] = dist[x][2 + i].min(d);
+        }
+    }
+    let state_features: Vec<Vec<f64>> = dist
+        .iter()
+        .map(|d| match kind {
+            FeatureKind::Continuous => d.iter().map(|v| v / n as f64).collect(),
+            FeatureKind::Discrete => d
+                .iter()
+                .flat_map(|&v| (1..n).map(move |k| (v < k as f64) as u8 as f64))
+                .collect(),
+        })
+        .collect();
+    let dim = state_features[0].len();
+    let state_reward: Vec<f64> = dist
+        .iter()
+        .map(|d| {
+            if d[0] <= 3.0 && d[1] <= 2.0 {
+                5.0
+            } else if d[0] <= 3.0 {
+                -10.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut data = Vec::with_capacity(mdp.n_rows() * dim);
+    let mut reward = Vec::with_capacity(mdp.n_rows());
+    for x in 0..n * n {
+        for _ in mdp.rows(x) {
+            data.extend_from_slice(&state_features[x]);
+            reward.push(state_reward[x]);
+        }
+    }
+    let features = Features::new(mdp.n_rows(), dim, data).expect("finite features");
+    let uniform = vec![1.0 / (n * n) as f64; n * n];
+    let mdp = mdp.with_start(uniform).expect("uniform start");
+    let plan = ValueIteration::default().plan(&mdp, &reward).expect("solvable");
+    let q = q_values(&mdp, &reward, &plan.values);
+    ObjectWorld {
+        size: n,
+        objects,
+        mdp,
+        features,
+        reward,
+        values: plan.values,
+        q,
+        policy: plan.policy,
+    }
+}
+
+impl ObjectWorld {
+    /// `count` demonstrations of `len` steps from uniform random starts.
+    pub fn demos(&self, count: usize, len: usize, rng: &mut Rng) -> Vec<Demo> {
+        (0..count)
+            .map(|_| {
+                let x0 = rng.below(self.mdp.n_states());
+                rollout(&self.mdp, &self.policy, x0, len, rng)
+            })
+            .collect()
+    }
+
+    /// A learner example from demonstrations (start: uniform, as the metrics use).
+    pub fn example(&self, demos: &[Demo], loss: LossKind) -> TabularExample {
+        TabularExample::from_demos(
+            self.mdp.clone(),
+            self.features.clone(),
+            demos,
+            Some(self.mdp.start().to_vec()),
+            loss,
+            1.0,
+            1.0,
+        )
+        .expect("valid demos")
+    }
+
+    /// Expected value difference and misprediction rate of the policy that is optimal for
+    /// `learned` (reward per state-action row of this world), under the true reward from
+    /// the uniform start: EVD = s·V*_true − s·V^π_true; misprediction = fraction of states
+    /// whose learned action is not optimal under the true reward.
+    pub fn score(&self, learned: &[f64]) -> (f64, f64) {
+        let vi = ValueIteration::default();
+        let plan = vi.plan(&self.mdp, learned).expect("solvable");
+        let mu = crate::plan::visitation(
+            &self.mdp,
+            &Policy::Deterministic(plan.policy.clone()),
+            &Default::default(),
+        )
+        .expect("visitation");
+        let v_pi: f64 = self.reward.iter().zip(&mu).map(|(r, m)| r * m).sum();
+        let v_star: f64 = self.mdp.start().iter().zip(&self.values).map(|(s, v)| s * v).sum();
+        let mut wrong = 0usize;
+        for x in 0..self.mdp.n_states() {
+            if let Some(sa) = plan.policy[x] {
+                if self.q[sa] < self.values[x] - 1e-9 * (1.0 + self.values[x].abs()) {
+                    wrong += 1;
+                }
+            }
+        }
+        (v_star - v_pi, wrong as f64 / self.mdp.n_states() as f64)
+    }
+}
+
+impl ObjectWorld {
+    /// A learner example for `horizon`-step demonstrations on the time-unrolled MDP: states
+    /// (x, t) for t < horizon, with (x, horizon) absorbing; features φ(x); the start is the
+    /// demos' empirical first states at t = 0. Flows on this MDP have exactly the mass of
+    /// `horizon`-step demonstrations, so the expert's μ lies in the flow polytope.
+    pub fn unrolled_example(&self, demos: &[Demo], loss: LossKind, scale: f64, horizon: usize) -> TabularExample {
+        let (mdp, features) = unroll(&self.mdp, &self.features, horizon);
+        let demos: Vec<Demo> = demos
+            .iter()
+            .map(|d| d.iter().take(horizon).enumerate().map(|(t, &(x, a))| (t * self.mdp.n_states() + x, a)).collect())
+            .collect();
+        TabularExample::from_demos(mdp, features, &demos, None, loss, scale, 1.0).expect("valid unrolled demos")
+    }
+}
+
+/// The `horizon`-step time-unrolled MDP: state (x, t) has id `t·S + x`; layer `horizon` is
+/// absorbing; row features are copied from `features`.
+pub fn unroll(mdp: &Mdp, features: &Features, horizon: usize) -> (Mdp, Features) {
+    let s = mdp.n_states();
+    let mut b = MdpBuilder::new(s * (horizon + 1)).discount(mdp.discount());
+    b = b.terminals((0..s).map(|x| horizon * s + x));
+    b.reserve(mdp.n_transitions() * horizon);
+    let mut data = Vec::with_capacity(mdp.n_rows() * horizon * features.dim());
+    for t in 0..horizon {
+        for x in 0..s {
+            if mdp.is_terminal(x) {
+                continue;
+            }
+            for sa in mdp.rows(x) {
+                for (y, p) in mdp.successors(sa) {
+                    b.push_transition(t * s + x, mdp.action_of_row(sa), (t + 1) * s + y, p);
+                }
+                data.extend_from_slice(features.row(sa));
+            }
+        }
+    }
+    // terminal copies of original terminals inside the horizon need to be terminal too
+    for t in 0..horizon {
+        for x in (0..s).filter(|&x| mdp.is_terminal(x)) {
+            b = b.terminal(t * s + x);
+        }
+    }
+    let m = b.build().expect("unrolled MDP is valid");
+    let f = Features::new(m.n_rows(), features.dim(), data).expect("same rows");
+    (m, f)
+}
