@@ -59,7 +59,11 @@ fn dynamics(n: usize) -> Mdp {
         };
         for (a, &m) in MOVES.iter().enumerate() {
             for (o, &other) in MOVES.iter().enumerate() {
-                let p = if o == a { SUCCESS } else { (1.0 - SUCCESS) / 4.0 };
+                let p = if o == a {
+                    SUCCESS
+                } else {
+                    (1.0 - SUCCESS) / 4.0
+                };
                 b.push_transition(x, a as u32, go(if o == a { m } else { other }), p);
             }
         }
@@ -124,7 +128,9 @@ pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
     let features = Features::new(mdp.n_rows(), dim, data).expect("finite features");
     let uniform = vec![1.0 / (n * n) as f64; n * n];
     let mdp = mdp.with_start(uniform).expect("uniform start");
-    let plan = ValueIteration::default().plan(&mdp, &reward).expect("solvable");
+    let plan = ValueIteration::default()
+        .plan(&mdp, &reward)
+        .expect("solvable");
     let q = q_values(&mdp, &reward, &plan.values);
     ObjectWorld {
         size: n,
@@ -177,7 +183,13 @@ impl ObjectWorld {
         )
         .expect("visitation");
         let v_pi: f64 = self.reward.iter().zip(&mu).map(|(r, m)| r * m).sum();
-        let v_star: f64 = self.mdp.start().iter().zip(&self.values).map(|(s, v)| s * v).sum();
+        let v_star: f64 = self
+            .mdp
+            .start()
+            .iter()
+            .zip(&self.values)
+            .map(|(s, v)| s * v)
+            .sum();
         let mut wrong = 0usize;
         for x in 0..self.mdp.n_states() {
             if let Some(sa) = plan.policy[x] {
@@ -195,13 +207,26 @@ impl ObjectWorld {
     /// (x, t) for t < horizon, with (x, horizon) absorbing; features φ(x); the start is the
     /// demos' empirical first states at t = 0. Flows on this MDP have exactly the mass of
     /// `horizon`-step demonstrations, so the expert's μ lies in the flow polytope.
-    pub fn unrolled_example(&self, demos: &[Demo], loss: LossKind, scale: f64, horizon: usize) -> TabularExample {
+    pub fn unrolled_example(
+        &self,
+        demos: &[Demo],
+        loss: LossKind,
+        scale: f64,
+        horizon: usize,
+    ) -> TabularExample {
         let (mdp, features) = unroll(&self.mdp, &self.features, horizon);
         let demos: Vec<Demo> = demos
             .iter()
-            .map(|d| d.iter().take(horizon).enumerate().map(|(t, &(x, a))| (t * self.mdp.n_states() + x, a)).collect())
+            .map(|d| {
+                d.iter()
+                    .take(horizon)
+                    .enumerate()
+                    .map(|(t, &(x, a))| (t * self.mdp.n_states() + x, a))
+                    .collect()
+            })
             .collect();
-        TabularExample::from_demos(mdp, features, &demos, None, loss, scale, 1.0).expect("valid unrolled demos")
+        TabularExample::from_demos(mdp, features, &demos, None, loss, scale, 1.0)
+            .expect("valid unrolled demos")
     }
 }
 

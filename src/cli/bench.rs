@@ -65,11 +65,27 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
 }
 
 pub fn run(cmd: &BenchCommand) -> Result<()> {
-    let BenchCommand::Objectworld { demos, restarts, size, features, learners, loss, loss_scale, lambda, iterations, seed, out } = cmd;
+    let BenchCommand::Objectworld {
+        demos,
+        restarts,
+        size,
+        features,
+        learners,
+        loss,
+        loss_scale,
+        lambda,
+        iterations,
+        seed,
+        out,
+    } = cmd;
     let loss_kind: LossKind = loss.parse().map_err(anyhow::Error::msg)?;
     let counts: Vec<usize> = demos
         .split(',')
-        .map(|s| s.trim().parse::<usize>().with_context(|| format!("--demos: {s:?} is not a number")))
+        .map(|s| {
+            s.trim()
+                .parse::<usize>()
+                .with_context(|| format!("--demos: {s:?} is not a number"))
+        })
         .collect::<Result<_>>()?;
     let kind = match features.as_str() {
         "continuous" => FeatureKind::Continuous,
@@ -78,16 +94,26 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
     };
     let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
     for n in &names {
-        anyhow::ensure!(matches!(n.as_str(), "mmp" | "maxent" | "projection"), "--learners: unknown learner {n:?}");
+        anyhow::ensure!(
+            matches!(n.as_str(), "mmp" | "maxent" | "projection"),
+            "--learners: unknown learner {n:?}"
+        );
     }
-    anyhow::ensure!(*size >= 4 && *restarts >= 1 && !counts.is_empty(), "--size ≥ 4, --restarts ≥ 1 and at least one --demos count");
+    anyhow::ensure!(
+        *size >= 4 && *restarts >= 1 && !counts.is_empty(),
+        "--size ≥ 4, --restarts ≥ 1 and at least one --demos count"
+    );
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     // results[learner][count] = (evd, transfer evd, misprediction, seconds) per restart
     let mut results = vec![vec![Vec::new(); counts.len()]; names.len()];
     let t0 = Instant::now();
     for r in 0..*restarts {
         let world = generate(*size, kind, seed.wrapping_mul(7919).wrapping_add(r as u64));
-        let transfer = generate(*size, kind, seed.wrapping_mul(7919).wrapping_add(100_000 + r as u64));
+        let transfer = generate(
+            *size,
+            kind,
+            seed.wrapping_mul(7919).wrapping_add(100_000 + r as u64),
+        );
         for (ci, &k) in counts.iter().enumerate() {
             let mut rng = Rng(seed ^ ((r as u64) << 20) ^ k as u64);
             let demos = world.demos(k, 8, &mut rng);
@@ -96,17 +122,38 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                 let t = Instant::now();
                 let w = match name.as_str() {
                     "mmp" => {
-                        SubgradientParams { lambda: *lambda, iterations: *iterations, tolerance: 0.0, ..Default::default() }
-                            .validate()?
-                            .fit(std::slice::from_ref(&ex), &Bounds::free(ex.features.dim()), &mut Silent)?
-                            .weights
+                        SubgradientParams {
+                            lambda: *lambda,
+                            iterations: *iterations,
+                            tolerance: 0.0,
+                            ..Default::default()
+                        }
+                        .validate()?
+                        .fit(
+                            std::slice::from_ref(&ex),
+                            &Bounds::free(ex.features.dim()),
+                            &mut Silent,
+                        )?
+                        .weights
                     }
                     "maxent" => {
-                        MaxEntParams { lambda: *lambda, iterations: *iterations, horizon: Horizon::Discounted { tolerance: 1e-10 }, ..Default::default() }
-                            .fit(std::slice::from_ref(&ex))?
-                            .weights
+                        MaxEntParams {
+                            lambda: *lambda,
+                            iterations: *iterations,
+                            horizon: Horizon::Discounted { tolerance: 1e-10 },
+                            ..Default::default()
+                        }
+                        .fit(std::slice::from_ref(&ex))?
+                        .weights
                     }
-                    _ => ProjectionParams { epsilon: 1e-3, max_iterations: 30 }.fit(std::slice::from_ref(&ex))?.best_reward,
+                    _ => {
+                        ProjectionParams {
+                            epsilon: 1e-3,
+                            max_iterations: 30,
+                        }
+                        .fit(std::slice::from_ref(&ex))?
+                        .best_reward
+                    }
                 };
                 let secs = t.elapsed().as_secs_f64();
                 let (evd, mis) = world.score(&world.features.dot(&w));
@@ -117,7 +164,12 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                 anyhow::bail!("interrupted");
             }
         }
-        eprintln!("[{:6.1} s] restart {}/{} done", t0.elapsed().as_secs_f64(), r + 1, restarts);
+        eprintln!(
+            "[{:6.1} s] restart {}/{} done",
+            t0.elapsed().as_secs_f64(),
+            r + 1,
+            restarts
+        );
     }
     // table
     println!(
@@ -139,7 +191,14 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
             let (te, _) = mean_std(&v.iter().map(|x| x.1).collect::<Vec<_>>());
             let (mi, _) = mean_std(&v.iter().map(|x| x.2).collect::<Vec<_>>());
             let (s, _) = mean_std(&v.iter().map(|x| x.3).collect::<Vec<_>>());
-            print!(" | {:>7.2} ± {:>5.2} ({:>7.2}) {:>5.1}% {:>7.3}s", e, es, te, 100.0 * mi, s);
+            print!(
+                " | {:>7.2} ± {:>5.2} ({:>7.2}) {:>5.1}% {:>7.3}s",
+                e,
+                es,
+                te,
+                100.0 * mi,
+                s
+            );
             row[n] = json!({"evd": e, "evd_std": es, "transfer_evd": te, "misprediction": mi, "seconds": s});
         }
         println!();
@@ -147,28 +206,62 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
     }
     let colours = [[30, 90, 200], [220, 60, 40], [40, 160, 60]];
     let pts: Vec<Vec<(f64, f64)>> = (0..names.len())
-        .map(|li| counts.iter().enumerate().map(|(ci, &k)| ((k as f64).log2(), mean_std(&results[li][ci].iter().map(|x| x.0).collect::<Vec<_>>()).0)).collect())
+        .map(|li| {
+            counts
+                .iter()
+                .enumerate()
+                .map(|(ci, &k)| {
+                    (
+                        (k as f64).log2(),
+                        mean_std(&results[li][ci].iter().map(|x| x.0).collect::<Vec<_>>()).0,
+                    )
+                })
+                .collect()
+        })
         .collect();
     let series: Vec<Series> = names
         .iter()
         .enumerate()
-        .map(|(li, n)| Series { label: n.as_str(), color: colours[li % 3], points: &pts[li] })
+        .map(|(li, n)| Series {
+            label: n.as_str(),
+            color: colours[li % 3],
+            points: &pts[li],
+        })
         .collect();
     // one shared scale: plot each learner against the common EVD range by padding
-    let img = line_plot_shared("objectworld: EVD vs log2(demonstrations)", "log2 demonstrations", &series);
+    let img = line_plot_shared(
+        "objectworld: EVD vs log2(demonstrations)",
+        "log2 demonstrations",
+        &series,
+    );
     let png = out.join("objectworld.png");
     mmp::io::png::write_png(&png, &img)?;
     let js = out.join("objectworld.json");
-    mmp::io::write_json(&js, &json!({"size": size, "features": features, "restarts": restarts, "lambda": lambda, "iterations": iterations, "table": table}))?;
-    println!("wrote {} and {} ({:.1} s)", js.display(), png.display(), t0.elapsed().as_secs_f64());
+    mmp::io::write_json(
+        &js,
+        &json!({"size": size, "features": features, "restarts": restarts, "lambda": lambda, "iterations": iterations, "table": table}),
+    )?;
+    println!(
+        "wrote {} and {} ({:.1} s)",
+        js.display(),
+        png.display(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 /// All series on one vertical scale (the plotter scales each series to its own range, so
 /// every series is given the shared minimum and maximum as invisible end points).
 fn line_plot_shared(title: &str, x_label: &str, series: &[Series]) -> mmp::render::Canvas {
-    let lo = series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).fold(f64::INFINITY, f64::min).min(0.0);
-    let hi = series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).fold(f64::NEG_INFINITY, f64::max);
+    let lo = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(f64::INFINITY, f64::min)
+        .min(0.0);
+    let hi = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(f64::NEG_INFINITY, f64::max);
     let padded: Vec<Vec<(f64, f64)>> = series
         .iter()
         .map(|s| {
@@ -182,7 +275,11 @@ fn line_plot_shared(title: &str, x_label: &str, series: &[Series]) -> mmp::rende
     let with: Vec<Series> = series
         .iter()
         .zip(&padded)
-        .map(|(s, p)| Series { label: s.label, color: s.color, points: p })
+        .map(|(s, p)| Series {
+            label: s.label,
+            color: s.color,
+            points: p,
+        })
         .collect();
     line_plot(title, x_label, &with, 900, 420)
 }

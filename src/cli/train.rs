@@ -464,7 +464,9 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         Some(h) => Horizon::Finite(h.max(1)),
                         None => {
                             if let Some(i) = examples.iter().position(|e| e.mdp.discount() >= 1.0) {
-                                bail!("example {i} has discount 1: MaxEnt needs --horizon H (steps)");
+                                bail!(
+                                    "example {i} has discount 1: MaxEnt needs --horizon H (steps)"
+                                );
                             }
                             Horizon::Discounted { tolerance: 1e-10 }
                         }
@@ -479,7 +481,8 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations;
-                    model.training = json!({"gradient_norm": fit.gradient_norm, "horizon": a.horizon});
+                    model.training =
+                        json!({"gradient_norm": fit.gradient_norm, "horizon": a.horizon});
                 }
                 "projection" => {
                     let fit = ProjectionParams {

@@ -19,16 +19,29 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     }
     let (start, len) = match bytes[6] {
         1 => (10usize, u16::from_le_bytes([bytes[8], bytes[9]]) as usize),
-        2 | 3 if bytes.len() >= 12 => (12, u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize),
-        v => return Err(bad(&format!("not a valid .npy file: unknown format version {v}"))),
+        2 | 3 if bytes.len() >= 12 => (
+            12,
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+        ),
+        v => {
+            return Err(bad(&format!(
+                "not a valid .npy file: unknown format version {v}"
+            )))
+        }
     };
-    let text = bytes.get(start..start.saturating_add(len)).ok_or_else(|| bad("not a valid .npy file: truncated header"))?;
+    let text = bytes
+        .get(start..start.saturating_add(len))
+        .ok_or_else(|| bad("not a valid .npy file: truncated header"))?;
     if text.contains(&b'[') {
-        return Err(bad("structured dtypes are not supported: use float32 or float64 (bool for masks)"));
+        return Err(bad(
+            "structured dtypes are not supported: use float32 or float64 (bool for masks)",
+        ));
     }
     let count = |c: u8| text.iter().filter(|&&b| b == c).count();
     if count(b'{') != 1 || count(b'}') != 1 || count(b'(') != 1 || count(b')') != 1 {
-        return Err(bad("not a valid .npy file: the header is not one dict with one shape tuple"));
+        return Err(bad(
+            "not a valid .npy file: the header is not one dict with one shape tuple",
+        ));
     }
     let npy = npyz::NpyFile::new(bytes).map_err(|e| {
         IoError::invalid(path, "(npy header)", format!("not a valid .npy file: {e}"))
@@ -45,7 +58,11 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     // check the data length against the header before anything is allocated from it
     let offset = match bytes.get(6) {
         Some(1) => 10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize,
-        _ => 12 + bytes.get(8..12).map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize),
+        _ => {
+            12 + bytes
+                .get(8..12)
+                .map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+        }
     };
     let item = match dtype.as_str() {
         "<f8" | ">f8" | "<i8" | ">i8" | "<u8" | ">u8" => 8,
@@ -55,7 +72,9 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     let expected = shape
         .iter()
         .try_fold(item, |acc: usize, &s| acc.checked_mul(s))
-        .ok_or_else(|| IoError::invalid(path, "(npy shape)", format!("shape {shape:?} is too large")))?;
+        .ok_or_else(|| {
+            IoError::invalid(path, "(npy shape)", format!("shape {shape:?} is too large"))
+        })?;
     let available = bytes.len().saturating_sub(offset);
     if expected != available {
         return Err(IoError::invalid(

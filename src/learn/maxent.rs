@@ -55,7 +55,10 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
     match horizon {
         Horizon::Discounted { tolerance } => {
             if g >= 1.0 {
-                return Err("the discounted soft backup needs a discount below 1; use a finite horizon".into());
+                return Err(
+                    "the discounted soft backup needs a discount below 1; use a finite horizon"
+                        .into(),
+                );
             }
             let mut v = vec![0.0; n];
             let mut next = vec![0.0; n];
@@ -64,7 +67,11 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
                 let mut delta: f64 = 0.0;
                 for x in 0..n {
                     let r = mdp.rows(x);
-                    next[x] = if r.is_empty() { 0.0 } else { logsumexp(r.map(|sa| q_of(&v, sa))) };
+                    next[x] = if r.is_empty() {
+                        0.0
+                    } else {
+                        logsumexp(r.map(|sa| q_of(&v, sa)))
+                    };
                     delta = delta.max((next[x] - v[x]).abs());
                 }
                 std::mem::swap(&mut v, &mut next);
@@ -90,11 +97,17 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
                     pi[sa] /= s;
                 }
             }
-            let opts = VisitationOptions { tolerance: 1e-12, ..Default::default() };
+            let opts = VisitationOptions {
+                tolerance: 1e-12,
+                ..Default::default()
+            };
             let mu = visitation(mdp, &Policy::Stochastic(pi), &opts).map_err(|e| e.to_string())?;
             // s·V of the renormalised policy: r·μ + entropy terms; use the fixed point value
             let value = dot(mdp.start(), &v);
-            Ok(SoftPlan { value, visitation: mu })
+            Ok(SoftPlan {
+                value,
+                visitation: mu,
+            })
         }
         Horizon::Finite(h) => {
             // backward: V_t for t = h..0, keep the per-step policies
@@ -139,7 +152,10 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
                 rho = next;
                 disc *= g;
             }
-            Ok(SoftPlan { value, visitation: mu })
+            Ok(SoftPlan {
+                value,
+                visitation: mu,
+            })
         }
     }
 }
@@ -191,8 +207,10 @@ pub fn objective(
         .par_iter()
         .enumerate()
         .map(|(i, e)| {
-            soft_plan(&e.mdp, &e.reward(w, false), horizon)
-                .map_err(|message| LearnError::Example { example: i, message })
+            soft_plan(&e.mdp, &e.reward(w, false), horizon).map_err(|message| LearnError::Example {
+                example: i,
+                message,
+            })
         })
         .collect();
     let n = examples.len() as f64;
@@ -215,7 +233,10 @@ impl MaxEntParams {
     /// Minimises J by L-BFGS from w = 0.
     pub fn fit(&self, examples: &[TabularExample]) -> Result<MaxEntFit, LearnError> {
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(LearnError::Param { name: "lambda", message: format!("{} must be ≥ 0", self.lambda) });
+            return Err(LearnError::Param {
+                name: "lambda",
+                message: format!("{} must be ≥ 0", self.lambda),
+            });
         }
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
@@ -258,7 +279,11 @@ impl MaxEntParams {
             let mut step = 1.0;
             let (mut nw, nf, ng);
             loop {
-                nw = w.iter().zip(&dir).map(|(a, b)| a + step * b).collect::<Vec<f64>>();
+                nw = w
+                    .iter()
+                    .zip(&dir)
+                    .map(|(a, b)| a + step * b)
+                    .collect::<Vec<f64>>();
                 match objective(examples, &nw, self.lambda, self.horizon) {
                     Ok((fv, gv)) if fv.is_finite() && fv <= f + 1e-4 * step * slope => {
                         nf = fv;
@@ -269,7 +294,12 @@ impl MaxEntParams {
                 }
                 step *= 0.5;
                 if step < 1e-12 {
-                    return Ok(MaxEntFit { gradient_norm: dot(&g, &g).sqrt(), weights: w, objective: f, iterations: it });
+                    return Ok(MaxEntFit {
+                        gradient_norm: dot(&g, &g).sqrt(),
+                        weights: w,
+                        objective: f,
+                        iterations: it,
+                    });
                 }
             }
             let s: Vec<f64> = nw.iter().zip(&w).map(|(a, b)| a - b).collect();
@@ -286,6 +316,11 @@ impl MaxEntParams {
             f = nf;
             g = ng;
         }
-        Ok(MaxEntFit { gradient_norm: dot(&g, &g).sqrt(), weights: w, objective: f, iterations: it })
+        Ok(MaxEntFit {
+            gradient_norm: dot(&g, &g).sqrt(),
+            weights: w,
+            objective: f,
+            iterations: it,
+        })
     }
 }

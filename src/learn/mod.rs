@@ -14,8 +14,8 @@ mod bounds;
 mod example;
 mod grid;
 pub mod maxent;
-pub mod projection;
 mod objective;
+pub mod projection;
 pub mod qp;
 pub mod subgradient;
 

@@ -59,7 +59,11 @@ fn expectations(examples: &[TabularExample], w: &[f64]) -> Result<Vec<f64>, Lear
     let per: Vec<Result<Vec<f64>, LearnError>> = examples
         .par_iter()
         .enumerate()
-        .map(|(i, e)| e.plan(w, false).map(|p| p.feature_counts).map_err(|err| err.at(i)))
+        .map(|(i, e)| {
+            e.plan(w, false)
+                .map(|p| p.feature_counts)
+                .map_err(|err| err.at(i))
+        })
         .collect();
     let mut mu = vec![0.0; examples[0].features.dim()];
     for p in per {
@@ -71,7 +75,11 @@ fn expectations(examples: &[TabularExample], w: &[f64]) -> Result<Vec<f64>, Lear
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// min_{λ ∈ simplex} ‖μ_E − Σ_j λ_j μ_j‖² as a QP: ½ λᵀ(MᵀM)λ − (Mᵀμ_E)ᵀλ.
@@ -100,8 +108,14 @@ fn mixture(mu_e: &[f64], mus: &[Vec<f64>]) -> Vec<f64> {
     let a = CscMatrix::new_from_triplets(k + 1, k, ai, aj, av);
     let mut b = vec![0.0; k + 1];
     b[0] = 1.0;
-    let cones = [SupportedConeT::ZeroConeT(1), SupportedConeT::NonnegativeConeT(k)];
-    let settings = DefaultSettingsBuilder::default().verbose(false).build().unwrap();
+    let cones = [
+        SupportedConeT::ZeroConeT(1),
+        SupportedConeT::NonnegativeConeT(k),
+    ];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .unwrap();
     match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
         Ok(mut s) => {
             s.solve();
@@ -176,8 +190,15 @@ impl ProjectionParams {
             .enumerate()
             .skip(1)
             .map(|(j, m)| (j, dist(&mu_e, m)))
-            .fold((0, dist(&mu_e, &mus[0])), |a, b| if b.1 < a.1 { b } else { a });
-        let best_reward = if best_idx == 0 { vec![0.0; d] } else { rewards[best_idx - 1].clone() };
+            .fold(
+                (0, dist(&mu_e, &mus[0])),
+                |a, b| if b.1 < a.1 { b } else { a },
+            );
+        let best_reward = if best_idx == 0 {
+            vec![0.0; d]
+        } else {
+            rewards[best_idx - 1].clone()
+        };
         Ok(ProjectionFit {
             rewards,
             feature_expectations: mus,

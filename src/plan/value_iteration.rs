@@ -37,31 +37,46 @@ impl Default for ValueIteration {
     }
 }
 
+/// One Bellman backup of state `x`. Walks the CSR arrays directly; `sweep` has checked that
+/// `v` has one entry per state, and the builder guarantees every successor index is a state.
 #[inline]
 fn backup(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> f64 {
+    let (lo, hi) = (mdp.state_ptr[x], mdp.state_ptr[x + 1]);
+    if lo == hi {
+        return 0.0; // terminal
+    }
     let g = mdp.discount;
     let mut best = f64::NEG_INFINITY;
-    for sa in mdp.rows(x) {
-        let (s, p) = mdp.succ_slices(sa);
+    let mut k = mdp.sa_ptr[lo];
+    for (sa, &r) in reward.iter().enumerate().take(hi).skip(lo) {
+        let end = mdp.sa_ptr[sa + 1];
         let mut e = 0.0;
-        for (&y, &q) in s.iter().zip(p) {
-            e += q * v[y as usize];
+        while k < end {
+            // SAFETY: k < sa_ptr[n_rows] = succ.len() = prob.len(), and succ[k] < n_states
+            // = v.len() (MdpBuilder invariant, v's length asserted by `sweep`).
+            unsafe {
+                e += *mdp.prob.get_unchecked(k)
+                    * *v.get_unchecked(*mdp.succ.get_unchecked(k) as usize);
+            }
+            k += 1;
         }
-        let q = reward[sa] + g * e;
+        let q = r + g * e;
         if q > best {
             best = q;
         }
     }
-    if best == f64::NEG_INFINITY {
-        0.0 // terminal
-    } else {
-        best
-    }
+    best
 }
 
 impl ValueIteration {
     /// One Jacobi sweep from `v` into `out`; returns the sup-norm change.
+    ///
+    /// # Panics
+    /// If `v` or `out` does not have one entry per state or `reward` one per row.
     pub fn sweep(&self, mdp: &Mdp, reward: &[f64], v: &[f64], out: &mut [f64]) -> f64 {
+        assert!(
+            v.len() == mdp.n_states && out.len() == mdp.n_states && reward.len() == mdp.n_rows()
+        );
         const CHUNK: usize = 4096;
         if mdp.n_states >= self.parallel_min_states && rayon::current_num_threads() > 1 {
             out.par_chunks_mut(CHUNK)

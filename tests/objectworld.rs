@@ -1,0 +1,104 @@
+//! Objectworld: dynamics and features as specified, EVD 0 for the true reward, the unrolled
+//! MDP holds the demonstrations' flow, and the benchmark command runs.
+
+use mmp::learn::{LossKind, MarginExample};
+use mmp::objectworld::{generate, FeatureKind};
+use mmp::synth::Rng;
+
+#[test]
+fn dynamics_features_and_true_reward_follow_the_protocol() {
+    let w = generate(16, FeatureKind::Continuous, 3);
+    let m = &w.mdp;
+    assert_eq!(m.n_states(), 256);
+    assert_eq!(m.n_rows(), 256 * 5);
+    assert_eq!(m.discount(), 0.9);
+    // centre cell, action "up" (1): 0.7 up, 0.075 to each other outcome
+    let x = 8 * 16 + 8;
+    let sa = m.row_of(x, 1).unwrap();
+    let p_up: f64 = m
+        .successors(sa)
+        .filter(|&(y, _)| y == x - 16)
+        .map(|s| s.1)
+        .sum();
+    let p_stay: f64 = m.successors(sa).filter(|&(y, _)| y == x).map(|s| s.1).sum();
+    assert!((p_up - 0.7).abs() < 1e-12 && (p_stay - 0.075).abs() < 1e-12);
+    assert_eq!(w.features.dim(), 4);
+    let d = generate(16, FeatureKind::Discrete, 3);
+    assert_eq!(d.features.dim(), 4 * 15);
+    // rewards take the three specified values and the true reward scores EVD 0
+    assert!(w.reward.iter().all(|r| [0.0, 5.0, -10.0].contains(r)));
+    let (evd, mis) = w.score(&w.reward);
+    assert!(evd.abs() < 1e-6 && mis == 0.0);
+    // a reward of zero (an arbitrary policy) is worse
+    let (evd0, _) = w.score(&vec![0.0; m.n_rows()]);
+    assert!(evd0 > 0.0);
+    // about 5% of cells hold objects
+    let big = generate(64, FeatureKind::Continuous, 9);
+    let frac = big.objects.len() as f64 / (64.0 * 64.0);
+    assert!((0.03..0.07).contains(&frac), "{frac}");
+}
+
+#[test]
+fn unrolled_example_holds_the_demonstration_flow() {
+    let w = generate(12, FeatureKind::Continuous, 4);
+    let demos = w.demos(5, 8, &mut Rng(2));
+    let ex = w.unrolled_example(&demos, LossKind::State, 1.0, 8);
+    let mass: f64 = ex.expert_visitation.iter().sum();
+    let expect: f64 = (0..8).map(|t| 0.9f64.powi(t)).sum();
+    assert!((mass - expect).abs() < 1e-12);
+    // any policy's flow on the unrolled MDP has the same mass
+    let p = ex.plan(&[1.0, -1.0, 0.5, 0.0], false).unwrap();
+    let counts = p.feature_counts.len();
+    assert_eq!(counts, 4);
+    let plan = mmp::plan::Planner::plan(
+        &ex.planner,
+        &ex.mdp,
+        &ex.reward(&[1.0, -1.0, 0.5, 0.0], false),
+    )
+    .unwrap();
+    assert!((plan.visitation.iter().sum::<f64>() - expect).abs() < 1e-9);
+}
+
+#[test]
+fn bench_command_prints_a_table_and_writes_results() {
+    let d = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mmp"))
+        .args([
+            "bench",
+            "objectworld",
+            "--size",
+            "8",
+            "--demos",
+            "2,4",
+            "--restarts",
+            "2",
+            "--iterations",
+            "20",
+            "--out",
+        ])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("mmp") && text.contains("maxent") && text.contains("projection"));
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("objectworld.json")).unwrap()).unwrap();
+    let t = j["table"].as_array().unwrap();
+    assert_eq!(t.len(), 2);
+    for row in t {
+        for l in ["mmp", "maxent", "projection"] {
+            assert!(
+                row[l]["evd"].as_f64().unwrap() >= -1e-9,
+                "EVD cannot be negative"
+            );
+        }
+    }
+    assert!(std::fs::read(d.path().join("objectworld.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+}
