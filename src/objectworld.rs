@@ -74,7 +74,7 @@ fn dynamics(n: usize) -> Mdp {
 /// Generates a world from `seed`.
 pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
     let n = size;
-    let mut rng = Rng(seed ^ 0x0B1E_C7_u64);
+    let mut rng = Rng(seed ^ 0x000B_1EC7_u64);
     let mut objects = Vec::new();
     for x in 0..n * n {
         if rng.uniform() < 0.05 {
@@ -85,13 +85,13 @@ pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
     // nearest distance per colour: [outer0, outer1, inner0, inner1]
     let far = n as f64 * std::f64::consts::SQRT_2;
     let mut dist = vec![[far; 4]; n * n];
-    for x in 0..n * n {
+    for (x, dx) in dist.iter_mut().enumerate() {
         let (r, c) = ((x / n) as f64, (x % n) as f64);
         for &(y, o, i) in &objects {
             let (yr, yc) = ((y / n) as f64, (y % n) as f64);
             let d = ((r - yr).powi(2) + (c - yc).powi(2)).sqrt();
-            dist[x][o] = dist[x][o].min(d);
-            dist[x][2 + i] = dist[x][2 + i].min(d);
+            dx[o] = dx[o].min(d);
+            dx[2 + i] = dx[2 + i].min(d);
         }
     }
     let state_features: Vec<Vec<f64>> = dist

@@ -132,7 +132,7 @@ fn sigint_stops_after_the_iteration_and_writes_the_best_model() {
     let d = tempfile::tempdir().unwrap();
     let data = dataset(d.path());
     let (m, ck) = (d.path().join("m.json"), d.path().join("ck.json"));
-    let mut child = bin()
+    let child = bin()
         .args([
             "train",
             s(&data),

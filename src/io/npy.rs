@@ -86,13 +86,11 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     Ok((dtype, shape))
 }
 
-/// Reads a float32 or float64 array as `f32`, with `ndim` dimensions.
-pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
-    parse_f32(&read_bytes(path)?, path, ndim)
-}
+/// Parses and checks the header (including the number of dimensions) and opens the data.
+/// dtype string, shape and the opened reader.
+type Opened<'a> = (String, Vec<usize>, npyz::NpyFile<&'a [u8]>);
 
-/// [`read_f32`] on bytes already in memory (`path` is only named in errors).
-pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
+fn open<'a>(bytes: &'a [u8], path: &Path, ndim: usize) -> Result<Opened<'a>, IoError> {
     let (dtype, shape) = header(path, bytes)?;
     if shape.len() != ndim {
         return Err(IoError::invalid(
@@ -101,14 +99,29 @@ pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>
             format!("expected {ndim} dimensions, found shape {shape:?}"),
         ));
     }
-    let npy = npyz::NpyFile::new(&bytes[..]).expect("header parsed above");
-    let read_err = |e: std::io::Error| {
+    let npy = npyz::NpyFile::new(bytes).expect("header parsed above");
+    Ok((dtype, shape, npy))
+}
+
+fn read_err(path: &Path) -> impl Fn(std::io::Error) -> IoError + '_ {
+    move |e| {
         IoError::invalid(
             path,
             "(npy data)",
             format!("truncated or unreadable data: {e}"),
         )
-    };
+    }
+}
+
+/// Reads a float32 or float64 array as `f32`, with `ndim` dimensions.
+pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
+    parse_f32(&read_bytes(path)?, path, ndim)
+}
+
+/// [`read_f32`] on bytes already in memory (`path` is only named in errors).
+pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
+    let (dtype, shape, npy) = open(bytes, path, ndim)?;
+    let read_err = read_err(path);
     let data: Vec<f32> = match dtype.as_str() {
         "<f4" | ">f4" => npy.into_vec::<f32>().map_err(read_err)?,
         "<f8" | ">f8" => npy
@@ -151,22 +164,8 @@ pub fn read_mask(path: &Path) -> Result<NpyArray<bool>, IoError> {
 
 /// [`read_mask`] on bytes already in memory (`path` is only named in errors).
 pub fn parse_mask(bytes: &[u8], path: &Path) -> Result<NpyArray<bool>, IoError> {
-    let (dtype, shape) = header(path, bytes)?;
-    if shape.len() != 2 {
-        return Err(IoError::invalid(
-            path,
-            "(npy shape)",
-            format!("expected 2 dimensions, found shape {shape:?}"),
-        ));
-    }
-    let npy = npyz::NpyFile::new(&bytes[..]).expect("header parsed above");
-    let read_err = |e: std::io::Error| {
-        IoError::invalid(
-            path,
-            "(npy data)",
-            format!("truncated or unreadable data: {e}"),
-        )
-    };
+    let (dtype, shape, npy) = open(bytes, path, 2)?;
+    let read_err = read_err(path);
     let data: Vec<bool> = match dtype.as_str() {
         "|b1" => npy.into_vec::<bool>().map_err(read_err)?,
         "|u1" => npy

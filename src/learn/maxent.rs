@@ -14,6 +14,7 @@
 //! (the negative log-likelihood of complete demonstrations), whose gradient is exactly
 //! λ w + (1/n) Σ_i β_i F_iᵀ(μ_π,i − μ_i): expected minus expert feature counts. It is smooth
 //! and convex; L-BFGS with a backtracking (Armijo) line search minimises it.
+#![allow(clippy::needless_range_loop)] // state-indexed recursions read clearer with indices
 
 use super::{dot, LearnError, TabularExample};
 use crate::mdp::Mdp;

@@ -142,7 +142,7 @@ impl ProjectionParams {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
-        if !(self.epsilon > 0.0) || self.max_iterations == 0 {
+        if self.epsilon.is_nan() || self.epsilon <= 0.0 || self.max_iterations == 0 {
             return Err(LearnError::Param {
                 name: "epsilon",
                 message: "epsilon must be > 0 and max_iterations ≥ 1".into(),

@@ -4,23 +4,7 @@
 
 use mmp::mdp::{Mdp, MdpBuilder};
 
-/// SplitMix64: a tiny deterministic generator for test data.
-pub struct Rng(pub u64);
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
+pub use mmp::synth::Rng;
 
 /// A random MDP: `n` states, 1..=max_actions actions each, up to 3 successors per row.
 pub fn random_mdp(rng: &mut Rng, n: usize, max_actions: usize, gamma: f64) -> Mdp {
