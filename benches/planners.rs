@@ -4,7 +4,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use mmp::mdp::gridworld::GridWorld;
-use mmp::plan::{GridPlanner, GridSearch, Planner, ValueIteration};
+use mmp::plan::{
+    visitation, GridPlanner, GridSearch, Planner, Policy, ValueIteration, VisitationOptions,
+};
 use std::hint::black_box;
 
 fn random_costs(n: usize, seed: u64) -> Vec<f64> {
@@ -43,7 +45,7 @@ fn grid_shortest_path(c: &mut Criterion) {
 fn value_iteration(c: &mut Criterion) {
     let mut g = c.benchmark_group("value_iteration");
     g.sample_size(10);
-    for n in [64usize, 256] {
+    for n in [32usize, 64, 256, 512] {
         let rewards = vec![vec![-1.0; n]; n];
         let world = GridWorld::new(rewards, &[(0, n - 1)], 0.95, 0.3).unwrap();
         let (mdp, reward) = world.to_mdp().unwrap();
@@ -57,6 +59,18 @@ fn value_iteration(c: &mut Criterion) {
         if n == 64 {
             g.bench_with_input(BenchmarkId::new("solve", n), &n, |b, _| {
                 b.iter(|| black_box(vi.plan(&mdp, &reward).unwrap().objective))
+            });
+            // visitation frequencies of the optimal (deterministic) policy and of the
+            // uniform stochastic policy
+            let plan = vi.plan(&mdp, &reward).unwrap();
+            let det = Policy::Deterministic(plan.policy.clone());
+            let uni = Policy::Stochastic(vec![0.25; mdp.n_rows()]);
+            let opts = VisitationOptions::default();
+            g.bench_with_input(BenchmarkId::new("visitation_greedy", n), &n, |b, _| {
+                b.iter(|| black_box(visitation(&mdp, &det, &opts).unwrap()[0]))
+            });
+            g.bench_with_input(BenchmarkId::new("visitation_uniform", n), &n, |b, _| {
+                b.iter(|| black_box(visitation(&mdp, &uni, &opts).unwrap()[0]))
             });
         }
     }

@@ -444,3 +444,67 @@ fn parameter_validation() {
     .is_err());
     assert!(QpParams::default().fit(&ex, &Bounds::free(3)).is_err());
 }
+
+#[test]
+fn qp_statuses_other_than_solved_are_errors_with_advice() {
+    let ex = tabular(1);
+    let r = QpParams {
+        lambda: 1.0,
+        max_iterations: 1,
+        ..Default::default()
+    }
+    .fit(&ex, &Bounds::free(4));
+    match r {
+        Err(mmp::learn::LearnError::Qp { status, advice }) => {
+            assert!(status.contains("MaxIterations"), "{status}");
+            assert!(advice.contains("iteration limit"), "{advice}");
+        }
+        other => panic!("expected a QP error, got {other:?}"),
+    }
+    // an empty box is refused before the solver runs
+    let mut b = Bounds::free(4);
+    b.lower[0] = 1.0;
+    b.upper[0] = 0.0;
+    assert!(QpParams::default().fit(&ex, &b).is_err());
+}
+
+#[test]
+fn box_and_ball_projection_is_the_euclidean_projection() {
+    let mut rng = Rng(21);
+    for _ in 0..200 {
+        let d = 4;
+        let mut b = Bounds::free(d);
+        for j in 0..d {
+            if rng.uniform() < 0.5 {
+                b.lower[j] = rng.normal() * 0.3;
+            }
+        }
+        let radius = 0.5 + 2.0 * rng.uniform();
+        // keep the feasible set non-empty: the box's nearest point to 0 inside the ball
+        let origin = b.origin();
+        if origin.iter().map(|x| x * x).sum::<f64>().sqrt() > radius {
+            continue;
+        }
+        let y: Vec<f64> = (0..d).map(|_| 3.0 * rng.normal()).collect();
+        let mut u = y.clone();
+        b.project_ball(&mut u, radius);
+        assert!(u.iter().zip(&b.lower).all(|(x, lo)| *x >= lo - 1e-12));
+        assert!(u.iter().map(|x| x * x).sum::<f64>().sqrt() <= radius + 1e-9);
+        // variational inequality: (y − u)·(z − u) ≤ 0 for feasible z
+        for _ in 0..50 {
+            let mut z: Vec<f64> = (0..d).map(|_| 2.0 * rng.normal()).collect();
+            b.project(&mut z);
+            let nz = z.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if nz > radius {
+                continue;
+            }
+            let ip: f64 = y
+                .iter()
+                .zip(&u)
+                .zip(&z)
+                .map(|((yi, ui), zi)| (yi - ui) * (zi - ui))
+                .sum();
+            assert!(ip <= 1e-7, "not the projection: {ip}");
+        }
+    }
+}

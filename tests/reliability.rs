@@ -391,3 +391,56 @@ fn bad_arrays_are_reported_with_file_and_cause() {
     std::fs::write(&p, "maps: none").unwrap();
     check(&p, "not valid JSON");
 }
+
+#[test]
+fn plan_reports_an_unreachable_goal() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let f = vec![0.5f32; 5 * 5 * 8];
+    mmp::io::npy::write_f32(&dir.join("f.npy"), &[5, 5, 8], &f).unwrap();
+    // a wall across column 2
+    let mask: Vec<bool> = (0..25).map(|i| i % 5 == 2).collect();
+    mmp::io::npy::write_mask(&dir.join("b.npy"), &[5, 5], &mask).unwrap();
+    let m = dir.join("m.json");
+    assert!(run(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&m),
+        "--iterations",
+        "3",
+        "-q"
+    ])
+    .status
+    .success());
+    let o = run(&[
+        "plan",
+        "--model",
+        s(&m),
+        "--features",
+        s(&dir.join("f.npy")),
+        "--blocked",
+        s(&dir.join("b.npy")),
+        "--start",
+        "0,0",
+        "--goal",
+        "4,4",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && !err.contains("panicked"));
+    assert!(err.contains("no path from (0, 0) to (4, 4)"), "{err}");
+    // a feature map with the wrong number of layers
+    mmp::io::npy::write_f32(&dir.join("g.npy"), &[5, 5, 3], &vec![0.5; 75]).unwrap();
+    let o = run(&[
+        "plan",
+        "--model",
+        s(&m),
+        "--features",
+        s(&dir.join("g.npy")),
+        "--start",
+        "0,0",
+        "--goal",
+        "4,4",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("3 feature layers"));
+}
