@@ -6,9 +6,13 @@
 //! * [`mdp`] — the MDP model (sparse transitions over state-action rows), features, grid worlds.
 //! * [`plan`] — the planning oracle: value iteration, visitation frequencies, Dijkstra/A* on
 //!   deterministic MDPs and an implicit-grid shortest-path planner. No I/O.
-//! * [`learn`] — the max-margin objective, the subgradient learner and the QP learner.
-//! * [`nav`] — 2-D navigation: grid maps, terrain generation, evaluation.
-//! * [`io`] — dataset, model and `.npy` files; PNG pictures.
+//! * [`learn`] — the max-margin objective, the subgradient learner and the QP learner; for
+//!   comparison, maximum causal entropy IRL and Abbeel & Ng's projection method.
+//! * [`data`] — in-memory datasets and their conversion into learner examples; [`model`] — the
+//!   model file.
+//! * [`nav`] — 2-D navigation: terrain generation, experts, evaluation; [`objectworld`] — the
+//!   objectworld benchmark; [`synth`] — seeded synthetic tabular problems.
+//! * [`io`] — dataset, model and `.npy` files; PNG pictures; [`render`] — the pictures.
 //!
 //! Definitions (objective, flows, losses, positivity) follow `DESIGN.md`; the code map and its
 //! invariants are in `ARCHITECTURE.md`.

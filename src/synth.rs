@@ -96,7 +96,7 @@ impl Default for TabularSynth {
     }
 }
 
-/// Random stochastic grid worlds (each with its own random state features φ(x) ∈ [0,1]^d)
+/// Random stochastic grid worlds (each with its own random state features φ(x) ∈ \[0, 1\]^d)
 /// and demonstrations by the optimal policy for the hidden reward w_true·f, where the
 /// feature of a state-action is the expected next-state feature f(x,a) = Σ p(x'|x,a) φ(x').
 /// Returns the dataset and w_true.

@@ -9,6 +9,10 @@
 //! Every example exposes only loss-augmented planning ([`MarginExample`]), so the same
 //! learners run on tabular MDPs ([`TabularExample`]) and on grid maps ([`GridExample`]).
 //! The bias of grid costs is the first weight and is regularised like the others.
+//!
+//! [`subgradient`] and [`qp`] are the paper's two solvers; [`maxent`] (maximum causal entropy
+//! IRL) and [`projection`] (apprenticeship learning) work on the same tabular examples so that
+//! methods can be compared on the same data.
 
 mod bounds;
 mod example;
