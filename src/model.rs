@@ -37,6 +37,10 @@ pub struct Model {
     /// Everything else about the run (step rule, mode, seed, gap, timings, dataset sizes).
     #[serde(default)]
     pub training: serde_json::Value,
+    /// LEARCH models: the log-cost trees. For them `bias` and `weights` are the log-linear part,
+    /// log c(x) = bias + Σ_j weights[j]·φ_j + Σ_k steps[k]·tree_k(φ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learch: Option<crate::learn::learch::LearchModel>,
 }
 
 /// The loss used in training.
@@ -54,6 +58,14 @@ impl Model {
                 .chain(self.weights.iter().copied())
                 .collect(),
             ModelKind::Tabular => self.weights.clone(),
+        }
+    }
+
+    /// The cost map of a grid model on `map` (+∞ on blocked cells).
+    pub fn grid_cost_map(&self, map: &crate::learn::GridMap) -> Vec<f64> {
+        match &self.learch {
+            Some(l) => l.cost_map(map),
+            None => map.cost_map(&self.theta()),
         }
     }
 
@@ -88,7 +100,10 @@ impl Model {
         if !m.bias.is_finite() {
             return Err(bad("bias", "not a finite number".into()));
         }
-        if m.kind == ModelKind::Grid {
+        if let Some(l) = &m.learch {
+            l.validate(m.feature_names.len())
+                .map_err(|msg| bad("learch", msg))?;
+        } else if m.kind == ModelKind::Grid {
             if m.bias <= 0.0 {
                 return Err(bad(
                     "bias",

@@ -517,3 +517,76 @@ fn bad_inputs_give_clear_errors() {
     // nothing half-written: the failed runs left no model behind
     assert!(!out.exists() || json(&out)["format"] == "mmp-model/1");
 }
+
+#[test]
+fn learch_models_train_plan_and_evaluate() {
+    let d = tmp();
+    let m = d.path().join("l.json");
+    ok(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&m),
+        "--algo",
+        "learch",
+        "--iterations",
+        "30",
+        "-q",
+    ]);
+    let j = json(&m);
+    assert_eq!(j["algorithm"], "learch");
+    assert!(!j["learch"]["trees"].as_array().unwrap().is_empty());
+    let e: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval",
+        "--model",
+        s(&m),
+        "examples/nav/test/manifest.json",
+        "--json",
+    ]))
+    .unwrap();
+    assert!(e["mean"]["mean_cost_ratio"].as_f64().unwrap() >= 0.999);
+    // a corrupted tree is refused on load
+    let mut bad = j.clone();
+    bad["learch"]["trees"][0]["nodes"][0] =
+        serde_json::json!({"feature": 99, "threshold": 0.5, "left": 1, "right": 2});
+    let p = d.path().join("bad.json");
+    std::fs::write(&p, bad.to_string()).unwrap();
+    assert!(
+        fails(&["eval", "--model", s(&p), "examples/nav/test/manifest.json"]).contains("learch")
+    );
+    // LEARCH is for grids; MaxEnt and projection for tabular data
+    assert!(fails(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&m),
+        "--algo",
+        "learch"
+    ])
+    .contains("grid"));
+    let me = d.path().join("me.json");
+    ok(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&me),
+        "--algo",
+        "maxent",
+        "-q",
+    ]);
+    assert_eq!(json(&me)["algorithm"], "maxent");
+    ok(&[
+        "train",
+        "examples/tabular.json",
+        "-o",
+        s(&me),
+        "--algo",
+        "projection",
+        "--tolerance",
+        "0.01",
+        "--iterations",
+        "40",
+        "-q",
+    ]);
+    assert!(json(&me)["training"]["mixture"].as_array().is_some());
+}

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use mmp::model::{Model, ModelKind};
-use mmp::nav::{evaluate, summarise, EvalSummary, PathEval};
+use mmp::nav::{evaluate_with, summarise, EvalSummary, PathEval};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug, Clone)]
@@ -41,7 +41,7 @@ pub fn load_grid_model(path: &Path, feature_names: &[String]) -> Result<Model> {
 pub fn eval(model_path: &Path, dataset: &Path) -> Result<(Vec<PathEval>, EvalSummary)> {
     let ds = mmp::io::grid::read_grid(dataset)?;
     let model = load_grid_model(model_path, &ds.feature_names)?;
-    let evals = evaluate(&ds, &model.theta())
+    let evals = evaluate_with(&ds, &|m| model.grid_cost_map(m))
         .map_err(|(k, p, e)| anyhow::anyhow!("{}: maps[{k}].paths[{p}]: {e}", dataset.display()))?;
     let summary = summarise(&evals);
     Ok((evals, summary))

@@ -27,7 +27,8 @@ pub enum GenCommand {
         test_maps: Option<usize>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Behaviour: roads (keeps to roads) or trees (hides in the trees).
+        /// Behaviour: roads (keeps to roads), trees (hides in the trees) or nonlinear (a true
+        /// cost outside the span of the features).
         #[arg(long, default_value = "roads")]
         expert: String,
         /// σ of the expert's log-normal cost noise (0: a perfect expert).

@@ -52,7 +52,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         model.weights.len(),
         model.feature_names
     );
-    let cost = map.cost_map(&model.theta());
+    let cost = model.grid_cost_map(&map);
     let planner = GridPlanner {
         rows: map.rows,
         cols: map.cols,

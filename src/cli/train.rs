@@ -3,6 +3,7 @@
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::data::{GridDataset, TabularDataset};
+use mmp::learn::learch::LearchParams;
 use mmp::learn::maxent::{Horizon, MaxEntParams};
 use mmp::learn::projection::ProjectionParams;
 use mmp::learn::qp::QpParams;
@@ -28,13 +29,24 @@ pub struct TrainArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Learner: the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
-    /// causal entropy IRL (L-BFGS; tabular data) or Abbeel & Ng's projection method (tabular).
-    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection"])]
+    /// causal entropy IRL (L-BFGS; tabular data), Abbeel & Ng's projection method (tabular) or
+    /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees;
+    /// grid data).
+    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection", "learch"])]
     pub algo: String,
     /// MaxEnt: soft-Bellman horizon in steps (default: infinite, discounted; needed when the
     /// discount is 1).
     #[arg(long)]
     pub horizon: Option<usize>,
+    /// LEARCH: regression-tree depth (0: the log-linear variant).
+    #[arg(long, default_value_t = 3)]
+    pub learch_depth: usize,
+    /// LEARCH: step η of η_t = η/√t.
+    #[arg(long, default_value_t = 0.5)]
+    pub learch_step: f64,
+    /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m).
+    #[arg(long, default_value_t = 0.5)]
+    pub learch_margin: f64,
     /// Regularisation λ of λ/2‖w‖².
     #[arg(long, default_value_t = 0.01)]
     pub lambda: f64,
@@ -361,6 +373,7 @@ fn fill_model(
         connectivity,
         loss,
         training: json!({}),
+        learch: None,
     }
 }
 
@@ -391,6 +404,42 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 scale,
             };
             let conn = Some(ds.connectivity.count());
+            if a.algo == "learch" {
+                let fit = LearchParams {
+                    iterations: a.iterations,
+                    step: a.learch_step,
+                    depth: a.learch_depth,
+                    min_leaf: 5,
+                    margin: a.learch_margin,
+                }
+                .fit(&examples)?;
+                model = fill_model(
+                    a,
+                    ModelKind::Grid,
+                    ds.feature_names.clone(),
+                    &fit.model.theta,
+                    spec,
+                    conn,
+                );
+                model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
+                model.iterations = fit.history.len();
+                model.training = json!({
+                    "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration",
+                    "depth": a.learch_depth, "step": a.learch_step, "margin": a.learch_margin,
+                    "trees": fit.model.trees.len(),
+                });
+                model.learch = Some(fit.model);
+                model.training["examples"] = json!(examples.len());
+                model.training["maps"] = json!(ds.maps.len());
+                let seconds = start.elapsed().as_secs_f64();
+                model.training["seconds"] = json!(seconds);
+                model.training["dataset"] = json!(a.dataset.display().to_string());
+                return Ok(Trained {
+                    model,
+                    history,
+                    seconds,
+                });
+            }
             if matches!(a.algo.as_str(), "maxent" | "projection") {
                 bail!(
                     "--algo {}: grid datasets train with subgradient or qp (MaxEnt and the projection method take tabular datasets)",
@@ -442,6 +491,9 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             model.training["examples"] = json!(examples.len());
             model.training["maps"] = json!(ds.maps.len());
         }
+        "mmp-tabular/1" if a.algo == "learch" => bail!(
+            "--algo learch: LEARCH learns grid cost maps; give it a grid dataset (mmp-grid/1)"
+        ),
         "mmp-tabular/1" => {
             let ds: TabularDataset = mmp::io::tabular::read_tabular(&a.dataset)?;
             let kind = a
@@ -591,7 +643,12 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
             println!("certified gap {g:.3e}");
         }
-        if m.kind == ModelKind::Grid {
+        if m.learch.is_some() {
+            println!(
+                "log-cost bias {:.4} (LEARCH: log c = bias + w·φ + trees)",
+                m.bias
+            );
+        } else if m.kind == ModelKind::Grid {
             println!("bias {:.4}", m.bias);
         }
         if let Some(gaps) = m

@@ -17,11 +17,13 @@
 mod bounds;
 mod example;
 mod grid;
+pub mod learch;
 pub mod maxent;
 mod objective;
 pub mod projection;
 pub mod qp;
 pub mod subgradient;
+pub mod tree;
 
 pub use bounds::Bounds;
 pub use example::{
@@ -92,6 +94,13 @@ impl LearnError {
             e => e,
         }
     }
+}
+
+/// Long fits without an observer poll this between iterations; the binary sets it on Ctrl-C.
+pub static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+pub(crate) fn interrupt_requested() -> bool {
+    INTERRUPT.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {

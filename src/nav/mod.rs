@@ -18,6 +18,10 @@ pub enum Behaviour {
     Roads,
     /// Hides in the trees; avoids roads and open grass.
     Trees,
+    /// A cost outside the span of the features (for nonlinear learners): water 15, grass 3,
+    /// trees cheap on flat ground but 25 where the slope exceeds 0.35, roads 1 unless near
+    /// water (then 6).
+    Nonlinear,
 }
 
 impl std::str::FromStr for Behaviour {
@@ -26,7 +30,10 @@ impl std::str::FromStr for Behaviour {
         match s {
             "roads" => Ok(Behaviour::Roads),
             "trees" => Ok(Behaviour::Trees),
-            _ => Err(format!("unknown expert {s:?} (expected roads or trees)")),
+            "nonlinear" => Ok(Behaviour::Nonlinear),
+            _ => Err(format!(
+                "unknown expert {s:?} (expected roads, trees or nonlinear)"
+            )),
         }
     }
 }
@@ -37,15 +44,18 @@ impl Behaviour {
         match self {
             Behaviour::Roads => "roads",
             Behaviour::Trees => "trees",
+            Behaviour::Nonlinear => "nonlinear",
         }
     }
-    /// θ = (bias, w) of the hidden true cost, in the layer order of [`FEATURE_NAMES`].
-    pub fn true_theta(self) -> Vec<f64> {
-        match self {
+    /// θ = (bias, w) of the hidden true cost, in the layer order of [`FEATURE_NAMES`]
+    /// (`None` for the nonlinear behaviour).
+    pub fn true_theta(self) -> Option<Vec<f64>> {
+        Some(match self {
             //                 bias road trees water grass slope nroad ntrees nwater
             Behaviour::Roads => vec![1.0, 0.0, 5.0, 15.0, 2.0, 3.0, 0.0, 0.0, 1.0],
             Behaviour::Trees => vec![1.0, 6.0, 0.0, 15.0, 4.0, 2.0, 3.0, 0.0, 0.0],
-        }
+            Behaviour::Nonlinear => return None,
+        })
     }
 }
 
@@ -77,7 +87,37 @@ impl Default for NavSynth {
 /// The true cost map of a behaviour on a terrain (+∞ on blocked cells).
 pub fn true_cost(t: &Terrain, behaviour: Behaviour) -> Vec<f64> {
     let map = t.to_map();
-    map.cost_map(&behaviour.true_theta())
+    match behaviour.true_theta() {
+        Some(theta) => map.cost_map(&theta),
+        None => {
+            use terrain::layer::*;
+            (0..map.rows * map.cols)
+                .map(|x| {
+                    if map.is_blocked(x) {
+                        return f64::INFINITY;
+                    }
+                    let f = map.cell(x);
+                    if f[WATER] > 0.5 {
+                        15.0
+                    } else if f[ROAD] > 0.5 {
+                        if f[NEAR_WATER] > 0.05 {
+                            6.0
+                        } else {
+                            1.0
+                        }
+                    } else if f[TREES] > 0.5 {
+                        if f[SLOPE] > 0.35 {
+                            25.0
+                        } else {
+                            1.5
+                        }
+                    } else {
+                        3.0
+                    }
+                })
+                .collect()
+        }
+    }
 }
 
 /// Smooth unit-variance noise field (blurred Gaussian noise).
@@ -195,11 +235,19 @@ pub fn summarise(evals: &[PathEval]) -> EvalSummary {
     }
 }
 
-/// Plans every path's start → goal on the learned cost map `θ` and compares with the
+/// Plans every path's start → goal on the linear cost map `θ` and compares with the
 /// expert. Errors name the map and path.
 pub fn evaluate(
     ds: &GridDataset,
     theta: &[f64],
+) -> Result<Vec<PathEval>, (usize, usize, PlanError)> {
+    evaluate_with(ds, &|m: &GridMap| m.cost_map(theta))
+}
+
+/// [`evaluate`] for any cost model, given as the map → cost-map function.
+pub fn evaluate_with(
+    ds: &GridDataset,
+    cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<Vec<PathEval>, (usize, usize, PlanError)> {
     let jobs: Vec<(usize, usize)> = ds
         .maps
@@ -207,7 +255,7 @@ pub fn evaluate(
         .enumerate()
         .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
         .collect();
-    let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| m.map.cost_map(theta)).collect();
+    let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| cost_of(&m.map)).collect();
     jobs.par_iter()
         .map_init(GridSearch::default, |ws, &(k, p)| {
             let rec = &ds.maps[k];

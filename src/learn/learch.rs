@@ -1,0 +1,233 @@
+//! LEARCH / MMPBoost (Ratliff, Silver & Bagnell 2009; Ratliff et al. 2007): functional-gradient
+//! learning of nonlinear grid costs with exponentiated updates.
+//!
+//! The cost is `c(x) = exp(s(x))`, `s(x) = θ·(1, φ(x)) + Σ_k η_k h_k(φ(x))`, positive by
+//! construction. Each iteration plans every example on the loss-augmented map
+//! `c(x)·(1 − α m(x))` (a multiplicative margin, 0 ≤ α < 1, keeps it positive), and forms the
+//! functional gradient of Σ_i [cost(expert_i) − cost_aug(plan_i)] with respect to c at each
+//! visited cell: `g(x) = visits_expert(x) − visits_plan(x)` (a move of length len visits each
+//! end by len/2). Descending means raising s where the plan went and lowering it where the
+//! expert went:
+//! * **trees** (MMPBoost): fit a small regression tree h to targets −sign(g) with weights |g|
+//!   and set s ← s + η_t h;
+//! * **log-linear**: step θ along −Σ_x g(x) c(x) (1, φ(x)) (the gradient in θ of the same
+//!   objective), normalised, with size η_t.
+//!
+//! η_t = η/√t.
+
+use super::tree::Tree;
+use super::{GridExample, GridMap, LearnError};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// A LEARCH cost model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearchModel {
+    /// θ of the log-linear part, (bias, w_1..w_d).
+    pub theta: Vec<f64>,
+    pub trees: Vec<Tree>,
+    /// η_k per tree.
+    pub steps: Vec<f64>,
+}
+
+impl LearchModel {
+    /// s(x) = log c(x).
+    pub fn log_cost(&self, phi: &[f32]) -> f64 {
+        let mut s = self.theta[0];
+        for (w, f) in self.theta[1..].iter().zip(phi) {
+            s += w * *f as f64;
+        }
+        for (t, e) in self.trees.iter().zip(&self.steps) {
+            s += e * t.predict(phi);
+        }
+        s
+    }
+    /// The cost map of `map` (+∞ on blocked cells).
+    pub fn cost_map(&self, map: &GridMap) -> Vec<f64> {
+        (0..map.rows * map.cols)
+            .map(|x| {
+                if map.is_blocked(x) {
+                    f64::INFINITY
+                } else {
+                    self.log_cost(map.cell(x)).exp()
+                }
+            })
+            .collect()
+    }
+    /// Checks dimensions and tree structure.
+    pub fn validate(&self, dim: usize) -> Result<(), String> {
+        if self.theta.len() != dim + 1 {
+            return Err(format!(
+                "theta has {} entries, expected {}",
+                self.theta.len(),
+                dim + 1
+            ));
+        }
+        if self.trees.len() != self.steps.len() {
+            return Err("trees and steps differ in length".into());
+        }
+        for (k, t) in self.trees.iter().enumerate() {
+            t.validate(dim).map_err(|m| format!("trees[{k}]: {m}"))?;
+        }
+        if self.theta.iter().chain(&self.steps).any(|v| !v.is_finite()) {
+            return Err("non-finite parameter".into());
+        }
+        Ok(())
+    }
+}
+
+/// Per example: the functional gradient per visited cell, and the hinge.
+type Planned = (Vec<(usize, f64)>, f64);
+
+/// Parameters of LEARCH.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearchParams {
+    pub iterations: usize,
+    /// η of η_t = η/√t.
+    pub step: f64,
+    /// Tree depth (0: the log-linear variant, no trees).
+    pub depth: usize,
+    pub min_leaf: usize,
+    /// Multiplicative margin α ∈ [0, 1): loss-augmented cost c·(1 − α m).
+    pub margin: f64,
+}
+
+impl Default for LearchParams {
+    fn default() -> Self {
+        LearchParams {
+            iterations: 100,
+            step: 0.5,
+            depth: 3,
+            min_leaf: 5,
+            margin: 0.5,
+        }
+    }
+}
+
+/// The fit and its history (Σ_i [cost(expert) − cost_aug(plan)] / n per iteration).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearchFit {
+    pub model: LearchModel,
+    pub history: Vec<f64>,
+}
+
+fn visits(
+    path: &[(usize, usize)],
+    cols: usize,
+    scale: &dyn Fn(usize) -> f64,
+    out: &mut std::collections::HashMap<usize, f64>,
+    sign: f64,
+) {
+    for w in path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = if a.0 != b.0 && a.1 != b.1 {
+            std::f64::consts::SQRT_2
+        } else {
+            1.0
+        };
+        for c in [a, b] {
+            let x = c.0 * cols + c.1;
+            *out.entry(x).or_insert(0.0) += sign * 0.5 * len * scale(x);
+        }
+    }
+}
+
+impl LearchParams {
+    /// Fits on grid examples (which must share one feature dimension).
+    pub fn fit(&self, examples: &[GridExample]) -> Result<LearchFit, LearnError> {
+        if examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        let ok = (0.0..1.0).contains(&self.margin) && self.step.is_finite() && self.step > 0.0;
+        if !ok || self.iterations == 0 {
+            return Err(LearnError::Param {
+                name: "learch",
+                message: "margin must lie in [0, 1), step be > 0 and iterations ≥ 1".into(),
+            });
+        }
+        let d = examples[0].map.dim;
+        let mut model = LearchModel {
+            theta: vec![0.0; d + 1],
+            trees: Vec::new(),
+            steps: Vec::new(),
+        };
+        let mut history = Vec::with_capacity(self.iterations);
+        for t in 1..=self.iterations {
+            // plan every example on its loss-augmented map
+            let per: Vec<Result<Planned, LearnError>> = examples
+                .par_iter()
+                .enumerate()
+                .map(|(i, e)| {
+                    let map = &e.map;
+                    let c = model.cost_map(map);
+                    let margin = e.margin_map();
+                    let aug: Vec<f64> = c
+                        .iter()
+                        .zip(margin)
+                        .map(|(c, m)| c * (1.0 - self.margin * *m as f64))
+                        .collect();
+                    let mut ws = crate::plan::GridSearch::default();
+                    let plan = e
+                        .planner
+                        .shortest_path(&aug, e.start(), e.goal(), &mut ws)
+                        .map_err(|source| LearnError::Plan { example: i, source })?;
+                    let hinge = e.planner.path_cost(&c, &e.path) - plan.cost;
+                    let mut g = std::collections::HashMap::new();
+                    visits(&e.path, map.cols, &|_| 1.0, &mut g, 1.0);
+                    let scale = |x: usize| 1.0 - self.margin * margin[x] as f64;
+                    visits(&plan.cells, map.cols, &scale, &mut g, -1.0);
+                    let mut g: Vec<(usize, f64)> =
+                        g.into_iter().filter(|(_, v)| v.abs() > 1e-12).collect();
+                    g.sort_by_key(|e| e.0);
+                    Ok((g, hinge))
+                })
+                .collect();
+            let mut samples: Vec<(usize, usize, f64)> = Vec::new(); // (example, cell, g)
+            let mut obj = 0.0;
+            for (i, r) in per.into_iter().enumerate() {
+                let (g, h) = r?;
+                obj += h / examples.len() as f64;
+                samples.extend(g.into_iter().map(|(x, v)| (i, x, v)));
+            }
+            history.push(obj);
+            if samples.is_empty() {
+                break; // every plan follows its expert exactly
+            }
+            let eta = self.step / (t as f64).sqrt();
+            if self.depth == 0 {
+                // log-linear: θ ← θ − η normalise(Σ g c (1, φ))
+                let mut grad = vec![0.0; d + 1];
+                for &(i, x, g) in &samples {
+                    let phi = examples[i].map.cell(x);
+                    let c = model.log_cost(phi).exp();
+                    grad[0] += g * c;
+                    for j in 0..d {
+                        grad[j + 1] += g * c * phi[j] as f64;
+                    }
+                }
+                let n = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if n > 0.0 {
+                    model
+                        .theta
+                        .iter_mut()
+                        .zip(&grad)
+                        .for_each(|(th, gj)| *th -= eta * gj / n);
+                }
+            } else {
+                let x: Vec<&[f32]> = samples
+                    .iter()
+                    .map(|&(i, c, _)| examples[i].map.cell(c))
+                    .collect();
+                let y: Vec<f64> = samples.iter().map(|s| -s.2.signum()).collect();
+                let w: Vec<f64> = samples.iter().map(|s| s.2.abs()).collect();
+                let tree = Tree::fit(&x, &y, &w, self.depth, self.min_leaf);
+                model.trees.push(tree);
+                model.steps.push(eta);
+            }
+            if crate::learn::interrupt_requested() {
+                break;
+            }
+        }
+        Ok(LearchFit { model, history })
+    }
+}
