@@ -18,6 +18,7 @@
 //! invariants are in `ARCHITECTURE.md`.
 
 pub mod data;
+pub mod highway;
 pub mod io;
 pub mod learn;
 pub mod mdp;

@@ -37,6 +37,9 @@ enum Command {
     /// Benchmarks that compare learners on standard problems.
     #[command(subcommand)]
     Bench(cli::bench::BenchCommand),
+    /// Highway driving: learn a good and a bad driver from demonstrations (MMP) and show a
+    /// few seconds of driving under each learned reward.
+    Highway(cli::highway::HighwayArgs),
     /// Generate synthetic datasets.
     #[command(subcommand)]
     Gen(cli::gen::GenCommand),
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cli::train::run(&args),
         Command::Gen(cmd) => cli::gen::run(&cmd),
         Command::Bench(cmd) => cli::bench::run(&cmd),
+        Command::Highway(args) => cli::highway::run(&args),
         Command::Eval(args) => cli::eval::run(&args),
         Command::Plan(args) => cli::plan::run(&args),
     };

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod gen;
+pub mod highway;
 pub mod plan;
 pub mod solve;
 pub mod train;

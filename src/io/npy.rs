@@ -43,6 +43,22 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
             "not a valid .npy file: the header is not one dict with one shape tuple",
         ));
     }
+    // the shape's element count must fit before the header parser multiplies it out
+    let open = text.iter().position(|&b| b == b'(').unwrap_or(0);
+    let close = text.iter().position(|&b| b == b')').unwrap_or(0);
+    if close > open {
+        let dims = String::from_utf8_lossy(&text[open + 1..close]).into_owned();
+        let mut total: u64 = 1;
+        for d in dims.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+            let v: u64 = d
+                .parse()
+                .map_err(|_| bad(&format!("not a valid .npy file: shape entry {d:?}")))?;
+            total = total
+                .checked_mul(v)
+                .filter(|t| *t <= 1 << 40)
+                .ok_or_else(|| bad(&format!("shape ({dims}) is too large")))?;
+        }
+    }
     let npy = npyz::NpyFile::new(bytes).map_err(|e| {
         IoError::invalid(path, "(npy header)", format!("not a valid .npy file: {e}"))
     })?;
