@@ -8,6 +8,7 @@
 use super::{dot, Augmented, LearnError, MarginExample};
 use crate::mdp::{Features, MdpError};
 use crate::plan::grid::move_index;
+use crate::plan::grid::move_length;
 use crate::plan::{GridPlanner, GridSearch};
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -244,11 +245,7 @@ impl GridExample {
         let mut out = vec![0.0; m.dim + 1];
         for w in path.windows(2) {
             let (a, b) = (w[0], w[1]);
-            let len = if a.0 != b.0 && a.1 != b.1 {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            };
+            let len = move_length(a, b);
             out[0] -= len;
             let (fa, fb) = (m.cell(a.0 * m.cols + a.1), m.cell(b.0 * m.cols + b.1));
             for j in 0..m.dim {
@@ -264,11 +261,7 @@ impl GridExample {
         path.windows(2)
             .map(|w| {
                 let (a, b) = (w[0], w[1]);
-                let len = if a.0 != b.0 && a.1 != b.1 {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                };
+                let len = move_length(a, b);
                 len * 0.5
                     * self.loss_scale
                     * (self.margin_map[a.0 * cols + a.1] as f64

@@ -17,6 +17,7 @@
 
 use super::tree::Tree;
 use super::{GridExample, GridMap, LearnError};
+use crate::plan::grid::move_length;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -120,11 +121,7 @@ fn visits(
 ) {
     for w in path.windows(2) {
         let (a, b) = (w[0], w[1]);
-        let len = if a.0 != b.0 && a.1 != b.1 {
-            std::f64::consts::SQRT_2
-        } else {
-            1.0
-        };
+        let len = move_length(a, b);
         for c in [a, b] {
             let x = c.0 * cols + c.1;
             *out.entry(x).or_insert(0.0) += sign * 0.5 * len * scale(x);

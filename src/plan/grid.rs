@@ -46,6 +46,16 @@ const MOVES: [(isize, isize, f64); 8] = [
     (1, 1, SQRT2),
 ];
 
+/// Length of the move between adjacent cells `a` and `b`: √2 for a diagonal step, else 1.
+#[inline]
+pub fn move_length(a: (usize, usize), b: (usize, usize)) -> f64 {
+    if a.0 != b.0 && a.1 != b.1 {
+        SQRT2
+    } else {
+        1.0
+    }
+}
+
 /// The move index (action id in [`GridPlanner::to_mdp`]) of the step (dr, dc).
 pub fn move_index(dr: isize, dc: isize) -> Option<usize> {
     MOVES.iter().position(|m| m.0 == dr && m.1 == dc)
