@@ -404,49 +404,37 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 scale,
             };
             let conn = Some(ds.connectivity.count());
-            if a.algo == "learch" {
-                let fit = LearchParams {
-                    iterations: a.iterations,
-                    step: a.learch_step,
-                    depth: a.learch_depth,
-                    min_leaf: 5,
-                    margin: a.learch_margin,
-                }
-                .fit(&examples)?;
-                model = fill_model(
-                    a,
-                    ModelKind::Grid,
-                    ds.feature_names.clone(),
-                    &fit.model.theta,
-                    spec,
-                    conn,
-                );
-                model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
-                model.iterations = fit.history.len();
-                model.training = json!({
-                    "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration",
-                    "depth": a.learch_depth, "step": a.learch_step, "margin": a.learch_margin,
-                    "trees": fit.model.trees.len(),
-                });
-                model.learch = Some(fit.model);
-                model.training["examples"] = json!(examples.len());
-                model.training["maps"] = json!(ds.maps.len());
-                let seconds = start.elapsed().as_secs_f64();
-                model.training["seconds"] = json!(seconds);
-                model.training["dataset"] = json!(a.dataset.display().to_string());
-                return Ok(Trained {
-                    model,
-                    history,
-                    seconds,
-                });
-            }
-            if matches!(a.algo.as_str(), "maxent" | "projection") {
-                bail!(
-                    "--algo {}: grid datasets train with subgradient or qp (MaxEnt and the projection method take tabular datasets)",
-                    a.algo
-                );
-            }
             match a.algo.as_str() {
+                "learch" => {
+                    let fit = LearchParams {
+                        iterations: a.iterations,
+                        step: a.learch_step,
+                        depth: a.learch_depth,
+                        min_leaf: 5,
+                        margin: a.learch_margin,
+                    }
+                    .fit(&examples)?;
+                    model = fill_model(
+                        a,
+                        ModelKind::Grid,
+                        ds.feature_names.clone(),
+                        &fit.model.theta,
+                        spec,
+                        conn,
+                    );
+                    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
+                    model.iterations = fit.history.len();
+                    model.training = json!({
+                        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration",
+                        "depth": a.learch_depth, "step": a.learch_step, "margin": a.learch_margin,
+                        "trees": fit.model.trees.len(),
+                    });
+                    model.learch = Some(fit.model);
+                }
+                "maxent" | "projection" => bail!(
+                    "--algo {}: grid datasets train with subgradient, qp or learch (MaxEnt and the projection method take tabular datasets)",
+                    a.algo
+                ),
                 "qp" => {
                     let tab: Vec<TabularExample> = examples
                         .iter()

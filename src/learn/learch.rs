@@ -154,7 +154,7 @@ impl LearchParams {
             let per: Vec<Result<Planned, LearnError>> = examples
                 .par_iter()
                 .enumerate()
-                .map(|(i, e)| {
+                .map_init(crate::plan::GridSearch::default, |ws, (i, e)| {
                     let map = &e.map;
                     let c = model.cost_map(map);
                     let margin = e.margin_map();
@@ -163,10 +163,9 @@ impl LearchParams {
                         .zip(margin)
                         .map(|(c, m)| c * (1.0 - self.margin * *m as f64))
                         .collect();
-                    let mut ws = crate::plan::GridSearch::default();
                     let plan = e
                         .planner
-                        .shortest_path(&aug, e.start(), e.goal(), &mut ws)
+                        .shortest_path(&aug, e.start(), e.goal(), ws)
                         .map_err(|source| LearnError::Plan { example: i, source })?;
                     let hinge = e.planner.path_cost(&c, &e.path) - plan.cost;
                     let mut g = std::collections::HashMap::new();
