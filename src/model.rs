@@ -38,7 +38,8 @@ pub struct Model {
     #[serde(default)]
     pub training: serde_json::Value,
     /// LEARCH models: the log-cost trees. For them `bias` and `weights` are the log-linear part,
-    /// log c(x) = bias + Σ_j weights[j]·φ_j + Σ_k steps[k]·tree_k(φ).
+    /// log c(x) = bias + Σ_j weights[j]·φ_j + Σ_k steps[k]·tree_k(φ); tabular LEARCH models
+    /// have reward −c per state-action row.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub learch: Option<crate::learn::learch::LearchModel>,
 }
@@ -66,6 +67,15 @@ impl Model {
         match &self.learch {
             Some(l) => l.cost_map(map),
             None => map.cost_map(&self.theta()),
+        }
+    }
+
+    /// The reward per state-action row of a tabular model on `features`: F w, or for LEARCH
+    /// models −exp(bias + F w + Σ trees).
+    pub fn tabular_reward(&self, features: &crate::mdp::Features) -> Vec<f64> {
+        match &self.learch {
+            Some(l) => l.tabular_reward(features),
+            None => features.dot(&self.weights),
         }
     }
 

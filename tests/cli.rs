@@ -554,16 +554,72 @@ fn learch_models_train_plan_and_evaluate() {
     assert!(
         fails(&["eval", "--model", s(&p), "examples/nav/test/manifest.json"]).contains("learch")
     );
-    // LEARCH is for grids; MaxEnt and projection for tabular data
-    assert!(fails(&[
+    // LEARCH on tabular data: reward −exp(log-cost), stored with its trees
+    let tl = d.path().join("tl.json");
+    ok(&[
         "train",
         "examples/tabular.json",
         "-o",
-        s(&m),
+        s(&tl),
         "--algo",
-        "learch"
+        "learch",
+        "--iterations",
+        "20",
+        "-q",
+    ]);
+    let j = json(&tl);
+    assert_eq!(j["kind"], "tabular");
+    assert!(!j["learch"]["trees"].as_array().unwrap().is_empty());
+    assert!(
+        j["training"]["expert_policy_gap"][0]["agreement"]
+            .as_f64()
+            .unwrap()
+            > 0.3
+    );
+    // MaxEnt on grid data: positive costs that plan and evaluate
+    let gm = d.path().join("gm.json");
+    ok(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&gm),
+        "--algo",
+        "maxent",
+        "-q",
+    ]);
+    let j = json(&gm);
+    assert_eq!(j["algorithm"], "maxent");
+    assert!(j["bias"].as_f64().unwrap() > 0.0);
+    let e: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval",
+        "--model",
+        s(&gm),
+        "examples/nav/test/manifest.json",
+        "--json",
+    ]))
+    .unwrap();
+    assert!(e["mean"]["mean_cost_ratio"].as_f64().unwrap() >= 0.999);
+    let err = fails(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&gm),
+        "--algo",
+        "maxent",
+        "--horizon",
+        "3",
+    ]);
+    assert!(err.contains("horizon"), "{err}");
+    // the projection method is for tabular data
+    assert!(fails(&[
+        "train",
+        "examples/nav/train/manifest.json",
+        "-o",
+        s(&gm),
+        "--algo",
+        "projection"
     ])
-    .contains("grid"));
+    .contains("tabular"));
     let me = d.path().join("me.json");
     ok(&[
         "train",

@@ -85,13 +85,15 @@ fn bench_command_prints_a_table_and_writes_results() {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("mmp") && text.contains("maxent") && text.contains("projection"));
+    for l in ["mmp", "qp", "maxent", "learch", "projection"] {
+        assert!(text.contains(l), "{l} missing from\n{text}");
+    }
     let j: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.path().join("objectworld.json")).unwrap()).unwrap();
     let t = j["table"].as_array().unwrap();
     assert_eq!(t.len(), 2);
     for row in t {
-        for l in ["mmp", "maxent", "projection"] {
+        for l in ["mmp", "qp", "maxent", "learch", "projection"] {
             assert!(
                 row[l]["evd"].as_f64().unwrap() >= -1e-9,
                 "EVD cannot be negative"
@@ -101,4 +103,61 @@ fn bench_command_prints_a_table_and_writes_results() {
     assert!(std::fs::read(d.path().join("objectworld.png"))
         .unwrap()
         .starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn learch_learns_positive_costs_that_beat_an_uninformed_policy() {
+    let w = generate(16, FeatureKind::Continuous, 21);
+    let demos = w.demos(32, 8, &mut Rng(5));
+    let ex = w.unrolled_example(&demos, LossKind::State, 1.0, 8);
+    let fit = mmp::learn::learch::LearchParams {
+        iterations: 100,
+        ..Default::default()
+    }
+    .fit_tabular(std::slice::from_ref(&ex))
+    .unwrap();
+    let r = fit.model.tabular_reward(&w.features);
+    assert!(
+        r.iter().all(|v| v.is_finite() && *v < 0.0),
+        "costs stay positive"
+    );
+    let (evd, _) = w.score(&r);
+    let (evd0, _) = w.score(&vec![0.0; w.mdp.n_rows()]);
+    assert!(evd < 0.5 * evd0, "LEARCH EVD {evd} vs uninformed {evd0}");
+    // the hinge at the end is below the hinge at the start
+    assert!(fit.history.last().unwrap() < &fit.history[0]);
+}
+
+#[test]
+fn qp_and_subgradient_reach_the_same_optimum_on_objectworld() {
+    use mmp::learn::subgradient::{Silent, SubgradientParams};
+    let w = generate(8, FeatureKind::Continuous, 2);
+    let demos = w.demos(16, 8, &mut Rng(9));
+    let ex = w.unrolled_example(&demos, LossKind::State, 1.0, 8);
+    let free = mmp::learn::Bounds::free(4);
+    let qp = mmp::learn::qp::QpParams {
+        lambda: 0.1,
+        ..Default::default()
+    }
+    .fit(std::slice::from_ref(&ex), &free)
+    .unwrap();
+    let sg = SubgradientParams {
+        lambda: 0.1,
+        iterations: 4000,
+        tolerance: 0.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap()
+    .fit(std::slice::from_ref(&ex), &free, &mut Silent)
+    .unwrap();
+    let c_qp = mmp::learn::evaluate(std::slice::from_ref(&ex), &qp.weights, 0.1)
+        .unwrap()
+        .objective;
+    assert!((qp.objective - c_qp).abs() < 1e-6 * (1.0 + c_qp.abs()));
+    assert!(
+        sg.best_objective >= c_qp - 1e-7 && sg.best_objective - c_qp < 2e-3 * (1.0 + c_qp),
+        "subgradient {} vs QP {c_qp}",
+        sg.best_objective
+    );
 }

@@ -1,8 +1,10 @@
 //! `mmp bench objectworld`: EVD against the number of demonstrations for every learner.
 
 use anyhow::{Context, Result};
+use mmp::learn::learch::LearchParams;
 use mmp::learn::maxent::{Horizon, MaxEntParams};
 use mmp::learn::projection::ProjectionParams;
+use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{Silent, SubgradientParams};
 use mmp::learn::{Bounds, LossKind};
 use mmp::objectworld::{generate, FeatureKind};
@@ -32,8 +34,10 @@ pub enum BenchCommand {
         /// continuous or discrete features.
         #[arg(long, default_value = "continuous")]
         features: String,
-        /// Comma-separated learners: mmp (subgradient, --loss), maxent, projection.
-        #[arg(long, default_value = "mmp,maxent,projection")]
+        /// Comma-separated learners: mmp (subgradient, --loss), qp (the same MMP problem solved
+        /// exactly by Clarabel), maxent, learch (regression trees, exponentiated costs),
+        /// projection.
+        #[arg(long, default_value = "mmp,qp,maxent,learch,projection")]
         learners: String,
         /// MMP loss: state (default) or action. (With the action loss the max-margin optimum
         /// on this protocol is w ≈ 0, whose policy is arbitrary: EVD ≈ 37, as the reference's
@@ -46,7 +50,7 @@ pub enum BenchCommand {
         /// Regularisation λ for mmp and maxent.
         #[arg(long, default_value_t = 0.01)]
         lambda: f64,
-        /// Iterations for mmp (subgradient) and maxent (L-BFGS).
+        /// Iterations for mmp (subgradient), maxent (L-BFGS) and learch (trees).
         #[arg(long, default_value_t = 200)]
         iterations: usize,
         #[arg(long, default_value_t = 1)]
@@ -95,7 +99,10 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
     let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
     for n in &names {
         anyhow::ensure!(
-            matches!(n.as_str(), "mmp" | "maxent" | "projection"),
+            matches!(
+                n.as_str(),
+                "mmp" | "qp" | "maxent" | "learch" | "projection"
+            ),
             "--learners: unknown learner {n:?}"
         );
     }
@@ -120,8 +127,29 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
             let ex = world.unrolled_example(&demos, loss_kind, *loss_scale, 8);
             for (li, name) in names.iter().enumerate() {
                 let t = Instant::now();
-                let w = match name.as_str() {
-                    "mmp" => {
+                // the learned reward per state-action row of the world and of the transfer world
+                let linear = |w: Vec<f64>| (world.features.dot(&w), transfer.features.dot(&w));
+                let (learned, learned_transfer) = match name.as_str() {
+                    "learch" => {
+                        let fit = LearchParams {
+                            iterations: *iterations,
+                            ..Default::default()
+                        }
+                        .fit_tabular(std::slice::from_ref(&ex))?;
+                        (
+                            fit.model.tabular_reward(&world.features),
+                            fit.model.tabular_reward(&transfer.features),
+                        )
+                    }
+                    "qp" => linear(
+                        QpParams {
+                            lambda: *lambda,
+                            ..Default::default()
+                        }
+                        .fit(std::slice::from_ref(&ex), &Bounds::free(ex.features.dim()))?
+                        .weights,
+                    ),
+                    "mmp" => linear({
                         SubgradientParams {
                             lambda: *lambda,
                             iterations: *iterations,
@@ -135,8 +163,8 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                             &mut Silent,
                         )?
                         .weights
-                    }
-                    "maxent" => {
+                    }),
+                    "maxent" => linear({
                         MaxEntParams {
                             lambda: *lambda,
                             iterations: *iterations,
@@ -145,19 +173,19 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                         }
                         .fit(std::slice::from_ref(&ex))?
                         .weights
-                    }
-                    _ => {
+                    }),
+                    _ => linear(
                         ProjectionParams {
                             epsilon: 1e-3,
                             max_iterations: 30,
                         }
                         .fit(std::slice::from_ref(&ex))?
-                        .best_reward
-                    }
+                        .best_reward,
+                    ),
                 };
                 let secs = t.elapsed().as_secs_f64();
-                let (evd, mis) = world.score(&world.features.dot(&w));
-                let (tevd, _) = transfer.score(&transfer.features.dot(&w));
+                let (evd, mis) = world.score(&learned);
+                let (tevd, _) = transfer.score(&learned_transfer);
                 results[li][ci].push((evd, tevd, mis, secs));
             }
             if crate::cli::interrupted() {
@@ -204,7 +232,13 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         println!();
         table.push(row);
     }
-    let colours = [[30, 90, 200], [220, 60, 40], [40, 160, 60]];
+    let colours = [
+        [30, 90, 200],
+        [120, 40, 160],
+        [220, 60, 40],
+        [230, 150, 20],
+        [40, 160, 60],
+    ];
     let pts: Vec<Vec<(f64, f64)>> = (0..names.len())
         .map(|li| {
             counts
@@ -224,7 +258,7 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         .enumerate()
         .map(|(li, n)| Series {
             label: n.as_str(),
-            color: colours[li % 3],
+            color: colours[li % colours.len()],
             points: &pts[li],
         })
         .collect();

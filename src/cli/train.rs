@@ -5,6 +5,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::data::{GridDataset, TabularDataset};
 use mmp::learn::learch::LearchParams;
 use mmp::learn::maxent::{Horizon, MaxEntParams};
+use mmp::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
 use mmp::learn::projection::ProjectionParams;
 use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{
@@ -28,14 +29,17 @@ pub struct TrainArgs {
     /// Where to write the model JSON (written atomically).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Learner: the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
-    /// causal entropy IRL (L-BFGS; tabular data), Abbeel & Ng's projection method (tabular) or
+    /// Learner (every one takes grid and tabular datasets except projection, tabular only):
+    /// the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
+    /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
+    /// projected gradient over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees;
     /// grid data).
     #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection", "learch"])]
     pub algo: String,
-    /// MaxEnt: soft-Bellman horizon in steps (default: infinite, discounted; needed when the
-    /// discount is 1).
+    /// MaxEnt: soft-Bellman horizon in steps. Tabular data: default infinite (discounted;
+    /// needed when the discount is 1). Grid data: the most moves a path may take (default:
+    /// twice each expert path's moves).
     #[arg(long)]
     pub horizon: Option<usize>,
     /// LEARCH: regression-tree depth (0: the log-linear variant).
@@ -44,7 +48,8 @@ pub struct TrainArgs {
     /// LEARCH: step η of η_t = η/√t.
     #[arg(long, default_value_t = 0.5)]
     pub learch_step: f64,
-    /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m).
+    /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m) (grid data; tabular
+    /// data add the loss to the reward instead).
     #[arg(long, default_value_t = 0.5)]
     pub learch_margin: f64,
     /// Regularisation λ of λ/2‖w‖².
@@ -431,9 +436,43 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     });
                     model.learch = Some(fit.model);
                 }
-                "maxent" | "projection" => bail!(
-                    "--algo {}: grid datasets train with subgradient, qp or learch (MaxEnt and the projection method take tabular datasets)",
-                    a.algo
+                "maxent" => {
+                    let horizon = match a.horizon {
+                        Some(h) => GridHorizon::Steps(h),
+                        None => GridHorizon::Factor(2.0),
+                    };
+                    let fit = GridMaxEntParams {
+                        lambda: a.lambda,
+                        iterations: a.iterations,
+                        horizon,
+                        ..Default::default()
+                    }
+                    .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))?;
+                    let spec = LossSpec {
+                        kind: "none".into(),
+                        scale: 0.0,
+                    };
+                    model = fill_model(
+                        a,
+                        ModelKind::Grid,
+                        ds.feature_names.clone(),
+                        &fit.weights,
+                        spec,
+                        conn,
+                    );
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations;
+                    model.training = json!({
+                        "objective_is": "mean negative log-likelihood of the expert paths + λ/2‖θ‖²",
+                        "projected_gradient": fit.projected_gradient,
+                        "horizon": match horizon {
+                            GridHorizon::Steps(h) => json!(h),
+                            GridHorizon::Factor(f) => json!(format!("{f} × expert moves")),
+                        },
+                    });
+                }
+                "projection" => bail!(
+                    "--algo projection: grid datasets train with subgradient, qp, maxent or learch (the projection method takes tabular datasets)"
                 ),
                 "qp" => {
                     let tab: Vec<TabularExample> = examples
@@ -479,9 +518,6 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             model.training["examples"] = json!(examples.len());
             model.training["maps"] = json!(ds.maps.len());
         }
-        "mmp-tabular/1" if a.algo == "learch" => bail!(
-            "--algo learch: LEARCH learns grid cost maps; give it a grid dataset (mmp-grid/1)"
-        ),
         "mmp-tabular/1" => {
             let ds: TabularDataset = mmp::io::tabular::read_tabular(&a.dataset)?;
             let kind = a
@@ -499,6 +535,33 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             };
             let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
             match a.algo.as_str() {
+                "learch" => {
+                    let fit = LearchParams {
+                        iterations: a.iterations,
+                        step: a.learch_step,
+                        depth: a.learch_depth,
+                        min_leaf: 5,
+                        margin: 0.0,
+                    }
+                    .fit_tabular(&examples)?;
+                    model = fill_model(
+                        a,
+                        ModelKind::Tabular,
+                        names,
+                        &fit.model.theta[1..],
+                        spec,
+                        None,
+                    );
+                    model.bias = fit.model.theta[0];
+                    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
+                    model.iterations = fit.history.len();
+                    model.training = json!({
+                        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration; reward = −exp(log-cost)",
+                        "depth": a.learch_depth, "step": a.learch_step,
+                        "trees": fit.model.trees.len(),
+                    });
+                    model.learch = Some(fit.model);
+                }
                 "maxent" => {
                     let horizon = match a.horizon {
                         Some(h) => Horizon::Finite(h.max(1)),
@@ -563,10 +626,12 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             }
             model.training["examples"] = json!(examples.len());
             // how far the demonstrated actions are from optimal under the learned reward
-            let theta = model.theta();
             let mut gaps = Vec::new();
             for (i, (e, r)) in examples.iter().zip(&ds.examples).enumerate() {
-                let g = e.policy_gap(&theta, &r.demos).map_err(|err| err.at(i))?;
+                let reward = model.tabular_reward(&e.features);
+                let g = e
+                    .policy_gap_for(&reward, &r.demos)
+                    .map_err(|err| err.at(i))?;
                 gaps.push(
                     json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}),
                 );

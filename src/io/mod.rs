@@ -15,20 +15,21 @@ use thiserror::Error;
 /// An input or output problem, always naming the file.
 #[derive(Debug, Error)]
 pub enum IoError {
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {cause}", path.display())]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        /// (Not a `source`: the message already says it, and chains would say it twice.)
+        cause: std::io::Error,
     },
-    #[error("{}: cannot write: {source}", path.display())]
+    #[error("{}: cannot write: {cause}", path.display())]
     Write {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("{}: not valid JSON for this format: {source}", path.display())]
+    #[error("{}: not valid JSON for this format: {cause}", path.display())]
     Json {
         path: PathBuf,
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     #[error("{}: {field}: {message}", path.display())]
     Invalid {
@@ -51,9 +52,9 @@ impl IoError {
 
 /// Reads a whole file.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
-    std::fs::read(path).map_err(|source| IoError::Read {
+    std::fs::read(path).map_err(|cause| IoError::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 
@@ -64,9 +65,9 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, IoErr
 
 /// Parses JSON bytes said to come from `path` (named in errors).
 pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8], path: &Path) -> Result<T, IoError> {
-    serde_json::from_slice(bytes).map_err(|source| IoError::Json {
+    serde_json::from_slice(bytes).map_err(|cause| IoError::Json {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 
@@ -75,9 +76,9 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8], path: &Path) -> 
 /// the old file intact.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     use std::io::Write;
-    let err = |source| IoError::Write {
+    let err = |cause| IoError::Write {
         path: path.to_path_buf(),
-        source,
+        cause,
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),

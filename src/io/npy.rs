@@ -210,7 +210,7 @@ fn write<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
     let mut out = Vec::with_capacity(std::mem::size_of_val(data) + 128);
     let err = |e: std::io::Error| IoError::Write {
         path: path.to_path_buf(),
-        source: e,
+        cause: e,
     };
     let shape: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
     let mut w = npyz::WriteOptions::new()

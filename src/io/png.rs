@@ -17,7 +17,7 @@ pub fn write_png(path: &Path, img: &Canvas) -> Result<(), IoError> {
     )
     .map_err(|e| IoError::Write {
         path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
+        cause: std::io::Error::other(e.to_string()),
     })?;
     write_atomic(path, &bytes)
 }

@@ -256,7 +256,12 @@ pub struct PolicyGap {
 impl TabularExample {
     /// Compares the demonstrated actions with the optimal policy for reward `F w`.
     pub fn policy_gap(&self, w: &[f64], demos: &[Demo]) -> Result<PolicyGap, LearnError> {
-        let reward = self.reward(w, false);
+        self.policy_gap_for(&self.reward(w, false), demos)
+    }
+
+    /// Compares the demonstrated actions with the optimal policy for a reward per row.
+    pub fn policy_gap_for(&self, reward: &[f64], demos: &[Demo]) -> Result<PolicyGap, LearnError> {
+        let reward = reward.to_vec();
         let (v, _, _) = self
             .planner
             .values(&self.mdp, &reward)

@@ -16,8 +16,9 @@
 //! η_t = η/√t.
 
 use super::tree::Tree;
-use super::{GridExample, GridMap, LearnError};
+use super::{GridExample, GridMap, LearnError, TabularExample};
 use crate::plan::grid::move_length;
+use crate::plan::Planner;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +53,18 @@ impl LearchModel {
                 } else {
                     self.log_cost(map.cell(x)).exp()
                 }
+            })
+            .collect()
+    }
+    /// The reward −exp(s(f)) of every row of a tabular feature block.
+    pub fn tabular_reward(&self, features: &crate::mdp::Features) -> Vec<f64> {
+        let mut phi = vec![0.0f32; features.dim()];
+        (0..features.n_rows())
+            .map(|sa| {
+                for (p, v) in phi.iter_mut().zip(features.row(sa)) {
+                    *p = *v as f32;
+                }
+                -self.log_cost(&phi).exp()
             })
             .collect()
     }
@@ -130,11 +143,40 @@ fn visits(
 }
 
 impl LearchParams {
-    /// Fits on grid examples (which must share one feature dimension).
-    pub fn fit(&self, examples: &[GridExample]) -> Result<LearchFit, LearnError> {
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
+    /// One functional-gradient step from samples (φ, g): g > 0 where the expert goes more
+    /// than the plan (lower the cost there), g < 0 where the plan goes more.
+    fn update(&self, model: &mut LearchModel, samples: &[(&[f32], f64)], t: usize) {
+        let d = model.theta.len() - 1;
+        let eta = self.step / (t as f64).sqrt();
+        if self.depth == 0 {
+            // log-linear: θ ← θ − η normalise(Σ g c (1, φ))
+            let mut grad = vec![0.0; d + 1];
+            for &(phi, g) in samples {
+                let c = model.log_cost(phi).exp();
+                grad[0] += g * c;
+                for j in 0..d {
+                    grad[j + 1] += g * c * phi[j] as f64;
+                }
+            }
+            let n = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if n > 0.0 {
+                model
+                    .theta
+                    .iter_mut()
+                    .zip(&grad)
+                    .for_each(|(th, gj)| *th -= eta * gj / n);
+            }
+        } else {
+            let x: Vec<&[f32]> = samples.iter().map(|s| s.0).collect();
+            let y: Vec<f64> = samples.iter().map(|s| -s.1.signum()).collect();
+            let w: Vec<f64> = samples.iter().map(|s| s.1.abs()).collect();
+            let tree = Tree::fit(&x, &y, &w, self.depth, self.min_leaf);
+            model.trees.push(tree);
+            model.steps.push(eta);
         }
+    }
+
+    fn check(&self) -> Result<(), LearnError> {
         let ok = (0.0..1.0).contains(&self.margin) && self.step.is_finite() && self.step > 0.0;
         if !ok || self.iterations == 0 {
             return Err(LearnError::Param {
@@ -142,6 +184,112 @@ impl LearchParams {
                 message: "margin must lie in [0, 1), step be > 0 and iterations ≥ 1".into(),
             });
         }
+        Ok(())
+    }
+
+    /// Fits on tabular examples (which must share one feature dimension): the reward of a
+    /// state-action row with features f is r = −exp(s(f)). Loss-augmented planning maximises
+    /// (r + l)·μ by value iteration (the loss is added, not multiplied: value iteration needs no
+    /// positive costs, so `margin` is unused here). The functional gradient of
+    /// Σ_i β_i [c·μ_i − min_μ (c − l)·μ] / n at a feature point is the sum of
+    /// β_i (μ_i − μ*_i)/n over the rows that share those features.
+    pub fn fit_tabular(&self, examples: &[TabularExample]) -> Result<LearchFit, LearnError> {
+        if examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        self.check()?;
+        let d = examples[0].features.dim();
+        if let Some(i) = examples.iter().position(|e| e.features.dim() != d) {
+            return Err(LearnError::Example {
+                example: i,
+                message: format!("{} features, example 0 has {d}", examples[i].features.dim()),
+            });
+        }
+        // f32 feature rows (the trees split on f32) and, per example, each row's distinct
+        // feature point
+        let mut points: Vec<Vec<f32>> = Vec::new();
+        let mut index = std::collections::HashMap::<Vec<u32>, usize>::new();
+        let row_point: Vec<Vec<usize>> = examples
+            .iter()
+            .map(|e| {
+                (0..e.features.n_rows())
+                    .map(|sa| {
+                        let p: Vec<f32> = e.features.row(sa).iter().map(|v| *v as f32).collect();
+                        let key: Vec<u32> = p.iter().map(|v| v.to_bits()).collect();
+                        *index.entry(key).or_insert_with(|| {
+                            points.push(p);
+                            points.len() - 1
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut model = LearchModel {
+            theta: vec![0.0; d + 1],
+            trees: Vec::new(),
+            steps: Vec::new(),
+        };
+        let n = examples.len() as f64;
+        let mut history = Vec::with_capacity(self.iterations);
+        for t in 1..=self.iterations {
+            let point_cost: Vec<f64> = points.iter().map(|p| model.log_cost(p).exp()).collect();
+            let per: Vec<Result<Planned, LearnError>> = examples
+                .par_iter()
+                .zip(&row_point)
+                .enumerate()
+                .map(|(i, (e, rp))| {
+                    let cost: Vec<f64> = rp.iter().map(|&k| point_cost[k]).collect();
+                    let reward: Vec<f64> = cost.iter().zip(&e.loss).map(|(c, l)| l - c).collect();
+                    let plan = e
+                        .planner
+                        .plan(&e.mdp, &reward)
+                        .map_err(|source| LearnError::Plan { example: i, source })?;
+                    let s = e.weight / n;
+                    let hinge = s * (super::dot(&cost, &e.expert_visitation) + plan.objective);
+                    let mut g: Vec<(usize, f64)> = rp
+                        .iter()
+                        .zip(&e.expert_visitation)
+                        .zip(&plan.visitation)
+                        .map(|((&k, a), b)| (k, s * (a - b)))
+                        .filter(|(_, v)| *v != 0.0)
+                        .collect();
+                    g.sort_by_key(|p| p.0);
+                    Ok((g, hinge))
+                })
+                .collect();
+            let mut acc = vec![0.0; points.len()];
+            let mut obj = 0.0;
+            for r in per {
+                let (g, h) = r?;
+                obj += h;
+                for (k, v) in g {
+                    acc[k] += v;
+                }
+            }
+            history.push(obj);
+            let samples: Vec<(&[f32], f64)> = acc
+                .iter()
+                .enumerate()
+                .filter(|&(_, &v)| v.abs() > 1e-12)
+                .map(|(k, v)| (&points[k][..], *v))
+                .collect();
+            if samples.is_empty() {
+                break;
+            }
+            self.update(&mut model, &samples, t);
+            if crate::learn::interrupt_requested() {
+                break;
+            }
+        }
+        Ok(LearchFit { model, history })
+    }
+
+    /// Fits on grid examples (which must share one feature dimension).
+    pub fn fit(&self, examples: &[GridExample]) -> Result<LearchFit, LearnError> {
+        if examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        self.check()?;
         let d = examples[0].map.dim;
         let mut model = LearchModel {
             theta: vec![0.0; d + 1],
@@ -178,48 +326,18 @@ impl LearchParams {
                     Ok((g, hinge))
                 })
                 .collect();
-            let mut samples: Vec<(usize, usize, f64)> = Vec::new(); // (example, cell, g)
+            let mut samples: Vec<(&[f32], f64)> = Vec::new(); // (φ, g)
             let mut obj = 0.0;
             for (i, r) in per.into_iter().enumerate() {
                 let (g, h) = r?;
                 obj += h / examples.len() as f64;
-                samples.extend(g.into_iter().map(|(x, v)| (i, x, v)));
+                samples.extend(g.into_iter().map(|(x, v)| (examples[i].map.cell(x), v)));
             }
             history.push(obj);
             if samples.is_empty() {
                 break; // every plan follows its expert exactly
             }
-            let eta = self.step / (t as f64).sqrt();
-            if self.depth == 0 {
-                // log-linear: θ ← θ − η normalise(Σ g c (1, φ))
-                let mut grad = vec![0.0; d + 1];
-                for &(i, x, g) in &samples {
-                    let phi = examples[i].map.cell(x);
-                    let c = model.log_cost(phi).exp();
-                    grad[0] += g * c;
-                    for j in 0..d {
-                        grad[j + 1] += g * c * phi[j] as f64;
-                    }
-                }
-                let n = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if n > 0.0 {
-                    model
-                        .theta
-                        .iter_mut()
-                        .zip(&grad)
-                        .for_each(|(th, gj)| *th -= eta * gj / n);
-                }
-            } else {
-                let x: Vec<&[f32]> = samples
-                    .iter()
-                    .map(|&(i, c, _)| examples[i].map.cell(c))
-                    .collect();
-                let y: Vec<f64> = samples.iter().map(|s| -s.2.signum()).collect();
-                let w: Vec<f64> = samples.iter().map(|s| s.2.abs()).collect();
-                let tree = Tree::fit(&x, &y, &w, self.depth, self.min_leaf);
-                model.trees.push(tree);
-                model.steps.push(eta);
-            }
+            self.update(&mut model, &samples, t);
             if crate::learn::interrupt_requested() {
                 break;
             }

@@ -19,6 +19,7 @@ mod example;
 mod grid;
 pub mod learch;
 pub mod maxent;
+pub mod maxent_grid;
 mod objective;
 pub mod projection;
 pub mod qp;
