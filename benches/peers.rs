@@ -177,7 +177,14 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         json!({"states": mdp.n_states(), "actions": 4, "discount": 0.95, "tolerance": tol, "repeat": 9}).to_string(),
     )
     .unwrap();
+    // the same algorithm as the peer (Jacobi value iteration), and our default (modified
+    // policy iteration, same stopping test)
     let vi = ValueIteration {
+        tolerance: tol,
+        evaluation_sweeps: 0,
+        ..Default::default()
+    };
+    let mpi = ValueIteration {
         tolerance: tol,
         ..Default::default()
     };
@@ -185,14 +192,23 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     let mut out = vec![0.0; mdp.n_states()];
     let (sweep, _) = best_of(20, || vi.sweep(&mdp, &reward, &v0, &mut out));
     let (solve, (values, _, sweeps)) = best_of(3, || vi.values(&mdp, &reward).unwrap());
+    let (solve_mpi, (values_mpi, _, sweeps_mpi)) =
+        best_of(3, || mpi.values(&mdp, &reward).unwrap());
+    let pool2 = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let (solve_mpi_2, _) = pool2.install(|| best_of(3, || mpi.values(&mdp, &reward).unwrap()));
     let np = peer(py, root, "vi", dir);
     if let Some(v) = &np {
-        let sum: f64 = values.iter().sum();
         let theirs = v["value_sum"].as_f64().unwrap();
-        assert!(
-            (sum - theirs).abs() <= 1e-6 * sum.abs(),
-            "value iteration disagrees: {sum} vs {theirs}"
-        );
+        for vals in [&values, &values_mpi] {
+            let sum: f64 = vals.iter().sum();
+            assert!(
+                (sum - theirs).abs() <= 1e-6 * sum.abs(),
+                "value iteration disagrees: {sum} vs {theirs}"
+            );
+        }
         assert_eq!(v["sweeps"].as_u64().unwrap() as usize, sweeps);
     }
     let f = |k: &str| np.as_ref().map(|v| v[k].as_f64().unwrap());
@@ -205,6 +221,11 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         "numpy_solve_s": f("numpy_solve_s"),
         "ratio_numpy_vs_mmp_sweep": ratio(f("numpy_sweep_s"), sweep),
         "ratio_numpy_vs_mmp_solve": ratio(f("numpy_solve_s"), solve),
+        "mmp_mpi_solve_s": solve_mpi,
+        "mmp_mpi_sweeps": sweeps_mpi,
+        "mmp_mpi_solve_2_threads_s": solve_mpi_2,
+        "ratio_numpy_vs_mmp_mpi_solve": ratio(f("numpy_solve_s"), solve_mpi),
+        "ratio_numpy_vs_mmp_mpi_solve_2_threads": ratio(f("numpy_solve_s"), solve_mpi_2),
     })
 }
 

@@ -417,3 +417,49 @@ fn movingai_arena_optimal_lengths() {
     }
     assert!(n > 50, "read {n} scenarios");
 }
+
+#[test]
+fn modified_policy_iteration_agrees_with_value_iteration_and_ignores_threads() {
+    let mut rng = Rng(11);
+    // several 4096-state blocks, so the block Gauss–Seidel evaluation crosses blocks
+    let mdp = random_mdp(&mut rng, 10_000, 3, 0.9);
+    let reward: Vec<f64> = (0..mdp.n_rows()).map(|_| rng.normal()).collect();
+    let tol = 1e-8;
+    let vi = ValueIteration {
+        tolerance: tol,
+        evaluation_sweeps: 0,
+        ..Default::default()
+    };
+    let mpi = ValueIteration {
+        tolerance: tol,
+        ..Default::default()
+    };
+    assert!(mpi.evaluation_sweeps > 0, "MPI is the default");
+    let a = vi.plan(&mdp, &reward).unwrap();
+    let b = mpi.plan(&mdp, &reward).unwrap();
+    // both are within ε/2 of V*, so within ε of each other, and both policies ε-optimal
+    for (x, y) in a.values.iter().zip(&b.values) {
+        assert!((x - y).abs() <= tol, "{x} vs {y}");
+    }
+    assert!((a.objective - b.objective).abs() <= 2.0 * tol);
+    assert!(b.suboptimality_bound.unwrap() <= tol);
+    let (_, _, sweeps_vi) = vi.values(&mdp, &reward).unwrap();
+    let (_, _, sweeps_mpi) = mpi.values(&mdp, &reward).unwrap();
+    assert!(sweeps_mpi <= sweeps_vi, "{sweeps_mpi} vs {sweeps_vi}");
+    // thread-count independence with several blocks
+    let serial = ValueIteration {
+        parallel_min_states: usize::MAX,
+        ..mpi
+    };
+    let par = ValueIteration {
+        parallel_min_states: 1,
+        ..mpi
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let s = serial.plan(&mdp, &reward).unwrap();
+    let p = pool.install(|| par.plan(&mdp, &reward)).unwrap();
+    assert_eq!(s, p);
+}
