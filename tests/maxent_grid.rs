@@ -263,3 +263,36 @@ fn learns_plannable_costs_that_transfer_to_held_out_maps() {
     );
     assert!(ratio < 1.15, "held-out mean cost ratio {ratio}");
 }
+
+#[test]
+fn long_horizons_converge_to_the_infinite_horizon_distribution() {
+    // costs high enough that paths longer than 9 moves carry < 1e-12 of the mass: the soft
+    // values become stationary and the rest of a long horizon reuses them
+    for conn in [Connectivity::Four, Connectivity::Eight] {
+        let e = small_example(conn, 4);
+        let theta = [8.0, 1.0, 0.5];
+        let short = soft_plan(&e, &theta, 9).unwrap();
+        for h in [200, 257] {
+            let long = soft_plan(&e, &theta, h).unwrap();
+            assert!(
+                (long.log_partition - short.log_partition).abs() < 1e-9,
+                "{conn:?} h={h}: {} vs {}",
+                long.log_partition,
+                short.log_partition
+            );
+            let (a, b) = (
+                expected_from_weights(&e, &long.cell_weights),
+                expected_from_weights(&e, &short.cell_weights),
+            );
+            for j in 0..3 {
+                assert!((a[j] - b[j]).abs() < 1e-9, "{conn:?} h={h}: {a:?} vs {b:?}");
+            }
+            // and checkpointing agrees with storing every layer
+            let cp = soft_plan_budget(&e, &theta, h, 5 * 12 * 8).unwrap();
+            assert!((cp.log_partition - long.log_partition).abs() < 1e-12);
+            for (x, y) in cp.cell_weights.iter().zip(&long.cell_weights) {
+                assert!((x - y).abs() < 1e-12);
+            }
+        }
+    }
+}

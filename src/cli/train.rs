@@ -465,6 +465,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model.training = json!({
                         "objective_is": "mean negative log-likelihood of the expert paths + λ/2‖θ‖²",
                         "projected_gradient": fit.projected_gradient,
+                        "history": fit.history,
                         "horizon": match horizon {
                             GridHorizon::Steps(h) => json!(h),
                             GridHorizon::Factor(f) => json!(format!("{f} × expert moves")),

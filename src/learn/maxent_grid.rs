@@ -22,10 +22,11 @@
 //! `J(θ) = λ/2‖θ‖² + (1/n) Σ_i β_i [cost_θ(ξ_i) + log Z_i(θ)]`, whose gradient is
 //! `λθ + (1/n) Σ_i β_i (ψ(ξ_i) − E_θ[ψ])` in cost form, over the positivity box of the grid
 //! planners (bias ≥ ε, w ≥ 0 with nonnegative features) so every learned cost is positive and
-//! plannable by Dijkstra/A*. The box-constrained problem is solved by the spectral projected
-//! gradient method (Birgin, Martínez & Raydan 2000: Barzilai–Borwein steps, non-monotone
-//! Armijo line search along the projection arc); it stops when the projected gradient
-//! ‖P(θ − ∇J) − θ‖∞ falls below `gradient_tolerance`.
+//! plannable by Dijkstra/A*. The box-constrained problem is solved by projected L-BFGS:
+//! coordinates on a bound whose gradient points outside are held fixed, the L-BFGS direction
+//! (memory 10) is computed on the others, and an Armijo backtracking search runs along the
+//! projected path P(θ + α d). It stops when the projected gradient ‖P(θ − ∇J) − θ‖∞ falls
+//! below `gradient_tolerance` or an iteration lowers J by less than `relative_tolerance`·|J|.
 //!
 //! Cost per evaluation and example: O(H · cells · neighbours) exp/log operations (soft values
 //! in parallel over cells on large maps, examples in parallel).
@@ -64,11 +65,13 @@ pub enum GridHorizon {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridMaxEntParams {
     pub lambda: f64,
-    /// Spectral projected gradient iterations.
+    /// Projected L-BFGS iterations.
     pub iterations: usize,
     pub horizon: GridHorizon,
     /// Stop when the projected gradient's sup-norm falls below this.
     pub gradient_tolerance: f64,
+    /// Or when an iteration lowers J by less than this fraction of |J|.
+    pub relative_tolerance: f64,
     /// Bytes of soft-value layers one example may keep before checkpointing (√H layers).
     pub memory_budget: usize,
 }
@@ -80,6 +83,7 @@ impl Default for GridMaxEntParams {
             iterations: 100,
             horizon: GridHorizon::Factor(2.0),
             gradient_tolerance: 1e-5,
+            relative_tolerance: 1e-9,
             memory_budget: 256 << 20,
         }
     }
@@ -136,8 +140,37 @@ fn neighbour_table(e: &GridExample) -> Vec<[u32; 8]> {
         .collect()
 }
 
-/// One backward layer: V_k from V_{k−1}.
-fn backward_layer(nb: &[[u32; 8]], cost: &[f64], goal: usize, prev: &[f64], out: &mut [f64]) {
+/// Rows and columns of the cells within `k` moves of cell `(r, c)` (a box: Chebyshev
+/// distance, which contains the 4-connected diamond too), on a `rows × cols` map.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    r0: usize,
+    r1: usize,
+    c0: usize,
+    c1: usize,
+}
+
+fn window(rows: usize, cols: usize, (r, c): (usize, usize), k: usize) -> Window {
+    Window {
+        r0: r.saturating_sub(k),
+        r1: (r + k + 1).min(rows),
+        c0: c.saturating_sub(k),
+        c1: (c + k + 1).min(cols),
+    }
+}
+
+/// One backward layer: V_k from V_{k−1}, inside the window of cells within k moves of the
+/// goal (outside it V_k = −∞: `out` must hold −∞ there already); returns the largest
+/// relative change |V_k − V_{k−1}| / (1 + |V_k|) over the window (∞ if a cell became finite).
+fn backward_layer(
+    nb: &[[u32; 8]],
+    cost: &[f64],
+    goal: usize,
+    cols: usize,
+    win: Window,
+    prev: &[f64],
+    out: &mut [f64],
+) -> f64 {
     let cell = |x: usize| -> f64 {
         if x == goal {
             return 0.0;
@@ -156,22 +189,63 @@ fn backward_layer(nb: &[[u32; 8]], cost: &[f64], goal: usize, prev: &[f64], out:
         if m == f64::NEG_INFINITY {
             return m;
         }
-        m + q.iter().map(|v| (v - m).exp()).sum::<f64>().ln()
-    };
-    if out.len() >= PARALLEL_CELLS {
-        out.par_chunks_mut(4096).enumerate().for_each(|(k, ch)| {
-            for (i, o) in ch.iter_mut().enumerate() {
-                *o = cell(k * 4096 + i);
+        // terms below e^-40 of the largest cannot change the f64 sum (7 of them add less
+        // than half an ulp of 1), so they are not exponentiated
+        let mut sum = 0.0;
+        for &v in &q {
+            if v - m > -40.0 {
+                sum += (v - m).exp();
             }
-        });
-    } else {
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = cell(x);
         }
+        m + sum.ln()
+    };
+    let row = |r: usize, line: &mut [f64]| -> f64 {
+        let mut change: f64 = 0.0;
+        for c in win.c0..win.c1 {
+            let x = r * cols + c;
+            let v = cell(x);
+            let old = prev[x];
+            change = change.max(if v == old {
+                0.0
+            } else if old == f64::NEG_INFINITY {
+                f64::INFINITY
+            } else {
+                (v - old).abs() / (1.0 + v.abs())
+            });
+            line[c] = v;
+        }
+        change
+    };
+    let lines = out[win.r0 * cols..win.r1 * cols].chunks_mut(cols);
+    if (win.r1 - win.r0) * (win.c1 - win.c0) >= PARALLEL_CELLS {
+        lines
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .enumerate()
+            .map(|(i, line)| row(win.r0 + i, line))
+            .reduce(|| 0.0, f64::max)
+    } else {
+        lines
+            .enumerate()
+            .map(|(i, line)| row(win.r0 + i, line))
+            .fold(0.0, f64::max)
     }
 }
 
+/// Probability mass below which a cell is not propagated by the forward pass (the start has
+/// mass 1; what is dropped changes expected feature counts by ≲ 1e-18 · cells · H).
+const NEGLIGIBLE_MASS: f64 = 1e-18;
+
+/// Soft values stop changing (to this relative precision, a few ulps) once the partition
+/// function has converged; later layers are then taken equal to the last one computed.
+const STATIONARY: f64 = 1e-14;
+
 /// Soft planning on one example's map with cell costs `cost` (+∞ blocked), horizon `h`.
+///
+/// Work is confined to where it matters: layer k of the backward pass only to the cells
+/// within k moves of the goal, step t of the forward pass only to those within t moves of
+/// the start, and once a layer equals the previous one (the partition function has
+/// converged, |ΔV| ≤ 1e-14·(1 + |V|) everywhere) the remaining layers are that layer.
 fn soft_plan_with(
     e: &GridExample,
     nb: &[[u32; 8]],
@@ -180,38 +254,49 @@ fn soft_plan_with(
     memory_budget: usize,
 ) -> Result<GridSoftPlan, String> {
     let n = cost.len();
-    let cols = e.map.cols;
+    let (rows, cols) = (e.map.rows, e.map.cols);
     let (s, g) = (e.start(), e.goal());
     let (start, goal) = (s.0 * cols + s.1, g.0 * cols + g.1);
     let mut base = vec![f64::NEG_INFINITY; n];
     base[goal] = 0.0;
-    // segment length: all layers when they fit, else ⌈√(H+1)⌉
+    // backward, until the horizon or a stationary layer; `computed` layers exist: V_0..V_K
     let layers = h + 1;
     let seg = if layers.saturating_mul(n).saturating_mul(8) <= memory_budget {
         layers
     } else {
         ((layers as f64).sqrt().ceil() as usize).max(1)
     };
-    // backward: keep checkpoints V_{j·seg}, and the top segment in full
-    let top_start = ((h / seg) * seg).min(h);
     let mut checkpoints: Vec<Vec<f64>> = vec![base.clone()];
-    let mut top: Vec<Vec<f64>> = Vec::new();
-    if top_start == 0 {
-        top.push(base.clone());
-    }
-    let mut prev = base;
+    // the layers since the last checkpoint, V_{top_start}..V_k (V_0 is the first checkpoint)
+    let mut top: Vec<Vec<f64>> = vec![base.clone()];
+    let mut top_start = 0;
+    let mut k_last = h;
     for k in 1..=h {
-        let mut next = vec![0.0; n];
-        backward_layer(nb, cost, goal, &prev, &mut next);
-        if k % seg == 0 && k < top_start {
+        let prev = top.last().unwrap();
+        let mut next = prev.clone();
+        let change = backward_layer(
+            nb,
+            cost,
+            goal,
+            cols,
+            window(rows, cols, g, k),
+            prev,
+            &mut next,
+        );
+        let stationary = change <= STATIONARY;
+        if k % seg == 0 {
             checkpoints.push(next.clone());
+            top.clear();
+            top_start = k;
         }
-        if k >= top_start {
-            top.push(next.clone());
+        top.push(next);
+        if stationary {
+            k_last = k;
+            break;
         }
-        prev = next;
     }
-    let log_partition = prev[start];
+    let vh = top.last().unwrap();
+    let log_partition = vh[start];
     if log_partition == f64::NEG_INFINITY {
         return Err(format!(
             "the goal cannot be reached from the start within the horizon of {h} moves"
@@ -220,20 +305,19 @@ fn soft_plan_with(
     if !log_partition.is_finite() {
         return Err("soft values are not finite".into());
     }
-    // forward, segment by segment from the top: layers[k − lo] = V_k for k ∈ [lo, hi]
+    // forward from the start: step t (k = h − t moves left) uses V_k and V_{k−1}, where
+    // V_k = V_{K} for k ≥ K
     let mut rho = vec![0.0; n];
     rho[start] = 1.0;
     let mut weights = vec![0.0; n];
-    let mut hi = h;
-    let mut layers_buf = top;
-    let mut lo = top_start;
-    loop {
-        for k in (lo + 1..=hi).rev() {
-            let (vk, vkm) = (&layers_buf[k - lo], &layers_buf[k - 1 - lo]);
-            let mut next = vec![0.0; n];
-            for x in 0..n {
+    let mut t = 0usize;
+    let mut step = |vk: &[f64], vkm: &[f64], t: usize, rho: &mut Vec<f64>| {
+        let win = window(rows, cols, s, t);
+        let mut next = vec![0.0; n];
+        for r in win.r0..win.r1 {
+            for x in r * cols + win.c0..r * cols + win.c1 {
                 let mass = rho[x];
-                if mass == 0.0 || x == goal {
+                if mass <= NEGLIGIBLE_MASS || x == goal {
                     continue;
                 }
                 for (d, &y) in nb[x].iter().enumerate() {
@@ -251,8 +335,21 @@ fn soft_plan_with(
                     }
                 }
             }
-            next[goal] = 0.0; // absorbed
-            rho = next;
+        }
+        next[goal] = 0.0; // absorbed
+        *rho = next;
+    };
+    // the stationary part (k > K), then K..1 segment by segment from the top
+    while h - t > k_last {
+        step(vh, vh, t, &mut rho);
+        t += 1;
+    }
+    let (mut lo, mut hi) = (top_start, k_last);
+    let mut buf = top;
+    loop {
+        for k in (lo + 1..=hi).rev() {
+            step(&buf[k - lo], &buf[k - 1 - lo], t, &mut rho);
+            t += 1;
         }
         if lo == 0 {
             break;
@@ -260,13 +357,22 @@ fn soft_plan_with(
         // recompute the segment below from its checkpoint
         hi = lo;
         lo -= seg;
-        let mut buf = vec![checkpoints[lo / seg].clone()];
-        for _ in lo + 1..=hi {
-            let mut next = vec![0.0; n];
-            backward_layer(nb, cost, goal, buf.last().unwrap(), &mut next);
-            buf.push(next);
+        let mut seg_layers = vec![checkpoints[lo / seg].clone()];
+        for k in lo + 1..=hi {
+            let prev = seg_layers.last().unwrap();
+            let mut next = prev.clone();
+            backward_layer(
+                nb,
+                cost,
+                goal,
+                cols,
+                window(rows, cols, g, k),
+                prev,
+                &mut next,
+            );
+            seg_layers.push(next);
         }
-        layers_buf = buf;
+        buf = seg_layers;
     }
     Ok(GridSoftPlan {
         log_partition,
@@ -488,36 +594,85 @@ impl GridMaxEntParams {
         bounds.project(&mut theta);
         let (mut f, mut g) = objective(&prepared, &theta, self.lambda, budget)?;
         let mut history = vec![f];
-        let mut recent = vec![f]; // non-monotone reference: max of the last M values
-        const M: usize = 10;
-        let (alpha_min, alpha_max) = (1e-10, 1e10);
-        let mut alpha = 1.0 / g.iter().map(|v| v.abs()).fold(1e-12, f64::max);
+        let mut s_hist: Vec<Vec<f64>> = Vec::new();
+        let mut y_hist: Vec<Vec<f64>> = Vec::new();
         let mut it = 0;
-        while it < self.iterations
-            && projected_gradient_norm(bounds, &theta, &g) > self.gradient_tolerance
-        {
+        let done = |theta: &[f64], g: &[f64]| {
+            projected_gradient_norm(bounds, theta, g) <= self.gradient_tolerance
+        };
+        while it < self.iterations && !done(&theta, &g) {
             it += 1;
-            // direction along the projection arc at the spectral step
-            let mut trial: Vec<f64> = theta.iter().zip(&g).map(|(t, gi)| t - alpha * gi).collect();
-            bounds.project(&mut trial);
-            let dir: Vec<f64> = trial.iter().zip(&theta).map(|(a, b)| a - b).collect();
-            let slope = dot(&g, &dir);
-            let f_ref = recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            // free coordinates: off their bound, or on it with the gradient pointing inside
+            let free: Vec<bool> = (0..d)
+                .map(|j| {
+                    let at_lo = theta[j] <= bounds.lower[j] && g[j] > 0.0;
+                    let at_hi = theta[j] >= bounds.upper[j] && g[j] < 0.0;
+                    !(at_lo || at_hi)
+                })
+                .collect();
+            let mask = |v: &[f64]| -> Vec<f64> {
+                v.iter()
+                    .zip(&free)
+                    .map(|(x, &f)| if f { *x } else { 0.0 })
+                    .collect()
+            };
+            // L-BFGS two-loop recursion on the free coordinates
+            let mut q = mask(&g);
+            let mut alphas = Vec::with_capacity(s_hist.len());
+            for (sv, yv) in s_hist.iter().zip(&y_hist).rev() {
+                let (sm, ym) = (mask(sv), mask(yv));
+                let sy = dot(&sm, &ym);
+                if sy <= 1e-300 {
+                    alphas.push(None);
+                    continue;
+                }
+                let rho = 1.0 / sy;
+                let a = rho * dot(&sm, &q);
+                q.iter_mut().zip(&ym).for_each(|(qi, yi)| *qi -= a * yi);
+                alphas.push(Some((a, rho)));
+            }
+            if let (Some(sv), Some(yv)) = (s_hist.last(), y_hist.last()) {
+                let (sm, ym) = (mask(sv), mask(yv));
+                let yy = dot(&ym, &ym);
+                if yy > 0.0 && dot(&sm, &ym) > 0.0 {
+                    let gamma = dot(&sm, &ym) / yy;
+                    q.iter_mut().for_each(|qi| *qi *= gamma);
+                }
+            }
+            for ((sv, yv), ar) in s_hist.iter().zip(&y_hist).zip(alphas.into_iter().rev()) {
+                if let Some((a, rho)) = ar {
+                    let (sm, ym) = (mask(sv), mask(yv));
+                    let b = rho * dot(&ym, &q);
+                    q.iter_mut()
+                        .zip(&sm)
+                        .for_each(|(qi, si)| *qi += (a - b) * si);
+                }
+            }
+            let mut dir: Vec<f64> = mask(&q).iter().map(|v| -v).collect();
+            if s_hist.is_empty() || dot(&dir, &g) >= 0.0 {
+                // first step, or not a descent direction: steepest descent, unit length
+                let gm = mask(&g);
+                let n = dot(&gm, &gm).sqrt().max(1e-300);
+                dir = gm.iter().map(|v| -v / n).collect();
+                s_hist.clear();
+                y_hist.clear();
+            }
+            // backtracking (Armijo) along the projected path θ(α) = P(θ + α d)
             let mut step = 1.0;
             let (nt, nf, ng) = loop {
-                let nt: Vec<f64> = theta
+                let mut nt: Vec<f64> = theta
                     .iter()
                     .zip(&dir)
                     .map(|(t, di)| t + step * di)
                     .collect();
-                match objective(&prepared, &nt, self.lambda, budget) {
-                    Ok((fv, gv)) if fv.is_finite() && fv <= f_ref + 1e-4 * step * slope => {
-                        break (nt, fv, gv)
+                bounds.project(&mut nt);
+                let moved: Vec<f64> = nt.iter().zip(&theta).map(|(a, b)| a - b).collect();
+                let decrease = dot(&g, &moved);
+                if decrease < 0.0 {
+                    let (fv, gv) = objective(&prepared, &nt, self.lambda, budget)?;
+                    if fv.is_finite() && fv <= f + 1e-4 * decrease {
+                        break (nt, fv, gv);
                     }
-                    Ok(_) => {}
-                    // a step whose costs leave the box's promise cannot happen (the box keeps
-                    // costs positive); other failures (horizon) are real errors
-                    Err(e) => return Err(e),
                 }
                 step *= 0.5;
                 if step < 1e-12 {
@@ -530,21 +685,23 @@ impl GridMaxEntParams {
                     });
                 }
             };
-            let s: Vec<f64> = nt.iter().zip(&theta).map(|(a, b)| a - b).collect();
-            let y: Vec<f64> = ng.iter().zip(&g).map(|(a, b)| a - b).collect();
-            let sy = dot(&s, &y);
-            alpha = if sy > 0.0 {
-                (dot(&s, &s) / sy).clamp(alpha_min, alpha_max)
-            } else {
-                alpha_max.min(1e3 * alpha)
-            };
+            let sv: Vec<f64> = nt.iter().zip(&theta).map(|(a, b)| a - b).collect();
+            let yv: Vec<f64> = ng.iter().zip(&g).map(|(a, b)| a - b).collect();
+            if dot(&sv, &yv) > 1e-12 * dot(&sv, &sv).sqrt() * dot(&yv, &yv).sqrt() {
+                s_hist.push(sv);
+                y_hist.push(yv);
+                if s_hist.len() > 10 {
+                    s_hist.remove(0);
+                    y_hist.remove(0);
+                }
+            }
+            let rel = (f - nf) / f.abs().max(1e-300);
             theta = nt;
             f = nf;
             g = ng;
             history.push(f);
-            recent.push(f);
-            if recent.len() > M {
-                recent.remove(0);
+            if rel <= self.relative_tolerance {
+                break;
             }
             if super::interrupt_requested() {
                 break;
