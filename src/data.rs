@@ -131,6 +131,16 @@ impl GridDataset {
         }
         Ok(out)
     }
+    /// `(map, path)` of learner example `i` (examples run over maps, then their paths).
+    pub fn example_origin(&self, mut i: usize) -> Option<(usize, usize)> {
+        for (k, rec) in self.maps.iter().enumerate() {
+            if i < rec.paths.len() {
+                return Some((k, i));
+            }
+            i -= rec.paths.len();
+        }
+        None
+    }
     /// The positivity box of DESIGN "Positivity" with margin `epsilon`.
     pub fn bounds(&self, loss_scale: f64, epsilon: f64) -> Bounds {
         Bounds::positive_costs(self.dim() + 1, loss_scale, epsilon)

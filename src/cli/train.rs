@@ -32,7 +32,7 @@ pub struct TrainArgs {
     /// Learner (every one takes grid and tabular datasets except projection, tabular only):
     /// the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
     /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
-    /// projected gradient over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
+    /// projected L-BFGS over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees;
     /// grid data).
     #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection", "learch"])]
@@ -447,7 +447,19 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         horizon,
                         ..Default::default()
                     }
-                    .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))?;
+                    .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))
+                    .map_err(|e| match e {
+                        mmp::learn::LearnError::Example { example, message } => {
+                            match ds.example_origin(example) {
+                                Some((k, p)) => anyhow::anyhow!(
+                                    "{}: maps[{k}].paths[{p}]: {message}",
+                                    a.dataset.display()
+                                ),
+                                None => anyhow::anyhow!("example {example}: {message}"),
+                            }
+                        }
+                        e => e.into(),
+                    })?;
                     let spec = LossSpec {
                         kind: "none".into(),
                         scale: 0.0,

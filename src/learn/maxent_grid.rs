@@ -37,18 +37,8 @@ use crate::plan::grid::move_length;
 use rayon::prelude::*;
 
 const NONE: u32 = u32::MAX;
-const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// Directions in the neighbour table (straight first), as the grid planner orders them.
-const DIRS: [(isize, isize, f64); 8] = [
-    (-1, 0, 1.0),
-    (1, 0, 1.0),
-    (0, -1, 1.0),
-    (0, 1, 1.0),
-    (-1, -1, SQRT2),
-    (-1, 1, SQRT2),
-    (1, -1, SQRT2),
-    (1, 1, SQRT2),
-];
+use crate::plan::grid::MOVES as DIRS;
 /// Maps with at least this many cells compute each soft-value layer in parallel.
 const PARALLEL_CELLS: usize = 1 << 15;
 

@@ -35,7 +35,7 @@ impl Connectivity {
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// (dr, dc, length); straight moves first.
-const MOVES: [(isize, isize, f64); 8] = [
+pub(crate) const MOVES: [(isize, isize, f64); 8] = [
     (-1, 0, 1.0),
     (1, 0, 1.0),
     (0, -1, 1.0),

@@ -80,7 +80,9 @@ fn backup(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> f64 {
     best
 }
 
-/// [`backup`] that also returns the first row attaining the maximum.
+/// The Bellman backup of state `x` and the first row attaining the maximum (`u32::MAX` for a
+/// terminal). Walks the CSR arrays directly; the sweeps check that `v` has one entry per
+/// state, and the builder guarantees every successor index is a state.
 #[inline]
 fn backup_argmax(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> (f64, u32) {
     let (lo, hi) = (mdp.state_ptr[x], mdp.state_ptr[x + 1]);
@@ -95,7 +97,8 @@ fn backup_argmax(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> (f64, u32) {
         let end = mdp.sa_ptr[sa + 1];
         let mut e = 0.0;
         while k < end {
-            // SAFETY: as in `backup`.
+            // SAFETY: k < sa_ptr[n_rows] = succ.len() = prob.len(), and succ[k] < n_states
+            // = v.len() (MdpBuilder invariant, v's length asserted by the sweeps).
             unsafe {
                 e += *mdp.prob.get_unchecked(k)
                     * *v.get_unchecked(*mdp.succ.get_unchecked(k) as usize);
