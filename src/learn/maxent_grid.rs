@@ -7,7 +7,9 @@
 //!
 //! over the paths that reach the goal (first arrival; the goal absorbs) within H moves. The
 //! cost model and the move rules are exactly those of the grid planners (DESIGN §2), so a
-//! learned model plans with `mmp plan` and is scored with `mmp eval` like any other.
+//! learned model plans with `mmp plan` and is scored with `mmp eval` like any other. Grid
+//! moves are deterministic, so maximum causal entropy (Ziebart 2010) and maximum entropy over
+//! paths (2008) are the same model here.
 //!
 //! **Soft values** (log-space, numerically stable log-sum-exp), with k = moves left:
 //! `V_0 = 0` at the goal and −∞ elsewhere; `V_k(goal) = 0`;
