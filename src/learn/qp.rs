@@ -221,6 +221,11 @@ pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<
         .tol_feas(params.tolerance)
         .tol_gap_abs(params.tolerance)
         .tol_gap_rel(params.tolerance)
+        // Clarabel picks the LDL factorisation ("auto": QDLDL or faer's supernodal LDL, which
+        // was 2.5× faster on the objectworld QP); faer runs sequentially: on 2 cores its
+        // rayon-parallel factorisation was 3.6× slower than sequential (measured)
+        .direct_solve_method("auto".into())
+        .max_threads(1)
         .build()
         .map_err(|e| LearnError::Param {
             name: "qp settings",
