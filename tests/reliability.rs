@@ -168,6 +168,55 @@ fn sigint_stops_after_the_iteration_and_writes_the_best_model() {
 }
 
 #[test]
+fn sigint_stops_maxent_on_grids_and_writes_the_latest_model() {
+    let d = tempfile::tempdir().unwrap();
+    let data = d.path().join("nav");
+    let o = run(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&data),
+        "--size",
+        "96",
+        "--maps",
+        "1",
+        "--paths",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = d.path().join("m.json");
+    let child = bin()
+        .args([
+            "train",
+            s(&data.join("train/manifest.json")),
+            "-o",
+            s(&m),
+            "--algo",
+            "maxent",
+            "--iterations",
+            "100000",
+            "-q",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("latest model so far"), "{err}");
+    let model = json(&m);
+    assert_eq!(model["algorithm"], "maxent");
+    assert!(model["bias"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
 fn models_are_identical_for_any_thread_count() {
     let d = tempfile::tempdir().unwrap();
     let (a, b) = (d.path().join("a.json"), d.path().join("b.json"));

@@ -691,7 +691,10 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     let t = train(a, None)?;
     t.model.write(&a.output)?;
-    let interrupted = t.model.training.get("stop") == Some(&json!(StopReason::Interrupted));
+    // the subgradient learner records the stop; the others poll the same flag between
+    // iterations and return what they have
+    let interrupted = t.model.training.get("stop") == Some(&json!(StopReason::Interrupted))
+        || crate::cli::interrupted();
     if !a.quiet {
         let m = &t.model;
         println!(
@@ -737,8 +740,13 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     if interrupted {
         eprintln!(
-            "interrupted after {} iterations: the best model so far was written to {}",
+            "interrupted after {} iterations: the {} model so far was written to {}",
             t.model.iterations,
+            if t.model.algorithm == "subgradient" {
+                "best"
+            } else {
+                "latest"
+            },
             a.output.display()
         );
         std::process::exit(130);
