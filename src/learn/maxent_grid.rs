@@ -263,18 +263,15 @@ fn soft_plan_with(
     let mut top: Vec<Vec<f64>> = vec![base.clone()];
     let mut top_start = 0;
     let mut k_last = h;
-    for k in 1..=h {
-        let prev = top.last().unwrap();
+    // V_k from V_{k−1}, and the largest relative change
+    let layer = |k: usize, prev: &Vec<f64>| -> (Vec<f64>, f64) {
         let mut next = prev.clone();
-        let change = backward_layer(
-            nb,
-            cost,
-            goal,
-            cols,
-            window(rows, cols, g, k),
-            prev,
-            &mut next,
-        );
+        let win = window(rows, cols, g, k);
+        let change = backward_layer(nb, cost, goal, cols, win, prev, &mut next);
+        (next, change)
+    };
+    for k in 1..=h {
+        let (next, change) = layer(k, top.last().unwrap());
         let stationary = change <= STATIONARY;
         if k % seg == 0 {
             checkpoints.push(next.clone());
@@ -351,17 +348,7 @@ fn soft_plan_with(
         lo -= seg;
         let mut seg_layers = vec![checkpoints[lo / seg].clone()];
         for k in lo + 1..=hi {
-            let prev = seg_layers.last().unwrap();
-            let mut next = prev.clone();
-            backward_layer(
-                nb,
-                cost,
-                goal,
-                cols,
-                window(rows, cols, g, k),
-                prev,
-                &mut next,
-            );
+            let (next, _) = layer(k, seg_layers.last().unwrap());
             seg_layers.push(next);
         }
         buf = seg_layers;

@@ -49,30 +49,32 @@ impl Default for ValueIteration {
     }
 }
 
-/// One Bellman backup of state `x`. Walks the CSR arrays directly; `sweep` has checked that
-/// `v` has one entry per state, and the builder guarantees every successor index is a state.
+/// Σ_k prob[k]·v[succ[k]] over the transitions `k` of one state-action row. Walks the CSR
+/// arrays without bounds checks: the sweeps check that `v` has one entry per state, and the
+/// builder guarantees every successor index is a state.
+#[inline(always)]
+fn expectation(mdp: &Mdp, v: &[f64], transitions: std::ops::Range<usize>) -> f64 {
+    let mut e = 0.0;
+    for k in transitions {
+        // SAFETY: k < sa_ptr[n_rows] = succ.len() = prob.len(), and succ[k] < n_states
+        // = v.len() (MdpBuilder invariant; v's length asserted by the sweeps).
+        unsafe {
+            e += *mdp.prob.get_unchecked(k) * *v.get_unchecked(*mdp.succ.get_unchecked(k) as usize);
+        }
+    }
+    e
+}
+
+/// One Bellman backup of state `x` (0 for a terminal).
 #[inline]
 fn backup(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> f64 {
     let (lo, hi) = (mdp.state_ptr[x], mdp.state_ptr[x + 1]);
     if lo == hi {
         return 0.0; // terminal
     }
-    let g = mdp.discount;
     let mut best = f64::NEG_INFINITY;
-    let mut k = mdp.sa_ptr[lo];
-    for (sa, &r) in reward.iter().enumerate().take(hi).skip(lo) {
-        let end = mdp.sa_ptr[sa + 1];
-        let mut e = 0.0;
-        while k < end {
-            // SAFETY: k < sa_ptr[n_rows] = succ.len() = prob.len(), and succ[k] < n_states
-            // = v.len() (MdpBuilder invariant, v's length asserted by `sweep`).
-            unsafe {
-                e += *mdp.prob.get_unchecked(k)
-                    * *v.get_unchecked(*mdp.succ.get_unchecked(k) as usize);
-            }
-            k += 1;
-        }
-        let q = r + g * e;
+    for sa in lo..hi {
+        let q = reward[sa] + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
         if q > best {
             best = q;
         }
@@ -80,32 +82,17 @@ fn backup(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> f64 {
     best
 }
 
-/// The Bellman backup of state `x` and the first row attaining the maximum (`u32::MAX` for a
-/// terminal). Walks the CSR arrays directly; the sweeps check that `v` has one entry per
-/// state, and the builder guarantees every successor index is a state.
+/// [`backup`] and the first row attaining the maximum (`u32::MAX` for a terminal).
 #[inline]
 fn backup_argmax(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> (f64, u32) {
     let (lo, hi) = (mdp.state_ptr[x], mdp.state_ptr[x + 1]);
     if lo == hi {
         return (0.0, u32::MAX); // terminal
     }
-    let g = mdp.discount;
     let mut best = f64::NEG_INFINITY;
     let mut arg = lo as u32;
-    let mut k = mdp.sa_ptr[lo];
-    for (sa, &r) in reward.iter().enumerate().take(hi).skip(lo) {
-        let end = mdp.sa_ptr[sa + 1];
-        let mut e = 0.0;
-        while k < end {
-            // SAFETY: k < sa_ptr[n_rows] = succ.len() = prob.len(), and succ[k] < n_states
-            // = v.len() (MdpBuilder invariant, v's length asserted by the sweeps).
-            unsafe {
-                e += *mdp.prob.get_unchecked(k)
-                    * *v.get_unchecked(*mdp.succ.get_unchecked(k) as usize);
-            }
-            k += 1;
-        }
-        let q = r + g * e;
+    for sa in lo..hi {
+        let q = reward[sa] + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
         if q > best {
             best = q;
             arg = sa as u32;
