@@ -73,8 +73,8 @@ fn backup(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> f64 {
         return 0.0; // terminal
     }
     let mut best = f64::NEG_INFINITY;
-    for sa in lo..hi {
-        let q = reward[sa] + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
+    for (sa, &r) in reward.iter().enumerate().take(hi).skip(lo) {
+        let q = r + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
         if q > best {
             best = q;
         }
@@ -91,8 +91,8 @@ fn backup_argmax(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> (f64, u32) {
     }
     let mut best = f64::NEG_INFINITY;
     let mut arg = lo as u32;
-    for sa in lo..hi {
-        let q = reward[sa] + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
+    for (sa, &r) in reward.iter().enumerate().take(hi).skip(lo) {
+        let q = r + mdp.discount * expectation(mdp, v, mdp.sa_ptr[sa]..mdp.sa_ptr[sa + 1]);
         if q > best {
             best = q;
             arg = sa as u32;
