@@ -353,6 +353,20 @@ fn run_subgradient<E: MarginExample>(
     Ok((fit?, std::mem::take(&mut obs.history)))
 }
 
+/// A learner's per-example error on a grid dataset, located as `FILE: maps[k].paths[p]: …`.
+fn locate(path: &Path, ds: &GridDataset, e: mmp::learn::LearnError) -> anyhow::Error {
+    use mmp::learn::LearnError;
+    let (example, what) = match &e {
+        LearnError::Example { example, message } => (*example, message.clone()),
+        LearnError::Plan { example, source } => (*example, format!("planning failed: {source}")),
+        _ => return e.into(),
+    };
+    match ds.example_origin(example) {
+        Some((k, p)) => anyhow::anyhow!("{}: maps[{k}].paths[{p}]: {what}", path.display()),
+        None => e.into(),
+    }
+}
+
 fn fill_model(
     a: &TrainArgs,
     kind: ModelKind,
@@ -418,7 +432,8 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         min_leaf: 5,
                         margin: a.learch_margin,
                     }
-                    .fit(&examples)?;
+                    .fit(&examples)
+                    .map_err(|e| locate(&a.dataset, &ds, e))?;
                     model = fill_model(
                         a,
                         ModelKind::Grid,
@@ -448,18 +463,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         ..Default::default()
                     }
                     .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))
-                    .map_err(|e| match e {
-                        mmp::learn::LearnError::Example { example, message } => {
-                            match ds.example_origin(example) {
-                                Some((k, p)) => anyhow::anyhow!(
-                                    "{}: maps[{k}].paths[{p}]: {message}",
-                                    a.dataset.display()
-                                ),
-                                None => anyhow::anyhow!("example {example}: {message}"),
-                            }
-                        }
-                        e => e.into(),
-                    })?;
+                    .map_err(|e| locate(&a.dataset, &ds, e))?;
                     let spec = LossSpec {
                         kind: "none".into(),
                         scale: 0.0,
