@@ -230,6 +230,13 @@ const NEGLIGIBLE_MASS: f64 = 1e-18;
 
 /// Soft values stop changing (to this relative precision, a few ulps) once the partition
 /// function has converged; later layers are then taken equal to the last one computed.
+///
+/// Why this is safe: if Z_k(y) ≤ (1 + δ) Z_{k−1}(y) at every cell, the mass of the paths of
+/// exactly k moves is m_k(y) ≤ δ Z_k(y), and since a path of k + j moves is j moves followed
+/// by a path of k moves, m_{k+j}(x) ≤ δ Σ_y A^j(x, y) Z_k(y) ≤ δ Z_{k+j}(x): every later
+/// layer grows by a factor ≤ 1 + δ too. Stopping at k therefore changes log Z_H by at most
+/// (H − k)·δ (1e-9 for a horizon of 10⁵ moves), whether or not the partition function over
+/// unbounded paths converges.
 const STATIONARY: f64 = 1e-14;
 
 /// Soft planning on one example's map with cell costs `cost` (+∞ blocked), horizon `h`.
