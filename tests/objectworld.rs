@@ -161,3 +161,26 @@ fn qp_and_subgradient_reach_the_same_optimum_on_objectworld() {
         sg.best_objective
     );
 }
+
+#[test]
+fn the_default_planner_needs_no_more_sweeps_than_value_iteration_on_the_unrolled_mdp() {
+    // an 8-step unrolled MDP is acyclic: plain value iteration is exact after 9 sweeps, and
+    // modified policy iteration must not add evaluation rounds on top (it once doubled the
+    // learners' time here)
+    let w = generate(8, FeatureKind::Continuous, 6);
+    let ex = w.unrolled_example(&w.demos(4, 8, &mut Rng(1)), LossKind::State, 1.0, 8);
+    let r = ex.reward(&[1.0, -2.0, 0.5, 0.3], true);
+    let plain = mmp::plan::ValueIteration {
+        evaluation_sweeps: 0,
+        ..Default::default()
+    };
+    let (v0, _, s0) = plain.values(&ex.mdp, &r).unwrap();
+    let (v1, _, s1) = mmp::plan::ValueIteration::default()
+        .values(&ex.mdp, &r)
+        .unwrap();
+    assert!(s1 <= s0 + 1, "default {s1} sweeps vs plain {s0}");
+    assert!(s0 <= 10, "{s0}");
+    for (a, b) in v0.iter().zip(&v1) {
+        assert!((a - b).abs() < 1e-9);
+    }
+}

@@ -33,8 +33,7 @@ pub struct TrainArgs {
     /// the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
     /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
     /// projected L-BFGS over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
-    /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees;
-    /// grid data).
+    /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees).
     #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection", "learch"])]
     pub algo: String,
     /// MaxEnt: soft-Bellman horizon in steps. Tabular data: default infinite (discounted;
@@ -65,7 +64,8 @@ pub struct TrainArgs {
     /// Width σ (cells) of the smoothed grid loss.
     #[arg(long, default_value_t = 2.0)]
     pub loss_sigma: f64,
-    /// Subgradient iterations (epochs in online mode).
+    /// Iterations: subgradient steps (epochs in online mode), MaxEnt L-BFGS iterations,
+    /// LEARCH trees, projection-method rounds.
     #[arg(long, default_value_t = 500)]
     pub iterations: usize,
     /// Step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).

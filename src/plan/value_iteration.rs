@@ -28,8 +28,8 @@ pub struct ValueIteration {
     pub parallel_min_states: usize,
     /// Options for the visitation solve that follows.
     pub visitation: VisitationOptions,
-    /// Modified policy iteration: after each Bellman sweep (which also fixes the greedy
-    /// policy π), this many policy-evaluation sweeps `V ← r_π + γ P_π V` (block Gauss–Seidel;
+    /// Modified policy iteration: after 16 plain sweeps, each Bellman sweep (which also fixes
+    /// the greedy policy π) is followed by this many policy-evaluation sweeps `V ← r_π + γ P_π V` (block Gauss–Seidel;
     /// one row per state, so ≈ 1/|A| of a Bellman sweep each). 0: plain value iteration.
     /// Used when γ < 1, starting from V₀ = min(0, min r)/(1 − γ) (so that T V₀ ≥ V₀ and the
     /// iterates rise monotonically to V*, Puterman 1994 §6.5); the stopping test is the same
@@ -126,6 +126,13 @@ fn evaluate_local(mdp: &Mdp, reward: &[f64], v: &[f64], local: &[f64], lo: usize
     }
     reward[sa] + mdp.discount * e
 }
+
+/// Modified policy iteration starts with this many plain Bellman sweeps: an MDP of short
+/// horizon (acyclic with depth < 16, like a time-unrolled one) is solved exactly by them,
+/// where policy-evaluation rounds would only add sweeps (measured: 2× slower on the
+/// 8-step unrolled objectworld MDP without them). From the pessimistic start the iterates
+/// rise monotonically either way.
+const PLAIN_SWEEPS_FIRST: usize = 16;
 
 /// States per block of the block Gauss–Seidel evaluation sweeps and per parallel task.
 const BLOCK: usize = 4096;
@@ -286,6 +293,9 @@ impl ValueIteration {
             }
             if delta <= threshold {
                 return Ok((v, delta, sweeps));
+            }
+            if sweeps < PLAIN_SWEEPS_FIRST {
+                continue; // plain value iteration first: short horizons finish here
             }
             for _ in 0..self.evaluation_sweeps.min(self.max_sweeps - sweeps) {
                 sweeps += 1;
