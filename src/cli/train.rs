@@ -367,6 +367,41 @@ fn locate(path: &Path, ds: &GridDataset, e: mmp::learn::LearnError) -> anyhow::E
     }
 }
 
+fn learch_params(a: &TrainArgs, margin: f64) -> LearchParams {
+    LearchParams {
+        iterations: a.iterations,
+        step: a.learch_step,
+        depth: a.learch_depth,
+        min_leaf: 5,
+        margin,
+    }
+}
+
+/// A LEARCH model file: `bias` and `weights` are the log-linear part θ, the trees ride along.
+fn learch_model(
+    a: &TrainArgs,
+    kind: ModelKind,
+    feature_names: Vec<String>,
+    fit: mmp::learn::learch::LearchFit,
+    loss: LossSpec,
+    connectivity: Option<u32>,
+) -> Model {
+    let theta = &fit.model.theta;
+    let mut model = fill_model(a, kind, feature_names, theta, loss, connectivity);
+    model.bias = theta[0];
+    model.weights = theta[1..].to_vec();
+    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
+    model.iterations = fit.history.len();
+    model.training = json!({
+        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost",
+        "depth": a.learch_depth, "step": a.learch_step,
+        "margin": (kind == ModelKind::Grid).then_some(a.learch_margin),
+        "trees": fit.model.trees.len(),
+    });
+    model.learch = Some(fit.model);
+    model
+}
+
 fn fill_model(
     a: &TrainArgs,
     kind: ModelKind,
@@ -425,31 +460,17 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             let conn = Some(ds.connectivity.count());
             match a.algo.as_str() {
                 "learch" => {
-                    let fit = LearchParams {
-                        iterations: a.iterations,
-                        step: a.learch_step,
-                        depth: a.learch_depth,
-                        min_leaf: 5,
-                        margin: a.learch_margin,
-                    }
-                    .fit(&examples)
-                    .map_err(|e| locate(&a.dataset, &ds, e))?;
-                    model = fill_model(
+                    let fit = learch_params(a, a.learch_margin)
+                        .fit(&examples)
+                        .map_err(|e| locate(&a.dataset, &ds, e))?;
+                    model = learch_model(
                         a,
                         ModelKind::Grid,
                         ds.feature_names.clone(),
-                        &fit.model.theta,
+                        fit,
                         spec,
                         conn,
                     );
-                    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
-                    model.iterations = fit.history.len();
-                    model.training = json!({
-                        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration",
-                        "depth": a.learch_depth, "step": a.learch_step, "margin": a.learch_margin,
-                        "trees": fit.model.trees.len(),
-                    });
-                    model.learch = Some(fit.model);
                 }
                 "maxent" => {
                     let horizon = match a.horizon {
@@ -553,31 +574,9 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
             match a.algo.as_str() {
                 "learch" => {
-                    let fit = LearchParams {
-                        iterations: a.iterations,
-                        step: a.learch_step,
-                        depth: a.learch_depth,
-                        min_leaf: 5,
-                        margin: 0.0,
-                    }
-                    .fit_tabular(&examples)?;
-                    model = fill_model(
-                        a,
-                        ModelKind::Tabular,
-                        names,
-                        &fit.model.theta[1..],
-                        spec,
-                        None,
-                    );
-                    model.bias = fit.model.theta[0];
-                    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
-                    model.iterations = fit.history.len();
-                    model.training = json!({
-                        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration; reward = −exp(log-cost)",
-                        "depth": a.learch_depth, "step": a.learch_step,
-                        "trees": fit.model.trees.len(),
-                    });
-                    model.learch = Some(fit.model);
+                    // tabular LEARCH adds the loss to the reward: no multiplicative margin
+                    let fit = learch_params(a, 0.0).fit_tabular(&examples)?;
+                    model = learch_model(a, ModelKind::Tabular, names, fit, spec, None);
                 }
                 "maxent" => {
                     let horizon = match a.horizon {

@@ -261,12 +261,11 @@ impl TabularExample {
 
     /// Compares the demonstrated actions with the optimal policy for a reward per row.
     pub fn policy_gap_for(&self, reward: &[f64], demos: &[Demo]) -> Result<PolicyGap, LearnError> {
-        let reward = reward.to_vec();
         let (v, _, _) = self
             .planner
-            .values(&self.mdp, &reward)
+            .values(&self.mdp, reward)
             .map_err(|source| LearnError::Plan { example: 0, source })?;
-        let q = crate::plan::q_values(&self.mdp, &reward, &v);
+        let q = crate::plan::q_values(&self.mdp, reward, &v);
         let rows = demo_rows(&self.mdp, demos).map_err(|message| LearnError::Example {
             example: 0,
             message,

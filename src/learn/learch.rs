@@ -246,14 +246,13 @@ impl LearchParams {
                         .map_err(|source| LearnError::Plan { example: i, source })?;
                     let s = e.weight / n;
                     let hinge = s * (super::dot(&cost, &e.expert_visitation) + plan.objective);
-                    let mut g: Vec<(usize, f64)> = rp
+                    let g: Vec<(usize, f64)> = rp
                         .iter()
                         .zip(&e.expert_visitation)
                         .zip(&plan.visitation)
                         .map(|((&k, a), b)| (k, s * (a - b)))
                         .filter(|(_, v)| *v != 0.0)
                         .collect();
-                    g.sort_by_key(|p| p.0);
                     Ok((g, hinge))
                 })
                 .collect();

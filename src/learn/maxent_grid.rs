@@ -35,7 +35,6 @@
 #![allow(clippy::needless_range_loop)] // cell-indexed recursions read clearer with indices
 
 use super::{dot, Bounds, GridExample, LearnError, MarginExample};
-use crate::plan::grid::move_length;
 use rayon::prelude::*;
 
 const NONE: u32 = u32::MAX;
@@ -208,16 +207,16 @@ fn backward_layer(
         }
         change
     };
-    let lines = out[win.r0 * cols..win.r1 * cols].chunks_mut(cols);
+    let lines = &mut out[win.r0 * cols..win.r1 * cols];
     if (win.r1 - win.r0) * (win.c1 - win.c0) >= PARALLEL_CELLS {
         lines
-            .collect::<Vec<_>>()
-            .into_par_iter()
+            .par_chunks_mut(cols)
             .enumerate()
             .map(|(i, line)| row(win.r0 + i, line))
             .reduce(|| 0.0, f64::max)
     } else {
         lines
+            .chunks_mut(cols)
             .enumerate()
             .map(|(i, line)| row(win.r0 + i, line))
             .fold(0.0, f64::max)
@@ -305,11 +304,12 @@ fn soft_plan_with(
     // V_k = V_{K} for k ≥ K
     let mut rho = vec![0.0; n];
     rho[start] = 1.0;
+    let mut next = vec![0.0; n]; // zero between steps
     let mut weights = vec![0.0; n];
     let mut t = 0usize;
     let mut step = |vk: &[f64], vkm: &[f64], t: usize, rho: &mut Vec<f64>| {
+        // mass at step t lies within t moves of the start
         let win = window(rows, cols, s, t);
-        let mut next = vec![0.0; n];
         for r in win.r0..win.r1 {
             for x in r * cols + win.c0..r * cols + win.c1 {
                 let mass = rho[x];
@@ -333,7 +333,10 @@ fn soft_plan_with(
             }
         }
         next[goal] = 0.0; // absorbed
-        *rho = next;
+        for r in win.r0..win.r1 {
+            rho[r * cols + win.c0..r * cols + win.c1].fill(0.0);
+        }
+        std::mem::swap(rho, &mut next);
     };
     // the stationary part (k > K), then K..1 segment by segment from the top
     while h - t > k_last {
@@ -421,13 +424,7 @@ pub fn soft_plan(
     theta: &[f64],
     horizon: usize,
 ) -> Result<GridSoftPlan, LearnError> {
-    let nb = neighbour_table(e);
-    let cost = e.map.cost_map(theta);
-    check_costs(&cost, 0)?;
-    soft_plan_with(e, &nb, &cost, horizon, usize::MAX).map_err(|message| LearnError::Example {
-        example: 0,
-        message,
-    })
+    soft_plan_budget(e, theta, horizon, usize::MAX)
 }
 
 /// Like [`soft_plan`] but keeping at most `memory_budget` bytes of soft values.
@@ -705,18 +702,5 @@ impl GridMaxEntParams {
 
 /// Cost-form features of a path: ψ = Σ_moves len·(1, (φ(x)+φ(x'))/2) (for tests).
 pub fn path_features(e: &GridExample, path: &[(usize, usize)]) -> Vec<f64> {
-    let m = &e.map;
-    let mut out = vec![0.0; m.dim + 1];
-    for w in path.windows(2) {
-        let len = move_length(w[0], w[1]);
-        out[0] += len;
-        let (a, b) = (
-            m.cell(w[0].0 * m.cols + w[0].1),
-            m.cell(w[1].0 * m.cols + w[1].1),
-        );
-        for j in 0..m.dim {
-            out[j + 1] += len * 0.5 * (a[j] as f64 + b[j] as f64);
-        }
-    }
-    out
+    e.reward_features(path).iter().map(|v| -v).collect()
 }

@@ -29,8 +29,9 @@ pub struct ValueIteration {
     /// Options for the visitation solve that follows.
     pub visitation: VisitationOptions,
     /// Modified policy iteration: after 16 plain sweeps, each Bellman sweep (which also fixes
-    /// the greedy policy π) is followed by this many policy-evaluation sweeps `V ← r_π + γ P_π V` (block Gauss–Seidel;
-    /// one row per state, so ≈ 1/|A| of a Bellman sweep each). 0: plain value iteration.
+    /// the greedy policy π) is followed by this many policy-evaluation sweeps
+    /// `V ← r_π + γ P_π V` (block Gauss–Seidel; one row per state, so ≈ 1/|A| of a Bellman
+    /// sweep each). 0: plain value iteration.
     /// Used when γ < 1, starting from V₀ = min(0, min r)/(1 − γ) (so that T V₀ ≥ V₀ and the
     /// iterates rise monotonically to V*, Puterman 1994 §6.5); the stopping test is the same
     /// Bellman-residual test.
@@ -102,7 +103,8 @@ fn backup_argmax(mdp: &Mdp, reward: &[f64], v: &[f64], x: usize) -> (f64, u32) {
 }
 
 /// One policy-evaluation backup `r(x,π(x)) + γ Σ p V` of the single row `sa` (`u32::MAX`:
-/// terminal), block Gauss–Seidel like [`backup_local`].
+/// terminal), block Gauss–Seidel: successors inside the block `[lo, lo + local.len())` read
+/// the block's in-place values `local`, all others the previous sweep's `v`.
 #[inline]
 fn evaluate_local(mdp: &Mdp, reward: &[f64], v: &[f64], local: &[f64], lo: usize, sa: u32) -> f64 {
     if sa == u32::MAX {
@@ -249,9 +251,7 @@ impl ValueIteration {
         let mut v = vec![0.0; mdp.n_states];
         let mut next = vec![0.0; mdp.n_states];
         let mut delta = f64::INFINITY;
-        let mut sweep = 0;
-        while sweep < self.max_sweeps {
-            sweep += 1;
+        for sweep in 1..=self.max_sweeps {
             delta = self.sweep(mdp, reward, &v, &mut next);
             std::mem::swap(&mut v, &mut next);
             if !delta.is_finite() {
