@@ -14,7 +14,7 @@
 //!   objectworld benchmark; [`synth`] — seeded synthetic tabular problems.
 //! * [`io`] — dataset, model and `.npy` files; PNG pictures; [`render`] — the pictures.
 //!
-//! Definitions (objective, flows, losses, positivity) follow `DESIGN.md`; the code map and its
+//! Definitions (objective, flows, losses, positivity) follow `docs/DESIGN.md`; the code map and its
 //! invariants are in `ARCHITECTURE.md`.
 
 pub mod data;

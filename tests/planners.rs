@@ -361,9 +361,9 @@ fn slip_distributes_probability_as_in_the_slides() {
 /// Every optimal length of the MovingAI `arena` scenarios (octile, no corner cutting).
 #[test]
 fn movingai_arena_optimal_lengths() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/movingai");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/movingai");
     let map =
-        std::fs::read_to_string(dir.join("arena.map")).expect("shared/data/movingai/arena.map");
+        std::fs::read_to_string(dir.join("arena.map")).expect("tests/data/movingai/arena.map");
     let mut lines = map.lines();
     let mut h = 0;
     let mut w = 0;

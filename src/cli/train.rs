@@ -3,13 +3,14 @@
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::data::{GridDataset, TabularDataset};
+use mmp::learn::bundle::{BundleParams, BundleState};
 use mmp::learn::learch::LearchParams;
 use mmp::learn::maxent::{Horizon, MaxEntParams};
 use mmp::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
 use mmp::learn::projection::ProjectionParams;
 use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{
-    Control, IterationRecord, LearnerState, Mode, Observer, StepRule, StopReason, SubgradientFit,
+    Control, IterationRecord, LearnerState, Mode, Observer, Snapshot, StepRule, StopReason,
     SubgradientParams,
 };
 use mmp::learn::{Bounds, GridLoss, LossKind, MarginExample, TabularExample};
@@ -30,11 +31,12 @@ pub struct TrainArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Learner (every one takes grid and tabular datasets except projection, tabular only):
-    /// the MMP subgradient method, the MMP problem-specific QP (Clarabel), maximum
+    /// the MMP bundle method (cutting planes with a certified optimality gap; the default),
+    /// the MMP subgradient method (the paper's), the MMP problem-specific QP (Clarabel), maximum
     /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
     /// projected L-BFGS over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees).
-    #[arg(long, default_value = "subgradient", value_parser = ["subgradient", "qp", "maxent", "projection", "learch"])]
+    #[arg(long, default_value = "bundle", value_parser = ["bundle", "subgradient", "qp", "maxent", "projection", "learch"])]
     pub algo: String,
     /// MaxEnt: soft-Bellman horizon in steps. Tabular data: default infinite (discounted;
     /// needed when the discount is 1). Grid data: the most moves a path may take (default:
@@ -64,20 +66,23 @@ pub struct TrainArgs {
     /// Width σ (cells) of the smoothed grid loss.
     #[arg(long, default_value_t = 2.0)]
     pub loss_sigma: f64,
-    /// Iterations: subgradient steps (epochs in online mode), MaxEnt L-BFGS iterations,
-    /// LEARCH trees, projection-method rounds.
+    /// Iterations: bundle rounds (one loss-augmented plan per example each), subgradient
+    /// steps (epochs in online mode), MaxEnt L-BFGS iterations, LEARCH trees,
+    /// projection-method rounds.
     #[arg(long, default_value_t = 500)]
     pub iterations: usize,
-    /// Step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
+    /// Subgradient step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
     #[arg(long, default_value = "1/t")]
     pub step: String,
-    /// batch: all examples per step; online: one example per step, shuffled by --seed.
+    /// Subgradient mode. batch: all examples per step; online: one example per step, shuffled
+    /// by --seed.
     #[arg(long, default_value = "batch")]
     pub mode: String,
     /// Seed of the online order.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Stop once the certified relative gap falls below this (0: run all iterations).
+    /// Stop once the certified relative gap (upper − lower bound) / |upper| falls below this
+    /// (0: run all iterations); bundle and subgradient.
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
     /// Worker threads for per-example planning (default: all cores).
@@ -102,15 +107,23 @@ pub struct TrainArgs {
     pub quiet: bool,
 }
 
-/// The checkpoint file.
+/// The checkpoint file: the learner, its parameters and its state.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     format: String,
     dataset: String,
-    params: SubgradientParams,
+    /// `subgradient` (the only learner of the first checkpoints, hence the default) or
+    /// `bundle`.
+    #[serde(default = "subgradient_name")]
+    learner: String,
+    params: serde_json::Value,
     loss: Option<String>,
     loss_scale: Option<f64>,
-    state: LearnerState,
+    state: serde_json::Value,
+}
+
+fn subgradient_name() -> String {
+    "subgradient".into()
 }
 
 const CHECKPOINT_FORMAT: &str = "mmp-checkpoint/1";
@@ -128,13 +141,16 @@ pub fn sniff_format(path: &Path) -> Result<String> {
 }
 
 /// One point of the convergence history: iteration, objective at w_t, best objective so
-/// far, mean loss-augmented loss at w_t.
+/// far, the certified lower bound, mean loss-augmented loss at w_t and the planning calls
+/// made so far.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HistoryPoint {
     pub iteration: usize,
     pub objective: f64,
     pub best_objective: f64,
+    pub lower_bound: f64,
     pub mean_loss: f64,
+    pub oracle_calls: u64,
 }
 
 /// Called after every iteration with (iteration, weights θ).
@@ -217,7 +233,9 @@ impl Observer for TrainObserver<'_> {
             iteration: r.iteration,
             objective: r.objective,
             best_objective: r.best_objective,
+            lower_bound: r.lower_bound,
             mean_loss: r.mean_loss,
+            oracle_calls: r.oracle_calls,
         });
         if let Some((_, w)) = &mut self.log {
             let line = json!({
@@ -229,6 +247,7 @@ impl Observer for TrainObserver<'_> {
                 "mean_loss": r.mean_loss,
                 "step_size": r.step_size,
                 "subgradient_norm": r.subgradient_norm,
+                "oracle_calls": r.oracle_calls,
                 "elapsed_s": self.start.elapsed().as_secs_f64(),
             });
             if writeln!(w, "{line}").is_err() {
@@ -237,7 +256,11 @@ impl Observer for TrainObserver<'_> {
         }
         if let Some((path, every, ck)) = &mut self.checkpoint {
             if r.iteration % (*every).max(1) == 0 {
-                ck.state = r.state.clone();
+                let state = match r.state {
+                    Snapshot::Subgradient(s) => serde_json::to_value(s),
+                    Snapshot::Bundle(s) => serde_json::to_value(s),
+                };
+                ck.state = state.unwrap_or(serde_json::Value::Null);
                 if let Err(e) = mmp::io::write_json(path, ck) {
                     self.checkpoint_error = Some(e.into());
                     return Control::Stop;
@@ -277,14 +300,48 @@ fn subgradient_params(a: &TrainArgs) -> Result<SubgradientParams> {
     })
 }
 
-fn run_subgradient<E: MarginExample>(
+fn bundle_params(a: &TrainArgs) -> BundleParams {
+    BundleParams {
+        lambda: a.lambda,
+        iterations: a.iterations,
+        tolerance: a.tolerance,
+        ..Default::default()
+    }
+}
+
+/// The outcome of an iterative MMP learner (bundle or subgradient).
+pub struct MarginFit {
+    pub weights: Vec<f64>,
+    pub objective: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    pub iterations: usize,
+    pub oracle_calls: u64,
+    pub stop: StopReason,
+    /// Learner-specific fields for the model's `training` record.
+    pub extra: serde_json::Value,
+}
+
+/// Runs the bundle (`a.algo == "bundle"`) or subgradient learner with progress, log,
+/// checkpoints and resume.
+fn run_margin<E: MarginExample>(
     a: &TrainArgs,
     examples: &[E],
     bounds: &Bounds,
     hook: Option<Hook>,
-) -> Result<(SubgradientFit, Vec<HistoryPoint>)> {
-    let params = subgradient_params(a)?;
-    let learner = params.clone().validate()?;
+) -> Result<(MarginFit, Vec<HistoryPoint>)> {
+    let learner_name = a.algo.as_str();
+    let params = match learner_name {
+        "bundle" => serde_json::to_value(bundle_params(a))?,
+        _ => serde_json::to_value(subgradient_params(a)?)?,
+    };
+    // only the iteration budget may change on resume
+    let comparable = |mut v: serde_json::Value| {
+        if let Some(o) = v.as_object_mut() {
+            o.remove("iterations");
+        }
+        v
+    };
     let mut obs = TrainObserver::new(
         a.iterations,
         a.log.as_deref(),
@@ -293,7 +350,7 @@ fn run_subgradient<E: MarginExample>(
         hook,
     )?;
     let dataset = a.dataset.display().to_string();
-    let start = match &a.resume {
+    let resumed: Option<serde_json::Value> = match &a.resume {
         Some(p) => {
             let ck: Checkpoint = mmp::io::read_json(p)?;
             let bad = |field: &str, msg: String| anyhow::anyhow!("{}: {field}: {msg}", p.display());
@@ -303,27 +360,42 @@ fn run_subgradient<E: MarginExample>(
                     format!("expected \"{CHECKPOINT_FORMAT}\", found \"{}\"", ck.format),
                 ));
             }
-            let same = SubgradientParams {
-                iterations: params.iterations,
-                ..ck.params.clone()
-            } == params;
-            if !same || ck.loss != a.loss || ck.loss_scale != a.loss_scale {
+            if ck.learner != learner_name {
                 return Err(bad(
-                    "params",
-                    format!("the checkpoint was written with {:?} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", ck.params, ck.loss, ck.loss_scale),
+                    "learner",
+                    format!(
+                        "the checkpoint is of --algo {}, not --algo {learner_name}",
+                        ck.learner
+                    ),
                 ));
             }
-            if ck.state.weights.len() != bounds.dim() {
+            if comparable(ck.params.clone()) != comparable(params.clone())
+                || ck.loss != a.loss
+                || ck.loss_scale != a.loss_scale
+            {
+                return Err(bad(
+                    "params",
+                    format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", ck.params, ck.loss, ck.loss_scale),
+                ));
+            }
+            let n_weights = ck
+                .state
+                .get("weights")
+                .and_then(|w| w.as_array())
+                .map(|w| w.len());
+            if n_weights != Some(bounds.dim()) {
                 return Err(bad(
                     "state.weights",
                     format!(
                         "{} weights, the dataset needs {}",
-                        ck.state.weights.len(),
+                        n_weights.unwrap_or(0),
                         bounds.dim()
                     ),
                 ));
             }
-            obs.bar.set_position(ck.state.iteration as u64);
+            if let Some(it) = ck.state.get("iteration").and_then(|i| i.as_u64()) {
+                obs.bar.set_position(it);
+            }
             Some(ck.state)
         }
         None => None,
@@ -335,16 +407,76 @@ fn run_subgradient<E: MarginExample>(
             Checkpoint {
                 format: CHECKPOINT_FORMAT.into(),
                 dataset,
+                learner: learner_name.into(),
                 params: params.clone(),
                 loss: a.loss.clone(),
                 loss_scale: a.loss_scale,
-                state: LearnerState::new(bounds.origin(), params.seed),
+                state: serde_json::Value::Null,
             },
         ));
     }
-    let fit = match start {
-        Some(state) => learner.resume(examples, bounds, state, &mut obs),
-        None => learner.fit(examples, bounds, &mut obs),
+    let bad_state = |e: serde_json::Error| {
+        anyhow::anyhow!(
+            "{}: state: {e}",
+            a.resume.as_deref().unwrap_or(Path::new("")).display()
+        )
+    };
+    let fit = match learner_name {
+        "bundle" => {
+            let learner = bundle_params(a).validate()?;
+            let fit = match resumed {
+                Some(v) => {
+                    let st: BundleState = serde_json::from_value(v).map_err(bad_state)?;
+                    if st.planes.len() != examples.len() {
+                        bail!(
+                            "{}: state.planes: {} examples, the dataset has {}",
+                            a.resume.as_deref().unwrap_or(Path::new("")).display(),
+                            st.planes.len(),
+                            examples.len()
+                        );
+                    }
+                    learner.resume(examples, bounds, st, &mut obs)
+                }
+                None => learner.fit(examples, bounds, &mut obs),
+            };
+            fit.map(|f| MarginFit {
+                extra: json!({"planes": f.state.n_planes()}),
+                weights: f.weights,
+                objective: f.objective,
+                lower_bound: f.lower_bound,
+                gap: f.gap,
+                iterations: f.iterations,
+                oracle_calls: f.oracle_calls,
+                stop: f.stop,
+            })
+        }
+        _ => {
+            let learner = subgradient_params(a)?.validate()?;
+            let fit = match resumed {
+                Some(v) => {
+                    let st: LearnerState = serde_json::from_value(v).map_err(bad_state)?;
+                    learner.resume(examples, bounds, st, &mut obs)
+                }
+                None => learner.fit(examples, bounds, &mut obs),
+            };
+            fit.map(|f| MarginFit {
+                oracle_calls: f.state.oracle_calls(examples.len(), learner.params().mode)
+                    + examples.len() as u64,
+                extra: json!({
+                    "step": a.step,
+                    "mode": a.mode,
+                    "seed": a.seed,
+                    "best_objective": f.best_objective,
+                    "averaged_objective": f.averaged_objective,
+                }),
+                weights: f.weights,
+                objective: f.objective,
+                lower_bound: f.lower_bound,
+                gap: f.gap,
+                iterations: f.iterations,
+                stop: f.stop,
+            })
+        }
     };
     obs.finish()?;
     if let Some(e) = obs.checkpoint_error.take() {
@@ -538,8 +670,8 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model.iterations = fit.iterations as usize;
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
-                "subgradient" => {
-                    let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
+                "subgradient" | "bundle" => {
+                    let (fit, h) = run_margin(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(
                         a,
@@ -632,8 +764,8 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                     model.iterations = fit.iterations as usize;
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
-                "subgradient" => {
-                    let (fit, h) = run_subgradient(a, &examples, &bounds, hook.take())?;
+                "subgradient" | "bundle" => {
+                    let (fit, h) = run_margin(a, &examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     record_fit(a, &mut model, &fit);
@@ -669,20 +801,21 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
     })
 }
 
-fn record_fit(a: &TrainArgs, model: &mut Model, fit: &SubgradientFit) {
+fn record_fit(a: &TrainArgs, model: &mut Model, fit: &MarginFit) {
     model.objective = fit.objective;
     model.iterations = fit.iterations;
-    model.training = json!({
-        "step": a.step,
-        "mode": a.mode,
-        "seed": a.seed,
+    let mut t = json!({
         "tolerance": a.tolerance,
         "stop": fit.stop,
-        "best_objective": fit.best_objective,
-        "averaged_objective": fit.averaged_objective,
         "lower_bound": finite_or_null(fit.lower_bound),
         "gap": finite_or_null(fit.gap),
+        "relative_gap": finite_or_null(fit.gap / fit.objective.abs().max(1e-12)),
+        "oracle_calls": fit.oracle_calls,
     });
+    if let (Some(t), Some(e)) = (t.as_object_mut(), fit.extra.as_object()) {
+        t.extend(e.clone());
+    }
+    model.training = t;
 }
 
 pub fn run(a: &TrainArgs) -> Result<()> {
@@ -713,7 +846,11 @@ pub fn run(a: &TrainArgs) -> Result<()> {
             t.seconds
         );
         if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
-            println!("certified gap {g:.3e}");
+            let rel = m.training["relative_gap"].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "certified gap {g:.3e} (relative {rel:.1e}): the optimum of the objective is ≥ {:.6}",
+                m.objective - g
+            );
         }
         if m.learch.is_some() {
             println!(
@@ -745,7 +882,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         eprintln!(
             "interrupted after {} iterations: the {} model so far was written to {}",
             t.model.iterations,
-            if t.model.algorithm == "subgradient" {
+            if matches!(t.model.algorithm.as_str(), "subgradient" | "bundle") {
                 "best"
             } else {
                 "latest"

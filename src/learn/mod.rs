@@ -15,6 +15,7 @@
 //! methods can be compared on the same data.
 
 mod bounds;
+pub mod bundle;
 mod example;
 mod grid;
 pub mod learch;

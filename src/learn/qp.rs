@@ -15,7 +15,7 @@
 use super::{Bounds, LearnError, MarginExample, TabularExample};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 /// Parameters of the QP learner.
@@ -215,22 +215,7 @@ impl QpParams {
 
 /// Solves an assembled problem with Clarabel.
 pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<QpFit, LearnError> {
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(params.max_iterations)
-        .tol_feas(params.tolerance)
-        .tol_gap_abs(params.tolerance)
-        .tol_gap_rel(params.tolerance)
-        // Clarabel picks the LDL factorisation ("auto": QDLDL or faer's supernodal LDL, which
-        // was 2.5× faster on the objectworld QP); faer runs sequentially: on 2 cores its
-        // rayon-parallel factorisation was 3.6× slower than sequential (measured)
-        .direct_solve_method("auto".into())
-        .max_threads(1)
-        .build()
-        .map_err(|e| LearnError::Param {
-            name: "qp settings",
-            message: format!("{e:?}"),
-        })?;
+    let settings = clarabel_settings(params.max_iterations, params.tolerance)?;
     let cones = [SupportedConeT::NonnegativeConeT(prob.b.len())];
     let mut solver = DefaultSolver::new(&prob.p, &prob.q, &prob.a, &prob.b, &cones, settings)
         .map_err(|e| LearnError::Qp {
@@ -240,26 +225,8 @@ pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<
     solver.solve();
     let sol = &solver.solution;
     let status = sol.status;
-    let advice = match status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => None,
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Some(
-            "the constraints are infeasible: check that the weight bounds are consistent and that every state can reach a terminal when the discount is 1",
-        ),
-        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => Some(
-            "the problem is unbounded: with discount 1 some cycle may have non-negative reward; use a discount below 1 or positive costs",
-        ),
-        SolverStatus::MaxIterations | SolverStatus::MaxTime => Some(
-            "raise the iteration limit, or loosen the tolerance",
-        ),
-        _ => Some(
-            "numerical trouble: rescale the features to comparable magnitudes (e.g. into [0, 1]), raise lambda, or use --algo subgradient",
-        ),
-    };
-    if let Some(advice) = advice {
-        return Err(LearnError::Qp {
-            status: format!("{status:?}"),
-            advice: advice.into(),
-        });
+    if let Some(e) = status_error(status) {
+        return Err(e);
     }
     Ok(QpFit {
         weights: sol.x[..d].to_vec(),
@@ -270,5 +237,52 @@ pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<
         solve_seconds: sol.solve_time,
         n_variables: prob.n_vars,
         n_constraints: prob.b.len(),
+    })
+}
+
+/// Clarabel's settings for our QPs: `max_iter` interior-point iterations, feasibility and
+/// gap tolerances `tolerance`.
+pub(crate) fn clarabel_settings(
+    max_iter: u32,
+    tolerance: f64,
+) -> Result<DefaultSettings<f64>, LearnError> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(max_iter)
+        .tol_feas(tolerance)
+        .tol_gap_abs(tolerance)
+        .tol_gap_rel(tolerance)
+        // Clarabel picks the LDL factorisation ("auto": QDLDL or faer's supernodal LDL, which
+        // was 2.5× faster on the objectworld QP); faer runs sequentially: on 2 cores its
+        // rayon-parallel factorisation was 3.6× slower than sequential (measured)
+        .direct_solve_method("auto".into())
+        .max_threads(1)
+        .build()
+        .map_err(|e| LearnError::Param {
+            name: "qp settings",
+            message: format!("{e:?}"),
+        })
+}
+
+/// A solver status other than solved as a typed error with advice (`None` when solved).
+pub(crate) fn status_error(status: SolverStatus) -> Option<LearnError> {
+    let advice = match status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => return None,
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            "the constraints are infeasible: check that the weight bounds are consistent and that every state can reach a terminal when the discount is 1"
+        }
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+            "the problem is unbounded: with discount 1 some cycle may have non-negative reward; use a discount below 1 or positive costs"
+        }
+        SolverStatus::MaxIterations | SolverStatus::MaxTime => {
+            "raise the iteration limit, or loosen the tolerance"
+        }
+        _ => {
+            "numerical trouble: rescale the features to comparable magnitudes (e.g. into [0, 1]), raise lambda, or use --algo subgradient"
+        }
+    };
+    Some(LearnError::Qp {
+        status: format!("{status:?}"),
+        advice: advice.into(),
     })
 }

@@ -173,8 +173,19 @@ pub struct IterationRecord<'a> {
     pub mean_loss: f64,
     pub step_size: f64,
     pub subgradient_norm: f64,
+    /// Loss-augmented planning calls so far (the expensive "max oracle").
+    pub oracle_calls: u64,
+    /// The point w_t the objective was evaluated at.
     pub weights: &'a [f64],
-    pub state: &'a LearnerState,
+    /// The learner's resumable state after this iteration.
+    pub state: Snapshot<'a>,
+}
+
+/// A learner's resumable state, as an observer sees it (for checkpoints).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Snapshot<'a> {
+    Subgradient(&'a LearnerState),
+    Bundle(&'a super::bundle::BundleState),
 }
 
 /// Whether to go on.
@@ -227,7 +238,7 @@ pub struct LearnerState {
     pub radius: f64,
 }
 
-mod extended_f64 {
+pub(crate) mod extended_f64 {
     use serde::{Deserialize, Deserializer, Serializer};
 
     pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
@@ -276,6 +287,15 @@ impl LearnerState {
             rng: seed ^ 0x9E37_79B9_7F4A_7C15,
             radius: f64::INFINITY,
         }
+    }
+    /// Loss-augmented planning calls after the completed iterations: n per batch step, 2n
+    /// per online epoch (n steps and the evaluation), plus the initial evaluation of c(w_0).
+    pub fn oracle_calls(&self, n: usize, mode: Mode) -> u64 {
+        let per = match mode {
+            Mode::Batch => n,
+            Mode::Online => 2 * n,
+        };
+        (n + per * self.iteration) as u64
     }
     /// The averaged iterate (or the current one before any step).
     pub fn averaged(&self) -> Vec<f64> {
@@ -444,8 +464,9 @@ impl SubgradientLearner {
                 mean_loss: eval.losses.iter().sum::<f64>() / n as f64,
                 step_size,
                 subgradient_norm: norm(&eval.subgradient),
+                oracle_calls: st.oracle_calls(n, p.mode),
                 weights: &st.weights,
-                state: &st,
+                state: Snapshot::Subgradient(&st),
             };
             if observer.observe(&record) == Control::Stop {
                 stop = StopReason::Interrupted;

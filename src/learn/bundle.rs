@@ -1,0 +1,465 @@
+//! A bundle (cutting-plane) learner for the MMP objective: BMRM (Teo, Vishwanathan, Smola &
+//! Le, JMLR 2010) with one cutting plane per example and iteration (the "multi-cut" variant,
+//! the n-slack form of Joachims, Finley & Yu 2009), planes cached across iterations as in the
+//! multi-plane block-coordinate Frank–Wolfe of Shah, Kolmogorov & Lampert (CVPR 2015), since
+//! every plane costs a full planning problem.
+//!
+//! Each example's hinge is a maximum of linear functions of w, one per feasible flow μ:
+//!
+//! ```text
+//! H_i(w) = max_{μ∈G_i} (F_i w + l_i)·μ − (F_i w)·μ_i ≥ a·w + b,   a = F_iᵀ(μ − μ_i),  b = l_i·μ
+//! ```
+//!
+//! for every μ ∈ G_i, with equality at the w where μ is the loss-augmented plan. One
+//! iteration plans every example at the current w_t (the "max oracle"), keeps the resulting
+//! planes P_i, and minimises the model
+//!
+//! ```text
+//! m_t(w) = λ/2 ‖w‖² + (1/n) Σ_i β_i max(0, max_{(a,b)∈P_i} a·w + b)   over the box W
+//! ```
+//!
+//! as a small QP in (w, ξ) solved by Clarabel; its minimiser is w_{t+1}. Since m_t ≤ c on W,
+//! min m_t ≤ min_W c.
+//!
+//! **Certificate.** The upper bound U is the best c(w_t) evaluated. The lower bound is the
+//! master QP's dual value, recomputed exactly from Clarabel's multipliers α ≥ 0 (clipped and
+//! scaled so that Σ_{k} α_ik ≤ β_i/n, which makes them dual feasible whatever the solver's
+//! accuracy):
+//!
+//! ```text
+//! D(α) = Σ α_ik b_ik + min_{w∈W} λ/2‖w‖² + (Σ α_ik a_ik)·w,   minimiser clip(−Σ α_ik a_ik / λ)
+//! ```
+//!
+//! By weak duality D(α) ≤ min m_t ≤ min_W c, so `gap = U − L` is a proof that the returned
+//! weights are within `gap` of the optimum. The learner stops when
+//! `gap ≤ tolerance · max(|U|, 1e-12)`.
+//!
+//! **Bookkeeping.** A plane identical to a cached plane of the same example is not added
+//! again; a plane whose multiplier has been zero for `max_idle` consecutive iterations is
+//! dropped, which bounds the master QP (the dual bound stays valid: it is computed for the
+//! QP actually solved).
+
+use super::objective::plan_all;
+use super::qp::{clarabel_settings, status_error};
+use super::subgradient::{extended_f64, Control, IterationRecord, Observer, Snapshot, StopReason};
+use super::{dot, Bounds, LearnError, MarginExample};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
+use serde::{Deserialize, Serialize};
+
+/// Hyper-parameters of the bundle learner (validate with [`BundleParams::validate`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BundleParams {
+    /// Regularisation λ > 0.
+    pub lambda: f64,
+    /// Iteration budget: each iteration plans every example once.
+    pub iterations: usize,
+    /// Stop when gap ≤ tolerance · max(|U|, 1e-12); 0 runs the whole budget.
+    pub tolerance: f64,
+    /// Drop a cached plane once its multiplier has been zero this many iterations in a row.
+    pub max_idle: usize,
+}
+
+impl Default for BundleParams {
+    fn default() -> Self {
+        BundleParams {
+            lambda: 0.01,
+            iterations: 500,
+            tolerance: 1e-6,
+            max_idle: 50,
+        }
+    }
+}
+
+/// Validated parameters: the learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BundleLearner {
+    params: BundleParams,
+}
+
+impl BundleParams {
+    /// Checks λ > 0 and finite, iterations ≥ 1, tolerance ≥ 0, max_idle ≥ 1.
+    pub fn validate(self) -> Result<BundleLearner, LearnError> {
+        let bad = |name, message: String| Err(LearnError::Param { name, message });
+        if !(self.lambda.is_finite() && self.lambda > 0.0) {
+            return bad("lambda", format!("{} must be finite and > 0", self.lambda));
+        }
+        if self.iterations == 0 {
+            return bad("iterations", "must be at least 1".into());
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return bad(
+                "tolerance",
+                format!("{} must be finite and ≥ 0", self.tolerance),
+            );
+        }
+        if self.max_idle == 0 {
+            return bad("max_idle", "must be at least 1".into());
+        }
+        Ok(BundleLearner { params: self })
+    }
+}
+
+/// One cutting plane a·w + b ≤ H_i(w) of one example.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plane {
+    /// a = F_iᵀ(μ − μ_i).
+    pub slope: Vec<f64>,
+    /// b = l_i·μ.
+    pub offset: f64,
+    /// Consecutive iterations with a zero multiplier.
+    pub idle: usize,
+}
+
+/// Everything needed to continue a run exactly where it stopped (serialisable for
+/// checkpoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BundleState {
+    /// Completed iterations.
+    pub iteration: usize,
+    /// Loss-augmented planning calls so far (n per iteration).
+    pub oracle_calls: u64,
+    /// The next point to evaluate (the last master minimiser).
+    pub weights: Vec<f64>,
+    pub best_weights: Vec<f64>,
+    #[serde(with = "extended_f64")]
+    pub best_objective: f64,
+    #[serde(with = "extended_f64")]
+    pub lower_bound: f64,
+    /// The cached planes of each example.
+    pub planes: Vec<Vec<Plane>>,
+}
+
+impl BundleState {
+    /// A fresh state at `w0` for `n` examples.
+    pub fn new(w0: Vec<f64>, n: usize) -> Self {
+        BundleState {
+            iteration: 0,
+            oracle_calls: 0,
+            best_weights: w0.clone(),
+            weights: w0,
+            best_objective: f64::INFINITY,
+            lower_bound: f64::NEG_INFINITY,
+            planes: vec![Vec::new(); n],
+        }
+    }
+    /// Number of cached planes.
+    pub fn n_planes(&self) -> usize {
+        self.planes.iter().map(Vec::len).sum()
+    }
+}
+
+/// The outcome of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BundleFit {
+    /// The best evaluated weights.
+    pub weights: Vec<f64>,
+    /// c(weights) = U.
+    pub objective: f64,
+    /// L, a proven lower bound on min_W c.
+    pub lower_bound: f64,
+    /// objective − lower bound (≥ the true suboptimality of `weights`).
+    pub gap: f64,
+    pub iterations: usize,
+    pub oracle_calls: u64,
+    pub stop: StopReason,
+    pub state: BundleState,
+}
+
+/// The master QP's solution.
+struct Master {
+    /// argmin of the model (clipped into the box).
+    weights: Vec<f64>,
+    /// D(α), a proven lower bound on the model's minimum.
+    dual_value: f64,
+    /// α per cached plane, in `planes` order.
+    multipliers: Vec<Vec<f64>>,
+}
+
+impl BundleLearner {
+    /// The parameters.
+    pub fn params(&self) -> &BundleParams {
+        &self.params
+    }
+
+    /// Fits from the start of the box ([`Bounds::origin`]).
+    pub fn fit<E: MarginExample>(
+        &self,
+        examples: &[E],
+        bounds: &Bounds,
+        observer: &mut dyn Observer,
+    ) -> Result<BundleFit, LearnError> {
+        let state = BundleState::new(bounds.origin(), examples.len());
+        self.resume(examples, bounds, state, observer)
+    }
+
+    /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
+    /// as an uninterrupted run.
+    pub fn resume<E: MarginExample>(
+        &self,
+        examples: &[E],
+        bounds: &Bounds,
+        mut st: BundleState,
+        observer: &mut dyn Observer,
+    ) -> Result<BundleFit, LearnError> {
+        let p = &self.params;
+        let d = check_shapes(examples, bounds)?;
+        if st.weights.len() != d || st.planes.len() != examples.len() {
+            return Err(LearnError::Param {
+                name: "state",
+                message: format!(
+                    "the state has {} weights and {} examples, the data {d} and {}",
+                    st.weights.len(),
+                    st.planes.len(),
+                    examples.len()
+                ),
+            });
+        }
+        let n = examples.len();
+        let lambda = p.lambda;
+        let mut stop = StopReason::Iterations;
+        while st.iteration < p.iterations {
+            // the max oracle at w_t, in parallel, reduced in example order
+            let w = st.weights.clone();
+            let plans = plan_all(examples, &w, true)?;
+            st.oracle_calls += n as u64;
+            let mut objective = 0.5 * lambda * dot(&w, &w);
+            let mut subgradient: Vec<f64> = w.iter().map(|x| lambda * x).collect();
+            let mut loss_sum = 0.0;
+            for (i, (e, plan)) in examples.iter().zip(&plans).enumerate() {
+                let expert = e.expert_feature_counts();
+                let slope: Vec<f64> = plan
+                    .feature_counts
+                    .iter()
+                    .zip(expert)
+                    .map(|(a, b)| a - b)
+                    .collect();
+                let margin = plan.value - dot(&w, expert);
+                loss_sum += plan.loss;
+                if margin > 0.0 {
+                    let s = e.weight() / n as f64;
+                    objective += s * margin;
+                    for (g, a) in subgradient.iter_mut().zip(&slope) {
+                        *g += s * a;
+                    }
+                }
+                let cached = &mut st.planes[i];
+                if !cached
+                    .iter()
+                    .any(|c| c.offset == plan.loss && c.slope == slope)
+                {
+                    cached.push(Plane {
+                        slope,
+                        offset: plan.loss,
+                        idle: 0,
+                    });
+                }
+            }
+            if objective < st.best_objective {
+                st.best_objective = objective;
+                st.best_weights = w.clone();
+            }
+            let master = solve_master(examples, &st.planes, bounds, lambda)?;
+            if master.dual_value > st.lower_bound {
+                st.lower_bound = master.dual_value;
+            }
+            // forget planes that have not been active for max_idle iterations
+            let threshold = 1e-12;
+            for (i, (planes, alphas)) in st.planes.iter_mut().zip(&master.multipliers).enumerate() {
+                let q = examples[i].weight() / n as f64;
+                for (plane, &a) in planes.iter_mut().zip(alphas) {
+                    plane.idle = if a > threshold * q.max(1e-300) {
+                        0
+                    } else {
+                        plane.idle + 1
+                    };
+                }
+                planes.retain(|pl| pl.idle < p.max_idle);
+            }
+            let step: f64 = master
+                .weights
+                .iter()
+                .zip(&w)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            st.weights = master.weights;
+            st.iteration += 1;
+            if !st.weights.iter().all(|x| x.is_finite()) {
+                return Err(LearnError::Diverged {
+                    iteration: st.iteration,
+                    norm: f64::INFINITY,
+                });
+            }
+            let gap = st.best_objective - st.lower_bound;
+            let record = IterationRecord {
+                iteration: st.iteration,
+                objective,
+                best_objective: st.best_objective,
+                lower_bound: st.lower_bound,
+                gap,
+                mean_loss: loss_sum / n as f64,
+                step_size: step,
+                subgradient_norm: dot(&subgradient, &subgradient).sqrt(),
+                oracle_calls: st.oracle_calls,
+                weights: &w,
+                state: Snapshot::Bundle(&st),
+            };
+            if observer.observe(&record) == Control::Stop {
+                stop = StopReason::Interrupted;
+                break;
+            }
+            if gap <= p.tolerance * st.best_objective.abs().max(1e-12) {
+                stop = StopReason::Converged;
+                break;
+            }
+        }
+        Ok(BundleFit {
+            weights: st.best_weights.clone(),
+            objective: st.best_objective,
+            lower_bound: st.lower_bound,
+            gap: st.best_objective - st.lower_bound,
+            iterations: st.iteration,
+            oracle_calls: st.oracle_calls,
+            stop,
+            state: st,
+        })
+    }
+}
+
+/// Checks that there are examples, all of one dimension, matching a valid box; returns d.
+fn check_shapes<E: MarginExample>(examples: &[E], bounds: &Bounds) -> Result<usize, LearnError> {
+    if examples.is_empty() {
+        return Err(LearnError::NoExamples);
+    }
+    bounds.validate()?;
+    let d = examples[0].dim();
+    if let Some(i) = examples.iter().position(|e| e.dim() != d) {
+        return Err(LearnError::Example {
+            example: i,
+            message: format!("has {} features, example 0 has {d}", examples[i].dim()),
+        });
+    }
+    if bounds.dim() != d {
+        return Err(LearnError::Param {
+            name: "bounds",
+            message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
+        });
+    }
+    Ok(d)
+}
+
+/// Minimises the cutting-plane model over the box:
+///
+/// ```text
+/// min_{w, ξ} λ/2‖w‖² + Σ_i q_i ξ_i   s.t.  ξ_i ≥ 0,  a_ik·w + b_ik ≤ ξ_i,  lower ≤ w ≤ upper
+/// ```
+///
+/// with q_i = β_i/n, variables `[w (d) | ξ (n)]`, and returns its minimiser and the exact dual
+/// value of (repaired) multipliers.
+fn solve_master<E: MarginExample>(
+    examples: &[E],
+    planes: &[Vec<Plane>],
+    bounds: &Bounds,
+    lambda: f64,
+) -> Result<Master, LearnError> {
+    let d = bounds.dim();
+    let n = examples.len();
+    let q_of = |i: usize| examples[i].weight() / n as f64;
+    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut b = Vec::new();
+    let mut r = 0usize;
+    for (i, ps) in planes.iter().enumerate() {
+        for pl in ps {
+            for (j, &a) in pl.slope.iter().enumerate() {
+                if a != 0.0 {
+                    rows.push(r);
+                    cols.push(j);
+                    vals.push(a);
+                }
+            }
+            rows.push(r);
+            cols.push(d + i);
+            vals.push(-1.0);
+            b.push(-pl.offset);
+            r += 1;
+        }
+    }
+    let n_plane_rows = r;
+    for i in 0..n {
+        rows.push(r);
+        cols.push(d + i);
+        vals.push(-1.0);
+        b.push(0.0);
+        r += 1;
+    }
+    for j in 0..d {
+        if bounds.lower[j].is_finite() {
+            rows.push(r);
+            cols.push(j);
+            vals.push(-1.0);
+            b.push(-bounds.lower[j]);
+            r += 1;
+        }
+        if bounds.upper[j].is_finite() {
+            rows.push(r);
+            cols.push(j);
+            vals.push(1.0);
+            b.push(bounds.upper[j]);
+            r += 1;
+        }
+    }
+    let n_vars = d + n;
+    let a = CscMatrix::new_from_triplets(r, n_vars, rows, cols, vals);
+    let diag: Vec<usize> = (0..d).collect();
+    let pm = CscMatrix::new_from_triplets(n_vars, n_vars, diag.clone(), diag, vec![lambda; d]);
+    let mut q = vec![0.0; n_vars];
+    for (i, qi) in q[d..].iter_mut().enumerate() {
+        *qi = q_of(i);
+    }
+    let settings = clarabel_settings(200, 1e-10)?;
+    let cones = [SupportedConeT::NonnegativeConeT(r)];
+    let mut solver =
+        DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).map_err(|e| LearnError::Qp {
+            status: format!("bundle master setup failed: {e}"),
+            advice: "this is a bug in the master assembly; please report it".into(),
+        })?;
+    solver.solve();
+    let sol = &solver.solution;
+    if let Some(e) = status_error(sol.status) {
+        return Err(e);
+    }
+    // repair the multipliers into the dual feasible set and evaluate D(α) exactly
+    let mut multipliers = Vec::with_capacity(n);
+    let mut k = 0;
+    let mut s = vec![0.0; d];
+    let mut dual_value = 0.0;
+    for (i, ps) in planes.iter().enumerate() {
+        let mut alpha: Vec<f64> = sol.z[k..k + ps.len()].iter().map(|z| z.max(0.0)).collect();
+        k += ps.len();
+        let total: f64 = alpha.iter().sum();
+        let qi = q_of(i);
+        if total > qi {
+            let f = qi / total;
+            alpha.iter_mut().for_each(|x| *x *= f);
+        }
+        for (pl, &al) in ps.iter().zip(&alpha) {
+            dual_value += al * pl.offset;
+            for (sj, aj) in s.iter_mut().zip(&pl.slope) {
+                *sj += al * aj;
+            }
+        }
+        multipliers.push(alpha);
+    }
+    debug_assert_eq!(k, n_plane_rows);
+    let mut w_dual: Vec<f64> = s.iter().map(|sj| -sj / lambda).collect();
+    bounds.project(&mut w_dual);
+    dual_value += 0.5 * lambda * dot(&w_dual, &w_dual) + dot(&s, &w_dual);
+    let mut weights = sol.x[..d].to_vec();
+    bounds.project(&mut weights);
+    Ok(Master {
+        weights,
+        dual_value,
+        multipliers,
+    })
+}
