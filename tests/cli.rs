@@ -75,6 +75,8 @@ fn train_both_algorithms_on_the_shipped_tabular_dataset() {
         "examples/tabular.json",
         "-o",
         s(&sg),
+        "--algo",
+        "subgradient",
         "--lambda",
         "1",
         "--iterations",
@@ -112,6 +114,8 @@ fn train_both_algorithms_on_the_shipped_tabular_dataset() {
         "examples/tabular.json",
         "-o",
         s(&sg),
+        "--algo",
+        "subgradient",
         "--mode",
         "online",
         "--iterations",
@@ -136,6 +140,8 @@ fn train_plan_and_eval_on_the_shipped_grid_dataset() {
         train,
         "-o",
         s(&sg),
+        "--algo",
+        "subgradient",
         "--iterations",
         "3000",
         "--tolerance",
@@ -507,12 +513,17 @@ fn bad_inputs_give_clear_errors() {
         s(&p),
         "-o",
         o,
+        "--algo",
+        "subgradient",
         "--lambda",
         "1",
         "--step",
         "const:5"
     ])
     .contains("1/λ"));
+    // an option of another learner is refused, not ignored
+    assert!(fails(&["train", s(&p), "-o", o, "--step", "const:5"])
+        .contains("--step applies to --algo subgradient only, not --algo bundle"));
     assert!(fails(&["train", s(&p), "-o", o, "--loss", "smoothed"]).contains("unknown loss"));
     // nothing half-written: the failed runs left no model behind
     assert!(!out.exists() || json(&out)["format"] == "mmp-model/1");

@@ -65,6 +65,12 @@ fn wait_for_checkpoint(ck: &Path, at_least: u64) {
 
 #[test]
 fn kill_9_then_resume_gives_the_uninterrupted_model() {
+    for algo in ["subgradient", "bundle"] {
+        kill_9_then_resume(algo);
+    }
+}
+
+fn kill_9_then_resume(algo: &str) {
     let d = tempfile::tempdir().unwrap();
     let data = dataset(d.path());
     let (full, resumed, ck) = (
@@ -72,7 +78,15 @@ fn kill_9_then_resume_gives_the_uninterrupted_model() {
         d.path().join("resumed.json"),
         d.path().join("ck.json"),
     );
-    let common = ["--iterations", "400", "--tolerance", "0", "-q"];
+    let common = [
+        "--algo",
+        algo,
+        "--iterations",
+        "400",
+        "--tolerance",
+        "0",
+        "-q",
+    ];
     let mut a = vec!["train", s(&data), "-o", s(&full)];
     a.extend(common);
     assert!(run(&a).status.success());
@@ -119,16 +133,47 @@ fn kill_9_then_resume_gives_the_uninterrupted_model() {
         s(&resumed),
         "--resume",
         s(&ck),
+        "--algo",
+        algo,
         "--lambda",
         "0.5",
         "-q",
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("same parameters"));
+    // and so is resuming with another learner
+    let other = if algo == "bundle" {
+        "subgradient"
+    } else {
+        "bundle"
+    };
+    let o = run(&[
+        "train",
+        s(&data),
+        "-o",
+        s(&resumed),
+        "--resume",
+        s(&ck),
+        "--algo",
+        other,
+        "-q",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("the checkpoint is of --algo {algo}")),
+        "{err}"
+    );
 }
 
 #[test]
 fn sigint_stops_after_the_iteration_and_writes_the_best_model() {
+    for algo in ["subgradient", "bundle"] {
+        sigint_stops(algo);
+    }
+}
+
+fn sigint_stops(algo: &str) {
     let d = tempfile::tempdir().unwrap();
     let data = dataset(d.path());
     let (m, ck) = (d.path().join("m.json"), d.path().join("ck.json"));
@@ -138,6 +183,8 @@ fn sigint_stops_after_the_iteration_and_writes_the_best_model() {
             s(&data),
             "-o",
             s(&m),
+            "--algo",
+            algo,
             "--iterations",
             "100000",
             "--tolerance",
@@ -244,6 +291,8 @@ fn models_are_identical_for_any_thread_count() {
             "examples/tabular.json",
             "-o",
             s(m),
+            "--algo",
+            "subgradient",
             "--iterations",
             "50",
             "--mode",

@@ -72,12 +72,13 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 500)]
     pub iterations: usize,
     /// Subgradient step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
-    #[arg(long, default_value = "1/t")]
-    pub step: String,
+    /// [default: 1/t]
+    #[arg(long)]
+    pub step: Option<String>,
     /// Subgradient mode. batch: all examples per step; online: one example per step, shuffled
-    /// by --seed.
-    #[arg(long, default_value = "batch")]
-    pub mode: String,
+    /// by --seed. [default: batch]
+    #[arg(long)]
+    pub mode: Option<String>,
     /// Seed of the online order.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -293,8 +294,18 @@ fn subgradient_params(a: &TrainArgs) -> Result<SubgradientParams> {
     Ok(SubgradientParams {
         lambda: a.lambda,
         iterations: a.iterations,
-        step: a.step.parse::<StepRule>().map_err(anyhow::Error::msg)?,
-        mode: a.mode.parse::<Mode>().map_err(anyhow::Error::msg)?,
+        step: a
+            .step
+            .as_deref()
+            .unwrap_or("1/t")
+            .parse::<StepRule>()
+            .map_err(anyhow::Error::msg)?,
+        mode: a
+            .mode
+            .as_deref()
+            .unwrap_or("batch")
+            .parse::<Mode>()
+            .map_err(anyhow::Error::msg)?,
         seed: a.seed,
         tolerance: a.tolerance,
     })
@@ -463,8 +474,8 @@ fn run_margin<E: MarginExample>(
                 oracle_calls: f.state.oracle_calls(examples.len(), learner.params().mode)
                     + examples.len() as u64,
                 extra: json!({
-                    "step": a.step,
-                    "mode": a.mode,
+                    "step": learner.params().step.to_string(),
+                    "mode": learner.params().mode,
                     "seed": a.seed,
                     "best_objective": f.best_objective,
                     "averaged_objective": f.averaged_objective,
@@ -567,6 +578,7 @@ fn fill_model(
 /// weights after every subgradient iteration.
 pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
     let start = Instant::now();
+    check_applicable(a)?;
     let format = sniff_format(&a.dataset)?;
     let mut history = Vec::new();
     let mut model;
@@ -799,6 +811,17 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
         history,
         seconds,
     })
+}
+
+/// Options that only some learners read are refused with the others, never ignored.
+fn check_applicable(a: &TrainArgs) -> Result<()> {
+    let algo = a.algo.as_str();
+    for (given, option) in [(a.step.is_some(), "--step"), (a.mode.is_some(), "--mode")] {
+        if given && algo != "subgradient" {
+            bail!("{option} applies to --algo subgradient only, not --algo {algo}");
+        }
+    }
+    Ok(())
 }
 
 fn record_fit(a: &TrainArgs, model: &mut Model, fit: &MarginFit) {
