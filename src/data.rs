@@ -1,8 +1,11 @@
 //! In-memory datasets, as read from (and written to) the files of DESIGN §3, and their
 //! conversion into learner examples.
 
-use crate::learn::{Bounds, GridExample, GridLoss, GridMap, LearnError, LossKind, TabularExample};
-use crate::mdp::{Features, Mdp};
+use crate::learn::{
+    demo_rows, empirical_start, expert_visitation, loss_vector, Bounds, GridExample, GridLoss,
+    GridMap, LearnError, LossKind, TabularExample,
+};
+use crate::mdp::{unroll, unroll_rows, Features, Mdp};
 use crate::plan::{Connectivity, GridPlanner};
 use std::sync::Arc;
 
@@ -61,6 +64,111 @@ impl TabularDataset {
                 })
             })
             .collect()
+    }
+
+    /// Learner examples on the `horizon`-step time-unrolled MDPs (DESIGN §1, finite-length
+    /// demonstrations; [`crate::mdp::unroll`]): the demos' first `horizon` steps are counted
+    /// at their time layer, the start distribution (the record's, or the demos' first
+    /// states) sits on layer 0, and the features and loss of (x, t, a) are those of (x, a),
+    /// the loss computed from the demos on the original MDP. Refuses `horizon = 0` and
+    /// unrollings that would not fit in the available memory.
+    pub fn unrolled_examples(
+        &self,
+        loss: Option<LossKind>,
+        loss_scale: Option<f64>,
+        horizon: usize,
+    ) -> Result<Vec<TabularExample>, LearnError> {
+        if self.examples.is_empty() {
+            return Err(LearnError::NoExamples);
+        }
+        if horizon == 0 {
+            return Err(LearnError::Param {
+                name: "horizon",
+                message: "0 steps: the horizon must be at least 1".into(),
+            });
+        }
+        let kind = loss.unwrap_or(self.loss);
+        let scale = loss_scale.unwrap_or(self.loss_scale);
+        let bytes: u64 = self
+            .examples
+            .iter()
+            .map(|r| {
+                let m = &r.mdp;
+                let per_layer = m.n_transitions() * 12
+                    + m.n_rows() * (8 * r.features.dim() + 8 * 6)
+                    + m.n_states() * 32;
+                per_layer as u64 * (horizon as u64 + 1)
+            })
+            .sum();
+        crate::resources::check_fits(&format!("--horizon {horizon}"), bytes).map_err(
+            |message| LearnError::Param {
+                name: "horizon",
+                message,
+            },
+        )?;
+        self.examples
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let at = |message: String| LearnError::Example {
+                    example: i,
+                    message,
+                };
+                let rows = demo_rows(&r.mdp, &r.demos).map_err(at)?;
+                let loss = loss_vector(&r.mdp, &rows, kind, scale);
+                let start = r
+                    .start
+                    .clone()
+                    .unwrap_or_else(|| empirical_start(r.mdp.n_states(), &r.demos));
+                let mdp = r
+                    .mdp
+                    .with_start(start)
+                    .map_err(|e| at(format!("start: {e}")))?;
+                let (unrolled, features) = unroll(&mdp, &r.features, horizon)
+                    .map_err(|source| LearnError::Mdp { example: i, source })?;
+                let s = mdp.n_states();
+                let demos: Vec<Demo> = r
+                    .demos
+                    .iter()
+                    .map(|d| {
+                        d.iter()
+                            .take(horizon)
+                            .enumerate()
+                            .map(|(t, &(x, a))| (t * s + x, a))
+                            .collect()
+                    })
+                    .collect();
+                let rows = demo_rows(&unrolled, &demos).map_err(at)?;
+                let mu = expert_visitation(&unrolled, &rows);
+                let loss = unroll_rows(&mdp, &loss, horizon);
+                TabularExample::new(unrolled, features, mu, loss, r.weight).map_err(at)
+            })
+            .collect()
+    }
+
+    /// Examples whose demonstrations stop short of a terminal state while the discount still
+    /// weighs the steps after them: their expert visitation is under-counted and the
+    /// time-unrolled MDP (`--horizon`) is the right model. Returns (example, longest demo,
+    /// γ^T — the share of the discounted flow after T steps).
+    pub fn truncated_demos(&self) -> Vec<(usize, usize, f64)> {
+        let mut out = Vec::new();
+        for (i, r) in self.examples.iter().enumerate() {
+            let m = &r.mdp;
+            let ends_at_terminal = |d: &Demo| {
+                d.last()
+                    .and_then(|&(x, a)| m.row_of(x, a))
+                    .is_some_and(|sa| m.successors(sa).all(|(y, p)| p == 0.0 || m.is_terminal(y)))
+            };
+            if r.demos.iter().all(ends_at_terminal) {
+                continue;
+            }
+            let longest = r.demos.iter().map(Vec::len).max().unwrap_or(0);
+            let tail = m.discount().powi(longest as i32);
+            if tail > 0.05 {
+                out.push((i, longest, tail));
+            }
+        }
+        out
     }
 
     /// Tabular problems have no sign constraint on rewards.

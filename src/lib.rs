@@ -6,7 +6,7 @@
 //! * [`mdp`] — the MDP model (sparse transitions over state-action rows), features, grid worlds.
 //! * [`plan`] — the planning oracle: value iteration, visitation frequencies, Dijkstra/A* on
 //!   deterministic MDPs and an implicit-grid shortest-path planner. No I/O.
-//! * [`learn`] — the max-margin objective, the subgradient learner and the QP learner; for
+//! * [`learn`] — the max-margin objective, the subgradient learner, the QP learner and the bundle (cutting-plane) learner, the default; for
 //!   comparison, maximum causal entropy IRL and Abbeel & Ng's projection method.
 //! * [`data`] — in-memory datasets and their conversion into learner examples; [`model`] — the
 //!   model file.
@@ -27,4 +27,5 @@ pub mod nav;
 pub mod objectworld;
 pub mod plan;
 pub mod render;
+pub mod resources;
 pub mod synth;

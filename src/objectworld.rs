@@ -145,6 +145,23 @@ pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
 }
 
 impl ObjectWorld {
+    /// A one-example tabular dataset (`mmp-tabular/1`, state loss of scale 1) of this world
+    /// with `demos` (start: the demos' first states).
+    pub fn dataset(&self, demos: Vec<Demo>) -> crate::data::TabularDataset {
+        crate::data::TabularDataset {
+            loss: LossKind::State,
+            loss_scale: 1.0,
+            examples: vec![crate::data::TabularRecord {
+                mdp: self.mdp.clone(),
+                n_actions: MOVES.len(),
+                features: self.features.clone(),
+                demos,
+                start: None,
+                weight: 1.0,
+            }],
+        }
+    }
+
     /// `count` demonstrations of `len` steps from uniform random starts.
     pub fn demos(&self, count: usize, len: usize, rng: &mut Rng) -> Vec<Demo> {
         (0..count)
@@ -230,34 +247,7 @@ impl ObjectWorld {
     }
 }
 
-/// The `horizon`-step time-unrolled MDP: state (x, t) has id `t·S + x`; layer `horizon` is
-/// absorbing; row features are copied from `features`.
+/// The `horizon`-step time-unrolled MDP (see [`crate::mdp::unroll`]).
 pub fn unroll(mdp: &Mdp, features: &Features, horizon: usize) -> (Mdp, Features) {
-    let s = mdp.n_states();
-    let mut b = MdpBuilder::new(s * (horizon + 1)).discount(mdp.discount());
-    b = b.terminals((0..s).map(|x| horizon * s + x));
-    b.reserve(mdp.n_transitions() * horizon);
-    let mut data = Vec::with_capacity(mdp.n_rows() * horizon * features.dim());
-    for t in 0..horizon {
-        for x in 0..s {
-            if mdp.is_terminal(x) {
-                continue;
-            }
-            for sa in mdp.rows(x) {
-                for (y, p) in mdp.successors(sa) {
-                    b.push_transition(t * s + x, mdp.action_of_row(sa), (t + 1) * s + y, p);
-                }
-                data.extend_from_slice(features.row(sa));
-            }
-        }
-    }
-    // terminal copies of original terminals inside the horizon need to be terminal too
-    for t in 0..horizon {
-        for x in (0..s).filter(|&x| mdp.is_terminal(x)) {
-            b = b.terminal(t * s + x);
-        }
-    }
-    let m = b.build().expect("unrolled MDP is valid");
-    let f = Features::new(m.n_rows(), features.dim(), data).expect("same rows");
-    (m, f)
+    crate::mdp::unroll(mdp, features, horizon).expect("unrolled MDP is valid")
 }

@@ -1,4 +1,4 @@
-//! `mmp gen tabular|nav`: synthetic datasets with known answers.
+//! `mmp gen tabular|nav|objectworld`: synthetic datasets with known answers.
 
 use anyhow::{Context, Result};
 use mmp::nav::{generate_dataset, Behaviour, NavSynth};
@@ -62,6 +62,28 @@ pub enum GenCommand {
         /// Steps per demonstration (keep γ^len small: truncated demos bias μ).
         #[arg(long, default_value_t = 60)]
         demo_len: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Levine et al.'s objectworld (stochastic N×N grid, coloured objects, discount 0.9)
+    /// with demonstrations of its optimal policy from random starts, as one mmp-tabular/1
+    /// file. Short demonstrations need `mmp train --horizon DEMO_LEN`.
+    Objectworld {
+        /// Output dataset file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Grid side (states = size²).
+        #[arg(long, default_value_t = 32)]
+        size: usize,
+        /// Demonstrations.
+        #[arg(long, default_value_t = 16)]
+        demos: usize,
+        /// Steps per demonstration.
+        #[arg(long, default_value_t = 8)]
+        demo_len: usize,
+        /// Features: continuous (distances to the nearest object of each colour) or discrete.
+        #[arg(long, default_value = "continuous", value_parser = ["continuous", "discrete"])]
+        features: String,
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
@@ -160,6 +182,35 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 out.display(),
                 examples,
                 truth.display()
+            );
+            Ok(())
+        }
+        GenCommand::Objectworld {
+            out,
+            size,
+            demos,
+            demo_len,
+            features,
+            seed,
+        } => {
+            anyhow::ensure!(
+                (2..=1024).contains(size),
+                "--size {size} must lie in [2, 1024]"
+            );
+            anyhow::ensure!(*demos >= 1, "--demos {demos} must be at least 1");
+            anyhow::ensure!(*demo_len >= 1, "--demo-len {demo_len} must be at least 1");
+            let kind = match features.as_str() {
+                "discrete" => mmp::objectworld::FeatureKind::Discrete,
+                _ => mmp::objectworld::FeatureKind::Continuous,
+            };
+            let world = mmp::objectworld::generate(*size, kind, *seed);
+            let mut rng = mmp::synth::Rng(seed.wrapping_add(1));
+            let ds = world.dataset(world.demos(*demos, *demo_len, &mut rng));
+            mmp::io::tabular::write_tabular(out, &ds)?;
+            println!(
+                "wrote {} ({}² objectworld, {demos} demonstrations of {demo_len} steps)",
+                out.display(),
+                size
             );
             Ok(())
         }

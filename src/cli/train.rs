@@ -38,9 +38,11 @@ pub struct TrainArgs {
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees).
     #[arg(long, default_value = "bundle", value_parser = ["bundle", "subgradient", "qp", "maxent", "projection", "learch"])]
     pub algo: String,
-    /// MaxEnt: soft-Bellman horizon in steps. Tabular data: default infinite (discounted;
-    /// needed when the discount is 1). Grid data: the most moves a path may take (default:
-    /// twice each expert path's moves).
+    /// Horizon T in steps. Tabular data: every learner but MaxEnt trains on the T-step
+    /// time-unrolled MDP (for demonstrations of T steps; default: none, the MDP as given);
+    /// MaxEnt runs T-step soft backups (default infinite, discounted; needed when the discount
+    /// is 1). Grid data, MaxEnt only: the most moves a path may take (default: twice each
+    /// expert path's moves).
     #[arg(long)]
     pub horizon: Option<usize>,
     /// LEARCH: regression-tree depth (0: the log-linear variant).
@@ -584,6 +586,12 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
     let mut model;
     match format.as_str() {
         "mmp-grid/1" => {
+            if a.horizon.is_some() && a.algo != "maxent" {
+                bail!(
+                    "--horizon applies to grid datasets with --algo maxent only (grid paths end at their goal), not --algo {}",
+                    a.algo
+                );
+            }
             let ds: GridDataset = mmp::io::grid::read_grid(&a.dataset)?;
             let scale = a.loss_scale.unwrap_or(1.0);
             let loss = match a.loss.as_deref().unwrap_or("state") {
@@ -707,9 +715,28 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 .as_deref()
                 .map(|s| s.parse::<LossKind>().map_err(anyhow::Error::msg))
                 .transpose()?;
-            let examples = ds
+            let original = ds
                 .examples(kind, a.loss_scale)
                 .with_context(|| format!("{}", a.dataset.display()))?;
+            // MaxEnt runs its own finite-horizon soft backups; every other learner trains on
+            // the time-unrolled MDP
+            let unrolled = match a.horizon {
+                Some(h) if a.algo != "maxent" => Some(
+                    ds.unrolled_examples(kind, a.loss_scale, h)
+                        .with_context(|| format!("{}", a.dataset.display()))?,
+                ),
+                _ => None,
+            };
+            let examples: &[TabularExample] = unrolled.as_deref().unwrap_or(&original);
+            if a.horizon.is_none() && !a.quiet {
+                for (i, t, tail) in ds.truncated_demos() {
+                    eprintln!(
+                        "warning: {}: example {i}: the demonstrations stop after at most {t} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; pass --horizon {t} to train on the {t}-step time-unrolled MDP",
+                        a.dataset.display(),
+                        100.0 * tail
+                    );
+                }
+            }
             let bounds = ds.bounds();
             let spec = LossSpec {
                 kind: kind.unwrap_or(ds.loss).name().into(),
@@ -724,7 +751,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 }
                 "maxent" => {
                     let horizon = match a.horizon {
-                        Some(h) => Horizon::Finite(h.max(1)),
+                        Some(h) => Horizon::Finite(h),
                         None => {
                             if let Some(i) = examples.iter().position(|e| e.mdp.discount() >= 1.0) {
                                 bail!(
@@ -785,9 +812,11 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                 other => bail!("--algo {other}: unknown learner"),
             }
             model.training["examples"] = json!(examples.len());
+            model.training["horizon"] = json!(a.horizon);
             // how far the demonstrated actions are from optimal under the learned reward
+            // (on the original MDP: the reward is stationary)
             let mut gaps = Vec::new();
-            for (i, (e, r)) in examples.iter().zip(&ds.examples).enumerate() {
+            for (i, (e, r)) in original.iter().zip(&ds.examples).enumerate() {
                 let reward = model.tabular_reward(&e.features);
                 let g = e
                     .policy_gap_for(&reward, &r.demos)
@@ -820,6 +849,9 @@ fn check_applicable(a: &TrainArgs) -> Result<()> {
         if given && algo != "subgradient" {
             bail!("{option} applies to --algo subgradient only, not --algo {algo}");
         }
+    }
+    if a.horizon == Some(0) {
+        bail!("--horizon 0: the horizon must be at least 1 step");
     }
     Ok(())
 }

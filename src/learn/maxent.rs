@@ -217,12 +217,23 @@ pub fn objective(
     let n = examples.len() as f64;
     let mut j = 0.5 * lambda * dot(w, w);
     let mut g: Vec<f64> = w.iter().map(|x| lambda * x).collect();
-    for (e, p) in examples.iter().zip(plans) {
+    for (i, (e, p)) in examples.iter().zip(plans).enumerate() {
         let p = p?;
         let expert = super::MarginExample::expert_feature_counts(e);
         let expected = e.features.weighted_sum(&p.visitation);
         let s = e.weight / n;
-        j += s * (p.value - dot(w, expert));
+        let nll = p.value - dot(w, expert);
+        // for a feasible expert flow, s·V_soft ≥ w·Fᵀμ_E + (causal entropy ≥ 0): a negative
+        // value proves μ_E is no flow of this MDP, and J then falls without bound as λ → 0
+        if nll < -1e-8 * (1.0 + p.value.abs()) {
+            return Err(LearnError::Unbounded {
+                example: i,
+                message: format!(
+                    "the MaxEnt objective is unbounded: the negative log-likelihood of the demonstrations reached {nll:.3e} < 0, so their visitation is not a flow of this MDP (demonstrations that stop before a terminal under-count it in a discounted MDP); train on the time-unrolled MDP with --horizon T, T = the demonstrations' length"
+                ),
+            });
+        }
+        j += s * nll;
         for ((gj, a), b) in g.iter_mut().zip(&expected).zip(expert) {
             *gj += s * (a - b);
         }
@@ -291,6 +302,7 @@ impl MaxEntParams {
                         ng = gv;
                         break;
                     }
+                    Err(e @ LearnError::Unbounded { .. }) => return Err(e),
                     _ => {}
                 }
                 step *= 0.5;

@@ -79,6 +79,8 @@ pub enum LearnError {
     Diverged { iteration: usize, norm: f64 },
     #[error("QP solver: {status}; {advice}")]
     Qp { status: String, advice: String },
+    #[error("example {example}: {message}")]
+    Unbounded { example: usize, message: String },
     #[error("stopped by the caller after iteration {0}")]
     Interrupted(usize),
 }
@@ -93,6 +95,10 @@ impl LearnError {
                 message,
             },
             LearnError::Mdp { source, .. } => LearnError::Mdp { example: i, source },
+            LearnError::Unbounded { message, .. } => LearnError::Unbounded {
+                example: i,
+                message,
+            },
             e => e,
         }
     }

@@ -10,9 +10,11 @@
 mod builder;
 mod features;
 pub mod gridworld;
+mod unroll;
 
 pub use builder::{MdpBuilder, PROBABILITY_TOLERANCE};
 pub use features::Features;
+pub use unroll::{unroll, unroll_rows};
 
 use thiserror::Error;
 

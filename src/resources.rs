@@ -1,0 +1,32 @@
+//! Machine resources: refuse requests that cannot fit before allocating for them.
+
+/// Bytes of memory available to this process now (Linux `MemAvailable`), if known.
+pub fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Formats a byte count as GiB/MiB for messages.
+pub fn human_bytes(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", b / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", b / (1u64 << 20) as f64)
+    }
+}
+
+/// `Err` naming `what`, the estimate and the available memory when `bytes` exceeds what is
+/// available (nothing is checked where the available memory is unknown).
+pub fn check_fits(what: &str, bytes: u64) -> Result<(), String> {
+    match available_memory() {
+        Some(avail) if bytes > avail => Err(format!(
+            "{what} needs about {} of memory, but only {} is available",
+            human_bytes(bytes),
+            human_bytes(avail)
+        )),
+        _ => Ok(()),
+    }
+}
