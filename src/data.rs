@@ -154,10 +154,11 @@ impl TabularDataset {
         let mut out = Vec::new();
         for (i, r) in self.examples.iter().enumerate() {
             let m = &r.mdp;
+            // a demo may have ended in a terminal when its last action can lead to one
             let ends_at_terminal = |d: &Demo| {
                 d.last()
                     .and_then(|&(x, a)| m.row_of(x, a))
-                    .is_some_and(|sa| m.successors(sa).all(|(y, p)| p == 0.0 || m.is_terminal(y)))
+                    .is_some_and(|sa| m.successors(sa).any(|(y, p)| p > 0.0 && m.is_terminal(y)))
             };
             if r.demos.iter().all(ends_at_terminal) {
                 continue;

@@ -8,7 +8,7 @@ use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{Silent, SubgradientParams};
 use mmp::learn::{Bounds, LossKind};
 use mmp::objectworld::{generate, FeatureKind};
-use mmp::render::{line_plot, Series};
+use mmp::render::{line_plot_shared, Series};
 use mmp::synth::Rng;
 use serde_json::json;
 use std::path::PathBuf;
@@ -282,38 +282,4 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         t0.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// All series on one vertical scale (the plotter scales each series to its own range, so
-/// every series is given the shared minimum and maximum as invisible end points).
-fn line_plot_shared(title: &str, x_label: &str, series: &[Series]) -> mmp::render::Canvas {
-    let lo = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(f64::INFINITY, f64::min)
-        .min(0.0);
-    let hi = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let padded: Vec<Vec<(f64, f64)>> = series
-        .iter()
-        .map(|s| {
-            let mut v = vec![(s.points[0].0, lo), (s.points[0].0, f64::NAN)];
-            v.extend_from_slice(s.points);
-            v.push((s.points[s.points.len() - 1].0, f64::NAN));
-            v.push((s.points[s.points.len() - 1].0, hi));
-            v
-        })
-        .collect();
-    let with: Vec<Series> = series
-        .iter()
-        .zip(&padded)
-        .map(|(s, p)| Series {
-            label: s.label,
-            color: s.color,
-            points: p,
-        })
-        .collect();
-    line_plot(title, x_label, &with, 900, 420)
 }

@@ -7,14 +7,15 @@ use super::train::{train, TrainArgs};
 use anyhow::{Context, Result};
 use clap::Parser;
 use mmp::data::GridDataset;
-use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::bundle::BundleParams;
+use mmp::learn::subgradient::Silent;
 use mmp::learn::{GridExample, GridLoss};
 use mmp::nav::terrain::generate;
 use mmp::nav::{evaluate, feature_image, summarise, true_cost, Behaviour, NavSynth};
 use mmp::plan::{GridPlanner, GridSearch};
 use mmp::render::{
-    cell_scale, cost_image, draw_path, legend, line_plot, panels, stack, Canvas, Series, AUGMENTED,
-    EXPERT, PLANNED,
+    cell_scale, cost_image, draw_path, legend, line_plot_shared, panels, stack, Canvas, Series,
+    AUGMENTED, EXPERT, PLANNED,
 };
 use serde_json::json;
 use std::cell::RefCell;
@@ -77,7 +78,7 @@ fn single_demo_model(
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, super::train::POSITIVITY_EPSILON);
-    let fit = SubgradientParams::default()
+    let fit = BundleParams::default()
         .validate()?
         .fit(&[ex], &bounds, &mut Silent)?;
     Ok(fit.weights)
@@ -159,7 +160,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         }
         sub.maps.retain(|m| !m.paths.is_empty());
         let ex = sub.examples(GridLoss::State, 1.0)?;
-        let fit = SubgradientParams::default().validate()?.fit(
+        let fit = BundleParams::default().validate()?.fit(
             &ex,
             &sub.bounds(1.0, super::train::POSITIVITY_EPSILON),
             &mut Silent,
@@ -347,35 +348,67 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     png(out, "behaviours.png", &stack(&all), &mut written)?;
     say("two behaviours done");
 
-    // 7. convergence plot
-    let best: Vec<(f64, f64)> = trained
-        .history
-        .iter()
-        .map(|h| (h.iteration as f64, h.best_objective.log10()))
-        .collect();
-    let ho = heldout.borrow();
-    let hl: Vec<(f64, f64)> = ho.iter().map(|h| (h.0, h.1)).collect();
-    let plot = line_plot(
-        "convergence: best objective (left) and held-out loss (right)",
-        "iteration",
+    // 7. convergence: the default (bundle) learner against the paper's subgradient method,
+    // best objective (upper bound) and certified lower bound per loss-augmented planning call
+    let sg = train(
+        &TrainArgs {
+            algo: "subgradient".into(),
+            ..targs.clone()
+        },
+        None,
+    )?;
+    say(&format!(
+        "subgradient comparison: objective {:.4} after {} iterations ({:.1} s)",
+        sg.model.objective, sg.model.iterations, sg.seconds
+    ));
+    let curve_of = |h: &[super::train::HistoryPoint], lower: bool| -> Vec<(f64, f64)> {
+        h.iter()
+            .map(|p| {
+                let y = if lower {
+                    // c ≥ 0, so max(L, 0) is a bound too
+                    p.lower_bound.max(0.0)
+                } else {
+                    p.best_objective
+                };
+                ((p.oracle_calls as f64).log10(), y)
+            })
+            .collect()
+    };
+    let (bu, bl) = (
+        curve_of(&trained.history, false),
+        curve_of(&trained.history, true),
+    );
+    let (su, sl) = (curve_of(&sg.history, false), curve_of(&sg.history, true));
+    let plot = line_plot_shared(
+        "convergence: best objective and certified lower bound",
+        "log10 loss-augmented planning calls",
         &[
             Series {
-                label: "log10 best objective",
+                label: "bundle",
                 color: [30, 90, 200],
-                points: &best,
+                points: &bu,
             },
             Series {
-                label: "held-out loss",
+                label: "bundle bound",
+                color: [120, 170, 240],
+                points: &bl,
+            },
+            Series {
+                label: "subgradient",
                 color: [220, 60, 40],
-                points: &hl,
+                points: &su,
+            },
+            Series {
+                label: "subgr. bound",
+                color: [240, 150, 120],
+                points: &sl,
             },
         ],
-        900,
-        420,
     );
     png(out, "convergence.png", &plot, &mut written)?;
 
     // 8. metrics and report
+    let ho = heldout.borrow();
     let metrics = json!({
         "dataset": {
             "map_size": a.size,
@@ -391,7 +424,16 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             "lambda": trained.model.lambda,
             "iterations": trained.model.iterations,
             "objective": trained.model.objective,
+            "certified_gap": trained.model.training["gap"],
+            "oracle_calls": trained.model.training["oracle_calls"],
             "seconds": trained.seconds,
+            "subgradient": {
+                "objective": sg.model.objective,
+                "iterations": sg.model.iterations,
+                "certified_gap": sg.model.training["gap"],
+                "oracle_calls": sg.model.training["oracle_calls"],
+                "seconds": sg.seconds,
+            },
         },
         "train": summary_json(&train_summary),
         "heldout": summary_json(&summary),
@@ -496,7 +538,16 @@ fn report_md(m: &serde_json::Value) -> String {
             f(&c["mean_loss"])
         ));
     }
-    s.push_str("\n## Convergence\n\n![convergence](convergence.png)\n\nFeatures alone: ![features](features.png)\n");
+    let t = &m["training"];
+    s.push_str(&format!(
+        "\n## Convergence\n\nThe default learner (bundle method) reached objective {} with a certified gap of {} after {} loss-augmented planning calls; the paper's subgradient method reached {} (certified gap {}) after {} calls. Each curve is the best objective found (an upper bound on the optimum) and the learner's certified lower bound; the optimum lies between them.\n\n![convergence](convergence.png)\n\nFeatures alone: ![features](features.png)\n",
+        f(&t["objective"]),
+        f(&t["certified_gap"]),
+        t["oracle_calls"],
+        f(&t["subgradient"]["objective"]),
+        f(&t["subgradient"]["certified_gap"]),
+        t["subgradient"]["oracle_calls"],
+    ));
     s
 }
 
