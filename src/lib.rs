@@ -28,4 +28,5 @@ pub mod objectworld;
 pub mod plan;
 pub mod render;
 pub mod resources;
+pub mod select;
 pub mod synth;

@@ -41,13 +41,14 @@ struct TrainCli {
     args: TrainArgs,
 }
 
-/// `mmp train`'s defaults, exactly as the command line would set them.
+/// `mmp train --select`'s defaults, exactly as the command line would set them.
 fn default_train_args(dataset: &Path, output: &Path) -> TrainArgs {
     let mut a = TrainCli::parse_from([
         "train".as_ref(),
         dataset.as_os_str(),
         "--output".as_ref(),
         output.as_os_str(),
+        "--select".as_ref(),
     ])
     .args;
     a.quiet = true;
@@ -67,6 +68,7 @@ fn single_demo_model(
     path: &[(usize, usize)],
     planner: GridPlanner,
     dim: usize,
+    lambda: f64,
 ) -> Result<Vec<f64>> {
     let ex = GridExample::new(
         map.clone(),
@@ -78,9 +80,12 @@ fn single_demo_model(
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, super::train::POSITIVITY_EPSILON);
-    let fit = BundleParams::default()
-        .validate()?
-        .fit(&[ex], &bounds, &mut Silent)?;
+    let fit = BundleParams {
+        lambda,
+        ..Default::default()
+    }
+    .validate()?
+    .fit(&[ex], &bounds, &mut Silent)?;
     Ok(fit.weights)
 }
 
@@ -148,7 +153,8 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         summary.mean_cost_ratio.unwrap_or(f64::NAN)
     ));
 
-    // 4. more demonstrations: 1, 2, 4, 8 training paths
+    // 4. more demonstrations: 1, 2, 4, 8 training paths; λ chosen by cross-validation where
+    // there are at least two demonstrations to hold out, else mmp train's default
     let mut curve = Vec::new();
     for k in [1usize, 2, 4, 8] {
         let mut sub = train_ds.clone();
@@ -160,7 +166,23 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         }
         sub.maps.retain(|m| !m.paths.is_empty());
         let ex = sub.examples(GridLoss::State, 1.0)?;
-        let fit = BundleParams::default().validate()?.fit(
+        let all = train_ds.maps.iter().map(|m| m.paths.len()).sum::<usize>();
+        let lambda = if k >= all {
+            trained.model.lambda // the main model's selection, on the same data
+        } else if k >= 2 {
+            mmp::select::SelectParams::default()
+                .select_grid(&sub, GridLoss::State)?
+                .chosen()
+                .lambda
+        } else {
+            targs.lambda
+        };
+        let fit = BundleParams {
+            lambda,
+            ..Default::default()
+        }
+        .validate()?
+        .fit(
             &ex,
             &sub.bounds(1.0, super::train::POSITIVITY_EPSILON),
             &mut Silent,
@@ -168,7 +190,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         let e = evaluate(&test, &fit.weights)
             .map_err(|(k, p, e)| anyhow::anyhow!("maps[{k}].paths[{p}]: {e}"))?;
         let s = summarise(&e);
-        curve.push(json!({"demonstrations": k, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss}));
+        curve.push(json!({"demonstrations": k, "lambda": lambda, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss}));
     }
     say("learning curve done");
 
@@ -298,7 +320,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     for b in [Behaviour::Roads, Behaviour::Trees] {
         let truth = true_cost(&terrain, b);
         let demo = bplanner.shortest_path(&truth, st, gl, &mut ws)?.cells;
-        let w = single_demo_model(&bmap, &demo, bplanner, names.len())?;
+        let w = single_demo_model(&bmap, &demo, bplanner, names.len(), targs.lambda)?;
         let learned = bmap.cost_map(&w);
         let htruth = true_cost(&held, b);
         let hexpert = bplanner.shortest_path(&htruth, hst, hgl, &mut ws)?;
@@ -353,6 +375,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     let sg = train(
         &TrainArgs {
             algo: "subgradient".into(),
+            select: false,
+            lambda: trained.model.lambda,
+            loss_scale: Some(trained.model.loss.scale),
             ..targs.clone()
         },
         None,

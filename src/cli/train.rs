@@ -20,8 +20,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Margin ε of the positivity constraint: loss-augmented grid costs stay ≥ ε.
-pub const POSITIVITY_EPSILON: f64 = 0.01;
+pub use mmp::learn::POSITIVITY_EPSILON;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct TrainArgs {
@@ -105,6 +104,25 @@ pub struct TrainArgs {
     /// result equals that of an uninterrupted run).
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Choose λ and the loss scale by k-fold cross-validation on held-out demonstrations
+    /// (examples, or the demonstrations of a single tabular example), print the validation
+    /// table, then train the final model with the chosen pair (bundle, subgradient or qp).
+    #[arg(long, conflicts_with_all = ["lambda", "loss_scale"])]
+    pub select: bool,
+    /// --select: the λ values to try.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.00001,0.0001,0.001,0.01,0.1,1,10"
+    )]
+    pub select_lambdas: Vec<f64>,
+    /// --select: the loss scales to try (default: the dataset's own, 1 on grids; the
+    /// objective depends on λ and the loss scale only through their product).
+    #[arg(long, value_delimiter = ',')]
+    pub select_loss_scales: Option<Vec<f64>>,
+    /// --select: number of folds.
+    #[arg(long, default_value_t = 5)]
+    pub folds: usize,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -578,9 +596,94 @@ fn fill_model(
 
 /// Trains on a dataset of either format; does not write anything. `hook` sees the
 /// weights after every subgradient iteration.
-pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
-    let start = Instant::now();
+pub fn train(a: &TrainArgs, hook: Option<Hook>) -> Result<Trained> {
     check_applicable(a)?;
+    if !a.select {
+        return train_with(a, hook);
+    }
+    let t0 = Instant::now();
+    let params = mmp::select::SelectParams {
+        lambdas: a.select_lambdas.clone(),
+        loss_scales: a.select_loss_scales.clone(),
+        folds: a.folds,
+        learner: BundleParams {
+            tolerance: a.tolerance.max(1e-6),
+            ..bundle_params(a)
+        },
+    };
+    let selection = match sniff_format(&a.dataset)?.as_str() {
+        "mmp-grid/1" => {
+            let ds: GridDataset = mmp::io::grid::read_grid(&a.dataset)?;
+            params
+                .select_grid(&ds, grid_loss(a)?)
+                .map_err(|e| locate(&a.dataset, &ds, e))?
+        }
+        "mmp-tabular/1" => {
+            let ds: TabularDataset = mmp::io::tabular::read_tabular(&a.dataset)?;
+            params
+                .select_tabular(&ds, tabular_loss(a)?, a.horizon)
+                .with_context(|| format!("{}", a.dataset.display()))?
+        }
+        _ => return train_with(a, hook), // the unknown format is reported there
+    };
+    let chosen = selection.chosen().clone();
+    if !a.quiet {
+        println!(
+            "selection by {}-fold cross-validation over held-out {} ({:.1} s); score: {} (lower is better)",
+            selection.folds,
+            match selection.held_out {
+                mmp::select::HeldOut::Examples => "examples",
+                mmp::select::HeldOut::Demonstrations => "demonstrations",
+            },
+            t0.elapsed().as_secs_f64(),
+            selection.metric
+        );
+        println!("{:>10} {:>10} {:>10}", "lambda", "loss scale", "score");
+        for (i, t) in selection.trials.iter().enumerate() {
+            println!(
+                "{:>10} {:>10} {:>10.4}{}",
+                t.lambda,
+                t.loss_scale,
+                t.score,
+                if i == selection.best {
+                    "  ← chosen"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    let final_args = TrainArgs {
+        lambda: chosen.lambda,
+        loss_scale: Some(chosen.loss_scale),
+        select: false,
+        ..a.clone()
+    };
+    let mut t = train_with(&final_args, hook)?;
+    t.model.training["selection"] = serde_json::to_value(&selection)?;
+    Ok(t)
+}
+
+fn grid_loss(a: &TrainArgs) -> Result<GridLoss> {
+    Ok(match a.loss.as_deref().unwrap_or("state") {
+        "state" => GridLoss::State,
+        "smoothed" => GridLoss::Smoothed {
+            sigma: a.loss_sigma,
+        },
+        other => bail!("--loss {other}: grid datasets take state or smoothed"),
+    })
+}
+
+fn tabular_loss(a: &TrainArgs) -> Result<Option<LossKind>> {
+    a.loss
+        .as_deref()
+        .map(|s| s.parse::<LossKind>().map_err(anyhow::Error::msg))
+        .transpose()
+}
+
+/// Trains with the given λ and loss (no selection).
+fn train_with(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
+    let start = Instant::now();
     let format = sniff_format(&a.dataset)?;
     let mut history = Vec::new();
     let mut model;
@@ -594,13 +697,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             }
             let ds: GridDataset = mmp::io::grid::read_grid(&a.dataset)?;
             let scale = a.loss_scale.unwrap_or(1.0);
-            let loss = match a.loss.as_deref().unwrap_or("state") {
-                "state" => GridLoss::State,
-                "smoothed" => GridLoss::Smoothed {
-                    sigma: a.loss_sigma,
-                },
-                other => bail!("--loss {other}: grid datasets take state or smoothed"),
-            };
+            let loss = grid_loss(a)?;
             let examples = ds
                 .examples(loss, scale)
                 .with_context(|| format!("{}", a.dataset.display()))?;
@@ -710,11 +807,7 @@ pub fn train(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
         }
         "mmp-tabular/1" => {
             let ds: TabularDataset = mmp::io::tabular::read_tabular(&a.dataset)?;
-            let kind = a
-                .loss
-                .as_deref()
-                .map(|s| s.parse::<LossKind>().map_err(anyhow::Error::msg))
-                .transpose()?;
+            let kind = tabular_loss(a)?;
             let original = ds
                 .examples(kind, a.loss_scale)
                 .with_context(|| format!("{}", a.dataset.display()))?;
@@ -853,6 +946,12 @@ fn check_applicable(a: &TrainArgs) -> Result<()> {
     if a.horizon == Some(0) {
         bail!("--horizon 0: the horizon must be at least 1 step");
     }
+    if a.threads == Some(0) {
+        bail!("--threads 0: give at least 1 worker thread");
+    }
+    if a.select && !matches!(algo, "bundle" | "subgradient" | "qp") {
+        bail!("--select chooses λ and the loss scale of the MMP objective: use it with --algo bundle, subgradient or qp, not --algo {algo}");
+    }
     Ok(())
 }
 
@@ -876,7 +975,7 @@ fn record_fit(a: &TrainArgs, model: &mut Model, fit: &MarginFit) {
 pub fn run(a: &TrainArgs) -> Result<()> {
     if let Some(n) = a.threads {
         rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build_global()
             .ok();
     }

@@ -2,6 +2,10 @@
 
 use super::LearnError;
 
+/// Margin ε of the positivity constraint (DESIGN "Positivity"): loss-augmented grid costs
+/// stay ≥ ε in cost units.
+pub const POSITIVITY_EPSILON: f64 = 0.01;
+
 /// Per-coordinate bounds `lower[j] ≤ w_j ≤ upper[j]` (±∞ for none). Both learners optimise
 /// over the same box: the subgradient learner projects onto it, the QP carries it as linear
 /// constraints.

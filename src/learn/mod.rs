@@ -27,7 +27,7 @@ pub mod qp;
 pub mod subgradient;
 pub mod tree;
 
-pub use bounds::Bounds;
+pub use bounds::{Bounds, POSITIVITY_EPSILON};
 pub use example::{
     demo_rows, empirical_start, expert_visitation, loss_vector, Demo, LossKind, PolicyGap,
     TabularExample,

@@ -1,0 +1,335 @@
+//! Choosing λ and the loss scale ℓ by k-fold cross-validation on held-out demonstrations.
+//!
+//! The units held out are the examples when there are at least two (grid paths, tabular
+//! examples), otherwise the demonstrations of the one tabular example. Unit u belongs to
+//! fold `u mod k`. For every (λ, ℓ) of the grid and every fold, the bundle learner fits the
+//! other folds to its certified tolerance and the held-out units are scored by a measure
+//! that depends on neither λ nor ℓ (lower is better):
+//!
+//! * grid data: 1 − the Jaccard cell overlap of the path planned under the learned cost with
+//!   the held-out expert path, averaged over held-out paths;
+//! * tabular data: the expected task loss (scale 1, the chosen loss kind, computed from the
+//!   held-out demonstrations) per step of the greedy policy of the learned reward from the
+//!   held-out demonstrations' start, l·μ_π / Σμ_π: the share of its visits the demos would
+//!   call wrong.
+//!
+//! The objective depends on λ and ℓ only through λ·ℓ: with w = ℓ·u,
+//! c(w) = ℓ·[λℓ/2 ‖u‖² + (1/n) Σ β_i max(0, max_μ (F_i u + l_i)·μ − (F_i u)·μ_i)] for unit-scale
+//! losses l_i, and planning is invariant to the scale of u. (The positivity margin ε of grid
+//! costs, bias ≥ ℓ + ε, is the one exception.) So by default only λ is searched, over a
+//! wide range, at the dataset's loss scale; give `loss_scales` to search both.
+//!
+//! The selected setting has the lowest mean score; ties go to the larger λ, then the larger ℓ
+//! (the simpler model), so the choice is deterministic.
+
+use crate::data::{Demo, GridDataset, TabularDataset};
+use crate::learn::bundle::BundleParams;
+use crate::learn::subgradient::Silent;
+use crate::learn::{GridLoss, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
+use crate::plan::Planner;
+
+/// The settings to try and how to split the data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelectParams {
+    /// Candidate λ (each finite and > 0).
+    pub lambdas: Vec<f64>,
+    /// Candidate loss scales ℓ (each finite and ≥ 0); `None`: the dataset's scale (1 on
+    /// grids) alone, since only λ·ℓ matters (see the module documentation).
+    pub loss_scales: Option<Vec<f64>>,
+    /// Folds k ≥ 2 (fewer when there are fewer units).
+    pub folds: usize,
+    /// The learner fitted per fold (its λ is replaced by each candidate).
+    pub learner: BundleParams,
+}
+
+impl Default for SelectParams {
+    fn default() -> Self {
+        SelectParams {
+            lambdas: vec![1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0],
+            loss_scales: None,
+            folds: 5,
+            learner: BundleParams::default(),
+        }
+    }
+}
+
+/// One candidate setting and its validation scores.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Trial {
+    pub lambda: f64,
+    pub loss_scale: f64,
+    /// Mean over folds of the held-out score (lower is better).
+    pub score: f64,
+    pub fold_scores: Vec<f64>,
+}
+
+/// What was held out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeldOut {
+    Examples,
+    Demonstrations,
+}
+
+/// The validation table and the chosen setting.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Selection {
+    pub trials: Vec<Trial>,
+    /// Index of the selected trial.
+    pub best: usize,
+    pub folds: usize,
+    pub held_out: HeldOut,
+    /// What the score measures.
+    pub metric: &'static str,
+}
+
+impl Selection {
+    /// The selected trial.
+    pub fn chosen(&self) -> &Trial {
+        &self.trials[self.best]
+    }
+}
+
+fn bad(name: &'static str, message: String) -> LearnError {
+    LearnError::Param { name, message }
+}
+
+impl SelectParams {
+    fn check(&self, base_scale: f64) -> Result<Vec<f64>, LearnError> {
+        if self.lambdas.is_empty() {
+            return Err(bad("select lambdas", "give at least one λ".into()));
+        }
+        if let Some(l) = self.lambdas.iter().find(|l| !(l.is_finite() && **l > 0.0)) {
+            return Err(bad(
+                "select lambdas",
+                format!("λ = {l} must be finite and > 0"),
+            ));
+        }
+        let scales = self.loss_scales.clone().unwrap_or_else(|| vec![base_scale]);
+        if scales.is_empty() {
+            return Err(bad(
+                "select loss scales",
+                "give at least one loss scale".into(),
+            ));
+        }
+        if let Some(s) = scales.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+            return Err(bad(
+                "select loss scales",
+                format!("loss scale {s} must be finite and ≥ 0"),
+            ));
+        }
+        if self.folds < 2 {
+            return Err(bad("folds", format!("{} must be at least 2", self.folds)));
+        }
+        // the learner's own parameters are checked once, before any work
+        self.learner.clone().validate()?;
+        Ok(scales)
+    }
+
+    /// Runs the grid of settings on every fold and picks the best.
+    fn run(
+        &self,
+        units: usize,
+        scales: &[f64],
+        held_out: HeldOut,
+        metric: &'static str,
+        mut score: impl FnMut(f64, f64, &[bool]) -> Result<f64, LearnError>,
+    ) -> Result<Selection, LearnError> {
+        if units < 2 {
+            return Err(bad(
+                "select",
+                format!(
+                    "{units} demonstration(s): cross-validation needs at least 2 to hold one out"
+                ),
+            ));
+        }
+        let folds = self.folds.min(units);
+        let mut trials = Vec::new();
+        for &lambda in &self.lambdas {
+            for &loss_scale in scales {
+                let mut fold_scores = Vec::with_capacity(folds);
+                for f in 0..folds {
+                    // held_out[u]: unit u is validation data in this fold
+                    let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
+                    fold_scores.push(score(lambda, loss_scale, &mask)?);
+                }
+                let mean = fold_scores.iter().sum::<f64>() / folds as f64;
+                trials.push(Trial {
+                    lambda,
+                    loss_scale,
+                    score: mean,
+                    fold_scores,
+                });
+            }
+        }
+        let mut best = 0;
+        for (i, t) in trials.iter().enumerate() {
+            let b = &trials[best];
+            let better = t.score < b.score
+                || (t.score == b.score
+                    && (t.lambda > b.lambda
+                        || (t.lambda == b.lambda && t.loss_scale > b.loss_scale)));
+            if better {
+                best = i;
+            }
+        }
+        Ok(Selection {
+            trials,
+            best,
+            folds,
+            held_out,
+            metric,
+        })
+    }
+
+    /// Cross-validates on a grid dataset with the given loss kind (the scale is searched).
+    pub fn select_grid(&self, ds: &GridDataset, loss: GridLoss) -> Result<Selection, LearnError> {
+        let scales = self.check(1.0)?;
+        let units: Vec<(usize, usize)> = ds
+            .maps
+            .iter()
+            .enumerate()
+            .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
+            .collect();
+        let subset = |mask: &[bool], keep: bool| {
+            let mut sub = ds.clone();
+            let mut u = 0;
+            for m in &mut sub.maps {
+                let mut paths = Vec::new();
+                for p in m.paths.drain(..) {
+                    if mask[u] == keep {
+                        paths.push(p);
+                    }
+                    u += 1;
+                }
+                m.paths = paths;
+            }
+            sub.maps.retain(|m| !m.paths.is_empty());
+            sub
+        };
+        self.run(
+            units.len(),
+            &scales,
+            HeldOut::Examples,
+            "1 − cell overlap of the planned path with the held-out expert path",
+            |lambda, scale, mask| {
+                let train = subset(mask, false);
+                let test = subset(mask, true);
+                let ex = train.examples(loss, scale)?;
+                let fit = BundleParams {
+                    lambda,
+                    ..self.learner.clone()
+                }
+                .validate()?
+                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut Silent)?;
+                let evals = crate::nav::evaluate(&test, &fit.weights).map_err(|(k, p, e)| {
+                    LearnError::Example {
+                        example: 0,
+                        message: format!("held-out maps[{k}].paths[{p}]: {e}"),
+                    }
+                })?;
+                Ok(evals.iter().map(|e| 1.0 - e.overlap).sum::<f64>() / evals.len() as f64)
+            },
+        )
+    }
+
+    /// Cross-validates on a tabular dataset with the given loss kind (default: the
+    /// dataset's), training on the `horizon`-step unrolled MDPs when given.
+    pub fn select_tabular(
+        &self,
+        ds: &TabularDataset,
+        loss: Option<LossKind>,
+        horizon: Option<usize>,
+    ) -> Result<Selection, LearnError> {
+        let scales = self.check(ds.loss_scale)?;
+        let kind = loss.unwrap_or(ds.loss);
+        let by_examples = ds.examples.len() >= 2;
+        let units = if by_examples {
+            ds.examples.len()
+        } else {
+            ds.examples.first().map_or(0, |r| r.demos.len())
+        };
+        // training data and held-out (record, demos) pairs of a fold
+        let split = |mask: &[bool]| -> (TabularDataset, Vec<(usize, Vec<Demo>)>) {
+            let mut train = ds.clone();
+            let mut test = Vec::new();
+            if by_examples {
+                train.examples = ds
+                    .examples
+                    .iter()
+                    .zip(mask)
+                    .filter(|(_, &h)| !h)
+                    .map(|(r, _)| r.clone())
+                    .collect();
+                for (i, r) in ds.examples.iter().enumerate() {
+                    if mask[i] {
+                        test.push((i, r.demos.clone()));
+                    }
+                }
+            } else {
+                let r = &ds.examples[0];
+                let (held, kept): (Vec<_>, Vec<_>) =
+                    r.demos.iter().cloned().zip(mask).partition(|(_, &h)| h);
+                train.examples[0].demos = kept.into_iter().map(|(d, _)| d).collect();
+                test.push((0, held.into_iter().map(|(d, _)| d).collect()));
+            }
+            (train, test)
+        };
+        self.run(
+            units,
+            &scales,
+            if by_examples {
+                HeldOut::Examples
+            } else {
+                HeldOut::Demonstrations
+            },
+            "task loss per step of the learned greedy policy against the held-out demonstrations",
+            |lambda, scale, mask| {
+                let (train, test) = split(mask);
+                let ex = match horizon {
+                    Some(h) => train.unrolled_examples(Some(kind), Some(scale), h)?,
+                    None => train.examples(Some(kind), Some(scale))?,
+                };
+                let fit = BundleParams {
+                    lambda,
+                    ..self.learner.clone()
+                }
+                .validate()?
+                .fit(&ex, &train.bounds(), &mut Silent)?;
+                let mut total = 0.0;
+                for (i, demos) in &test {
+                    let r = &ds.examples[*i];
+                    let e = TabularExample::from_demos(
+                        r.mdp.clone(),
+                        r.features.clone(),
+                        demos,
+                        r.start.clone(),
+                        kind,
+                        1.0,
+                        1.0,
+                    )
+                    .map_err(|message| LearnError::Example {
+                        example: *i,
+                        message,
+                    })?;
+                    let plan = e
+                        .planner
+                        .plan(&e.mdp, &e.reward(&fit.weights, false))
+                        .map_err(|source| LearnError::Plan {
+                            example: *i,
+                            source,
+                        })?;
+                    let mass: f64 = plan.visitation.iter().sum();
+                    let wrong: f64 = plan
+                        .visitation
+                        .iter()
+                        .zip(&e.loss)
+                        .map(|(m, l)| m * l)
+                        .sum();
+                    total += wrong / mass.max(1e-300);
+                }
+                Ok(total / test.len() as f64)
+            },
+        )
+    }
+}
