@@ -29,7 +29,7 @@ enum Command {
         json: bool,
     },
     /// Learn cost/reward weights from demonstrations by Maximum Margin Planning.
-    Train(cli::train::TrainArgs),
+    Train(Box<cli::train::TrainArgs>),
     /// Plan a path on a feature map with a learned grid model.
     Plan(cli::plan::PlanArgs),
     /// Score a grid model on a dataset: cost ratio under the true cost, loss, overlap.

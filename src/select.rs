@@ -8,10 +8,10 @@
 //!
 //! * grid data: 1 − the Jaccard cell overlap of the path planned under the learned cost with
 //!   the held-out expert path, averaged over held-out paths;
-//! * tabular data: the expected task loss (scale 1, the chosen loss kind, computed from the
-//!   held-out demonstrations) per step of the greedy policy of the learned reward from the
-//!   held-out demonstrations' start, l·μ_π / Σμ_π: the share of its visits the demos would
-//!   call wrong.
+//! * tabular data: the expected action loss (DESIGN §1, scale 1, computed from the held-out
+//!   demonstrations) per step of the greedy policy of the learned reward from the held-out
+//!   demonstrations' start, l·μ_π / Σμ_π: the share of its steps that take an action the
+//!   demonstrations do not take there (or visit a state they never visit).
 //!
 //! The objective depends on λ and ℓ only through λ·ℓ: with w = ℓ·u,
 //! c(w) = ℓ·[λℓ/2 ‖u‖² + (1/n) Σ β_i max(0, max_μ (F_i u + l_i)·μ − (F_i u)·μ_i)] for unit-scale
@@ -283,7 +283,7 @@ impl SelectParams {
             } else {
                 HeldOut::Demonstrations
             },
-            "task loss per step of the learned greedy policy against the held-out demonstrations",
+            "action loss per step of the learned greedy policy against the held-out demonstrations",
             |lambda, scale, mask| {
                 let (train, test) = split(mask);
                 let ex = match horizon {
@@ -304,7 +304,7 @@ impl SelectParams {
                         r.features.clone(),
                         demos,
                         r.start.clone(),
-                        kind,
+                        LossKind::Action,
                         1.0,
                         1.0,
                     )

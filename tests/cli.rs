@@ -657,3 +657,95 @@ fn learch_models_train_plan_and_evaluate() {
     ]);
     assert!(json(&me)["training"]["mixture"].as_array().is_some());
 }
+
+#[test]
+fn options_that_do_not_apply_are_refused_before_any_work() {
+    let d = tmp();
+    let out = d.path().join("m.json");
+    let o = s(&out);
+    let grid = "examples/nav/train/manifest.json";
+    let tab = "examples/tabular.json";
+    for (args, says) in [
+        (
+            vec!["train", grid, "-o", o, "--horizon", "5"],
+            "--horizon applies to grid datasets with --algo maxent only",
+        ),
+        (
+            vec!["train", tab, "-o", o, "--algo", "maxent", "--horizon", "0"],
+            "--horizon 0",
+        ),
+        (vec!["train", tab, "-o", o, "--horizon", "0"], "--horizon 0"),
+        (vec!["train", tab, "-o", o, "--threads", "0"], "--threads 0"),
+        (
+            vec!["train", tab, "-o", o, "--mode", "online"],
+            "--mode applies to --algo subgradient only",
+        ),
+        (
+            vec!["train", tab, "-o", o, "--select", "--algo", "maxent"],
+            "--select chooses λ",
+        ),
+        (
+            vec!["train", tab, "-o", o, "--select", "--folds", "1"],
+            "folds",
+        ),
+        (
+            vec![
+                "train",
+                tab,
+                "-o",
+                o,
+                "--select",
+                "--select-lambdas",
+                "0.1,-2",
+            ],
+            "-2",
+        ),
+    ] {
+        let err = fails(&args);
+        assert!(err.contains(says), "mmp {args:?}: {err}");
+        assert!(!out.exists(), "mmp {args:?} left a model behind");
+    }
+    // --select and an explicit --lambda contradict each other
+    let err = fails(&["train", tab, "-o", o, "--select", "--lambda", "0.1"]);
+    assert!(err.contains("--lambda"), "{err}");
+}
+
+#[test]
+fn select_and_horizon_from_the_command_line() {
+    let d = tmp();
+    let data = d.path().join("ow.json");
+    ok(&[
+        "gen",
+        "objectworld",
+        "--out",
+        s(&data),
+        "--size",
+        "8",
+        "--demos",
+        "6",
+        "--demo-len",
+        "6",
+    ]);
+    // without --horizon the truncated demonstrations are pointed out
+    let m = d.path().join("m.json");
+    let o = mmp(&["train", s(&data), "-o", s(&m)]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning") && err.contains("--horizon 6"),
+        "{err}"
+    );
+    // with it: the selection table, then the final model with the chosen λ
+    let out = ok(&["train", s(&data), "-o", s(&m), "--horizon", "6", "--select"]);
+    assert!(
+        out.contains("cross-validation") && out.contains("← chosen"),
+        "{out}"
+    );
+    let j = json(&m);
+    assert_eq!(j["algorithm"], "bundle");
+    assert_eq!(j["training"]["horizon"], 6);
+    let sel = &j["training"]["selection"];
+    let best = sel["best"].as_u64().unwrap() as usize;
+    assert_eq!(j["lambda"], sel["trials"][best]["lambda"]);
+    assert!(j["training"]["relative_gap"].as_f64().unwrap() <= 1e-6);
+}

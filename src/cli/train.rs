@@ -839,7 +839,7 @@ fn train_with(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
             match a.algo.as_str() {
                 "learch" => {
                     // tabular LEARCH adds the loss to the reward: no multiplicative margin
-                    let fit = learch_params(a, 0.0).fit_tabular(&examples)?;
+                    let fit = learch_params(a, 0.0).fit_tabular(examples)?;
                     model = learch_model(a, ModelKind::Tabular, names, fit, spec, None);
                 }
                 "maxent" => {
@@ -860,7 +860,7 @@ fn train_with(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         horizon,
                         ..Default::default()
                     }
-                    .fit(&examples)?;
+                    .fit(examples)?;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations;
@@ -872,7 +872,7 @@ fn train_with(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         epsilon: a.tolerance.max(1e-12),
                         max_iterations: a.iterations,
                     }
-                    .fit(&examples)?;
+                    .fit(examples)?;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.best_reward, spec, None);
                     model.objective = fit.best_distance;
                     model.iterations = fit.margins.len();
@@ -890,14 +890,14 @@ fn train_with(a: &TrainArgs, mut hook: Option<Hook>) -> Result<Trained> {
                         lambda: a.lambda,
                         ..Default::default()
                     }
-                    .fit(&examples, &bounds)?;
+                    .fit(examples, &bounds)?;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations as usize;
                     model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
                 }
                 "subgradient" | "bundle" => {
-                    let (fit, h) = run_margin(a, &examples, &bounds, hook.take())?;
+                    let (fit, h) = run_margin(a, examples, &bounds, hook.take())?;
                     history = h;
                     model = fill_model(a, ModelKind::Tabular, names, &fit.weights, spec, None);
                     record_fit(a, &mut model, &fit);

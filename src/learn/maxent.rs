@@ -217,22 +217,12 @@ pub fn objective(
     let n = examples.len() as f64;
     let mut j = 0.5 * lambda * dot(w, w);
     let mut g: Vec<f64> = w.iter().map(|x| lambda * x).collect();
-    for (i, (e, p)) in examples.iter().zip(plans).enumerate() {
+    for (e, p) in examples.iter().zip(plans) {
         let p = p?;
         let expert = super::MarginExample::expert_feature_counts(e);
         let expected = e.features.weighted_sum(&p.visitation);
         let s = e.weight / n;
         let nll = p.value - dot(w, expert);
-        // for a feasible expert flow, s·V_soft ≥ w·Fᵀμ_E + (causal entropy ≥ 0): a negative
-        // value proves μ_E is no flow of this MDP, and J then falls without bound as λ → 0
-        if nll < -1e-8 * (1.0 + p.value.abs()) {
-            return Err(LearnError::Unbounded {
-                example: i,
-                message: format!(
-                    "the MaxEnt objective is unbounded: the negative log-likelihood of the demonstrations reached {nll:.3e} < 0, so their visitation is not a flow of this MDP (demonstrations that stop before a terminal under-count it in a discounted MDP); train on the time-unrolled MDP with --horizon T, T = the demonstrations' length"
-                ),
-            });
-        }
         j += s * nll;
         for ((gj, a), b) in g.iter_mut().zip(&expected).zip(expert) {
             *gj += s * (a - b);
@@ -241,8 +231,38 @@ pub fn objective(
     Ok((j, g))
 }
 
+/// Fails when direction `d` proves the data term of J unbounded below.
+///
+/// Along w = t·d the soft values tend to the hard ones, so the data term
+/// (1/n) Σ β_i [s_iᵀ V_soft,i(t d) − t d·F_iᵀμ_i] behaves like t · R(d) with
+/// R(d) = (1/n) Σ β_i [max_{μ∈G_i} (F_i d)·μ − (F_i d)·μ_i], the MMP margin without loss.
+/// R(d) < 0 means the demonstrations score better under d than every policy of the MDP can,
+/// so J → −∞ as λ → 0 (and its minimiser runs away for small λ). Demonstrations that stop
+/// before a terminal in a discounted MDP under-count μ_i and cause exactly this.
+fn check_bounded(examples: &[TabularExample], d: &[f64]) -> Result<(), LearnError> {
+    let n = examples.len() as f64;
+    let (mut r, mut scale) = (0.0, 0.0);
+    for (i, e) in examples.iter().enumerate() {
+        let best = super::MarginExample::plan(e, d, false).map_err(|err| err.at(i))?;
+        let expert = dot(d, super::MarginExample::expert_feature_counts(e));
+        r += e.weight / n * (best.value - expert);
+        scale += e.weight / n * (best.value.abs() + expert.abs());
+    }
+    if r < -1e-9 * scale.max(1e-300) {
+        return Err(LearnError::Unbounded {
+            example: 0,
+            message: format!(
+                "the MaxEnt objective is unbounded below: along the current weights the demonstrations score {:.3e} (mean per example) above the best policy of the MDP, which no policy's visitation can do, so their visitation is not a flow of the MDP (demonstrations that stop before a terminal under-count it in a discounted MDP); train on the time-unrolled MDP with --horizon T, T = the demonstrations' length",
+                -r
+            ),
+        });
+    }
+    Ok(())
+}
+
 impl MaxEntParams {
-    /// Minimises J by L-BFGS from w = 0.
+    /// Minimises J by L-BFGS from w = 0. Fails with [`LearnError::Unbounded`] when the
+    /// objective is proved unbounded below (see `check_bounded`).
     pub fn fit(&self, examples: &[TabularExample]) -> Result<MaxEntFit, LearnError> {
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return Err(LearnError::Param {
@@ -302,7 +322,6 @@ impl MaxEntParams {
                         ng = gv;
                         break;
                     }
-                    Err(e @ LearnError::Unbounded { .. }) => return Err(e),
                     _ => {}
                 }
                 step *= 0.5;
@@ -323,6 +342,13 @@ impl MaxEntParams {
                 if s_hist.len() > self.memory {
                     s_hist.remove(0);
                     y_hist.remove(0);
+                }
+            }
+            // a negative data term (it is ≥ 0 for an exactly feasible expert flow) triggers
+            // the recession test along the new point
+            if nf - 0.5 * self.lambda * dot(&nw, &nw) < 0.0 {
+                if let Horizon::Discounted { .. } = self.horizon {
+                    check_bounded(examples, &nw)?;
                 }
             }
             w = nw;

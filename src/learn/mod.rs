@@ -79,7 +79,7 @@ pub enum LearnError {
     Diverged { iteration: usize, norm: f64 },
     #[error("QP solver: {status}; {advice}")]
     Qp { status: String, advice: String },
-    #[error("example {example}: {message}")]
+    #[error("{message}")]
     Unbounded { example: usize, message: String },
     #[error("stopped by the caller after iteration {0}")]
     Interrupted(usize),
