@@ -18,6 +18,7 @@
 
 use super::{dot, LearnError, TabularExample};
 use crate::mdp::Mdp;
+use crate::plan::Planner;
 use crate::plan::{visitation, Policy, VisitationOptions};
 use rayon::prelude::*;
 
@@ -231,14 +232,18 @@ pub fn objective(
     Ok((j, g))
 }
 
-/// Fails when direction `d` proves the data term of J unbounded below.
+/// Fails when direction `d` proves the data term of J unbounded below *because the
+/// demonstrations were cut short*.
 ///
 /// Along w = t·d the soft values tend to the hard ones, so the data term
 /// (1/n) Σ β_i [s_iᵀ V_soft,i(t d) − t d·F_iᵀμ_i] behaves like t · R(d) with
 /// R(d) = (1/n) Σ β_i [max_{μ∈G_i} (F_i d)·μ − (F_i d)·μ_i], the MMP margin without loss.
 /// R(d) < 0 means the demonstrations score better under d than every policy of the MDP can,
-/// so J → −∞ as λ → 0 (and its minimiser runs away for small λ). Demonstrations that stop
-/// before a terminal in a discounted MDP under-count μ_i and cause exactly this.
+/// so J → −∞ as λ → 0 and its minimiser runs away for small λ. Sampled transitions of a
+/// stochastic MDP can do this mildly (λ then keeps J bounded, and the fit goes on); the
+/// error is reserved for the case with a known remedy: an example whose expert flow has
+/// less mass Σμ_i than every policy's (min_π Σ μ_π, by value iteration with reward −1),
+/// which happens exactly when demonstrations stop before a terminal in a discounted MDP.
 fn check_bounded(examples: &[TabularExample], d: &[f64]) -> Result<(), LearnError> {
     let n = examples.len() as f64;
     let (mut r, mut scale) = (0.0, 0.0);
@@ -248,14 +253,25 @@ fn check_bounded(examples: &[TabularExample], d: &[f64]) -> Result<(), LearnErro
         r += e.weight / n * (best.value - expert);
         scale += e.weight / n * (best.value.abs() + expert.abs());
     }
-    if r < -1e-9 * scale.max(1e-300) {
-        return Err(LearnError::Unbounded {
-            example: 0,
-            message: format!(
-                "the MaxEnt objective is unbounded below: along the current weights the demonstrations score {:.3e} (mean per example) above the best policy of the MDP, which no policy's visitation can do, so their visitation is not a flow of the MDP (demonstrations that stop before a terminal under-count it in a discounted MDP); train on the time-unrolled MDP with --horizon T, T = the demonstrations' length",
-                -r
-            ),
-        });
+    if r >= -1e-9 * scale.max(1e-300) {
+        return Ok(());
+    }
+    for (i, e) in examples.iter().enumerate() {
+        let least = e
+            .planner
+            .plan(&e.mdp, &vec![-1.0; e.mdp.n_rows()])
+            .map_err(|source| LearnError::Plan { example: i, source })?;
+        let min_mass = -least.objective;
+        let mass: f64 = e.expert_visitation.iter().sum();
+        if mass < min_mass * (1.0 - 1e-6) {
+            return Err(LearnError::Unbounded {
+                example: i,
+                message: format!(
+                    "example {i}: the MaxEnt objective is unbounded below: the demonstrations' discounted visitation has mass {mass:.4}, less than any policy's ({min_mass:.4}), so they stop before a terminal and under-count the expert's visitation, and along the current weights they score {:.3e} (mean per example) above the best policy of the MDP; train on the time-unrolled MDP with --horizon T, T = the demonstrations' length",
+                    -r
+                ),
+            });
+        }
     }
     Ok(())
 }
