@@ -25,7 +25,7 @@ row() { # name dataset extra-args...
   t0=$(date +%s.%N)
   $B train "$data" -o "$out/$name-qp.json" --algo qp -q "$@"
   t1=$(date +%s.%N)
-  local qp_s; qp_s=$(echo "$t1 - $t0" | bc)
+  local qp_s; qp_s=$(python3 -c "print($t1 - $t0)")
   $B train "$data" -o "$out/$name-bundle.json" --algo bundle --tolerance 1e-3 --iterations 1000 --log "$out/$name-bundle.log" -q "$@"
   $B train "$data" -o "$out/$name-sg.json" --algo subgradient --tolerance 1e-3 --iterations "$iters" --log "$out/$name-sg.log" -q "$@"
   python3 - "$out" "$name" "$qp_s" <<'PY'

@@ -11,7 +11,7 @@ printf "%-10s %-12s %10s %8s %8s %9s\n" expert learner cost_ratio loss overlap t
 for expert in roads trees nonlinear; do
   d="$out/$expert"
   [ -f "$d/train/manifest.json" ] || $mmp gen nav --out "$d" --expert "$expert" --maps 2 --paths 4 --test-maps 4 >/dev/null
-  for algo in subgradient maxent learch; do
+  for algo in bundle subgradient maxent learch; do
     start=$(date +%s.%N)
     $mmp train "$d/train/manifest.json" -o "$d/$algo.json" --algo "$algo" -q
     secs=$(python3 -c "print('%.2f' % ($(date +%s.%N) - $start))")
