@@ -1,8 +1,10 @@
-//! Learner benchmarks: one batch subgradient iteration on a generated navigation dataset and
-//! the QP build + solve on the shipped tabular dataset.
+//! Learner benchmarks: one batch subgradient iteration on a generated navigation dataset, the
+//! QP build + solve on the shipped tabular dataset, and full bundle fits (to the default
+//! certified relative gap of 1e-6) on both.
 //! Run: `cargo bench --bench learners`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use mmp::learn::bundle::BundleParams;
 use mmp::learn::qp::QpParams;
 use mmp::learn::subgradient::{Silent, SubgradientParams};
 use mmp::learn::{evaluate, GridLoss};
@@ -26,6 +28,25 @@ fn subgradient_iteration(c: &mut Criterion) {
             b.iter(|| black_box(evaluate(&ex, &w, 0.01).unwrap().objective))
         });
     }
+    g.finish();
+}
+
+fn bundle_fit(c: &mut Criterion) {
+    let mut g = c.benchmark_group("bundle_fit");
+    g.sample_size(10);
+    let ds = generate_dataset(&NavSynth::default()).unwrap();
+    let ex = ds.examples(GridLoss::State, 1.0).unwrap();
+    let bounds = ds.bounds(1.0, 0.01);
+    let learner = BundleParams::default().validate().unwrap();
+    g.bench_function("nav_128x128_8_paths_to_1e-6", |b| {
+        b.iter(|| black_box(learner.fit(&ex, &bounds, &mut Silent).unwrap().objective))
+    });
+    let tab = mmp::io::tabular::read_tabular("examples/tabular.json".as_ref()).unwrap();
+    let tex = tab.examples(None, None).unwrap();
+    let tb = tab.bounds();
+    g.bench_function("tabular_example_to_1e-6", |b| {
+        b.iter(|| black_box(learner.fit(&tex, &tb, &mut Silent).unwrap().objective))
+    });
     g.finish();
 }
 
@@ -59,5 +80,5 @@ fn qp(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, subgradient_iteration, qp);
+criterion_group!(benches, subgradient_iteration, qp, bundle_fit);
 criterion_main!(benches);
