@@ -30,3 +30,4 @@ pub mod render;
 pub mod resources;
 pub mod select;
 pub mod synth;
+pub mod train;

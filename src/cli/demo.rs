@@ -79,7 +79,7 @@ fn single_demo_model(
         1.0,
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, super::train::POSITIVITY_EPSILON);
+    let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, mmp::learn::POSITIVITY_EPSILON);
     let fit = BundleParams {
         lambda,
         ..Default::default()
@@ -184,7 +184,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         .validate()?
         .fit(
             &ex,
-            &sub.bounds(1.0, super::train::POSITIVITY_EPSILON),
+            &sub.bounds(1.0, mmp::learn::POSITIVITY_EPSILON),
             &mut Silent,
         )?;
         let e = evaluate(&test, &fit.weights)
@@ -386,7 +386,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         "subgradient comparison: objective {:.4} after {} iterations ({:.1} s)",
         sg.model.objective, sg.model.iterations, sg.seconds
     ));
-    let curve_of = |h: &[super::train::HistoryPoint], lower: bool| -> Vec<(f64, f64)> {
+    let curve_of = |h: &[mmp::train::HistoryPoint], lower: bool| -> Vec<(f64, f64)> {
         h.iter()
             .map(|p| {
                 let y = if lower {

@@ -1,0 +1,184 @@
+//! Checkpoints of the iterative MMP learners, written by an observer (as argmin does).
+
+use super::{Algorithm, TrainConfig, TrainError};
+use crate::learn::subgradient::{Control, IterationRecord, Observer, Snapshot};
+use std::path::{Path, PathBuf};
+
+/// The checkpoint file's format tag.
+pub const CHECKPOINT_FORMAT: &str = "mmp-checkpoint/1";
+
+/// A learner's resumable state with what it was computed from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Checkpoint {
+    pub format: String,
+    /// The dataset it was trained on (a label: the file name for the command line).
+    pub dataset: String,
+    /// `subgradient` (the only learner of the first checkpoints, hence the default) or
+    /// `bundle`.
+    #[serde(default = "subgradient_name")]
+    pub learner: String,
+    /// The learner's parameters.
+    pub params: serde_json::Value,
+    pub loss: Option<String>,
+    pub loss_scale: Option<f64>,
+    /// The learner's state (`LearnerState` or `BundleState`).
+    pub state: serde_json::Value,
+}
+
+fn subgradient_name() -> String {
+    "subgradient".into()
+}
+
+fn params_of(c: &TrainConfig) -> serde_json::Value {
+    let v = match c.algorithm {
+        Algorithm::Bundle => serde_json::to_value(c.bundle_params()),
+        _ => serde_json::to_value(c.subgradient_params()),
+    };
+    v.unwrap_or_default()
+}
+
+impl Checkpoint {
+    /// An empty checkpoint of `config` (the state is filled in by [`CheckpointWriter`]).
+    pub fn template(config: &TrainConfig, dataset: &str) -> Result<Self, TrainError> {
+        if !matches!(config.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
+            return Err(super::config_error(
+                "--checkpoint",
+                format!(
+                    "is written by --algo bundle and subgradient only, not --algo {}",
+                    config.algorithm.name()
+                ),
+            ));
+        }
+        Ok(Checkpoint {
+            format: CHECKPOINT_FORMAT.into(),
+            dataset: dataset.into(),
+            learner: config.algorithm.name().into(),
+            params: params_of(config),
+            loss: config.loss.map(|l| l.name().to_string()),
+            loss_scale: config.loss_scale,
+            state: serde_json::Value::Null,
+        })
+    }
+
+    /// Reads a checkpoint file.
+    pub fn read(path: &Path) -> Result<Self, TrainError> {
+        Ok(crate::io::read_json(path)?)
+    }
+
+    /// The state, after checking that the checkpoint belongs to `config` (only the
+    /// iteration budget may differ) and to data with `dim` weights and `n` examples.
+    pub(crate) fn state_for(
+        self,
+        config: &TrainConfig,
+        dim: usize,
+        n: usize,
+    ) -> Result<serde_json::Value, TrainError> {
+        let bad = |field, message: String| TrainError::Checkpoint { field, message };
+        if self.format != CHECKPOINT_FORMAT {
+            return Err(bad(
+                "format",
+                format!(
+                    "expected \"{CHECKPOINT_FORMAT}\", found \"{}\"",
+                    self.format
+                ),
+            ));
+        }
+        let name = config.algorithm.name();
+        if self.learner != name {
+            return Err(bad(
+                "learner",
+                format!(
+                    "the checkpoint is of --algo {}, not --algo {name}",
+                    self.learner
+                ),
+            ));
+        }
+        let comparable = |mut v: serde_json::Value| {
+            if let Some(o) = v.as_object_mut() {
+                o.remove("iterations");
+            }
+            v
+        };
+        if comparable(self.params.clone()) != comparable(params_of(config))
+            || self.loss != config.loss.map(|l| l.name().to_string())
+            || self.loss_scale != config.loss_scale
+        {
+            return Err(bad(
+                "params",
+                format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", self.params, self.loss, self.loss_scale),
+            ));
+        }
+        let n_weights = self
+            .state
+            .get("weights")
+            .and_then(|w| w.as_array())
+            .map(|w| w.len());
+        if n_weights != Some(dim) {
+            return Err(bad(
+                "state.weights",
+                format!(
+                    "{} weights, the dataset needs {dim}",
+                    n_weights.unwrap_or(0)
+                ),
+            ));
+        }
+        if let Some(p) = self.state.get("planes").and_then(|p| p.as_array()) {
+            if p.len() != n {
+                return Err(bad(
+                    "state.planes",
+                    format!("{} examples, the dataset has {n}", p.len()),
+                ));
+            }
+        }
+        Ok(self.state)
+    }
+}
+
+/// Writes the learner's state atomically every `every` iterations, then asks the inner
+/// observer. A failed write stops the run; [`CheckpointWriter::error`] says why.
+pub struct CheckpointWriter<'a> {
+    path: PathBuf,
+    every: usize,
+    checkpoint: Checkpoint,
+    inner: &'a mut dyn Observer,
+    error: Option<crate::io::IoError>,
+}
+
+impl<'a> CheckpointWriter<'a> {
+    /// A writer of `checkpoint` (see [`Checkpoint::template`]) to `path`.
+    pub fn new(
+        path: &Path,
+        every: usize,
+        checkpoint: Checkpoint,
+        inner: &'a mut dyn Observer,
+    ) -> Self {
+        CheckpointWriter {
+            path: path.to_path_buf(),
+            every: every.max(1),
+            checkpoint,
+            inner,
+            error: None,
+        }
+    }
+    /// The write error that stopped the run, if any.
+    pub fn error(&mut self) -> Option<crate::io::IoError> {
+        self.error.take()
+    }
+}
+
+impl Observer for CheckpointWriter<'_> {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        if r.iteration % self.every == 0 {
+            let state = match r.state {
+                Snapshot::Subgradient(s) => serde_json::to_value(s),
+                Snapshot::Bundle(s) => serde_json::to_value(s),
+            };
+            self.checkpoint.state = state.unwrap_or(serde_json::Value::Null);
+            if let Err(e) = crate::io::write_json(&self.path, &self.checkpoint) {
+                self.error = Some(e);
+                return Control::Stop;
+            }
+        }
+        self.inner.observe(r)
+    }
+}

@@ -1,0 +1,354 @@
+//! The typed training configuration and its checks.
+
+use super::{config_error, Dataset, TrainError};
+use crate::learn::bundle::BundleParams;
+use crate::learn::subgradient::{Mode, StepRule, SubgradientParams};
+use serde::{Deserialize, Serialize};
+
+/// The learner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// MMP by the bundle (cutting-plane) method, with a certified optimality gap.
+    #[default]
+    Bundle,
+    /// MMP by the paper's subgradient method.
+    Subgradient,
+    /// MMP by the paper's "problem-specific" QP, solved exactly with Clarabel.
+    Qp,
+    /// Maximum (causal) entropy IRL.
+    MaxEnt,
+    /// Abbeel & Ng's projection method (tabular data).
+    Projection,
+    /// LEARCH/MMPBoost: nonlinear costs from regression trees.
+    Learch,
+}
+
+impl Algorithm {
+    /// The name used on the command line and in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Bundle => "bundle",
+            Algorithm::Subgradient => "subgradient",
+            Algorithm::Qp => "qp",
+            Algorithm::MaxEnt => "maxent",
+            Algorithm::Projection => "projection",
+            Algorithm::Learch => "learch",
+        }
+    }
+    /// Every learner, in the order the documentation lists them.
+    pub const ALL: [Algorithm; 6] = [
+        Algorithm::Bundle,
+        Algorithm::Subgradient,
+        Algorithm::Qp,
+        Algorithm::MaxEnt,
+        Algorithm::Projection,
+        Algorithm::Learch,
+    ];
+    /// Whether it minimises the MMP objective (and so takes λ selection and checkpoints).
+    pub fn is_mmp(self) -> bool {
+        matches!(
+            self,
+            Algorithm::Bundle | Algorithm::Subgradient | Algorithm::Qp
+        )
+    }
+}
+
+impl std::str::FromStr for Algorithm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Algorithm::ALL
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| {
+                format!("unknown learner {s:?} (expected bundle, subgradient, qp, maxent, projection or learch)")
+            })
+    }
+}
+
+/// The loss (DESIGN §1): `state` and `action` for tabular data, `state` and `smoothed` for
+/// grids.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LossChoice {
+    State,
+    Action,
+    Smoothed,
+}
+
+impl LossChoice {
+    /// The name used on the command line and in model files.
+    pub fn name(self) -> &'static str {
+        match self {
+            LossChoice::State => "state",
+            LossChoice::Action => "action",
+            LossChoice::Smoothed => "smoothed",
+        }
+    }
+}
+
+impl std::str::FromStr for LossChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "state" => Ok(LossChoice::State),
+            "action" => Ok(LossChoice::Action),
+            "smoothed" => Ok(LossChoice::Smoothed),
+            _ => Err(format!(
+                "unknown loss {s:?} (expected state, action or smoothed)"
+            )),
+        }
+    }
+}
+
+/// λ (and loss-scale) selection by cross-validation ([`crate::select`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelectConfig {
+    pub lambdas: Vec<f64>,
+    /// `None`: the dataset's loss scale alone.
+    pub loss_scales: Option<Vec<f64>>,
+    pub folds: usize,
+}
+
+impl Default for SelectConfig {
+    fn default() -> Self {
+        let p = crate::select::SelectParams::default();
+        SelectConfig {
+            lambdas: p.lambdas,
+            loss_scales: p.loss_scales,
+            folds: p.folds,
+        }
+    }
+}
+
+/// Everything that decides a training run. `Default` gives `mmp train`'s defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainConfig {
+    pub algorithm: Algorithm,
+    /// Regularisation λ of λ/2‖w‖².
+    pub lambda: f64,
+    /// Default: the dataset's own (tabular), `State` (grid).
+    pub loss: Option<LossChoice>,
+    /// Loss scale ℓ; default: the dataset's own (tabular), 1 (grid).
+    pub loss_scale: Option<f64>,
+    /// Width σ (cells) of the smoothed grid loss.
+    pub loss_sigma: f64,
+    /// Bundle rounds, subgradient steps (epochs online), MaxEnt L-BFGS iterations, LEARCH
+    /// trees, projection rounds.
+    pub iterations: usize,
+    /// Subgradient only (default 1/t).
+    pub step: Option<StepRule>,
+    /// Subgradient only (default batch).
+    pub mode: Option<Mode>,
+    /// Seed of the subgradient method's online order.
+    pub seed: u64,
+    /// Relative certified gap at which bundle and subgradient stop; projection's ε.
+    pub tolerance: f64,
+    /// Tabular data: train on the T-step time-unrolled MDP (MaxEnt: T-step soft backups).
+    /// Grid data, MaxEnt only: the most moves a path may take.
+    pub horizon: Option<usize>,
+    pub learch_depth: usize,
+    pub learch_step: f64,
+    pub learch_margin: f64,
+    /// Worker threads for per-example planning: sizes rayon's global pool, which can be done
+    /// once per process (default: all cores).
+    pub threads: Option<usize>,
+    /// Choose λ by cross-validation first (MMP learners).
+    pub select: Option<SelectConfig>,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            algorithm: Algorithm::Bundle,
+            lambda: 0.01,
+            loss: None,
+            loss_scale: None,
+            loss_sigma: 2.0,
+            iterations: 500,
+            step: None,
+            mode: None,
+            seed: 0,
+            tolerance: 1e-6,
+            horizon: None,
+            learch_depth: 3,
+            learch_step: 0.5,
+            learch_margin: 0.5,
+            threads: None,
+            select: None,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// The bundle learner's parameters.
+    pub fn bundle_params(&self) -> BundleParams {
+        BundleParams {
+            lambda: self.lambda,
+            iterations: self.iterations,
+            tolerance: self.tolerance,
+            ..Default::default()
+        }
+    }
+
+    /// The subgradient learner's parameters.
+    pub fn subgradient_params(&self) -> SubgradientParams {
+        SubgradientParams {
+            lambda: self.lambda,
+            iterations: self.iterations,
+            step: self.step.unwrap_or(StepRule::InverseT),
+            mode: self.mode.unwrap_or(Mode::Batch),
+            seed: self.seed,
+            tolerance: self.tolerance,
+        }
+    }
+
+    /// Checks every option against its range and against the learner and the data, before
+    /// any work. An option that the chosen learner or data would ignore is an error.
+    pub fn validate(&self, data: &Dataset) -> Result<(), TrainError> {
+        let algo = self.algorithm;
+        let name = algo.name();
+        let grid = matches!(data, Dataset::Grid(_));
+        // λ: MaxEnt accepts 0 (no regularisation), the others need > 0
+        let lambda_ok = if algo == Algorithm::MaxEnt {
+            self.lambda.is_finite() && self.lambda >= 0.0
+        } else {
+            self.lambda.is_finite() && self.lambda > 0.0
+        };
+        if !lambda_ok && self.select.is_none() {
+            return Err(config_error(
+                "--lambda",
+                format!(
+                    "{} must be finite and {} for --algo {name}",
+                    self.lambda,
+                    if algo == Algorithm::MaxEnt {
+                        "≥ 0"
+                    } else {
+                        "> 0"
+                    }
+                ),
+            ));
+        }
+        if self.iterations == 0 {
+            return Err(config_error("--iterations", "0: give at least 1"));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(config_error(
+                "--tolerance",
+                format!("{} must be finite and ≥ 0", self.tolerance),
+            ));
+        }
+        if let Some(s) = self.loss_scale {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(config_error(
+                    "--loss-scale",
+                    format!("{s} must be finite and ≥ 0"),
+                ));
+            }
+        }
+        if !(self.loss_sigma.is_finite() && self.loss_sigma > 0.0) {
+            return Err(config_error(
+                "--loss-sigma",
+                format!("{} must be finite and > 0", self.loss_sigma),
+            ));
+        }
+        for (given, option) in [
+            (self.step.is_some(), "--step"),
+            (self.mode.is_some(), "--mode"),
+        ] {
+            if given && algo != Algorithm::Subgradient {
+                return Err(config_error(
+                    option,
+                    format!("applies to --algo subgradient only, not --algo {name}"),
+                ));
+            }
+        }
+        if self.horizon == Some(0) {
+            return Err(config_error(
+                "--horizon",
+                "0: the horizon must be at least 1 step",
+            ));
+        }
+        if grid && self.horizon.is_some() && algo != Algorithm::MaxEnt {
+            return Err(config_error(
+                "--horizon",
+                format!("applies to grid datasets with --algo maxent only (grid paths end at their goal), not --algo {name}"),
+            ));
+        }
+        if self.threads == Some(0) {
+            return Err(config_error(
+                "--threads",
+                "0: give at least 1 worker thread",
+            ));
+        }
+        match (grid, self.loss) {
+            (true, Some(super::LossChoice::Action)) => {
+                return Err(config_error(
+                    "--loss",
+                    "action: grid datasets take state or smoothed",
+                ))
+            }
+            (false, Some(super::LossChoice::Smoothed)) => {
+                return Err(config_error(
+                    "--loss",
+                    "smoothed: unknown loss \"smoothed\" for tabular datasets (expected state or action)",
+                ))
+            }
+            _ => {}
+        }
+        if grid && algo == Algorithm::Projection {
+            return Err(config_error(
+                "--algo",
+                "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
+            ));
+        }
+        if let Some(s) = &self.select {
+            if !algo.is_mmp() {
+                return Err(config_error(
+                    "--select",
+                    format!("chooses λ and the loss scale of the MMP objective: use it with --algo bundle, subgradient or qp, not --algo {name}"),
+                ));
+            }
+            if s.folds < 2 {
+                return Err(config_error(
+                    "--folds",
+                    format!("{} must be at least 2", s.folds),
+                ));
+            }
+            if let Some(l) = s.lambdas.iter().find(|l| !(l.is_finite() && **l > 0.0)) {
+                return Err(config_error(
+                    "--select-lambdas",
+                    format!("λ = {l} must be finite and > 0"),
+                ));
+            }
+        }
+        if algo == Algorithm::Subgradient {
+            self.subgradient_params().validate()?;
+        }
+        if algo == Algorithm::Learch {
+            if !(self.learch_step.is_finite() && self.learch_step > 0.0) {
+                return Err(config_error(
+                    "--learch-step",
+                    format!("{} must be finite and > 0", self.learch_step),
+                ));
+            }
+            if !(self.learch_margin.is_finite() && (0.0..1.0).contains(&self.learch_margin)) {
+                return Err(config_error(
+                    "--learch-margin",
+                    format!("{} must lie in [0, 1)", self.learch_margin),
+                ));
+            }
+        }
+        if algo == Algorithm::MaxEnt && !grid && self.horizon.is_none() {
+            if let Dataset::Tabular(t) = data {
+                if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {
+                    return Err(config_error(
+                        "--horizon",
+                        format!("required: example {i} has discount 1, so MaxEnt needs a finite horizon H (steps)"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}

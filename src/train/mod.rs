@@ -1,0 +1,659 @@
+//! Training as one library call: dataset → examples → learner → [`Model`].
+//!
+//! ```no_run
+//! use mmp::train::{read_dataset, train, TrainConfig};
+//! use mmp::learn::subgradient::Silent;
+//!
+//! let data = read_dataset("examples/tabular.json".as_ref())?;
+//! let trained = train(&data, &TrainConfig::default(), &mut Silent)?;
+//! trained.model.write("model.json".as_ref())?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! [`TrainConfig`] is typed and has the command line's defaults; [`TrainConfig::validate`]
+//! checks every option against its range *and against the chosen learner and data* before
+//! any work (an option the learner would ignore is an error). Iterative learners (bundle,
+//! subgradient) report every iteration to the caller's [`Observer`], which may stop the run;
+//! checkpoints are an observer too ([`CheckpointWriter`]), and [`train_from`] resumes one.
+
+mod checkpoint;
+mod config;
+
+pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
+pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
+
+use crate::data::{GridDataset, TabularDataset};
+use crate::io::IoError;
+use crate::learn::bundle::BundleState;
+use crate::learn::learch::{LearchFit, LearchParams};
+use crate::learn::maxent::{Horizon, MaxEntParams};
+use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
+use crate::learn::projection::ProjectionParams;
+use crate::learn::qp::QpParams;
+use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer, StopReason};
+use crate::learn::{
+    Bounds, GridLoss, LearnError, LossKind, MarginExample, TabularExample, POSITIVITY_EPSILON,
+};
+use crate::model::{LossSpec, Model, ModelKind, MODEL_FORMAT};
+use serde_json::json;
+use std::path::Path;
+use std::time::Instant;
+use thiserror::Error;
+
+/// A dataset of either kind, as read by [`read_dataset`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dataset {
+    Grid(GridDataset),
+    Tabular(TabularDataset),
+}
+
+impl Dataset {
+    /// Number of learner examples (grid paths, tabular examples).
+    pub fn n_examples(&self) -> usize {
+        match self {
+            Dataset::Grid(g) => g.maps.iter().map(|m| m.paths.len()).sum(),
+            Dataset::Tabular(t) => t.examples.len(),
+        }
+    }
+}
+
+/// Reads a grid manifest (`mmp-grid/1`) or a tabular dataset (`mmp-tabular/1`), told apart
+/// by their `format` field.
+pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
+    let v: serde_json::Value = crate::io::read_json(path)?;
+    let invalid = |message: String| IoError::Invalid {
+        path: path.to_path_buf(),
+        field: "format".into(),
+        message,
+    };
+    match v.get("format").and_then(|f| f.as_str()) {
+        Some("mmp-grid/1") => Ok(Dataset::Grid(crate::io::grid::read_grid(path)?)),
+        Some("mmp-tabular/1") => Ok(Dataset::Tabular(crate::io::tabular::read_tabular(path)?)),
+        Some(other) => Err(invalid(format!(
+            "unknown format \"{other}\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")"
+        ))),
+        None => Err(invalid(
+            "missing field \"format\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")".into(),
+        )),
+    }
+}
+
+/// Why training failed.
+#[derive(Debug, Error)]
+pub enum TrainError {
+    /// An option out of range, or one the chosen learner or data would ignore.
+    #[error("{option} {message}")]
+    Config {
+        option: &'static str,
+        message: String,
+    },
+    /// A learner's failure on one grid path, located in the dataset.
+    #[error("maps[{map}].paths[{path}]: {message}")]
+    Path {
+        map: usize,
+        path: usize,
+        message: String,
+    },
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+    /// A checkpoint that does not fit this dataset or configuration.
+    #[error("checkpoint: {field}: {message}")]
+    Checkpoint {
+        field: &'static str,
+        message: String,
+    },
+    #[error(transparent)]
+    Io(#[from] IoError),
+}
+
+fn config_error(option: &'static str, message: impl Into<String>) -> TrainError {
+    TrainError::Config {
+        option,
+        message: message.into(),
+    }
+}
+
+/// One point of the convergence history: iteration, objective at w_t, best objective so
+/// far, the certified lower bound, mean loss-augmented loss at w_t and the planning calls
+/// made so far.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct HistoryPoint {
+    pub iteration: usize,
+    pub objective: f64,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    pub mean_loss: f64,
+    pub oracle_calls: u64,
+}
+
+/// The outcome of [`train`].
+#[derive(Debug, Clone)]
+pub struct Trained {
+    pub model: Model,
+    /// Per-iteration history of the iterative learners (empty for the others).
+    pub history: Vec<HistoryPoint>,
+    /// Why the learner stopped (`Iterations` for learners without a stopping rule).
+    pub stop: StopReason,
+    /// The cross-validation table when the config asked for one.
+    pub selection: Option<crate::select::Selection>,
+    pub seconds: f64,
+}
+
+/// Records the history and forwards to the caller's observer.
+struct Recording<'a> {
+    inner: &'a mut dyn Observer,
+    history: Vec<HistoryPoint>,
+}
+
+impl Observer for Recording<'_> {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        self.history.push(HistoryPoint {
+            iteration: r.iteration,
+            objective: r.objective,
+            best_objective: r.best_objective,
+            lower_bound: r.lower_bound,
+            mean_loss: r.mean_loss,
+            oracle_calls: r.oracle_calls,
+        });
+        self.inner.observe(r)
+    }
+}
+
+/// Trains a model on `dataset` with `config` (validated first); `observer` sees every
+/// iteration of the iterative learners and may stop them.
+pub fn train(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    train_from(dataset, config, None, observer)
+}
+
+/// [`train`], continuing from `checkpoint` when given (written by [`CheckpointWriter`] with
+/// the same dataset and configuration, except the iteration budget): the result equals that
+/// of an uninterrupted run.
+pub fn train_from(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    config.validate(dataset)?;
+    let run = move || -> Result<Trained, TrainError> {
+        let Some(select) = &config.select else {
+            return train_checked(dataset, config, checkpoint, observer);
+        };
+        let params = crate::select::SelectParams {
+            lambdas: select.lambdas.clone(),
+            loss_scales: select.loss_scales.clone(),
+            folds: select.folds,
+            learner: crate::learn::bundle::BundleParams {
+                tolerance: config.tolerance.max(1e-6),
+                ..config.bundle_params()
+            },
+        };
+        let selection = match dataset {
+            Dataset::Grid(ds) => params
+                .select_grid(ds, grid_loss(config))
+                .map_err(|e| locate(ds, e))?,
+            Dataset::Tabular(ds) => {
+                params.select_tabular(ds, tabular_loss(config), config.horizon)?
+            }
+        };
+        let chosen = selection.chosen();
+        let final_config = TrainConfig {
+            lambda: chosen.lambda,
+            loss_scale: Some(chosen.loss_scale),
+            select: None,
+            ..config.clone()
+        };
+        let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
+        t.model.training["selection"] = serde_json::to_value(&selection).unwrap_or_default();
+        t.selection = Some(selection);
+        Ok(t)
+    };
+    if let Some(n) = config.threads {
+        // rayon's global pool can be sized once per process: the first call decides
+        let built = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+        if built.is_err() && rayon::current_num_threads() != n {
+            return Err(config_error(
+                "--threads",
+                format!(
+                    "{n}: this process already plans on {} threads (the thread count can be set once per process)",
+                    rayon::current_num_threads()
+                ),
+            ));
+        }
+    }
+    run()
+}
+
+pub(crate) fn grid_loss(c: &TrainConfig) -> GridLoss {
+    match c.loss {
+        Some(LossChoice::Smoothed) => GridLoss::Smoothed {
+            sigma: c.loss_sigma,
+        },
+        _ => GridLoss::State,
+    }
+}
+
+pub(crate) fn tabular_loss(c: &TrainConfig) -> Option<LossKind> {
+    match c.loss {
+        Some(LossChoice::State) => Some(LossKind::State),
+        Some(LossChoice::Action) => Some(LossKind::Action),
+        _ => None,
+    }
+}
+
+/// A learner's per-example error on a grid dataset, located as `maps[k].paths[p]`.
+fn locate(ds: &GridDataset, e: LearnError) -> TrainError {
+    let (example, message) = match &e {
+        LearnError::Example { example, message } => (*example, message.clone()),
+        LearnError::Plan { example, source } => (*example, format!("planning failed: {source}")),
+        _ => return e.into(),
+    };
+    match ds.example_origin(example) {
+        Some((map, path)) => TrainError::Path { map, path, message },
+        None => e.into(),
+    }
+}
+
+/// The model record shared by every learner.
+fn base_model(
+    c: &TrainConfig,
+    kind: ModelKind,
+    feature_names: Vec<String>,
+    theta: &[f64],
+    loss: LossSpec,
+    connectivity: Option<u32>,
+) -> Model {
+    let (bias, weights) = match kind {
+        ModelKind::Grid => (theta[0], theta[1..].to_vec()),
+        ModelKind::Tabular => (0.0, theta.to_vec()),
+    };
+    Model {
+        format: MODEL_FORMAT.into(),
+        kind,
+        feature_names,
+        weights,
+        bias,
+        algorithm: c.algorithm.name().into(),
+        lambda: c.lambda,
+        objective: f64::NAN,
+        iterations: 0,
+        connectivity,
+        loss,
+        training: json!({}),
+        learch: None,
+    }
+}
+
+/// A LEARCH model: `bias` and `weights` are the log-linear part θ, the trees ride along.
+fn learch_model(
+    c: &TrainConfig,
+    kind: ModelKind,
+    feature_names: Vec<String>,
+    fit: LearchFit,
+    loss: LossSpec,
+    connectivity: Option<u32>,
+) -> Model {
+    let theta = fit.model.theta.clone();
+    let mut model = base_model(c, kind, feature_names, &theta, loss, connectivity);
+    model.bias = theta[0];
+    model.weights = theta[1..].to_vec();
+    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
+    model.iterations = fit.history.len();
+    model.training = json!({
+        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost",
+        "depth": c.learch_depth, "step": c.learch_step,
+        "margin": (kind == ModelKind::Grid).then_some(c.learch_margin),
+        "trees": fit.model.trees.len(),
+    });
+    model.learch = Some(fit.model);
+    model
+}
+
+fn learch_params(c: &TrainConfig, margin: f64) -> LearchParams {
+    LearchParams {
+        iterations: c.iterations,
+        step: c.learch_step,
+        depth: c.learch_depth,
+        min_leaf: 5,
+        margin,
+    }
+}
+
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// The result of an iterative MMP learner (bundle or subgradient).
+struct MarginFit {
+    weights: Vec<f64>,
+    objective: f64,
+    lower_bound: f64,
+    gap: f64,
+    iterations: usize,
+    oracle_calls: u64,
+    stop: StopReason,
+    extra: serde_json::Value,
+}
+
+/// Runs the bundle or subgradient learner, from a checkpoint when given.
+fn run_margin<E: MarginExample>(
+    c: &TrainConfig,
+    examples: &[E],
+    bounds: &Bounds,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<MarginFit, TrainError> {
+    let state = match checkpoint {
+        Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.len())?),
+        None => None,
+    };
+    match c.algorithm {
+        Algorithm::Bundle => {
+            let learner = c.bundle_params().validate()?;
+            let fit = match state {
+                Some(v) => {
+                    let st: BundleState =
+                        serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
+                            field: "state",
+                            message: e.to_string(),
+                        })?;
+                    learner.resume(examples, bounds, st, observer)?
+                }
+                None => learner.fit(examples, bounds, observer)?,
+            };
+            Ok(MarginFit {
+                extra: json!({"planes": fit.state.n_planes()}),
+                weights: fit.weights,
+                objective: fit.objective,
+                lower_bound: fit.lower_bound,
+                gap: fit.gap,
+                iterations: fit.iterations,
+                oracle_calls: fit.oracle_calls,
+                stop: fit.stop,
+            })
+        }
+        _ => {
+            let params = c.subgradient_params();
+            let learner = params.clone().validate()?;
+            let fit = match state {
+                Some(v) => {
+                    let st: LearnerState =
+                        serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
+                            field: "state",
+                            message: e.to_string(),
+                        })?;
+                    learner.resume(examples, bounds, st, observer)?
+                }
+                None => learner.fit(examples, bounds, observer)?,
+            };
+            Ok(MarginFit {
+                oracle_calls: fit.state.oracle_calls(examples.len(), params.mode)
+                    + examples.len() as u64,
+                extra: json!({
+                    "step": params.step.to_string(),
+                    "mode": params.mode,
+                    "seed": params.seed,
+                    "best_objective": fit.best_objective,
+                    "averaged_objective": fit.averaged_objective,
+                }),
+                weights: fit.weights,
+                objective: fit.objective,
+                lower_bound: fit.lower_bound,
+                gap: fit.gap,
+                iterations: fit.iterations,
+                stop: fit.stop,
+            })
+        }
+    }
+}
+
+fn record_margin_fit(c: &TrainConfig, model: &mut Model, fit: &MarginFit) {
+    model.objective = fit.objective;
+    model.iterations = fit.iterations;
+    let mut t = json!({
+        "tolerance": c.tolerance,
+        "stop": fit.stop,
+        "lower_bound": finite_or_null(fit.lower_bound),
+        "gap": finite_or_null(fit.gap),
+        "relative_gap": finite_or_null(fit.gap / fit.objective.abs().max(1e-12)),
+        "oracle_calls": fit.oracle_calls,
+    });
+    if let (Some(t), Some(e)) = (t.as_object_mut(), fit.extra.as_object()) {
+        t.extend(e.clone());
+    }
+    model.training = t;
+}
+
+/// Trains with a validated configuration and fixed λ and loss (no selection).
+fn train_checked(
+    dataset: &Dataset,
+    c: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    let start = Instant::now();
+    let mut rec = Recording {
+        inner: observer,
+        history: Vec::new(),
+    };
+    let mut stop = StopReason::Iterations;
+    let model = match dataset {
+        Dataset::Grid(ds) => {
+            let scale = c.loss_scale.unwrap_or(1.0);
+            let examples = ds
+                .examples(grid_loss(c), scale)
+                .map_err(|e| locate(ds, e))?;
+            let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
+            let spec = LossSpec {
+                kind: c.loss.map_or("state", LossChoice::name).into(),
+                scale,
+            };
+            let conn = Some(ds.connectivity.count());
+            let names = ds.feature_names.clone();
+            let mut model = match c.algorithm {
+                Algorithm::Learch => {
+                    let fit = learch_params(c, c.learch_margin)
+                        .fit(&examples)
+                        .map_err(|e| locate(ds, e))?;
+                    learch_model(c, ModelKind::Grid, names, fit, spec, conn)
+                }
+                Algorithm::MaxEnt => {
+                    let horizon = match c.horizon {
+                        Some(h) => GridHorizon::Steps(h),
+                        None => GridHorizon::Factor(2.0),
+                    };
+                    let fit = GridMaxEntParams {
+                        lambda: c.lambda,
+                        iterations: c.iterations,
+                        horizon,
+                        ..Default::default()
+                    }
+                    .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))
+                    .map_err(|e| locate(ds, e))?;
+                    let spec = LossSpec {
+                        kind: "none".into(),
+                        scale: 0.0,
+                    };
+                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations;
+                    model.training = json!({
+                        "objective_is": "mean negative log-likelihood of the expert paths + λ/2‖θ‖²",
+                        "projected_gradient": fit.projected_gradient,
+                        "history": fit.history,
+                        "horizon": match horizon {
+                            GridHorizon::Steps(h) => json!(h),
+                            GridHorizon::Factor(f) => json!(format!("{f} × expert moves")),
+                        },
+                    });
+                    model
+                }
+                Algorithm::Qp => {
+                    let tab: Vec<TabularExample> = examples
+                        .iter()
+                        .enumerate()
+                        .map(|(i, e)| {
+                            e.to_tabular().map_err(|message| {
+                                locate(
+                                    ds,
+                                    LearnError::Example {
+                                        example: i,
+                                        message,
+                                    },
+                                )
+                            })
+                        })
+                        .collect::<Result<_, _>>()?;
+                    let fit = QpParams {
+                        lambda: c.lambda,
+                        ..Default::default()
+                    }
+                    .fit(&tab, &bounds)?;
+                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations as usize;
+                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                    model
+                }
+                Algorithm::Bundle | Algorithm::Subgradient => {
+                    let fit = run_margin(c, &examples, &bounds, checkpoint, &mut rec).map_err(
+                        |e| match e {
+                            TrainError::Learn(l) => locate(ds, l),
+                            e => e,
+                        },
+                    )?;
+                    stop = fit.stop;
+                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
+                    record_margin_fit(c, &mut model, &fit);
+                    model
+                }
+                Algorithm::Projection => unreachable!("refused by validate()"),
+            };
+            model.training["examples"] = json!(examples.len());
+            model.training["maps"] = json!(ds.maps.len());
+            model
+        }
+        Dataset::Tabular(ds) => {
+            let kind = tabular_loss(c);
+            let original = ds.examples(kind, c.loss_scale)?;
+            // MaxEnt runs its own finite-horizon soft backups; every other learner trains on
+            // the time-unrolled MDP
+            let unrolled = match c.horizon {
+                Some(h) if c.algorithm != Algorithm::MaxEnt => {
+                    Some(ds.unrolled_examples(kind, c.loss_scale, h)?)
+                }
+                _ => None,
+            };
+            let examples: &[TabularExample] = unrolled.as_deref().unwrap_or(&original);
+            let bounds = ds.bounds();
+            let spec = LossSpec {
+                kind: kind.unwrap_or(ds.loss).name().into(),
+                scale: c.loss_scale.unwrap_or(ds.loss_scale),
+            };
+            let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
+            let mut model = match c.algorithm {
+                Algorithm::Learch => {
+                    // tabular LEARCH adds the loss to the reward: no multiplicative margin
+                    let fit = learch_params(c, 0.0).fit_tabular(examples)?;
+                    learch_model(c, ModelKind::Tabular, names, fit, spec, None)
+                }
+                Algorithm::MaxEnt => {
+                    let horizon = match c.horizon {
+                        Some(h) => Horizon::Finite(h),
+                        None => Horizon::Discounted { tolerance: 1e-10 },
+                    };
+                    let fit = MaxEntParams {
+                        lambda: c.lambda,
+                        iterations: c.iterations,
+                        horizon,
+                        ..Default::default()
+                    }
+                    .fit(examples)?;
+                    let mut model =
+                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations;
+                    model.training = json!({"gradient_norm": fit.gradient_norm});
+                    model
+                }
+                Algorithm::Projection => {
+                    let fit = ProjectionParams {
+                        epsilon: c.tolerance.max(1e-12),
+                        max_iterations: c.iterations,
+                    }
+                    .fit(examples)?;
+                    let mut model =
+                        base_model(c, ModelKind::Tabular, names, &fit.best_reward, spec, None);
+                    model.objective = fit.best_distance;
+                    model.iterations = fit.margins.len();
+                    model.training = json!({
+                        "objective_is": "distance of the best single reward's feature expectations to the expert's",
+                        "converged": fit.converged,
+                        "margins": fit.margins,
+                        "mixture": fit.mixture,
+                        "mixture_distance": fit.mixture_distance,
+                        "rewards": fit.rewards,
+                    });
+                    model
+                }
+                Algorithm::Qp => {
+                    let fit = QpParams {
+                        lambda: c.lambda,
+                        ..Default::default()
+                    }
+                    .fit(examples, &bounds)?;
+                    let mut model =
+                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    model.objective = fit.objective;
+                    model.iterations = fit.iterations as usize;
+                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                    model
+                }
+                Algorithm::Bundle | Algorithm::Subgradient => {
+                    let fit = run_margin(c, examples, &bounds, checkpoint, &mut rec)?;
+                    stop = fit.stop;
+                    let mut model =
+                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
+                    record_margin_fit(c, &mut model, &fit);
+                    model
+                }
+            };
+            model.training["examples"] = json!(examples.len());
+            model.training["horizon"] = json!(c.horizon);
+            // how far the demonstrated actions are from optimal under the learned reward
+            // (on the original MDP: the reward is stationary)
+            let mut gaps = Vec::new();
+            for (i, (e, r)) in original.iter().zip(&ds.examples).enumerate() {
+                let reward = model.tabular_reward(&e.features);
+                let g = e
+                    .policy_gap_for(&reward, &r.demos)
+                    .map_err(|err| err.at(i))?;
+                gaps.push(
+                    json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}),
+                );
+            }
+            model.training["expert_policy_gap"] = json!(gaps);
+            model
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let mut model = model;
+    model.training["seconds"] = json!(seconds);
+    Ok(Trained {
+        model,
+        history: rec.history,
+        stop,
+        selection: None,
+        seconds,
+    })
+}
