@@ -13,6 +13,31 @@
 //! * [`nav`] — 2-D navigation: terrain generation, experts, evaluation; [`objectworld`] — the
 //!   objectworld benchmark; [`synth`] — seeded synthetic tabular problems.
 //! * [`io`] — dataset, model and `.npy` files; PNG pictures; [`render`] — the pictures.
+//! * [`train`] — the training pipeline as one call (dataset → learner → model);
+//!   [`select`] — choosing λ by cross-validation.
+//!
+//! Train on a grid dataset, save the model, and plan on a map it has not seen:
+//!
+//! ```
+//! use mmp::learn::subgradient::Silent;
+//! use mmp::train::{read_dataset, train, TrainConfig};
+//!
+//! let data = read_dataset("examples/nav/train/manifest.json".as_ref())?;
+//! let trained = train(&data, &TrainConfig::default(), &mut Silent)?;
+//! let out = std::env::temp_dir().join("mmp-doc-model.json");
+//! trained.model.write(&out)?;
+//!
+//! let model = mmp::model::Model::read(&out)?;
+//! let map = mmp::io::grid::read_map(
+//!     "examples/nav/test/map0.npy".as_ref(),
+//!     Some("examples/nav/test/map0_blocked.npy".as_ref()),
+//!     None,
+//! )?;
+//! let path = model.plan(&map, (27, 7), (9, 9))?;
+//! assert_eq!(path.cells.first(), Some(&(27, 7)));
+//! assert!(trained.model.training["relative_gap"].as_f64().unwrap() <= 1e-6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! Definitions (objective, flows, losses, positivity) follow `docs/DESIGN.md`; the code map and its
 //! invariants are in `ARCHITECTURE.md`.

@@ -44,6 +44,21 @@ pub struct Model {
     pub learch: Option<crate::learn::learch::LearchModel>,
 }
 
+/// Why a model cannot be used as asked.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("kind: a tabular model cannot plan on a grid map")]
+    Kind,
+    #[error("the map has {map} feature layers, the model {model} ({names:?})")]
+    Dimension {
+        map: usize,
+        model: usize,
+        names: Vec<String>,
+    },
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
+}
+
 /// The loss used in training.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LossSpec {
@@ -68,6 +83,39 @@ impl Model {
             Some(l) => l.cost_map(map),
             None => map.cost_map(&self.theta()),
         }
+    }
+
+    /// Plans the cheapest path from `start` to `goal` (row, column) on `map` under this grid
+    /// model's cost (the model's connectivity, no corner cutting): the one call from a model
+    /// to a plan. Errors: a tabular model, a map with another number of feature layers, and
+    /// every [`PlanError`](crate::plan::PlanError) (blocked or out-of-map endpoints, an
+    /// unreachable goal, non-positive costs).
+    pub fn plan(
+        &self,
+        map: &crate::learn::GridMap,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<crate::plan::GridPath, ModelError> {
+        use crate::plan::{Connectivity, GridPlanner, GridSearch};
+        if self.kind != ModelKind::Grid {
+            return Err(ModelError::Kind);
+        }
+        if self.weights.len() != map.dim {
+            return Err(ModelError::Dimension {
+                map: map.dim,
+                model: self.weights.len(),
+                names: self.feature_names.clone(),
+            });
+        }
+        let cost = self.grid_cost_map(map);
+        let planner = GridPlanner {
+            rows: map.rows,
+            cols: map.cols,
+            connectivity: Connectivity::from_count(self.connectivity.unwrap_or(8))
+                .unwrap_or(Connectivity::Eight),
+            corner_cutting: false,
+        };
+        Ok(planner.shortest_path(&cost, start, goal, &mut GridSearch::default())?)
     }
 
     /// The reward per state-action row of a tabular model on `features`: F w, or for LEARCH

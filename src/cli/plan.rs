@@ -1,7 +1,6 @@
 //! `mmp plan --model M.json --features MAP.npy --start R,C --goal R,C`.
 
-use anyhow::{Context, Result};
-use mmp::plan::{Connectivity, GridPlanner, GridSearch};
+use anyhow::Result;
 use mmp::render::{cell_scale, cost_image, draw_path, PLANNED};
 use serde_json::json;
 use std::path::PathBuf;
@@ -39,30 +38,14 @@ fn parse_cell(s: &str) -> Result<(usize, usize), String> {
 pub fn run(a: &PlanArgs) -> Result<()> {
     let map = mmp::io::grid::read_map(&a.features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
-    anyhow::ensure!(
-        model.kind == mmp::model::ModelKind::Grid,
-        "{}: kind: a tabular model cannot plan on a grid map",
-        a.model.display()
-    );
-    anyhow::ensure!(
-        model.weights.len() == map.dim,
-        "{}: the map has {} feature layers, the model {} ({:?})",
-        a.features.display(),
-        map.dim,
-        model.weights.len(),
-        model.feature_names
-    );
+    let path = model.plan(&map, a.start, a.goal).map_err(|e| match e {
+        mmp::model::ModelError::Kind => anyhow::anyhow!("{}: {e}", a.model.display()),
+        mmp::model::ModelError::Dimension { .. } => {
+            anyhow::anyhow!("{}: {e}", a.features.display())
+        }
+        e => anyhow::Error::new(e).context(format!("planning from {:?} to {:?}", a.start, a.goal)),
+    })?;
     let cost = model.grid_cost_map(&map);
-    let planner = GridPlanner {
-        rows: map.rows,
-        cols: map.cols,
-        connectivity: Connectivity::from_count(model.connectivity.unwrap_or(8))
-            .unwrap_or(Connectivity::Eight),
-        corner_cutting: false,
-    };
-    let path = planner
-        .shortest_path(&cost, a.start, a.goal, &mut GridSearch::default())
-        .with_context(|| format!("planning from {:?} to {:?}", a.start, a.goal))?;
     if let Some(png) = &a.png {
         let s = cell_scale(map.rows.max(map.cols), 768);
         let mut img = cost_image(map.rows, map.cols, &cost, s);
