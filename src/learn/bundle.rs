@@ -42,7 +42,7 @@
 use super::objective::plan_all;
 use super::qp::{clarabel_settings, status_error};
 use super::subgradient::{extended_f64, Control, IterationRecord, Observer, Snapshot, StopReason};
-use super::{dot, Bounds, LearnError, MarginExample};
+use super::{check_shapes, dot, Bounds, LearnError, MarginExample};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use serde::{Deserialize, Serialize};
@@ -80,21 +80,12 @@ pub struct BundleLearner {
 impl BundleParams {
     /// Checks λ > 0 and finite, iterations ≥ 1, tolerance ≥ 0, max_idle ≥ 1.
     pub fn validate(self) -> Result<BundleLearner, LearnError> {
-        let bad = |name, message: String| Err(LearnError::Param { name, message });
-        if !(self.lambda.is_finite() && self.lambda > 0.0) {
-            return bad("lambda", format!("{} must be finite and > 0", self.lambda));
-        }
-        if self.iterations == 0 {
-            return bad("iterations", "must be at least 1".into());
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return bad(
-                "tolerance",
-                format!("{} must be finite and ≥ 0", self.tolerance),
-            );
-        }
+        super::check_common(self.lambda, self.iterations, self.tolerance)?;
         if self.max_idle == 0 {
-            return bad("max_idle", "must be at least 1".into());
+            return Err(LearnError::Param {
+                name: "max_idle",
+                message: "must be at least 1".into(),
+            });
         }
         Ok(BundleLearner { params: self })
     }
@@ -325,28 +316,6 @@ impl BundleLearner {
             state: st,
         })
     }
-}
-
-/// Checks that there are examples, all of one dimension, matching a valid box; returns d.
-fn check_shapes<E: MarginExample>(examples: &[E], bounds: &Bounds) -> Result<usize, LearnError> {
-    if examples.is_empty() {
-        return Err(LearnError::NoExamples);
-    }
-    bounds.validate()?;
-    let d = examples[0].dim();
-    if let Some(i) = examples.iter().position(|e| e.dim() != d) {
-        return Err(LearnError::Example {
-            example: i,
-            message: format!("has {} features, example 0 has {d}", examples[i].dim()),
-        });
-    }
-    if bounds.dim() != d {
-        return Err(LearnError::Param {
-            name: "bounds",
-            message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
-        });
-    }
-    Ok(d)
 }
 
 /// Minimises the cutting-plane model over the box:

@@ -111,6 +111,52 @@ pub(crate) fn interrupt_requested() -> bool {
     INTERRUPT.load(std::sync::atomic::Ordering::Relaxed)
 }
 
+/// The checks shared by the iterative MMP learners: λ finite and > 0, at least one
+/// iteration, a finite tolerance ≥ 0.
+pub(crate) fn check_common(
+    lambda: f64,
+    iterations: usize,
+    tolerance: f64,
+) -> Result<(), LearnError> {
+    let bad = |name, message: String| Err(LearnError::Param { name, message });
+    if !(lambda.is_finite() && lambda > 0.0) {
+        return bad("lambda", format!("{lambda} must be finite and > 0"));
+    }
+    if iterations == 0 {
+        return bad("iterations", "must be at least 1".into());
+    }
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        return bad("tolerance", format!("{tolerance} must be finite and ≥ 0"));
+    }
+    Ok(())
+}
+
+/// Checks that there are examples, all of one dimension, matching a valid box of that
+/// dimension; returns the dimension d.
+pub(crate) fn check_shapes<E: MarginExample>(
+    examples: &[E],
+    bounds: &Bounds,
+) -> Result<usize, LearnError> {
+    if examples.is_empty() {
+        return Err(LearnError::NoExamples);
+    }
+    bounds.validate()?;
+    let d = examples[0].dim();
+    if let Some(i) = examples.iter().position(|e| e.dim() != d) {
+        return Err(LearnError::Example {
+            example: i,
+            message: format!("has {} features, example 0 has {d}", examples[i].dim()),
+        });
+    }
+    if bounds.dim() != d {
+        return Err(LearnError::Param {
+            name: "bounds",
+            message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
+        });
+    }
+    Ok(d)
+}
+
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -131,13 +131,8 @@ impl SubgradientParams {
     /// Checks λ > 0, iterations ≥ 1, a positive step with α ≤ 1/λ for constant steps, and
     /// tolerance ≥ 0.
     pub fn validate(self) -> Result<SubgradientLearner, LearnError> {
+        super::check_common(self.lambda, self.iterations, self.tolerance)?;
         let bad = |name, message: String| Err(LearnError::Param { name, message });
-        if !(self.lambda.is_finite() && self.lambda > 0.0) {
-            return bad("lambda", format!("{} must be finite and > 0", self.lambda));
-        }
-        if self.iterations == 0 {
-            return bad("iterations", "must be at least 1".into());
-        }
         match self.step {
             StepRule::Constant(a) if !(a > 0.0 && a <= 1.0 / self.lambda) => {
                 return bad(
@@ -152,9 +147,6 @@ impl SubgradientParams {
                 return bad("step", format!("c/√t needs c > 0, got {c}"))
             }
             _ => {}
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return bad("tolerance", format!("{} must be ≥ 0", self.tolerance));
         }
         Ok(SubgradientLearner { params: self })
     }
@@ -388,21 +380,11 @@ impl SubgradientLearner {
         observer: &mut dyn Observer,
     ) -> Result<SubgradientFit, LearnError> {
         let p = &self.params;
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        bounds.validate()?;
-        let d = examples[0].dim();
-        if let Some(i) = examples.iter().position(|e| e.dim() != d) {
-            return Err(LearnError::Example {
-                example: i,
-                message: format!("has {} features, example 0 has {d}", examples[i].dim()),
-            });
-        }
-        if bounds.dim() != d || st.weights.len() != d {
+        let d = super::check_shapes(examples, bounds)?;
+        if st.weights.len() != d {
             return Err(LearnError::Param {
-                name: "bounds",
-                message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
+                name: "state",
+                message: format!("{} weights, the data has {d} features", st.weights.len()),
             });
         }
         let lambda = p.lambda;

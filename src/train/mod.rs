@@ -345,6 +345,14 @@ struct MarginFit {
     extra: serde_json::Value,
 }
 
+/// A checkpoint's learner state.
+fn parse_state<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, TrainError> {
+    serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
+        field: "state",
+        message: e.to_string(),
+    })
+}
+
 /// Runs the bundle or subgradient learner, from a checkpoint when given.
 fn run_margin<E: MarginExample>(
     c: &TrainConfig,
@@ -362,12 +370,7 @@ fn run_margin<E: MarginExample>(
             let learner = c.bundle_params().validate()?;
             let fit = match state {
                 Some(v) => {
-                    let st: BundleState =
-                        serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
-                            field: "state",
-                            message: e.to_string(),
-                        })?;
-                    learner.resume(examples, bounds, st, observer)?
+                    learner.resume(examples, bounds, parse_state::<BundleState>(v)?, observer)?
                 }
                 None => learner.fit(examples, bounds, observer)?,
             };
@@ -387,12 +390,7 @@ fn run_margin<E: MarginExample>(
             let learner = params.clone().validate()?;
             let fit = match state {
                 Some(v) => {
-                    let st: LearnerState =
-                        serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
-                            field: "state",
-                            message: e.to_string(),
-                        })?;
-                    learner.resume(examples, bounds, st, observer)?
+                    learner.resume(examples, bounds, parse_state::<LearnerState>(v)?, observer)?
                 }
                 None => learner.fit(examples, bounds, observer)?,
             };
