@@ -71,6 +71,21 @@ fn dynamics(n: usize) -> Mdp {
     b.build().expect("valid objectworld dynamics")
 }
 
+/// About how many bytes one `size`² world and its 8-step unrolling need (5 actions with 5
+/// successors each; 4 continuous features, or 4(size − 1) discrete ones).
+pub fn memory_bytes(size: usize, kind: FeatureKind) -> u64 {
+    let states = (size as u64).saturating_mul(size as u64);
+    let dim = match kind {
+        FeatureKind::Continuous => 4u64,
+        FeatureKind::Discrete => 4 * (size as u64).saturating_sub(1),
+    };
+    let rows = states.saturating_mul(5);
+    let per_layer = rows
+        .saturating_mul(8u64.saturating_mul(dim) + 5 * 12 + 64)
+        .saturating_add(states.saturating_mul(64));
+    per_layer.saturating_mul(10)
+}
+
 /// Generates a world from `seed`.
 pub fn generate(size: usize, kind: FeatureKind, seed: u64) -> ObjectWorld {
     let n = size;

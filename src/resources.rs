@@ -30,3 +30,42 @@ pub fn check_fits(what: &str, bytes: u64) -> Result<(), String> {
         _ => Ok(()),
     }
 }
+
+/// A request refused before any work: the option, its value and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{option} {value}: {message}")]
+pub struct RequestError {
+    pub option: &'static str,
+    pub value: String,
+    pub message: String,
+}
+
+impl RequestError {
+    pub fn new(option: &'static str, value: impl std::fmt::Display, message: &str) -> Self {
+        RequestError {
+            option,
+            value: value.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Refuses `option value` when its estimated `bytes` exceed the available memory.
+pub fn check_request(
+    option: &'static str,
+    value: impl std::fmt::Display,
+    bytes: u64,
+) -> Result<(), RequestError> {
+    match available_memory() {
+        Some(avail) if bytes > avail => Err(RequestError {
+            option,
+            value: value.to_string(),
+            message: format!(
+                "needs about {} of memory, but only {} is available",
+                human_bytes(bytes),
+                human_bytes(avail)
+            ),
+        }),
+        _ => Ok(()),
+    }
+}

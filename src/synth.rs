@@ -98,6 +98,19 @@ impl Default for TabularSynth {
 
 /// Random stochastic grid worlds (each with its own random state features φ(x) ∈ \[0, 1\]^d)
 /// and demonstrations by the optimal policy for the hidden reward w_true·f, where the
+impl TabularSynth {
+    /// About how many bytes the generated dataset needs (states = size², 4 actions, up to 4
+    /// successors per action, `dim` features per row), with the planner's scratch.
+    pub fn memory_bytes(&self) -> u64 {
+        let states = (self.size as u64).saturating_mul(self.size as u64);
+        let rows = states.saturating_mul(4);
+        let per_example = rows
+            .saturating_mul(8 * self.dim as u64 + 4 * 12 + 64)
+            .saturating_add(states.saturating_mul(64));
+        per_example.saturating_mul(self.examples as u64 + 1)
+    }
+}
+
 /// feature of a state-action is the expected next-state feature f(x,a) = Σ p(x'|x,a) φ(x').
 /// Returns the dataset and w_true.
 pub fn tabular_gridworlds(s: &TabularSynth) -> (TabularDataset, Vec<f64>) {

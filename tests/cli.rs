@@ -749,3 +749,175 @@ fn select_and_horizon_from_the_command_line() {
     assert_eq!(j["lambda"], sel["trials"][best]["lambda"]);
     assert!(j["training"]["relative_gap"].as_f64().unwrap() <= 1e-6);
 }
+
+/// Requests that cannot fit, values out of range and unwritable outputs are refused before
+/// any work: non-zero exit, the option and value named, no panic, nothing left behind.
+#[test]
+fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
+    let d = tmp();
+    let p = |n: &str| d.path().join(n);
+    let (nav, demo, tab, bench, ow, m) = (
+        p("nav"),
+        p("demo"),
+        p("tab.json"),
+        p("bench"),
+        p("ow.json"),
+        p("m.json"),
+    );
+    let cases: Vec<(Vec<&str>, &str, &Path)> = vec![
+        (
+            vec!["gen", "nav", "--out", s(&nav), "--size", "100000"],
+            "--size 100000",
+            &nav,
+        ),
+        (
+            vec!["demo", "--out", s(&demo), "--size", "100000"],
+            "--size 100000",
+            &demo,
+        ),
+        (
+            vec!["gen", "tabular", "--out", s(&tab), "--size", "100000"],
+            "--size 100000",
+            &tab,
+        ),
+        (
+            vec![
+                "bench",
+                "objectworld",
+                "--size",
+                "100000",
+                "--out",
+                s(&bench),
+            ],
+            "--size 100000",
+            &bench,
+        ),
+        (
+            vec![
+                "gen",
+                "objectworld",
+                "--out",
+                s(&ow),
+                "--size",
+                "2000",
+                "--features",
+                "discrete",
+            ],
+            "--size 2000",
+            &ow,
+        ),
+        (
+            vec!["gen", "nav", "--out", s(&nav), "--noise", "-1"],
+            "--noise -1",
+            &nav,
+        ),
+        (
+            vec![
+                "train",
+                "examples/tabular.json",
+                "-o",
+                s(&m),
+                "--algo",
+                "projection",
+                "--lambda",
+                "-1",
+            ],
+            "--lambda -1",
+            &m,
+        ),
+        (
+            vec![
+                "train",
+                "examples/tabular.json",
+                "-o",
+                s(&m),
+                "--algo",
+                "learch",
+                "--lambda=-1",
+            ],
+            "--lambda -1",
+            &m,
+        ),
+        (
+            vec![
+                "train",
+                "examples/tabular.json",
+                "-o",
+                s(&m),
+                "--iterations",
+                "0",
+            ],
+            "--iterations 0",
+            &m,
+        ),
+        (
+            vec![
+                "train",
+                "examples/tabular.json",
+                "-o",
+                s(&m),
+                "--loss-scale",
+                "-2",
+            ],
+            "--loss-scale -2",
+            &m,
+        ),
+    ];
+    for (args, says, output) in &cases {
+        let t0 = std::time::Instant::now();
+        let err = fails(args);
+        assert!(err.contains(says), "mmp {args:?}: {err}");
+        assert!(
+            !err.contains("-- -1"),
+            "mmp {args:?}: clap's hint is wrong here: {err}"
+        );
+        assert!(
+            !output.exists(),
+            "mmp {args:?} left {} behind",
+            output.display()
+        );
+        assert!(
+            t0.elapsed().as_secs() < 10,
+            "mmp {args:?} did work before refusing"
+        );
+    }
+    // an output that cannot be written is reported before training, in the write's words
+    for (out, says) in [
+        (
+            "/nonexistent-dir/m.json",
+            "/nonexistent-dir/m.json: cannot write",
+        ),
+        (d.path().to_str().unwrap(), "cannot write: is a folder"),
+    ] {
+        let err = fails(&[
+            "train",
+            "examples/tabular.json",
+            "-o",
+            out,
+            "--log",
+            s(&p("log.jsonl")),
+        ]);
+        assert!(err.contains(says), "{err}");
+        assert!(
+            !p("log.jsonl").exists(),
+            "training started before the output was checked"
+        );
+    }
+    let err = fails(&[
+        "plan",
+        "--model",
+        "examples/tabular.json",
+        "--features",
+        "examples/nav/test/map0.npy",
+        "--start",
+        "1,1",
+        "--goal",
+        "2,2",
+        "--png",
+        "/nonexistent-dir/p.png",
+    ]);
+    assert!(
+        err.contains("/nonexistent-dir/p.png: cannot write"),
+        "{err}"
+    );
+}

@@ -542,3 +542,54 @@ fn plan_reports_an_unreachable_goal() {
     ]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("3 feature layers"));
 }
+
+#[test]
+fn sigint_stops_a_qp_solve_promptly() {
+    let d = tempfile::tempdir().unwrap();
+    let data = d.path().join("nav");
+    let o = run(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&data),
+        "--size",
+        "96",
+        "--maps",
+        "1",
+        "--paths",
+        "6",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = d.path().join("m.json");
+    let child = bin()
+        .args([
+            "train",
+            s(&data.join("train/manifest.json")),
+            "-o",
+            s(&m),
+            "--algo",
+            "qp",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let t0 = Instant::now();
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        t0.elapsed() < Duration::from_secs(10),
+        "the solve took {:?} to stop",
+        t0.elapsed()
+    );
+    assert!(err.contains("may take minutes"), "no size warning: {err}");
+    assert!(err.contains("the QP solve was stopped"), "{err}");
+    assert!(!m.exists(), "an interrupted QP must not write a model");
+}

@@ -110,6 +110,11 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         *size >= 4 && *restarts >= 1 && !counts.is_empty(),
         "--size ≥ 4, --restarts ≥ 1 and at least one --demos count"
     );
+    mmp::resources::check_request(
+        "--size",
+        size,
+        2 * mmp::objectworld::memory_bytes(*size, kind),
+    )?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     // results[learner][count] = (evd, transfer evd, misprediction, seconds) per restart
     let mut results = vec![vec![Vec::new(); counts.len()]; names.len()];

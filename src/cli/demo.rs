@@ -92,11 +92,6 @@ fn single_demo_model(
 pub fn run(a: &DemoArgs) -> Result<()> {
     let t0 = Instant::now();
     let out = &a.out;
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let mut written: Vec<PathBuf> = Vec::new();
-    let say = |s: &str| eprintln!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64());
-
-    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths
     let synth = NavSynth {
         size: a.size,
         maps: 2,
@@ -105,6 +100,13 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         behaviour: Behaviour::Roads,
         noise: 0.0,
     };
+    // refuse what cannot work before anything is created
+    synth.check(4)?;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut written: Vec<PathBuf> = Vec::new();
+    let say = |s: &str| eprintln!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64());
+
+    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths
     let (train_manifest, test_manifest) = write_nav(&out.join("data"), &synth, 4)?;
     say(&format!(
         "generated {} and {}",

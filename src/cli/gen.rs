@@ -32,7 +32,7 @@ pub enum GenCommand {
         #[arg(long, default_value = "roads")]
         expert: String,
         /// σ of the expert's log-normal cost noise (0: a perfect expert).
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
         noise: f64,
     },
     /// Stochastic grid worlds with demos of the optimal policy for a hidden linear reward
@@ -51,10 +51,10 @@ pub enum GenCommand {
         #[arg(long, default_value_t = 4)]
         dim: usize,
         /// Slip probability.
-        #[arg(long, default_value_t = 0.3)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.3)]
         slip: f64,
         /// Discount.
-        #[arg(long, default_value_t = 0.9)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.9)]
         discount: f64,
         /// Demonstrations per example.
         #[arg(long, default_value_t = 8)]
@@ -95,12 +95,7 @@ pub fn write_nav(
     s: &NavSynth,
     test_maps: usize,
 ) -> Result<(PathBuf, PathBuf)> {
-    anyhow::ensure!(s.size >= 16, "--size {} is too small (at least 16)", s.size);
-    anyhow::ensure!(
-        s.maps >= 1 && s.paths >= 1,
-        "--maps and --paths must be at least 1"
-    );
-    anyhow::ensure!(s.noise >= 0.0 && s.noise.is_finite(), "--noise must be ≥ 0");
+    s.check(test_maps)?;
     let train = generate_dataset(s)?;
     let test = generate_dataset(&NavSynth {
         maps: test_maps,
@@ -164,7 +159,7 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 *discount > 0.0 && *discount < 1.0,
                 "--discount {discount} must lie in (0, 1) (these worlds have no terminals)"
             );
-            let (ds, w) = tabular_gridworlds(&TabularSynth {
+            let synth = TabularSynth {
                 size: *size,
                 examples: *examples,
                 dim: *dim,
@@ -173,7 +168,10 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 demos_per_example: *demos,
                 demo_len: *demo_len,
                 seed: *seed,
-            });
+            };
+            mmp::resources::check_request("--size", size, synth.memory_bytes())?;
+            mmp::io::check_writable(out)?;
+            let (ds, w) = tabular_gridworlds(&synth);
             mmp::io::tabular::write_tabular(out, &ds)?;
             let truth = out.with_extension("truth.json");
             mmp::io::write_json(&truth, &serde_json::json!({"true_weights": w}))?;
@@ -203,6 +201,12 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 "discrete" => mmp::objectworld::FeatureKind::Discrete,
                 _ => mmp::objectworld::FeatureKind::Continuous,
             };
+            mmp::resources::check_request(
+                "--size",
+                size,
+                mmp::objectworld::memory_bytes(*size, kind),
+            )?;
+            mmp::io::check_writable(out)?;
             let world = mmp::objectworld::generate(*size, kind, *seed);
             let mut rng = mmp::synth::Rng(seed.wrapping_add(1));
             let ds = world.dataset(world.demos(*demos, *demo_len, &mut rng));

@@ -11,7 +11,7 @@ pub struct HighwayArgs {
     #[arg(long, default_value_t = 20)]
     pub period: usize,
     /// Probability that a lane change fails.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.1)]
     pub slip: f64,
     /// Demonstrations per driver.
     #[arg(long, default_value_t = 8)]

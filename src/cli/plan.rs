@@ -36,6 +36,9 @@ fn parse_cell(s: &str) -> Result<(usize, usize), String> {
 }
 
 pub fn run(a: &PlanArgs) -> Result<()> {
+    if let Some(png) = &a.png {
+        mmp::io::check_writable(png)?;
+    }
     let map = mmp::io::grid::read_map(&a.features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
     let path = model.plan(&map, a.start, a.goal).map_err(|e| match e {

@@ -36,24 +36,24 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 3)]
     pub learch_depth: usize,
     /// LEARCH: step η of η_t = η/√t.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     pub learch_step: f64,
     /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m) (grid data; tabular
     /// data add the loss to the reward instead).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     pub learch_margin: f64,
     /// Regularisation λ of λ/2‖w‖².
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.01)]
     pub lambda: f64,
     /// Loss: state | action (tabular) | smoothed (grid; grows with distance from the path).
     /// Default: the dataset's own (tabular), state (grid).
     #[arg(long)]
     pub loss: Option<String>,
     /// Loss scale ℓ. Default: the dataset's own (tabular), 1 (grid).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub loss_scale: Option<f64>,
     /// Width σ (cells) of the smoothed grid loss.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
     pub loss_sigma: f64,
     /// Iterations: bundle rounds (one loss-augmented plan per example each), subgradient
     /// steps (epochs in online mode), MaxEnt L-BFGS iterations, LEARCH trees,
@@ -73,7 +73,7 @@ pub struct TrainArgs {
     pub seed: u64,
     /// Stop once the certified relative gap (upper − lower bound) / |upper| falls below this
     /// (0: run all iterations); bundle and subgradient.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-6)]
     pub tolerance: f64,
     /// Worker threads for per-example planning (default: all cores).
     #[arg(long)]
@@ -100,13 +100,14 @@ pub struct TrainArgs {
     /// --select: the λ values to try.
     #[arg(
         long,
+        allow_negative_numbers = true,
         value_delimiter = ',',
         default_value = "0.00001,0.0001,0.001,0.01,0.1,1,10"
     )]
     pub select_lambdas: Vec<f64>,
     /// --select: the loss scales to try (default: the dataset's own, 1 on grids; the
     /// objective depends on λ and the loss scale only through their product).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub select_loss_scales: Option<Vec<f64>>,
     /// --select: number of folds.
     #[arg(long, default_value_t = 5)]
@@ -296,6 +297,14 @@ pub fn train_on(
             }
         }
     }
+    if config.algorithm == mmp::train::Algorithm::Qp && !a.quiet {
+        let vars = data.qp_variables();
+        if vars > 50_000 {
+            eprintln!(
+                "warning: {file}: the QP has about {vars} variables (one per state of every example) and may take minutes and gigabytes; --algo bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)"
+            );
+        }
+    }
     let resume = match &a.resume {
         Some(p) => Some(Checkpoint::read(p)?),
         None => None,
@@ -334,12 +343,21 @@ pub fn train_on(
     }
     .map_err(resume_at);
     obs.finish()?;
+    if crate::cli::interrupted() && config.algorithm == mmp::train::Algorithm::Qp {
+        eprintln!("interrupted: the QP solve was stopped; no model was written");
+        std::process::exit(130);
+    }
     let mut trained = trained?;
     trained.model.training["dataset"] = json!(file);
     Ok(trained)
 }
 
 pub fn run(a: &TrainArgs) -> Result<()> {
+    // every output must be writable before any work
+    mmp::io::check_writable(&a.output)?;
+    if let Some(p) = &a.checkpoint {
+        mmp::io::check_writable(p)?;
+    }
     let config = a.config()?;
     let data = mmp::train::read_dataset(&a.dataset)?;
     let t = train_on(a, &config, &data, None)?;

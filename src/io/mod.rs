@@ -100,6 +100,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     })
 }
 
+/// Checks, before any work, that [`write_atomic`] will be able to write `path`: its folder
+/// exists and a file can be created in it (a probe file is created and removed), and `path`
+/// is not a folder. The error is the one the write itself would give.
+pub fn check_writable(path: &Path) -> Result<(), IoError> {
+    let err = |cause| IoError::Write {
+        path: path.to_path_buf(),
+        cause,
+    };
+    if path.is_dir() {
+        return Err(err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is a folder",
+        )));
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let probe = dir.join(format!(".mmp-write-check.{}.tmp", std::process::id()));
+    std::fs::File::create(&probe).map_err(err)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Serialises `value` as pretty JSON and writes it atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), IoError> {
     let mut bytes = serde_json::to_vec_pretty(value).expect("serialising to memory cannot fail");

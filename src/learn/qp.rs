@@ -222,9 +222,15 @@ pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<
             status: format!("setup failed: {e}"),
             advice: "this is a bug in the problem assembly; please report it".into(),
         })?;
+    // a stop request (Ctrl-C in the binary) ends the solve after the current interior-point
+    // iteration
+    solver.set_termination_callback(|_| super::interrupt_requested());
     solver.solve();
     let sol = &solver.solution;
     let status = sol.status;
+    if status == SolverStatus::CallbackTerminated {
+        return Err(LearnError::Interrupted(sol.iterations as usize));
+    }
     if let Some(e) = status_error(status) {
         return Err(e);
     }

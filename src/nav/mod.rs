@@ -84,6 +84,44 @@ impl Default for NavSynth {
     }
 }
 
+impl NavSynth {
+    /// About how many bytes generating `self.maps + extra_maps` maps needs: per stored cell
+    /// 8 f32 features, an f64 true cost and a blocked flag, plus the generator's and the
+    /// planner's scratch for one map at a time.
+    pub fn memory_bytes(&self, extra_maps: usize) -> u64 {
+        let cells = (self.size as u64).saturating_mul(self.size as u64);
+        let maps = (self.maps + extra_maps) as u64;
+        cells.saturating_mul(41).saturating_mul(maps) + cells.saturating_mul(200)
+    }
+
+    /// Checks the settings before any work: size ≥ 16, at least one map and path, noise
+    /// finite and ≥ 0, and that `self.maps + extra_maps` maps fit in the available memory.
+    pub fn check(&self, extra_maps: usize) -> Result<(), crate::resources::RequestError> {
+        use crate::resources::RequestError;
+        if self.size < 16 {
+            return Err(RequestError::new(
+                "--size",
+                self.size,
+                "is too small (at least 16)",
+            ));
+        }
+        if self.maps == 0 {
+            return Err(RequestError::new("--maps", 0, "give at least 1"));
+        }
+        if self.paths == 0 {
+            return Err(RequestError::new("--paths", 0, "give at least 1"));
+        }
+        if !(self.noise.is_finite() && self.noise >= 0.0) {
+            return Err(RequestError::new(
+                "--noise",
+                self.noise,
+                "must be finite and ≥ 0",
+            ));
+        }
+        crate::resources::check_request("--size", self.size, self.memory_bytes(extra_maps))
+    }
+}
+
 /// The true cost map of a behaviour on a terrain (+∞ on blocked cells).
 pub fn true_cost(t: &Terrain, behaviour: Behaviour) -> Vec<f64> {
     let map = t.to_map();

@@ -48,6 +48,20 @@ pub enum Dataset {
 }
 
 impl Dataset {
+    /// About how many variables the compact QP (`Algorithm::Qp`) has: one value variable per
+    /// state (grid cell) of every example. Its solve grows superlinearly with it: 3 000
+    /// variables take under a second, the demo's 131 000 two minutes.
+    pub fn qp_variables(&self) -> usize {
+        match self {
+            Dataset::Grid(g) => g
+                .maps
+                .iter()
+                .map(|m| m.map.rows * m.map.cols * m.paths.len())
+                .sum(),
+            Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
+        }
+    }
+
     /// Number of learner examples (grid paths, tabular examples).
     pub fn n_examples(&self) -> usize {
         match self {
