@@ -17,7 +17,6 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// iteration (and write what they have); a second one exits at once.
 pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
-        mmp::learn::INTERRUPT.store(true, Ordering::SeqCst);
         if INTERRUPTED.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }

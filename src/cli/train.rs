@@ -254,6 +254,9 @@ impl Observer for TrainObserver<'_> {
                 return Control::Stop;
             }
         }
+        self.poll()
+    }
+    fn poll(&mut self) -> Control {
         if crate::cli::interrupted() {
             return Control::Stop;
         }
@@ -343,7 +346,10 @@ pub fn train_on(
     }
     .map_err(resume_at);
     obs.finish()?;
-    if crate::cli::interrupted() && config.algorithm == mmp::train::Algorithm::Qp {
+    if trained.is_err()
+        && crate::cli::interrupted()
+        && config.algorithm == mmp::train::Algorithm::Qp
+    {
         eprintln!("interrupted: the QP solve was stopped; no model was written");
         std::process::exit(130);
     }

@@ -194,6 +194,15 @@ impl LearchParams {
     /// Σ_i β_i [c·μ_i − min_μ (c − l)·μ] / n at a feature point is the sum of
     /// β_i (μ_i − μ*_i)/n over the rows that share those features.
     pub fn fit_tabular(&self, examples: &[TabularExample]) -> Result<LearchFit, LearnError> {
+        self.fit_tabular_observed(examples, &mut crate::learn::subgradient::Silent)
+    }
+
+    /// [`LearchParams::fit_tabular`], reporting every boosting round to `observer`.
+    pub fn fit_tabular_observed(
+        &self,
+        examples: &[TabularExample],
+        observer: &mut dyn crate::learn::subgradient::Observer,
+    ) -> Result<LearchFit, LearnError> {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
@@ -276,7 +285,14 @@ impl LearchParams {
                 break;
             }
             self.update(&mut model, &samples, t);
-            if crate::learn::interrupt_requested() {
+            let record = crate::learn::subgradient::IterationRecord::plain(
+                t,
+                obj,
+                history.iter().copied().fold(f64::INFINITY, f64::min),
+                (t * examples.len()) as u64,
+                &model.theta,
+            );
+            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
                 break;
             }
         }
@@ -285,6 +301,15 @@ impl LearchParams {
 
     /// Fits on grid examples (which must share one feature dimension).
     pub fn fit(&self, examples: &[GridExample]) -> Result<LearchFit, LearnError> {
+        self.fit_observed(examples, &mut crate::learn::subgradient::Silent)
+    }
+
+    /// [`LearchParams::fit`], reporting every boosting round to `observer`.
+    pub fn fit_observed(
+        &self,
+        examples: &[GridExample],
+        observer: &mut dyn crate::learn::subgradient::Observer,
+    ) -> Result<LearchFit, LearnError> {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
@@ -337,7 +362,14 @@ impl LearchParams {
                 break; // every plan follows its expert exactly
             }
             self.update(&mut model, &samples, t);
-            if crate::learn::interrupt_requested() {
+            let record = crate::learn::subgradient::IterationRecord::plain(
+                t,
+                obj,
+                history.iter().copied().fold(f64::INFINITY, f64::min),
+                (t * examples.len()) as u64,
+                &model.theta,
+            );
+            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
                 break;
             }
         }

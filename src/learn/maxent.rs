@@ -193,6 +193,7 @@ pub struct MaxEntFit {
     pub objective: f64,
     pub gradient_norm: f64,
     pub iterations: usize,
+    pub stop: super::subgradient::StopReason,
 }
 
 /// J(w) and ∇J(w) over the examples (planned in parallel, reduced in order).
@@ -280,6 +281,18 @@ impl MaxEntParams {
     /// Minimises J by L-BFGS from w = 0. Fails with [`LearnError::Unbounded`] when the
     /// objective is proved unbounded below (see `check_bounded`).
     pub fn fit(&self, examples: &[TabularExample]) -> Result<MaxEntFit, LearnError> {
+        self.fit_observed(examples, &mut super::subgradient::Silent)
+    }
+
+    /// [`MaxEntParams::fit`], reporting every L-BFGS iteration to `observer` (which may stop
+    /// it).
+    pub fn fit_observed(
+        &self,
+        examples: &[TabularExample],
+        observer: &mut dyn super::subgradient::Observer,
+    ) -> Result<MaxEntFit, LearnError> {
+        use super::subgradient::{Control, IterationRecord, StopReason};
+        let mut evaluations = 1u64;
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return Err(LearnError::Param {
                 name: "lambda",
@@ -332,6 +345,7 @@ impl MaxEntParams {
                     .zip(&dir)
                     .map(|(a, b)| a + step * b)
                     .collect::<Vec<f64>>();
+                evaluations += 1;
                 match objective(examples, &nw, self.lambda, self.horizon) {
                     Ok((fv, gv)) if fv.is_finite() && fv <= f + 1e-4 * step * slope => {
                         nf = fv;
@@ -347,6 +361,7 @@ impl MaxEntParams {
                         weights: w,
                         objective: f,
                         iterations: it,
+                        stop: StopReason::Converged,
                     });
                 }
             }
@@ -370,12 +385,30 @@ impl MaxEntParams {
             w = nw;
             f = nf;
             g = ng;
+            let n = examples.len() as u64;
+            if observer.observe(&IterationRecord::plain(it, f, f, n * evaluations, &w))
+                == Control::Stop
+            {
+                return Ok(MaxEntFit {
+                    gradient_norm: dot(&g, &g).sqrt(),
+                    weights: w,
+                    objective: f,
+                    iterations: it,
+                    stop: StopReason::Interrupted,
+                });
+            }
         }
+        let stop = if it < self.iterations {
+            StopReason::Converged
+        } else {
+            StopReason::Iterations
+        };
         Ok(MaxEntFit {
             gradient_norm: dot(&g, &g).sqrt(),
             weights: w,
             objective: f,
             iterations: it,
+            stop,
         })
     }
 }

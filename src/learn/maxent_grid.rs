@@ -542,6 +542,18 @@ impl GridMaxEntParams {
         examples: &[GridExample],
         bounds: &Bounds,
     ) -> Result<GridMaxEntFit, LearnError> {
+        self.fit_observed(examples, bounds, &mut super::subgradient::Silent)
+    }
+
+    /// [`GridMaxEntParams::fit`], reporting every projected L-BFGS iteration to `observer`
+    /// (which may stop it; the fit then returns the latest iterate).
+    pub fn fit_observed(
+        &self,
+        examples: &[GridExample],
+        bounds: &Bounds,
+        observer: &mut dyn super::subgradient::Observer,
+    ) -> Result<GridMaxEntFit, LearnError> {
+        use super::subgradient::{Control, IterationRecord};
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
@@ -686,7 +698,8 @@ impl GridMaxEntParams {
             if rel <= self.relative_tolerance {
                 break;
             }
-            if super::interrupt_requested() {
+            let calls = (examples.len() * history.len()) as u64;
+            if observer.observe(&IterationRecord::plain(it, f, f, calls, &theta)) == Control::Stop {
                 break;
             }
         }

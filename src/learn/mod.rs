@@ -104,13 +104,6 @@ impl LearnError {
     }
 }
 
-/// Long fits without an observer poll this between iterations; the binary sets it on Ctrl-C.
-pub static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-pub(crate) fn interrupt_requested() -> bool {
-    INTERRUPT.load(std::sync::atomic::Ordering::Relaxed)
-}
-
 /// The checks shared by the iterative MMP learners: λ finite and > 0, at least one
 /// iteration, a finite tolerance ≥ 0.
 pub(crate) fn check_common(

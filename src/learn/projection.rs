@@ -139,6 +139,16 @@ fn mixture(mu_e: &[f64], mus: &[Vec<f64>]) -> Vec<f64> {
 impl ProjectionParams {
     /// Runs the projection method on tabular examples.
     pub fn fit(&self, examples: &[TabularExample]) -> Result<ProjectionFit, LearnError> {
+        self.fit_observed(examples, &mut crate::learn::subgradient::Silent)
+    }
+
+    /// [`ProjectionParams::fit`], reporting every round to `observer` (its objective is the
+    /// distance t of the mixture's feature expectations to the expert's).
+    pub fn fit_observed(
+        &self,
+        examples: &[TabularExample],
+        observer: &mut dyn crate::learn::subgradient::Observer,
+    ) -> Result<ProjectionFit, LearnError> {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
@@ -161,7 +171,7 @@ impl ProjectionParams {
         let mut mus = vec![mu0];
         let (mut rewards, mut margins) = (Vec::new(), Vec::new());
         let mut converged = false;
-        for _ in 0..self.max_iterations {
+        for round in 1..=self.max_iterations {
             let w: Vec<f64> = mu_e.iter().zip(&bar).map(|(a, b)| a - b).collect();
             let t = dot(&w, &w).sqrt();
             margins.push(t);
@@ -179,6 +189,17 @@ impl ProjectionParams {
             }
             let c = (dot(&step, &w) / denom).clamp(0.0, 1.0);
             bar.iter_mut().zip(&step).for_each(|(b, s)| *b += c * s);
+            let best = margins.iter().copied().fold(f64::INFINITY, f64::min);
+            let record = crate::learn::subgradient::IterationRecord::plain(
+                round,
+                t,
+                best,
+                ((round + 1) * examples.len()) as u64,
+                &w,
+            );
+            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
+                break;
+            }
         }
         let mix = mixture(&mu_e, &mus);
         let mut combo = vec![0.0; d];

@@ -208,13 +208,66 @@ impl QpParams {
 
     /// Builds and solves the QP; statuses other than solved become typed errors with advice.
     pub fn fit(&self, examples: &[TabularExample], bounds: &Bounds) -> Result<QpFit, LearnError> {
+        self.fit_observed(examples, bounds, &mut super::subgradient::Silent)
+    }
+
+    /// [`QpParams::fit`], asking `observer.poll()` every 50 ms while Clarabel solves (on a
+    /// thread of its own); [`Control::Stop`](super::subgradient::Control::Stop) ends the solve
+    /// after its current interior-point iteration with [`LearnError::Interrupted`].
+    pub fn fit_observed(
+        &self,
+        examples: &[TabularExample],
+        bounds: &Bounds,
+        observer: &mut dyn super::subgradient::Observer,
+    ) -> Result<QpFit, LearnError> {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::Arc;
         let prob = self.build(examples, bounds)?;
-        solve(self, &prob, examples.len(), examples[0].dim())
+        let (n, d) = (examples.len(), examples[0].dim());
+        let stop = Arc::new(AtomicBool::new(false));
+        let done = AtomicBool::new(false);
+        std::thread::scope(|scope| {
+            let flag = stop.clone();
+            let worker = scope.spawn(|| {
+                let r = solve_until(self, &prob, n, d, flag);
+                done.store(true, Ordering::SeqCst);
+                r
+            });
+            while !done.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                if observer.poll() == super::subgradient::Control::Stop {
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+            worker.join().unwrap_or_else(|_| {
+                Err(LearnError::Qp {
+                    status: "the solver thread panicked".into(),
+                    advice: "this is a bug; please report it".into(),
+                })
+            })
+        })
     }
 }
 
 /// Solves an assembled problem with Clarabel.
 pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<QpFit, LearnError> {
+    solve_until(
+        params,
+        prob,
+        n,
+        d,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    )
+}
+
+/// [`solve`], ending after the interior-point iteration during which `stop` is set.
+fn solve_until(
+    params: &QpParams,
+    prob: &QpProblem,
+    n: usize,
+    d: usize,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> Result<QpFit, LearnError> {
     let settings = clarabel_settings(params.max_iterations, params.tolerance)?;
     let cones = [SupportedConeT::NonnegativeConeT(prob.b.len())];
     let mut solver = DefaultSolver::new(&prob.p, &prob.q, &prob.a, &prob.b, &cones, settings)
@@ -222,9 +275,7 @@ pub fn solve(params: &QpParams, prob: &QpProblem, n: usize, d: usize) -> Result<
             status: format!("setup failed: {e}"),
             advice: "this is a bug in the problem assembly; please report it".into(),
         })?;
-    // a stop request (Ctrl-C in the binary) ends the solve after the current interior-point
-    // iteration
-    solver.set_termination_callback(|_| super::interrupt_requested());
+    solver.set_termination_callback(move |_| stop.load(std::sync::atomic::Ordering::SeqCst));
     solver.solve();
     let sol = &solver.solution;
     let status = sol.status;

@@ -178,6 +178,34 @@ pub struct IterationRecord<'a> {
 pub enum Snapshot<'a> {
     Subgradient(&'a LearnerState),
     Bundle(&'a super::bundle::BundleState),
+    /// Learners that cannot resume (MaxEnt, LEARCH, projection).
+    None,
+}
+
+impl<'a> IterationRecord<'a> {
+    /// The record of a learner without a certificate or resumable state: no lower bound
+    /// (−∞), no gap (+∞), no mean loss (NaN).
+    pub fn plain(
+        iteration: usize,
+        objective: f64,
+        best_objective: f64,
+        oracle_calls: u64,
+        weights: &'a [f64],
+    ) -> Self {
+        IterationRecord {
+            iteration,
+            objective,
+            best_objective,
+            lower_bound: f64::NEG_INFINITY,
+            gap: f64::INFINITY,
+            mean_loss: f64::NAN,
+            step_size: f64::NAN,
+            subgradient_norm: f64::NAN,
+            oracle_calls,
+            weights,
+            state: Snapshot::None,
+        }
+    }
 }
 
 /// Whether to go on.
@@ -188,8 +216,15 @@ pub enum Control {
 }
 
 /// Receives progress; kept apart from the step (progress bars, logs, checkpoints, Ctrl-C).
+/// Every learner calls [`Observer::observe`] after each of its iterations; solves without
+/// iterations of ours (the QP) call [`Observer::poll`] every 50 ms instead. Either may
+/// return [`Control::Stop`]: the learner then stops and returns what it has.
 pub trait Observer {
     fn observe(&mut self, record: &IterationRecord) -> Control;
+    /// Asked periodically during long solves that have no iterations to report.
+    fn poll(&mut self) -> Control {
+        Control::Continue
+    }
 }
 
 /// An observer that does nothing.

@@ -172,6 +172,7 @@ impl Observer for CheckpointWriter<'_> {
             let state = match r.state {
                 Snapshot::Subgradient(s) => serde_json::to_value(s),
                 Snapshot::Bundle(s) => serde_json::to_value(s),
+                Snapshot::None => return self.inner.observe(r),
             };
             self.checkpoint.state = state.unwrap_or(serde_json::Value::Null);
             if let Err(e) = crate::io::write_json(&self.path, &self.checkpoint) {
@@ -180,5 +181,8 @@ impl Observer for CheckpointWriter<'_> {
             }
         }
         self.inner.observe(r)
+    }
+    fn poll(&mut self) -> Control {
+        self.inner.poll()
     }
 }

@@ -153,10 +153,12 @@ pub struct Trained {
     pub seconds: f64,
 }
 
-/// Records the history and forwards to the caller's observer.
+/// Records the history (and whether the caller asked to stop) and forwards to the caller's
+/// observer.
 struct Recording<'a> {
     inner: &'a mut dyn Observer,
     history: Vec<HistoryPoint>,
+    stopped: bool,
 }
 
 impl Observer for Recording<'_> {
@@ -169,7 +171,14 @@ impl Observer for Recording<'_> {
             mean_loss: r.mean_loss,
             oracle_calls: r.oracle_calls,
         });
-        self.inner.observe(r)
+        let c = self.inner.observe(r);
+        self.stopped |= c == Control::Stop;
+        c
+    }
+    fn poll(&mut self) -> Control {
+        let c = self.inner.poll();
+        self.stopped |= c == Control::Stop;
+        c
     }
 }
 
@@ -457,6 +466,7 @@ fn train_checked(
     let mut rec = Recording {
         inner: observer,
         history: Vec::new(),
+        stopped: false,
     };
     let mut stop = StopReason::Iterations;
     let model = match dataset {
@@ -475,7 +485,7 @@ fn train_checked(
             let mut model = match c.algorithm {
                 Algorithm::Learch => {
                     let fit = learch_params(c, c.learch_margin)
-                        .fit(&examples)
+                        .fit_observed(&examples, &mut rec)
                         .map_err(|e| locate(ds, e))?;
                     learch_model(c, ModelKind::Grid, names, fit, spec, conn)
                 }
@@ -490,7 +500,7 @@ fn train_checked(
                         horizon,
                         ..Default::default()
                     }
-                    .fit(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON))
+                    .fit_observed(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON), &mut rec)
                     .map_err(|e| locate(ds, e))?;
                     let spec = LossSpec {
                         kind: "none".into(),
@@ -530,7 +540,7 @@ fn train_checked(
                         lambda: c.lambda,
                         ..Default::default()
                     }
-                    .fit(&tab, &bounds)?;
+                    .fit_observed(&tab, &bounds, &mut rec)?;
                     let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations as usize;
@@ -576,7 +586,7 @@ fn train_checked(
             let mut model = match c.algorithm {
                 Algorithm::Learch => {
                     // tabular LEARCH adds the loss to the reward: no multiplicative margin
-                    let fit = learch_params(c, 0.0).fit_tabular(examples)?;
+                    let fit = learch_params(c, 0.0).fit_tabular_observed(examples, &mut rec)?;
                     learch_model(c, ModelKind::Tabular, names, fit, spec, None)
                 }
                 Algorithm::MaxEnt => {
@@ -590,7 +600,8 @@ fn train_checked(
                         horizon,
                         ..Default::default()
                     }
-                    .fit(examples)?;
+                    .fit_observed(examples, &mut rec)?;
+                    stop = fit.stop;
                     let mut model =
                         base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
@@ -603,7 +614,7 @@ fn train_checked(
                         epsilon: c.tolerance.max(1e-12),
                         max_iterations: c.iterations,
                     }
-                    .fit(examples)?;
+                    .fit_observed(examples, &mut rec)?;
                     let mut model =
                         base_model(c, ModelKind::Tabular, names, &fit.best_reward, spec, None);
                     model.objective = fit.best_distance;
@@ -623,7 +634,7 @@ fn train_checked(
                         lambda: c.lambda,
                         ..Default::default()
                     }
-                    .fit(examples, &bounds)?;
+                    .fit_observed(examples, &bounds, &mut rec)?;
                     let mut model =
                         base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
@@ -659,6 +670,9 @@ fn train_checked(
         }
     };
     let seconds = start.elapsed().as_secs_f64();
+    if rec.stopped {
+        stop = StopReason::Interrupted;
+    }
     let mut model = model;
     model.training["seconds"] = json!(seconds);
     Ok(Trained {
