@@ -7,10 +7,11 @@ use std::path::Path;
 /// The format tag.
 pub const MODEL_FORMAT: &str = "mmp-model/1";
 
-/// What the weights apply to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// What the weights apply to (`grid` when a file does not say).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
+    #[default]
     /// Cell cost `bias + Σ_j weights[j]·φ_j` on grid maps.
     Grid,
     /// Reward `Σ_j weights[j]·f_j` of a tabular state-action.
@@ -21,6 +22,8 @@ pub enum ModelKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub format: String,
+    /// Optional in files (DESIGN §3 lists the minimum): default `grid`.
+    #[serde(default)]
     pub kind: ModelKind,
     pub feature_names: Vec<String>,
     pub weights: Vec<f64>,
@@ -33,6 +36,8 @@ pub struct Model {
     /// Grid models: 4 or 8.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub connectivity: Option<u32>,
+    /// Optional in files: default `{"kind": "none", "scale": 0}`.
+    #[serde(default)]
     pub loss: LossSpec,
     /// Everything else about the run (step rule, mode, seed, gap, timings, dataset sizes).
     #[serde(default)]
@@ -64,6 +69,15 @@ pub enum ModelError {
 pub struct LossSpec {
     pub kind: String,
     pub scale: f64,
+}
+
+impl Default for LossSpec {
+    fn default() -> Self {
+        LossSpec {
+            kind: "none".into(),
+            scale: 0.0,
+        }
+    }
 }
 
 impl Model {
@@ -161,20 +175,10 @@ impl Model {
         if let Some(l) = &m.learch {
             l.validate(m.feature_names.len())
                 .map_err(|msg| bad("learch", msg))?;
-        } else if m.kind == ModelKind::Grid {
-            if m.bias <= 0.0 {
-                return Err(bad(
-                    "bias",
-                    format!("{} must be > 0 for grid costs to be positive", m.bias),
-                ));
-            }
-            if let Some(i) = m.weights.iter().position(|&w| w < 0.0) {
-                return Err(bad(
-                    &format!("weights[{i}]"),
-                    format!("{} is negative: grid costs need weights ≥ 0", m.weights[i]),
-                ));
-            }
         }
+        // a grid model's costs must be positive on the map it plans on; that is checked by
+        // the planner there (a hand-written model with bias 0 and positive weights plans on
+        // maps whose features are positive)
         Ok(m)
     }
 

@@ -921,3 +921,46 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
         "{err}"
     );
 }
+
+/// A model file with only the fields DESIGN §3 lists, written by hand with bias 0, plans;
+/// one whose costs are not positive on the map is refused by the planner, with the cell.
+#[test]
+fn a_minimal_hand_written_model_plans() {
+    let d = tmp();
+    let names = r#"["road","trees","water","grass","slope","near_road","near_trees","near_water"]"#;
+    let model = |w: &str| {
+        format!(
+            r#"{{"format": "mmp-model/1", "feature_names": {names}, "weights": {w}, "bias": 0, "algorithm": "by hand", "lambda": 0, "objective": 0, "iterations": 0}}"#
+        )
+    };
+    let good = write(d.path(), "good.json", &model("[1,1,1,1,1,1,1,1]"));
+    let out = ok(&[
+        "plan",
+        "--model",
+        s(&good),
+        "--features",
+        "examples/nav/test/map0.npy",
+        "--blocked",
+        "examples/nav/test/map0_blocked.npy",
+        "--start",
+        "27,7",
+        "--goal",
+        "9,9",
+    ]);
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["path"][0], serde_json::json!([27, 7]));
+    assert!(j["cost"].as_f64().unwrap() > 0.0);
+    let zero = write(d.path(), "zero.json", &model("[0,0,0,0,0,0,0,0]"));
+    let err = fails(&[
+        "plan",
+        "--model",
+        s(&zero),
+        "--features",
+        "examples/nav/test/map0.npy",
+        "--start",
+        "27,7",
+        "--goal",
+        "9,9",
+    ]);
+    assert!(err.contains("has cost 0: grid costs must be > 0"), "{err}");
+}
