@@ -7,12 +7,9 @@ use super::train::{train, TrainArgs};
 use anyhow::{Context, Result};
 use clap::Parser;
 use mmp::data::GridDataset;
-use mmp::learn::bundle::BundleParams;
-use mmp::learn::subgradient::Silent;
 use mmp::learn::{GridExample, GridLoss};
-use mmp::nav::terrain::generate;
-use mmp::nav::{evaluate, feature_image, summarise, true_cost, Behaviour, NavSynth};
-use mmp::plan::{GridPlanner, GridSearch};
+use mmp::nav::{evaluate, feature_image, summarise, Behaviour, NavSynth};
+use mmp::plan::GridSearch;
 use mmp::render::{
     cell_scale, cost_image, draw_path, legend, line_plot_shared, panels, stack, Canvas, Series,
     AUGMENTED, EXPERT, PLANNED,
@@ -20,7 +17,6 @@ use mmp::render::{
 use serde_json::json;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug, Clone)]
@@ -60,33 +56,6 @@ fn png(out: &Path, name: &str, img: &Canvas, written: &mut Vec<PathBuf>) -> Resu
     mmp::io::png::write_png(&p, img)?;
     written.push(p);
     Ok(())
-}
-
-/// Trains one single-demonstration model with the default learner (library call).
-fn single_demo_model(
-    map: &Arc<mmp::learn::GridMap>,
-    path: &[(usize, usize)],
-    planner: GridPlanner,
-    dim: usize,
-    lambda: f64,
-) -> Result<Vec<f64>> {
-    let ex = GridExample::new(
-        map.clone(),
-        path.to_vec(),
-        planner,
-        GridLoss::State,
-        1.0,
-        1.0,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let bounds = mmp::learn::Bounds::positive_costs(dim + 1, 1.0, mmp::learn::POSITIVITY_EPSILON);
-    let fit = BundleParams {
-        lambda,
-        ..Default::default()
-    }
-    .validate()?
-    .fit(&[ex], &bounds, &mut Silent)?;
-    Ok(fit.weights)
 }
 
 pub fn run(a: &DemoArgs) -> Result<()> {
@@ -155,45 +124,16 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         summary.mean_cost_ratio.unwrap_or(f64::NAN)
     ));
 
-    // 4. more demonstrations: 1, 2, 4, 8 training paths; λ chosen by cross-validation where
-    // there are at least two demonstrations to hold out, else mmp train's default
-    let mut curve = Vec::new();
-    for k in [1usize, 2, 4, 8] {
-        let mut sub = train_ds.clone();
-        let mut left = k;
-        for m in &mut sub.maps {
-            let take = left.min(m.paths.len());
-            m.paths.truncate(take);
-            left -= take;
-        }
-        sub.maps.retain(|m| !m.paths.is_empty());
-        let ex = sub.examples(GridLoss::State, 1.0)?;
-        let all = train_ds.maps.iter().map(|m| m.paths.len()).sum::<usize>();
-        let lambda = if k >= all {
-            trained.model.lambda // the main model's selection, on the same data
-        } else if k >= 2 {
-            mmp::select::SelectParams::default()
-                .select_grid(&sub, GridLoss::State)?
-                .chosen()
-                .lambda
-        } else {
-            targs.lambda
-        };
-        let fit = BundleParams {
-            lambda,
-            ..Default::default()
-        }
-        .validate()?
-        .fit(
-            &ex,
-            &sub.bounds(1.0, mmp::learn::POSITIVITY_EPSILON),
-            &mut Silent,
-        )?;
-        let e = evaluate(&test, &fit.weights)
-            .map_err(|(k, p, e)| anyhow::anyhow!("maps[{k}].paths[{p}]: {e}"))?;
-        let s = summarise(&e);
-        curve.push(json!({"demonstrations": k, "lambda": lambda, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss}));
-    }
+    // 4. more demonstrations: 1, 2, 4, 8 training paths (the 8-path point is the main model)
+    let mut curve =
+        mmp::nav::experiments::learning_curve(&train_ds, &test, &[1, 2, 4], targs.lambda)?;
+    curve.push(mmp::nav::experiments::CurvePoint {
+        demonstrations: train_ds.maps.iter().map(|m| m.paths.len()).sum(),
+        lambda: trained.model.lambda,
+        mean_cost_ratio: summary.mean_cost_ratio,
+        mean_loss: summary.mean_loss,
+    });
+    let curve: Vec<serde_json::Value> = curve.iter().map(|c| json!(c)).collect();
     say("learning curve done");
 
     // 5. pictures of the main experiment
@@ -283,80 +223,34 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     say("pictures of the main experiment written");
 
     // 6. two behaviours from one map: roads vs trees, one demonstration each
-    let terrain = generate(a.size, a.seed.wrapping_mul(1000));
-    let bmap = Arc::new(terrain.to_map());
-    let bplanner = GridPlanner::new(a.size, a.size);
-    let (st, gl) = (
-        (a.size / 10, a.size / 10),
-        (a.size - 1 - a.size / 10, a.size - 1 - a.size / 8),
-    );
-    let held = generate(a.size, a.seed.wrapping_mul(1000).wrapping_add(999_331));
-    let hmap = Arc::new(held.to_map());
-    let free = |m: &mmp::learn::GridMap, c: (usize, usize)| -> (usize, usize) {
-        // nearest free cell scanning outward
-        for r in 0..m.rows {
-            for dr in [0isize, r as isize, -(r as isize)] {
-                for dc in -(r as isize)..=(r as isize) {
-                    let (y, x) = (c.0 as isize + dr, c.1 as isize + dc);
-                    if y >= 0
-                        && x >= 0
-                        && (y as usize) < m.rows
-                        && (x as usize) < m.cols
-                        && !m.is_blocked(y as usize * m.cols + x as usize)
-                    {
-                        return (y as usize, x as usize);
-                    }
-                }
-            }
-        }
-        c
-    };
-    let (st, gl) = (free(&bmap, st), free(&bmap, gl));
-    let (hst, hgl) = (
-        (a.size - 1 - a.size / 10, a.size / 10),
-        (a.size / 10, a.size - 1 - a.size / 10),
-    );
-    let (hst, hgl) = (free(&hmap, hst), free(&hmap, hgl));
+    let two = mmp::nav::experiments::two_behaviours(a.size, a.seed, targs.lambda)?;
+    let (bmap, hmap) = (&two.train_map, &two.heldout_map);
     let mut rows_img = Vec::new();
     let mut behaviours = Vec::new();
-    for b in [Behaviour::Roads, Behaviour::Trees] {
-        let truth = true_cost(&terrain, b);
-        let demo = bplanner.shortest_path(&truth, st, gl, &mut ws)?.cells;
-        let w = single_demo_model(&bmap, &demo, bplanner, names.len(), targs.lambda)?;
-        let learned = bmap.cost_map(&w);
-        let htruth = true_cost(&held, b);
-        let hexpert = bplanner.shortest_path(&htruth, hst, hgl, &mut ws)?;
-        let hplan = bplanner.shortest_path(&hmap.cost_map(&w), hst, hgl, &mut ws)?;
-        let ratio = bplanner.path_cost(&htruth, &hplan.cells) / hexpert.cost;
-        let mut d = feature_image(&bmap, names, s);
-        draw_path(&mut d, &demo, s, EXPERT, lw * 1.3);
+    for run in &two.runs {
+        let w = &run.theta;
+        let learned = bmap.cost_map(w);
+        let mut d = feature_image(bmap, names, s);
+        draw_path(&mut d, &run.demonstration, s, EXPERT, lw * 1.3);
         let mut c = cost_image(bmap.rows, bmap.cols, &learned, s);
-        draw_path(&mut c, &demo, s, EXPERT, lw);
-        let mut h = feature_image(&hmap, names, s);
-        draw_path(&mut h, &hexpert.cells, s, EXPERT, lw * 1.6);
-        draw_path(&mut h, &hplan.cells, s, PLANNED, lw * 0.8);
-        let t1 = format!("{} expert: demonstration", b.name());
-        let t3 = format!("new map: cost ratio {ratio:.3}");
+        draw_path(&mut c, &run.demonstration, s, EXPERT, lw);
+        let mut h = feature_image(hmap, names, s);
+        draw_path(&mut h, &run.heldout_expert, s, EXPERT, lw * 1.6);
+        draw_path(&mut h, &run.heldout_planned, s, PLANNED, lw * 0.8);
+        let t1 = format!("{} expert: demonstration", run.behaviour.name());
+        let t3 = format!("new map: cost ratio {:.3}", run.heldout_cost_ratio);
         rows_img.push(panels(&[
             (t1.as_str(), &d),
             ("learned cost", &c),
             (t3.as_str(), &h),
         ]));
-        let on = |cells: &[(usize, usize)], layer: usize| {
-            cells
-                .iter()
-                .filter(|&&(r, c)| hmap.cell(r * hmap.cols + c)[layer] > 0.5)
-                .count() as f64
-                / cells.len() as f64
-        };
-        use mmp::nav::terrain::layer::{ROAD, TREES};
         behaviours.push(json!({
-            "expert": b.name(),
+            "expert": run.behaviour.name(),
             "learned_bias": w[0],
             "learned_weights": names.iter().zip(&w[1..]).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "heldout_cost_ratio": ratio,
-            "heldout_fraction_on_road": on(&hplan.cells, ROAD),
-            "heldout_fraction_in_trees": on(&hplan.cells, TREES),
+            "heldout_cost_ratio": run.heldout_cost_ratio,
+            "heldout_fraction_on_road": run.heldout_on_road,
+            "heldout_fraction_in_trees": run.heldout_in_trees,
         }));
     }
     let refs: Vec<&Canvas> = rows_img.iter().collect();

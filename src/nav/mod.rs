@@ -1,6 +1,7 @@
 //! 2-D navigation (DESIGN §2): generated terrain, experts with hidden costs, datasets, and
 //! evaluation of learned cost maps on held-out maps.
 
+pub mod experiments;
 pub mod terrain;
 
 use crate::data::{GridDataset, GridRecord};

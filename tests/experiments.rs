@@ -1,0 +1,71 @@
+//! The navigation experiments as library calls: the nearest free cell against brute force,
+//! and the two behaviours learned from one demonstration each behave as their experts do.
+
+use mmp::learn::GridMap;
+use mmp::nav::experiments::{learning_curve, nearest_free_cell, two_behaviours};
+use mmp::nav::{generate_dataset, Behaviour, NavSynth};
+use mmp::synth::Rng;
+
+#[test]
+fn nearest_free_cell_is_the_closest_in_chebyshev_distance() {
+    let mut rng = Rng(3);
+    for _ in 0..20 {
+        let (h, w) = (3 + rng.below(9), 3 + rng.below(9));
+        let feats = vec![0.5f32; h * w];
+        let blocked: Vec<bool> = (0..h * w).map(|_| rng.uniform() < 0.6).collect();
+        let map = GridMap::new(h, w, 1, feats, Some(blocked.clone())).unwrap();
+        let c = (rng.below(h), rng.below(w));
+        let cheb = |a: (usize, usize)| {
+            (a.0 as isize - c.0 as isize)
+                .abs()
+                .max((a.1 as isize - c.1 as isize).abs())
+        };
+        let best = (0..h * w)
+            .filter(|&x| !blocked[x])
+            .map(|x| cheb((x / w, x % w)))
+            .min();
+        match nearest_free_cell(&map, c) {
+            Some(f) => {
+                assert!(!blocked[f.0 * w + f.1]);
+                assert_eq!(Some(cheb(f)), best);
+            }
+            None => assert_eq!(best, None),
+        }
+    }
+}
+
+#[test]
+fn two_behaviours_follow_their_experts() {
+    let two = two_behaviours(64, 2, 0.01).unwrap();
+    assert_eq!(two.runs.len(), 2);
+    let (roads, trees) = (&two.runs[0], &two.runs[1]);
+    assert_eq!(roads.behaviour, Behaviour::Roads);
+    assert!(roads.heldout_on_road > trees.heldout_on_road);
+    assert!(trees.heldout_in_trees > roads.heldout_in_trees);
+    for r in &two.runs {
+        assert!(r.heldout_cost_ratio >= 1.0 - 1e-9 && r.heldout_cost_ratio < 1.5);
+        assert_eq!(r.heldout_planned.first(), r.heldout_expert.first());
+    }
+}
+
+#[test]
+fn more_demonstrations_do_not_hurt_much() {
+    let synth = NavSynth {
+        size: 48,
+        maps: 2,
+        paths: 3,
+        seed: 5,
+        ..Default::default()
+    };
+    let train = generate_dataset(&synth).unwrap();
+    let test = generate_dataset(&NavSynth { seed: 77, ..synth }).unwrap();
+    let curve = learning_curve(&train, &test, &[1, 6], 0.01).unwrap();
+    assert_eq!(curve[0].demonstrations, 1);
+    assert_eq!(curve[0].lambda, 0.01);
+    assert_eq!(curve[1].demonstrations, 6);
+    let (one, all) = (
+        curve[0].mean_cost_ratio.unwrap(),
+        curve[1].mean_cost_ratio.unwrap(),
+    );
+    assert!(all <= one + 0.02, "1 demo {one}, 6 demos {all}");
+}
