@@ -2,11 +2,10 @@
 //! defaults — generate terrain and expert paths, train with `mmp train`'s defaults, evaluate
 //! on held-out maps, and write pictures, `metrics.json`, `report.md` and `index.html`.
 
-use super::gen::write_nav;
-use super::train::{train, TrainArgs};
+use super::gen::write_split;
+use super::train::{train_on, TrainArgs};
 use anyhow::{Context, Result};
 use clap::Parser;
-use mmp::data::GridDataset;
 use mmp::learn::{GridExample, GridLoss};
 use mmp::nav::{evaluate, feature_image, summarise, Behaviour, NavSynth};
 use mmp::plan::GridSearch;
@@ -76,14 +75,14 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     let say = |s: &str| eprintln!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64());
 
     // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths
-    let (train_manifest, test_manifest) = write_nav(&out.join("data"), &synth, 4)?;
+    // generated in memory, written for the user, trained on in memory
+    let (train_ds, test) = mmp::nav::generate_split(&synth, 4)?;
+    let (train_manifest, test_manifest) = write_split(&out.join("data"), &train_ds, &test)?;
     say(&format!(
         "generated {} and {}",
         train_manifest.display(),
         test_manifest.display()
     ));
-    let test: GridDataset = mmp::io::grid::read_grid(&test_manifest)?;
-    let train_ds: GridDataset = mmp::io::grid::read_grid(&train_manifest)?;
 
     // 2. train with mmp train's defaults, tracking held-out loss along the way
     let model_path = out.join("model.json");
@@ -102,7 +101,9 @@ pub fn run(a: &DemoArgs) -> Result<()> {
             }
         }
     };
-    let trained = train(&targs, Some(&mut hook))?;
+    let data = mmp::train::Dataset::Grid(train_ds.clone());
+    let config = targs.config()?;
+    let trained = train_on(&targs, &config, &data, Some(&mut hook))?;
     trained.model.write(&model_path)?;
     written.push(model_path.clone());
     say(&format!(
@@ -268,16 +269,14 @@ pub fn run(a: &DemoArgs) -> Result<()> {
 
     // 7. convergence: the default (bundle) learner against the paper's subgradient method,
     // best objective (upper bound) and certified lower bound per loss-augmented planning call
-    let sg = train(
-        &TrainArgs {
-            algo: "subgradient".into(),
-            select: false,
-            lambda: trained.model.lambda,
-            loss_scale: Some(trained.model.loss.scale),
-            ..targs.clone()
-        },
-        None,
-    )?;
+    let sg_args = TrainArgs {
+        algo: "subgradient".into(),
+        select: false,
+        lambda: trained.model.lambda,
+        loss_scale: Some(trained.model.loss.scale),
+        ..targs.clone()
+    };
+    let sg = train_on(&sg_args, &sg_args.config()?, &data, None)?;
     say(&format!(
         "subgradient comparison: objective {:.4} after {} iterations ({:.1} s)",
         sg.model.objective, sg.model.iterations, sg.seconds

@@ -1,7 +1,7 @@
 //! `mmp gen tabular|nav|objectworld`: synthetic datasets with known answers.
 
 use anyhow::{Context, Result};
-use mmp::nav::{generate_dataset, Behaviour, NavSynth};
+use mmp::nav::{Behaviour, NavSynth};
 use mmp::synth::{tabular_gridworlds, TabularSynth};
 use std::path::PathBuf;
 
@@ -95,20 +95,23 @@ pub fn write_nav(
     s: &NavSynth,
     test_maps: usize,
 ) -> Result<(PathBuf, PathBuf)> {
-    s.check(test_maps)?;
-    let train = generate_dataset(s)?;
-    let test = generate_dataset(&NavSynth {
-        maps: test_maps,
-        seed: s.seed.wrapping_add(7777),
-        ..s.clone()
-    })?;
+    let (train, test) = mmp::nav::generate_split(s, test_maps)?;
+    write_split(out, &train, &test)
+}
+
+/// Writes `out/train/manifest.json` and `out/test/manifest.json` with their arrays.
+pub fn write_split(
+    out: &std::path::Path,
+    train: &mmp::data::GridDataset,
+    test: &mmp::data::GridDataset,
+) -> Result<(PathBuf, PathBuf)> {
     let (tr, te) = (out.join("train"), out.join("test"));
     for d in [&tr, &te] {
         std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
     }
     let (trm, tem) = (tr.join("manifest.json"), te.join("manifest.json"));
-    mmp::io::grid::write_grid(&trm, &train)?;
-    mmp::io::grid::write_grid(&tem, &test)?;
+    mmp::io::grid::write_grid(&trm, train)?;
+    mmp::io::grid::write_grid(&tem, test)?;
     Ok((trm, tem))
 }
 

@@ -272,15 +272,8 @@ fn finite_or_null(x: f64) -> serde_json::Value {
     }
 }
 
-/// Reads the dataset and trains (nothing is written but the log and checkpoints); `hook`
-/// sees the weights after every iteration of the iterative learners.
-pub fn train(a: &TrainArgs, hook: Option<Hook>) -> Result<mmp::train::Trained> {
-    let config = a.config()?;
-    let data = mmp::train::read_dataset(&a.dataset)?;
-    train_on(a, &config, &data, hook)
-}
-
-/// Trains on an already-read dataset.
+/// Trains on an already-read dataset (nothing is written but the log and checkpoints);
+/// `hook` sees the weights after every iteration.
 pub fn train_on(
     a: &TrainArgs,
     config: &TrainConfig,

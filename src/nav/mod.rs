@@ -236,6 +236,31 @@ pub fn generate_dataset(s: &NavSynth) -> Result<GridDataset, PlanError> {
     })
 }
 
+/// A training dataset of `s` and a held-out one of `test_maps` maps from another seed
+/// (`s.seed + 7777`), as `mmp gen nav` and `mmp demo` make them. Checks `s` first.
+pub fn generate_split(
+    s: &NavSynth,
+    test_maps: usize,
+) -> Result<(GridDataset, GridDataset), GenerateError> {
+    s.check(test_maps)?;
+    let train = generate_dataset(s)?;
+    let test = generate_dataset(&NavSynth {
+        maps: test_maps.max(1),
+        seed: s.seed.wrapping_add(7777),
+        ..s.clone()
+    })?;
+    Ok((train, test))
+}
+
+/// Why generating navigation data failed.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    #[error(transparent)]
+    Request(#[from] crate::resources::RequestError),
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+}
+
 /// Metrics of one planned path against the expert's.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PathEval {
