@@ -266,3 +266,111 @@ impl ObjectWorld {
 pub fn unroll(mdp: &Mdp, features: &Features, horizon: usize) -> (Mdp, Features) {
     crate::mdp::unroll(mdp, features, horizon).expect("unrolled MDP is valid")
 }
+
+/// The learners of the objectworld comparison (`mmp bench objectworld --learners`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchLearner {
+    /// The paper's subgradient method (1/(λt) steps, the iteration budget, no early stop).
+    Mmp,
+    /// The exact compact QP (same objective).
+    Qp,
+    /// Maximum causal entropy IRL (discounted soft backups).
+    MaxEnt,
+    /// LEARCH with regression trees.
+    Learch,
+    /// Abbeel & Ng's projection method (ε = 1e-3, 30 rounds).
+    Projection,
+}
+
+impl std::str::FromStr for BenchLearner {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "mmp" => Ok(BenchLearner::Mmp),
+            "qp" => Ok(BenchLearner::Qp),
+            "maxent" => Ok(BenchLearner::MaxEnt),
+            "learch" => Ok(BenchLearner::Learch),
+            "projection" => Ok(BenchLearner::Projection),
+            _ => Err(format!(
+                "unknown learner {s:?} (expected mmp, qp, maxent, learch or projection)"
+            )),
+        }
+    }
+}
+
+/// A learned reward: linear weights, or a LEARCH model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LearnedReward {
+    Linear(Vec<f64>),
+    Learch(crate::learn::learch::LearchModel),
+}
+
+impl LearnedReward {
+    /// The reward per state-action row on `features`.
+    pub fn reward(&self, features: &Features) -> Vec<f64> {
+        match self {
+            LearnedReward::Linear(w) => features.dot(w),
+            LearnedReward::Learch(m) => m.tabular_reward(features),
+        }
+    }
+}
+
+/// Fits `learner` on one (unrolled) example with the benchmark's settings.
+pub fn fit_learner(
+    learner: BenchLearner,
+    ex: &TabularExample,
+    lambda: f64,
+    iterations: usize,
+) -> Result<LearnedReward, crate::learn::LearnError> {
+    use crate::learn::subgradient::{Silent, SubgradientParams};
+    use crate::learn::Bounds;
+    let one = std::slice::from_ref(ex);
+    let free = Bounds::free(ex.features.dim());
+    Ok(match learner {
+        BenchLearner::Learch => LearnedReward::Learch(
+            crate::learn::learch::LearchParams {
+                iterations,
+                ..Default::default()
+            }
+            .fit_tabular(one)?
+            .model,
+        ),
+        BenchLearner::Qp => LearnedReward::Linear(
+            crate::learn::qp::QpParams {
+                lambda,
+                ..Default::default()
+            }
+            .fit(one, &free)?
+            .weights,
+        ),
+        BenchLearner::Mmp => LearnedReward::Linear(
+            SubgradientParams {
+                lambda,
+                iterations,
+                tolerance: 0.0,
+                ..Default::default()
+            }
+            .validate()?
+            .fit(one, &free, &mut Silent)?
+            .weights,
+        ),
+        BenchLearner::MaxEnt => LearnedReward::Linear(
+            crate::learn::maxent::MaxEntParams {
+                lambda,
+                iterations,
+                horizon: crate::learn::maxent::Horizon::Discounted { tolerance: 1e-10 },
+                ..Default::default()
+            }
+            .fit(one)?
+            .weights,
+        ),
+        BenchLearner::Projection => LearnedReward::Linear(
+            crate::learn::projection::ProjectionParams {
+                epsilon: 1e-3,
+                max_iterations: 30,
+            }
+            .fit(one)?
+            .best_reward,
+        ),
+    })
+}

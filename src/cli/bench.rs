@@ -1,12 +1,7 @@
 //! `mmp bench objectworld`: EVD against the number of demonstrations for every learner.
 
 use anyhow::{Context, Result};
-use mmp::learn::learch::LearchParams;
-use mmp::learn::maxent::{Horizon, MaxEntParams};
-use mmp::learn::projection::ProjectionParams;
-use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{Silent, SubgradientParams};
-use mmp::learn::{Bounds, LossKind};
+use mmp::learn::LossKind;
 use mmp::objectworld::{generate, FeatureKind};
 use mmp::render::{line_plot_shared, Series};
 use mmp::synth::Rng;
@@ -97,15 +92,10 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         other => anyhow::bail!("--features {other}: expected continuous or discrete"),
     };
     let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
-    for n in &names {
-        anyhow::ensure!(
-            matches!(
-                n.as_str(),
-                "mmp" | "qp" | "maxent" | "learch" | "projection"
-            ),
-            "--learners: unknown learner {n:?}"
-        );
-    }
+    let learners: Vec<mmp::objectworld::BenchLearner> = names
+        .iter()
+        .map(|n| n.parse().map_err(|e| anyhow::anyhow!("--learners: {e}")))
+        .collect::<Result<_>>()?;
     anyhow::ensure!(
         *size >= 4 && *restarts >= 1 && !counts.is_empty(),
         "--size ≥ 4, --restarts ≥ 1 and at least one --demos count"
@@ -130,64 +120,11 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
             let mut rng = Rng(seed ^ ((r as u64) << 20) ^ k as u64);
             let demos = world.demos(k, 8, &mut rng);
             let ex = world.unrolled_example(&demos, loss_kind, *loss_scale, 8);
-            for (li, name) in names.iter().enumerate() {
+            for li in 0..learners.len() {
                 let t = Instant::now();
-                // the learned reward per state-action row of the world and of the transfer world
-                let linear = |w: Vec<f64>| (world.features.dot(&w), transfer.features.dot(&w));
-                let (learned, learned_transfer) = match name.as_str() {
-                    "learch" => {
-                        let fit = LearchParams {
-                            iterations: *iterations,
-                            ..Default::default()
-                        }
-                        .fit_tabular(std::slice::from_ref(&ex))?;
-                        (
-                            fit.model.tabular_reward(&world.features),
-                            fit.model.tabular_reward(&transfer.features),
-                        )
-                    }
-                    "qp" => linear(
-                        QpParams {
-                            lambda: *lambda,
-                            ..Default::default()
-                        }
-                        .fit(std::slice::from_ref(&ex), &Bounds::free(ex.features.dim()))?
-                        .weights,
-                    ),
-                    "mmp" => linear({
-                        SubgradientParams {
-                            lambda: *lambda,
-                            iterations: *iterations,
-                            tolerance: 0.0,
-                            ..Default::default()
-                        }
-                        .validate()?
-                        .fit(
-                            std::slice::from_ref(&ex),
-                            &Bounds::free(ex.features.dim()),
-                            &mut Silent,
-                        )?
-                        .weights
-                    }),
-                    "maxent" => linear({
-                        MaxEntParams {
-                            lambda: *lambda,
-                            iterations: *iterations,
-                            horizon: Horizon::Discounted { tolerance: 1e-10 },
-                            ..Default::default()
-                        }
-                        .fit(std::slice::from_ref(&ex))?
-                        .weights
-                    }),
-                    _ => linear(
-                        ProjectionParams {
-                            epsilon: 1e-3,
-                            max_iterations: 30,
-                        }
-                        .fit(std::slice::from_ref(&ex))?
-                        .best_reward,
-                    ),
-                };
+                let fit = mmp::objectworld::fit_learner(learners[li], &ex, *lambda, *iterations)?;
+                let (learned, learned_transfer) =
+                    (fit.reward(&world.features), fit.reward(&transfer.features));
                 let secs = t.elapsed().as_secs_f64();
                 let (evd, mis) = world.score(&learned);
                 let (tevd, _) = transfer.score(&learned_transfer);
