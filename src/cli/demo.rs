@@ -403,15 +403,21 @@ fn report_md(m: &serde_json::Value) -> String {
     s.push_str("# mmp demo: learning a cost map from demonstrations\n\n");
     s.push_str(&format!(
         "An expert who keeps to roads drove {} paths on {} generated {}×{} maps. Maximum Margin \
-         Planning (subgradient, `mmp train` defaults: λ = {}, {} iterations, {:.1} s) learned a \
-         linear cost over {} terrain features; the learned planner was then run on {} paths of {} \
-         held-out maps.\n\n",
+         Planning (the bundle learner of `mmp train --select`: λ = {} chosen by cross-validation, \
+         {} iterations, certified gap {}, {:.1} s) learned a linear cost over {} terrain \
+         features; the learned planner was then run on {} paths of {} held-out maps.\n\n\
+         Files: [report.md](report.md), [metrics.json](metrics.json), [model.json](model.json) \
+         (the learned model), and the datasets in `data/`.\n\n",
         d["train_paths"],
         d["train_maps"],
         d["map_size"],
         d["map_size"],
         m["training"]["lambda"],
         m["training"]["iterations"],
+        format!(
+            "{:.1e}",
+            m["training"]["certified_gap"].as_f64().unwrap_or(f64::NAN)
+        ),
         m["training"]["seconds"].as_f64().unwrap_or(0.0),
         d["features"].as_array().map_or(0, |a| a.len()),
         d["test_paths"],
@@ -434,7 +440,16 @@ fn report_md(m: &serde_json::Value) -> String {
     s.push_str("![triptych](triptych.png)\n\n*Left: the expert's demonstration (white) over the terrain \
                 (road dark grey, trees dark green, water blue, grass light green, buildings black). Middle: the \
                 learned cost (dark = cheap). Right: a held-out map, the expert's path (white) and the path \
-                planned with the learned cost (magenta).*\n\n");
+                planned with the learned cost (magenta); green circle = start, red square = goal.*\n\n");
+    s.push_str(
+        "![expert demonstration](expert_demo.png)\n\n*The first training map with the \
+                expert's paths (white; green circle = start, red square = goal).*\n\n",
+    );
+    s.push_str(
+        "![learned cost](learned_cost.png)\n\n*The learned cost of the same map (dark = \
+                cheap, bright = expensive; the scale is relative: costs are only defined up to a \
+                factor), with the expert's paths.*\n\n",
+    );
     s.push_str("![loss-augmented](loss_augmented.png)\n\n*The loss-augmented plan (orange) at the final \
                 weights: the best path once every cell off the expert's path is made cheaper by the loss.*\n\n");
     s.push_str("## Two behaviours from one map\n\nOne demonstration each, same start and goal: an expert who \
@@ -471,68 +486,16 @@ fn report_md(m: &serde_json::Value) -> String {
     s
 }
 
+/// The report as a standalone HTML page (Markdown by pulldown-cmark, with tables).
 fn report_html(md: &str) -> String {
-    // a minimal rendering: headings, paragraphs, images and tables
-    let mut h = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>mmp demo</title>\
-        <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;line-height:1.4}\
-        img{max-width:100%}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:4px 10px}</style></head><body>\n");
-    let esc = |s: &str| {
-        s.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-    };
-    let mut in_table = false;
-    for line in md.lines() {
-        if let Some(t) = line.strip_prefix("# ") {
-            h.push_str(&format!("<h1>{}</h1>\n", esc(t)));
-        } else if let Some(t) = line.strip_prefix("## ") {
-            h.push_str(&format!("<h2>{}</h2>\n", esc(t)));
-        } else if line.starts_with('|') {
-            if line.contains("---") {
-                continue;
-            }
-            if !in_table {
-                h.push_str("<table>\n");
-                in_table = true;
-            }
-            let cells: Vec<String> = line
-                .trim_matches('|')
-                .split('|')
-                .map(|c| format!("<td>{}</td>", esc(c.trim())))
-                .collect();
-            h.push_str(&format!("<tr>{}</tr>\n", cells.concat()));
-            continue;
-        } else if line.contains("![") {
-            let mut rest = line;
-            while let Some(i) = rest.find("![") {
-                h.push_str(&esc(&rest[..i]));
-                let Some(j) = rest[i..].find("](") else { break };
-                let Some(k) = rest[i + j..].find(')') else {
-                    break;
-                };
-                let src = &rest[i + j + 2..i + j + k];
-                h.push_str(&format!("<p><img src=\"{src}\" alt=\"{src}\"></p>"));
-                rest = &rest[i + j + k + 1..];
-            }
-            h.push_str(&esc(rest));
-            h.push('\n');
-        } else if !line.trim().is_empty() {
-            let t = esc(line);
-            let t = if t.starts_with('*') && t.ends_with('*') {
-                format!("<em>{}</em>", &t[1..t.len() - 1])
-            } else {
-                t
-            };
-            h.push_str(&format!("<p>{t}</p>\n"));
-        }
-        if in_table && !line.starts_with('|') {
-            h.push_str("</table>\n");
-            in_table = false;
-        }
-    }
-    if in_table {
-        h.push_str("</table>\n");
-    }
-    h.push_str("</body></html>\n");
-    h
+    let parser = pulldown_cmark::Parser::new_ext(md, pulldown_cmark::Options::ENABLE_TABLES);
+    let mut body = String::new();
+    pulldown_cmark::html::push_html(&mut body, parser);
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>mmp demo</title>\n\
+         <style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.45}}\
+         img{{max-width:100%}}table{{border-collapse:collapse;margin:1em 0}}\
+         td,th{{border:1px solid #bbb;padding:4px 10px}}th{{background:#eee}}\
+         code{{background:#f3f3f3;padding:0 3px}}</style></head><body>\n{body}</body></html>\n"
+    )
 }
