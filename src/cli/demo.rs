@@ -401,6 +401,10 @@ fn report_md(m: &serde_json::Value) -> String {
     let d = &m["dataset"];
     let mut s = String::new();
     s.push_str("# mmp demo: learning a cost map from demonstrations\n\n");
+    let gap = format!(
+        "{:.1e}",
+        m["training"]["certified_gap"].as_f64().unwrap_or(f64::NAN)
+    );
     s.push_str(&format!(
         "An expert who keeps to roads drove {} paths on {} generated {}×{} maps. Maximum Margin \
          Planning (the bundle learner of `mmp train --select`: λ = {} chosen by cross-validation, \
