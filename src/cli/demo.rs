@@ -418,10 +418,7 @@ fn report_md(m: &serde_json::Value) -> String {
         d["map_size"],
         m["training"]["lambda"],
         m["training"]["iterations"],
-        format!(
-            "{:.1e}",
-            m["training"]["certified_gap"].as_f64().unwrap_or(f64::NAN)
-        ),
+        gap,
         m["training"]["seconds"].as_f64().unwrap_or(0.0),
         d["features"].as_array().map_or(0, |a| a.len()),
         d["test_paths"],
