@@ -5,7 +5,7 @@ use mmp::learn::subgradient::{Control, IterationRecord, StepRule, SubgradientPar
 use mmp::learn::{Bounds, GridExample, GridLoss, GridMap, LearnError};
 use mmp::plan::GridPlanner;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -214,10 +214,11 @@ fn sigint_stops(algo: &str) {
     assert!(model["iterations"].as_u64().unwrap() >= 10);
 }
 
-#[test]
-fn sigint_stops_maxent_on_grids_and_writes_the_latest_model() {
-    let d = tempfile::tempdir().unwrap();
-    let data = d.path().join("nav");
+/// Generates a 96² map with `paths` expert paths under `dir`, starts `mmp train` on it with
+/// `extra` arguments, sends SIGINT after 1.5 s and returns the output and how long the run
+/// took to stop after the signal.
+fn train_then_sigint(dir: &Path, paths: &str, model: &Path, extra: &[&str]) -> (Output, Duration) {
+    let data = dir.join("nav");
     let o = run(&[
         "gen",
         "nav",
@@ -228,33 +229,42 @@ fn sigint_stops_maxent_on_grids_and_writes_the_latest_model() {
         "--maps",
         "1",
         "--paths",
-        "4",
+        paths,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m = d.path().join("m.json");
     let child = bin()
         .args([
             "train",
             s(&data.join("train/manifest.json")),
             "-o",
-            s(&m),
-            "--algo",
-            "maxent",
-            "--iterations",
-            "100000",
-            "-q",
+            s(model),
         ])
+        .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
+    let t0 = Instant::now();
     let k = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(k.success());
     let out = child.wait_with_output().unwrap();
+    (out, t0.elapsed())
+}
+
+#[test]
+fn sigint_stops_maxent_on_grids_and_writes_the_latest_model() {
+    let d = tempfile::tempdir().unwrap();
+    let m = d.path().join("m.json");
+    let (out, _) = train_then_sigint(
+        d.path(),
+        "4",
+        &m,
+        &["--algo", "maxent", "--iterations", "100000", "-q"],
+    );
     assert_eq!(out.status.code(), Some(130));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("latest model so far"), "{err}");
@@ -546,48 +556,13 @@ fn plan_reports_an_unreachable_goal() {
 #[test]
 fn sigint_stops_a_qp_solve_promptly() {
     let d = tempfile::tempdir().unwrap();
-    let data = d.path().join("nav");
-    let o = run(&[
-        "gen",
-        "nav",
-        "--out",
-        s(&data),
-        "--size",
-        "96",
-        "--maps",
-        "1",
-        "--paths",
-        "6",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m = d.path().join("m.json");
-    let child = bin()
-        .args([
-            "train",
-            s(&data.join("train/manifest.json")),
-            "-o",
-            s(&m),
-            "--algo",
-            "qp",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let t0 = Instant::now();
-    let k = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    let out = child.wait_with_output().unwrap();
+    let (out, took) = train_then_sigint(d.path(), "6", &m, &["--algo", "qp"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(
-        t0.elapsed() < Duration::from_secs(10),
-        "the solve took {:?} to stop",
-        t0.elapsed()
+        took < Duration::from_secs(10),
+        "the solve took {took:?} to stop"
     );
     assert!(err.contains("may take minutes"), "no size warning: {err}");
     assert!(err.contains("the QP solve was stopped"), "{err}");
