@@ -17,6 +17,7 @@
 mod bounds;
 pub mod bundle;
 mod example;
+mod fit;
 mod grid;
 pub mod learch;
 pub mod maxent;
@@ -32,6 +33,7 @@ pub use example::{
     demo_rows, empirical_start, expert_visitation, loss_vector, Demo, LossKind, PolicyGap,
     TabularExample,
 };
+pub use fit::Fit;
 pub use grid::{GridExample, GridLoss, GridMap, PathError};
 pub use objective::{evaluate, Evaluation};
 

@@ -225,16 +225,18 @@ impl QpParams {
         let prob = self.build(examples, bounds)?;
         let (n, d) = (examples.len(), examples[0].dim());
         let stop = Arc::new(AtomicBool::new(false));
-        let done = AtomicBool::new(false);
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
         std::thread::scope(|scope| {
             let flag = stop.clone();
-            let worker = scope.spawn(|| {
+            let worker = scope.spawn(move || {
                 let r = solve_until(self, &prob, n, d, flag);
-                done.store(true, Ordering::SeqCst);
+                let _ = tx.send(());
                 r
             });
-            while !done.load(Ordering::SeqCst) {
-                std::thread::sleep(std::time::Duration::from_millis(50));
+            // returns as soon as the solve ends; asks the observer every 50 ms until then
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                rx.recv_timeout(std::time::Duration::from_millis(50))
+            {
                 if observer.poll() == super::subgradient::Control::Stop {
                     stop.store(true, Ordering::SeqCst);
                 }
