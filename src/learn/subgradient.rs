@@ -364,14 +364,6 @@ pub struct SubgradientFit {
     pub state: LearnerState,
 }
 
-fn splitmix(s: &mut u64) -> u64 {
-    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *s;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 fn norm(v: &[f64]) -> f64 {
     dot(v, v).sqrt()
 }
@@ -445,10 +437,12 @@ impl SubgradientLearner {
                 }
                 Mode::Online => {
                     let mut order: Vec<usize> = (0..n).collect();
+                    // the crate's one seeded generator (SplitMix64), its state kept in `st.rng`
+                    let mut rng = crate::synth::Rng(st.rng);
                     for i in (1..n).rev() {
-                        let j = (splitmix(&mut st.rng) % (i as u64 + 1)) as usize;
-                        order.swap(i, j);
+                        order.swap(i, rng.below(i + 1));
                     }
+                    st.rng = rng.0;
                     for &i in &order {
                         let g = example_subgradient(&examples[i], &st.weights, lambda)
                             .map_err(|e| e.at(i))?;
