@@ -310,24 +310,7 @@ impl MaxEntParams {
         let mut it = 0;
         while it < self.iterations && dot(&g, &g).sqrt() > self.gradient_tolerance {
             it += 1;
-            // two-loop recursion
-            let mut q = g.clone();
-            let mut alphas = Vec::with_capacity(s_hist.len());
-            for (s, y) in s_hist.iter().zip(&y_hist).rev() {
-                let rho = 1.0 / dot(y, s);
-                let a = rho * dot(s, &q);
-                q.iter_mut().zip(y).for_each(|(qi, yi)| *qi -= a * yi);
-                alphas.push((a, rho));
-            }
-            if let (Some(s), Some(y)) = (s_hist.last(), y_hist.last()) {
-                let gamma = dot(s, y) / dot(y, y);
-                q.iter_mut().for_each(|qi| *qi *= gamma);
-            }
-            for ((s, y), (a, rho)) in s_hist.iter().zip(&y_hist).zip(alphas.into_iter().rev()) {
-                let b = rho * dot(y, &q);
-                q.iter_mut().zip(s).for_each(|(qi, si)| *qi += (a - b) * si);
-            }
-            let mut dir: Vec<f64> = q.iter().map(|v| -v).collect();
+            let mut dir = super::lbfgs::direction(&g, &s_hist, &y_hist, None);
             if s_hist.is_empty() || dot(&dir, &g) >= 0.0 {
                 // first step, or not a descent direction: a unit-length steepest-descent step
                 let gn = dot(&g, &g).sqrt();

@@ -611,39 +611,8 @@ impl GridMaxEntParams {
                     .map(|(x, &f)| if f { *x } else { 0.0 })
                     .collect()
             };
-            // L-BFGS two-loop recursion on the free coordinates
-            let mut q = mask(&g);
-            let mut alphas = Vec::with_capacity(s_hist.len());
-            for (sv, yv) in s_hist.iter().zip(&y_hist).rev() {
-                let (sm, ym) = (mask(sv), mask(yv));
-                let sy = dot(&sm, &ym);
-                if sy <= 1e-300 {
-                    alphas.push(None);
-                    continue;
-                }
-                let rho = 1.0 / sy;
-                let a = rho * dot(&sm, &q);
-                q.iter_mut().zip(&ym).for_each(|(qi, yi)| *qi -= a * yi);
-                alphas.push(Some((a, rho)));
-            }
-            if let (Some(sv), Some(yv)) = (s_hist.last(), y_hist.last()) {
-                let (sm, ym) = (mask(sv), mask(yv));
-                let yy = dot(&ym, &ym);
-                if yy > 0.0 && dot(&sm, &ym) > 0.0 {
-                    let gamma = dot(&sm, &ym) / yy;
-                    q.iter_mut().for_each(|qi| *qi *= gamma);
-                }
-            }
-            for ((sv, yv), ar) in s_hist.iter().zip(&y_hist).zip(alphas.into_iter().rev()) {
-                if let Some((a, rho)) = ar {
-                    let (sm, ym) = (mask(sv), mask(yv));
-                    let b = rho * dot(&ym, &q);
-                    q.iter_mut()
-                        .zip(&sm)
-                        .for_each(|(qi, si)| *qi += (a - b) * si);
-                }
-            }
-            let mut dir: Vec<f64> = mask(&q).iter().map(|v| -v).collect();
+            // L-BFGS on the free coordinates
+            let mut dir = super::lbfgs::direction(&g, &s_hist, &y_hist, Some(&free));
             if s_hist.is_empty() || dot(&dir, &g) >= 0.0 {
                 // first step, or not a descent direction: steepest descent, unit length
                 let gm = mask(&g);

@@ -19,6 +19,7 @@ pub mod bundle;
 mod example;
 mod fit;
 mod grid;
+mod lbfgs;
 pub mod learch;
 pub mod maxent;
 pub mod maxent_grid;
