@@ -100,12 +100,12 @@ impl TabularDataset {
                 per_layer as u64 * (horizon as u64 + 1)
             })
             .sum();
-        crate::resources::check_fits(&format!("--horizon {horizon}"), bytes).map_err(
-            |message| LearnError::Param {
+        crate::resources::check_request("--horizon", horizon, bytes).map_err(|e| {
+            LearnError::Param {
                 name: "horizon",
-                message,
-            },
-        )?;
+                message: e.to_string(),
+            }
+        })?;
         self.examples
             .iter()
             .enumerate()

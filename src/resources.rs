@@ -18,19 +18,6 @@ pub fn human_bytes(bytes: u64) -> String {
     }
 }
 
-/// `Err` naming `what`, the estimate and the available memory when `bytes` exceeds what is
-/// available (nothing is checked where the available memory is unknown).
-pub fn check_fits(what: &str, bytes: u64) -> Result<(), String> {
-    match available_memory() {
-        Some(avail) if bytes > avail => Err(format!(
-            "{what} needs about {} of memory, but only {} is available",
-            human_bytes(bytes),
-            human_bytes(avail)
-        )),
-        _ => Ok(()),
-    }
-}
-
 /// A request refused before any work: the option, its value and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{option} {value}: {message}")]

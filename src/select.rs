@@ -126,14 +126,16 @@ impl SelectParams {
         Ok(scales)
     }
 
-    /// Runs the grid of settings on every fold and picks the best.
-    fn run(
+    /// Runs the grid of settings on every fold and picks the best. Each fold's data is
+    /// prepared once (`prepare` of its held-out mask), then every setting is scored on it.
+    fn run<F>(
         &self,
         units: usize,
         scales: &[f64],
         held_out: HeldOut,
         metric: &'static str,
-        mut score: impl FnMut(f64, f64, &[bool]) -> Result<f64, LearnError>,
+        prepare: impl Fn(&[bool]) -> Result<F, LearnError>,
+        mut score: impl FnMut(&F, f64, f64) -> Result<f64, LearnError>,
     ) -> Result<Selection, LearnError> {
         if units < 2 {
             return Err(bad(
@@ -144,24 +146,30 @@ impl SelectParams {
             ));
         }
         let folds = self.folds.min(units);
-        let mut trials = Vec::new();
-        for &lambda in &self.lambdas {
-            for &loss_scale in scales {
-                let mut fold_scores = Vec::with_capacity(folds);
-                for f in 0..folds {
-                    // held_out[u]: unit u is validation data in this fold
-                    let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
-                    fold_scores.push(score(lambda, loss_scale, &mask)?);
-                }
-                let mean = fold_scores.iter().sum::<f64>() / folds as f64;
-                trials.push(Trial {
-                    lambda,
-                    loss_scale,
-                    score: mean,
-                    fold_scores,
-                });
+        let settings: Vec<(f64, f64)> = self
+            .lambdas
+            .iter()
+            .flat_map(|&l| scales.iter().map(move |&s| (l, s)))
+            .collect();
+        let mut fold_scores = vec![Vec::with_capacity(folds); settings.len()];
+        for f in 0..folds {
+            // mask[u]: unit u is validation data in this fold
+            let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
+            let fold = prepare(&mask)?;
+            for (scores, &(lambda, loss_scale)) in fold_scores.iter_mut().zip(&settings) {
+                scores.push(score(&fold, lambda, loss_scale)?);
             }
         }
+        let trials: Vec<Trial> = settings
+            .iter()
+            .zip(fold_scores)
+            .map(|(&(lambda, loss_scale), fold_scores)| Trial {
+                lambda,
+                loss_scale,
+                score: fold_scores.iter().sum::<f64>() / folds as f64,
+                fold_scores,
+            })
+            .collect();
         let mut best = 0;
         for (i, t) in trials.iter().enumerate() {
             let b = &trials[best];
@@ -212,9 +220,8 @@ impl SelectParams {
             &scales,
             HeldOut::Examples,
             "1 − cell overlap of the planned path with the held-out expert path",
-            |lambda, scale, mask| {
-                let train = subset(mask, false);
-                let test = subset(mask, true);
+            |mask| Ok((subset(mask, false), subset(mask, true))),
+            |(train, test), lambda, scale| {
                 let ex = train.examples(loss, scale)?;
                 let fit = BundleParams {
                     lambda,
@@ -222,7 +229,7 @@ impl SelectParams {
                 }
                 .validate()?
                 .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut Silent)?;
-                let evals = crate::nav::evaluate(&test, &fit.weights).map_err(|(k, p, e)| {
+                let evals = crate::nav::evaluate(test, &fit.weights).map_err(|(k, p, e)| {
                     LearnError::Example {
                         example: 0,
                         message: format!("held-out maps[{k}].paths[{p}]: {e}"),
@@ -284,8 +291,32 @@ impl SelectParams {
                 HeldOut::Demonstrations
             },
             "action loss per step of the learned greedy policy against the held-out demonstrations",
-            |lambda, scale, mask| {
+            |mask| {
+                // the held-out examples, with the action loss of their demonstrations
                 let (train, test) = split(mask);
+                let held = test
+                    .iter()
+                    .map(|(i, demos)| {
+                        let r = &ds.examples[*i];
+                        TabularExample::from_demos(
+                            r.mdp.clone(),
+                            r.features.clone(),
+                            demos,
+                            r.start.clone(),
+                            LossKind::Action,
+                            1.0,
+                            1.0,
+                        )
+                        .map(|e| (*i, e))
+                        .map_err(|message| LearnError::Example {
+                            example: *i,
+                            message,
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok((train, held))
+            },
+            |(train, held), lambda, scale| {
                 let ex = match horizon {
                     Some(h) => train.unrolled_examples(Some(kind), Some(scale), h)?,
                     None => train.examples(Some(kind), Some(scale))?,
@@ -297,21 +328,7 @@ impl SelectParams {
                 .validate()?
                 .fit(&ex, &train.bounds(), &mut Silent)?;
                 let mut total = 0.0;
-                for (i, demos) in &test {
-                    let r = &ds.examples[*i];
-                    let e = TabularExample::from_demos(
-                        r.mdp.clone(),
-                        r.features.clone(),
-                        demos,
-                        r.start.clone(),
-                        LossKind::Action,
-                        1.0,
-                        1.0,
-                    )
-                    .map_err(|message| LearnError::Example {
-                        example: *i,
-                        message,
-                    })?;
+                for (i, e) in held {
                     let plan = e
                         .planner
                         .plan(&e.mdp, &e.reward(&fit.weights, false))
@@ -328,7 +345,7 @@ impl SelectParams {
                         .sum();
                     total += wrong / mass.max(1e-300);
                 }
-                Ok(total / test.len() as f64)
+                Ok(total / held.len() as f64)
             },
         )
     }

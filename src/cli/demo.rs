@@ -68,15 +68,13 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         behaviour: Behaviour::Roads,
         noise: 0.0,
     };
-    // refuse what cannot work before anything is created
-    synth.check(4)?;
+    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths,
+    // generated in memory (refused before anything is created when it cannot fit), written
+    // for the user, trained on in memory
+    let (train_ds, test) = mmp::nav::generate_split(&synth, 4)?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut written: Vec<PathBuf> = Vec::new();
     let say = |s: &str| eprintln!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64());
-
-    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths
-    // generated in memory, written for the user, trained on in memory
-    let (train_ds, test) = mmp::nav::generate_split(&synth, 4)?;
     let (train_manifest, test_manifest) = write_split(&out.join("data"), &train_ds, &test)?;
     say(&format!(
         "generated {} and {}",

@@ -4,7 +4,9 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Control, IterationRecord, Mode, Observer, StepRule, StopReason};
 use mmp::model::ModelKind;
-use mmp::train::{Checkpoint, CheckpointWriter, Dataset, SelectConfig, TrainConfig};
+use mmp::train::{
+    finite_or_null, Checkpoint, CheckpointWriter, Dataset, SelectConfig, TrainConfig,
+};
 use serde_json::json;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -261,14 +263,6 @@ impl Observer for TrainObserver<'_> {
             return Control::Stop;
         }
         Control::Continue
-    }
-}
-
-fn finite_or_null(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        serde_json::Value::Null
     }
 }
 

@@ -105,28 +105,12 @@ impl QpParams {
         bounds: &Bounds,
     ) -> Result<QpProblem, LearnError> {
         self.check()?;
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        bounds.validate()?;
-        let d = examples[0].dim();
-        if bounds.dim() != d {
-            return Err(LearnError::Param {
-                name: "bounds",
-                message: format!("dimension {} ≠ feature dimension {d}", bounds.dim()),
-            });
-        }
+        let d = super::check_shapes(examples, bounds)?;
         let n = examples.len();
         // variable offsets
         let mut var_of: Vec<Vec<Option<usize>>> = Vec::with_capacity(n);
         let mut next = d + n;
-        for (i, e) in examples.iter().enumerate() {
-            if e.dim() != d {
-                return Err(LearnError::Example {
-                    example: i,
-                    message: format!("has {} features, example 0 has {d}", e.dim()),
-                });
-            }
+        for e in examples {
             let m = &e.mdp;
             let vars = (0..m.n_states())
                 .map(|x| {

@@ -348,7 +348,8 @@ fn learch_params(c: &TrainConfig, margin: f64) -> LearchParams {
     }
 }
 
-fn finite_or_null(x: f64) -> serde_json::Value {
+/// `x` as JSON, or `null` when it is not finite (JSON has no infinities).
+pub fn finite_or_null(x: f64) -> serde_json::Value {
     if x.is_finite() {
         json!(x)
     } else {
