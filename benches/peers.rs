@@ -305,13 +305,13 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     let lambda = 1.0;
     let mut exported = Vec::new();
     for e in &ex {
-        let m = &e.mdp;
+        let m = &e.mdp();
         let (mut t_row, mut t_next, mut t_prob, mut owner, mut feats) =
             (vec![], vec![], vec![], vec![], vec![]);
         for x in 0..m.n_states() {
             for sa in m.rows(x) {
                 owner.push(x);
-                feats.push(e.features.row(sa).to_vec());
+                feats.push(e.features().row(sa).to_vec());
                 for (y, p) in m.successors(sa) {
                     t_row.push(sa);
                     t_next.push(y);
@@ -321,7 +321,7 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
         }
         exported.push(json!({
             "n_states": m.n_states(), "discount": m.discount(), "features": feats, "owner": owner,
-            "t_row": t_row, "t_next": t_next, "t_prob": t_prob, "loss": e.loss,
+            "t_row": t_row, "t_next": t_next, "t_prob": t_prob, "loss": e.loss(),
             "terminals": (0..m.n_states()).filter(|&x| m.is_terminal(x)).collect::<Vec<_>>(),
             "start": m.start(), "expert_counts": e.expert_feature_counts(),
         }));

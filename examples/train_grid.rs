@@ -15,8 +15,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "objective {:.4}, certified gap {:.1e}, bias {:.3}, weights {:?}",
         model.objective,
         model.training["gap"].as_f64().unwrap_or(f64::NAN),
-        model.bias,
-        model.weights
+        model.bias(),
+        model.weights()
     );
     let out = std::env::temp_dir().join("mmp-grid-model.json");
     model.write(&out)?;

@@ -28,7 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "chosen λ {}: objective {:.6}, certified gap {last_gap:.1e} after {} iterations",
         m.lambda, m.objective, m.iterations
     );
-    println!("reward weights {:?}", m.weights);
+    println!("reward weights {:?}", m.weights());
     println!(
         "demonstrated actions optimal under the learned reward: {}",
         m.training["expert_policy_gap"]

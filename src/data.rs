@@ -205,8 +205,8 @@ impl GridDataset {
     pub fn planner(&self, k: usize) -> GridPlanner {
         let m = &self.maps[k].map;
         GridPlanner {
-            rows: m.rows,
-            cols: m.cols,
+            rows: m.rows(),
+            cols: m.cols(),
             connectivity: self.connectivity,
             corner_cutting: false,
         }

@@ -1,6 +1,11 @@
-//! The learned model (`mmp-model/1`, DESIGN §3): weights, bias and how they were obtained.
+//! The learned model (`mmp-model/1`, DESIGN §3): a typed cost model and how it was obtained.
+//!
+//! In memory the cost is a [`CostModel`] (a linear model or LEARCH's log-linear model with
+//! trees); on disk it is the flat record DESIGN §3 describes (`bias`, `weights` and, for
+//! LEARCH, a `learch` object), so files written by earlier versions still read.
 
 use crate::io::{write_json, IoError};
+use crate::learn::learch::LearchModel;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -18,35 +23,140 @@ pub enum ModelKind {
     Tabular,
 }
 
-/// A trained model as stored on disk.
+/// How features become a cost (grid) or a reward (tabular).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CostModel {
+    /// Grid: cell cost c(x) = bias + Σ_j weights[j]·φ_j(x). Tabular: reward r(s,a) =
+    /// Σ_j weights[j]·f_j(s,a) (bias 0).
+    Linear { bias: f64, weights: Vec<f64> },
+    /// LEARCH: log c(x) = θ₀ + Σ_j θ_j·φ_j(x) + Σ_k η_k·tree_k(φ(x)); tabular reward −c per
+    /// state-action row.
+    Learch(LearchModel),
+}
+
+impl CostModel {
+    /// The bias of the (log-)linear part.
+    pub fn bias(&self) -> f64 {
+        match self {
+            CostModel::Linear { bias, .. } => *bias,
+            CostModel::Learch(l) => l.theta[0],
+        }
+    }
+
+    /// The weights of the (log-)linear part, one per feature.
+    pub fn weights(&self) -> &[f64] {
+        match self {
+            CostModel::Linear { weights, .. } => weights,
+            CostModel::Learch(l) => &l.theta[1..],
+        }
+    }
+}
+
+/// A trained model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ModelFile", into = "ModelFile")]
 pub struct Model {
     pub format: String,
     /// Optional in files (DESIGN §3 lists the minimum): default `grid`.
-    #[serde(default)]
     pub kind: ModelKind,
     pub feature_names: Vec<String>,
-    pub weights: Vec<f64>,
-    pub bias: f64,
+    /// The cost (grid) or reward (tabular) as a function of the features.
+    pub cost: CostModel,
     pub algorithm: String,
     pub lambda: f64,
     /// c(w) of the stored weights on the training set.
     pub objective: f64,
     pub iterations: usize,
     /// Grid models: 4 or 8.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub connectivity: Option<u32>,
     /// Optional in files: default `{"kind": "none", "scale": 0}`.
-    #[serde(default)]
     pub loss: LossSpec,
-    /// Everything else about the run (step rule, mode, seed, gap, timings, dataset sizes).
-    #[serde(default)]
+    /// The training report: everything else about the run (step rule, mode, seed, gap,
+    /// timings, dataset sizes, selection table), as stored in the file's `training` object.
     pub training: serde_json::Value,
-    /// LEARCH models: the log-cost trees. For them `bias` and `weights` are the log-linear part,
-    /// log c(x) = bias + Σ_j weights[j]·φ_j + Σ_k steps[k]·tree_k(φ); tabular LEARCH models
-    /// have reward −c per state-action row.
+}
+
+/// The model as stored on disk (DESIGN §3).
+#[derive(Serialize, Deserialize)]
+struct ModelFile {
+    format: String,
+    #[serde(default)]
+    kind: ModelKind,
+    feature_names: Vec<String>,
+    weights: Vec<f64>,
+    bias: f64,
+    algorithm: String,
+    lambda: f64,
+    objective: f64,
+    iterations: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub learch: Option<crate::learn::learch::LearchModel>,
+    connectivity: Option<u32>,
+    #[serde(default)]
+    loss: LossSpec,
+    #[serde(default)]
+    training: serde_json::Value,
+    /// LEARCH models: θ = (bias, weights…) and the trees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    learch: Option<LearchModel>,
+}
+
+impl TryFrom<ModelFile> for Model {
+    type Error = String;
+    fn try_from(f: ModelFile) -> Result<Model, String> {
+        let cost = match f.learch {
+            Some(l) => {
+                if l.theta.len() != f.weights.len() + 1 {
+                    return Err(format!(
+                        "learch.theta has {} entries, expected bias + {} weights",
+                        l.theta.len(),
+                        f.weights.len()
+                    ));
+                }
+                CostModel::Learch(l)
+            }
+            None => CostModel::Linear {
+                bias: f.bias,
+                weights: f.weights,
+            },
+        };
+        Ok(Model {
+            format: f.format,
+            kind: f.kind,
+            feature_names: f.feature_names,
+            cost,
+            algorithm: f.algorithm,
+            lambda: f.lambda,
+            objective: f.objective,
+            iterations: f.iterations,
+            connectivity: f.connectivity,
+            loss: f.loss,
+            training: f.training,
+        })
+    }
+}
+
+impl From<Model> for ModelFile {
+    fn from(m: Model) -> ModelFile {
+        let (bias, weights, learch) = match m.cost {
+            CostModel::Linear { bias, weights } => (bias, weights, None),
+            CostModel::Learch(l) => (l.theta[0], l.theta[1..].to_vec(), Some(l)),
+        };
+        ModelFile {
+            format: m.format,
+            kind: m.kind,
+            feature_names: m.feature_names,
+            weights,
+            bias,
+            algorithm: m.algorithm,
+            lambda: m.lambda,
+            objective: m.objective,
+            iterations: m.iterations,
+            connectivity: m.connectivity,
+            loss: m.loss,
+            training: m.training,
+            learch,
+        }
+    }
 }
 
 /// Why a model cannot be used as asked.
@@ -81,21 +191,31 @@ impl Default for LossSpec {
 }
 
 impl Model {
+    /// The weights of the (log-)linear part, one per feature name.
+    pub fn weights(&self) -> &[f64] {
+        self.cost.weights()
+    }
+
+    /// The bias of the (log-)linear part (0 for linear tabular models).
+    pub fn bias(&self) -> f64 {
+        self.cost.bias()
+    }
+
     /// θ = (bias, weights…) for grid models, the weights for tabular ones.
     pub fn theta(&self) -> Vec<f64> {
         match self.kind {
-            ModelKind::Grid => std::iter::once(self.bias)
-                .chain(self.weights.iter().copied())
+            ModelKind::Grid => std::iter::once(self.bias())
+                .chain(self.weights().iter().copied())
                 .collect(),
-            ModelKind::Tabular => self.weights.clone(),
+            ModelKind::Tabular => self.weights().to_vec(),
         }
     }
 
     /// The cost map of a grid model on `map` (+∞ on blocked cells).
     pub fn grid_cost_map(&self, map: &crate::learn::GridMap) -> Vec<f64> {
-        match &self.learch {
-            Some(l) => l.cost_map(map),
-            None => map.cost_map(&self.theta()),
+        match &self.cost {
+            CostModel::Learch(l) => l.cost_map(map),
+            CostModel::Linear { .. } => map.cost_map(&self.theta()),
         }
     }
 
@@ -114,17 +234,17 @@ impl Model {
         if self.kind != ModelKind::Grid {
             return Err(ModelError::Kind);
         }
-        if self.weights.len() != map.dim {
+        if self.weights().len() != map.dim() {
             return Err(ModelError::Dimension {
-                map: map.dim,
-                model: self.weights.len(),
+                map: map.dim(),
+                model: self.weights().len(),
                 names: self.feature_names.clone(),
             });
         }
         let cost = self.grid_cost_map(map);
         let planner = GridPlanner {
-            rows: map.rows,
-            cols: map.cols,
+            rows: map.rows(),
+            cols: map.cols(),
             connectivity: Connectivity::from_count(self.connectivity.unwrap_or(8))
                 .unwrap_or(Connectivity::Eight),
             corner_cutting: false,
@@ -135,9 +255,9 @@ impl Model {
     /// The reward per state-action row of a tabular model on `features`: F w, or for LEARCH
     /// models −exp(bias + F w + Σ trees).
     pub fn tabular_reward(&self, features: &crate::mdp::Features) -> Vec<f64> {
-        match &self.learch {
-            Some(l) => l.tabular_reward(features),
-            None => features.dot(&self.weights),
+        match &self.cost {
+            CostModel::Learch(l) => l.tabular_reward(features),
+            CostModel::Linear { weights, .. } => features.dot(weights),
         }
     }
 
@@ -156,23 +276,23 @@ impl Model {
                 format!("expected \"{MODEL_FORMAT}\", found \"{}\"", m.format),
             ));
         }
-        if m.weights.len() != m.feature_names.len() {
+        if m.weights().len() != m.feature_names.len() {
             return Err(bad(
                 "weights",
                 format!(
                     "{} weights for {} feature names",
-                    m.weights.len(),
+                    m.weights().len(),
                     m.feature_names.len()
                 ),
             ));
         }
-        if let Some(i) = m.weights.iter().position(|w| !w.is_finite()) {
+        if let Some(i) = m.weights().iter().position(|w| !w.is_finite()) {
             return Err(bad(&format!("weights[{i}]"), "not a finite number".into()));
         }
-        if !m.bias.is_finite() {
+        if !m.bias().is_finite() {
             return Err(bad("bias", "not a finite number".into()));
         }
-        if let Some(l) = &m.learch {
+        if let CostModel::Learch(l) = &m.cost {
             l.validate(m.feature_names.len())
                 .map_err(|msg| bad("learch", msg))?;
         }

@@ -325,7 +325,7 @@ pub fn fit_learner(
     use crate::learn::subgradient::{Silent, SubgradientParams};
     use crate::learn::Bounds;
     let one = std::slice::from_ref(ex);
-    let free = Bounds::free(ex.features.dim());
+    let free = Bounds::free(ex.features().dim());
     Ok(match learner {
         BenchLearner::Learch => LearnedReward::Learch(
             crate::learn::learch::LearchParams {

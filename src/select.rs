@@ -330,8 +330,8 @@ impl SelectParams {
                 let mut total = 0.0;
                 for (i, e) in held {
                     let plan = e
-                        .planner
-                        .plan(&e.mdp, &e.reward(&fit.weights, false))
+                        .planner()
+                        .plan(e.mdp(), &e.reward(&fit.weights, false))
                         .map_err(|source| LearnError::Plan {
                             example: *i,
                             source,
@@ -340,7 +340,7 @@ impl SelectParams {
                     let wrong: f64 = plan
                         .visitation
                         .iter()
-                        .zip(&e.loss)
+                        .zip(e.loss())
                         .map(|(m, l)| m * l)
                         .sum();
                     total += wrong / mass.max(1e-300);

@@ -98,7 +98,7 @@ fn tabular_bundle_optimum_equals_qp_with_and_without_positivity() {
     for seed in [1, 2, 3] {
         for lambda in [1.0, 0.01] {
             let ex = tabular(seed, 4);
-            let d = ex[0].features.dim();
+            let d = ex[0].features().dim();
             agrees_with_qp(
                 &format!("seed {seed} λ {lambda} free"),
                 &ex,
@@ -222,7 +222,7 @@ fn bundle_never_stays_at_its_start_on_generated_terrain() {
 #[test]
 fn resume_from_a_serialised_state_equals_an_uninterrupted_run() {
     let ex = tabular(4, 5);
-    let b = Bounds::free(ex[0].features.dim());
+    let b = Bounds::free(ex[0].features().dim());
     let learner = bundle(0.01, 0.0).validate().unwrap();
     let full = {
         let mut p = learner.params().clone();

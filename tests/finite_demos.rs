@@ -70,7 +70,7 @@ fn hand_unrolled(r: &TabularRecord, horizon: usize, kind: LossKind, scale: f64) 
     for &(st, a, sa) in &rows {
         assert_eq!(mdp.row_of(st, a), Some(data.len() / r.features.dim()));
         data.extend_from_slice(r.features.row(sa));
-        loss.push(orig.loss[sa]);
+        loss.push(orig.loss()[sa]);
     }
     let features = Features::new(mdp.n_rows(), r.features.dim(), data).unwrap();
     let mut mu = vec![0.0; mdp.n_rows()];
@@ -100,14 +100,14 @@ fn horizon_training_equals_the_hand_built_unrolled_mdp() {
             .map(|r| hand_unrolled(r, horizon, kind, 1.0))
             .collect();
         for (a, b) in lib.iter().zip(&hand) {
-            assert_eq!(a.mdp.n_states(), b.mdp.n_states());
-            assert_eq!(a.mdp.n_rows(), b.mdp.n_rows());
+            assert_eq!(a.mdp().n_states(), b.mdp().n_states());
+            assert_eq!(a.mdp().n_rows(), b.mdp().n_rows());
             let (ca, cb) = (a.expert_feature_counts(), b.expert_feature_counts());
             for (x, y) in ca.iter().zip(cb) {
                 assert!((x - y).abs() < 1e-12, "expert counts {ca:?} vs {cb:?}");
             }
         }
-        let bounds = Bounds::free(lib[0].features.dim());
+        let bounds = Bounds::free(lib[0].features().dim());
         let lambda = 0.05;
         let bundle = BundleParams {
             lambda,

@@ -64,7 +64,7 @@ fn grid() -> (Vec<GridExample>, Bounds) {
 #[test]
 fn every_learner_reports_and_stops_on_request() {
     let ex = tabular();
-    let free = Bounds::free(ex[0].features.dim());
+    let free = Bounds::free(ex[0].features().dim());
     let bundle = BundleParams::default().validate().unwrap();
     let sg = SubgradientParams::default().validate().unwrap();
     stops_after_one("bundle", &bundle, &ex, &free);
@@ -103,7 +103,7 @@ fn every_learner_reports_and_stops_on_request() {
 #[test]
 fn learners_without_a_box_refuse_one() {
     let ex = tabular();
-    let d = ex[0].features.dim();
+    let d = ex[0].features().dim();
     let boxed = Bounds {
         lower: vec![0.0; d],
         upper: vec![f64::INFINITY; d],

@@ -29,7 +29,7 @@ fn rel(a: f64, b: f64) -> f64 {
 fn qp_optimum_equals_subgradient_limit_and_independent_objective() {
     for seed in [1, 2, 3] {
         let ex = tabular(seed);
-        let b = Bounds::free(ex[0].features.dim());
+        let b = Bounds::free(ex[0].features().dim());
         let lambda = 1.0;
         let qp = QpParams {
             lambda,
@@ -192,14 +192,20 @@ fn realizable_problem_makes_the_expert_optimal() {
 
 #[test]
 fn subgradient_matches_finite_differences() {
-    let mut ex = tabular(4);
-    for e in &mut ex {
-        e.planner.tolerance = 1e-12;
-    }
+    let ex: Vec<_> = tabular(4)
+        .into_iter()
+        .map(|e| {
+            let planner = ValueIteration {
+                tolerance: 1e-12,
+                ..e.planner()
+            };
+            e.with_planner(planner)
+        })
+        .collect();
     let lambda = 0.3;
     let mut rng = Rng(9);
     for _ in 0..5 {
-        let w: Vec<f64> = (0..ex[0].features.dim()).map(|_| rng.normal()).collect();
+        let w: Vec<f64> = (0..ex[0].features().dim()).map(|_| rng.normal()).collect();
         let ev = evaluate(&ex, &w, lambda).unwrap();
         let h = 1e-5;
         for j in 0..w.len() {
@@ -223,7 +229,7 @@ fn subgradient_matches_finite_differences() {
 #[test]
 fn constant_step_stays_in_the_theorems_ball() {
     let ex = tabular(6);
-    let d = ex[0].features.dim();
+    let d = ex[0].features().dim();
     let b = Bounds::free(d);
     let lambda = 0.5;
     let w_star = QpParams {
@@ -285,7 +291,7 @@ fn constant_step_stays_in_the_theorems_ball() {
 #[test]
 fn online_mode_converges_and_is_seeded() {
     let ex = tabular(2);
-    let b = Bounds::free(ex[0].features.dim());
+    let b = Bounds::free(ex[0].features().dim());
     let lambda = 1.0;
     let qp = QpParams {
         lambda,
@@ -331,7 +337,7 @@ fn online_mode_converges_and_is_seeded() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let ex = tabular(7);
-    let b = Bounds::free(ex[0].features.dim());
+    let b = Bounds::free(ex[0].features().dim());
     let p = SubgradientParams {
         lambda: 0.5,
         iterations: 50,

@@ -48,13 +48,13 @@ fn soft_values_are_a_fixed_point_and_visitation_has_the_right_mass() {
     let ex = examples(5);
     let e = &ex[0];
     let r = e.reward(&[0.3, -1.0, 0.5, 0.2], false);
-    let p = soft_plan(&e.mdp, &r, Horizon::Discounted { tolerance: 1e-12 }).unwrap();
+    let p = soft_plan(e.mdp(), &r, Horizon::Discounted { tolerance: 1e-12 }).unwrap();
     let total: f64 = p.visitation.iter().sum();
-    assert!((total - 1.0 / (1.0 - e.mdp.discount())).abs() < 1e-8);
+    assert!((total - 1.0 / (1.0 - e.mdp().discount())).abs() < 1e-8);
     // finite horizon H: total mass Σ_{t<H} γ^t
     let h = 7;
-    let q = soft_plan(&e.mdp, &r, Horizon::Finite(h)).unwrap();
-    let g = e.mdp.discount();
+    let q = soft_plan(e.mdp(), &r, Horizon::Finite(h)).unwrap();
+    let g = e.mdp().discount();
     let expect: f64 = (0..h).map(|t| g.powi(t as i32)).sum();
     assert!((q.visitation.iter().sum::<f64>() - expect).abs() < 1e-9);
     // a discount-1 MDP needs the finite horizon

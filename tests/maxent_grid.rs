@@ -36,9 +36,9 @@ fn small_example(connectivity: Connectivity, seed: u64) -> GridExample {
 
 /// Every path from the start that first reaches the goal within `h` moves.
 fn enumerate(e: &GridExample, h: usize) -> Vec<Vec<(usize, usize)>> {
-    let cost: Vec<f64> = (0..e.map.rows * e.map.cols)
+    let cost: Vec<f64> = (0..e.map().rows() * e.map().cols())
         .map(|x| {
-            if e.map.is_blocked(x) {
+            if e.map().is_blocked(x) {
                 f64::INFINITY
             } else {
                 1.0
@@ -63,7 +63,7 @@ fn enumerate(e: &GridExample, h: usize) -> Vec<Vec<(usize, usize)>> {
                     continue;
                 }
                 let b = (r as usize, c as usize);
-                if e.planner.move_cost(&cost, last, b).is_finite() {
+                if e.planner().move_cost(&cost, last, b).is_finite() {
                     let mut q = p.clone();
                     q.push(b);
                     stack.push(q);
@@ -75,11 +75,11 @@ fn enumerate(e: &GridExample, h: usize) -> Vec<Vec<(usize, usize)>> {
 }
 
 fn expected_from_weights(e: &GridExample, h: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; e.map.dim + 1];
+    let mut out = vec![0.0; e.map().dim() + 1];
     for (x, w) in h.iter().enumerate() {
         out[0] += w;
-        for j in 0..e.map.dim {
-            out[j + 1] += w * e.map.cell(x)[j] as f64;
+        for j in 0..e.map().dim() {
+            out[j + 1] += w * e.map().cell(x)[j] as f64;
         }
     }
     out
@@ -90,7 +90,7 @@ fn soft_plan_equals_brute_force_enumeration() {
     for conn in [Connectivity::Four, Connectivity::Eight] {
         let e = small_example(conn, 7);
         let theta = [0.4, 0.9, 0.2];
-        for h in [e.path.len() - 1, 7, 9] {
+        for h in [e.path().len() - 1, 7, 9] {
             let paths = enumerate(&e, h);
             assert!(paths.len() >= 2, "{conn:?} h={h}: {} paths", paths.len());
             let costs: Vec<f64> = paths
@@ -145,8 +145,10 @@ fn checkpointed_pass_equals_stored_pass_on_a_generated_map() {
     .unwrap();
     let ex = ds.examples(GridLoss::State, 1.0).unwrap();
     let e = &ex[0];
-    let theta: Vec<f64> = (0..e.map.dim + 1).map(|j| 0.3 + 0.1 * j as f64).collect();
-    let h = 2 * (e.path.len() - 1) + 3;
+    let theta: Vec<f64> = (0..e.map().dim() + 1)
+        .map(|j| 0.3 + 0.1 * j as f64)
+        .collect();
+    let h = 2 * (e.path().len() - 1) + 3;
     let full = soft_plan(e, &theta, h).unwrap();
     let cp = soft_plan_budget(e, &theta, h, 1).unwrap();
     assert!((full.log_partition - cp.log_partition).abs() < 1e-9);
@@ -203,11 +205,11 @@ fn bad_inputs_are_errors_not_panics() {
         .unwrap_err();
     assert!(err.to_string().contains("positive"), "{err}");
     // a path through its goal before its end
-    let map = e.map.clone();
+    let map = e.map().clone();
     let looped = GridExample::new(
         map,
         vec![(0, 0), (0, 1), (0, 0), (0, 1)],
-        e.planner,
+        e.planner(),
         GridLoss::State,
         1.0,
         1.0,

@@ -43,7 +43,7 @@ fn unrolled_example_holds_the_demonstration_flow() {
     let w = generate(12, FeatureKind::Continuous, 4);
     let demos = w.demos(5, 8, &mut Rng(2));
     let ex = w.unrolled_example(&demos, LossKind::State, 1.0, 8);
-    let mass: f64 = ex.expert_visitation.iter().sum();
+    let mass: f64 = ex.expert_visitation().iter().sum();
     let expect: f64 = (0..8).map(|t| 0.9f64.powi(t)).sum();
     assert!((mass - expect).abs() < 1e-12);
     // any policy's flow on the unrolled MDP has the same mass
@@ -51,8 +51,8 @@ fn unrolled_example_holds_the_demonstration_flow() {
     let counts = p.feature_counts.len();
     assert_eq!(counts, 4);
     let plan = mmp::plan::Planner::plan(
-        &ex.planner,
-        &ex.mdp,
+        &ex.planner(),
+        ex.mdp(),
         &ex.reward(&[1.0, -1.0, 0.5, 0.0], false),
     )
     .unwrap();
@@ -174,9 +174,9 @@ fn the_default_planner_needs_no_more_sweeps_than_value_iteration_on_the_unrolled
         evaluation_sweeps: 0,
         ..Default::default()
     };
-    let (v0, _, s0) = plain.values(&ex.mdp, &r).unwrap();
+    let (v0, _, s0) = plain.values(ex.mdp(), &r).unwrap();
     let (v1, _, s1) = mmp::plan::ValueIteration::default()
-        .values(&ex.mdp, &r)
+        .values(ex.mdp(), &r)
         .unwrap();
     assert!(s1 <= s0 + 1, "default {s1} sweeps vs plain {s0}");
     assert!(s0 <= 10, "{s0}");

@@ -138,7 +138,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     // 5. pictures of the main experiment
     let rec = &train_ds.maps[0];
     let map = &rec.map;
-    let s = cell_scale(map.rows.max(map.cols), 512);
+    let s = cell_scale(map.rows().max(map.cols()), 512);
     let lw = (s as f64 * 0.55).max(2.0);
     let names = &train_ds.feature_names;
     let features = feature_image(map, names, s);
@@ -163,7 +163,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     draw_path(&mut demo_img, expert_path, s, EXPERT, lw);
     png(out, "expert_demo.png", &demo_img, &mut written)?;
     let learned_cost = map.cost_map(&theta);
-    let mut cost_img = cost_image(map.rows, map.cols, &learned_cost, s);
+    let mut cost_img = cost_image(map.rows(), map.cols(), &learned_cost, s);
     draw_path(&mut cost_img, expert_path, s, EXPERT, lw);
     png(out, "learned_cost.png", &cost_img, &mut written)?;
     let planner = train_ds.planner(0);
@@ -177,7 +177,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let aug = ex0.plan_path(&theta, true)?;
-    let mut aug_img = cost_image(map.rows, map.cols, &learned_cost, s);
+    let mut aug_img = cost_image(map.rows(), map.cols(), &learned_cost, s);
     draw_path(&mut aug_img, expert_path, s, EXPERT, lw);
     draw_path(&mut aug_img, &aug, s, AUGMENTED, lw);
     let aug_leg = legend(
@@ -231,7 +231,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         let learned = bmap.cost_map(w);
         let mut d = feature_image(bmap, names, s);
         draw_path(&mut d, &run.demonstration, s, EXPERT, lw * 1.3);
-        let mut c = cost_image(bmap.rows, bmap.cols, &learned, s);
+        let mut c = cost_image(bmap.rows(), bmap.cols(), &learned, s);
         draw_path(&mut c, &run.demonstration, s, EXPERT, lw);
         let mut h = feature_image(hmap, names, s);
         draw_path(&mut h, &run.heldout_expert, s, EXPERT, lw * 1.6);

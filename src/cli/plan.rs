@@ -50,8 +50,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     })?;
     let cost = model.grid_cost_map(&map);
     if let Some(png) = &a.png {
-        let s = cell_scale(map.rows.max(map.cols), 768);
-        let mut img = cost_image(map.rows, map.cols, &cost, s);
+        let s = cell_scale(map.rows().max(map.cols()), 768);
+        let mut img = cost_image(map.rows(), map.cols(), &cost, s);
         draw_path(&mut img, &path.cells, s, PLANNED, (s as f64 * 0.6).max(2.0));
         mmp::io::png::write_png(png, &img)?;
     }

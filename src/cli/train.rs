@@ -400,13 +400,13 @@ pub fn run(a: &TrainArgs) -> Result<()> {
                 m.objective - g
             );
         }
-        if m.learch.is_some() {
+        if matches!(m.cost, mmp::model::CostModel::Learch(_)) {
             println!(
                 "log-cost bias {:.4} (LEARCH: log c = bias + w·φ + trees)",
-                m.bias
+                m.bias()
             );
         } else if m.kind == ModelKind::Grid {
-            println!("bias {:.4}", m.bias);
+            println!("bias {:.4}", m.bias());
         }
         if let Some(gaps) = m
             .training
@@ -421,7 +421,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
                 );
             }
         }
-        for (n, w) in m.feature_names.iter().zip(&m.weights) {
+        for (n, w) in m.feature_names.iter().zip(m.weights()) {
             println!("  {n:>12} {w:>10.4}");
         }
         println!("model written to {}", a.output.display());

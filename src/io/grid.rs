@@ -99,8 +99,8 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
             .transpose()?;
         let map = Arc::new(read_map(&fp, bp.as_deref(), Some(feature_names.len()))?);
         let planner = GridPlanner {
-            rows: map.rows,
-            cols: map.cols,
+            rows: map.rows(),
+            cols: map.cols(),
             connectivity,
             corner_cutting: false,
         };
@@ -140,13 +140,15 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
             Some(tc) => {
                 let tp = beside(path, tc.str()?);
                 let arr = read_f64_2d(&tp)?;
-                if arr.shape != [map.rows, map.cols] {
+                if arr.shape != [map.rows(), map.cols()] {
                     return Err(IoError::invalid(
                         &tp,
                         "(npy shape)",
                         format!(
                             "shape {:?} differs from the map's {}×{}",
-                            arr.shape, map.rows, map.cols
+                            arr.shape,
+                            map.rows(),
+                            map.cols()
                         ),
                     ));
                 }
@@ -156,8 +158,8 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
                         "(npy data)",
                         format!(
                             "true cost at cell ({}, {}) is {}: must be > 0",
-                            i / map.cols,
-                            i % map.cols,
+                            i / map.cols(),
+                            i % map.cols(),
                             arr.data[i]
                         ),
                     ));
@@ -189,22 +191,22 @@ pub fn write_grid(manifest: &Path, ds: &GridDataset) -> Result<(), IoError> {
         let fname = format!("map{k}.npy");
         write_f32(
             &beside(manifest, &fname),
-            &[m.rows, m.cols, m.dim],
-            &m.features,
+            &[m.rows(), m.cols(), m.dim()],
+            m.features(),
         )?;
         let mut entry = json!({
             "features": fname,
             "paths": rec.paths.iter().map(|p| p.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>()).collect::<Vec<_>>(),
             "weight": rec.weight,
         });
-        if let Some(b) = &m.blocked {
+        if let Some(b) = m.blocked() {
             let bname = format!("map{k}_blocked.npy");
-            write_mask(&beside(manifest, &bname), &[m.rows, m.cols], b)?;
+            write_mask(&beside(manifest, &bname), &[m.rows(), m.cols()], b)?;
             entry["blocked"] = json!(bname);
         }
         if let Some(tc) = &rec.true_cost {
             let cname = format!("map{k}_cost.npy");
-            write_f64(&beside(manifest, &cname), &[m.rows, m.cols], tc)?;
+            write_f64(&beside(manifest, &cname), &[m.rows(), m.cols()], tc)?;
             entry["true_cost"] = json!(cname);
         }
         maps.push(entry);

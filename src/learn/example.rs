@@ -133,16 +133,52 @@ pub fn loss_vector(mdp: &Mdp, rows: &[Vec<usize>], kind: LossKind, scale: f64) -
 /// iteration.
 #[derive(Debug, Clone)]
 pub struct TabularExample {
-    pub mdp: Mdp,
-    pub features: Features,
-    pub expert_visitation: Vec<f64>,
-    pub loss: Vec<f64>,
-    pub weight: f64,
-    pub planner: ValueIteration,
+    mdp: Mdp,
+    features: Features,
+    expert_visitation: Vec<f64>,
+    loss: Vec<f64>,
+    weight: f64,
+    planner: ValueIteration,
     expert_counts: Vec<f64>,
 }
 
 impl TabularExample {
+    /// The MDP (its start distribution is s_i).
+    #[inline]
+    pub fn mdp(&self) -> &Mdp {
+        &self.mdp
+    }
+    /// F_i, one feature row per state-action row.
+    #[inline]
+    pub fn features(&self) -> &Features {
+        &self.features
+    }
+    /// μ_i, the expert's discounted visitation of each state-action row.
+    #[inline]
+    pub fn expert_visitation(&self) -> &[f64] {
+        &self.expert_visitation
+    }
+    /// l_i, the loss of each state-action row.
+    #[inline]
+    pub fn loss(&self) -> &[f64] {
+        &self.loss
+    }
+    /// β_i, the example's weight in the objective.
+    #[inline]
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+    /// The value-iteration settings the example plans with.
+    #[inline]
+    pub fn planner(&self) -> ValueIteration {
+        self.planner
+    }
+    /// The example with other value-iteration settings (tolerance, sweeps, threads).
+    pub fn with_planner(mut self, planner: ValueIteration) -> Self {
+        self.planner = planner;
+        self
+    }
+
     /// Assembles an example; checks that the shapes agree and the weight is ≥ 0.
     pub fn new(
         mdp: Mdp,

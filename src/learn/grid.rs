@@ -17,11 +17,11 @@ use std::sync::Arc;
 /// in one contiguous `f32` block, and an optional blocked mask.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridMap {
-    pub rows: usize,
-    pub cols: usize,
-    pub dim: usize,
-    pub features: Vec<f32>,
-    pub blocked: Option<Vec<bool>>,
+    rows: usize,
+    cols: usize,
+    dim: usize,
+    features: Vec<f32>,
+    blocked: Option<Vec<bool>>,
 }
 
 impl GridMap {
@@ -69,6 +69,36 @@ impl GridMap {
             features,
             blocked,
         })
+    }
+    /// H, the number of rows.
+    #[inline]
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// W, the number of columns.
+    #[inline]
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+    /// d, the number of feature layers.
+    #[inline]
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+    /// H·W, the number of cells.
+    #[inline]
+    pub fn cells(&self) -> usize {
+        self.rows * self.cols
+    }
+    /// All features, cell-major: `(r·W + c)·d + j`.
+    #[inline]
+    pub fn features(&self) -> &[f32] {
+        &self.features
+    }
+    /// The blocked mask (H·W, row-major), when the map has one.
+    #[inline]
+    pub fn blocked(&self) -> Option<&[bool]> {
+        self.blocked.as_deref()
     }
     /// Features of cell index `x`.
     #[inline]
@@ -136,12 +166,12 @@ fn path_err(cell: Option<usize>, message: String) -> PathError {
 /// One expert path on a shared map.
 #[derive(Debug, Clone)]
 pub struct GridExample {
-    pub map: Arc<GridMap>,
-    pub path: Vec<(usize, usize)>,
-    pub weight: f64,
-    pub loss_scale: f64,
-    pub loss: GridLoss,
-    pub planner: GridPlanner,
+    map: Arc<GridMap>,
+    path: Vec<(usize, usize)>,
+    weight: f64,
+    loss_scale: f64,
+    loss: GridLoss,
+    planner: GridPlanner,
     /// m(x) per cell (0 on the path).
     margin_map: Vec<f32>,
     expert_counts: Vec<f64>,
@@ -152,6 +182,37 @@ thread_local! {
 }
 
 impl GridExample {
+    /// The feature map the path lies on (shared between the examples of one map).
+    #[inline]
+    pub fn map(&self) -> &Arc<GridMap> {
+        &self.map
+    }
+    /// The expert's path, (row, column) cells from start to goal.
+    #[inline]
+    pub fn path(&self) -> &[(usize, usize)] {
+        &self.path
+    }
+    /// The example's weight in the objective.
+    #[inline]
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+    /// ℓ, the loss scale.
+    #[inline]
+    pub fn loss_scale(&self) -> f64 {
+        self.loss_scale
+    }
+    /// The loss over cells.
+    #[inline]
+    pub fn loss(&self) -> GridLoss {
+        self.loss
+    }
+    /// The planner (map size, connectivity) the example plans with.
+    #[inline]
+    pub fn planner(&self) -> GridPlanner {
+        self.planner
+    }
+
     /// Validates the path (≥ 2 cells, inside the map, not blocked, each step a legal move)
     /// and precomputes the loss map and the expert's feature counts. Errors name the index
     /// of the offending cell in the path.

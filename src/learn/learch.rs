@@ -46,7 +46,7 @@ impl LearchModel {
     }
     /// The cost map of `map` (+∞ on blocked cells).
     pub fn cost_map(&self, map: &GridMap) -> Vec<f64> {
-        (0..map.rows * map.cols)
+        (0..map.rows() * map.cols())
             .map(|x| {
                 if map.is_blocked(x) {
                     f64::INFINITY
@@ -207,11 +207,14 @@ impl LearchParams {
             return Err(LearnError::NoExamples);
         }
         self.check()?;
-        let d = examples[0].features.dim();
-        if let Some(i) = examples.iter().position(|e| e.features.dim() != d) {
+        let d = examples[0].features().dim();
+        if let Some(i) = examples.iter().position(|e| e.features().dim() != d) {
             return Err(LearnError::Example {
                 example: i,
-                message: format!("{} features, example 0 has {d}", examples[i].features.dim()),
+                message: format!(
+                    "{} features, example 0 has {d}",
+                    examples[i].features().dim()
+                ),
             });
         }
         // f32 feature rows (the trees split on f32) and, per example, each row's distinct
@@ -221,9 +224,9 @@ impl LearchParams {
         let row_point: Vec<Vec<usize>> = examples
             .iter()
             .map(|e| {
-                (0..e.features.n_rows())
+                (0..e.features().n_rows())
                     .map(|sa| {
-                        let p: Vec<f32> = e.features.row(sa).iter().map(|v| *v as f32).collect();
+                        let p: Vec<f32> = e.features().row(sa).iter().map(|v| *v as f32).collect();
                         let key: Vec<u32> = p.iter().map(|v| v.to_bits()).collect();
                         *index.entry(key).or_insert_with(|| {
                             points.push(p);
@@ -248,16 +251,16 @@ impl LearchParams {
                 .enumerate()
                 .map(|(i, (e, rp))| {
                     let cost: Vec<f64> = rp.iter().map(|&k| point_cost[k]).collect();
-                    let reward: Vec<f64> = cost.iter().zip(&e.loss).map(|(c, l)| l - c).collect();
+                    let reward: Vec<f64> = cost.iter().zip(e.loss()).map(|(c, l)| l - c).collect();
                     let plan = e
-                        .planner
-                        .plan(&e.mdp, &reward)
+                        .planner()
+                        .plan(e.mdp(), &reward)
                         .map_err(|source| LearnError::Plan { example: i, source })?;
-                    let s = e.weight / n;
-                    let hinge = s * (super::dot(&cost, &e.expert_visitation) + plan.objective);
+                    let s = e.weight() / n;
+                    let hinge = s * (super::dot(&cost, e.expert_visitation()) + plan.objective);
                     let g: Vec<(usize, f64)> = rp
                         .iter()
-                        .zip(&e.expert_visitation)
+                        .zip(e.expert_visitation())
                         .zip(&plan.visitation)
                         .map(|((&k, a), b)| (k, s * (a - b)))
                         .filter(|(_, v)| *v != 0.0)
@@ -314,7 +317,7 @@ impl LearchParams {
             return Err(LearnError::NoExamples);
         }
         self.check()?;
-        let d = examples[0].map.dim;
+        let d = examples[0].map().dim();
         let mut model = LearchModel {
             theta: vec![0.0; d + 1],
             trees: Vec::new(),
@@ -327,7 +330,7 @@ impl LearchParams {
                 .par_iter()
                 .enumerate()
                 .map_init(crate::plan::GridSearch::default, |ws, (i, e)| {
-                    let map = &e.map;
+                    let map = &e.map();
                     let c = model.cost_map(map);
                     let margin = e.margin_map();
                     let aug: Vec<f64> = c
@@ -336,14 +339,14 @@ impl LearchParams {
                         .map(|(c, m)| c * (1.0 - self.margin * *m as f64))
                         .collect();
                     let plan = e
-                        .planner
+                        .planner()
                         .shortest_path(&aug, e.start(), e.goal(), ws)
                         .map_err(|source| LearnError::Plan { example: i, source })?;
-                    let hinge = e.planner.path_cost(&c, &e.path) - plan.cost;
+                    let hinge = e.planner().path_cost(&c, e.path()) - plan.cost;
                     let mut g = std::collections::HashMap::new();
-                    visits(&e.path, map.cols, &|_| 1.0, &mut g, 1.0);
+                    visits(e.path(), map.cols(), &|_| 1.0, &mut g, 1.0);
                     let scale = |x: usize| 1.0 - self.margin * margin[x] as f64;
-                    visits(&plan.cells, map.cols, &scale, &mut g, -1.0);
+                    visits(&plan.cells, map.cols(), &scale, &mut g, -1.0);
                     let mut g: Vec<(usize, f64)> =
                         g.into_iter().filter(|(_, v)| v.abs() > 1e-12).collect();
                     g.sort_by_key(|e| e.0);
@@ -355,7 +358,7 @@ impl LearchParams {
             for (i, r) in per.into_iter().enumerate() {
                 let (g, h) = r?;
                 obj += h / examples.len() as f64;
-                samples.extend(g.into_iter().map(|(x, v)| (examples[i].map.cell(x), v)));
+                samples.extend(g.into_iter().map(|(x, v)| (examples[i].map().cell(x), v)));
             }
             history.push(obj);
             if samples.is_empty() {

@@ -210,9 +210,11 @@ pub fn objective(
         .par_iter()
         .enumerate()
         .map(|(i, e)| {
-            soft_plan(&e.mdp, &e.reward(w, false), horizon).map_err(|message| LearnError::Example {
-                example: i,
-                message,
+            soft_plan(e.mdp(), &e.reward(w, false), horizon).map_err(|message| {
+                LearnError::Example {
+                    example: i,
+                    message,
+                }
             })
         })
         .collect();
@@ -222,8 +224,8 @@ pub fn objective(
     for (e, p) in examples.iter().zip(plans) {
         let p = p?;
         let expert = super::MarginExample::expert_feature_counts(e);
-        let expected = e.features.weighted_sum(&p.visitation);
-        let s = e.weight / n;
+        let expected = e.features().weighted_sum(&p.visitation);
+        let s = e.weight() / n;
         let nll = p.value - dot(w, expert);
         j += s * nll;
         for ((gj, a), b) in g.iter_mut().zip(&expected).zip(expert) {
@@ -251,19 +253,19 @@ fn check_bounded(examples: &[TabularExample], d: &[f64]) -> Result<(), LearnErro
     for (i, e) in examples.iter().enumerate() {
         let best = super::MarginExample::plan(e, d, false).map_err(|err| err.at(i))?;
         let expert = dot(d, super::MarginExample::expert_feature_counts(e));
-        r += e.weight / n * (best.value - expert);
-        scale += e.weight / n * (best.value.abs() + expert.abs());
+        r += e.weight() / n * (best.value - expert);
+        scale += e.weight() / n * (best.value.abs() + expert.abs());
     }
     if r >= -1e-9 * scale.max(1e-300) {
         return Ok(());
     }
     for (i, e) in examples.iter().enumerate() {
         let least = e
-            .planner
-            .plan(&e.mdp, &vec![-1.0; e.mdp.n_rows()])
+            .planner()
+            .plan(e.mdp(), &vec![-1.0; e.mdp().n_rows()])
             .map_err(|source| LearnError::Plan { example: i, source })?;
         let min_mass = -least.objective;
-        let mass: f64 = e.expert_visitation.iter().sum();
+        let mass: f64 = e.expert_visitation().iter().sum();
         if mass < min_mass * (1.0 - 1e-6) {
             return Err(LearnError::Unbounded {
                 example: i,
@@ -302,7 +304,7 @@ impl MaxEntParams {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
-        let d = examples[0].features.dim();
+        let d = examples[0].features().dim();
         let mut w = vec![0.0; d];
         let (mut f, mut g) = objective(examples, &w, self.lambda, self.horizon)?;
         let mut s_hist: Vec<Vec<f64>> = Vec::new();

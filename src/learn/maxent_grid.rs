@@ -105,13 +105,13 @@ pub struct GridSoftPlan {
 
 /// Legal moves of each cell (the grid planner's rules, blocked cells have none).
 fn neighbour_table(e: &GridExample) -> Vec<[u32; 8]> {
-    let m = &e.map;
-    let unit: Vec<f64> = (0..m.rows * m.cols)
+    let m = &e.map();
+    let unit: Vec<f64> = (0..m.rows() * m.cols())
         .map(|x| if m.is_blocked(x) { f64::INFINITY } else { 1.0 })
         .collect();
-    (0..m.rows * m.cols)
+    (0..m.rows() * m.cols())
         .map(|x| {
-            let (r, c) = (x / m.cols, x % m.cols);
+            let (r, c) = (x / m.cols(), x % m.cols());
             let mut nb = [NONE; 8];
             if m.is_blocked(x) {
                 return nb;
@@ -122,8 +122,8 @@ fn neighbour_table(e: &GridExample) -> Vec<[u32; 8]> {
                     continue;
                 }
                 let b = (rr as usize, cc as usize);
-                if e.planner.move_cost(&unit, (r, c), b).is_finite() {
-                    nb[d] = (b.0 * m.cols + b.1) as u32;
+                if e.planner().move_cost(&unit, (r, c), b).is_finite() {
+                    nb[d] = (b.0 * m.cols() + b.1) as u32;
                 }
             }
             nb
@@ -252,7 +252,7 @@ fn soft_plan_with(
     memory_budget: usize,
 ) -> Result<GridSoftPlan, String> {
     let n = cost.len();
-    let (rows, cols) = (e.map.rows, e.map.cols);
+    let (rows, cols) = (e.map().rows(), e.map().cols());
     let (s, g) = (e.start(), e.goal());
     let (start, goal) = (s.0 * cols + s.1, g.0 * cols + g.1);
     let mut base = vec![f64::NEG_INFINITY; n];
@@ -386,9 +386,9 @@ fn prepare<'a>(
         .iter()
         .enumerate()
         .map(|(i, e)| {
-            let moves = e.path.len() - 1;
+            let moves = e.path().len() - 1;
             let goal = e.goal();
-            if let Some(k) = e.path[..moves].iter().position(|&c| c == goal) {
+            if let Some(k) = e.path()[..moves].iter().position(|&c| c == goal) {
                 return Err(LearnError::Example {
                     example: i,
                     message: format!(
@@ -435,7 +435,7 @@ pub fn soft_plan_budget(
     memory_budget: usize,
 ) -> Result<GridSoftPlan, LearnError> {
     let nb = neighbour_table(e);
-    let cost = e.map.cost_map(theta);
+    let cost = e.map().cost_map(theta);
     check_costs(&cost, 0)?;
     soft_plan_with(e, &nb, &cost, horizon, memory_budget).map_err(|message| LearnError::Example {
         example: 0,
@@ -458,8 +458,8 @@ fn check_costs(cost: &[f64], example: usize) -> Result<(), LearnError> {
 
 /// Expected cost-form features Σ_x h(x)(1, φ(x)).
 fn expected_features(e: &GridExample, h: &[f64]) -> Vec<f64> {
-    let m = &e.map;
-    let mut out = vec![0.0; m.dim + 1];
+    let m = &e.map();
+    let mut out = vec![0.0; m.dim() + 1];
     for (x, &w) in h.iter().enumerate() {
         if w != 0.0 {
             out[0] += w;
@@ -485,7 +485,7 @@ fn objective(
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
-            let cost = p.example.map.cost_map(theta);
+            let cost = p.example.map().cost_map(theta);
             check_costs(&cost, i)?;
             let plan = soft_plan_with(p.example, &p.neighbours, &cost, p.horizon, budget).map_err(
                 |message| LearnError::Example {
@@ -497,7 +497,7 @@ fn objective(
             Ok((
                 nll,
                 expected_features(p.example, &plan.cell_weights),
-                p.example.weight,
+                p.example.weight(),
             ))
         })
         .collect();

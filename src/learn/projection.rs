@@ -65,7 +65,7 @@ fn expectations(examples: &[TabularExample], w: &[f64]) -> Result<Vec<f64>, Lear
                 .map_err(|err| err.at(i))
         })
         .collect();
-    let mut mu = vec![0.0; examples[0].features.dim()];
+    let mut mu = vec![0.0; examples[0].features().dim()];
     for p in per {
         for (m, v) in mu.iter_mut().zip(p?) {
             *m += v / examples.len() as f64;
@@ -158,7 +158,7 @@ impl ProjectionParams {
                 message: "epsilon must be > 0 and max_iterations ≥ 1".into(),
             });
         }
-        let d = examples[0].features.dim();
+        let d = examples[0].features().dim();
         let n = examples.len() as f64;
         let mut mu_e = vec![0.0; d];
         for e in examples {

@@ -111,7 +111,7 @@ impl QpParams {
         let mut var_of: Vec<Vec<Option<usize>>> = Vec::with_capacity(n);
         let mut next = d + n;
         for e in examples {
-            let m = &e.mdp;
+            let m = &e.mdp();
             let vars = (0..m.n_states())
                 .map(|x| {
                     (!m.is_terminal(x)).then(|| {
@@ -127,7 +127,7 @@ impl QpParams {
         let mut b = Vec::new();
         let mut row = 0usize;
         for (i, e) in examples.iter().enumerate() {
-            let m = &e.mdp;
+            let m = &e.mdp();
             let vars = &var_of[i];
             // −ξ_i ≤ 0
             t.put(row, d + i, -1.0);
@@ -150,7 +150,7 @@ impl QpParams {
             for x in 0..m.n_states() {
                 let Some(vx) = vars[x] else { continue };
                 for sa in m.rows(x) {
-                    for (j, &f) in e.features.row(sa).iter().enumerate() {
+                    for (j, &f) in e.features().row(sa).iter().enumerate() {
                         t.put(row, j, f);
                     }
                     let mut self_coef = -1.0;
@@ -162,7 +162,7 @@ impl QpParams {
                         }
                     }
                     t.put(row, vx, self_coef);
-                    b.push(-e.loss[sa]);
+                    b.push(-e.loss()[sa]);
                     row += 1;
                 }
             }
@@ -185,7 +185,7 @@ impl QpParams {
             CscMatrix::new_from_triplets(n_vars, n_vars, diag.clone(), diag, vec![self.lambda; d]);
         let mut q = vec![0.0; n_vars];
         for (i, e) in examples.iter().enumerate() {
-            q[d + i] = e.weight / n as f64;
+            q[d + i] = e.weight() / n as f64;
         }
         Ok(QpProblem { p, q, a, b, n_vars })
     }

@@ -33,11 +33,11 @@ pub fn nearest_free_cell(map: &GridMap, cell: (usize, usize)) -> Option<(usize, 
     let free = |r: isize, c: isize| {
         r >= 0
             && c >= 0
-            && (r as usize) < map.rows
-            && (c as usize) < map.cols
-            && !map.is_blocked(r as usize * map.cols + c as usize)
+            && (r as usize) < map.rows()
+            && (c as usize) < map.cols()
+            && !map.is_blocked(r as usize * map.cols() + c as usize)
     };
-    for ring in 0..map.rows.max(map.cols) as isize {
+    for ring in 0..map.rows().max(map.cols()) as isize {
         for dr in -ring..=ring {
             for dc in -ring..=ring {
                 if dr.abs().max(dc.abs()) == ring && free(r0 + dr, c0 + dc) {
@@ -173,7 +173,7 @@ pub fn two_behaviours(
             example: 0,
             message: e.to_string(),
         })?;
-        let bounds = Bounds::positive_costs(train_map.dim + 1, 1.0, POSITIVITY_EPSILON);
+        let bounds = Bounds::positive_costs(train_map.dim() + 1, 1.0, POSITIVITY_EPSILON);
         let theta = BundleParams {
             lambda,
             ..Default::default()
@@ -188,7 +188,7 @@ pub fn two_behaviours(
         let share = |cells: &[(usize, usize)], l: usize| {
             cells
                 .iter()
-                .filter(|&&(r, c)| heldout_map.cell(r * heldout_map.cols + c)[l] > 0.5)
+                .filter(|&&(r, c)| heldout_map.cell(r * heldout_map.cols() + c)[l] > 0.5)
                 .count() as f64
                 / cells.len() as f64
         };

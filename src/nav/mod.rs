@@ -130,7 +130,7 @@ pub fn true_cost(t: &Terrain, behaviour: Behaviour) -> Vec<f64> {
         Some(theta) => map.cost_map(&theta),
         None => {
             use terrain::layer::*;
-            (0..map.rows * map.cols)
+            (0..map.rows() * map.cols())
                 .map(|x| {
                     if map.is_blocked(x) {
                         return f64::INFINITY;
@@ -381,8 +381,8 @@ pub fn feature_image(map: &GridMap, names: &[String], scale: usize) -> crate::re
     use crate::render::Canvas;
     let standard =
         names.len() == FEATURE_NAMES.len() && names.iter().zip(FEATURE_NAMES).all(|(a, b)| a == b);
-    let mut img = Canvas::new(map.cols * scale, map.rows * scale, [0, 0, 0]);
-    for x in 0..map.rows * map.cols {
+    let mut img = Canvas::new(map.cols() * scale, map.rows() * scale, [0, 0, 0]);
+    for x in 0..map.rows() * map.cols() {
         let f = map.cell(x);
         let col: [u8; 3] = if map.is_blocked(x) {
             [30, 30, 30]
@@ -408,8 +408,8 @@ pub fn feature_image(map: &GridMap, names: &[String], scale: usize) -> crate::re
             [g(0), g(1), g(2)]
         };
         img.rect(
-            ((x % map.cols) * scale) as isize,
-            ((x / map.cols) * scale) as isize,
+            ((x % map.cols()) * scale) as isize,
+            ((x / map.cols()) * scale) as isize,
             scale,
             scale,
             col,

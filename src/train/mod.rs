@@ -34,7 +34,7 @@ use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer
 use crate::learn::{
     Bounds, GridLoss, LearnError, LossKind, MarginExample, TabularExample, POSITIVITY_EPSILON,
 };
-use crate::model::{LossSpec, Model, ModelKind, MODEL_FORMAT};
+use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
@@ -56,7 +56,7 @@ impl Dataset {
             Dataset::Grid(g) => g
                 .maps
                 .iter()
-                .map(|m| m.map.rows * m.map.cols * m.paths.len())
+                .map(|m| m.map.rows() * m.map.cols() * m.paths.len())
                 .sum(),
             Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
         }
@@ -300,8 +300,7 @@ fn base_model(
         format: MODEL_FORMAT.into(),
         kind,
         feature_names,
-        weights,
-        bias,
+        cost: CostModel::Linear { bias, weights },
         algorithm: c.algorithm.name().into(),
         lambda: c.lambda,
         objective: f64::NAN,
@@ -309,7 +308,6 @@ fn base_model(
         connectivity,
         loss,
         training: json!({}),
-        learch: None,
     }
 }
 
@@ -322,10 +320,7 @@ fn learch_model(
     loss: LossSpec,
     connectivity: Option<u32>,
 ) -> Model {
-    let theta = fit.model.theta.clone();
-    let mut model = base_model(c, kind, feature_names, &theta, loss, connectivity);
-    model.bias = theta[0];
-    model.weights = theta[1..].to_vec();
+    let mut model = base_model(c, kind, feature_names, &fit.model.theta, loss, connectivity);
     model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
     model.iterations = fit.history.len();
     model.training = json!({
@@ -334,7 +329,7 @@ fn learch_model(
         "margin": (kind == ModelKind::Grid).then_some(c.learch_margin),
         "trees": fit.model.trees.len(),
     });
-    model.learch = Some(fit.model);
+    model.cost = CostModel::Learch(fit.model);
     model
 }
 
@@ -658,7 +653,7 @@ fn train_checked(
             // (on the original MDP: the reward is stationary)
             let mut gaps = Vec::new();
             for (i, (e, r)) in original.iter().zip(&ds.examples).enumerate() {
-                let reward = model.tabular_reward(&e.features);
+                let reward = model.tabular_reward(e.features());
                 let g = e
                     .policy_gap_for(&reward, &r.demos)
                     .map_err(|err| err.at(i))?;
