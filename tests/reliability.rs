@@ -369,9 +369,17 @@ fn projection_keeps_loss_augmented_costs_positive_on_adversarial_features() {
     }
     assert!(worst >= eps - 1e-9, "a loss-augmented cost reached {worst}");
     // negative features, which would break positivity, are refused up front
-    assert!(GridMap::new(1, 2, 1, vec![0.5, -0.1], None)
-        .unwrap_err()
-        .contains("≥ 0"));
+    let e = GridMap::new(1, 2, 1, vec![0.5, -0.1], None).unwrap_err();
+    assert_eq!(
+        e,
+        mmp::learn::GridMapError::Feature {
+            layer: 0,
+            row: 0,
+            col: 1,
+            value: -0.1
+        }
+    );
+    assert!(e.to_string().contains("≥ 0"), "{e}");
 }
 
 #[test]

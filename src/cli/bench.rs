@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 use mmp::learn::LossKind;
 use mmp::objectworld::{generate, FeatureKind};
-use mmp::render::{line_plot_shared, Series};
+use mmp::render::figure::{LineChart, Series};
 use mmp::synth::Rng;
 use serde_json::json;
 use std::path::PathBuf;
@@ -202,14 +202,23 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
             label: n.as_str(),
             color: colours[li % colours.len()],
             points: &pts[li],
+            dashed: false,
         })
         .collect();
-    // one shared scale: plot each learner against the common EVD range by padding
-    let img = line_plot_shared(
-        "objectworld: EVD vs log2(demonstrations)",
-        "log2 demonstrations",
-        &series,
-    );
+    let img = LineChart {
+        title: "objectworld: expected value difference against demonstrations",
+        x_label: "demonstrations (log2)",
+        y_label: "EVD (value of the optimal policy − of the learned one)",
+        series,
+        notes: vec![format!(
+            "Mean over {restarts} restarts on a {size}×{size} objectworld; lower is better, 0 = \
+             as good as the true reward."
+        )],
+        width: 960,
+        height: 540,
+        legend_at: mmp::render::figure::LegendPosition::UpperRight,
+    }
+    .render()?;
     let png = out.join("objectworld.png");
     mmp::io::png::write_png(&png, &img)?;
     let js = out.join("objectworld.json");

@@ -1,7 +1,8 @@
 //! `mmp plan --model M.json --features MAP.npy --start R,C --goal R,C`.
 
 use anyhow::Result;
-use mmp::render::{cell_scale, cost_image, draw_path, PLANNED};
+use mmp::render::figure::{cost_panel, Figure, Key};
+use mmp::render::{cell_scale, draw_path, PLANNED};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -51,9 +52,33 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let cost = model.grid_cost_map(&map);
     if let Some(png) = &a.png {
         let s = cell_scale(map.rows().max(map.cols()), 768);
-        let mut img = cost_image(map.rows(), map.cols(), &cost, s);
-        draw_path(&mut img, &path.cells, s, PLANNED, (s as f64 * 0.6).max(2.0));
-        mmp::io::png::write_png(png, &img)?;
+        let mut panel = cost_panel(
+            &format!(
+                "{}: cost {:.4}, {} cells",
+                a.features.display(),
+                path.cost,
+                path.cells.len()
+            ),
+            map.rows(),
+            map.cols(),
+            &cost,
+            s,
+        );
+        draw_path(
+            &mut panel.image,
+            &path.cells,
+            s,
+            PLANNED,
+            (s as f64 * 0.6).max(2.0),
+        );
+        let figure = Figure {
+            title: format!("planned with {}", a.model.display()),
+            panels: vec![panel],
+            columns: 1,
+            legend: vec![Key::Line(PLANNED, "planned path".into()), Key::Start, Key::Goal],
+            notes: vec!["Colour: the model's cost per cell on a logarithmic scale between the 2nd and 98th percentile; blocked cells black.".into()],
+        };
+        mmp::io::png::write_png(png, &figure.render()?)?;
     }
     println!(
         "{}",

@@ -163,26 +163,16 @@ impl TrainArgs {
     }
 }
 
-/// Called after every iteration with (iteration, weights θ).
-pub type Hook<'a> = &'a mut dyn FnMut(usize, &[f64]);
-
-/// Progress bar, JSON-lines log, a caller's hook and Ctrl-C, kept apart from the learner.
-pub struct TrainObserver<'a> {
-    hook: Option<Hook<'a>>,
+/// Progress bar, JSON-lines log and Ctrl-C, kept apart from the learner.
+pub struct TrainObserver {
     bar: ProgressBar,
     log: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
     log_error: bool,
     start: Instant,
 }
 
-impl<'a> TrainObserver<'a> {
-    pub fn new(
-        iterations: usize,
-        log: Option<&Path>,
-        append: bool,
-        quiet: bool,
-        hook: Option<Hook<'a>>,
-    ) -> Result<Self> {
+impl TrainObserver {
+    pub fn new(iterations: usize, log: Option<&Path>, append: bool, quiet: bool) -> Result<Self> {
         let bar = if quiet || !std::io::stderr().is_terminal() {
             ProgressBar::with_draw_target(Some(iterations as u64), ProgressDrawTarget::hidden())
         } else {
@@ -208,7 +198,6 @@ impl<'a> TrainObserver<'a> {
             None => None,
         };
         Ok(TrainObserver {
-            hook,
             bar,
             log,
             log_error: false,
@@ -228,11 +217,8 @@ impl<'a> TrainObserver<'a> {
     }
 }
 
-impl Observer for TrainObserver<'_> {
+impl Observer for TrainObserver {
     fn observe(&mut self, r: &IterationRecord) -> Control {
-        if let Some(h) = &mut self.hook {
-            h(r.iteration, r.weights);
-        }
         self.bar.set_position(r.iteration as u64);
         self.bar.set_message(format!(
             "objective {:.6} gap {:.2e}",
@@ -266,13 +252,11 @@ impl Observer for TrainObserver<'_> {
     }
 }
 
-/// Trains on an already-read dataset (nothing is written but the log and checkpoints);
-/// `hook` sees the weights after every iteration.
+/// Trains on an already-read dataset (nothing is written but the log and checkpoints).
 pub fn train_on(
     a: &TrainArgs,
     config: &TrainConfig,
     data: &Dataset,
-    hook: Option<Hook>,
 ) -> Result<mmp::train::Trained> {
     let file = a.dataset.display().to_string();
     let at = |e: mmp::train::TrainError| anyhow::anyhow!("{file}: {e}");
@@ -299,13 +283,7 @@ pub fn train_on(
         Some(p) => Some(Checkpoint::read(p)?),
         None => None,
     };
-    let mut obs = TrainObserver::new(
-        a.iterations,
-        a.log.as_deref(),
-        a.resume.is_some(),
-        a.quiet,
-        hook,
-    )?;
+    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.resume.is_some(), a.quiet)?;
     if let Some(it) = resume
         .as_ref()
         .and_then(|c| c.state.get("iteration"))
@@ -353,7 +331,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     let config = a.config()?;
     let data = mmp::train::read_dataset(&a.dataset)?;
-    let t = train_on(a, &config, &data, None)?;
+    let t = train_on(a, &config, &data)?;
     if let Some(sel) = &t.selection {
         if !a.quiet {
             println!(

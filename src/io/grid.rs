@@ -55,7 +55,8 @@ pub fn read_map(
         }
         None => None,
     };
-    GridMap::new(h, w, d, arr.data, mask).map_err(|m| IoError::invalid(features, "(npy data)", m))
+    GridMap::new(h, w, d, arr.data, mask)
+        .map_err(|m| IoError::invalid(features, "(npy data)", m.to_string()))
 }
 
 /// Reads and validates a grid dataset, including every path against its map.

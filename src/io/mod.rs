@@ -6,7 +6,7 @@ pub mod grid;
 pub mod gridworld;
 pub mod json;
 pub mod npy;
-#[cfg(feature = "png")]
+#[cfg(feature = "plots")]
 pub mod png;
 pub mod tabular;
 

@@ -13,6 +13,33 @@ use crate::plan::{GridPlanner, GridSearch};
 use std::cell::RefCell;
 use std::sync::Arc;
 
+/// Why a feature map cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridMapError {
+    #[error("map shape {rows}×{cols}×{dim} has an empty dimension")]
+    Empty {
+        rows: usize,
+        cols: usize,
+        dim: usize,
+    },
+    #[error("{found} feature values, expected {rows}×{cols}×{dim}")]
+    FeatureCount {
+        found: usize,
+        rows: usize,
+        cols: usize,
+        dim: usize,
+    },
+    #[error("feature {layer} at cell ({row}, {col}) is {value}: features must be finite and ≥ 0 so that learned costs stay positive")]
+    Feature {
+        layer: usize,
+        row: usize,
+        col: usize,
+        value: f32,
+    },
+    #[error("blocked mask has {found} cells, expected {expected}")]
+    Blocked { found: usize, expected: usize },
+}
+
 /// A feature map: H×W cells with d nonnegative layers, stored cell-major (`(r·W + c)·d + j`)
 /// in one contiguous `f32` block, and an optional blocked mask.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,34 +59,33 @@ impl GridMap {
         dim: usize,
         features: Vec<f32>,
         blocked: Option<Vec<bool>>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, GridMapError> {
         if rows == 0 || cols == 0 || dim == 0 {
-            return Err(format!(
-                "map shape {rows}×{cols}×{dim} has an empty dimension"
-            ));
+            return Err(GridMapError::Empty { rows, cols, dim });
         }
         if features.len() != rows * cols * dim {
-            return Err(format!(
-                "{} feature values, expected {rows}×{cols}×{dim}",
-                features.len()
-            ));
+            return Err(GridMapError::FeatureCount {
+                found: features.len(),
+                rows,
+                cols,
+                dim,
+            });
         }
         if let Some(i) = features.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            let (cell, j) = (i / dim, i % dim);
-            return Err(format!(
-                "feature {j} at cell ({}, {}) is {}: features must be finite and ≥ 0 so that learned costs stay positive",
-                cell / cols,
-                cell % cols,
-                features[i]
-            ));
+            let (cell, layer) = (i / dim, i % dim);
+            return Err(GridMapError::Feature {
+                layer,
+                row: cell / cols,
+                col: cell % cols,
+                value: features[i],
+            });
         }
         if let Some(b) = &blocked {
             if b.len() != rows * cols {
-                return Err(format!(
-                    "blocked mask has {} cells, expected {}",
-                    b.len(),
-                    rows * cols
-                ));
+                return Err(GridMapError::Blocked {
+                    found: b.len(),
+                    expected: rows * cols,
+                });
             }
         }
         Ok(GridMap {

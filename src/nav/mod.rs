@@ -1,7 +1,11 @@
 //! 2-D navigation (DESIGN §2): generated terrain, experts with hidden costs, datasets, and
 //! evaluation of learned cost maps on held-out maps.
 
+#[cfg(feature = "plots")]
+pub mod demo;
 pub mod experiments;
+#[cfg(feature = "plots")]
+pub mod report;
 pub mod terrain;
 
 use crate::data::{GridDataset, GridRecord};

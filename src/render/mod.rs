@@ -1,8 +1,10 @@
-//! Pictures: cost maps, feature maps, paths with start/goal markers, side-by-side panels
-//! with captions, and line plots. Pure pixel work into an RGB canvas; the caller writes it
-//! out with [`crate::io::png`].
+//! Pictures. This module is the raster part, ours: an RGB canvas, cost and value maps on the
+//! viridis colour map, paths with start/goal markers. [`figure`] (feature `plots`) composes
+//! them into figures with titles, colour bars and legends, and draws line charts, with
+//! `plotters`; the caller writes a canvas out with `io::png`.
 
-mod font;
+#[cfg(feature = "plots")]
+pub mod figure;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
@@ -71,31 +73,6 @@ impl Canvas {
             self.disc(x0 + t * (x1 - x0), y0 + t * (y1 - y0), width / 2.0, c);
         }
     }
-    /// Text in the 5×7 font at integer `scale`, top-left at (x, y).
-    pub fn text(&mut self, x: isize, y: isize, s: &str, scale: usize, c: Rgb) {
-        let mut cx = x;
-        for ch in s.chars() {
-            let g = font::glyph(ch);
-            for (row, bits) in g.iter().enumerate() {
-                for col in 0..5 {
-                    if bits & (1 << (4 - col)) != 0 {
-                        self.rect(
-                            cx + (col * scale) as isize,
-                            y + (row * scale) as isize,
-                            scale,
-                            scale,
-                            c,
-                        );
-                    }
-                }
-            }
-            cx += (6 * scale) as isize;
-        }
-    }
-    /// Width in pixels of `s` at `scale`.
-    pub fn text_width(s: &str, scale: usize) -> usize {
-        s.chars().count() * 6 * scale
-    }
     /// Copies `other` with its top-left corner at (x, y).
     pub fn blit(&mut self, other: &Canvas, x: usize, y: usize) {
         for r in 0..other.height {
@@ -144,16 +121,24 @@ pub fn cell_scale(n: usize, target: usize) -> usize {
     (target / n.max(1)).max(1)
 }
 
-/// A cost map as an image: viridis of log cost, normalised between the 2nd and 98th
-/// percentile of the passable cells; blocked cells black. Low cost is dark.
-pub fn cost_image(rows: usize, cols: usize, cost: &[f64], scale: usize) -> Canvas {
+/// How values map to colours: viridis over [low, high], of ln(value) when `log`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourScale {
+    pub low: f64,
+    pub high: f64,
+    pub log: bool,
+}
+
+/// The scale of a cost map: log cost between the 2nd and 98th percentile of the passable
+/// cells (so that a few extreme cells do not wash out the rest).
+pub fn cost_scale(cost: &[f64]) -> ColourScale {
     let mut logs: Vec<f64> = cost
         .iter()
-        .filter(|c| c.is_finite())
+        .filter(|c| c.is_finite() && **c > 0.0)
         .map(|c| c.ln())
         .collect();
-    logs.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let (lo, hi) = if logs.is_empty() {
+    logs.sort_by(|a, b| a.total_cmp(b));
+    let (low, high) = if logs.is_empty() {
         (0.0, 1.0)
     } else {
         let q = |p: f64| logs[((logs.len() - 1) as f64 * p) as usize];
@@ -161,15 +146,26 @@ pub fn cost_image(rows: usize, cols: usize, cost: &[f64], scale: usize) -> Canva
         if b > a {
             (a, b)
         } else {
-            (a, a + 1.0)
+            (a - 0.5, a + 0.5)
         }
     };
+    ColourScale {
+        low,
+        high,
+        log: true,
+    }
+}
+
+/// Values (row-major, `rows × cols`) as an image, `scale` pixels per cell, on the colour
+/// scale `s`; non-finite values (blocked cells) black.
+pub fn raster(rows: usize, cols: usize, values: &[f64], scale: usize, s: &ColourScale) -> Canvas {
     let mut img = Canvas::new(cols * scale, rows * scale, BLACK);
     for r in 0..rows {
         for c in 0..cols {
-            let v = cost[r * cols + c];
-            let col = if v.is_finite() {
-                viridis((v.ln() - lo) / (hi - lo))
+            let v = values[r * cols + c];
+            let x = if s.log { v.ln() } else { v };
+            let col = if x.is_finite() {
+                viridis((x - s.low) / (s.high - s.low))
             } else {
                 BLACK
             };
@@ -183,6 +179,11 @@ pub fn cost_image(rows: usize, cols: usize, cost: &[f64], scale: usize) -> Canva
         }
     }
     img
+}
+
+/// A cost map as an image on its [`cost_scale`]: low cost is dark; blocked cells black.
+pub fn cost_image(rows: usize, cols: usize, cost: &[f64], scale: usize) -> Canvas {
+    raster(rows, cols, cost, scale, &cost_scale(cost))
 }
 
 /// Draws a path of cells as a thick polyline with start (green disc) and goal (red square)
@@ -216,231 +217,4 @@ pub fn draw_path(img: &mut Canvas, path: &[(usize, usize)], scale: usize, color:
             GOAL,
         );
     }
-}
-
-/// Panels side by side, each with a caption above, on a white background.
-pub fn panels(items: &[(&str, &Canvas)]) -> Canvas {
-    let pad = 12;
-    let caption = 2;
-    let cap_h = 7 * caption + 10;
-    let w: usize = items.iter().map(|(_, c)| c.width).sum::<usize>() + pad * (items.len() + 1);
-    let h = items.iter().map(|(_, c)| c.height).max().unwrap_or(0) + cap_h + 2 * pad;
-    let mut out = Canvas::new(w, h, WHITE);
-    let mut x = pad;
-    for (title, img) in items {
-        out.text(x as isize, pad as isize, title, caption, BLACK);
-        out.blit(img, x, pad + cap_h);
-        x += img.width + pad;
-    }
-    out
-}
-
-/// A legend strip: coloured swatches with labels.
-pub fn legend(entries: &[(Rgb, &str)], width: usize) -> Canvas {
-    let mut out = Canvas::new(width, 28, WHITE);
-    let mut x = 12isize;
-    for (c, label) in entries {
-        out.rect(x, 7, 14, 14, BLACK);
-        out.rect(x + 2, 9, 10, 10, *c);
-        out.text(x + 20, 8, label, 2, BLACK);
-        x += 20 + Canvas::text_width(label, 2) as isize + 24;
-    }
-    out
-}
-
-/// Stacks canvases vertically (left-aligned) on white.
-pub fn stack(items: &[&Canvas]) -> Canvas {
-    let w = items.iter().map(|c| c.width).max().unwrap_or(0);
-    let h = items.iter().map(|c| c.height).sum();
-    let mut out = Canvas::new(w, h, WHITE);
-    let mut y = 0;
-    for c in items {
-        out.blit(c, 0, y);
-        y += c.height;
-    }
-    out
-}
-
-/// One data series of a line plot.
-pub struct Series<'a> {
-    pub label: &'a str,
-    pub color: Rgb,
-    pub points: &'a [(f64, f64)],
-}
-
-fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    let span = (hi - lo).max(1e-12);
-    let raw = span / n as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let start = (lo / step).ceil() * step;
-    let mut t = Vec::new();
-    let mut v = start;
-    while v <= hi + 1e-9 * span {
-        t.push(v);
-        v += step;
-    }
-    t
-}
-
-fn fmt_tick(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.0e}")
-    } else if a >= 100.0 || v.fract() == 0.0 {
-        format!("{v:.0}")
-    } else if a >= 1.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.3}")
-    }
-}
-
-/// A line plot with axes, tick labels, a title and a legend. Each series is drawn on its own
-/// vertical scale (its range is given in the legend); the first series' scale is labelled on
-/// the left axis, the second's on the right.
-pub fn line_plot(
-    title: &str,
-    x_label: &str,
-    series: &[Series],
-    width: usize,
-    height: usize,
-) -> Canvas {
-    let mut img = Canvas::new(width, height, WHITE);
-    let (left, right, top, bottom) = (70usize, 70usize, 40usize, 50usize);
-    let (pw, ph) = (width - left - right, height - top - bottom);
-    img.text(left as isize, 6, title, 2, BLACK);
-    let xs = series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
-    let (xmin, xmax) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-        (a.min(x), b.max(x))
-    });
-    let (xmin, xmax) = if xmax > xmin {
-        (xmin, xmax)
-    } else {
-        (0.0, 1.0)
-    };
-    // axes
-    img.rect(left as isize, top as isize, 2, ph, BLACK);
-    img.rect(left as isize, (top + ph) as isize, pw, 2, BLACK);
-    for t in nice_ticks(xmin, xmax, 6) {
-        let px = left as f64 + (t - xmin) / (xmax - xmin) * pw as f64;
-        img.rect(px as isize, (top + ph) as isize, 1, 6, BLACK);
-        let s = fmt_tick(t);
-        img.text(
-            px as isize - Canvas::text_width(&s, 1) as isize / 2,
-            (top + ph + 10) as isize,
-            &s,
-            1,
-            BLACK,
-        );
-    }
-    img.text(
-        (left + pw / 2 - Canvas::text_width(x_label, 2) / 2) as isize,
-        (height - 22) as isize,
-        x_label,
-        2,
-        BLACK,
-    );
-    for (k, s) in series.iter().enumerate() {
-        let ys = s.points.iter().map(|p| p.1).filter(|y| y.is_finite());
-        let (ymin, ymax) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-            (a.min(y), b.max(y))
-        });
-        if !ymin.is_finite() {
-            continue;
-        }
-        let (ymin, ymax) = if ymax > ymin {
-            (ymin, ymax)
-        } else {
-            (ymin - 0.5, ymin + 0.5)
-        };
-        if k == 1 {
-            img.rect((left + pw) as isize, top as isize, 2, ph, BLACK);
-            for t in nice_ticks(ymin, ymax, 5) {
-                let py = top as f64 + ph as f64 - (t - ymin) / (ymax - ymin) * ph as f64;
-                img.rect((left + pw) as isize, py as isize, 6, 1, BLACK);
-                img.text(
-                    (left + pw + 10) as isize,
-                    py as isize - 3,
-                    &fmt_tick(t),
-                    1,
-                    s.color,
-                );
-            }
-        }
-        if k == 0 {
-            for t in nice_ticks(ymin, ymax, 5) {
-                let py = top as f64 + ph as f64 - (t - ymin) / (ymax - ymin) * ph as f64;
-                img.rect(left as isize - 6, py as isize, 6, 1, BLACK);
-                for gx in (left..left + pw).step_by(6) {
-                    img.put(gx as isize, py as isize, [210, 210, 210]);
-                }
-                let l = fmt_tick(t);
-                img.text(
-                    left as isize - 10 - Canvas::text_width(&l, 1) as isize,
-                    py as isize - 3,
-                    &l,
-                    1,
-                    s.color,
-                );
-            }
-        }
-        let map = |&(x, y): &(f64, f64)| {
-            (
-                left as f64 + (x - xmin) / (xmax - xmin) * pw as f64,
-                top as f64 + ph as f64 - (y - ymin) / (ymax - ymin) * ph as f64,
-            )
-        };
-        for w in s.points.windows(2) {
-            if w[0].1.is_finite() && w[1].1.is_finite() {
-                let (a, b) = (map(&w[0]), map(&w[1]));
-                img.line(a.0, a.1, b.0, b.1, 2.0, s.color);
-            }
-        }
-        let label = format!("{} ({} to {})", s.label, fmt_tick(ymin), fmt_tick(ymax));
-        let lx = left as isize + 12 + (k as isize) * (pw as isize / series.len().max(1) as isize);
-        img.rect(lx, top as isize - 10, 16, 4, s.color);
-        img.text(lx + 22, top as isize - 12, &label, 1, BLACK);
-    }
-    img
-}
-
-/// All series on one vertical scale (the plotter scales each series to its own range, so
-/// every series is given the shared minimum and maximum as invisible end points).
-pub fn line_plot_shared(title: &str, x_label: &str, series: &[Series]) -> Canvas {
-    let lo = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(f64::INFINITY, f64::min)
-        .min(0.0);
-    let hi = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let padded: Vec<Vec<(f64, f64)>> = series
-        .iter()
-        .map(|s| {
-            let mut v = vec![(s.points[0].0, lo), (s.points[0].0, f64::NAN)];
-            v.extend_from_slice(s.points);
-            v.push((s.points[s.points.len() - 1].0, f64::NAN));
-            v.push((s.points[s.points.len() - 1].0, hi));
-            v
-        })
-        .collect();
-    let with: Vec<Series> = series
-        .iter()
-        .zip(&padded)
-        .map(|(s, p)| Series {
-            label: s.label,
-            color: s.color,
-            points: p,
-        })
-        .collect();
-    line_plot(title, x_label, &with, 900, 420)
 }
