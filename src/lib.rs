@@ -48,6 +48,7 @@ pub mod io;
 pub mod learn;
 pub mod mdp;
 pub mod model;
+pub mod names;
 pub mod nav;
 pub mod objectworld;
 pub mod plan;

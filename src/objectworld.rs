@@ -282,21 +282,13 @@ pub enum BenchLearner {
     Projection,
 }
 
-impl std::str::FromStr for BenchLearner {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "mmp" => Ok(BenchLearner::Mmp),
-            "qp" => Ok(BenchLearner::Qp),
-            "maxent" => Ok(BenchLearner::MaxEnt),
-            "learch" => Ok(BenchLearner::Learch),
-            "projection" => Ok(BenchLearner::Projection),
-            _ => Err(format!(
-                "unknown learner {s:?} (expected mmp, qp, maxent, learch or projection)"
-            )),
-        }
-    }
-}
+crate::names::named_enum!(BenchLearner, "learner", {
+    Mmp => "mmp",
+    Qp => "qp",
+    MaxEnt => "maxent",
+    Learch => "learch",
+    Projection => "projection",
+});
 
 /// A learned reward: linear weights, or a LEARCH model.
 #[derive(Debug, Clone, PartialEq)]

@@ -25,7 +25,10 @@ pub(crate) fn read_loss(root: &Located) -> Result<(LossKind, f64), IoError> {
         return Ok((LossKind::State, 1.0));
     };
     let kind = match loss.opt("kind")? {
-        Some(k) => k.str()?.parse::<LossKind>().map_err(|m| k.err(m))?,
+        Some(k) => k
+            .str()?
+            .parse::<LossKind>()
+            .map_err(|m| k.err(m.to_string()))?,
         None => LossKind::State,
     };
     let scale = match loss.opt("scale")? {

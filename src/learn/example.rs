@@ -14,28 +14,7 @@ pub enum LossKind {
     Action,
 }
 
-impl std::str::FromStr for LossKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "state" => Ok(LossKind::State),
-            "action" => Ok(LossKind::Action),
-            _ => Err(format!(
-                "unknown loss {s:?} (expected \"state\" or \"action\")"
-            )),
-        }
-    }
-}
-
-impl LossKind {
-    /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            LossKind::State => "state",
-            LossKind::Action => "action",
-        }
-    }
-}
+crate::names::named_enum!(LossKind, "loss", { State => "state", Action => "action" });
 
 /// A demonstration: the visited (state, action) pairs in order.
 pub type Demo = Vec<(usize, u32)>;

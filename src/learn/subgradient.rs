@@ -82,16 +82,7 @@ pub enum Mode {
     Online,
 }
 
-impl std::str::FromStr for Mode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "batch" => Ok(Mode::Batch),
-            "online" => Ok(Mode::Online),
-            _ => Err(format!("unknown mode {s:?} (expected batch or online)")),
-        }
-    }
-}
+crate::names::named_enum!(Mode, "mode", { Batch => "batch", Online => "online" });
 
 /// Hyper-parameters of the subgradient learner (validate with [`SubgradientParams::validate`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

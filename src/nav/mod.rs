@@ -29,29 +29,13 @@ pub enum Behaviour {
     Nonlinear,
 }
 
-impl std::str::FromStr for Behaviour {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "roads" => Ok(Behaviour::Roads),
-            "trees" => Ok(Behaviour::Trees),
-            "nonlinear" => Ok(Behaviour::Nonlinear),
-            _ => Err(format!(
-                "unknown expert {s:?} (expected roads, trees or nonlinear)"
-            )),
-        }
-    }
-}
+crate::names::named_enum!(Behaviour, "expert", {
+    Roads => "roads",
+    Trees => "trees",
+    Nonlinear => "nonlinear",
+});
 
 impl Behaviour {
-    /// Name used in files and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Behaviour::Roads => "roads",
-            Behaviour::Trees => "trees",
-            Behaviour::Nonlinear => "nonlinear",
-        }
-    }
     /// θ = (bias, w) of the hidden true cost, in the layer order of [`FEATURE_NAMES`]
     /// (`None` for the nonlinear behaviour).
     pub fn true_theta(self) -> Option<Vec<f64>> {

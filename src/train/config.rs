@@ -24,45 +24,22 @@ pub enum Algorithm {
     Learch,
 }
 
+crate::names::named_enum!(Algorithm, "learner", {
+    Bundle => "bundle",
+    Subgradient => "subgradient",
+    Qp => "qp",
+    MaxEnt => "maxent",
+    Projection => "projection",
+    Learch => "learch",
+});
+
 impl Algorithm {
-    /// The name used on the command line and in model files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::Bundle => "bundle",
-            Algorithm::Subgradient => "subgradient",
-            Algorithm::Qp => "qp",
-            Algorithm::MaxEnt => "maxent",
-            Algorithm::Projection => "projection",
-            Algorithm::Learch => "learch",
-        }
-    }
-    /// Every learner, in the order the documentation lists them.
-    pub const ALL: [Algorithm; 6] = [
-        Algorithm::Bundle,
-        Algorithm::Subgradient,
-        Algorithm::Qp,
-        Algorithm::MaxEnt,
-        Algorithm::Projection,
-        Algorithm::Learch,
-    ];
     /// Whether it minimises the MMP objective (and so takes λ selection and checkpoints).
     pub fn is_mmp(self) -> bool {
         matches!(
             self,
             Algorithm::Bundle | Algorithm::Subgradient | Algorithm::Qp
         )
-    }
-}
-
-impl std::str::FromStr for Algorithm {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Algorithm::ALL
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| {
-                format!("unknown learner {s:?} (expected bundle, subgradient, qp, maxent, projection or learch)")
-            })
     }
 }
 
@@ -76,30 +53,11 @@ pub enum LossChoice {
     Smoothed,
 }
 
-impl LossChoice {
-    /// The name used on the command line and in model files.
-    pub fn name(self) -> &'static str {
-        match self {
-            LossChoice::State => "state",
-            LossChoice::Action => "action",
-            LossChoice::Smoothed => "smoothed",
-        }
-    }
-}
-
-impl std::str::FromStr for LossChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "state" => Ok(LossChoice::State),
-            "action" => Ok(LossChoice::Action),
-            "smoothed" => Ok(LossChoice::Smoothed),
-            _ => Err(format!(
-                "unknown loss {s:?} (expected state, action or smoothed)"
-            )),
-        }
-    }
-}
+crate::names::named_enum!(LossChoice, "loss", {
+    State => "state",
+    Action => "action",
+    Smoothed => "smoothed",
+});
 
 /// λ (and loss-scale) selection by cross-validation ([`crate::select`]).
 #[derive(Debug, Clone, PartialEq)]
