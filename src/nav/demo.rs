@@ -561,6 +561,18 @@ fn behaviour_pictures(
     Ok(behaviours)
 }
 
+const BUNDLE: [u8; 3] = [30, 90, 200];
+const SUBGRADIENT: [u8; 3] = [220, 60, 40];
+
+fn line<'a>(label: &'a str, color: [u8; 3], points: &'a [(f64, f64)], dashed: bool) -> Series<'a> {
+    Series {
+        label,
+        color,
+        points,
+        dashed,
+    }
+}
+
 /// Best objective and certified lower bound of both learners against planning calls.
 fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderError> {
     let curve = |t: &Trained, lower: bool| -> Vec<(f64, f64)> {
@@ -588,30 +600,10 @@ fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderErr
         x_label: "loss-augmented planning calls (log10)",
         y_label: "MMP objective c(w)",
         series: vec![
-            Series {
-                label: "bundle: best objective",
-                color: [30, 90, 200],
-                points: &bu,
-                dashed: false,
-            },
-            Series {
-                label: "bundle: lower bound",
-                color: [30, 90, 200],
-                points: &bl,
-                dashed: true,
-            },
-            Series {
-                label: "subgradient: best objective",
-                color: [220, 60, 40],
-                points: &su,
-                dashed: false,
-            },
-            Series {
-                label: "subgradient: lower bound",
-                color: [220, 60, 40],
-                points: &sl,
-                dashed: true,
-            },
+            line("bundle: best objective", BUNDLE, &bu, false),
+            line("bundle: lower bound", BUNDLE, &bl, true),
+            line("subgradient: best objective", SUBGRADIENT, &su, false),
+            line("subgradient: lower bound", SUBGRADIENT, &sl, true),
         ],
         notes: vec![
             "The optimum lies between each learner's best objective (solid, an upper bound) and \
