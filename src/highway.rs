@@ -62,10 +62,31 @@ impl Driver {
     }
 }
 
+/// Why a road cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HighwayError {
+    #[error("period {0}: the traffic pattern needs at least 2 rows")]
+    Period(usize),
+    #[error("period {0}: more than 1000000 rows of traffic would not fit in memory")]
+    PeriodTooLarge(usize),
+    #[error("slip {0}: must be in [0, 1)")]
+    Slip(f64),
+}
+
 impl Highway {
     /// A road with a seeded traffic pattern of `period` rows (about one car in three rows
-    /// per lane, none on the shoulders).
-    pub fn new(period: usize, slip: f64, seed: u64) -> Highway {
+    /// per lane, none on the shoulders); a lane change fails with probability `slip`.
+    /// Errors: `period` < 2 (or > 10⁶), `slip` outside [0, 1).
+    pub fn new(period: usize, slip: f64, seed: u64) -> Result<Highway, HighwayError> {
+        if period < 2 {
+            return Err(HighwayError::Period(period));
+        }
+        if period > 1_000_000 {
+            return Err(HighwayError::PeriodTooLarge(period));
+        }
+        if !(0.0..1.0).contains(&slip) {
+            return Err(HighwayError::Slip(slip));
+        }
         let mut rng = Rng(seed ^ 0x4A1D);
         let mut traffic: Vec<[bool; POSITIONS]> = (0..period)
             .map(|_| {
@@ -111,12 +132,12 @@ impl Highway {
             }
         }
         let features = Features::new(mdp.n_rows(), FEATURES.len(), data).expect("finite");
-        Highway {
+        Ok(Highway {
             period,
             traffic,
             mdp,
             features,
-        }
+        })
     }
 
     /// The optimal policy for reward weights `w` and its feature expectations from the start

@@ -13,7 +13,7 @@ fn learned_rewards_reproduce_each_driving_style() {
 }
 
 fn styles(seed: u64) {
-    let road = Highway::new(20, 0.1, seed);
+    let road = Highway::new(20, 0.1, seed).unwrap();
     let mut mus = Vec::new();
     for driver in [Driver::Good, Driver::Bad] {
         let ex = road.example(&road.demos(driver, 8, 60, seed ^ 77));
@@ -64,4 +64,32 @@ fn highway_command_renders_both_drivers() {
         .collect();
     assert_eq!(frames.len(), 12);
     assert!(frames.iter().all(|l| l.contains('A') || l.contains('X')));
+}
+
+#[test]
+fn bad_roads_are_refused_with_the_value() {
+    use mmp::highway::HighwayError;
+    assert_eq!(Highway::new(1, 0.1, 0).err(), Some(HighwayError::Period(1)));
+    assert_eq!(
+        Highway::new(20, 1.0, 0).err(),
+        Some(HighwayError::Slip(1.0))
+    );
+    assert_eq!(
+        Highway::new(20, -0.5, 0).err(),
+        Some(HighwayError::Slip(-0.5))
+    );
+    assert!(Highway::new(20, f64::NAN, 0).is_err());
+    let e = Highway::new(usize::MAX, 0.1, 0).unwrap_err().to_string();
+    assert!(
+        e.contains("period") && e.contains(&usize::MAX.to_string()),
+        "{e}"
+    );
+    // through the command line: a non-zero exit naming the option and the value
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mmp"))
+        .args(["highway", "--slip", "1.5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--slip 1.5"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }

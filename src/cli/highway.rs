@@ -41,11 +41,14 @@ pub fn feature_gap(learned: &[f64], expert: &[f64]) -> f64 {
 }
 
 pub fn run(a: &HighwayArgs) -> Result<()> {
+    // the road checks --period and --slip; errors name the option and its value
+    let road = Highway::new(a.period, a.slip, a.seed).map_err(|e| anyhow::anyhow!("--{e}"))?;
     anyhow::ensure!(
-        a.period >= 2 && (0.0..1.0).contains(&a.slip) && a.demos >= 1 && a.demo_len >= 1,
-        "--period ≥ 2, --slip in [0, 1), --demos and --demo-len ≥ 1"
+        a.demos >= 1 && a.demo_len >= 1,
+        "--demos {} and --demo-len {}: both must be ≥ 1",
+        a.demos,
+        a.demo_len
     );
-    let road = Highway::new(a.period, a.slip, a.seed);
     let mut renders = Vec::new();
     println!("highway: 3 lanes + 2 shoulders, traffic period {}, slip {}, {} demonstrations × {} steps per driver; MMP (QP, λ {})", a.period, a.slip, a.demos, a.demo_len, a.lambda);
     println!(
