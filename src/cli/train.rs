@@ -261,22 +261,9 @@ pub fn train_on(
     let file = a.dataset.display().to_string();
     let at = |e: mmp::train::TrainError| anyhow::anyhow!("{file}: {e}");
     config.validate(data).map_err(at)?;
-    if a.horizon.is_none() && !a.quiet {
-        if let Dataset::Tabular(t) = data {
-            for (i, steps, tail) in t.truncated_demos() {
-                eprintln!(
-                    "warning: {file}: example {i}: the demonstrations stop after at most {steps} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; pass --horizon {steps} to train on the {steps}-step time-unrolled MDP",
-                    100.0 * tail
-                );
-            }
-        }
-    }
-    if config.algorithm == mmp::train::Algorithm::Qp && !a.quiet {
-        let vars = data.qp_variables();
-        if vars > 50_000 {
-            eprintln!(
-                "warning: {file}: the QP has about {vars} variables (one per state of every example) and may take minutes and gigabytes; --algo bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)"
-            );
+    if !a.quiet {
+        for advice in data.advice(config) {
+            eprintln!("warning: {file}: {advice}");
         }
     }
     let resume = match &a.resume {

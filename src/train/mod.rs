@@ -40,6 +40,20 @@ use std::path::Path;
 use std::time::Instant;
 use thiserror::Error;
 
+/// Something worth saying before a run ([`Dataset::advice`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Advice {
+    #[error("example {example}: the demonstrations stop after at most {steps} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; pass --horizon {steps} to train on the {steps}-step time-unrolled MDP", 100.0 * tail)]
+    TruncatedDemos {
+        example: usize,
+        steps: usize,
+        /// γ^T, the share of the discounted flow after the demonstrations end.
+        tail: f64,
+    },
+    #[error("the QP has about {variables} variables (one per state of every example) and may take minutes and gigabytes; --algo bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)")]
+    LargeQp { variables: usize },
+}
+
 /// A dataset of either kind, as read by [`read_dataset`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dataset {
@@ -60,6 +74,29 @@ impl Dataset {
                 .sum(),
             Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
         }
+    }
+
+    /// What a user should know before training `config` on this data (the run goes ahead
+    /// either way): demonstrations cut short where `--horizon` is the right model, and a QP
+    /// that will take minutes.
+    pub fn advice(&self, config: &TrainConfig) -> Vec<Advice> {
+        let mut out = Vec::new();
+        if let (Dataset::Tabular(t), None) = (self, config.horizon) {
+            for (example, steps, tail) in t.truncated_demos() {
+                out.push(Advice::TruncatedDemos {
+                    example,
+                    steps,
+                    tail,
+                });
+            }
+        }
+        if config.algorithm == Algorithm::Qp {
+            let variables = self.qp_variables();
+            if variables > 50_000 {
+                out.push(Advice::LargeQp { variables });
+            }
+        }
+        out
     }
 
     /// Number of learner examples (grid paths, tabular examples).
