@@ -196,7 +196,102 @@ pub struct GridDataset {
     pub maps: Vec<GridRecord>,
 }
 
+/// A problem with a dataset built in memory, at `field` (e.g. `maps[2].paths[0][5]`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct DatasetError {
+    pub field: String,
+    pub message: String,
+}
+
+fn dataset_err(field: impl Into<String>, message: impl Into<String>) -> DatasetError {
+    DatasetError {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
 impl GridDataset {
+    /// A checked dataset: at least one feature name and one map, every map with as many
+    /// layers as names, weights ≥ 0, every path a valid expert path on its map (in the map,
+    /// unblocked, consecutive cells adjacent under `connectivity`), true costs > 0 and of the
+    /// map's size. Errors name the field: `maps[k].paths[p][i]`, `maps[k].true_cost`…
+    pub fn new(
+        feature_names: Vec<String>,
+        connectivity: Connectivity,
+        maps: Vec<GridRecord>,
+    ) -> Result<GridDataset, DatasetError> {
+        if feature_names.is_empty() {
+            return Err(dataset_err(
+                "feature_names",
+                "at least one feature is needed",
+            ));
+        }
+        if maps.is_empty() {
+            return Err(dataset_err("maps", "the dataset has no maps"));
+        }
+        for (k, m) in maps.iter().enumerate() {
+            let field = |f: &str| format!("maps[{k}].{f}");
+            if m.map.dim() != feature_names.len() {
+                return Err(dataset_err(
+                    field("features"),
+                    format!(
+                        "{} feature layers, but {} feature names",
+                        m.map.dim(),
+                        feature_names.len()
+                    ),
+                ));
+            }
+            if !(m.weight >= 0.0 && m.weight.is_finite()) {
+                return Err(dataset_err(
+                    field("weight"),
+                    format!("{} must be finite and ≥ 0", m.weight),
+                ));
+            }
+            let planner = GridPlanner {
+                rows: m.map.rows(),
+                cols: m.map.cols(),
+                connectivity,
+                corner_cutting: false,
+            };
+            for (p, cells) in m.paths.iter().enumerate() {
+                crate::learn::check_path(&m.map, cells, &planner).map_err(|e| match e.cell {
+                    Some(i) => dataset_err(field(&format!("paths[{p}][{i}]")), e.message),
+                    None => dataset_err(field(&format!("paths[{p}]")), e.message),
+                })?;
+            }
+            if let Some(tc) = &m.true_cost {
+                if tc.len() != m.map.cells() {
+                    return Err(dataset_err(
+                        field("true_cost"),
+                        format!(
+                            "{} values, expected the map's {}×{}",
+                            tc.len(),
+                            m.map.rows(),
+                            m.map.cols()
+                        ),
+                    ));
+                }
+                if let Some(i) = tc.iter().position(|&c| c.is_nan() || c <= 0.0) {
+                    return Err(dataset_err(
+                        field("true_cost"),
+                        format!(
+                            "true cost at cell ({}, {}) is {}: must be > 0",
+                            i / m.map.cols(),
+                            i % m.map.cols(),
+                            tc[i]
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(GridDataset {
+            feature_names,
+            connectivity,
+            maps,
+        })
+    }
+
     /// Feature dimension d (the learned weights have d + 1 entries: bias first).
     pub fn dim(&self) -> usize {
         self.feature_names.len()

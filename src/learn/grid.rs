@@ -189,6 +189,44 @@ fn path_err(cell: Option<usize>, message: String) -> PathError {
     PathError { cell, message }
 }
 
+/// Checks an expert path on `map` without building an example: at least 2 cells, every
+/// cell in the map and free, every step a legal move of `planner` (adjacent, no corner cut).
+/// Needs no per-cell buffers.
+pub fn check_path(
+    map: &GridMap,
+    path: &[(usize, usize)],
+    planner: &GridPlanner,
+) -> Result<(), PathError> {
+    if path.len() < 2 {
+        return Err(path_err(
+            None,
+            format!(
+                "a path needs at least 2 cells (start and goal), this one has {}",
+                path.len()
+            ),
+        ));
+    }
+    for (k, &(r, c)) in path.iter().enumerate() {
+        if r >= map.rows || c >= map.cols {
+            return Err(path_err(
+                Some(k),
+                format!("[{r}, {c}] is outside the {}×{} map", map.rows, map.cols),
+            ));
+        }
+        if map.is_blocked(r * map.cols + c) {
+            return Err(path_err(Some(k), format!("[{r}, {c}] is a blocked cell")));
+        }
+        if k > 0 && !planner.is_legal_move(|x| map.is_blocked(x), path[k - 1], (r, c)) {
+            let (pr, pc) = path[k - 1];
+            return Err(path_err(Some(k), format!(
+                "[{r}, {c}] is not a legal {}-connected move from [{pr}, {pc}] (steps must go to an adjacent free cell, without cutting corners)",
+                planner.connectivity.count()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// One expert path on a shared map.
 #[derive(Debug, Clone)]
 pub struct GridExample {
@@ -250,42 +288,7 @@ impl GridExample {
         loss_scale: f64,
         weight: f64,
     ) -> Result<Self, PathError> {
-        if path.len() < 2 {
-            return Err(path_err(
-                None,
-                format!(
-                    "a path needs at least 2 cells (start and goal), this one has {}",
-                    path.len()
-                ),
-            ));
-        }
-        let unit: Vec<f64> = (0..map.rows * map.cols)
-            .map(|x| {
-                if map.is_blocked(x) {
-                    f64::INFINITY
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        for (k, &(r, c)) in path.iter().enumerate() {
-            if r >= map.rows || c >= map.cols {
-                return Err(path_err(
-                    Some(k),
-                    format!("[{r}, {c}] is outside the {}×{} map", map.rows, map.cols),
-                ));
-            }
-            if map.is_blocked(r * map.cols + c) {
-                return Err(path_err(Some(k), format!("[{r}, {c}] is a blocked cell")));
-            }
-            if k > 0 && !planner.move_cost(&unit, path[k - 1], (r, c)).is_finite() {
-                let (pr, pc) = path[k - 1];
-                return Err(path_err(Some(k), format!(
-                    "[{r}, {c}] is not a legal {}-connected move from [{pr}, {pc}] (steps must go to an adjacent free cell, without cutting corners)",
-                    planner.connectivity.count()
-                )));
-            }
-        }
+        check_path(&map, &path, &planner)?;
         if !(loss_scale.is_finite() && loss_scale >= 0.0) {
             return Err(path_err(
                 None,

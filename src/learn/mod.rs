@@ -35,7 +35,7 @@ pub use example::{
     TabularExample,
 };
 pub use fit::Fit;
-pub use grid::{GridExample, GridLoss, GridMap, GridMapError, PathError};
+pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use objective::{evaluate, Evaluation};
 
 use crate::mdp::MdpError;

@@ -205,6 +205,34 @@ impl GridPlanner {
         Ok(i)
     }
 
+    /// Whether `a → b` is a legal move (adjacent under the connectivity, both cells in the
+    /// grid and free, no corner cut past a blocked cell unless allowed), with `blocked(x)`
+    /// telling blocked cells by index; needs no cost map.
+    pub fn is_legal_move(
+        &self,
+        blocked: impl Fn(usize) -> bool,
+        a: (usize, usize),
+        b: (usize, usize),
+    ) -> bool {
+        let dr = b.0 as isize - a.0 as isize;
+        let dc = b.1 as isize - a.1 as isize;
+        if b.0 >= self.rows || b.1 >= self.cols || a.0 >= self.rows || a.1 >= self.cols {
+            return false;
+        }
+        let diag = dr != 0 && dc != 0;
+        if dr.abs() > 1 || dc.abs() > 1 || (dr == 0 && dc == 0) {
+            return false;
+        }
+        if diag && self.connectivity == Connectivity::Four {
+            return false;
+        }
+        let at = |r: usize, c: usize| blocked(r * self.cols + c);
+        if at(a.0, a.1) || at(b.0, b.1) {
+            return false;
+        }
+        !(diag && !self.corner_cutting && (at(a.0, b.1) || at(b.0, a.1)))
+    }
+
     /// Cost of a move from `a` to the adjacent cell `b` (∞ if not a legal move).
     pub fn move_cost(&self, cost: &[f64], a: (usize, usize), b: (usize, usize)) -> f64 {
         let dr = b.0 as isize - a.0 as isize;

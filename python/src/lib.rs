@@ -1,0 +1,744 @@
+//! `mmp._mmp`: the Python extension. A thin shell over the `mmp` library: NumPy arrays in
+//! and out, library errors turned into `ValueError` (bad input) or `OSError` (files), the GIL
+//! released while training and planning. The public Python API is `python/mmp/__init__.py`.
+
+use mmp::data::{GridDataset, GridRecord};
+use mmp::io::IoError;
+use mmp::learn::subgradient::{Control, IterationRecord, Observer, StepRule};
+use mmp::learn::GridMap;
+use mmp::mdp::{Features, MdpBuilder};
+use mmp::model::{Model, ModelKind};
+use mmp::plan::{Connectivity, GridPlanner, GridSearch, Planner, ValueIteration};
+use mmp::train::{Algorithm, Dataset, LossChoice, TrainConfig, TrainError};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
+use numpy::{PyUntypedArrayMethods, ToPyArray};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn io_error(e: IoError) -> PyErr {
+    match e {
+        IoError::Read { .. } | IoError::Write { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn train_error(e: TrainError) -> PyErr {
+    match e {
+        TrainError::Io(io) => io_error(io),
+        e => value_error(e),
+    }
+}
+
+/// The features of one map, `(H, W, d)` float32 or float64, copied once into the library's
+/// cell-major `f32` block.
+fn feature_block(a: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<usize>, Vec<f32>)> {
+    if let Ok(a) = a.extract::<PyReadonlyArrayDyn<'_, f32>>() {
+        let shape = a.shape().to_vec();
+        let data = match a.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => a.as_array().iter().copied().collect(),
+        };
+        return Ok((shape, data));
+    }
+    if let Ok(a) = a.extract::<PyReadonlyArrayDyn<'_, f64>>() {
+        let shape = a.shape().to_vec();
+        let data = a.as_array().iter().map(|&v| v as f32).collect();
+        return Ok((shape, data));
+    }
+    Err(PyValueError::new_err(format!(
+        "{what}: expected a float32 or float64 NumPy array"
+    )))
+}
+
+fn grid_map(
+    features: &Bound<'_, PyAny>,
+    blocked: Option<PyReadonlyArrayDyn<'_, bool>>,
+    what: &str,
+) -> PyResult<GridMap> {
+    let (shape, data) = feature_block(features, &format!("{what}.features"))?;
+    if shape.len() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{what}.features: expected an array of shape (H, W, d), got {} dimensions {shape:?}",
+            shape.len()
+        )));
+    }
+    let mask = match blocked {
+        Some(b) => {
+            if b.shape() != [shape[0], shape[1]] {
+                return Err(PyValueError::new_err(format!(
+                    "{what}.blocked: shape {:?} differs from the map's ({}, {})",
+                    b.shape(),
+                    shape[0],
+                    shape[1]
+                )));
+            }
+            Some(b.as_array().iter().copied().collect())
+        }
+        None => None,
+    };
+    GridMap::new(shape[0], shape[1], shape[2], data, mask)
+        .map_err(|e| PyValueError::new_err(format!("{what}.features: {e}")))
+}
+
+fn connectivity(k: u32) -> PyResult<Connectivity> {
+    Connectivity::from_count(k)
+        .ok_or_else(|| PyValueError::new_err(format!("connectivity {k}: must be 4 or 8")))
+}
+
+/// A grid dataset (`mmp-grid/1`) in memory.
+#[pyclass(name = "GridData", module = "mmp._mmp", frozen)]
+struct PyGridData {
+    inner: Arc<Dataset>,
+}
+
+/// A tabular dataset (`mmp-tabular/1`) in memory.
+#[pyclass(name = "TabularData", module = "mmp._mmp", frozen)]
+struct PyTabularData {
+    inner: Arc<Dataset>,
+}
+
+#[pymethods]
+impl PyGridData {
+    /// Builds a checked dataset from per-map arrays (see `mmp.GridDataset`).
+    #[new]
+    #[pyo3(signature = (feature_names, connectivity, features, paths, blocked, weights, true_costs))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        feature_names: Vec<String>,
+        connectivity: u32,
+        features: Vec<Bound<'_, PyAny>>,
+        paths: Vec<Vec<PyReadonlyArray2<'_, i64>>>,
+        blocked: Vec<Option<PyReadonlyArrayDyn<'_, bool>>>,
+        weights: Vec<f64>,
+        true_costs: Vec<Option<PyReadonlyArray2<'_, f64>>>,
+    ) -> PyResult<Self> {
+        let conn = self::connectivity(connectivity)?;
+        let n = features.len();
+        if [paths.len(), blocked.len(), weights.len(), true_costs.len()] != [n; 4] {
+            return Err(value_error("one entry per map is needed in every list"));
+        }
+        let mut maps = Vec::with_capacity(n);
+        let parts = features
+            .iter()
+            .zip(paths)
+            .zip(blocked)
+            .zip(weights)
+            .zip(true_costs);
+        for (k, ((((f, ps), b), weight), tc)) in parts.enumerate() {
+            let what = format!("maps[{k}]");
+            let map = Arc::new(grid_map(f, b, &what)?);
+            let mut cells_of = Vec::with_capacity(ps.len());
+            for (p, path) in ps.iter().enumerate() {
+                let a = path.as_array();
+                if a.ncols() != 2 {
+                    return Err(PyValueError::new_err(format!(
+                        "{what}.paths[{p}]: expected N×2 (row, col) cells, got shape {:?}",
+                        a.shape()
+                    )));
+                }
+                let mut cells = Vec::with_capacity(a.nrows());
+                for (i, rc) in a.rows().into_iter().enumerate() {
+                    if rc[0] < 0 || rc[1] < 0 {
+                        return Err(PyValueError::new_err(format!(
+                            "{what}.paths[{p}][{i}]: cell ({}, {}) is outside the {}×{} map",
+                            rc[0],
+                            rc[1],
+                            map.rows(),
+                            map.cols()
+                        )));
+                    }
+                    cells.push((rc[0] as usize, rc[1] as usize));
+                }
+                cells_of.push(cells);
+            }
+            let true_cost = match tc {
+                Some(t) => {
+                    if t.shape() != [map.rows(), map.cols()] {
+                        return Err(PyValueError::new_err(format!(
+                            "{what}.true_cost: shape {:?} differs from the map's ({}, {})",
+                            t.shape(),
+                            map.rows(),
+                            map.cols()
+                        )));
+                    }
+                    Some(t.as_array().iter().copied().collect())
+                }
+                None => None,
+            };
+            maps.push(GridRecord {
+                map,
+                paths: cells_of,
+                weight,
+                true_cost,
+            });
+        }
+        let ds = GridDataset::new(feature_names, conn, maps).map_err(value_error)?;
+        Ok(PyGridData {
+            inner: Arc::new(Dataset::Grid(ds)),
+        })
+    }
+
+    /// Writes `mmp-grid/1`: the manifest at `path` and one `.npy` per array beside it.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let Dataset::Grid(g) = &*self.inner else {
+            unreachable!()
+        };
+        py.detach(|| mmp::io::grid::write_grid(&path, g))
+            .map_err(io_error)
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        match &*self.inner {
+            Dataset::Grid(g) => g.feature_names.clone(),
+            Dataset::Tabular(_) => unreachable!(),
+        }
+    }
+
+    #[getter]
+    fn n_maps(&self) -> usize {
+        match &*self.inner {
+            Dataset::Grid(g) => g.maps.len(),
+            Dataset::Tabular(_) => unreachable!(),
+        }
+    }
+
+    #[getter]
+    fn n_examples(&self) -> usize {
+        self.inner.n_examples()
+    }
+
+    /// The features of map `k` as an (H, W, d) float32 array (a copy).
+    fn features<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyAny>> {
+        let Dataset::Grid(g) = &*self.inner else {
+            unreachable!()
+        };
+        let m = &g
+            .maps
+            .get(k)
+            .ok_or_else(|| value_error(format!("map {k}: the dataset has {}", g.maps.len())))?
+            .map;
+        let a = numpy::ndarray::Array3::from_shape_vec(
+            (m.rows(), m.cols(), m.dim()),
+            m.features().to_vec(),
+        )
+        .map_err(value_error)?;
+        Ok(a.into_pyarray(py).into_any())
+    }
+
+    /// The expert paths of map `k`, each an (N, 2) int64 array of (row, col).
+    fn paths<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        let Dataset::Grid(g) = &*self.inner else {
+            unreachable!()
+        };
+        let rec = g
+            .maps
+            .get(k)
+            .ok_or_else(|| value_error(format!("map {k}: the dataset has {}", g.maps.len())))?;
+        Ok(rec.paths.iter().map(|p| cells_array(py, p)).collect())
+    }
+}
+
+fn cells_array<'py>(py: Python<'py>, cells: &[(usize, usize)]) -> Bound<'py, PyAny> {
+    let flat: Vec<i64> = cells
+        .iter()
+        .flat_map(|&(r, c)| [r as i64, c as i64])
+        .collect();
+    Array2::from_shape_vec((cells.len(), 2), flat)
+        .expect("two columns")
+        .into_pyarray(py)
+        .into_any()
+}
+
+#[pymethods]
+impl PyTabularData {
+    /// Parses a `mmp-tabular/1` document given as a JSON string (`origin` is named in errors).
+    #[staticmethod]
+    fn from_json(json: &str, origin: &str) -> PyResult<Self> {
+        let ds =
+            mmp::io::tabular::parse_tabular(json.as_bytes(), origin.as_ref()).map_err(io_error)?;
+        Ok(PyTabularData {
+            inner: Arc::new(Dataset::Tabular(ds)),
+        })
+    }
+
+    /// Writes `mmp-tabular/1` to `path`.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let Dataset::Tabular(t) = &*self.inner else {
+            unreachable!()
+        };
+        py.detach(|| mmp::io::tabular::write_tabular(&path, t))
+            .map_err(io_error)
+    }
+
+    #[getter]
+    fn n_examples(&self) -> usize {
+        self.inner.n_examples()
+    }
+
+    /// (states, actions, feature dimension) of example `k`.
+    fn shape(&self, k: usize) -> PyResult<(usize, usize, usize)> {
+        let Dataset::Tabular(t) = &*self.inner else {
+            unreachable!()
+        };
+        let r = t.examples.get(k).ok_or_else(|| {
+            value_error(format!("example {k}: the dataset has {}", t.examples.len()))
+        })?;
+        Ok((r.mdp.n_states(), r.n_actions, r.features.dim()))
+    }
+}
+
+/// Reads a grid manifest or a tabular dataset; returns `GridData` or `TabularData`.
+#[pyfunction]
+fn read_dataset(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
+    let ds = py
+        .detach(|| mmp::train::read_dataset(&path))
+        .map_err(io_error)?;
+    Ok(match ds {
+        Dataset::Grid(_) => Py::new(
+            py,
+            PyGridData {
+                inner: Arc::new(ds),
+            },
+        )?
+        .into_any(),
+        Dataset::Tabular(_) => Py::new(
+            py,
+            PyTabularData {
+                inner: Arc::new(ds),
+            },
+        )?
+        .into_any(),
+    })
+}
+
+fn dataset_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Dataset>> {
+    if let Ok(g) = obj.cast::<PyGridData>() {
+        return Ok(g.get().inner.clone());
+    }
+    if let Ok(t) = obj.cast::<PyTabularData>() {
+        return Ok(t.get().inner.clone());
+    }
+    Err(value_error(
+        "dataset: expected an mmp.GridDataset or mmp.TabularDataset",
+    ))
+}
+
+/// Passes each iteration to the Python callback (with the GIL) and honours Ctrl-C.
+struct PyObserver {
+    callback: Option<Py<PyAny>>,
+    error: Option<PyErr>,
+}
+
+impl Observer for PyObserver {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        if let Some(cb) = &self.callback {
+            let result = Python::attach(|py| -> PyResult<bool> {
+                let d = PyDict::new(py);
+                d.set_item("iteration", r.iteration)?;
+                d.set_item("objective", r.objective)?;
+                d.set_item("best_objective", r.best_objective)?;
+                d.set_item("lower_bound", r.lower_bound)?;
+                d.set_item("gap", r.gap)?;
+                d.set_item("mean_loss", r.mean_loss)?;
+                d.set_item("oracle_calls", r.oracle_calls)?;
+                d.set_item("weights", r.weights.to_pyarray(py))?;
+                let out = cb.bind(py).call1((d,))?;
+                // only an explicit False stops
+                Ok(!(out.is_instance_of::<pyo3::types::PyBool>() && !out.is_truthy()?))
+            });
+            match result {
+                Ok(true) => {}
+                Ok(false) => return Control::Stop,
+                Err(e) => {
+                    self.error = Some(e);
+                    return Control::Stop;
+                }
+            }
+        }
+        self.poll()
+    }
+
+    fn poll(&mut self) -> Control {
+        if self.error.is_some() {
+            return Control::Stop;
+        }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Control::Continue,
+            Err(e) => {
+                self.error = Some(e);
+                Control::Stop
+            }
+        }
+    }
+}
+
+/// Trains a model (see `mmp.train` for the parameters); `None` keeps `mmp train`'s default.
+#[pyfunction]
+#[pyo3(signature = (dataset, algo, lam, loss, loss_scale, iterations, horizon, tolerance, threads, seed, step, mode, select, callback))]
+#[allow(clippy::too_many_arguments)]
+fn train(
+    py: Python<'_>,
+    dataset: &Bound<'_, PyAny>,
+    algo: &str,
+    lam: Option<f64>,
+    loss: Option<&str>,
+    loss_scale: Option<f64>,
+    iterations: Option<usize>,
+    horizon: Option<usize>,
+    tolerance: Option<f64>,
+    threads: Option<usize>,
+    seed: Option<u64>,
+    step: Option<&str>,
+    mode: Option<&str>,
+    select: bool,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<PyModel> {
+    let data = dataset_of(dataset)?;
+    let d = TrainConfig::default();
+    let config = TrainConfig {
+        algorithm: algo
+            .parse::<Algorithm>()
+            .map_err(|e| value_error(format!("algo: {e}")))?,
+        lambda: lam.unwrap_or(d.lambda),
+        loss: loss
+            .map(|l| l.parse::<LossChoice>())
+            .transpose()
+            .map_err(|e| value_error(format!("loss: {e}")))?,
+        loss_scale,
+        iterations: iterations.unwrap_or(d.iterations),
+        horizon,
+        tolerance: tolerance.unwrap_or(d.tolerance),
+        threads,
+        seed: seed.unwrap_or(d.seed),
+        step: step
+            .map(|s| s.parse::<StepRule>())
+            .transpose()
+            .map_err(|e| value_error(format!("step: {e}")))?,
+        mode: mode
+            .map(|m| m.parse())
+            .transpose()
+            .map_err(|e| value_error(format!("mode: {e}")))?,
+        select: select.then(mmp::train::SelectConfig::default),
+        ..d
+    };
+    // options that do not apply are refused before any work, with the GIL held
+    config.validate(&data).map_err(train_error)?;
+    let mut observer = PyObserver {
+        callback,
+        error: None,
+    };
+    let result = py.detach(|| mmp::train::train(&data, &config, &mut observer));
+    if let Some(e) = observer.error {
+        return Err(e);
+    }
+    let trained = result.map_err(|e| match e {
+        TrainError::Learn(mmp::learn::LearnError::Interrupted(_)) => {
+            PyKeyboardInterrupt::new_err("training interrupted")
+        }
+        e => train_error(e),
+    })?;
+    Ok(PyModel {
+        inner: trained.model,
+    })
+}
+
+/// A learned cost (grid) or reward (tabular) model.
+#[pyclass(name = "Model", module = "mmp._mmp", frozen)]
+struct PyModel {
+    inner: Model,
+}
+
+fn grid_only(m: &Model) -> PyResult<()> {
+    if m.kind != ModelKind::Grid {
+        return Err(value_error("this is a tabular model: it has no cost map"));
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl PyModel {
+    /// Reads a model file (`mmp-model/1`).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let m = py.detach(|| Model::read(&path)).map_err(io_error)?;
+        Ok(PyModel { inner: m })
+    }
+
+    /// Writes the model atomically; `mmp plan` and `mmp eval` read the same file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| self.inner.write(&path)).map_err(io_error)
+    }
+
+    /// The weights of the (log-)linear part, one per feature name.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.inner.weights().to_pyarray(py).into_any()
+    }
+
+    #[getter]
+    fn bias(&self) -> f64 {
+        self.inner.bias()
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.inner.feature_names.clone()
+    }
+
+    /// "grid" or "tabular".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.inner.kind {
+            ModelKind::Grid => "grid",
+            ModelKind::Tabular => "tabular",
+        }
+    }
+
+    #[getter]
+    fn algorithm(&self) -> String {
+        self.inner.algorithm.clone()
+    }
+
+    #[getter]
+    fn lam(&self) -> f64 {
+        self.inner.lambda
+    }
+
+    #[getter]
+    fn objective(&self) -> f64 {
+        self.inner.objective
+    }
+
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+
+    /// Whether the cost has LEARCH's trees (then `weights`/`bias` are its log-linear part).
+    #[getter]
+    fn is_learch(&self) -> bool {
+        matches!(self.inner.cost, mmp::model::CostModel::Learch(_))
+    }
+
+    /// The training report (step rule, certified gap, planning calls, timings, selection
+    /// table…) as a dict, as stored in the model file's `training` object.
+    #[getter]
+    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.inner.training).map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// The cost per cell of an (H, W, d) feature map: an (H, W) float64 array, +inf on
+    /// blocked cells.
+    #[pyo3(signature = (features, blocked=None))]
+    fn cost_map<'py>(
+        &self,
+        py: Python<'py>,
+        features: &Bound<'py, PyAny>,
+        blocked: Option<PyReadonlyArrayDyn<'py, bool>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        grid_only(&self.inner)?;
+        let map = self.checked_map(features, blocked)?;
+        let cost = py.detach(|| self.inner.grid_cost_map(&map));
+        Ok(Array2::from_shape_vec((map.rows(), map.cols()), cost)
+            .map_err(value_error)?
+            .into_pyarray(py)
+            .into_any())
+    }
+
+    /// The reward of each row of an (n, d) feature array (tabular models: F w; LEARCH:
+    /// −exp(log-cost)).
+    fn reward<'py>(
+        &self,
+        py: Python<'py>,
+        features: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let a = features.as_array();
+        let (n, d) = (a.nrows(), a.ncols());
+        if d != self.inner.weights().len() {
+            return Err(value_error(format!(
+                "features: {d} columns, the model has {} features",
+                self.inner.weights().len()
+            )));
+        }
+        let f = Features::new(n, d, a.iter().copied().collect()).map_err(value_error)?;
+        Ok(self.inner.tabular_reward(&f).into_pyarray(py).into_any())
+    }
+
+    /// Plans from `start` to `goal` ((row, col)) on an (H, W, d) feature map under this
+    /// model's cost: (path as (N, 2) int64, cost).
+    #[pyo3(signature = (features, start, goal, blocked=None))]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        features: &Bound<'py, PyAny>,
+        start: (usize, usize),
+        goal: (usize, usize),
+        blocked: Option<PyReadonlyArrayDyn<'py, bool>>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64)> {
+        grid_only(&self.inner)?;
+        let map = self.checked_map(features, blocked)?;
+        let path = py
+            .detach(|| self.inner.plan(&map, start, goal))
+            .map_err(value_error)?;
+        Ok((cells_array(py, &path.cells), path.cost))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "mmp.Model(kind={:?}, algorithm={:?}, features={:?}, bias={:.4}, weights={:?})",
+            self.kind(),
+            self.inner.algorithm,
+            self.inner.feature_names,
+            self.inner.bias(),
+            self.inner.weights()
+        )
+    }
+}
+
+impl PyModel {
+    fn checked_map(
+        &self,
+        features: &Bound<'_, PyAny>,
+        blocked: Option<PyReadonlyArrayDyn<'_, bool>>,
+    ) -> PyResult<GridMap> {
+        let map = grid_map(features, blocked, "map")?;
+        if map.dim() != self.inner.weights().len() {
+            return Err(value_error(format!(
+                "features: {} layers, the model has {} ({:?})",
+                map.dim(),
+                self.inner.weights().len(),
+                self.inner.feature_names
+            )));
+        }
+        Ok(map)
+    }
+}
+
+/// The cheapest path on an (H, W) cost map (costs > 0; +inf or `blocked` cells are
+/// impassable): (path as (N, 2) int64 of (row, col), cost).
+#[pyfunction]
+#[pyo3(signature = (cost_map, start, goal, blocked=None, connectivity=8))]
+fn plan<'py>(
+    py: Python<'py>,
+    cost_map: PyReadonlyArray2<'py, f64>,
+    start: (usize, usize),
+    goal: (usize, usize),
+    blocked: Option<PyReadonlyArray2<'py, bool>>,
+    connectivity: u32,
+) -> PyResult<(Bound<'py, PyAny>, f64)> {
+    let a = cost_map.as_array();
+    let (rows, cols) = (a.nrows(), a.ncols());
+    let mut cost: Vec<f64> = a.iter().copied().collect();
+    if let Some(b) = blocked {
+        let b = b.as_array();
+        if b.shape() != [rows, cols] {
+            return Err(value_error(format!(
+                "blocked: shape {:?} differs from the cost map's ({rows}, {cols})",
+                b.shape()
+            )));
+        }
+        for (c, &blk) in cost.iter_mut().zip(b.iter()) {
+            if blk {
+                *c = f64::INFINITY;
+            }
+        }
+    }
+    let planner = GridPlanner {
+        rows,
+        cols,
+        connectivity: self::connectivity(connectivity)?,
+        corner_cutting: false,
+    };
+    let path = py
+        .detach(|| planner.shortest_path(&cost, start, goal, &mut GridSearch::default()))
+        .map_err(value_error)?;
+    Ok((cells_array(py, &path.cells), path.cost))
+}
+
+/// Optimal values and a greedy policy of a tabular MDP by value iteration. `transitions`
+/// are (s, a, s', p) rows; `reward` has one entry per (s, a) in an (S, A) array; terminal
+/// states have value 0 and policy −1.
+#[pyfunction]
+#[pyo3(signature = (transitions, reward, discount, terminals=None))]
+fn solve<'py>(
+    py: Python<'py>,
+    transitions: PyReadonlyArray2<'py, f64>,
+    reward: PyReadonlyArray2<'py, f64>,
+    discount: f64,
+    terminals: Option<PyReadonlyArray1<'py, i64>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let r = reward.as_array();
+    let (s, na) = (r.nrows(), r.ncols());
+    let t = transitions.as_array();
+    if t.ncols() != 4 {
+        return Err(value_error(format!(
+            "transitions: expected rows (s, a, s', p), got shape {:?}",
+            t.shape()
+        )));
+    }
+    let mut b = MdpBuilder::new(s).n_actions(na).discount(discount);
+    if let Some(term) = terminals {
+        for (i, &x) in term.as_array().iter().enumerate() {
+            if x < 0 {
+                return Err(value_error(format!("terminals[{i}]: {x} is negative")));
+            }
+            b = b.terminal(x as usize);
+        }
+    }
+    for (i, row) in t.rows().into_iter().enumerate() {
+        let int = |v: f64, what: &str| -> PyResult<usize> {
+            if v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as usize)
+            } else {
+                Err(value_error(format!(
+                    "transitions[{i}]: {what} {v} is not a non-negative integer"
+                )))
+            }
+        };
+        b.push_transition(
+            int(row[0], "state")?,
+            int(row[1], "action")? as u32,
+            int(row[2], "next state")?,
+            row[3],
+        );
+    }
+    let mdp = b.build().map_err(value_error)?;
+    let mut row_reward = vec![0.0; mdp.n_rows()];
+    for (sa, rr) in row_reward.iter_mut().enumerate() {
+        *rr = r[[mdp.state_of_row(sa), mdp.action_of_row(sa) as usize]];
+    }
+    let plan = py
+        .detach(|| ValueIteration::default().plan(&mdp, &row_reward))
+        .map_err(value_error)?;
+    let policy: Vec<i64> = plan
+        .policy
+        .iter()
+        .map(|p| p.map_or(-1, |sa| mdp.action_of_row(sa) as i64))
+        .collect();
+    Ok((
+        plan.values.into_pyarray(py).into_any(),
+        policy.into_pyarray(py).into_any(),
+    ))
+}
+
+#[pymodule]
+fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGridData>()?;
+    m.add_class::<PyTabularData>()?;
+    m.add_class::<PyModel>()?;
+    m.add_function(wrap_pyfunction!(read_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(train, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    Ok(())
+}

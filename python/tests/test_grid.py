@@ -1,0 +1,165 @@
+"""Grid datasets from NumPy: same model as the CLI on the same files, errors that name the
+map and path, models that go both ways between Python and the CLI, one copy of the
+features."""
+
+import json
+import resource
+
+import numpy as np
+import pytest
+
+import mmp
+from conftest import load_json
+
+TRAIN = "examples/nav/train/manifest.json"
+TEST_MAP = "examples/nav/test/map0.npy"
+
+
+def arrays_of(repo, manifest):
+    """The manifest's maps as plain NumPy dicts (what a user has in memory)."""
+    m = load_json(repo / manifest)
+    base = (repo / manifest).parent
+    maps = []
+    for e in m["maps"]:
+        d = {"features": np.load(base / e["features"]), "paths": [np.array(p) for p in e["paths"]]}
+        if "blocked" in e:
+            d["blocked"] = np.load(base / e["blocked"])
+        if "weight" in e:
+            d["weight"] = e["weight"]
+        maps.append(d)
+    return maps, m["feature_names"], m.get("connectivity", 8)
+
+
+def test_numpy_dataset_trains_to_the_cli_weights(repo, cli, tmp_path):
+    maps, names, conn = arrays_of(repo, TRAIN)
+    ds = mmp.GridDataset(maps, names, connectivity=conn)
+    assert ds.n_maps == len(maps) and ds.feature_names == names
+    for algo in ["bundle", "subgradient"]:
+        py = mmp.train(ds, algo=algo, iterations=50)
+        out = tmp_path / f"{algo}.json"
+        cli("train", repo / TRAIN, "--algo", algo, "--iterations", 50, "-o", out, "-q")
+        m = load_json(out)
+        assert py.weights.tolist() == m["weights"], algo
+        assert py.bias == m["bias"] and py.objective == m["objective"]
+    # lists of (row, col) tuples and float64 features are accepted too
+    as_lists = [
+        {**d, "features": d["features"].astype(np.float64), "paths": [list(map(tuple, p)) for p in d["paths"]]}
+        for d in maps
+    ]
+    again = mmp.train(mmp.GridDataset(as_lists, names, connectivity=conn), iterations=50)
+    assert again.weights.tolist() == mmp.train(ds, iterations=50).weights.tolist()
+
+
+def test_models_go_both_ways_between_python_and_the_cli(repo, cli, tmp_path):
+    ds = mmp.read_dataset(repo / TRAIN)
+    model = mmp.train(ds)
+    p = tmp_path / "py_model.json"
+    model.save(p)
+    out = cli("plan", "--model", p, "--features", repo / TEST_MAP, "--start", "27,7", "--goal", "9,9")
+    planned = json.loads(out.stdout)
+    path, cost = model.plan(np.load(repo / TEST_MAP), (27, 7), (9, 9))
+    assert path.tolist() == planned["path"] and cost == pytest.approx(planned["cost"], rel=1e-12)
+    # and a CLI model loads in Python with the same numbers
+    q = tmp_path / "cli_model.json"
+    cli("train", repo / TRAIN, "-o", q, "-q")
+    loaded = mmp.Model.load(q)
+    assert loaded.weights.tolist() == model.weights.tolist() and loaded.bias == model.bias
+    assert loaded.report["gap"] == model.report["gap"] and loaded.kind == "grid"
+    cost_map = loaded.cost_map(np.load(repo / TEST_MAP))
+    assert cost_map.shape == (32, 32) and np.all(cost_map > 0)
+    assert mmp.plan(cost_map, (27, 7), (9, 9))[1] == pytest.approx(cost, rel=1e-12)
+
+
+def _square(n=8, d=2):
+    f = np.ones((n, n, d), dtype=np.float32)
+    return {"features": f, "paths": [np.array([[0, 0], [1, 1], [2, 2]])]}
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (lambda m: m.update(features=np.ones((8, 8), np.float32)), ["maps[1].features", "(H, W, d)"]),
+        (lambda m: m["features"].__setitem__((3, 4, 1), np.nan), ["maps[1].features", "NaN"]),
+        (lambda m: m["features"].__setitem__((3, 4, 0), -1.0), ["maps[1].features", "≥ 0"]),
+        (lambda m: m["paths"].append(np.array([[0, 0], [0, 1], [0, 9]])), ["maps[1].paths[1][2]"]),
+        (lambda m: m["paths"].append(np.array([[0, 0], [-1, 0]])), ["maps[1].paths[1][1]", "outside"]),
+        (lambda m: m["paths"].append(np.array([1, 2, 3])), ["maps[1].paths[1]", "N×2"]),
+        (lambda m: m.update(blocked=np.zeros((4, 4), bool)), ["maps[1].blocked", "shape"]),
+        (lambda m: m.update(weight=-1.0), ["maps[1].weight"]),
+    ],
+)
+def test_bad_arrays_raise_value_errors_naming_map_and_path(change, words):
+    good, bad = _square(), _square()
+    change(bad)
+    with pytest.raises(ValueError) as e:
+        mmp.GridDataset([good, bad], ["a", "b"])
+    for w in words:
+        assert w in str(e.value), str(e.value)
+
+
+def test_other_errors_are_python_exceptions(repo, tmp_path):
+    ds = mmp.read_dataset(repo / TRAIN)
+    with pytest.raises(ValueError, match="unknown learner"):
+        mmp.train(ds, algo="sgd")
+    with pytest.raises(ValueError, match="--horizon|horizon"):
+        mmp.train(ds, algo="subgradient", horizon=5)
+    with pytest.raises(OSError):
+        mmp.read_dataset(tmp_path / "missing.json")
+    with pytest.raises(OSError):
+        mmp.Model.load(tmp_path / "missing.json")
+    model = mmp.train(ds, iterations=3)
+    with pytest.raises(ValueError, match="layers"):
+        model.cost_map(np.ones((4, 4, 3)))
+    with pytest.raises(ValueError):
+        mmp.plan(np.ones((4, 4)), (0, 0), (9, 9))
+
+
+def test_callback_sees_iterations_and_can_stop(repo):
+    ds = mmp.read_dataset(repo / TRAIN)
+    seen = []
+
+    def cb(r):
+        seen.append(r)
+        return r["iteration"] < 4
+
+    m = mmp.train(ds, algo="subgradient", iterations=100, callback=cb)
+    assert [r["iteration"] for r in seen] == [1, 2, 3, 4]
+    assert m.iterations == 4 and len(seen[0]["weights"]) == 9
+    # an exception in the callback stops training and propagates
+    with pytest.raises(ZeroDivisionError):
+        mmp.train(ds, callback=lambda r: 1 / 0)
+
+
+def test_keyboard_interrupt_stops_training(repo):
+    import os
+    import signal
+    import threading
+    import time
+
+    ds = mmp.read_dataset(repo / "examples/nav/train/manifest.json")
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    t = time.time()
+    with pytest.raises(KeyboardInterrupt):
+        mmp.train(ds, algo="subgradient", iterations=10_000_000, tolerance=0.0)
+    assert time.time() - t < 30
+
+
+def test_large_map_is_copied_at_most_once(tmp_path):
+    """A 4096²×8 float32 map (512 MiB): building the dataset and training add at most one copy
+    of the features (plus per-cell planning buffers, a fraction of it)."""
+    n, d = 4096, 8
+    features = np.random.default_rng(0).random((n, n, d), dtype=np.float32)
+    path = np.array([[i, i] for i in range(0, 200)])
+    size = features.nbytes
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    ds = mmp.GridDataset([{"features": features, "paths": [path]}], [f"f{j}" for j in range(d)])
+    after_dataset = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    model = mmp.train(ds, iterations=2)
+    after_train = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(f"features {size / 2**20:.0f} MiB; peak RSS +{(after_dataset - before) / 2**20:.0f} MiB "
+          f"after the dataset, +{(after_train - before) / 2**20:.0f} MiB after training")
+    assert after_dataset - before <= 1.05 * size
+    # training adds per-cell buffers (cost map, margin map, search state), not feature copies
+    assert after_train - before <= 2.0 * size
+    assert model.iterations == 2
