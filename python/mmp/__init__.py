@@ -31,6 +31,7 @@ __all__ = [
     "train",
     "plan",
     "solve",
+    "generate_nav",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -354,3 +355,22 @@ def train(
         bool(select),
         callback,
     )
+
+
+def generate_nav(
+    size: int = 128,
+    maps: int = 2,
+    paths: int = 4,
+    test_maps: int = 4,
+    seed: int = 1,
+    expert: str = "roads",
+    noise: float = 0.0,
+) -> Tuple[GridDataset, GridDataset]:
+    """Generated terrain (8 features) with an expert's paths, as ``mmp gen nav`` makes it:
+    ``(training, held_out)`` datasets with ``true_cost`` arrays. ``expert``: ``roads``,
+    ``trees`` or ``nonlinear``; ``noise``: σ of the expert's log-normal cost noise.
+    Requests that cannot fit in memory raise ``ValueError`` before allocating."""
+    train_, test_ = _mmp.generate_nav(
+        int(size), int(maps), int(paths), int(test_maps), int(seed), expert, float(noise)
+    )
+    return GridDataset._wrap(train_), GridDataset._wrap(test_)

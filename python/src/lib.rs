@@ -353,7 +353,7 @@ impl Observer for PyObserver {
                 d.set_item("weights", r.weights.to_pyarray(py))?;
                 let out = cb.bind(py).call1((d,))?;
                 // only an explicit False stops
-                Ok(!(out.is_instance_of::<pyo3::types::PyBool>() && !out.is_truthy()?))
+                Ok(!out.is_instance_of::<pyo3::types::PyBool>() || out.is_truthy()?)
             });
             match result {
                 Ok(true) => {}
@@ -731,6 +731,39 @@ fn solve<'py>(
     ))
 }
 
+/// Generated terrain with an expert's paths (`mmp gen nav`): (training, held-out) datasets.
+#[pyfunction]
+#[pyo3(signature = (size, maps, paths, test_maps, seed, expert, noise))]
+#[allow(clippy::too_many_arguments)]
+fn generate_nav(
+    py: Python<'_>,
+    size: usize,
+    maps: usize,
+    paths: usize,
+    test_maps: usize,
+    seed: u64,
+    expert: &str,
+    noise: f64,
+) -> PyResult<(PyGridData, PyGridData)> {
+    let synth = mmp::nav::NavSynth {
+        size,
+        maps,
+        paths,
+        seed,
+        behaviour: expert
+            .parse()
+            .map_err(|e| value_error(format!("expert: {e}")))?,
+        noise,
+    };
+    let (train, test) = py
+        .detach(|| mmp::nav::generate_split(&synth, test_maps))
+        .map_err(value_error)?;
+    let wrap = |d| PyGridData {
+        inner: Arc::new(Dataset::Grid(d)),
+    };
+    Ok((wrap(train), wrap(test)))
+}
+
 #[pymodule]
 fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGridData>()?;
@@ -740,5 +773,6 @@ fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(generate_nav, m)?)?;
     Ok(())
 }

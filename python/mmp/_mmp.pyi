@@ -1,0 +1,107 @@
+"""Type stubs of the extension module (the public API is re-exported by ``mmp``)."""
+
+from typing import Any, Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+class GridData:
+    def __init__(
+        self,
+        feature_names: Sequence[str],
+        connectivity: int,
+        features: Sequence[np.ndarray],
+        paths: Sequence[Sequence[npt.NDArray[np.int64]]],
+        blocked: Sequence[Optional[npt.NDArray[np.bool_]]],
+        weights: Sequence[float],
+        true_costs: Sequence[Optional[npt.NDArray[np.float64]]],
+    ) -> None: ...
+    def save(self, path: str) -> None: ...
+    @property
+    def feature_names(self) -> List[str]: ...
+    @property
+    def n_maps(self) -> int: ...
+    @property
+    def n_examples(self) -> int: ...
+    def features(self, k: int) -> npt.NDArray[np.float32]: ...
+    def paths(self, k: int) -> List[npt.NDArray[np.int64]]: ...
+
+class TabularData:
+    @staticmethod
+    def from_json(json: str, origin: str) -> "TabularData": ...
+    def save(self, path: str) -> None: ...
+    @property
+    def n_examples(self) -> int: ...
+    def shape(self, k: int) -> Tuple[int, int, int]: ...
+
+class Model:
+    """A learned cost (grid) or reward (tabular) model; the file format of ``mmp train``."""
+
+    @staticmethod
+    def load(path: str) -> "Model": ...
+    def save(self, path: str) -> None: ...
+    @property
+    def weights(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def bias(self) -> float: ...
+    @property
+    def feature_names(self) -> List[str]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def algorithm(self) -> str: ...
+    @property
+    def lam(self) -> float: ...
+    @property
+    def objective(self) -> float: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def is_learch(self) -> bool: ...
+    @property
+    def report(self) -> dict: ...
+    def cost_map(
+        self, features: np.ndarray, blocked: Optional[npt.NDArray[np.bool_]] = None
+    ) -> npt.NDArray[np.float64]: ...
+    def reward(self, features: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def plan(
+        self,
+        features: np.ndarray,
+        start: Tuple[int, int],
+        goal: Tuple[int, int],
+        blocked: Optional[npt.NDArray[np.bool_]] = None,
+    ) -> Tuple[npt.NDArray[np.int64], float]: ...
+
+def read_dataset(path: str) -> Any: ...
+def train(
+    dataset: Any,
+    algo: str,
+    lam: Optional[float],
+    loss: Optional[str],
+    loss_scale: Optional[float],
+    iterations: Optional[int],
+    horizon: Optional[int],
+    tolerance: Optional[float],
+    threads: Optional[int],
+    seed: Optional[int],
+    step: Optional[str],
+    mode: Optional[str],
+    select: bool,
+    callback: Optional[Callable[[dict], Any]],
+) -> Model: ...
+def plan(
+    cost_map: npt.NDArray[np.float64],
+    start: Tuple[int, int],
+    goal: Tuple[int, int],
+    blocked: Optional[npt.NDArray[np.bool_]] = None,
+    connectivity: int = 8,
+) -> Tuple[npt.NDArray[np.int64], float]: ...
+def solve(
+    transitions: npt.NDArray[np.float64],
+    reward: npt.NDArray[np.float64],
+    discount: float,
+    terminals: Optional[npt.NDArray[np.int64]] = None,
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]: ...
+def generate_nav(
+    size: int, maps: int, paths: int, test_maps: int, seed: int, expert: str, noise: float
+) -> Tuple[GridData, GridData]: ...
