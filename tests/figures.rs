@@ -5,7 +5,7 @@
 use mmp::nav::demo::features_figure;
 use mmp::nav::{generate_dataset, NavSynth};
 use mmp::render::figure::{
-    cost_panel, short_number, Figure, Key, LegendPosition, LineChart, Series,
+    cost_panel, short_number, Figure, Key, LegendPosition, LineChart, Series, TickLabels,
 };
 use mmp::render::{viridis, Canvas};
 
@@ -30,6 +30,7 @@ fn one_point_per_series_is_still_drawn() {
         width: 480,
         height: 320,
         legend_at: LegendPosition::UpperRight,
+        x_ticks: TickLabels::Plain,
     }
     .render()
     .unwrap();

@@ -207,16 +207,18 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         .collect();
     let img = LineChart {
         title: "objectworld: expected value difference against demonstrations",
-        x_label: "demonstrations (log2)",
+        x_label: "demonstrations (log scale)",
         y_label: "EVD (value of the optimal policy − of the learned one)",
         series,
         notes: vec![format!(
-            "Mean over {restarts} restarts on a {size}×{size} objectworld; lower is better, 0 = \
-             as good as the true reward."
+            "Mean over {restarts} restart{} on a {size}×{size} objectworld; lower is better, 0 = \
+             as good as the true reward.",
+            if *restarts == 1 { "" } else { "s" }
         )],
         width: 960,
         height: 540,
         legend_at: mmp::render::figure::LegendPosition::UpperRight,
+        x_ticks: mmp::render::figure::TickLabels::PowersOfTwo,
     }
     .render()?;
     let png = out.join("objectworld.png");

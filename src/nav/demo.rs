@@ -14,6 +14,7 @@ use crate::learn::{GridExample, GridLoss, GridMap};
 use crate::plan::{GridSearch, PlanError};
 use crate::render::figure::{
     cost_panel, value_panel, Figure, Key, LegendPosition, LineChart, Panel, RenderError, Series,
+    TickLabels,
 };
 use crate::render::{cell_scale, draw_path, Canvas, AUGMENTED, EXPERT, PLANNED};
 use crate::train::{train, Algorithm, Dataset, SelectConfig, TrainConfig, TrainError, Trained};
@@ -597,7 +598,7 @@ fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderErr
     );
     LineChart {
         title: "convergence: best objective found and certified lower bound",
-        x_label: "loss-augmented planning calls (log10)",
+        x_label: "loss-augmented planning calls (log scale)",
         y_label: "MMP objective c(w)",
         series: vec![
             line("bundle: best objective", BUNDLE, &bu, false),
@@ -617,6 +618,7 @@ fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderErr
         width: 960,
         height: 540,
         legend_at: LegendPosition::MiddleRight,
+        x_ticks: TickLabels::PowersOfTen,
     }
     .render()
 }

@@ -443,6 +443,37 @@ pub struct Series<'a> {
     pub dashed: bool,
 }
 
+/// How the x axis labels its ticks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TickLabels {
+    /// The value itself.
+    Plain,
+    /// x is log₂ of a count: integer ticks are labelled 2^x (1, 2, 4, 8…), the others not.
+    PowersOfTwo,
+    /// x is log₁₀ of a count: integer ticks are labelled 10^x (10, 100, 1000…), the others not.
+    PowersOfTen,
+}
+
+/// Tick labels with as many decimals as the tick spacing over `lo..hi` needs.
+fn tick_label(v: f64, lo: f64, hi: f64) -> String {
+    let step = ((hi - lo) / 10.0).abs();
+    let a = v.abs().max((hi - lo).abs());
+    if step > 0.0 && (1e-3..1e6).contains(&a) {
+        let decimals = (-step.log10().floor()).max(0.0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        short_number(v)
+    }
+}
+
+fn power_label(v: f64, base: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        short_number(base.powf(v.round()))
+    } else {
+        String::new()
+    }
+}
+
 /// A line chart with labelled axes, ticks, a legend and notes underneath.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineChart<'a> {
@@ -456,6 +487,7 @@ pub struct LineChart<'a> {
     pub height: usize,
     /// Where the legend goes (where it hides no data).
     pub legend_at: LegendPosition,
+    pub x_ticks: TickLabels,
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -512,8 +544,12 @@ impl LineChart<'_> {
                 .y_desc(self.y_label)
                 .axis_desc_style(text(18))
                 .label_style(text(15))
-                .x_label_formatter(&|v| short_number(*v))
-                .y_label_formatter(&|v| short_number(*v))
+                .x_label_formatter(&|v| match self.x_ticks {
+                    TickLabels::Plain => tick_label(*v, x0, x1),
+                    TickLabels::PowersOfTwo => power_label(*v, 2.0),
+                    TickLabels::PowersOfTen => power_label(*v, 10.0),
+                })
+                .y_label_formatter(&|v| tick_label(*v, y0, y1))
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(215, 215, 215))
                 .draw()
