@@ -11,7 +11,7 @@
 //! only; 0 otherwise. γ = 0.9. Demonstrations: 8 steps from uniformly random starts by the
 //! optimal policy for the true reward.
 
-use crate::learn::{Demo, LossKind, TabularExample};
+use crate::learn::{Demo, LearnError, LossKind, TabularExample};
 use crate::mdp::{Features, Mdp, MdpBuilder};
 use crate::plan::{q_values, Planner, Policy, ValueIteration};
 use crate::synth::{rollout, Rng};
@@ -365,4 +365,141 @@ pub fn fit_learner(
             .best_reward,
         ),
     })
+}
+
+crate::names::named_enum!(FeatureKind, "feature set", {
+    Continuous => "continuous",
+    Discrete => "discrete",
+});
+
+/// The `mmp bench objectworld` experiment: for each restart r a training world and a transfer
+/// world (seeds from `seed` and r), for each number of demonstrations k that many 8-step
+/// demonstrations, every learner trained on the 8-step time-unrolled MDP and scored on both
+/// worlds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    pub demos: Vec<usize>,
+    pub restarts: usize,
+    pub size: usize,
+    pub features: FeatureKind,
+    pub learners: Vec<BenchLearner>,
+    pub loss: LossKind,
+    pub loss_scale: f64,
+    pub lambda: f64,
+    pub iterations: usize,
+    pub seed: u64,
+}
+
+/// One learner's score on one world.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct BenchScore {
+    /// Expected value difference on the training world.
+    pub evd: f64,
+    /// The same on a fresh transfer world.
+    pub transfer_evd: f64,
+    /// Fraction of states whose greedy action differs from the optimal one.
+    pub misprediction: f64,
+    /// Time of the fit.
+    pub seconds: f64,
+}
+
+/// Why the benchmark stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error("{option} {value}: {message}")]
+    Config {
+        option: &'static str,
+        value: String,
+        message: &'static str,
+    },
+    #[error(transparent)]
+    Request(#[from] crate::resources::RequestError),
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+    #[error("interrupted")]
+    Interrupted,
+}
+
+/// Mean and (population) standard deviation.
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
+    (m, s)
+}
+
+impl BenchConfig {
+    /// Checks the sizes (and that the worlds fit in memory) before any work.
+    pub fn check(&self) -> Result<(), BenchError> {
+        let bad = |option, value: String, message| BenchError::Config {
+            option,
+            value,
+            message,
+        };
+        if self.size < 4 {
+            return Err(bad("--size", self.size.to_string(), "must be ≥ 4"));
+        }
+        if self.restarts == 0 {
+            return Err(bad("--restarts", "0".into(), "must be ≥ 1"));
+        }
+        if self.demos.is_empty() || self.demos.contains(&0) {
+            return Err(bad(
+                "--demos",
+                format!("{:?}", self.demos),
+                "needs at least one count, each ≥ 1",
+            ));
+        }
+        if self.learners.is_empty() {
+            return Err(bad(
+                "--learners",
+                String::new(),
+                "needs at least one learner",
+            ));
+        }
+        crate::resources::check_request(
+            "--size",
+            self.size,
+            2 * memory_bytes(self.size, self.features),
+        )?;
+        Ok(())
+    }
+
+    /// Runs the benchmark: `scores[learner][count][restart]`. `progress(r, c)` is told when
+    /// count `c` of restart `r` is done and stops the run by returning false.
+    pub fn run(
+        &self,
+        progress: &mut dyn FnMut(usize, usize) -> bool,
+    ) -> Result<Vec<Vec<Vec<BenchScore>>>, BenchError> {
+        self.check()?;
+        let mut scores = vec![vec![Vec::new(); self.demos.len()]; self.learners.len()];
+        for r in 0..self.restarts {
+            let world_seed = self.seed.wrapping_mul(7919).wrapping_add(r as u64);
+            let world = generate(self.size, self.features, world_seed);
+            let transfer = generate(self.size, self.features, world_seed.wrapping_add(100_000));
+            for (ci, &k) in self.demos.iter().enumerate() {
+                let mut rng = Rng(self.seed ^ ((r as u64) << 20) ^ k as u64);
+                let demos = world.demos(k, 8, &mut rng);
+                let ex = world.unrolled_example(&demos, self.loss, self.loss_scale, 8);
+                for (li, &learner) in self.learners.iter().enumerate() {
+                    let t = std::time::Instant::now();
+                    let fit = fit_learner(learner, &ex, self.lambda, self.iterations)?;
+                    let (learned, learned_transfer) =
+                        (fit.reward(&world.features), fit.reward(&transfer.features));
+                    let seconds = t.elapsed().as_secs_f64();
+                    let (evd, misprediction) = world.score(&learned);
+                    let (transfer_evd, _) = transfer.score(&learned_transfer);
+                    scores[li][ci].push(BenchScore {
+                        evd,
+                        transfer_evd,
+                        misprediction,
+                        seconds,
+                    });
+                }
+                if !progress(r, ci) {
+                    return Err(BenchError::Interrupted);
+                }
+            }
+        }
+        Ok(scores)
+    }
 }

@@ -1,10 +1,8 @@
 //! `mmp bench objectworld`: EVD against the number of demonstrations for every learner.
 
 use anyhow::{Context, Result};
-use mmp::learn::LossKind;
-use mmp::objectworld::{generate, FeatureKind};
+use mmp::objectworld::{mean_std, BenchConfig, BenchScore};
 use mmp::render::figure::{LineChart, Series};
-use mmp::synth::Rng;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -56,13 +54,6 @@ pub enum BenchCommand {
     },
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
-    (m, s)
-}
-
 pub fn run(cmd: &BenchCommand) -> Result<()> {
     let BenchCommand::Objectworld {
         demos,
@@ -77,7 +68,6 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         seed,
         out,
     } = cmd;
-    let loss_kind: LossKind = loss.parse().map_err(anyhow::Error::msg)?;
     let counts: Vec<usize> = demos
         .split(',')
         .map(|s| {
@@ -86,61 +76,41 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                 .with_context(|| format!("--demos: {s:?} is not a number"))
         })
         .collect::<Result<_>>()?;
-    let kind = match features.as_str() {
-        "continuous" => FeatureKind::Continuous,
-        "discrete" => FeatureKind::Discrete,
-        other => anyhow::bail!("--features {other}: expected continuous or discrete"),
-    };
     let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
-    let learners: Vec<mmp::objectworld::BenchLearner> = names
-        .iter()
-        .map(|n| n.parse().map_err(|e| anyhow::anyhow!("--learners: {e}")))
-        .collect::<Result<_>>()?;
-    anyhow::ensure!(
-        *size >= 4 && *restarts >= 1 && !counts.is_empty(),
-        "--size ≥ 4, --restarts ≥ 1 and at least one --demos count"
-    );
-    mmp::resources::check_request(
-        "--size",
-        size,
-        2 * mmp::objectworld::memory_bytes(*size, kind),
-    )?;
+    let config = BenchConfig {
+        demos: counts.clone(),
+        restarts: *restarts,
+        size: *size,
+        features: features
+            .parse()
+            .map_err(|e| anyhow::anyhow!("--features: {e}"))?,
+        learners: names
+            .iter()
+            .map(|n| n.parse().map_err(|e| anyhow::anyhow!("--learners: {e}")))
+            .collect::<Result<_>>()?,
+        loss: loss.parse().map_err(|e| anyhow::anyhow!("--loss: {e}"))?,
+        loss_scale: *loss_scale,
+        lambda: *lambda,
+        iterations: *iterations,
+        seed: *seed,
+    };
+    config.check()?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    // results[learner][count] = (evd, transfer evd, misprediction, seconds) per restart
-    let mut results = vec![vec![Vec::new(); counts.len()]; names.len()];
     let t0 = Instant::now();
-    for r in 0..*restarts {
-        let world = generate(*size, kind, seed.wrapping_mul(7919).wrapping_add(r as u64));
-        let transfer = generate(
-            *size,
-            kind,
-            seed.wrapping_mul(7919).wrapping_add(100_000 + r as u64),
-        );
-        for (ci, &k) in counts.iter().enumerate() {
-            let mut rng = Rng(seed ^ ((r as u64) << 20) ^ k as u64);
-            let demos = world.demos(k, 8, &mut rng);
-            let ex = world.unrolled_example(&demos, loss_kind, *loss_scale, 8);
-            for li in 0..learners.len() {
-                let t = Instant::now();
-                let fit = mmp::objectworld::fit_learner(learners[li], &ex, *lambda, *iterations)?;
-                let (learned, learned_transfer) =
-                    (fit.reward(&world.features), fit.reward(&transfer.features));
-                let secs = t.elapsed().as_secs_f64();
-                let (evd, mis) = world.score(&learned);
-                let (tevd, _) = transfer.score(&learned_transfer);
-                results[li][ci].push((evd, tevd, mis, secs));
-            }
-            if crate::cli::interrupted() {
-                anyhow::bail!("interrupted");
-            }
+    let results = config.run(&mut |r, c| {
+        if c + 1 == counts.len() {
+            eprintln!(
+                "[{:6.1} s] restart {}/{} done",
+                t0.elapsed().as_secs_f64(),
+                r + 1,
+                restarts
+            );
         }
-        eprintln!(
-            "[{:6.1} s] restart {}/{} done",
-            t0.elapsed().as_secs_f64(),
-            r + 1,
-            restarts
-        );
-    }
+        !crate::cli::interrupted()
+    })?;
+    let column = |li: usize, ci: usize, f: fn(&BenchScore) -> f64| {
+        mean_std(&results[li][ci].iter().map(f).collect::<Vec<_>>())
+    };
     // table
     println!(
         "objectworld {size}×{size}, {} features, {restarts} restarts, 8-step demonstrations; EVD mean ± std (transfer EVD), misprediction, seconds per fit",
@@ -156,11 +126,10 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         print!("{k:>6}");
         let mut row = json!({"demos": k});
         for (li, n) in names.iter().enumerate() {
-            let v = &results[li][ci];
-            let (e, es) = mean_std(&v.iter().map(|x| x.0).collect::<Vec<_>>());
-            let (te, _) = mean_std(&v.iter().map(|x| x.1).collect::<Vec<_>>());
-            let (mi, _) = mean_std(&v.iter().map(|x| x.2).collect::<Vec<_>>());
-            let (s, _) = mean_std(&v.iter().map(|x| x.3).collect::<Vec<_>>());
+            let (e, es) = column(li, ci, |x| x.evd);
+            let (te, _) = column(li, ci, |x| x.transfer_evd);
+            let (mi, _) = column(li, ci, |x| x.misprediction);
+            let (s, _) = column(li, ci, |x| x.seconds);
             print!(
                 " | {:>7.2} ± {:>5.2} ({:>7.2}) {:>5.1}% {:>7.3}s",
                 e,
@@ -186,12 +155,7 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
             counts
                 .iter()
                 .enumerate()
-                .map(|(ci, &k)| {
-                    (
-                        (k as f64).log2(),
-                        mean_std(&results[li][ci].iter().map(|x| x.0).collect::<Vec<_>>()).0,
-                    )
-                })
+                .map(|(ci, &k)| ((k as f64).log2(), column(li, ci, |x| x.evd).0))
                 .collect()
         })
         .collect();

@@ -200,10 +200,9 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             );
             anyhow::ensure!(*demos >= 1, "--demos {demos} must be at least 1");
             anyhow::ensure!(*demo_len >= 1, "--demo-len {demo_len} must be at least 1");
-            let kind = match features.as_str() {
-                "discrete" => mmp::objectworld::FeatureKind::Discrete,
-                _ => mmp::objectworld::FeatureKind::Continuous,
-            };
+            let kind: mmp::objectworld::FeatureKind = features
+                .parse()
+                .map_err(|e| anyhow::anyhow!("--features: {e}"))?;
             mmp::resources::check_request(
                 "--size",
                 size,
