@@ -324,7 +324,7 @@ pub fn fit_learner(
                 iterations,
                 ..Default::default()
             }
-            .fit_tabular(one)?
+            .fit_tabular_observed(one, &mut Silent)?
             .model,
         ),
         BenchLearner::Qp => LearnedReward::Linear(

@@ -42,7 +42,7 @@ fn learch_beats_linear_mmp_on_a_nonlinear_cost_and_keeps_costs_positive() {
         iterations: 60,
         ..Default::default()
     }
-    .fit(&ex)
+    .fit_observed(&ex, &mut Silent)
     .unwrap();
     for m in train.maps.iter().chain(&test.maps) {
         let c = fit.model.cost_map(&m.map);
@@ -75,7 +75,7 @@ fn learch_beats_linear_mmp_on_a_nonlinear_cost_and_keeps_costs_positive() {
         depth: 0,
         ..Default::default()
     }
-    .fit(&ex)
+    .fit_observed(&ex, &mut Silent)
     .unwrap();
     assert!(ll.model.trees.is_empty());
     assert!(ll

@@ -114,7 +114,10 @@ fn learch_learns_positive_costs_that_beat_an_uninformed_policy() {
         iterations: 100,
         ..Default::default()
     }
-    .fit_tabular(std::slice::from_ref(&ex))
+    .fit_tabular_observed(
+        std::slice::from_ref(&ex),
+        &mut mmp::learn::subgradient::Silent,
+    )
     .unwrap();
     let r = fit.model.tabular_reward(&w.features);
     assert!(

@@ -137,12 +137,18 @@ def test_keyboard_interrupt_stops_training(repo):
     import time
 
     ds = mmp.read_dataset(repo / "examples/nav/train/manifest.json")
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    t = time.time()
-    with pytest.raises(KeyboardInterrupt):
-        mmp.train(ds, algo="subgradient", iterations=10_000_000, tolerance=0.0)
-    assert time.time() - t < 30
+    # a shell that starts us in the background may have set SIGINT to "ignore"; a user at a
+    # terminal has Python's own handler, which raises KeyboardInterrupt
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        t = time.time()
+        with pytest.raises(KeyboardInterrupt):
+            mmp.train(ds, algo="subgradient", iterations=1_000_000, tolerance=0.0)
+        assert time.time() - t < 30
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_large_map_is_copied_at_most_once(tmp_path):

@@ -38,102 +38,75 @@ fn require_free(bounds: &Bounds, learner: &'static str) -> Result<(), LearnError
     }
 }
 
-impl<E: MarginExample> Fit<E> for BundleLearner {
-    type Fitted = BundleFit;
-    fn fit_with(
-        &self,
-        ex: &[E],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<BundleFit, LearnError> {
-        self.fit(ex, b, o)
-    }
+/// `impl Fit<$ex> for $learner`: `fit_with(ex, b, o)` runs `$body` (with `self` as `$s`);
+/// `free: "name"` first refuses any box but [`Bounds::free`].
+macro_rules! fit {
+    // the MMP learners take any example with a loss-augmented planner
+    (margin $learner:ty, $fitted:ty) => {
+        impl<E: MarginExample> Fit<E> for $learner {
+            type Fitted = $fitted;
+            fn fit_with(
+                &self,
+                ex: &[E],
+                b: &Bounds,
+                o: &mut dyn Observer,
+            ) -> Result<$fitted, LearnError> {
+                self.fit(ex, b, o)
+            }
+        }
+    };
+    ($learner:ty, $ex:ty, $fitted:ty, $($free:literal,)? |$s:ident, $e:ident, $b:ident, $o:ident| $body:expr) => {
+        impl Fit<$ex> for $learner {
+            type Fitted = $fitted;
+            fn fit_with(
+                &self,
+                $e: &[$ex],
+                $b: &Bounds,
+                $o: &mut dyn Observer,
+            ) -> Result<$fitted, LearnError> {
+                $(require_free($b, $free)?;)?
+                let $s = self;
+                $body
+            }
+        }
+    };
 }
 
-impl<E: MarginExample> Fit<E> for SubgradientLearner {
-    type Fitted = SubgradientFit;
-    fn fit_with(
-        &self,
-        ex: &[E],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<SubgradientFit, LearnError> {
-        self.fit(ex, b, o)
-    }
-}
-
-impl Fit<TabularExample> for QpParams {
-    type Fitted = QpFit;
-    fn fit_with(
-        &self,
-        ex: &[TabularExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<QpFit, LearnError> {
-        self.fit_observed(ex, b, o)
-    }
-}
-
-impl Fit<TabularExample> for MaxEntParams {
-    type Fitted = MaxEntFit;
-    fn fit_with(
-        &self,
-        ex: &[TabularExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<MaxEntFit, LearnError> {
-        require_free(b, "tabular MaxEnt")?;
-        self.fit_observed(ex, o)
-    }
-}
-
-impl Fit<GridExample> for GridMaxEntParams {
-    type Fitted = GridMaxEntFit;
-    fn fit_with(
-        &self,
-        ex: &[GridExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<GridMaxEntFit, LearnError> {
-        self.fit_observed(ex, b, o)
-    }
-}
-
-impl Fit<TabularExample> for ProjectionParams {
-    type Fitted = ProjectionFit;
-    fn fit_with(
-        &self,
-        ex: &[TabularExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<ProjectionFit, LearnError> {
-        require_free(b, "the projection method")?;
-        self.fit_observed(ex, o)
-    }
-}
-
-impl Fit<TabularExample> for LearchParams {
-    type Fitted = LearchFit;
-    fn fit_with(
-        &self,
-        ex: &[TabularExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<LearchFit, LearnError> {
-        require_free(b, "LEARCH (costs are positive by construction)")?;
-        self.fit_tabular_observed(ex, o)
-    }
-}
-
-impl Fit<GridExample> for LearchParams {
-    type Fitted = LearchFit;
-    fn fit_with(
-        &self,
-        ex: &[GridExample],
-        b: &Bounds,
-        o: &mut dyn Observer,
-    ) -> Result<LearchFit, LearnError> {
-        require_free(b, "LEARCH (costs are positive by construction)")?;
-        self.fit_observed(ex, o)
-    }
-}
+fit!(margin BundleLearner, BundleFit);
+fit!(margin SubgradientLearner, SubgradientFit);
+fit!(QpParams, TabularExample, QpFit, |s, ex, b, o| s
+    .fit_observed(ex, b, o));
+fit!(
+    MaxEntParams,
+    TabularExample,
+    MaxEntFit,
+    "tabular MaxEnt",
+    |s, ex, _b, o| s.fit_observed(ex, o)
+);
+fit!(
+    GridMaxEntParams,
+    GridExample,
+    GridMaxEntFit,
+    |s, ex, b, o| s.fit_observed(ex, b, o)
+);
+fit!(
+    ProjectionParams,
+    TabularExample,
+    ProjectionFit,
+    "the projection method",
+    |s, ex, _b, o| s.fit_observed(ex, o)
+);
+fit!(
+    LearchParams,
+    TabularExample,
+    LearchFit,
+    "LEARCH (costs are positive by construction)",
+    |s, ex, _b, o| s.fit_tabular_observed(ex, o)
+);
+fit!(
+    LearchParams,
+    GridExample,
+    LearchFit,
+    "LEARCH (costs are positive by construction)",
+    |s, ex, _b, o| s.fit_observed(ex, o)
+);

@@ -143,6 +143,28 @@ fn visits(
 }
 
 impl LearchParams {
+    /// Adds round `t`'s tree and reports the round (objective = the last entry of
+    /// `history`); true when the observer asks to stop.
+    fn boost(
+        &self,
+        model: &mut LearchModel,
+        samples: &[(&[f32], f64)],
+        t: usize,
+        history: &[f64],
+        n_examples: usize,
+        observer: &mut dyn crate::learn::subgradient::Observer,
+    ) -> bool {
+        self.update(model, samples, t);
+        let record = crate::learn::subgradient::IterationRecord::plain(
+            t,
+            history.last().copied().unwrap_or(f64::NAN),
+            history.iter().copied().fold(f64::INFINITY, f64::min),
+            (t * n_examples) as u64,
+            &model.theta,
+        );
+        observer.observe(&record) == crate::learn::subgradient::Control::Stop
+    }
+
     /// One functional-gradient step from samples (φ, g): g > 0 where the expert goes more
     /// than the plan (lower the cost there), g < 0 where the plan goes more.
     fn update(&self, model: &mut LearchModel, samples: &[(&[f32], f64)], t: usize) {
@@ -176,7 +198,11 @@ impl LearchParams {
         }
     }
 
-    fn check(&self) -> Result<(), LearnError> {
+    /// Checks the parameters and that there are examples.
+    fn check(&self, n_examples: usize) -> Result<(), LearnError> {
+        if n_examples == 0 {
+            return Err(LearnError::NoExamples);
+        }
         let ok = (0.0..1.0).contains(&self.margin) && self.step.is_finite() && self.step > 0.0;
         if !ok || self.iterations == 0 {
             return Err(LearnError::Param {
@@ -193,20 +219,13 @@ impl LearchParams {
     /// positive costs, so `margin` is unused here). The functional gradient of
     /// Σ_i β_i [c·μ_i − min_μ (c − l)·μ] / n at a feature point is the sum of
     /// β_i (μ_i − μ*_i)/n over the rows that share those features.
-    pub fn fit_tabular(&self, examples: &[TabularExample]) -> Result<LearchFit, LearnError> {
-        self.fit_tabular_observed(examples, &mut crate::learn::subgradient::Silent)
-    }
-
-    /// [`LearchParams::fit_tabular`], reporting every boosting round to `observer`.
+    /// Reports every boosting round to `observer` (which may stop the fit).
     pub fn fit_tabular_observed(
         &self,
         examples: &[TabularExample],
         observer: &mut dyn crate::learn::subgradient::Observer,
     ) -> Result<LearchFit, LearnError> {
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        self.check()?;
+        self.check(examples.len())?;
         let d = examples[0].features().dim();
         if let Some(i) = examples.iter().position(|e| e.features().dim() != d) {
             return Err(LearnError::Example {
@@ -287,36 +306,21 @@ impl LearchParams {
             if samples.is_empty() {
                 break;
             }
-            self.update(&mut model, &samples, t);
-            let record = crate::learn::subgradient::IterationRecord::plain(
-                t,
-                obj,
-                history.iter().copied().fold(f64::INFINITY, f64::min),
-                (t * examples.len()) as u64,
-                &model.theta,
-            );
-            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
+            if self.boost(&mut model, &samples, t, &history, examples.len(), observer) {
                 break;
             }
         }
         Ok(LearchFit { model, history })
     }
 
-    /// Fits on grid examples (which must share one feature dimension).
-    pub fn fit(&self, examples: &[GridExample]) -> Result<LearchFit, LearnError> {
-        self.fit_observed(examples, &mut crate::learn::subgradient::Silent)
-    }
-
-    /// [`LearchParams::fit`], reporting every boosting round to `observer`.
+    /// Fits on grid examples (which must share one feature dimension), reporting every
+    /// boosting round to `observer` (which may stop the fit).
     pub fn fit_observed(
         &self,
         examples: &[GridExample],
         observer: &mut dyn crate::learn::subgradient::Observer,
     ) -> Result<LearchFit, LearnError> {
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        self.check()?;
+        self.check(examples.len())?;
         let d = examples[0].map().dim();
         let mut model = LearchModel {
             theta: vec![0.0; d + 1],
@@ -364,15 +368,7 @@ impl LearchParams {
             if samples.is_empty() {
                 break; // every plan follows its expert exactly
             }
-            self.update(&mut model, &samples, t);
-            let record = crate::learn::subgradient::IterationRecord::plain(
-                t,
-                obj,
-                history.iter().copied().fold(f64::INFINITY, f64::min),
-                (t * examples.len()) as u64,
-                &model.theta,
-            );
-            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
+            if self.boost(&mut model, &samples, t, &history, examples.len(), observer) {
                 break;
             }
         }

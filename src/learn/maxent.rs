@@ -341,13 +341,7 @@ impl MaxEntParams {
                 }
                 step *= 0.5;
                 if step < 1e-12 {
-                    return Ok(MaxEntFit {
-                        gradient_norm: dot(&g, &g).sqrt(),
-                        weights: w,
-                        objective: f,
-                        iterations: it,
-                        stop: StopReason::Converged,
-                    });
+                    return Ok(MaxEntFit::at(w, f, &g, it, StopReason::Converged));
                 }
             }
             let s: Vec<f64> = nw.iter().zip(&w).map(|(a, b)| a - b).collect();
@@ -374,13 +368,7 @@ impl MaxEntParams {
             if observer.observe(&IterationRecord::plain(it, f, f, n * evaluations, &w))
                 == Control::Stop
             {
-                return Ok(MaxEntFit {
-                    gradient_norm: dot(&g, &g).sqrt(),
-                    weights: w,
-                    objective: f,
-                    iterations: it,
-                    stop: StopReason::Interrupted,
-                });
+                return Ok(MaxEntFit::at(w, f, &g, it, StopReason::Interrupted));
             }
         }
         let stop = if it < self.iterations {
@@ -395,5 +383,24 @@ impl MaxEntParams {
             iterations: it,
             stop,
         })
+    }
+}
+
+impl MaxEntFit {
+    /// The fit at weights `w` with objective `f` and gradient `g` after `it` iterations.
+    fn at(
+        w: Vec<f64>,
+        f: f64,
+        g: &[f64],
+        it: usize,
+        stop: super::subgradient::StopReason,
+    ) -> MaxEntFit {
+        MaxEntFit {
+            gradient_norm: dot(g, g).sqrt(),
+            weights: w,
+            objective: f,
+            iterations: it,
+            stop,
+        }
     }
 }

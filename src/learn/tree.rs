@@ -6,15 +6,17 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Node {
-    Split {
-        feature: usize,
-        threshold: f64,
-        left: usize,
-        right: usize,
-    },
-    Leaf {
-        value: f64,
-    },
+    Split(Split),
+    Leaf { value: f64 },
+}
+
+/// An inner node: `x[feature] < threshold` goes to node `left`, otherwise to `right`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    pub feature: usize,
+    pub threshold: f64,
+    pub left: usize,
+    pub right: usize,
 }
 
 /// A regression tree; node 0 is the root.
@@ -30,16 +32,11 @@ impl Tree {
         loop {
             match &self.nodes[i] {
                 Node::Leaf { value } => return *value,
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                } => {
-                    i = if (x[*feature] as f64) < *threshold {
-                        *left
+                Node::Split(s) => {
+                    i = if (x[s.feature] as f64) < s.threshold {
+                        s.left
                     } else {
-                        *right
+                        s.right
                     };
                 }
             }
@@ -56,12 +53,12 @@ impl Tree {
                 Node::Leaf { value } if !value.is_finite() => {
                     return Err(format!("node {i}: leaf value is not finite"))
                 }
-                Node::Split {
+                Node::Split(Split {
                     feature,
                     threshold,
                     left,
                     right,
-                } => {
+                }) => {
                     if *feature >= dim {
                         return Err(format!(
                             "node {i}: feature {feature} out of range ({dim} features)"
@@ -153,12 +150,12 @@ impl Tree {
             .partition(|&i| (x[i][feature] as f64) < threshold);
         let left = self.grow(x, y, w, l, depth - 1, min_leaf);
         let right = self.grow(x, y, w, r, depth - 1, min_leaf);
-        self.nodes[me] = Node::Split {
+        self.nodes[me] = Node::Split(Split {
             feature,
             threshold,
             left,
             right,
-        };
+        });
         me
     }
 }

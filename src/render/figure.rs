@@ -145,6 +145,23 @@ fn key_label(k: &Key) -> &str {
     }
 }
 
+/// A filled square of half-side `r` around `centre` with a 2-pixel black frame.
+fn framed_square(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    (cx, cy): (i32, i32),
+    r: i32,
+    c: Rgb,
+) -> Result<(), RenderError> {
+    for (half, fill) in [(r, BLACK_RGB), (r - 2, colour(c))] {
+        area.draw(&Rectangle::new(
+            [(cx - half, cy - half), (cx + half, cy + half)],
+            fill.filled(),
+        ))
+        .map_err(failed)?;
+    }
+    Ok(())
+}
+
 fn draw_key(
     area: &DrawingArea<BitMapBackend, Shift>,
     k: &Key,
@@ -165,36 +182,14 @@ fn draw_key(
             ))
             .map_err(failed)?;
         }
-        Key::Swatch(c, _) => {
-            area.draw(&Rectangle::new(
-                [(x + 6, cy - 9), (x + 25, cy + 9)],
-                BLACK_RGB.filled(),
-            ))
-            .map_err(failed)?;
-            area.draw(&Rectangle::new(
-                [(x + 8, cy - 7), (x + 23, cy + 7)],
-                colour(*c).filled(),
-            ))
-            .map_err(failed)?;
-        }
+        Key::Swatch(c, _) => framed_square(area, (x + 15, cy), 9, *c)?,
         Key::Start => {
             area.draw(&Circle::new((x + 15, cy), 8, BLACK_RGB.filled()))
                 .map_err(failed)?;
             area.draw(&Circle::new((x + 15, cy), 6, colour(START).filled()))
                 .map_err(failed)?;
         }
-        Key::Goal => {
-            area.draw(&Rectangle::new(
-                [(x + 7, cy - 8), (x + 23, cy + 8)],
-                BLACK_RGB.filled(),
-            ))
-            .map_err(failed)?;
-            area.draw(&Rectangle::new(
-                [(x + 9, cy - 6), (x + 21, cy + 6)],
-                colour(GOAL).filled(),
-            ))
-            .map_err(failed)?;
-        }
+        Key::Goal => framed_square(area, (x + 15, cy), 8, GOAL)?,
     }
     area.draw_text(key_label(k), &text(16), (x + 38, cy - 8))
         .map_err(failed)?;
