@@ -67,7 +67,29 @@ def _cells(p: Any, what: str) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.int64)
 
 
-class GridDataset:
+class _Dataset:
+    """What both dataset kinds share: the wrapped library dataset, its size and its file."""
+
+    _inner: Any
+
+    @classmethod
+    def _wrap(cls, inner: Any) -> Any:
+        ds = cls.__new__(cls)
+        ds._inner = inner
+        return ds
+
+    @property
+    def n_examples(self) -> int:
+        """Number of learner examples (grid paths, tabular examples)."""
+        return self._inner.n_examples
+
+    def save(self, path: PathLike) -> None:
+        """Writes the dataset in its format (a grid manifest with ``.npy`` arrays beside it,
+        or one ``mmp-tabular/1`` file)."""
+        self._inner.save(str(path))
+
+
+class GridDataset(_Dataset):
     """Feature maps with expert paths (the ``mmp-grid/1`` format in memory).
 
     ``maps`` is a list of dicts (or objects with these attributes):
@@ -113,12 +135,6 @@ class GridDataset:
             costs,
         )
 
-    @classmethod
-    def _wrap(cls, inner: "_mmp.GridData") -> "GridDataset":
-        ds = cls.__new__(cls)
-        ds._inner = inner
-        return ds
-
     @property
     def feature_names(self) -> list:
         return self._inner.feature_names
@@ -127,11 +143,6 @@ class GridDataset:
     def n_maps(self) -> int:
         return self._inner.n_maps
 
-    @property
-    def n_examples(self) -> int:
-        """Number of expert paths."""
-        return self._inner.n_examples
-
     def features(self, k: int) -> np.ndarray:
         """The ``(H, W, d)`` float32 features of map ``k`` (a copy)."""
         return self._inner.features(k)
@@ -139,10 +150,6 @@ class GridDataset:
     def paths(self, k: int) -> list:
         """The expert paths of map ``k``, each ``(N, 2)`` int64."""
         return self._inner.paths(k)
-
-    def save(self, path: PathLike) -> None:
-        """Writes ``mmp-grid/1``: the manifest at ``path``, ``.npy`` arrays beside it."""
-        self._inner.save(str(path))
 
     def __repr__(self) -> str:
         return (
@@ -164,7 +171,7 @@ def _transition_rows(transitions: Any) -> Tuple[np.ndarray, Optional[int], Optio
     )
 
 
-class TabularDataset:
+class TabularDataset(_Dataset):
     """An MDP with demonstrations (the ``mmp-tabular/1`` format in memory), one example.
 
     * ``transitions``: ``(s, a, s', p)`` rows (``K×4``) or a dense ``S×A×S`` array;
@@ -233,12 +240,6 @@ class TabularDataset:
         self._inner = _mmp.TabularData.from_json(json.dumps(doc), "<TabularDataset>")
 
     @classmethod
-    def _wrap(cls, inner: "_mmp.TabularData") -> "TabularDataset":
-        ds = cls.__new__(cls)
-        ds._inner = inner
-        return ds
-
-    @classmethod
     def from_gymnasium(
         cls,
         env: Any,
@@ -282,17 +283,9 @@ class TabularDataset:
             loss_scale=loss_scale,
         )
 
-    @property
-    def n_examples(self) -> int:
-        return self._inner.n_examples
-
     def shape(self, k: int = 0) -> Tuple[int, int, int]:
         """(states, actions, feature dimension) of example ``k``."""
         return self._inner.shape(k)
-
-    def save(self, path: PathLike) -> None:
-        """Writes ``mmp-tabular/1`` to ``path``."""
-        self._inner.save(str(path))
 
     def __repr__(self) -> str:
         s, a, d = self.shape(0)

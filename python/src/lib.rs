@@ -188,27 +188,18 @@ impl PyGridData {
 
     /// Writes `mmp-grid/1`: the manifest at `path` and one `.npy` per array beside it.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let Dataset::Grid(g) = &*self.inner else {
-            unreachable!()
-        };
-        py.detach(|| mmp::io::grid::write_grid(&path, g))
+        py.detach(|| mmp::io::grid::write_grid(&path, self.grid()))
             .map_err(io_error)
     }
 
     #[getter]
     fn feature_names(&self) -> Vec<String> {
-        match &*self.inner {
-            Dataset::Grid(g) => g.feature_names.clone(),
-            Dataset::Tabular(_) => unreachable!(),
-        }
+        self.grid().feature_names.clone()
     }
 
     #[getter]
     fn n_maps(&self) -> usize {
-        match &*self.inner {
-            Dataset::Grid(g) => g.maps.len(),
-            Dataset::Tabular(_) => unreachable!(),
-        }
+        self.grid().maps.len()
     }
 
     #[getter]
@@ -218,14 +209,7 @@ impl PyGridData {
 
     /// The features of map `k` as an (H, W, d) float32 array (a copy).
     fn features<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyAny>> {
-        let Dataset::Grid(g) = &*self.inner else {
-            unreachable!()
-        };
-        let m = &g
-            .maps
-            .get(k)
-            .ok_or_else(|| value_error(format!("map {k}: the dataset has {}", g.maps.len())))?
-            .map;
+        let m = &self.record(k)?.map;
         let a = numpy::ndarray::Array3::from_shape_vec(
             (m.rows(), m.cols(), m.dim()),
             m.features().to_vec(),
@@ -236,14 +220,37 @@ impl PyGridData {
 
     /// The expert paths of map `k`, each an (N, 2) int64 array of (row, col).
     fn paths<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        let Dataset::Grid(g) = &*self.inner else {
-            unreachable!()
-        };
-        let rec = g
-            .maps
+        Ok(self
+            .record(k)?
+            .paths
+            .iter()
+            .map(|p| cells_array(py, p))
+            .collect())
+    }
+}
+
+impl PyGridData {
+    fn grid(&self) -> &GridDataset {
+        match &*self.inner {
+            Dataset::Grid(g) => g,
+            Dataset::Tabular(_) => unreachable!("GridData is built from grid data only"),
+        }
+    }
+
+    fn record(&self, k: usize) -> PyResult<&GridRecord> {
+        let g = self.grid();
+        g.maps
             .get(k)
-            .ok_or_else(|| value_error(format!("map {k}: the dataset has {}", g.maps.len())))?;
-        Ok(rec.paths.iter().map(|p| cells_array(py, p)).collect())
+            .ok_or_else(|| value_error(format!("map {k}: the dataset has {}", g.maps.len())))
+    }
+}
+
+impl PyTabularData {
+    fn tabular(&self) -> &mmp::data::TabularDataset {
+        match &*self.inner {
+            Dataset::Tabular(t) => t,
+            Dataset::Grid(_) => unreachable!("TabularData is built from tabular data only"),
+        }
     }
 }
 
@@ -272,10 +279,7 @@ impl PyTabularData {
 
     /// Writes `mmp-tabular/1` to `path`.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let Dataset::Tabular(t) = &*self.inner else {
-            unreachable!()
-        };
-        py.detach(|| mmp::io::tabular::write_tabular(&path, t))
+        py.detach(|| mmp::io::tabular::write_tabular(&path, self.tabular()))
             .map_err(io_error)
     }
 
@@ -286,9 +290,7 @@ impl PyTabularData {
 
     /// (states, actions, feature dimension) of example `k`.
     fn shape(&self, k: usize) -> PyResult<(usize, usize, usize)> {
-        let Dataset::Tabular(t) = &*self.inner else {
-            unreachable!()
-        };
+        let t = self.tabular();
         let r = t.examples.get(k).ok_or_else(|| {
             value_error(format!("example {k}: the dataset has {}", t.examples.len()))
         })?;
