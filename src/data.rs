@@ -204,6 +204,19 @@ pub struct DatasetError {
     pub message: String,
 }
 
+/// A hidden true cost map (row-major, `cols` wide) must be > 0 everywhere.
+pub(crate) fn check_true_cost(cost: &[f64], cols: usize) -> Result<(), String> {
+    match cost.iter().position(|&c| c.is_nan() || c <= 0.0) {
+        Some(i) => Err(format!(
+            "true cost at cell ({}, {}) is {}: must be > 0",
+            i / cols,
+            i % cols,
+            cost[i]
+        )),
+        None => Ok(()),
+    }
+}
+
 fn dataset_err(field: impl Into<String>, message: impl Into<String>) -> DatasetError {
     DatasetError {
         field: field.into(),
@@ -272,17 +285,8 @@ impl GridDataset {
                         ),
                     ));
                 }
-                if let Some(i) = tc.iter().position(|&c| c.is_nan() || c <= 0.0) {
-                    return Err(dataset_err(
-                        field("true_cost"),
-                        format!(
-                            "true cost at cell ({}, {}) is {}: must be > 0",
-                            i / m.map.cols(),
-                            i % m.map.cols(),
-                            tc[i]
-                        ),
-                    ));
-                }
+                check_true_cost(tc, m.map.cols())
+                    .map_err(|e| dataset_err(field("true_cost"), e))?;
             }
         }
         Ok(GridDataset {

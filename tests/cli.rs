@@ -764,6 +764,11 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
         p("ow.json"),
         p("m.json"),
     );
+    let train_tab = |extra: &[&'static str]| -> Vec<&str> {
+        let mut args = vec!["train", "examples/tabular.json", "-o", s(&m)];
+        args.extend_from_slice(extra);
+        args
+    };
     let cases: Vec<(Vec<&str>, &str, &Path)> = vec![
         (
             vec!["gen", "nav", "--out", s(&nav), "--size", "100000"],
@@ -812,56 +817,17 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
             &nav,
         ),
         (
-            vec![
-                "train",
-                "examples/tabular.json",
-                "-o",
-                s(&m),
-                "--algo",
-                "projection",
-                "--lambda",
-                "-1",
-            ],
+            train_tab(&["--algo", "projection", "--lambda", "-1"]),
             "--lambda -1",
             &m,
         ),
         (
-            vec![
-                "train",
-                "examples/tabular.json",
-                "-o",
-                s(&m),
-                "--algo",
-                "learch",
-                "--lambda=-1",
-            ],
+            train_tab(&["--algo", "learch", "--lambda=-1"]),
             "--lambda -1",
             &m,
         ),
-        (
-            vec![
-                "train",
-                "examples/tabular.json",
-                "-o",
-                s(&m),
-                "--iterations",
-                "0",
-            ],
-            "--iterations 0",
-            &m,
-        ),
-        (
-            vec![
-                "train",
-                "examples/tabular.json",
-                "-o",
-                s(&m),
-                "--loss-scale",
-                "-2",
-            ],
-            "--loss-scale -2",
-            &m,
-        ),
+        (train_tab(&["--iterations", "0"]), "--iterations 0", &m),
+        (train_tab(&["--loss-scale", "-2"]), "--loss-scale -2", &m),
     ];
     for (args, says, output) in &cases {
         let t0 = std::time::Instant::now();

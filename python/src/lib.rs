@@ -432,8 +432,6 @@ fn train(
         select: select.then(mmp::train::SelectConfig::default),
         ..d
     };
-    // options that do not apply are refused before any work, with the GIL held
-    config.validate(&data).map_err(train_error)?;
     let mut observer = PyObserver {
         callback,
         error: None,

@@ -11,8 +11,8 @@ use super::npy::{read_f32, read_f64_2d, read_mask, write_f32, write_f64, write_m
 use super::tabular::check_format;
 use super::{write_json, IoError};
 use crate::data::{GridDataset, GridRecord};
-use crate::learn::{GridExample, GridLoss, GridMap};
-use crate::plan::{Connectivity, GridPlanner};
+use crate::learn::GridMap;
+use crate::plan::Connectivity;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -99,20 +99,9 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
             .map(|b| b.str().map(|s| beside(path, s)))
             .transpose()?;
         let map = Arc::new(read_map(&fp, bp.as_deref(), Some(feature_names.len()))?);
-        let planner = GridPlanner {
-            rows: map.rows(),
-            cols: map.cols(),
-            connectivity,
-            corner_cutting: false,
-        };
+        // weights, paths and true costs are checked by GridDataset::new below
         let weight = match m.opt("weight")? {
-            Some(w) => {
-                let v = w.f64()?;
-                if v < 0.0 {
-                    return Err(w.err(format!("{v} must be ≥ 0")));
-                }
-                v
-            }
+            Some(w) => w.f64()?,
             None => 1.0,
         };
         let pnode = m.get("paths")?;
@@ -123,18 +112,6 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
                 .iter()
                 .map(|c| c.pair("[row, col]"))
                 .collect::<Result<_, _>>()?;
-            GridExample::new(
-                map.clone(),
-                cells.clone(),
-                planner,
-                GridLoss::State,
-                0.0,
-                weight,
-            )
-            .map_err(|e| match e.cell {
-                Some(i) => IoError::invalid(path, format!("{}[{i}]", p.path()), e.message),
-                None => p.err(e.message),
-            })?;
             paths.push(cells);
         }
         let true_cost = match m.opt("true_cost")? {
@@ -153,18 +130,8 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
                         ),
                     ));
                 }
-                if let Some(i) = arr.data.iter().position(|&c| c.is_nan() || c <= 0.0) {
-                    return Err(IoError::invalid(
-                        &tp,
-                        "(npy data)",
-                        format!(
-                            "true cost at cell ({}, {}) is {}: must be > 0",
-                            i / map.cols(),
-                            i % map.cols(),
-                            arr.data[i]
-                        ),
-                    ));
-                }
+                crate::data::check_true_cost(&arr.data, map.cols())
+                    .map_err(|e| IoError::invalid(&tp, "(npy data)", e))?;
                 Some(arr.data)
             }
             None => None,
@@ -176,11 +143,8 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
             true_cost,
         });
     }
-    Ok(GridDataset {
-        feature_names,
-        connectivity,
-        maps,
-    })
+    GridDataset::new(feature_names, connectivity, maps)
+        .map_err(|e| IoError::invalid(path, e.field, e.message))
 }
 
 /// Writes a grid dataset: `map{k}.npy` (float32), optional `map{k}_blocked.npy` and

@@ -483,15 +483,16 @@ fn main_pictures(
         title: "learn from demonstrations, then plan in a map never seen".into(),
         panels: vec![
             terrain_panel("1. the expert's demonstrations", demo_img),
-            cost,
+            Panel {
+                title: "2. the learned cost".into(),
+                ..cost
+            },
             terrain_panel("3. planning on a held-out map", new_img),
         ],
         columns: 3,
         legend,
         notes: vec![TERRAIN_NOTE.into(), COST_NOTE.into()],
     };
-    let mut trip = trip;
-    trip.panels[1].title = "2. the learned cost".into();
     png(out, "triptych.png", &trip.render()?, written)?;
     Ok(())
 }

@@ -181,11 +181,6 @@ pub fn raster(rows: usize, cols: usize, values: &[f64], scale: usize, s: &Colour
     img
 }
 
-/// A cost map as an image on its [`cost_scale`]: low cost is dark; blocked cells black.
-pub fn cost_image(rows: usize, cols: usize, cost: &[f64], scale: usize) -> Canvas {
-    raster(rows, cols, cost, scale, &cost_scale(cost))
-}
-
 /// Draws a path of cells as a thick polyline with start (green disc) and goal (red square)
 /// markers.
 pub fn draw_path(img: &mut Canvas, path: &[(usize, usize)], scale: usize, color: Rgb, width: f64) {
