@@ -98,7 +98,78 @@ impl Default for TabularSynth {
 
 /// Random stochastic grid worlds (each with its own random state features φ(x) ∈ \[0, 1\]^d)
 /// and demonstrations by the optimal policy for the hidden reward w_true·f, where the
+/// A generator setting out of range, or a request larger than the machine.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    #[error("{option} {value}: {message}")]
+    Setting {
+        option: &'static str,
+        value: String,
+        message: &'static str,
+    },
+    #[error(transparent)]
+    Request(#[from] crate::resources::RequestError),
+}
+
+/// `Err(SynthError::Setting)` unless `ok`.
+pub(crate) fn require(
+    ok: bool,
+    option: &'static str,
+    value: impl std::fmt::Display,
+    message: &'static str,
+) -> Result<(), SynthError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(SynthError::Setting {
+            option,
+            value: value.to_string(),
+            message,
+        })
+    }
+}
+
 impl TabularSynth {
+    /// Checks every setting (size ≥ 2; examples, dim, demos and demo length ≥ 1; slip in
+    /// [0, 1]; discount in (0, 1), as these worlds have no terminals) and that the dataset
+    /// fits in the available memory, before anything is allocated.
+    pub fn check(&self) -> Result<(), SynthError> {
+        require(self.size >= 2, "--size", self.size, "must be ≥ 2")?;
+        require(
+            self.examples >= 1,
+            "--examples",
+            self.examples,
+            "must be ≥ 1",
+        )?;
+        require(self.dim >= 1, "--dim", self.dim, "must be ≥ 1")?;
+        require(
+            self.demos_per_example >= 1,
+            "--demos",
+            self.demos_per_example,
+            "must be ≥ 1",
+        )?;
+        require(
+            self.demo_len >= 1,
+            "--demo-len",
+            self.demo_len,
+            "must be ≥ 1",
+        )?;
+        require(
+            (0.0..=1.0).contains(&self.slip),
+            "--slip",
+            self.slip,
+            "is outside [0, 1]",
+        )?;
+        require(
+            self.discount > 0.0 && self.discount < 1.0,
+            "--discount",
+            self.discount,
+            "must lie in (0, 1) (these worlds have no terminals)",
+        )?;
+        crate::resources::check_request("--size", self.size, self.memory_bytes())?;
+        Ok(())
+    }
+
     /// About how many bytes the generated dataset needs (states = size², 4 actions, up to 4
     /// successors per action, `dim` features per row), with the planner's scratch.
     pub fn memory_bytes(&self) -> u64 {

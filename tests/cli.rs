@@ -817,6 +817,31 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
             &nav,
         ),
         (
+            vec!["gen", "tabular", "--out", s(&tab), "--slip", "1.5"],
+            "--slip 1.5",
+            &tab,
+        ),
+        (
+            vec!["gen", "tabular", "--out", s(&tab), "--discount", "1"],
+            "--discount 1",
+            &tab,
+        ),
+        (
+            vec!["gen", "tabular", "--out", s(&tab), "--examples", "0"],
+            "--examples 0",
+            &tab,
+        ),
+        (
+            vec!["gen", "objectworld", "--out", s(&ow), "--size", "1"],
+            "--size 1",
+            &ow,
+        ),
+        (
+            vec!["gen", "objectworld", "--out", s(&ow), "--demo-len", "0"],
+            "--demo-len 0",
+            &ow,
+        ),
+        (
             train_tab(&["--algo", "projection", "--lambda", "-1"]),
             "--lambda -1",
             &m,

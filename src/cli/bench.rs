@@ -1,9 +1,7 @@
 //! `mmp bench objectworld`: EVD against the number of demonstrations for every learner.
 
 use anyhow::{Context, Result};
-use mmp::objectworld::{mean_std, BenchConfig, BenchScore};
-use mmp::render::figure::{LineChart, Series};
-use serde_json::json;
+use mmp::objectworld::BenchConfig;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -76,7 +74,6 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
                 .with_context(|| format!("--demos: {s:?} is not a number"))
         })
         .collect::<Result<_>>()?;
-    let names: Vec<String> = learners.split(',').map(|s| s.trim().to_string()).collect();
     let config = BenchConfig {
         demos: counts.clone(),
         restarts: *restarts,
@@ -84,9 +81,13 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         features: features
             .parse()
             .map_err(|e| anyhow::anyhow!("--features: {e}"))?,
-        learners: names
-            .iter()
-            .map(|n| n.parse().map_err(|e| anyhow::anyhow!("--learners: {e}")))
+        learners: learners
+            .split(',')
+            .map(|n| {
+                n.trim()
+                    .parse()
+                    .map_err(|e| anyhow::anyhow!("--learners: {e}"))
+            })
             .collect::<Result<_>>()?,
         loss: loss.parse().map_err(|e| anyhow::anyhow!("--loss: {e}"))?,
         loss_scale: *loss_scale,
@@ -108,90 +109,11 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         }
         !crate::cli::interrupted()
     })?;
-    let column = |li: usize, ci: usize, f: fn(&BenchScore) -> f64| {
-        mean_std(&results[li][ci].iter().map(f).collect::<Vec<_>>())
-    };
-    // table
-    println!(
-        "objectworld {size}×{size}, {} features, {restarts} restarts, 8-step demonstrations; EVD mean ± std (transfer EVD), misprediction, seconds per fit",
-        features
-    );
-    print!("{:>6}", "demos");
-    for n in &names {
-        print!(" | {:^44}", n);
-    }
-    println!();
-    let mut table = Vec::new();
-    for (ci, &k) in counts.iter().enumerate() {
-        print!("{k:>6}");
-        let mut row = json!({"demos": k});
-        for (li, n) in names.iter().enumerate() {
-            let (e, es) = column(li, ci, |x| x.evd);
-            let (te, _) = column(li, ci, |x| x.transfer_evd);
-            let (mi, _) = column(li, ci, |x| x.misprediction);
-            let (s, _) = column(li, ci, |x| x.seconds);
-            print!(
-                " | {:>7.2} ± {:>5.2} ({:>7.2}) {:>5.1}% {:>7.3}s",
-                e,
-                es,
-                te,
-                100.0 * mi,
-                s
-            );
-            row[n] = json!({"evd": e, "evd_std": es, "transfer_evd": te, "misprediction": mi, "seconds": s});
-        }
-        println!();
-        table.push(row);
-    }
-    let colours = [
-        [30, 90, 200],
-        [120, 40, 160],
-        [220, 60, 40],
-        [230, 150, 20],
-        [40, 160, 60],
-    ];
-    let pts: Vec<Vec<(f64, f64)>> = (0..names.len())
-        .map(|li| {
-            counts
-                .iter()
-                .enumerate()
-                .map(|(ci, &k)| ((k as f64).log2(), column(li, ci, |x| x.evd).0))
-                .collect()
-        })
-        .collect();
-    let series: Vec<Series> = names
-        .iter()
-        .enumerate()
-        .map(|(li, n)| Series {
-            label: n.as_str(),
-            color: colours[li % colours.len()],
-            points: &pts[li],
-            dashed: false,
-        })
-        .collect();
-    let img = LineChart {
-        title: "objectworld: expected value difference against demonstrations",
-        x_label: "demonstrations (log scale)",
-        y_label: "EVD (value of the optimal policy − of the learned one)",
-        series,
-        notes: vec![format!(
-            "Mean over {restarts} restart{} on a {size}×{size} objectworld; lower is better, 0 = \
-             as good as the true reward.",
-            if *restarts == 1 { "" } else { "s" }
-        )],
-        width: 960,
-        height: 540,
-        legend_at: mmp::render::figure::LegendPosition::UpperRight,
-        x_ticks: mmp::render::figure::TickLabels::PowersOfTwo,
-    }
-    .render()?;
+    print!("{}", results.text());
     let png = out.join("objectworld.png");
-    mmp::io::png::write_png(&png, &img)?;
+    mmp::io::png::write_png(&png, &results.chart()?)?;
     let js = out.join("objectworld.json");
-    mmp::io::write_json(
-        &js,
-        &json!({"size": size, "features": features, "restarts": restarts, "lambda": lambda, "iterations": iterations, "table": table}),
-    )?;
+    mmp::io::write_json(&js, &results.json())?;
     println!(
         "wrote {} and {} ({:.1} s)",
         js.display(),

@@ -150,18 +150,6 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             demo_len,
             seed,
         } => {
-            anyhow::ensure!(
-                *size >= 2 && *examples >= 1 && *dim >= 1 && *demos >= 1 && *demo_len >= 1,
-                "size ≥ 2, examples ≥ 1, dim ≥ 1, demos ≥ 1 and demo-len ≥ 1 are required"
-            );
-            anyhow::ensure!(
-                (0.0..=1.0).contains(slip),
-                "--slip {slip} is outside [0, 1]"
-            );
-            anyhow::ensure!(
-                *discount > 0.0 && *discount < 1.0,
-                "--discount {discount} must lie in (0, 1) (these worlds have no terminals)"
-            );
             let synth = TabularSynth {
                 size: *size,
                 examples: *examples,
@@ -172,7 +160,7 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 demo_len: *demo_len,
                 seed: *seed,
             };
-            mmp::resources::check_request("--size", size, synth.memory_bytes())?;
+            synth.check()?;
             mmp::io::check_writable(out)?;
             let (ds, w) = tabular_gridworlds(&synth);
             mmp::io::tabular::write_tabular(out, &ds)?;
@@ -194,24 +182,18 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             features,
             seed,
         } => {
-            anyhow::ensure!(
-                (2..=1024).contains(size),
-                "--size {size} must lie in [2, 1024]"
-            );
-            anyhow::ensure!(*demos >= 1, "--demos {demos} must be at least 1");
-            anyhow::ensure!(*demo_len >= 1, "--demo-len {demo_len} must be at least 1");
-            let kind: mmp::objectworld::FeatureKind = features
-                .parse()
-                .map_err(|e| anyhow::anyhow!("--features: {e}"))?;
-            mmp::resources::check_request(
-                "--size",
-                size,
-                mmp::objectworld::memory_bytes(*size, kind),
-            )?;
+            let synth = mmp::objectworld::DatasetSynth {
+                size: *size,
+                demos: *demos,
+                demo_len: *demo_len,
+                features: features
+                    .parse()
+                    .map_err(|e| anyhow::anyhow!("--features: {e}"))?,
+                seed: *seed,
+            };
+            synth.check()?;
             mmp::io::check_writable(out)?;
-            let world = mmp::objectworld::generate(*size, kind, *seed);
-            let mut rng = mmp::synth::Rng(seed.wrapping_add(1));
-            let ds = world.dataset(world.demos(*demos, *demo_len, &mut rng));
+            let ds = synth.generate()?;
             mmp::io::tabular::write_tabular(out, &ds)?;
             println!(
                 "wrote {} ({}² objectworld, {demos} demonstrations of {demo_len} steps)",

@@ -71,33 +71,17 @@ pub fn run(a: &HighwayArgs) -> Result<()> {
         let (policy, mu_learned) = road.drive(&fit.weights);
         let (_, mu_expert) = road.drive(&driver.weights());
         let gap = feature_gap(&mu_learned, &mu_expert);
-        println!(
-            "{:>8} {:>12} {}",
-            format!("{} exp", driver.name()),
-            "",
-            mu_expert
-                .iter()
-                .map(|v| format!("{v:>11.3}"))
-                .collect::<String>()
-        );
-        println!(
-            "{:>8} {:>12.4} {}",
+        let row = |label: String, gap: String, values: &[f64]| {
+            let cells: String = values.iter().map(|v| format!("{v:>11.3}")).collect();
+            println!("{label:>8} {gap:>12} {cells}");
+        };
+        row(format!("{} exp", driver.name()), String::new(), &mu_expert);
+        row(
             format!("{} mmp", driver.name()),
-            gap,
-            mu_learned
-                .iter()
-                .map(|v| format!("{v:>11.3}"))
-                .collect::<String>()
+            format!("{gap:.4}"),
+            &mu_learned,
         );
-        println!(
-            "{:>8} {:>12} {}",
-            "weights",
-            "",
-            fit.weights
-                .iter()
-                .map(|v| format!("{v:>11.3}"))
-                .collect::<String>()
-        );
+        row("weights".into(), String::new(), &fit.weights);
         renders.push((driver, road.render(&policy, a.steps, a.seed)));
     }
     println!(

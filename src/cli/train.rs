@@ -3,7 +3,6 @@
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Control, IterationRecord, Mode, Observer, StepRule, StopReason};
-use mmp::model::ModelKind;
 use mmp::train::{
     finite_or_null, Checkpoint, CheckpointWriter, Dataset, SelectConfig, TrainConfig,
 };
@@ -319,76 +318,13 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     let config = a.config()?;
     let data = mmp::train::read_dataset(&a.dataset)?;
     let t = train_on(a, &config, &data)?;
-    if let Some(sel) = &t.selection {
-        if !a.quiet {
-            println!(
-                "selection by {}-fold cross-validation over held-out {} ; score: {} (lower is better)",
-                sel.folds,
-                match sel.held_out {
-                    mmp::select::HeldOut::Examples => "examples",
-                    mmp::select::HeldOut::Demonstrations => "demonstrations",
-                },
-                sel.metric
-            );
-            println!("{:>10} {:>10} {:>10}", "lambda", "loss scale", "score");
-            for (i, tr) in sel.trials.iter().enumerate() {
-                println!(
-                    "{:>10} {:>10} {:>10.4}{}",
-                    tr.lambda,
-                    tr.loss_scale,
-                    tr.score,
-                    if i == sel.best { "  ← chosen" } else { "" }
-                );
-            }
-        }
+    if let (Some(sel), false) = (&t.selection, a.quiet) {
+        print!("{sel}");
     }
     t.model.write(&a.output)?;
     let interrupted = t.stop == StopReason::Interrupted || crate::cli::interrupted();
     if !a.quiet {
-        let m = &t.model;
-        println!(
-            "trained {} ({}) on {}: objective {:.6} after {} iterations in {:.2} s",
-            m.algorithm,
-            match m.kind {
-                ModelKind::Grid => "grid",
-                ModelKind::Tabular => "tabular",
-            },
-            a.dataset.display(),
-            m.objective,
-            m.iterations,
-            t.seconds
-        );
-        if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
-            let rel = m.training["relative_gap"].as_f64().unwrap_or(f64::NAN);
-            println!(
-                "certified gap {g:.3e} (relative {rel:.1e}): the optimum of the objective is ≥ {:.6}",
-                m.objective - g
-            );
-        }
-        if matches!(m.cost, mmp::model::CostModel::Learch(_)) {
-            println!(
-                "log-cost bias {:.4} (LEARCH: log c = bias + w·φ + trees)",
-                m.bias()
-            );
-        } else if m.kind == ModelKind::Grid {
-            println!("bias {:.4}", m.bias());
-        }
-        if let Some(gaps) = m
-            .training
-            .get("expert_policy_gap")
-            .and_then(|g| g.as_array())
-        {
-            for (i, g) in gaps.iter().enumerate() {
-                println!(
-                    "example {i}: demonstrated actions optimal under the learned reward: {:.1}% (max Q-gap {:.3e})",
-                    100.0 * g["agreement"].as_f64().unwrap_or(0.0),
-                    g["max_gap"].as_f64().unwrap_or(0.0)
-                );
-            }
-        }
-        for (n, w) in m.feature_names.iter().zip(m.weights()) {
-            println!("  {n:>12} {w:>10.4}");
-        }
+        print!("{}", t.summary(&a.dataset.display().to_string()));
         println!("model written to {}", a.output.display());
     }
     if interrupted {

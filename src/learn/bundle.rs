@@ -39,10 +39,9 @@
 //! dropped, which bounds the master QP (the dual bound stays valid: it is computed for the
 //! QP actually solved).
 
-use super::objective::plan_all;
 use super::qp::{clarabel_settings, status_error};
-use super::subgradient::{extended_f64, Control, IterationRecord, Observer, Snapshot, StopReason};
-use super::{check_shapes, dot, Bounds, LearnError, MarginExample};
+use super::subgradient::{Control, Incumbent, IterationRecord, Observer, Snapshot, StopReason};
+use super::{check_shapes, dot, Bounds, LearnError, MaxOracle};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use serde::{Deserialize, Serialize};
@@ -112,11 +111,9 @@ pub struct BundleState {
     pub oracle_calls: u64,
     /// The next point to evaluate (the last master minimiser).
     pub weights: Vec<f64>,
-    pub best_weights: Vec<f64>,
-    #[serde(with = "extended_f64")]
-    pub best_objective: f64,
-    #[serde(with = "extended_f64")]
-    pub lower_bound: f64,
+    /// The best point so far and the certified lower bound (stored flat in checkpoints).
+    #[serde(flatten)]
+    pub incumbent: Incumbent,
     /// The cached planes of each example.
     pub planes: Vec<Vec<Plane>>,
 }
@@ -127,10 +124,8 @@ impl BundleState {
         BundleState {
             iteration: 0,
             oracle_calls: 0,
-            best_weights: w0.clone(),
+            incumbent: Incumbent::new(w0.clone()),
             weights: w0,
-            best_objective: f64::INFINITY,
-            lower_bound: f64::NEG_INFINITY,
             planes: vec![Vec::new(); n],
         }
     }
@@ -174,51 +169,55 @@ impl BundleLearner {
     }
 
     /// Fits from the start of the box ([`Bounds::origin`]).
-    pub fn fit<E: MarginExample>(
+    pub fn fit<O: MaxOracle + ?Sized>(
         &self,
-        examples: &[E],
+        examples: &O,
         bounds: &Bounds,
         observer: &mut dyn Observer,
     ) -> Result<BundleFit, LearnError> {
-        let state = BundleState::new(bounds.origin(), examples.len());
+        let state = BundleState::new(bounds.origin(), examples.n_examples());
         self.resume(examples, bounds, state, observer)
     }
 
     /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
     /// as an uninterrupted run.
-    pub fn resume<E: MarginExample>(
+    pub fn resume<O: MaxOracle + ?Sized>(
         &self,
-        examples: &[E],
+        examples: &O,
         bounds: &Bounds,
         mut st: BundleState,
         observer: &mut dyn Observer,
     ) -> Result<BundleFit, LearnError> {
         let p = &self.params;
         let d = check_shapes(examples, bounds)?;
-        if st.weights.len() != d || st.planes.len() != examples.len() {
+        let n = examples.n_examples();
+        if st.weights.len() != d || st.planes.len() != n {
             return Err(LearnError::Param {
                 name: "state",
                 message: format!(
                     "the state has {} weights and {} examples, the data {d} and {}",
                     st.weights.len(),
                     st.planes.len(),
-                    examples.len()
+                    n
                 ),
             });
         }
-        let n = examples.len();
+        // q_i = β_i / n, the weight of example i's hinge in the objective
+        let q: Vec<f64> = (0..n)
+            .map(|i| examples.example_weight(i) / n as f64)
+            .collect();
         let lambda = p.lambda;
         let mut stop = StopReason::Iterations;
         while st.iteration < p.iterations {
             // the max oracle at w_t, in parallel, reduced in example order
             let w = st.weights.clone();
-            let plans = plan_all(examples, &w, true)?;
+            let plans = examples.plan_all(&w, true)?;
             st.oracle_calls += n as u64;
             let mut objective = 0.5 * lambda * dot(&w, &w);
             let mut subgradient: Vec<f64> = w.iter().map(|x| lambda * x).collect();
             let mut loss_sum = 0.0;
-            for (i, (e, plan)) in examples.iter().zip(&plans).enumerate() {
-                let expert = e.expert_feature_counts();
+            for (i, plan) in plans.iter().enumerate() {
+                let expert = examples.expert_counts(i);
                 let slope: Vec<f64> = plan
                     .feature_counts
                     .iter()
@@ -228,7 +227,7 @@ impl BundleLearner {
                 let margin = plan.value - dot(&w, expert);
                 loss_sum += plan.loss;
                 if margin > 0.0 {
-                    let s = e.weight() / n as f64;
+                    let s = q[i];
                     objective += s * margin;
                     for (g, a) in subgradient.iter_mut().zip(&slope) {
                         *g += s * a;
@@ -246,20 +245,14 @@ impl BundleLearner {
                     });
                 }
             }
-            if objective < st.best_objective {
-                st.best_objective = objective;
-                st.best_weights = w.clone();
-            }
-            let master = solve_master(examples, &st.planes, bounds, lambda)?;
-            if master.dual_value > st.lower_bound {
-                st.lower_bound = master.dual_value;
-            }
+            st.incumbent.offer(&w, objective);
+            let master = solve_master(&q, &st.planes, bounds, lambda)?;
+            st.incumbent.raise(master.dual_value);
             // forget planes that have not been active for max_idle iterations
             let threshold = 1e-12;
             for (i, (planes, alphas)) in st.planes.iter_mut().zip(&master.multipliers).enumerate() {
-                let q = examples[i].weight() / n as f64;
                 for (plane, &a) in planes.iter_mut().zip(alphas) {
-                    plane.idle = if a > threshold * q.max(1e-300) {
+                    plane.idle = if a > threshold * q[i].max(1e-300) {
                         0
                     } else {
                         plane.idle + 1
@@ -282,12 +275,12 @@ impl BundleLearner {
                     norm: f64::INFINITY,
                 });
             }
-            let gap = st.best_objective - st.lower_bound;
+            let gap = st.incumbent.gap();
             let record = IterationRecord {
                 iteration: st.iteration,
                 objective,
-                best_objective: st.best_objective,
-                lower_bound: st.lower_bound,
+                best_objective: st.incumbent.best_objective,
+                lower_bound: st.incumbent.lower_bound,
                 gap,
                 mean_loss: loss_sum / n as f64,
                 step_size: step,
@@ -300,16 +293,16 @@ impl BundleLearner {
                 stop = StopReason::Interrupted;
                 break;
             }
-            if gap <= p.tolerance * st.best_objective.abs().max(1e-12) {
+            if gap <= p.tolerance * st.incumbent.best_objective.abs().max(1e-12) {
                 stop = StopReason::Converged;
                 break;
             }
         }
         Ok(BundleFit {
-            weights: st.best_weights.clone(),
-            objective: st.best_objective,
-            lower_bound: st.lower_bound,
-            gap: st.best_objective - st.lower_bound,
+            weights: st.incumbent.best_weights.clone(),
+            objective: st.incumbent.best_objective,
+            lower_bound: st.incumbent.lower_bound,
+            gap: st.incumbent.gap(),
             iterations: st.iteration,
             oracle_calls: st.oracle_calls,
             stop,
@@ -326,15 +319,14 @@ impl BundleLearner {
 ///
 /// with q_i = β_i/n, variables `[w (d) | ξ (n)]`, and returns its minimiser and the exact dual
 /// value of (repaired) multipliers.
-fn solve_master<E: MarginExample>(
-    examples: &[E],
+fn solve_master(
+    q_of: &[f64],
     planes: &[Vec<Plane>],
     bounds: &Bounds,
     lambda: f64,
 ) -> Result<Master, LearnError> {
     let d = bounds.dim();
-    let n = examples.len();
-    let q_of = |i: usize| examples[i].weight() / n as f64;
+    let n = q_of.len();
     let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
     let mut b = Vec::new();
     let mut r = 0usize;
@@ -384,7 +376,7 @@ fn solve_master<E: MarginExample>(
     let pm = CscMatrix::new_from_triplets(n_vars, n_vars, diag.clone(), diag, vec![lambda; d]);
     let mut q = vec![0.0; n_vars];
     for (i, qi) in q[d..].iter_mut().enumerate() {
-        *qi = q_of(i);
+        *qi = q_of[i];
     }
     let settings = clarabel_settings(200, 1e-10)?;
     let cones = [SupportedConeT::NonnegativeConeT(r)];
@@ -407,7 +399,7 @@ fn solve_master<E: MarginExample>(
         let mut alpha: Vec<f64> = sol.z[k..k + ps.len()].iter().map(|z| z.max(0.0)).collect();
         k += ps.len();
         let total: f64 = alpha.iter().sum();
-        let qi = q_of(i);
+        let qi = q_of[i];
         if total > qi {
             let f = qi / total;
             alpha.iter_mut().for_each(|x| *x *= f);

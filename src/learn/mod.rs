@@ -36,7 +36,7 @@ pub use example::{
 };
 pub use fit::Fit;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
-pub use objective::{evaluate, Evaluation};
+pub use objective::{evaluate, Evaluation, MaxOracle};
 
 use crate::mdp::MdpError;
 use crate::plan::PlanError;
@@ -129,19 +129,23 @@ pub(crate) fn check_common(
 
 /// Checks that there are examples, all of one dimension, matching a valid box of that
 /// dimension; returns the dimension d.
-pub(crate) fn check_shapes<E: MarginExample>(
-    examples: &[E],
+pub(crate) fn check_shapes<O: MaxOracle + ?Sized>(
+    examples: &O,
     bounds: &Bounds,
 ) -> Result<usize, LearnError> {
-    if examples.is_empty() {
+    let n = examples.n_examples();
+    if n == 0 {
         return Err(LearnError::NoExamples);
     }
     bounds.validate()?;
-    let d = examples[0].dim();
-    if let Some(i) = examples.iter().position(|e| e.dim() != d) {
+    let d = examples.example_dim(0);
+    if let Some(i) = (0..n).find(|&i| examples.example_dim(i) != d) {
         return Err(LearnError::Example {
             example: i,
-            message: format!("has {} features, example 0 has {d}", examples[i].dim()),
+            message: format!(
+                "has {} features, example 0 has {d}",
+                examples.example_dim(i)
+            ),
         });
     }
     if bounds.dim() != d {

@@ -19,7 +19,7 @@
 //! `gap = best objective − lower bound` certifies the suboptimality of the best iterate.
 
 use super::objective::{evaluate, example_subgradient};
-use super::{dot, Bounds, LearnError, MarginExample};
+use super::{dot, Bounds, LearnError, MaxOracle};
 use serde::{Deserialize, Serialize};
 
 /// Step-size rule.
@@ -242,11 +242,9 @@ pub struct LearnerState {
     /// Completed individual steps (t of the step rule).
     pub steps: u64,
     pub weights: Vec<f64>,
-    pub best_weights: Vec<f64>,
-    #[serde(with = "extended_f64")]
-    pub best_objective: f64,
-    #[serde(with = "extended_f64")]
-    pub lower_bound: f64,
+    /// The best point so far and the certified lower bound (stored flat in checkpoints).
+    #[serde(flatten)]
+    pub incumbent: Incumbent,
     /// Σ_t t·w_t and Σ_t t (the t-weighted average of Lacoste-Julien et al. 2012).
     pub weighted_sum: Vec<f64>,
     pub weight_total: f64,
@@ -254,6 +252,47 @@ pub struct LearnerState {
     /// R = √(2 c(w_0)/λ), set at the first evaluation (∞ before).
     #[serde(with = "extended_f64")]
     pub radius: f64,
+}
+
+/// The best point evaluated so far and the best certified lower bound on the optimum, kept
+/// by the bundle and the subgradient learner alike.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Incumbent {
+    pub best_weights: Vec<f64>,
+    /// c(best_weights); +∞ before the first evaluation.
+    #[serde(with = "extended_f64")]
+    pub best_objective: f64,
+    /// A proven lower bound on min_W c; −∞ before the first.
+    #[serde(with = "extended_f64")]
+    pub lower_bound: f64,
+}
+
+impl Incumbent {
+    /// Nothing evaluated yet (`w0` stands in as the best point).
+    pub fn new(w0: Vec<f64>) -> Self {
+        Incumbent {
+            best_weights: w0,
+            best_objective: f64::INFINITY,
+            lower_bound: f64::NEG_INFINITY,
+        }
+    }
+    /// Keeps `w` if c(w) = `objective` beats the best so far.
+    pub fn offer(&mut self, w: &[f64], objective: f64) {
+        if objective < self.best_objective {
+            self.best_objective = objective;
+            self.best_weights = w.to_vec();
+        }
+    }
+    /// Keeps `bound` if it is higher than the best lower bound so far.
+    pub fn raise(&mut self, bound: f64) {
+        if bound > self.lower_bound {
+            self.lower_bound = bound;
+        }
+    }
+    /// best_objective − lower_bound: the certified suboptimality of `best_weights`.
+    pub fn gap(&self) -> f64 {
+        self.best_objective - self.lower_bound
+    }
 }
 
 pub(crate) mod extended_f64 {
@@ -296,11 +335,9 @@ impl LearnerState {
         LearnerState {
             iteration: 0,
             steps: 0,
-            best_weights: w0.clone(),
+            incumbent: Incumbent::new(w0.clone()),
             weighted_sum: vec![0.0; w0.len()],
             weights: w0,
-            best_objective: f64::INFINITY,
-            lower_bound: f64::NEG_INFINITY,
             weight_total: 0.0,
             rng: seed ^ 0x9E37_79B9_7F4A_7C15,
             radius: f64::INFINITY,
@@ -378,9 +415,9 @@ impl SubgradientLearner {
     }
 
     /// Fits from the start of the box ([`Bounds::origin`]).
-    pub fn fit<E: MarginExample>(
+    pub fn fit<O: MaxOracle + ?Sized>(
         &self,
-        examples: &[E],
+        examples: &O,
         bounds: &Bounds,
         observer: &mut dyn Observer,
     ) -> Result<SubgradientFit, LearnError> {
@@ -390,9 +427,9 @@ impl SubgradientLearner {
 
     /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
     /// as an uninterrupted run.
-    pub fn resume<E: MarginExample>(
+    pub fn resume<O: MaxOracle + ?Sized>(
         &self,
-        examples: &[E],
+        examples: &O,
         bounds: &Bounds,
         mut st: LearnerState,
         observer: &mut dyn Observer,
@@ -406,7 +443,7 @@ impl SubgradientLearner {
             });
         }
         let lambda = p.lambda;
-        let n = examples.len();
+        let n = examples.n_examples();
         let mut stop = StopReason::Iterations;
         if !st.radius.is_finite() {
             let c0 = evaluate(examples, &st.weights, lambda)?.objective;
@@ -435,8 +472,7 @@ impl SubgradientLearner {
                     }
                     st.rng = rng.0;
                     for &i in &order {
-                        let g = example_subgradient(&examples[i], &st.weights, lambda)
-                            .map_err(|e| e.at(i))?;
+                        let g = example_subgradient(examples, i, &st.weights, lambda)?;
                         st.steps += 1;
                         step_size = p.step.at(st.steps, lambda);
                         for (w, gj) in st.weights.iter_mut().zip(&g) {
@@ -456,12 +492,12 @@ impl SubgradientLearner {
             }
             self.check_divergence(&st)?;
             st.iteration += 1;
-            let gap = st.best_objective - st.lower_bound;
+            let gap = st.incumbent.gap();
             let record = IterationRecord {
                 iteration: st.iteration,
                 objective: eval.objective,
-                best_objective: st.best_objective,
-                lower_bound: st.lower_bound,
+                best_objective: st.incumbent.best_objective,
+                lower_bound: st.incumbent.lower_bound,
                 gap,
                 mean_loss: eval.losses.iter().sum::<f64>() / n as f64,
                 step_size,
@@ -474,7 +510,8 @@ impl SubgradientLearner {
                 stop = StopReason::Interrupted;
                 break;
             }
-            if p.tolerance > 0.0 && gap <= p.tolerance * st.best_objective.abs().max(1.0) {
+            if p.tolerance > 0.0 && gap <= p.tolerance * st.incumbent.best_objective.abs().max(1.0)
+            {
                 stop = StopReason::Converged;
                 break;
             }
@@ -482,20 +519,23 @@ impl SubgradientLearner {
         let averaged = st.averaged();
         let av = evaluate(examples, &averaged, lambda)?;
         self.account_at(&mut st, &averaged, &av.subgradient, av.objective, bounds);
-        let (weights, objective) = if av.objective < st.best_objective {
+        let (weights, objective) = if av.objective < st.incumbent.best_objective {
             (averaged.clone(), av.objective)
         } else {
-            (st.best_weights.clone(), st.best_objective)
+            (
+                st.incumbent.best_weights.clone(),
+                st.incumbent.best_objective,
+            )
         };
         Ok(SubgradientFit {
             weights,
             objective,
-            best_weights: st.best_weights.clone(),
-            best_objective: st.best_objective,
+            best_weights: st.incumbent.best_weights.clone(),
+            best_objective: st.incumbent.best_objective,
             averaged_weights: averaged,
             averaged_objective: av.objective,
-            lower_bound: st.lower_bound,
-            gap: objective - st.lower_bound,
+            lower_bound: st.incumbent.lower_bound,
+            gap: objective - st.incumbent.lower_bound,
             iterations: st.iteration,
             stop,
             state: st,
@@ -516,14 +556,9 @@ impl SubgradientLearner {
         objective: f64,
         bounds: &Bounds,
     ) {
-        if objective < st.best_objective {
-            st.best_objective = objective;
-            st.best_weights = w.to_vec();
-        }
-        let lb = lower_bound(objective, w, g, self.params.lambda, bounds);
-        if lb > st.lower_bound {
-            st.lower_bound = lb;
-        }
+        st.incumbent.offer(w, objective);
+        st.incumbent
+            .raise(lower_bound(objective, w, g, self.params.lambda, bounds));
     }
 
     fn accumulate(&self, st: &mut LearnerState) {

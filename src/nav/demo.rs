@@ -563,8 +563,8 @@ fn behaviour_pictures(
     Ok(behaviours)
 }
 
-const BUNDLE: [u8; 3] = [30, 90, 200];
-const SUBGRADIENT: [u8; 3] = [220, 60, 40];
+const BUNDLE: [u8; 3] = crate::render::SERIES_COLOURS[0];
+const SUBGRADIENT: [u8; 3] = crate::render::SERIES_COLOURS[2];
 
 fn line<'a>(label: &'a str, color: [u8; 3], points: &'a [(f64, f64)], dashed: bool) -> Series<'a> {
     Series {

@@ -179,7 +179,7 @@ pub fn two_behaviours(
             ..Default::default()
         }
         .validate()?
-        .fit(&[ex], &bounds, &mut Silent)?
+        .fit(std::slice::from_ref(&ex), &bounds, &mut Silent)?
         .weights;
         let htruth = true_cost(&heldout, behaviour);
         let hexpert = planner.shortest_path(&htruth, hst, hgl, &mut ws)?;

@@ -88,6 +88,15 @@ impl Canvas {
     }
 }
 
+/// Line colours for charts with several series, in order: blue, purple, red, orange, green.
+pub const SERIES_COLOURS: [Rgb; 5] = [
+    [30, 90, 200],
+    [120, 40, 160],
+    [220, 60, 40],
+    [230, 150, 20],
+    [40, 160, 60],
+];
+
 /// Viridis-like perceptual colour map, t ∈ [0, 1].
 pub fn viridis(t: f64) -> Rgb {
     const STOPS: [[f64; 3]; 9] = [

@@ -18,6 +18,7 @@
 
 mod checkpoint;
 mod config;
+mod summary;
 
 pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
 pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};

@@ -11,6 +11,9 @@
 //! only; 0 otherwise. γ = 0.9. Demonstrations: 8 steps from uniformly random starts by the
 //! optimal policy for the true reward.
 
+mod results;
+pub use results::{BenchCell, BenchResults};
+
 use crate::learn::{Demo, LearnError, LossKind, TabularExample};
 use crate::mdp::{Features, Mdp, MdpBuilder};
 use crate::plan::{q_values, Planner, Policy, ValueIteration};
@@ -372,6 +375,51 @@ crate::names::named_enum!(FeatureKind, "feature set", {
     Discrete => "discrete",
 });
 
+/// A generated objectworld dataset (`mmp gen objectworld`): one world and `demos`
+/// demonstrations of `demo_len` steps of its optimal policy from random starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetSynth {
+    pub size: usize,
+    pub demos: usize,
+    pub demo_len: usize,
+    pub features: FeatureKind,
+    pub seed: u64,
+}
+
+impl DatasetSynth {
+    /// Checks size ∈ [2, 1024], demos ≥ 1, demo_len ≥ 1 and the memory the world needs.
+    pub fn check(&self) -> Result<(), crate::synth::SynthError> {
+        use crate::synth::require;
+        require(
+            (2..=1024).contains(&self.size),
+            "--size",
+            self.size,
+            "must lie in [2, 1024]",
+        )?;
+        require(self.demos >= 1, "--demos", self.demos, "must be at least 1")?;
+        require(
+            self.demo_len >= 1,
+            "--demo-len",
+            self.demo_len,
+            "must be at least 1",
+        )?;
+        crate::resources::check_request(
+            "--size",
+            self.size,
+            memory_bytes(self.size, self.features),
+        )?;
+        Ok(())
+    }
+
+    /// The checked dataset (world seed `seed`, demonstration starts from `seed + 1`).
+    pub fn generate(&self) -> Result<crate::data::TabularDataset, crate::synth::SynthError> {
+        self.check()?;
+        let world = generate(self.size, self.features, self.seed);
+        let mut rng = Rng(self.seed.wrapping_add(1));
+        Ok(world.dataset(world.demos(self.demos, self.demo_len, &mut rng)))
+    }
+}
+
 /// The `mmp bench objectworld` experiment: for each restart r a training world and a transfer
 /// world (seeds from `seed` and r), for each number of demonstrations k that many 8-step
 /// demonstrations, every learner trained on the 8-step time-unrolled MDP and scored on both
@@ -469,7 +517,7 @@ impl BenchConfig {
     pub fn run(
         &self,
         progress: &mut dyn FnMut(usize, usize) -> bool,
-    ) -> Result<Vec<Vec<Vec<BenchScore>>>, BenchError> {
+    ) -> Result<BenchResults, BenchError> {
         self.check()?;
         let mut scores = vec![vec![Vec::new(); self.demos.len()]; self.learners.len()];
         for r in 0..self.restarts {
@@ -500,6 +548,9 @@ impl BenchConfig {
                 }
             }
         }
-        Ok(scores)
+        Ok(BenchResults {
+            config: self.clone(),
+            scores,
+        })
     }
 }
