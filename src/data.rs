@@ -234,6 +234,17 @@ impl GridDataset {
         connectivity: Connectivity,
         maps: Vec<GridRecord>,
     ) -> Result<GridDataset, DatasetError> {
+        Self::new_part(0, feature_names, connectivity, maps)
+    }
+
+    /// [`GridDataset::new`] for maps `first_map..` of a larger dataset (a shard): errors name
+    /// the maps by their index in that dataset.
+    pub fn new_part(
+        first_map: usize,
+        feature_names: Vec<String>,
+        connectivity: Connectivity,
+        maps: Vec<GridRecord>,
+    ) -> Result<GridDataset, DatasetError> {
         if feature_names.is_empty() {
             return Err(dataset_err(
                 "feature_names",
@@ -244,7 +255,7 @@ impl GridDataset {
             return Err(dataset_err("maps", "the dataset has no maps"));
         }
         for (k, m) in maps.iter().enumerate() {
-            let field = |f: &str| format!("maps[{k}].{f}");
+            let field = |f: &str| format!("maps[{}].{f}", first_map + k);
             if m.map.dim() != feature_names.len() {
                 return Err(dataset_err(
                     field("features"),
@@ -316,6 +327,17 @@ impl GridDataset {
         loss: GridLoss,
         loss_scale: f64,
     ) -> Result<Vec<GridExample>, LearnError> {
+        self.examples_part(0, loss, loss_scale)
+    }
+
+    /// [`GridDataset::examples`] of a dataset that holds maps `first_map..` of a larger one:
+    /// messages name the maps by their index there.
+    pub(crate) fn examples_part(
+        &self,
+        first_map: usize,
+        loss: GridLoss,
+        loss_scale: f64,
+    ) -> Result<Vec<GridExample>, LearnError> {
         let mut out = Vec::new();
         for (k, rec) in self.maps.iter().enumerate() {
             for (p, path) in rec.paths.iter().enumerate() {
@@ -329,7 +351,7 @@ impl GridDataset {
                 )
                 .map_err(|e| LearnError::Example {
                     example: out.len(),
-                    message: format!("maps[{k}].paths[{p}]: {e}"),
+                    message: format!("maps[{}].paths[{p}]: {e}", first_map + k),
                 })?;
                 out.push(e);
             }

@@ -14,6 +14,7 @@ use crate::data::{GridDataset, GridRecord};
 use crate::learn::GridMap;
 use crate::plan::Connectivity;
 use serde_json::{json, Value};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -66,9 +67,45 @@ pub fn read_grid(path: &Path) -> Result<GridDataset, IoError> {
 
 /// [`read_grid`] on manifest bytes already in memory; arrays are read relative to `path`.
 pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
-    let value: Value = super::parse_json(bytes, path)?;
+    parse_grid_part(bytes, path, None)
+}
+
+/// Maps `part` of the grid dataset at `path` (a shard): only their arrays are read; errors
+/// name the maps by their index in the whole manifest. Refuses an empty or out-of-range part.
+pub fn read_grid_part(path: &Path, part: Range<usize>) -> Result<GridDataset, IoError> {
+    parse_grid_part(&super::read_bytes(path)?, path, Some(part))
+}
+
+/// What a grid manifest says without its arrays: feature names, connectivity and the
+/// number of expert paths of each map (for a driver that leaves the maps to its workers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridHeader {
+    pub feature_names: Vec<String>,
+    pub connectivity: Connectivity,
+    pub paths_per_map: Vec<usize>,
+}
+
+/// Reads a grid manifest's [`GridHeader`] (the JSON only).
+pub fn read_grid_header(path: &Path) -> Result<GridHeader, IoError> {
+    let value: Value = super::parse_json(&super::read_bytes(path)?, path)?;
     let root = Located::root(&value, path);
-    check_format(&root, GRID_FORMAT)?;
+    let (feature_names, connectivity, items) = manifest_fields(&root)?;
+    let paths_per_map = items
+        .iter()
+        .map(|m| Ok(m.get("paths")?.items()?.len()))
+        .collect::<Result<_, IoError>>()?;
+    Ok(GridHeader {
+        feature_names,
+        connectivity,
+        paths_per_map,
+    })
+}
+
+/// The format check, feature names, connectivity and map entries of a manifest.
+fn manifest_fields<'a>(
+    root: &Located<'a>,
+) -> Result<(Vec<String>, Connectivity, Vec<Located<'a>>), IoError> {
+    check_format(root, GRID_FORMAT)?;
     let names_node = root.get("feature_names")?;
     let feature_names: Vec<String> = names_node
         .items()?
@@ -91,8 +128,34 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
     if items.is_empty() {
         return Err(maps_node.err("the dataset has no maps"));
     }
+    Ok((feature_names, connectivity, items))
+}
+
+fn parse_grid_part(
+    bytes: &[u8],
+    path: &Path,
+    part: Option<Range<usize>>,
+) -> Result<GridDataset, IoError> {
+    let value: Value = super::parse_json(bytes, path)?;
+    let root = Located::root(&value, path);
+    let (feature_names, connectivity, items) = manifest_fields(&root)?;
+    let part = part.unwrap_or(0..items.len());
+    if part.start >= part.end || part.end > items.len() {
+        return Err(IoError::invalid(
+            path,
+            "maps",
+            format!(
+                "the part {}..{} is not a non-empty range of the {} maps",
+                part.start,
+                part.end,
+                items.len()
+            ),
+        ));
+    }
+    let first_map = part.start;
+    let items = &items[part];
     let mut maps = Vec::with_capacity(items.len());
-    for m in &items {
+    for m in items {
         let fp = beside(path, m.get("features")?.str()?);
         let bp = m
             .opt("blocked")?
@@ -143,7 +206,7 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
             true_cost,
         });
     }
-    GridDataset::new(feature_names, connectivity, maps)
+    GridDataset::new_part(first_map, feature_names, connectivity, maps)
         .map_err(|e| IoError::invalid(path, e.field, e.message))
 }
 

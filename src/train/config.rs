@@ -164,9 +164,25 @@ impl TrainConfig {
     /// Checks every option against its range and against the learner and the data, before
     /// any work. An option that the chosen learner or data would ignore is an error.
     pub fn validate(&self, data: &Dataset) -> Result<(), TrainError> {
+        self.validate_for_kind(matches!(data, Dataset::Grid(_)))?;
+        if self.algorithm == Algorithm::MaxEnt && self.horizon.is_none() {
+            if let Dataset::Tabular(t) = data {
+                if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {
+                    return Err(config_error(
+                        "--horizon",
+                        format!("required: example {i} has discount 1, so MaxEnt needs a finite horizon H (steps)"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of [`TrainConfig::validate`] that need only the kind of data (grid or
+    /// tabular), not the data itself.
+    pub fn validate_for_kind(&self, grid: bool) -> Result<(), TrainError> {
         let algo = self.algorithm;
         let name = algo.name();
-        let grid = matches!(data, Dataset::Grid(_));
         // λ: MaxEnt accepts 0 (no regularisation), the others need > 0
         let lambda_ok = if algo == Algorithm::MaxEnt {
             self.lambda.is_finite() && self.lambda >= 0.0
@@ -295,16 +311,6 @@ impl TrainConfig {
                     "--learch-margin",
                     format!("{} must lie in [0, 1)", self.learch_margin),
                 ));
-            }
-        }
-        if algo == Algorithm::MaxEnt && !grid && self.horizon.is_none() {
-            if let Dataset::Tabular(t) = data {
-                if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {
-                    return Err(config_error(
-                        "--horizon",
-                        format!("required: example {i} has discount 1, so MaxEnt needs a finite horizon H (steps)"),
-                    ));
-                }
             }
         }
         Ok(())

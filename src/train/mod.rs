@@ -18,6 +18,7 @@
 
 mod checkpoint;
 mod config;
+pub mod remote;
 mod summary;
 
 pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
@@ -33,7 +34,7 @@ use crate::learn::projection::ProjectionParams;
 use crate::learn::qp::QpParams;
 use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::learn::{
-    Bounds, GridLoss, LearnError, LossKind, MarginExample, TabularExample, POSITIVITY_EPSILON,
+    Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
 use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
 use serde_json::json;
@@ -308,6 +309,54 @@ pub(crate) fn tabular_loss(c: &TrainConfig) -> Option<LossKind> {
     }
 }
 
+/// How far the demonstrated actions of each example are from optimal under the model's
+/// reward, on the original (not unrolled) MDPs; errors name example `first + i`.
+fn policy_gaps(
+    model: &Model,
+    original: &[TabularExample],
+    demos: &[&[Demo]],
+    first: usize,
+) -> Result<Vec<PolicyGap>, TrainError> {
+    original
+        .iter()
+        .zip(demos)
+        .enumerate()
+        .map(|(i, (e, d))| {
+            let reward = model.tabular_reward(e.features());
+            Ok(e.policy_gap_for(&reward, d)
+                .map_err(|err| err.at(first + i))?)
+        })
+        .collect()
+}
+
+fn gaps_json(gaps: &[PolicyGap]) -> serde_json::Value {
+    json!(gaps
+        .iter()
+        .map(|g| json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}))
+        .collect::<Vec<_>>())
+}
+
+/// The loss recorded in a grid model.
+fn grid_spec(c: &TrainConfig) -> LossSpec {
+    LossSpec {
+        kind: c.loss.map_or("state", LossChoice::name).into(),
+        scale: c.loss_scale.unwrap_or(1.0),
+    }
+}
+
+/// The loss recorded in a tabular model (the dataset's unless the config overrides it).
+fn tabular_spec(c: &TrainConfig, loss: LossKind, loss_scale: f64) -> LossSpec {
+    LossSpec {
+        kind: tabular_loss(c).unwrap_or(loss).name().into(),
+        scale: c.loss_scale.unwrap_or(loss_scale),
+    }
+}
+
+/// Tabular features have no names in the file: f0, f1, …
+fn tabular_feature_names(d: usize) -> Vec<String> {
+    (0..d).map(|j| format!("f{j}")).collect()
+}
+
 /// A learner's per-example error on a grid dataset, located as `maps[k].paths[p]`.
 fn locate(ds: &GridDataset, e: LearnError) -> TrainError {
     let (example, message) = match &e {
@@ -411,15 +460,15 @@ fn parse_state<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T
 }
 
 /// Runs the bundle or subgradient learner, from a checkpoint when given.
-fn run_margin<E: MarginExample>(
+fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
     c: &TrainConfig,
-    examples: &[E],
+    examples: &O,
     bounds: &Bounds,
     checkpoint: Option<Checkpoint>,
     observer: &mut dyn Observer,
 ) -> Result<MarginFit, TrainError> {
     let state = match checkpoint {
-        Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.len())?),
+        Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.n_examples())?),
         None => None,
     };
     match c.algorithm {
@@ -452,8 +501,8 @@ fn run_margin<E: MarginExample>(
                 None => learner.fit(examples, bounds, observer)?,
             };
             Ok(MarginFit {
-                oracle_calls: fit.state.oracle_calls(examples.len(), params.mode)
-                    + examples.len() as u64,
+                oracle_calls: fit.state.oracle_calls(examples.n_examples(), params.mode)
+                    + examples.n_examples() as u64,
                 extra: json!({
                     "step": params.step.to_string(),
                     "mode": params.mode,
@@ -510,10 +559,7 @@ fn train_checked(
                 .examples(grid_loss(c), scale)
                 .map_err(|e| locate(ds, e))?;
             let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
-            let spec = LossSpec {
-                kind: c.loss.map_or("state", LossChoice::name).into(),
-                scale,
-            };
+            let spec = grid_spec(c);
             let conn = Some(ds.connectivity.count());
             let names = ds.feature_names.clone();
             let mut model = match c.algorithm {
@@ -612,11 +658,8 @@ fn train_checked(
             };
             let examples: &[TabularExample] = unrolled.as_deref().unwrap_or(&original);
             let bounds = ds.bounds();
-            let spec = LossSpec {
-                kind: kind.unwrap_or(ds.loss).name().into(),
-                scale: c.loss_scale.unwrap_or(ds.loss_scale),
-            };
-            let names: Vec<String> = (0..bounds.dim()).map(|j| format!("f{j}")).collect();
+            let spec = tabular_spec(c, ds.loss, ds.loss_scale);
+            let names = tabular_feature_names(bounds.dim());
             let mut model = match c.algorithm {
                 Algorithm::Learch => {
                     // tabular LEARCH adds the loss to the reward: no multiplicative margin
@@ -689,17 +732,9 @@ fn train_checked(
             model.training["horizon"] = json!(c.horizon);
             // how far the demonstrated actions are from optimal under the learned reward
             // (on the original MDP: the reward is stationary)
-            let mut gaps = Vec::new();
-            for (i, (e, r)) in original.iter().zip(&ds.examples).enumerate() {
-                let reward = model.tabular_reward(e.features());
-                let g = e
-                    .policy_gap_for(&reward, &r.demos)
-                    .map_err(|err| err.at(i))?;
-                gaps.push(
-                    json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}),
-                );
-            }
-            model.training["expert_policy_gap"] = json!(gaps);
+            let demos: Vec<&[Demo]> = ds.examples.iter().map(|r| r.demos.as_slice()).collect();
+            let gaps = policy_gaps(&model, &original, &demos, 0)?;
+            model.training["expert_policy_gap"] = gaps_json(&gaps);
             model
         }
     };

@@ -1,0 +1,545 @@
+//! Training whose planning is done elsewhere: a dataset split into [`Shard`]s (contiguous
+//! maps of a grid dataset, or examples of a tabular one) that plan their examples where
+//! they are held, and a driver, [`train_remote`], that runs the bundle or the batch
+//! subgradient learner on the shards' per-example results.
+//!
+//! Every MMP round needs of the data only the loss-augmented plan of each example at the
+//! current weights w (value, feature counts Fᵀμ*, loss) and, once, each example's weight β_i
+//! and expert feature counts F_iᵀμ_i. A shard builds its examples exactly as [`super::train`]
+//! builds them (same loss, scale, planner, horizon), so its plans are the same numbers bit
+//! for bit; the driver reduces them in dataset example order, as the single-machine learners
+//! do. Hence `train_remote` on any split gives the model `train` gives, to the last bit
+//! (`python/tests/test_distributed.py` checks it through Dask).
+//!
+//! The transport (a cluster scheduler, threads, a test double) is the caller's: it
+//! implements [`RemoteOracle`]. The driver never sees a map.
+
+use super::{
+    base_model, gaps_json, grid_loss, grid_spec, policy_gaps, record_margin_fit, run_margin,
+    tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset, Recording, TrainConfig,
+    TrainError, Trained,
+};
+use crate::data::{GridDataset, TabularDataset};
+use crate::io::IoError;
+use crate::learn::subgradient::{Mode, Observer, StopReason};
+use crate::learn::{
+    Augmented, Bounds, Demo, GridExample, LearnError, LossKind, MarginExample, MaxOracle,
+    PolicyGap, TabularExample, POSITIVITY_EPSILON,
+};
+use crate::model::{Model, ModelKind};
+use crate::train::Algorithm;
+use serde_json::json;
+use std::cell::RefCell;
+use std::ops::Range;
+use std::path::Path;
+use std::time::Instant;
+
+/// What the driver knows of the whole dataset without its maps: the kind, the feature
+/// names, the connectivity (grid), the default loss (tabular) and how many examples each
+/// part (grid map, tabular example) holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetHeader {
+    pub kind: ModelKind,
+    /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
+    pub feature_names: Vec<String>,
+    /// Grid only: 4 or 8.
+    pub connectivity: Option<u32>,
+    /// Examples in each part: expert paths per grid map, 1 per tabular example.
+    pub examples_per_part: Vec<usize>,
+    /// Tabular only: the dataset's loss and loss scale (the defaults of the config).
+    pub tabular_loss: Option<(LossKind, f64)>,
+}
+
+impl DatasetHeader {
+    /// The header of a dataset in memory.
+    pub fn of(data: &Dataset) -> Self {
+        match data {
+            Dataset::Grid(g) => DatasetHeader {
+                kind: ModelKind::Grid,
+                feature_names: g.feature_names.clone(),
+                connectivity: Some(g.connectivity.count()),
+                examples_per_part: g.maps.iter().map(|m| m.paths.len()).collect(),
+                tabular_loss: None,
+            },
+            Dataset::Tabular(t) => DatasetHeader {
+                kind: ModelKind::Tabular,
+                feature_names: tabular_feature_names(t.bounds().dim()),
+                connectivity: None,
+                examples_per_part: vec![1; t.examples.len()],
+                tabular_loss: Some((t.loss, t.loss_scale)),
+            },
+        }
+    }
+
+    /// The header of a dataset file: a grid manifest's JSON alone (its arrays are left to
+    /// the shards), or a whole tabular file.
+    pub fn read(path: &Path) -> Result<Self, IoError> {
+        let v: serde_json::Value = crate::io::read_json(path)?;
+        if v.get("format").and_then(|f| f.as_str()) == Some(crate::io::grid::GRID_FORMAT) {
+            let h = crate::io::grid::read_grid_header(path)?;
+            return Ok(DatasetHeader {
+                kind: ModelKind::Grid,
+                feature_names: h.feature_names,
+                connectivity: Some(h.connectivity.count()),
+                examples_per_part: h.paths_per_map,
+                tabular_loss: None,
+            });
+        }
+        Ok(Self::of(&super::read_dataset(path)?))
+    }
+
+    /// Number of parts (grid maps, tabular examples).
+    pub fn n_parts(&self) -> usize {
+        self.examples_per_part.len()
+    }
+
+    /// Number of learner examples.
+    pub fn n_examples(&self) -> usize {
+        self.examples_per_part.iter().sum()
+    }
+
+    /// Up to `n` contiguous, non-empty ranges of parts with about equal numbers of examples
+    /// (parts without examples ride along with their neighbours).
+    pub fn split(&self, n: usize) -> Vec<Range<usize>> {
+        let parts = self.n_parts();
+        let n = n.clamp(1, parts.max(1));
+        let total = self.n_examples().max(1);
+        let e = &self.examples_per_part;
+        let mut out = Vec::with_capacity(n);
+        let (mut start, mut seen) = (0, 0);
+        for j in 0..n {
+            let later = n - j - 1;
+            let mut end = parts;
+            if later > 0 {
+                // at least one part, then more while short of the share and parts remain
+                // for every later shard
+                end = start + 1;
+                seen += e[start];
+                while end < parts - later && seen * n < total * (j + 1) {
+                    seen += e[end];
+                    end += 1;
+                }
+            }
+            out.push(start..end);
+            start = end;
+        }
+        out
+    }
+}
+
+/// The examples a shard plans.
+#[derive(Debug)]
+enum ShardExamples {
+    Grid(Vec<GridExample>),
+    Tabular {
+        /// What the learner trains on (the unrolled MDPs when the config has a horizon).
+        train: Vec<TabularExample>,
+        /// The MDPs as given, for the policy gaps.
+        original: Vec<TabularExample>,
+        demos: Vec<Vec<Demo>>,
+    },
+}
+
+/// Parts `parts` of a dataset with their examples built as [`super::train`] builds them
+/// for `config`: they plan to the same numbers.
+#[derive(Debug)]
+pub struct Shard {
+    parts: Range<usize>,
+    /// Grid: (map, path) of each example, maps numbered in the whole dataset.
+    origins: Vec<(usize, usize)>,
+    /// Index of the shard's first example in the whole dataset.
+    first_example: usize,
+    examples: ShardExamples,
+}
+
+impl Shard {
+    /// The shard of `part`, which holds parts `parts` of a larger dataset whose first
+    /// example in that dataset is `first_example`.
+    pub fn new(
+        part: &Dataset,
+        parts: Range<usize>,
+        first_example: usize,
+        config: &TrainConfig,
+    ) -> Result<Self, TrainError> {
+        let parts_held = match part {
+            Dataset::Grid(g) => g.maps.len(),
+            Dataset::Tabular(t) => t.examples.len(),
+        };
+        if parts.len() != parts_held {
+            return Err(super::config_error(
+                "shard",
+                format!(
+                    "parts {}..{} name {} parts, the data holds {parts_held}",
+                    parts.start,
+                    parts.end,
+                    parts.len()
+                ),
+            ));
+        }
+        let (origins, examples) = match part {
+            Dataset::Grid(g) => (
+                grid_origins(g, parts.start),
+                ShardExamples::Grid(grid_examples(g, parts.start, config)?),
+            ),
+            Dataset::Tabular(t) => {
+                let shift = |e: LearnError| shift_example(e, first_example);
+                let kind = tabular_loss(config);
+                let original = t.examples(kind, config.loss_scale).map_err(shift)?;
+                let train = match config.horizon {
+                    Some(h) => t
+                        .unrolled_examples(kind, config.loss_scale, h)
+                        .map_err(shift)?,
+                    None => original.clone(),
+                };
+                let demos = t.examples.iter().map(|r| r.demos.clone()).collect();
+                (
+                    Vec::new(),
+                    ShardExamples::Tabular {
+                        train,
+                        original,
+                        demos,
+                    },
+                )
+            }
+        };
+        Ok(Shard {
+            parts,
+            origins,
+            first_example,
+            examples,
+        })
+    }
+
+    /// Reads parts `parts` of the dataset file at `path` (for a grid manifest only those
+    /// maps' arrays) and builds their shard; `first_example` is the index of the first
+    /// example of part `parts.start` in the whole dataset. Errors name the file and the map.
+    pub fn read(
+        path: &Path,
+        parts: Range<usize>,
+        first_example: usize,
+        config: &TrainConfig,
+    ) -> Result<Self, TrainError> {
+        let v: serde_json::Value = crate::io::read_json(path)?;
+        let part = if v.get("format").and_then(|f| f.as_str()) == Some(crate::io::grid::GRID_FORMAT)
+        {
+            Dataset::Grid(crate::io::grid::read_grid_part(path, parts.clone())?)
+        } else {
+            let Dataset::Tabular(t) = super::read_dataset(path)? else {
+                unreachable!("read_dataset reads grid manifests as grid data")
+            };
+            Dataset::Tabular(
+                tabular_part(t, parts.clone())
+                    .map_err(|message| IoError::invalid(path, "examples", message))?,
+            )
+        };
+        Self::new(&part, parts, first_example, config)
+    }
+
+    /// The parts it holds.
+    pub fn parts(&self) -> Range<usize> {
+        self.parts.clone()
+    }
+
+    /// Number of examples.
+    pub fn n_examples(&self) -> usize {
+        match &self.examples {
+            ShardExamples::Grid(e) => e.len(),
+            ShardExamples::Tabular { train, .. } => train.len(),
+        }
+    }
+
+    /// β_i of each example.
+    pub fn example_weights(&self) -> Vec<f64> {
+        self.map_examples(|e| e.weight())
+    }
+
+    /// F_iᵀμ_i of each example.
+    pub fn expert_counts(&self) -> Vec<Vec<f64>> {
+        self.map_examples(|e| e.expert_feature_counts().to_vec())
+    }
+
+    fn map_examples<T>(&self, f: impl Fn(&dyn MarginExample) -> T) -> Vec<T> {
+        match &self.examples {
+            ShardExamples::Grid(e) => e.iter().map(|x| f(x)).collect(),
+            ShardExamples::Tabular { train, .. } => train.iter().map(|x| f(x)).collect(),
+        }
+    }
+
+    /// Loss-augmented planning of every example at `w` (in parallel on this machine), in
+    /// example order. Errors name the map and path (grid) or the example in the whole
+    /// dataset.
+    pub fn plan(&self, w: &[f64]) -> Result<Vec<Augmented>, TrainError> {
+        let result = match &self.examples {
+            ShardExamples::Grid(e) => e.as_slice().plan_all(w, true),
+            ShardExamples::Tabular { train, .. } => train.as_slice().plan_all(w, true),
+        };
+        result.map_err(|e| self.locate(e))
+    }
+
+    /// Tabular shards: how far the demonstrated actions of each example are from optimal
+    /// under `model` (an empty list for grid shards).
+    pub fn policy_gaps(&self, model: &Model) -> Result<Vec<PolicyGap>, TrainError> {
+        match &self.examples {
+            ShardExamples::Grid(_) => Ok(Vec::new()),
+            ShardExamples::Tabular {
+                original, demos, ..
+            } => {
+                let demos: Vec<&[Demo]> = demos.iter().map(Vec::as_slice).collect();
+                policy_gaps(model, original, &demos, self.first_example)
+            }
+        }
+    }
+
+    fn locate(&self, e: LearnError) -> TrainError {
+        let (example, message) = match &e {
+            LearnError::Example { example, message } => (*example, message.clone()),
+            LearnError::Plan { example, source } => {
+                (*example, format!("planning failed: {source}"))
+            }
+            _ => return e.into(),
+        };
+        match self.origins.get(example) {
+            Some(&(map, path)) => TrainError::Path { map, path, message },
+            None => shift_example(e, self.first_example).into(),
+        }
+    }
+}
+
+fn grid_origins(g: &GridDataset, first_map: usize) -> Vec<(usize, usize)> {
+    g.maps
+        .iter()
+        .enumerate()
+        .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (first_map + k, p)))
+        .collect()
+}
+
+fn grid_examples(
+    g: &GridDataset,
+    first_map: usize,
+    c: &TrainConfig,
+) -> Result<Vec<GridExample>, TrainError> {
+    match g.examples_part(first_map, grid_loss(c), c.loss_scale.unwrap_or(1.0)) {
+        Ok(e) => Ok(e),
+        // a shard of maps without paths holds no examples, which is fine
+        Err(LearnError::NoExamples) => Ok(Vec::new()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Examples `parts` of a tabular dataset.
+pub fn tabular_part(mut t: TabularDataset, parts: Range<usize>) -> Result<TabularDataset, String> {
+    if parts.start >= parts.end || parts.end > t.examples.len() {
+        return Err(format!(
+            "the part {}..{} is not a non-empty range of the {} examples",
+            parts.start,
+            parts.end,
+            t.examples.len()
+        ));
+    }
+    t.examples.truncate(parts.end);
+    t.examples.drain(..parts.start);
+    Ok(t)
+}
+
+/// Renumbers a per-example error of a shard into the whole dataset.
+fn shift_example(e: LearnError, first: usize) -> LearnError {
+    match e {
+        LearnError::Example { example, message } => LearnError::Example {
+            example: first + example,
+            message,
+        },
+        LearnError::Plan { example, source } => LearnError::Plan {
+            example: first + example,
+            source,
+        },
+        LearnError::Mdp { example, source } => LearnError::Mdp {
+            example: first + example,
+            source,
+        },
+        e => e,
+    }
+}
+
+/// The planning of a whole dataset done elsewhere, e.g. by [`Shard`]s on a cluster.
+pub trait RemoteOracle {
+    /// The loss-augmented plans of every example at `w`, in dataset example order (each
+    /// shard's [`Shard::plan`], concatenated in part order).
+    fn plan(&self, w: &[f64]) -> Result<Vec<Augmented>, TrainError>;
+    /// Tabular data: every example's [`Shard::policy_gaps`] under `model`, in order.
+    fn policy_gaps(&self, model: &Model) -> Result<Vec<PolicyGap>, TrainError>;
+}
+
+/// The per-example constants the driver keeps: β_i and F_iᵀμ_i, in dataset example order
+/// (the shards' [`Shard::example_weights`] and [`Shard::expert_counts`], concatenated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RemoteExamples {
+    pub weights: Vec<f64>,
+    pub expert_counts: Vec<Vec<f64>>,
+}
+
+/// A [`RemoteOracle`] as the learners see it; the first transport error is kept aside (the
+/// learner only learns that planning failed).
+struct Remote<'a> {
+    examples: &'a RemoteExamples,
+    oracle: &'a dyn RemoteOracle,
+    error: RefCell<Option<TrainError>>,
+}
+
+impl MaxOracle for Remote<'_> {
+    fn n_examples(&self) -> usize {
+        self.examples.weights.len()
+    }
+    fn example_dim(&self, i: usize) -> usize {
+        self.examples.expert_counts[i].len()
+    }
+    fn example_weight(&self, i: usize) -> f64 {
+        self.examples.weights[i]
+    }
+    fn expert_counts(&self, i: usize) -> &[f64] {
+        &self.examples.expert_counts[i]
+    }
+    fn plan_all(&self, w: &[f64], _with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
+        let n = self.n_examples();
+        let fail = |message: String| LearnError::Param {
+            name: "remote planning",
+            message,
+        };
+        match self.oracle.plan(w) {
+            Ok(plans) if plans.len() == n => Ok(plans),
+            Ok(plans) => Err(fail(format!("{} plans for {n} examples", plans.len()))),
+            Err(e) => {
+                let message = e.to_string();
+                self.error.borrow_mut().get_or_insert(e);
+                Err(fail(message))
+            }
+        }
+    }
+    fn plan_example(&self, _i: usize, _w: &[f64]) -> Result<Augmented, LearnError> {
+        Err(LearnError::Param {
+            name: "mode",
+            message: "online steps plan one example at a time; train on one machine".into(),
+        })
+    }
+}
+
+impl TrainConfig {
+    /// The checks of [`TrainConfig::validate`] for data of `kind`, and the learners a remote
+    /// run supports: bundle, or subgradient in batch mode; no selection.
+    pub fn validate_remote(&self, kind: ModelKind) -> Result<(), TrainError> {
+        self.validate_for_kind(kind == ModelKind::Grid)?;
+        let bad = |option, message: String| Err(super::config_error(option, message));
+        if !matches!(self.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
+            return bad(
+                "--algo",
+                format!(
+                    "{}: distributed training runs bundle or subgradient (the learners whose data enter only through per-example planning)",
+                    self.algorithm.name()
+                ),
+            );
+        }
+        if self.mode == Some(Mode::Online) {
+            return bad(
+                "--mode",
+                "online: online steps plan one example at a time; distributed training runs batch mode".into(),
+            );
+        }
+        if self.select.is_some() {
+            return bad(
+                "--select",
+                "cross-validation is not distributed; choose λ on one machine (or a sample) and pass it".into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Trains the bundle or batch subgradient learner on data planned by `oracle` (from
+/// `checkpoint` when given): the result equals [`super::train_from`] on the whole dataset
+/// with the same configuration, bit for bit, when the oracle's plans are the shards'.
+pub fn train_remote(
+    header: &DatasetHeader,
+    examples: &RemoteExamples,
+    config: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    oracle: &dyn RemoteOracle,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    config.validate_remote(header.kind)?;
+    let n = header.n_examples();
+    if examples.weights.len() != n || examples.expert_counts.len() != n {
+        return Err(super::config_error(
+            "shards",
+            format!(
+                "{} weights and {} expert counts for the dataset's {n} examples",
+                examples.weights.len(),
+                examples.expert_counts.len()
+            ),
+        ));
+    }
+    if n == 0 {
+        return Err(LearnError::NoExamples.into());
+    }
+    let start = Instant::now();
+    let (bounds, spec) = match header.kind {
+        ModelKind::Grid => (
+            Bounds::positive_costs(
+                header.feature_names.len() + 1,
+                config.loss_scale.unwrap_or(1.0),
+                POSITIVITY_EPSILON,
+            ),
+            grid_spec(config),
+        ),
+        ModelKind::Tabular => {
+            let (loss, scale) = header.tabular_loss.unwrap_or((LossKind::State, 1.0));
+            (
+                Bounds::free(header.feature_names.len()),
+                tabular_spec(config, loss, scale),
+            )
+        }
+    };
+    let mut rec = Recording {
+        inner: observer,
+        history: Vec::new(),
+        stopped: false,
+    };
+    let remote = Remote {
+        examples,
+        oracle,
+        error: RefCell::new(None),
+    };
+    let fit = run_margin(config, &remote, &bounds, checkpoint, &mut rec);
+    if let Some(e) = remote.error.into_inner() {
+        return Err(e);
+    }
+    let fit = fit?;
+    let mut model = base_model(
+        config,
+        header.kind,
+        header.feature_names.clone(),
+        &fit.weights,
+        spec,
+        header.connectivity,
+    );
+    record_margin_fit(config, &mut model, &fit);
+    model.training["examples"] = json!(n);
+    match header.kind {
+        ModelKind::Grid => model.training["maps"] = json!(header.n_parts()),
+        ModelKind::Tabular => {
+            model.training["horizon"] = json!(config.horizon);
+            model.training["expert_policy_gap"] = gaps_json(&oracle.policy_gaps(&model)?);
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    model.training["seconds"] = json!(seconds);
+    Ok(Trained {
+        model,
+        history: rec.history,
+        stop: if rec.stopped {
+            StopReason::Interrupted
+        } else {
+            fit.stop
+        },
+        selection: None,
+        seconds,
+    })
+}

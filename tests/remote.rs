@@ -1,0 +1,265 @@
+//! Training with the planning done by shards (`mmp::train::remote`) equals training on one
+//! machine bit for bit, for the bundle and the subgradient learner, grid and tabular data,
+//! whatever the split; shards read from a manifest equal shards cut in memory; errors name
+//! the map.
+
+use mmp::data::GridDataset;
+use mmp::learn::subgradient::Silent;
+use mmp::learn::{Augmented, PolicyGap};
+use mmp::model::Model;
+use mmp::nav::{generate_split, NavSynth};
+use mmp::train::remote::{
+    tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
+};
+use mmp::train::{read_dataset, train, Algorithm, Dataset, TrainConfig, TrainError};
+use std::ops::Range;
+
+/// Shards in this process, asked in order: the transport a cluster would provide.
+struct InProcess(Vec<Shard>);
+
+impl RemoteOracle for InProcess {
+    fn plan(&self, w: &[f64]) -> Result<Vec<Augmented>, TrainError> {
+        let mut out = Vec::new();
+        for s in &self.0 {
+            out.extend(s.plan(w)?);
+        }
+        Ok(out)
+    }
+    fn policy_gaps(&self, model: &Model) -> Result<Vec<PolicyGap>, TrainError> {
+        let mut out = Vec::new();
+        for s in &self.0 {
+            out.extend(s.policy_gaps(model)?);
+        }
+        Ok(out)
+    }
+}
+
+fn part(data: &Dataset, r: Range<usize>) -> Dataset {
+    match data {
+        Dataset::Grid(g) => Dataset::Grid(
+            GridDataset::new_part(
+                r.start,
+                g.feature_names.clone(),
+                g.connectivity,
+                g.maps[r].to_vec(),
+            )
+            .unwrap(),
+        ),
+        Dataset::Tabular(t) => Dataset::Tabular(tabular_part(t.clone(), r).unwrap()),
+    }
+}
+
+fn shards_of(data: &Dataset, n: usize, config: &TrainConfig) -> (DatasetHeader, InProcess) {
+    let header = DatasetHeader::of(data);
+    let mut shards = Vec::new();
+    let mut first = 0;
+    for r in header.split(n) {
+        let s = Shard::new(&part(data, r.clone()), r, first, config).unwrap();
+        first += s.n_examples();
+        shards.push(s);
+    }
+    (header, InProcess(shards))
+}
+
+fn constants(shards: &InProcess) -> RemoteExamples {
+    RemoteExamples {
+        weights: shards.0.iter().flat_map(|s| s.example_weights()).collect(),
+        expert_counts: shards.0.iter().flat_map(|s| s.expert_counts()).collect(),
+    }
+}
+
+fn nav() -> Dataset {
+    let s = NavSynth {
+        size: 24,
+        maps: 3,
+        paths: 2,
+        seed: 5,
+        ..Default::default()
+    };
+    Dataset::Grid(generate_split(&s, 1).unwrap().0)
+}
+
+fn assert_same(local: &Model, remote: &Model, what: &str) {
+    let bits = |m: &Model| m.theta().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(local), bits(remote), "{what}: weights differ");
+    assert_eq!(
+        local.objective.to_bits(),
+        remote.objective.to_bits(),
+        "{what}: objectives {} vs {}",
+        local.objective,
+        remote.objective
+    );
+    assert_eq!(local.iterations, remote.iterations, "{what}");
+    assert_eq!(local.loss, remote.loss, "{what}");
+    assert_eq!(local.feature_names, remote.feature_names, "{what}");
+    for key in [
+        "lower_bound",
+        "gap",
+        "oracle_calls",
+        "examples",
+        "expert_policy_gap",
+    ] {
+        assert_eq!(
+            local.training.get(key),
+            remote.training.get(key),
+            "{what}: {key}"
+        );
+    }
+}
+
+#[test]
+fn remote_training_equals_local_bit_for_bit() {
+    let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
+    for (name, data) in [("grid", nav()), ("tabular", tabular)] {
+        for algorithm in [Algorithm::Bundle, Algorithm::Subgradient] {
+            let config = TrainConfig {
+                algorithm,
+                iterations: 40,
+                ..Default::default()
+            };
+            let local = train(&data, &config, &mut Silent).unwrap().model;
+            for n in [1, 2, 3] {
+                let (header, shards) = shards_of(&data, n, &config);
+                let ex = constants(&shards);
+                let remote = train_remote(&header, &ex, &config, None, &shards, &mut Silent)
+                    .unwrap()
+                    .model;
+                assert_same(&local, &remote, &format!("{name} {algorithm:?} {n} shards"));
+            }
+        }
+    }
+}
+
+#[test]
+fn tabular_horizon_shards_equal_local() {
+    let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
+    let config = TrainConfig {
+        horizon: Some(12),
+        iterations: 30,
+        ..Default::default()
+    };
+    let local = train(&data, &config, &mut Silent).unwrap().model;
+    let (header, shards) = shards_of(&data, 2, &config);
+    let remote = train_remote(
+        &header,
+        &constants(&shards),
+        &config,
+        None,
+        &shards,
+        &mut Silent,
+    )
+    .unwrap()
+    .model;
+    assert_same(&local, &remote, "unrolled");
+}
+
+#[test]
+fn shards_read_from_a_manifest_equal_shards_cut_in_memory() {
+    let data = nav();
+    let Dataset::Grid(g) = &data else {
+        unreachable!()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join("manifest.json");
+    mmp::io::grid::write_grid(&manifest, g).unwrap();
+    let header = DatasetHeader::read(&manifest).unwrap();
+    assert_eq!(header, DatasetHeader::of(&data));
+    let config = TrainConfig::default();
+    let w: Vec<f64> = (0..=g.dim()).map(|j| 1.0 + 0.1 * j as f64).collect();
+    let mut first = 0;
+    for r in header.split(2) {
+        let read = Shard::read(&manifest, r.clone(), first, &config).unwrap();
+        let cut = Shard::new(&part(&data, r.clone()), r, first, &config).unwrap();
+        assert_eq!(read.plan(&w).unwrap(), cut.plan(&w).unwrap());
+        assert_eq!(read.expert_counts(), cut.expert_counts());
+        first += read.n_examples();
+    }
+}
+
+#[test]
+fn a_shard_that_cannot_load_names_the_map() {
+    let Dataset::Grid(g) = nav() else {
+        unreachable!()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join("manifest.json");
+    mmp::io::grid::write_grid(&manifest, &g).unwrap();
+    std::fs::remove_file(dir.path().join("map2.npy")).unwrap();
+    let config = TrainConfig::default();
+    // the shard without map 2 loads; the one with it names it
+    assert!(Shard::read(&manifest, 0..2, 0, &config).is_ok());
+    let err = Shard::read(&manifest, 2..3, 4, &config)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("map2.npy"), "{err}");
+    let err = Shard::read(&manifest, 2..5, 4, &config)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("2..5") && err.contains("3 maps"), "{err}");
+}
+
+#[test]
+fn split_covers_every_part_once_and_balances_examples() {
+    let header = DatasetHeader {
+        kind: mmp::model::ModelKind::Grid,
+        feature_names: vec!["a".into()],
+        connectivity: Some(8),
+        examples_per_part: vec![3, 0, 1, 4, 4, 0, 2, 2],
+        tabular_loss: None,
+    };
+    for n in 1..=10 {
+        let s = header.split(n);
+        assert_eq!(s.len(), n.min(8), "{n}: {s:?}");
+        assert_eq!(s.first().unwrap().start, 0);
+        assert_eq!(s.last().unwrap().end, 8);
+        for w in s.windows(2) {
+            assert_eq!(w[0].end, w[1].start, "{n}: {s:?}");
+        }
+        assert!(s.iter().all(|r| !r.is_empty()), "{n}: {s:?}");
+    }
+    let two = header.split(2);
+    let count = |r: &Range<usize>| header.examples_per_part[r.clone()].iter().sum::<usize>();
+    assert!(two.iter().all(|r| count(r) >= 6), "{two:?}");
+}
+
+#[test]
+fn remote_refuses_learners_and_modes_it_cannot_distribute() {
+    let data = nav();
+    for (config, option) in [
+        (
+            TrainConfig {
+                algorithm: Algorithm::Qp,
+                ..Default::default()
+            },
+            "--algo",
+        ),
+        (
+            TrainConfig {
+                algorithm: Algorithm::Subgradient,
+                mode: Some(mmp::learn::subgradient::Mode::Online),
+                ..Default::default()
+            },
+            "--mode",
+        ),
+        (
+            TrainConfig {
+                select: Some(Default::default()),
+                ..Default::default()
+            },
+            "--select",
+        ),
+    ] {
+        let (header, shards) = shards_of(&data, 2, &TrainConfig::default());
+        let err = train_remote(
+            &header,
+            &constants(&shards),
+            &config,
+            None,
+            &shards,
+            &mut Silent,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.starts_with(option), "{option}: {err}");
+    }
+}
