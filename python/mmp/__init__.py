@@ -304,7 +304,7 @@ def read_dataset(path: PathLike) -> Dataset:
 
 
 def train(
-    dataset: Dataset,
+    dataset: Union[Dataset, PathLike],
     algo: str = "bundle",
     lam: Optional[float] = None,
     loss: Optional[str] = None,
@@ -318,6 +318,11 @@ def train(
     mode: Optional[str] = None,
     select: bool = False,
     callback: Optional[Callable[[dict], Any]] = None,
+    checkpoint: Optional[PathLike] = None,
+    checkpoint_every: int = 10,
+    resume: Optional[PathLike] = None,
+    client: Any = None,
+    shards: Optional[int] = None,
 ) -> Model:
     """Learns a cost (grid) or reward (tabular) model; ``mmp train``'s defaults throughout.
 
@@ -325,29 +330,47 @@ def train(
     ``projection``, ``learch``. ``lam``: λ of λ/2‖w‖² (default 0.01); ``select=True`` chooses
     it by cross-validation. ``callback(record)`` receives each iteration as a dict
     (iteration, objective, best_objective, lower_bound, gap, mean_loss, oracle_calls, weights)
-    and stops training by returning ``False``. The GIL is released while training; Ctrl-C
-    raises ``KeyboardInterrupt`` promptly. Options that do not apply to ``algo`` or to the
-    data raise ``ValueError`` before any work.
+    and stops training by returning ``False``. ``checkpoint``: save the learner's state there
+    every ``checkpoint_every`` iterations (bundle, subgradient); ``resume``: continue from
+    such a file (the result equals an uninterrupted run). The GIL is released while training;
+    Ctrl-C raises ``KeyboardInterrupt`` promptly. Options that do not apply to ``algo`` or to
+    the data raise ``ValueError`` before any work.
+
+    ``client``: a ``distributed.Client``; the examples are then planned on its workers, in
+    ``shards`` parts (default: one per worker), and the model is the one this function
+    computes on one machine, bit for bit (see :mod:`mmp.distributed`). ``dataset`` may then
+    be a dataset file, which the workers read themselves.
     """
+    config = _mmp.Config(
+        algo, lam, loss, loss_scale, iterations, horizon, tolerance, threads, seed, step, mode,
+        bool(select),
+    )
+    ckpt = None if checkpoint is None else str(checkpoint)
+    res = None if resume is None else str(resume)
+    if client is not None:
+        from . import distributed
+
+        return distributed._train(
+            client, dataset, config, _options(locals()), shards, callback, ckpt,
+            checkpoint_every, res,
+        )
+    if isinstance(dataset, (str, os.PathLike)):
+        dataset = read_dataset(dataset)
     inner = getattr(dataset, "_inner", None)
     if inner is None:
-        raise ValueError("dataset: expected an mmp.GridDataset or mmp.TabularDataset")
-    return _mmp.train(
-        inner,
-        algo,
-        lam,
-        loss,
-        loss_scale,
-        iterations,
-        horizon,
-        tolerance,
-        threads,
-        seed,
-        step,
-        mode,
-        bool(select),
-        callback,
-    )
+        raise ValueError("dataset: expected an mmp.GridDataset, mmp.TabularDataset or a file")
+    return _mmp.train(inner, config, callback, ckpt, checkpoint_every, res)
+
+
+_CONFIG_OPTIONS = (
+    "algo", "lam", "loss", "loss_scale", "iterations", "horizon", "tolerance", "threads",
+    "seed", "step", "mode", "select",
+)
+
+
+def _options(values: Mapping[str, Any]) -> dict:
+    """The configuration's keyword arguments, for building the same Config on a worker."""
+    return {k: values[k] for k in _CONFIG_OPTIONS}
 
 
 def generate_nav(

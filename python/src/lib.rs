@@ -19,6 +19,8 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod distributed;
+
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -186,6 +188,56 @@ impl PyGridData {
         })
     }
 
+    /// Pickles as its constructor's arguments (the arrays exactly as held: float32 features).
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+        let g = self.grid();
+        let mut feats = Vec::new();
+        let mut paths = Vec::new();
+        let mut blocked = Vec::new();
+        let mut weights = Vec::new();
+        let mut costs = Vec::new();
+        for k in 0..g.maps.len() {
+            let rec = &g.maps[k];
+            feats.push(self.features(py, k)?);
+            paths.push(self.paths(py, k)?);
+            let m = &rec.map;
+            blocked.push(match m.blocked() {
+                Some(b) => Some(
+                    Array2::from_shape_vec((m.rows(), m.cols()), b.to_vec())
+                        .map_err(value_error)?
+                        .into_pyarray(py)
+                        .into_any(),
+                ),
+                None => None,
+            });
+            weights.push(rec.weight);
+            costs.push(match &rec.true_cost {
+                Some(c) => Some(
+                    Array2::from_shape_vec((m.rows(), m.cols()), c.clone())
+                        .map_err(value_error)?
+                        .into_pyarray(py)
+                        .into_any(),
+                ),
+                None => None,
+            });
+        }
+        let args = (
+            g.feature_names.clone(),
+            g.connectivity.count(),
+            feats,
+            paths,
+            blocked,
+            weights,
+            costs,
+        )
+            .into_pyobject(py)?;
+        Ok((py.get_type::<PyGridData>().into_any(), args))
+    }
+
     /// Writes `mmp-grid/1`: the manifest at `path` and one `.npy` per array beside it.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         py.detach(|| mmp::io::grid::write_grid(&path, self.grid()))
@@ -275,6 +327,18 @@ impl PyTabularData {
         Ok(PyTabularData {
             inner: Arc::new(Dataset::Tabular(ds)),
         })
+    }
+
+    /// Pickles as its `mmp-tabular/1` JSON text (numbers round-trip exactly).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, &'static str))> {
+        let json = mmp::io::tabular::tabular_json(self.tabular()).to_string();
+        Ok((
+            py.get_type::<PyTabularData>().getattr("from_json")?,
+            (json, "<pickle>"),
+        ))
     }
 
     /// Writes `mmp-tabular/1` to `path`.
@@ -383,72 +447,168 @@ impl Observer for PyObserver {
     }
 }
 
-/// Trains a model (see `mmp.train` for the parameters); `None` keeps `mmp train`'s default.
-#[pyfunction]
-#[pyo3(signature = (dataset, algo, lam, loss, loss_scale, iterations, horizon, tolerance, threads, seed, step, mode, select, callback))]
-#[allow(clippy::too_many_arguments)]
-fn train(
-    py: Python<'_>,
-    dataset: &Bound<'_, PyAny>,
-    algo: &str,
-    lam: Option<f64>,
-    loss: Option<&str>,
-    loss_scale: Option<f64>,
-    iterations: Option<usize>,
-    horizon: Option<usize>,
-    tolerance: Option<f64>,
-    threads: Option<usize>,
-    seed: Option<u64>,
-    step: Option<&str>,
-    mode: Option<&str>,
-    select: bool,
-    callback: Option<Py<PyAny>>,
-) -> PyResult<PyModel> {
-    let data = dataset_of(dataset)?;
-    let d = TrainConfig::default();
-    let config = TrainConfig {
-        algorithm: algo
-            .parse::<Algorithm>()
-            .map_err(|e| value_error(format!("algo: {e}")))?,
-        lambda: lam.unwrap_or(d.lambda),
-        loss: loss
-            .map(|l| l.parse::<LossChoice>())
-            .transpose()
-            .map_err(|e| value_error(format!("loss: {e}")))?,
-        loss_scale,
-        iterations: iterations.unwrap_or(d.iterations),
-        horizon,
-        tolerance: tolerance.unwrap_or(d.tolerance),
-        threads,
-        seed: seed.unwrap_or(d.seed),
-        step: step
-            .map(|s| s.parse::<StepRule>())
-            .transpose()
-            .map_err(|e| value_error(format!("step: {e}")))?,
-        mode: mode
-            .map(|m| m.parse())
-            .transpose()
-            .map_err(|e| value_error(format!("mode: {e}")))?,
-        select: select.then(mmp::train::SelectConfig::default),
-        ..d
-    };
-    let mut observer = PyObserver {
-        callback,
-        error: None,
-    };
-    let result = py.detach(|| mmp::train::train(&data, &config, &mut observer));
-    if let Some(e) = observer.error {
-        return Err(e);
+/// A training configuration (see `mmp.train` for the parameters; `None` keeps `mmp train`'s
+/// default). Checked against the data when training starts.
+#[pyclass(name = "Config", module = "mmp._mmp", frozen)]
+#[derive(Clone)]
+struct PyConfig {
+    inner: TrainConfig,
+}
+
+#[pymethods]
+impl PyConfig {
+    #[new]
+    #[pyo3(signature = (algo="bundle", lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        algo: &str,
+        lam: Option<f64>,
+        loss: Option<&str>,
+        loss_scale: Option<f64>,
+        iterations: Option<usize>,
+        horizon: Option<usize>,
+        tolerance: Option<f64>,
+        threads: Option<usize>,
+        seed: Option<u64>,
+        step: Option<&str>,
+        mode: Option<&str>,
+        select: bool,
+    ) -> PyResult<Self> {
+        let d = TrainConfig::default();
+        let inner = TrainConfig {
+            algorithm: algo
+                .parse::<Algorithm>()
+                .map_err(|e| value_error(format!("algo: {e}")))?,
+            lambda: lam.unwrap_or(d.lambda),
+            loss: loss
+                .map(|l| l.parse::<LossChoice>())
+                .transpose()
+                .map_err(|e| value_error(format!("loss: {e}")))?,
+            loss_scale,
+            iterations: iterations.unwrap_or(d.iterations),
+            horizon,
+            tolerance: tolerance.unwrap_or(d.tolerance),
+            threads,
+            seed: seed.unwrap_or(d.seed),
+            step: step
+                .map(|s| s.parse::<StepRule>())
+                .transpose()
+                .map_err(|e| value_error(format!("step: {e}")))?,
+            mode: mode
+                .map(|m| m.parse())
+                .transpose()
+                .map_err(|e| value_error(format!("mode: {e}")))?,
+            select: select.then(mmp::train::SelectConfig::default),
+            ..d
+        };
+        Ok(PyConfig { inner })
     }
-    let trained = result.map_err(|e| match e {
+
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+}
+
+/// Where a run keeps its checkpoints: written every `every` iterations to `path`, and the
+/// checkpoint to continue from.
+struct Checkpoints {
+    path: Option<PathBuf>,
+    every: usize,
+    resume: Option<mmp::train::Checkpoint>,
+}
+
+impl Checkpoints {
+    fn new(path: Option<PathBuf>, every: usize, resume: Option<PathBuf>) -> PyResult<Self> {
+        if every == 0 {
+            return Err(value_error("checkpoint_every: 0: give at least 1"));
+        }
+        if let Some(p) = &path {
+            mmp::io::check_writable(p).map_err(io_error)?;
+        }
+        let resume = match resume {
+            Some(p) => Some(mmp::train::Checkpoint::read(&p).map_err(|e| match e {
+                TrainError::Io(io) => io_error(io),
+                e => value_error(format!("{}: {e}", p.display())),
+            })?),
+            None => None,
+        };
+        Ok(Checkpoints {
+            path,
+            every,
+            resume,
+        })
+    }
+
+    /// Runs `fit(resume, observer)` with a checkpoint writer around `observer` when asked.
+    fn run(
+        self,
+        config: &TrainConfig,
+        label: &str,
+        observer: &mut dyn Observer,
+        fit: impl FnOnce(
+            Option<mmp::train::Checkpoint>,
+            &mut dyn Observer,
+        ) -> Result<mmp::train::Trained, TrainError>,
+    ) -> Result<mmp::train::Trained, TrainError> {
+        match &self.path {
+            Some(path) => {
+                let template = mmp::train::Checkpoint::template(config, label)?;
+                let mut writer =
+                    mmp::train::CheckpointWriter::new(path, self.every, template, observer);
+                let t = fit(self.resume, &mut writer);
+                if let Some(e) = writer.error() {
+                    return Err(e.into());
+                }
+                t
+            }
+            None => fit(self.resume, observer),
+        }
+    }
+}
+
+/// The Python exception for a failed training run (the observer's own error first).
+fn training_failed(observer: PyObserver, e: TrainError) -> PyErr {
+    if let Some(e) = observer.error {
+        return e;
+    }
+    match e {
         TrainError::Learn(mmp::learn::LearnError::Interrupted(_)) => {
             PyKeyboardInterrupt::new_err("training interrupted")
         }
         e => train_error(e),
-    })?;
-    Ok(PyModel {
-        inner: trained.model,
-    })
+    }
+}
+
+/// Trains a model on one machine.
+#[pyfunction]
+#[pyo3(signature = (dataset, config, callback=None, checkpoint=None, checkpoint_every=10, resume=None))]
+fn train(
+    py: Python<'_>,
+    dataset: &Bound<'_, PyAny>,
+    config: &PyConfig,
+    callback: Option<Py<PyAny>>,
+    checkpoint: Option<PathBuf>,
+    checkpoint_every: usize,
+    resume: Option<PathBuf>,
+) -> PyResult<PyModel> {
+    let data = dataset_of(dataset)?;
+    let config = &config.inner;
+    let checkpoints = Checkpoints::new(checkpoint, checkpoint_every, resume)?;
+    let mut observer = PyObserver {
+        callback,
+        error: None,
+    };
+    let result = py.detach(|| {
+        checkpoints.run(config, "<python>", &mut observer, |resume, obs| {
+            mmp::train::train_from(&data, config, resume, obs)
+        })
+    });
+    match result {
+        Ok(t) if observer.error.is_none() => Ok(PyModel { inner: t.model }),
+        Ok(_) => Err(observer.error.expect("checked")),
+        Err(e) => Err(training_failed(observer, e)),
+    }
 }
 
 /// A learned cost (grid) or reward (tabular) model.
@@ -466,6 +626,19 @@ fn grid_only(m: &Model) -> PyResult<()> {
 
 #[pymethods]
 impl PyModel {
+    /// A model from its `mmp-model/1` JSON text.
+    #[staticmethod]
+    fn _from_json(json: &str) -> PyResult<Self> {
+        let m = Model::parse(json.as_bytes(), "<model>".as_ref()).map_err(io_error)?;
+        Ok(PyModel { inner: m })
+    }
+
+    /// Pickles as its JSON text (numbers round-trip exactly).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let json = serde_json::to_string(&self.inner).map_err(value_error)?;
+        Ok((py.get_type::<PyModel>().getattr("_from_json")?, (json,)))
+    }
+
     /// Reads a model file (`mmp-model/1`).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
@@ -774,5 +947,10 @@ fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(generate_nav, m)?)?;
+    m.add_class::<PyConfig>()?;
+    m.add_class::<distributed::PyHeader>()?;
+    m.add_class::<distributed::PyShard>()?;
+    m.add_function(wrap_pyfunction!(distributed::dataset_part, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::train_remote_py, m)?)?;
     Ok(())
 }

@@ -226,6 +226,12 @@ pub fn parse_tabular(bytes: &[u8], path: &Path) -> Result<TabularDataset, IoErro
 
 /// Writes a tabular dataset (features in the `s·A + a` layout, zeros for missing actions).
 pub fn write_tabular(path: &Path, ds: &TabularDataset) -> Result<(), IoError> {
+    write_json(path, &tabular_json(ds))
+}
+
+/// The `mmp-tabular/1` document of a dataset (what [`write_tabular`] writes; numbers
+/// round-trip exactly through [`parse_tabular`]).
+pub fn tabular_json(ds: &TabularDataset) -> Value {
     let examples: Vec<Value> = ds
         .examples
         .iter()
@@ -265,12 +271,9 @@ pub fn write_tabular(path: &Path, ds: &TabularDataset) -> Result<(), IoError> {
             e
         })
         .collect();
-    write_json(
-        path,
-        &json!({
-            "format": TABULAR_FORMAT,
-            "loss": {"kind": ds.loss.name(), "scale": ds.loss_scale},
-            "examples": examples,
-        }),
-    )
+    json!({
+        "format": TABULAR_FORMAT,
+        "loss": {"kind": ds.loss.name(), "scale": ds.loss_scale},
+        "examples": examples,
+    })
 }
