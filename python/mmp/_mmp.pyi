@@ -73,21 +73,72 @@ class Model:
     ) -> Tuple[npt.NDArray[np.int64], float]: ...
 
 def read_dataset(path: str) -> Any: ...
+class Config:
+    def __init__(
+        self,
+        algo: str = "bundle",
+        lam: Optional[float] = None,
+        loss: Optional[str] = None,
+        loss_scale: Optional[float] = None,
+        iterations: Optional[int] = None,
+        horizon: Optional[int] = None,
+        tolerance: Optional[float] = None,
+        threads: Optional[int] = None,
+        seed: Optional[int] = None,
+        step: Optional[str] = None,
+        mode: Optional[str] = None,
+        select: bool = False,
+    ) -> None: ...
+    @property
+    def iterations(self) -> int: ...
+
 def train(
     dataset: Any,
-    algo: str,
-    lam: Optional[float],
-    loss: Optional[str],
-    loss_scale: Optional[float],
-    iterations: Optional[int],
-    horizon: Optional[int],
-    tolerance: Optional[float],
-    threads: Optional[int],
-    seed: Optional[int],
-    step: Optional[str],
-    mode: Optional[str],
-    select: bool,
-    callback: Optional[Callable[[dict], Any]],
+    config: Config,
+    callback: Optional[Callable[[dict], Any]] = None,
+    checkpoint: Optional[str] = None,
+    checkpoint_every: int = 10,
+    resume: Optional[str] = None,
+) -> Model: ...
+
+class Header:
+    @staticmethod
+    def read(path: str) -> "Header": ...
+    @staticmethod
+    def of(dataset: Any) -> "Header": ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def examples_per_part(self) -> List[int]: ...
+    def split(self, n: int) -> List[Tuple[int, int]]: ...
+    def check(self, config: Config) -> None: ...
+
+class Shard:
+    @staticmethod
+    def read(path: str, start: int, end: int, first_example: int, config: Config) -> "Shard": ...
+    @staticmethod
+    def of(part: Any, start: int, end: int, first_example: int, config: Config) -> "Shard": ...
+    @property
+    def n_examples(self) -> int: ...
+    def constants(self) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def plan(
+        self, w: npt.NDArray[np.float64]
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def policy_gaps(self, model: Model) -> List[Tuple[float, float, float]]: ...
+
+def dataset_part(dataset: Any, start: int, end: int) -> Any: ...
+def train_remote_py(
+    header: Header,
+    weights: npt.NDArray[np.float64],
+    counts: npt.NDArray[np.float64],
+    config: Config,
+    plan: Callable[[npt.NDArray[np.float64]], Any],
+    gaps: Callable[[Model], Any],
+    callback: Optional[Callable[[dict], Any]] = None,
+    checkpoint: Optional[str] = None,
+    checkpoint_every: int = 10,
+    resume: Optional[str] = None,
+    label: str = "<distributed>",
 ) -> Model: ...
 def plan(
     cost_map: npt.NDArray[np.float64],
