@@ -183,6 +183,10 @@ impl TabularDataset {
 pub struct GridRecord {
     pub map: Arc<GridMap>,
     pub paths: Vec<Vec<(usize, usize)>>,
+    /// Sparse demonstrations: ordered cells, start first and goal last, consecutive ones
+    /// not necessarily adjacent; training completes each into the cheapest path through
+    /// them under the current cost ([`crate::train`], latent completion).
+    pub waypoints: Vec<Vec<(usize, usize)>>,
     pub weight: f64,
     /// Hidden true cost per cell, when the dataset provides one (for evaluation).
     pub true_cost: Option<Vec<f64>>,
@@ -222,6 +226,39 @@ fn dataset_err(field: impl Into<String>, message: impl Into<String>) -> DatasetE
         field: field.into(),
         message: message.into(),
     }
+}
+
+/// Waypoints need at least 2 cells, each in the map and free, consecutive ones different;
+/// the error gives the index of the offending cell.
+fn check_waypoints(map: &GridMap, cells: &[(usize, usize)]) -> Result<(), (usize, String)> {
+    if cells.len() < 2 {
+        return Err((
+            cells.len().saturating_sub(1),
+            format!(
+                "waypoints need at least 2 cells (start and goal), these have {}",
+                cells.len()
+            ),
+        ));
+    }
+    for (i, &(r, c)) in cells.iter().enumerate() {
+        if r >= map.rows() || c >= map.cols() {
+            return Err((
+                i,
+                format!(
+                    "[{r}, {c}] is outside the {}×{} map",
+                    map.rows(),
+                    map.cols()
+                ),
+            ));
+        }
+        if map.is_blocked(r * map.cols() + c) {
+            return Err((i, format!("[{r}, {c}] is a blocked cell")));
+        }
+        if i > 0 && cells[i - 1] == (r, c) {
+            return Err((i, format!("[{r}, {c}] repeats the previous waypoint")));
+        }
+    }
+    Ok(())
 }
 
 impl GridDataset {
@@ -283,6 +320,10 @@ impl GridDataset {
                     Some(i) => dataset_err(field(&format!("paths[{p}][{i}]")), e.message),
                     None => dataset_err(field(&format!("paths[{p}]")), e.message),
                 })?;
+            }
+            for (p, cells) in m.waypoints.iter().enumerate() {
+                check_waypoints(&m.map, cells)
+                    .map_err(|(i, e)| dataset_err(field(&format!("waypoints[{p}][{i}]")), e))?;
             }
             if let Some(tc) = &m.true_cost {
                 if tc.len() != m.map.cells() {

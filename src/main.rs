@@ -40,6 +40,10 @@ enum Command {
     /// Highway driving: learn a good and a bad driver from demonstrations (MMP) and show a
     /// few seconds of driving under each learned reward.
     Highway(cli::highway::HighwayArgs),
+    /// Learn from a simulated expert's feedback instead of full demonstrations: DAgger
+    /// (expert labels on the learner's own plans) or coactive learning (the user improves
+    /// part of each proposal).
+    Interactive(Box<cli::interactive::InteractiveArgs>),
     /// Generate synthetic datasets.
     #[command(subcommand)]
     Gen(cli::gen::GenCommand),
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
         Command::Highway(args) => cli::highway::run(&args),
         Command::Eval(args) => cli::eval::run(&args),
         Command::Plan(args) => cli::plan::run(&args),
+        Command::Interactive(args) => cli::interactive::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

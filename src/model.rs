@@ -23,6 +23,11 @@ pub enum ModelKind {
     Tabular,
 }
 
+crate::names::named_enum!(ModelKind, "model kind", {
+    Grid => "grid",
+    Tabular => "tabular",
+});
+
 /// How features become a cost (grid) or a reward (tabular).
 #[derive(Debug, Clone, PartialEq)]
 pub enum CostModel {

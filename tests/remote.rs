@@ -68,6 +68,25 @@ fn constants(shards: &InProcess) -> RemoteExamples {
     }
 }
 
+/// `train_remote` on `n` in-process shards of `data` (built for `build`), trained with `config`.
+fn remote(
+    data: &Dataset,
+    n: usize,
+    build: &TrainConfig,
+    config: &TrainConfig,
+) -> Result<Model, TrainError> {
+    let (header, shards) = shards_of(data, n, build);
+    train_remote(
+        &header,
+        &constants(&shards),
+        config,
+        None,
+        &shards,
+        &mut Silent,
+    )
+    .map(|t| t.model)
+}
+
 fn nav() -> Dataset {
     let s = NavSynth {
         size: 24,
@@ -119,11 +138,7 @@ fn remote_training_equals_local_bit_for_bit() {
             };
             let local = train(&data, &config, &mut Silent).unwrap().model;
             for n in [1, 2, 3] {
-                let (header, shards) = shards_of(&data, n, &config);
-                let ex = constants(&shards);
-                let remote = train_remote(&header, &ex, &config, None, &shards, &mut Silent)
-                    .unwrap()
-                    .model;
+                let remote = remote(&data, n, &config, &config).unwrap();
                 assert_same(&local, &remote, &format!("{name} {algorithm:?} {n} shards"));
             }
         }
@@ -139,18 +154,11 @@ fn tabular_horizon_shards_equal_local() {
         ..Default::default()
     };
     let local = train(&data, &config, &mut Silent).unwrap().model;
-    let (header, shards) = shards_of(&data, 2, &config);
-    let remote = train_remote(
-        &header,
-        &constants(&shards),
-        &config,
-        None,
-        &shards,
-        &mut Silent,
-    )
-    .unwrap()
-    .model;
-    assert_same(&local, &remote, "unrolled");
+    assert_same(
+        &local,
+        &remote(&data, 2, &config, &config).unwrap(),
+        "unrolled",
+    );
 }
 
 #[test]
@@ -249,17 +257,9 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
             "--select",
         ),
     ] {
-        let (header, shards) = shards_of(&data, 2, &TrainConfig::default());
-        let err = train_remote(
-            &header,
-            &constants(&shards),
-            &config,
-            None,
-            &shards,
-            &mut Silent,
-        )
-        .unwrap_err()
-        .to_string();
+        let err = remote(&data, 2, &TrainConfig::default(), &config)
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with(option), "{option}: {err}");
     }
 }

@@ -8,7 +8,7 @@ use crate::{
 };
 use mmp::data::GridDataset;
 use mmp::learn::{Augmented, PolicyGap};
-use mmp::model::{Model, ModelKind};
+use mmp::model::Model;
 use mmp::train::remote::{
     tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
 };
@@ -47,10 +47,7 @@ impl PyHeader {
     /// "grid" or "tabular".
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.inner.kind {
-            ModelKind::Grid => "grid",
-            ModelKind::Tabular => "tabular",
-        }
+        self.inner.kind.name()
     }
 
     /// Examples in each part (paths per grid map, 1 per tabular example).

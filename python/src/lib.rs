@@ -178,6 +178,7 @@ impl PyGridData {
             maps.push(GridRecord {
                 map,
                 paths: cells_of,
+                waypoints: Vec::new(),
                 weight,
                 true_cost,
             });
@@ -670,10 +671,7 @@ impl PyModel {
     /// "grid" or "tabular".
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.inner.kind {
-            ModelKind::Grid => "grid",
-            ModelKind::Tabular => "tabular",
-        }
+        self.inner.kind.name()
     }
 
     #[getter]

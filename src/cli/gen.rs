@@ -34,6 +34,10 @@ pub enum GenCommand {
         /// σ of the expert's log-normal cost noise (0: a perfect expert).
         #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
         noise: f64,
+        /// Give the training demonstrations as waypoints every K cells (start and goal
+        /// included) instead of full paths; the held-out maps keep their paths.
+        #[arg(long, value_name = "K")]
+        waypoints: Option<usize>,
     },
     /// Stochastic grid worlds with demos of the optimal policy for a hidden linear reward
     /// (written as one mmp-tabular/1 file; the hidden weights go to FILE.truth.json).
@@ -89,16 +93,6 @@ pub enum GenCommand {
     },
 }
 
-/// Writes a train and a held-out test dataset for one behaviour.
-pub fn write_nav(
-    out: &std::path::Path,
-    s: &NavSynth,
-    test_maps: usize,
-) -> Result<(PathBuf, PathBuf)> {
-    let (train, test) = mmp::nav::generate_split(s, test_maps)?;
-    write_split(out, &train, &test)
-}
-
 /// Writes `out/train/manifest.json` and `out/test/manifest.json` with their arrays.
 pub fn write_split(
     out: &std::path::Path,
@@ -126,7 +120,11 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             seed,
             expert,
             noise,
+            waypoints,
         } => {
+            if *waypoints == Some(0) {
+                anyhow::bail!("--waypoints 0: give a spacing of at least 1 cell");
+            }
             let s = NavSynth {
                 size: *size,
                 maps: *maps,
@@ -135,7 +133,12 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 behaviour: expert.parse::<Behaviour>().map_err(anyhow::Error::msg)?,
                 noise: *noise,
             };
-            let (a, b) = write_nav(out, &s, test_maps.unwrap_or(*maps))?;
+            let (train, test) = mmp::nav::generate_split(&s, test_maps.unwrap_or(*maps))?;
+            let train = match waypoints {
+                Some(k) => train.sparsified(*k),
+                None => train,
+            };
+            let (a, b) = write_split(out, &train, &test)?;
             println!("wrote {} and {}", a.display(), b.display());
             Ok(())
         }

@@ -5,6 +5,7 @@ pub mod demo;
 pub mod eval;
 pub mod gen;
 pub mod highway;
+pub mod interactive;
 pub mod plan;
 pub mod solve;
 pub mod train;

@@ -113,6 +113,10 @@ pub struct TrainArgs {
     /// --select: number of folds.
     #[arg(long, default_value_t = 5)]
     pub folds: usize,
+    /// Grid datasets with waypoint demonstrations: at most this many rounds of completing
+    /// the demonstrations under the learned cost and retraining [default: 10].
+    #[arg(long)]
+    pub latent_rounds: Option<usize>,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -158,6 +162,7 @@ impl TrainArgs {
                 loss_scales: self.select_loss_scales.clone(),
                 folds: self.folds,
             }),
+            latent_rounds: self.latent_rounds,
         })
     }
 }
@@ -264,6 +269,9 @@ pub fn train_on(
         for advice in data.advice(config) {
             eprintln!("warning: {file}: {advice}");
         }
+    }
+    if matches!(data, Dataset::Grid(g) if g.has_waypoints()) && a.checkpoint.is_some() {
+        anyhow::bail!("--checkpoint: {file} has waypoint demonstrations, which are completed anew each round; checkpoints of them cannot be resumed");
     }
     let resume = match &a.resume {
         Some(p) => Some(Checkpoint::read(p)?),

@@ -92,7 +92,10 @@ pub fn read_grid_header(path: &Path) -> Result<GridHeader, IoError> {
     let (feature_names, connectivity, items) = manifest_fields(&root)?;
     let paths_per_map = items
         .iter()
-        .map(|m| Ok(m.get("paths")?.items()?.len()))
+        .map(|m| match m.opt("paths")? {
+            Some(p) => Ok(p.items()?.len()),
+            None => Ok(0),
+        })
         .collect::<Result<_, IoError>>()?;
     Ok(GridHeader {
         feature_names,
@@ -167,16 +170,16 @@ fn parse_grid_part(
             Some(w) => w.f64()?,
             None => 1.0,
         };
-        let pnode = m.get("paths")?;
-        let mut paths = Vec::new();
-        for p in pnode.items()? {
-            let cells: Vec<(usize, usize)> = p
-                .items()?
-                .iter()
-                .map(|c| c.pair("[row, col]"))
-                .collect::<Result<_, _>>()?;
-            paths.push(cells);
-        }
+        // paths, waypoints or both; checked by GridDataset::new below
+        let waypoints = match m.opt("waypoints")? {
+            Some(node) => cell_lists(&node)?,
+            None => Vec::new(),
+        };
+        let paths = match (m.opt("paths")?, waypoints.is_empty()) {
+            (Some(node), _) => cell_lists(&node)?,
+            (None, false) => Vec::new(),
+            (None, true) => cell_lists(&m.get("paths")?)?,
+        };
         let true_cost = match m.opt("true_cost")? {
             Some(tc) => {
                 let tp = beside(path, tc.str()?);
@@ -202,12 +205,26 @@ fn parse_grid_part(
         maps.push(GridRecord {
             map,
             paths,
+            waypoints,
             weight,
             true_cost,
         });
     }
     GridDataset::new_part(first_map, feature_names, connectivity, maps)
         .map_err(|e| IoError::invalid(path, e.field, e.message))
+}
+
+/// A list of cell lists, `[[[r, c], ...], ...]`.
+fn cell_lists(node: &Located<'_>) -> Result<Vec<Vec<(usize, usize)>>, IoError> {
+    node.items()?
+        .iter()
+        .map(|p| {
+            p.items()?
+                .iter()
+                .map(|c| c.pair("[row, col]"))
+                .collect::<Result<_, _>>()
+        })
+        .collect()
 }
 
 /// Writes a grid dataset: `map{k}.npy` (float32), optional `map{k}_blocked.npy` and
@@ -227,6 +244,13 @@ pub fn write_grid(manifest: &Path, ds: &GridDataset) -> Result<(), IoError> {
             "paths": rec.paths.iter().map(|p| p.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>()).collect::<Vec<_>>(),
             "weight": rec.weight,
         });
+        if !rec.waypoints.is_empty() {
+            entry["waypoints"] = json!(rec
+                .waypoints
+                .iter()
+                .map(|p| p.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>())
+                .collect::<Vec<_>>());
+        }
         if let Some(b) = m.blocked() {
             let bname = format!("map{k}_blocked.npy");
             write_mask(&beside(manifest, &bname), &[m.rows(), m.cols()], b)?;

@@ -150,6 +150,25 @@ impl GridMap {
             out.push(if self.is_blocked(x) { f64::INFINITY } else { c });
         }
     }
+    /// The cost features of a path, Φ(ξ) = Σ_moves len · (f(x) + f(x'))/2 with f = (1, φ):
+    /// its cost under θ is θ·Φ(ξ), as the grid planners charge it.
+    pub fn path_features(&self, path: &[(usize, usize)]) -> Vec<f64> {
+        let mut out = vec![0.0; self.dim + 1];
+        for w in path.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = move_length(a, b);
+            out[0] += len;
+            let (fa, fb) = (
+                self.cell(a.0 * self.cols + a.1),
+                self.cell(b.0 * self.cols + b.1),
+            );
+            for j in 0..self.dim {
+                out[j + 1] += len * 0.5 * (fa[j] as f64 + fb[j] as f64);
+            }
+        }
+        out
+    }
+
     /// The cost map as a new vector.
     pub fn cost_map(&self, theta: &[f64]) -> Vec<f64> {
         let mut v = Vec::new();
@@ -331,18 +350,7 @@ impl GridExample {
 
     /// Reward-form feature counts −ψ(path) = −Σ_moves len · (1, (φ(x) + φ(x'))/2).
     pub fn reward_features(&self, path: &[(usize, usize)]) -> Vec<f64> {
-        let m = &self.map;
-        let mut out = vec![0.0; m.dim + 1];
-        for w in path.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let len = move_length(a, b);
-            out[0] -= len;
-            let (fa, fb) = (m.cell(a.0 * m.cols + a.1), m.cell(b.0 * m.cols + b.1));
-            for j in 0..m.dim {
-                out[j + 1] -= len * 0.5 * (fa[j] as f64 + fb[j] as f64);
-            }
-        }
-        out
+        self.map.path_features(path).iter().map(|x| -x).collect()
     }
 
     /// Loss of a path: Σ_moves len · ℓ (m(x) + m(x'))/2.

@@ -42,47 +42,33 @@ pub trait MaxOracle {
     fn plan_example(&self, i: usize, w: &[f64]) -> Result<Augmented, LearnError>;
 }
 
-impl<E: MarginExample> MaxOracle for [E] {
-    fn n_examples(&self) -> usize {
-        self.len()
-    }
-    fn example_dim(&self, i: usize) -> usize {
-        self[i].dim()
-    }
-    fn example_weight(&self, i: usize) -> f64 {
-        self[i].weight()
-    }
-    fn expert_counts(&self, i: usize) -> &[f64] {
-        self[i].expert_feature_counts()
-    }
-    fn plan_all(&self, w: &[f64], with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
-        plan_all(self, w, with_loss)
-    }
-    fn plan_example(&self, i: usize, w: &[f64]) -> Result<Augmented, LearnError> {
-        self[i].plan(w, true).map_err(|e| e.at(i))
-    }
+/// Slices and vectors of examples plan on this machine, in parallel.
+macro_rules! local_oracle {
+    ($($t:ty),+) => {$(
+        impl<E: MarginExample> MaxOracle for $t {
+            fn n_examples(&self) -> usize {
+                self.len()
+            }
+            fn example_dim(&self, i: usize) -> usize {
+                self[i].dim()
+            }
+            fn example_weight(&self, i: usize) -> f64 {
+                self[i].weight()
+            }
+            fn expert_counts(&self, i: usize) -> &[f64] {
+                self[i].expert_feature_counts()
+            }
+            fn plan_all(&self, w: &[f64], with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
+                plan_all(self, w, with_loss)
+            }
+            fn plan_example(&self, i: usize, w: &[f64]) -> Result<Augmented, LearnError> {
+                self[i].plan(w, true).map_err(|e| e.at(i))
+            }
+        }
+    )+};
 }
 
-impl<E: MarginExample> MaxOracle for Vec<E> {
-    fn n_examples(&self) -> usize {
-        self.len()
-    }
-    fn example_dim(&self, i: usize) -> usize {
-        self[i].dim()
-    }
-    fn example_weight(&self, i: usize) -> f64 {
-        self[i].weight()
-    }
-    fn expert_counts(&self, i: usize) -> &[f64] {
-        self[i].expert_feature_counts()
-    }
-    fn plan_all(&self, w: &[f64], with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
-        plan_all(self, w, with_loss)
-    }
-    fn plan_example(&self, i: usize, w: &[f64]) -> Result<Augmented, LearnError> {
-        self[i].plan(w, true).map_err(|e| e.at(i))
-    }
-}
+local_oracle!([E], Vec<E>);
 
 /// Plans every example at `w` (in parallel) and returns the results in example order.
 pub(crate) fn plan_all<E: MarginExample>(

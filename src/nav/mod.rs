@@ -4,6 +4,7 @@
 #[cfg(feature = "plots")]
 pub mod demo;
 pub mod experiments;
+pub mod interactive;
 #[cfg(feature = "plots")]
 pub mod report;
 pub mod terrain;
@@ -212,6 +213,7 @@ pub fn generate_dataset(s: &NavSynth) -> Result<GridDataset, PlanError> {
             Ok(GridRecord {
                 map: Arc::new(t.to_map()),
                 paths,
+                waypoints: Vec::new(),
                 weight: 1.0,
                 true_cost: Some(truth),
             })

@@ -306,6 +306,32 @@ impl GridPlanner {
         })
     }
 
+    /// The cheapest path that visits `waypoints` in order (start first, goal last;
+    /// consecutive waypoints need not be adjacent): the optimal paths between consecutive
+    /// waypoints, joined (no waypoints: the empty path). Optimal because the legs are independent: any path through the
+    /// waypoints in order splits at them into legs, each costing at least its leg's optimum.
+    pub fn path_through(
+        &self,
+        cost: &[f64],
+        waypoints: &[(usize, usize)],
+        ws: &mut GridSearch,
+    ) -> Result<GridPath, PlanError> {
+        let Some(&first) = waypoints.first() else {
+            return Ok(GridPath {
+                cells: Vec::new(),
+                cost: 0.0,
+            });
+        };
+        let mut cells = vec![first];
+        let mut total = 0.0;
+        for leg in waypoints.windows(2) {
+            let p = self.shortest_path(cost, leg[0], leg[1], ws)?;
+            total += p.cost;
+            cells.extend_from_slice(&p.cells[1..]);
+        }
+        Ok(GridPath { cells, cost: total })
+    }
+
     /// Cost-to-go to `goal` from every cell (+∞ where unreachable or blocked), by a full
     /// Dijkstra from the goal (moves are symmetric, so distances from the goal are distances
     /// to it).

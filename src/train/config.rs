@@ -113,6 +113,9 @@ pub struct TrainConfig {
     pub threads: Option<usize>,
     /// Choose λ by cross-validation first (MMP learners).
     pub select: Option<SelectConfig>,
+    /// Grid data with waypoint demonstrations: at most this many completion rounds
+    /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
+    pub latent_rounds: Option<usize>,
 }
 
 impl Default for TrainConfig {
@@ -134,6 +137,7 @@ impl Default for TrainConfig {
             learch_margin: 0.5,
             threads: None,
             select: None,
+            latent_rounds: None,
         }
     }
 }
@@ -165,6 +169,23 @@ impl TrainConfig {
     /// any work. An option that the chosen learner or data would ignore is an error.
     pub fn validate(&self, data: &Dataset) -> Result<(), TrainError> {
         self.validate_for_kind(matches!(data, Dataset::Grid(_)))?;
+        let waypoints = matches!(data, Dataset::Grid(g) if g.has_waypoints());
+        match (self.latent_rounds, waypoints) {
+            (Some(0), _) => return Err(config_error("--latent-rounds", "0: give at least 1")),
+            (Some(_), false) => {
+                return Err(config_error(
+                    "--latent-rounds",
+                    "applies to grid datasets with waypoint demonstrations only",
+                ))
+            }
+            _ => {}
+        }
+        if waypoints && self.select.is_some() {
+            return Err(config_error(
+                "--select",
+                "cross-validation does not complete waypoint demonstrations; choose λ on data with full paths",
+            ));
+        }
         if self.algorithm == Algorithm::MaxEnt && self.horizon.is_none() {
             if let Dataset::Tabular(t) = data {
                 if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {

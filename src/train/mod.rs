@@ -18,11 +18,13 @@
 
 mod checkpoint;
 mod config;
+mod latent;
 pub mod remote;
 mod summary;
 
 pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
 pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
+pub use latent::DEFAULT_LATENT_ROUNDS;
 
 use crate::data::{GridDataset, TabularDataset};
 use crate::io::IoError;
@@ -72,7 +74,7 @@ impl Dataset {
             Dataset::Grid(g) => g
                 .maps
                 .iter()
-                .map(|m| m.map.rows() * m.map.cols() * m.paths.len())
+                .map(|m| m.map.rows() * m.map.cols() * (m.paths.len() + m.waypoints.len()))
                 .sum(),
             Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
         }
@@ -104,7 +106,11 @@ impl Dataset {
     /// Number of learner examples (grid paths, tabular examples).
     pub fn n_examples(&self) -> usize {
         match self {
-            Dataset::Grid(g) => g.maps.iter().map(|m| m.paths.len()).sum(),
+            Dataset::Grid(g) => g
+                .maps
+                .iter()
+                .map(|m| m.paths.len() + m.waypoints.len())
+                .sum(),
             Dataset::Tabular(t) => t.examples.len(),
         }
     }
@@ -157,6 +163,13 @@ pub enum TrainError {
     },
     #[error(transparent)]
     Io(#[from] IoError),
+    /// A waypoint demonstration that cannot be completed (e.g. an unreachable waypoint).
+    #[error("maps[{map}].waypoints[{demo}]: {message}")]
+    Waypoints {
+        map: usize,
+        demo: usize,
+        message: String,
+    },
 }
 
 fn config_error(option: &'static str, message: impl Into<String>) -> TrainError {
@@ -242,6 +255,17 @@ pub fn train_from(
 ) -> Result<Trained, TrainError> {
     config.validate(dataset)?;
     let run = move || -> Result<Trained, TrainError> {
+        if let Dataset::Grid(g) = dataset {
+            if g.has_waypoints() {
+                if checkpoint.is_some() {
+                    return Err(config_error(
+                        "--resume",
+                        "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
+                    ));
+                }
+                return latent::train_latent(g, config, observer);
+            }
+        }
         let Some(select) = &config.select else {
             return train_checked(dataset, config, checkpoint, observer);
         };

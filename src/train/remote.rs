@@ -176,6 +176,12 @@ impl Shard {
                 ),
             ));
         }
+        if matches!(part, Dataset::Grid(g) if g.has_waypoints()) {
+            return Err(super::config_error(
+                "waypoints",
+                "waypoint demonstrations are completed anew each round: train them on one machine",
+            ));
+        }
         let (origins, examples) = match part {
             Dataset::Grid(g) => (
                 grid_origins(g, parts.start),

@@ -38,10 +38,7 @@ impl Trained {
     /// are optimal under the learned reward; one line per feature weight.
     pub fn summary(&self, dataset: &str) -> String {
         let m = &self.model;
-        let kind = match m.kind {
-            ModelKind::Grid => "grid",
-            ModelKind::Tabular => "tabular",
-        };
+        let kind = m.kind.name();
         let mut out = format!(
             "trained {} ({kind}) on {dataset}: objective {:.6} after {} iterations in {:.2} s\n",
             m.algorithm, m.objective, m.iterations, self.seconds

@@ -1,0 +1,208 @@
+//! `mmp interactive DATASET --mode dagger|coactive --rounds N -o MODEL.json`.
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mmp::learn::subgradient::Control;
+use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
+use mmp::nav::interactive::{CoactiveConfig, DaggerConfig};
+use mmp::train::{read_dataset, Dataset, TrainConfig};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct InteractiveArgs {
+    /// A grid dataset with true costs (the simulated expert plans under them), e.g. from
+    /// `mmp gen nav`; its paths give the queries (start, goal).
+    pub dataset: PathBuf,
+    /// dagger: label the learner's own plans and retrain; coactive: the user improves a
+    /// window of each proposal, the preference perceptron updates.
+    #[arg(long, value_parser = ["dagger", "coactive"])]
+    pub mode: String,
+    /// Rounds (DAgger: after the first fit; coactive: one proposal each).
+    #[arg(long)]
+    pub rounds: usize,
+    /// Where to write the model (atomically).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The learning-curve picture [default: OUTPUT with .png].
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// DAgger: held-out grid dataset with true costs to score each round on.
+    #[arg(long)]
+    pub test: Option<PathBuf>,
+    /// DAgger: ask the expert from every K-th cell of the learner's plan.
+    #[arg(long, default_value_t = 8)]
+    pub every: usize,
+    /// DAgger: skip the batch baseline (as many expert paths for random queries).
+    #[arg(long)]
+    pub no_baseline: bool,
+    /// DAgger: the learner retrained each round.
+    #[arg(long, default_value = "bundle")]
+    pub algo: String,
+    /// DAgger: regularisation λ.
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.01)]
+    pub lambda: f64,
+    /// Coactive: moves of the proposal the user improves.
+    #[arg(long, default_value_t = 16)]
+    pub window: usize,
+    /// Coactive: perceptron step η.
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.1)]
+    pub step: f64,
+    /// Seed (coactive query order and windows; DAgger's baseline queries).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn grid(path: &Path) -> Result<mmp::data::GridDataset> {
+    match read_dataset(path)? {
+        Dataset::Grid(g) => Ok(g),
+        Dataset::Tabular(_) => anyhow::bail!(
+            "{}: interactive learning takes grid datasets (mmp-grid/1)",
+            path.display()
+        ),
+    }
+}
+
+fn bar(len: usize, quiet: bool) -> ProgressBar {
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::hidden())
+    } else {
+        ProgressBar::new(len as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} [{elapsed_precise}] {msg}")
+            .expect("a valid template"),
+    );
+    bar
+}
+
+fn step(bar: &ProgressBar, pos: usize, msg: String) -> Control {
+    bar.set_position(pos as u64);
+    bar.set_message(msg);
+    if crate::cli::interrupted() {
+        Control::Stop
+    } else {
+        Control::Continue
+    }
+}
+
+pub fn run(a: &InteractiveArgs) -> Result<()> {
+    let plot = a
+        .plot
+        .clone()
+        .unwrap_or_else(|| a.output.with_extension("png"));
+    mmp::io::check_writable(&a.output)?;
+    mmp::io::check_writable(&plot)?;
+    if a.rounds == 0 {
+        anyhow::bail!("--rounds 0: give at least 1");
+    }
+    let data = grid(&a.dataset)?;
+    let file = a.dataset.display().to_string();
+    let (model, img, interrupted, summary) = if a.mode == "dagger" {
+        for (given, option) in [(a.window != 16, "--window"), (a.step != 0.1, "--step")] {
+            if given {
+                anyhow::bail!("{option}: applies to --mode coactive only");
+            }
+        }
+        let test = a.test.as_deref().map(grid).transpose()?;
+        let config = DaggerConfig {
+            rounds: a.rounds,
+            every: a.every,
+            train: TrainConfig {
+                algorithm: a.algo.parse().map_err(anyhow::Error::msg)?,
+                lambda: a.lambda,
+                ..Default::default()
+            },
+            baseline: !a.no_baseline,
+            seed: a.seed,
+        };
+        config
+            .train
+            .validate(&Dataset::Grid(data.clone()))
+            .with_context(|| file.clone())?;
+        let b = bar(a.rounds + 1, a.quiet);
+        let out = dagger(&data, test.as_ref(), &config, &mut |r| {
+            step(&b, r.round + 1, format!("{} expert paths", r.expert_paths))
+        })
+        .with_context(|| file.clone())?;
+        b.finish_and_clear();
+        let mut lines = String::from("round  expert paths  held-out ratio  batch ratio\n");
+        for r in &out.rounds {
+            let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.4}"));
+            lines += &format!(
+                "{:>5}  {:>12}  {:>14}  {:>11}\n",
+                r.round,
+                r.expert_paths,
+                f(r.held_out),
+                f(r.batch_held_out)
+            );
+        }
+        (
+            out.model,
+            dagger_chart(&out.rounds)?,
+            out.interrupted,
+            lines,
+        )
+    } else {
+        for (given, option) in [
+            (a.test.is_some(), "--test"),
+            (a.every != 8, "--every"),
+            (a.no_baseline, "--no-baseline"),
+            (a.algo != "bundle", "--algo"),
+            (a.lambda != 0.01, "--lambda"),
+        ] {
+            if given {
+                anyhow::bail!("{option}: applies to --mode dagger only");
+            }
+        }
+        let config = CoactiveConfig {
+            rounds: a.rounds,
+            window: a.window,
+            step: a.step,
+            seed: a.seed,
+        };
+        let b = bar(a.rounds, a.quiet);
+        let out = coactive(&data, &config, &mut |r| {
+            step(
+                &b,
+                r.round,
+                format!("average regret {:.4}", r.average_regret),
+            )
+        })
+        .with_context(|| file.clone())?;
+        b.finish_and_clear();
+        let last = out.rounds.last().map_or(f64::NAN, |r| r.average_regret);
+        let lines = format!(
+            "{} rounds: average regret {last:.4} (last round {:.4})\n",
+            out.rounds.len(),
+            out.rounds.last().map_or(f64::NAN, |r| r.regret)
+        );
+        (
+            out.model,
+            coactive_chart(&out.rounds)?,
+            out.interrupted,
+            lines,
+        )
+    };
+    model.write(&a.output)?;
+    mmp::io::png::write_png(&plot, &img)?;
+    if !a.quiet {
+        print!("{summary}");
+        println!(
+            "model written to {}, learning curve to {}",
+            a.output.display(),
+            plot.display()
+        );
+    }
+    if interrupted || crate::cli::interrupted() {
+        eprintln!(
+            "interrupted: the model so far was written to {}",
+            a.output.display()
+        );
+        std::process::exit(130);
+    }
+    Ok(())
+}

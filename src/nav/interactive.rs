@@ -1,0 +1,588 @@
+//! Learning from feedback cheaper than full demonstrations, with a simulated expert that
+//! plans optimally under each map's hidden true cost (grid datasets with `true_cost`).
+//!
+//! * **DAgger** (Ross, Gordon & Bagnell, AISTATS 2011): each round plans every training
+//!   query with the current model, asks the expert for the optimal path to the goal from
+//!   states on the learner's own plan (every k cells), adds those paths to the aggregate
+//!   dataset and retrains on all of it. Retraining the λ-regularised MMP objective on the
+//!   aggregate is follow-the-leader on strongly convex losses, a no-regret online learner.
+//! * **Coactive learning** (Shivaswamy & Joachims 2012; Jain, Wojcik, Joachims & Saxena,
+//!   NIPS 2013): each round proposes the plan y_t = argmin θ_t·Φ(y) for one query; the user
+//!   improves a window of it (the true-cost optimal sub-path between two of its cells), ȳ_t;
+//!   the preference perceptron steps θ_{t+1} = Π_W(θ_t + η (Φ(y_t) − Φ(ȳ_t))) (costs: the
+//!   improvement should become cheaper), projected onto the positive-cost box W. The
+//!   regret of round t is true cost(y_t) / true cost(optimal) − 1.
+//!
+//! Both loops are deterministic for their seed; they report each round to a caller's
+//! function, which may stop them (the model so far is returned).
+
+use crate::data::{GridDataset, GridRecord};
+use crate::learn::subgradient::{Control, Silent};
+use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
+use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
+use crate::plan::{GridPath, GridSearch, PlanError};
+use crate::synth::Rng;
+use crate::train::{Dataset, TrainConfig, TrainError};
+use serde_json::json;
+use std::sync::Arc;
+
+/// Why an interactive run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum InteractiveError {
+    #[error(
+        "maps[{0}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav`)"
+    )]
+    NoTrueCost(usize),
+    #[error("{option} {value}: {message}")]
+    Setting {
+        option: &'static str,
+        value: String,
+        message: &'static str,
+    },
+    #[error("maps[{map}]: planning failed: {source}")]
+    Plan { map: usize, source: PlanError },
+    #[error("maps[{map}]: {source}")]
+    Model {
+        map: usize,
+        source: crate::model::ModelError,
+    },
+    #[error(transparent)]
+    Train(#[from] TrainError),
+}
+
+/// One planning problem: a start and a goal on one map of the dataset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Query {
+    pub map: usize,
+    pub start: (usize, usize),
+    pub goal: (usize, usize),
+}
+
+/// The simulated expert: the optimal planner under each map's true cost.
+pub struct Expert<'a> {
+    ds: &'a GridDataset,
+    /// True cost per map, +∞ on blocked cells.
+    costs: Vec<Vec<f64>>,
+}
+
+impl<'a> Expert<'a> {
+    /// The expert of `ds`; every map needs a true cost.
+    pub fn new(ds: &'a GridDataset) -> Result<Self, InteractiveError> {
+        let costs = ds
+            .maps
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let t = r
+                    .true_cost
+                    .as_ref()
+                    .ok_or(InteractiveError::NoTrueCost(k))?;
+                Ok(t.iter()
+                    .enumerate()
+                    .map(|(x, &c)| {
+                        if r.map.is_blocked(x) {
+                            f64::INFINITY
+                        } else {
+                            c
+                        }
+                    })
+                    .collect())
+            })
+            .collect::<Result<_, InteractiveError>>()?;
+        Ok(Expert { ds, costs })
+    }
+
+    /// The optimal path from `from` to `to` on map `k`.
+    pub fn path(
+        &self,
+        k: usize,
+        from: (usize, usize),
+        to: (usize, usize),
+        ws: &mut GridSearch,
+    ) -> Result<GridPath, InteractiveError> {
+        self.ds
+            .planner(k)
+            .shortest_path(&self.costs[k], from, to, ws)
+            .map_err(|source| InteractiveError::Plan { map: k, source })
+    }
+
+    /// The true cost of a path on map `k`.
+    pub fn cost(&self, k: usize, path: &[(usize, usize)]) -> f64 {
+        self.ds.planner(k).path_cost(&self.costs[k], path)
+    }
+}
+
+/// The queries of a dataset: the start and goal of every expert path, in order.
+pub fn queries(ds: &GridDataset) -> Vec<Query> {
+    ds.maps
+        .iter()
+        .enumerate()
+        .flat_map(|(k, r)| {
+            r.paths.iter().filter(|p| p.len() >= 2).map(move |p| Query {
+                map: k,
+                start: p[0],
+                goal: *p.last().expect("two cells"),
+            })
+        })
+        .collect()
+}
+
+/// `count` seeded random queries on the maps of `ds` (cycling through the maps), between
+/// free cells at least half the map's side apart when such pairs are found.
+pub fn random_queries(ds: &GridDataset, count: usize, seed: u64) -> Vec<Query> {
+    let mut rng = Rng(seed ^ 0xD1B5_4A32_D192_ED03);
+    (0..count)
+        .map(|i| {
+            let k = i % ds.maps.len();
+            let m = &ds.maps[k].map;
+            let free = |rng: &mut Rng| loop {
+                let x = rng.below(m.cells());
+                if !m.is_blocked(x) {
+                    return (x / m.cols(), x % m.cols());
+                }
+            };
+            let far = 0.5 * m.rows().min(m.cols()) as f64;
+            let mut best = (free(&mut rng), free(&mut rng));
+            for _ in 0..200 {
+                let (a, b) = (free(&mut rng), free(&mut rng));
+                let d =
+                    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
+                if d >= far && a != b {
+                    best = (a, b);
+                    break;
+                }
+            }
+            Query {
+                map: k,
+                start: best.0,
+                goal: best.1,
+            }
+        })
+        .collect()
+}
+
+/// The dataset's maps with `paths` as their expert paths (maps are shared, not copied).
+pub fn with_paths(ds: &GridDataset, paths: &[(usize, Vec<(usize, usize)>)]) -> GridDataset {
+    let mut maps: Vec<GridRecord> = ds
+        .maps
+        .iter()
+        .map(|r| GridRecord {
+            map: Arc::clone(&r.map),
+            paths: Vec::new(),
+            waypoints: Vec::new(),
+            weight: r.weight,
+            true_cost: r.true_cost.clone(),
+        })
+        .collect();
+    for (k, p) in paths {
+        maps[*k].paths.push(p.clone());
+    }
+    GridDataset {
+        feature_names: ds.feature_names.clone(),
+        connectivity: ds.connectivity,
+        maps,
+    }
+}
+
+/// Mean true-cost ratio (planned / expert) of `model` on the paths of `test`.
+pub fn held_out_ratio(model: &Model, test: &GridDataset) -> Result<f64, InteractiveError> {
+    let evals = super::evaluate_with(test, &|m: &GridMap| model.grid_cost_map(m))
+        .map_err(|(map, _, source)| InteractiveError::Plan { map, source })?;
+    let s = super::summarise(&evals);
+    s.mean_cost_ratio.ok_or(InteractiveError::NoTrueCost(0))
+}
+
+/// Settings of [`dagger`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DaggerConfig {
+    /// Rounds after the first fit on the expert's paths for the original queries.
+    pub rounds: usize,
+    /// Ask the expert from every `every`-th cell of the learner's plan.
+    pub every: usize,
+    /// The learner retrained each round (bundle by default).
+    pub train: TrainConfig,
+    /// Compute the batch baseline: the same learner on as many expert paths for random
+    /// queries (the original queries first), one fit per round.
+    pub baseline: bool,
+    /// Seed of the baseline's random queries.
+    pub seed: u64,
+}
+
+impl Default for DaggerConfig {
+    fn default() -> Self {
+        DaggerConfig {
+            rounds: 5,
+            every: 8,
+            train: TrainConfig::default(),
+            baseline: true,
+            seed: 1,
+        }
+    }
+}
+
+/// One round of [`dagger`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DaggerRound {
+    /// 0: the first fit, on the original queries.
+    pub round: usize,
+    /// Expert-labelled paths in the aggregate so far.
+    pub expert_paths: usize,
+    /// Held-out mean cost ratio of this round's model (with a test set).
+    pub held_out: Option<f64>,
+    /// The batch baseline's held-out ratio with as many expert paths.
+    pub batch_held_out: Option<f64>,
+}
+
+/// The outcome of [`dagger`]: the last model and every round.
+#[derive(Debug, Clone)]
+pub struct DaggerOutcome {
+    pub model: Model,
+    pub rounds: Vec<DaggerRound>,
+    /// Stopped by the caller before the last round.
+    pub interrupted: bool,
+}
+
+fn setting(option: &'static str, value: impl ToString, message: &'static str) -> InteractiveError {
+    InteractiveError::Setting {
+        option,
+        value: value.to_string(),
+        message,
+    }
+}
+
+fn fit(ds: &GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
+    Ok(crate::train::train(&Dataset::Grid(ds.clone()), c, &mut Silent)?.model)
+}
+
+/// DAgger with the simulated expert on the training queries of `ds`, scored on `test`
+/// when given; `progress` sees every round and stops the run by returning `Stop`.
+pub fn dagger(
+    ds: &GridDataset,
+    test: Option<&GridDataset>,
+    c: &DaggerConfig,
+    progress: &mut dyn FnMut(&DaggerRound) -> Control,
+) -> Result<DaggerOutcome, InteractiveError> {
+    if c.every == 0 {
+        return Err(setting("--every", 0, "must be at least 1"));
+    }
+    if c.train.select.is_some() || c.train.latent_rounds.is_some() {
+        return Err(setting(
+            "--select",
+            "",
+            "does not apply to interactive learning",
+        ));
+    }
+    let expert = Expert::new(ds)?;
+    if let Some(t) = test {
+        Expert::new(t)?;
+    }
+    let qs = queries(ds);
+    if qs.is_empty() {
+        return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
+    }
+    let mut ws = GridSearch::default();
+    let mut aggregate = Vec::new();
+    for q in &qs {
+        aggregate.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
+    }
+    let extra = random_queries(ds, c.rounds * qs.len() * 64, c.seed);
+    let mut rounds = Vec::new();
+    let mut model;
+    let mut round = 0;
+    loop {
+        model = fit(&with_paths(ds, &aggregate), &c.train)?;
+        let score = |m: &Model| test.map(|t| held_out_ratio(m, t)).transpose();
+        let batch_held_out = if c.baseline && test.is_some() {
+            let mut paths: Vec<(usize, Vec<(usize, usize)>)> = aggregate[..qs.len()].to_vec();
+            for q in extra.iter().take(aggregate.len() - qs.len()) {
+                paths.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
+            }
+            score(&fit(&with_paths(ds, &paths), &c.train)?)?
+        } else {
+            None
+        };
+        let r = DaggerRound {
+            round,
+            expert_paths: aggregate.len(),
+            held_out: score(&model)?,
+            batch_held_out,
+        };
+        let stop = progress(&r) == Control::Stop;
+        rounds.push(r);
+        if stop || round == c.rounds {
+            model.algorithm = format!("dagger+{}", c.train.algorithm.name());
+            model.training["dagger"] = json!({"rounds": rounds, "every": c.every});
+            return Ok(DaggerOutcome {
+                model,
+                interrupted: stop && round < c.rounds,
+                rounds,
+            });
+        }
+        // the learner's own plans, labelled by the expert from every k-th state
+        round += 1;
+        for q in &qs {
+            let plan = model
+                .plan(&ds.maps[q.map].map, q.start, q.goal)
+                .map_err(|source| InteractiveError::Model { map: q.map, source })?;
+            for &cell in plan.cells.iter().step_by(c.every).skip(1) {
+                if cell != q.goal {
+                    aggregate.push((q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells));
+                }
+            }
+        }
+    }
+}
+
+/// Settings of [`coactive`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoactiveConfig {
+    pub rounds: usize,
+    /// The user improves `window` moves of the proposal (`usize::MAX`: the whole path, an
+    /// always-optimal user).
+    pub window: usize,
+    /// Perceptron step η.
+    pub step: f64,
+    pub seed: u64,
+}
+
+impl Default for CoactiveConfig {
+    fn default() -> Self {
+        CoactiveConfig {
+            rounds: 200,
+            window: 16,
+            step: 0.1,
+            seed: 1,
+        }
+    }
+}
+
+/// One round of [`coactive`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CoactiveRound {
+    pub round: usize,
+    /// True cost of the proposal / true cost of the optimal path − 1.
+    pub regret: f64,
+    /// Mean regret over rounds 1..=round.
+    pub average_regret: f64,
+    /// Whether the user's improvement changed the proposal (else no update).
+    pub improved: bool,
+    /// θ after the round's update.
+    pub weights: Vec<f64>,
+}
+
+/// The outcome of [`coactive`].
+#[derive(Debug, Clone)]
+pub struct CoactiveOutcome {
+    pub model: Model,
+    pub rounds: Vec<CoactiveRound>,
+    pub interrupted: bool,
+}
+
+/// A linear grid model of θ = (bias, weights…) on the dataset's features.
+fn linear_model(ds: &GridDataset, theta: &[f64], algorithm: &str) -> Model {
+    Model {
+        format: MODEL_FORMAT.into(),
+        kind: ModelKind::Grid,
+        feature_names: ds.feature_names.clone(),
+        cost: CostModel::Linear {
+            bias: theta[0],
+            weights: theta[1..].to_vec(),
+        },
+        algorithm: algorithm.into(),
+        lambda: 0.0,
+        objective: f64::NAN,
+        iterations: 0,
+        connectivity: Some(ds.connectivity.count()),
+        loss: LossSpec {
+            kind: "none".into(),
+            scale: 0.0,
+        },
+        training: json!({}),
+    }
+}
+
+/// Coactive learning with the simulated user on the queries of `ds` (cycled in a seeded
+/// random order), from uniform cost θ = (1, 0, …).
+pub fn coactive(
+    ds: &GridDataset,
+    c: &CoactiveConfig,
+    progress: &mut dyn FnMut(&CoactiveRound) -> Control,
+) -> Result<CoactiveOutcome, InteractiveError> {
+    if !(c.step.is_finite() && c.step > 0.0) {
+        return Err(setting("--step", c.step, "must be finite and > 0"));
+    }
+    if c.window == 0 {
+        return Err(setting("--window", 0, "must be at least 1 move"));
+    }
+    let expert = Expert::new(ds)?;
+    let qs = queries(ds);
+    if qs.is_empty() {
+        return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
+    }
+    let bounds = Bounds::positive_costs(ds.dim() + 1, 0.0, POSITIVITY_EPSILON);
+    let mut theta = vec![0.0; ds.dim() + 1];
+    theta[0] = 1.0;
+    bounds.project(&mut theta);
+    let mut rng = Rng(c.seed);
+    let mut ws = GridSearch::default();
+    let mut rounds: Vec<CoactiveRound> = Vec::new();
+    let mut regret_sum = 0.0;
+    let mut interrupted = false;
+    for t in 1..=c.rounds {
+        let q = qs[rng.below(qs.len())];
+        let map = &ds.maps[q.map].map;
+        let cost = map.cost_map(&theta);
+        let proposal = ds
+            .planner(q.map)
+            .shortest_path(&cost, q.start, q.goal, &mut ws)
+            .map_err(|source| InteractiveError::Plan { map: q.map, source })?
+            .cells;
+        let optimum = expert.path(q.map, q.start, q.goal, &mut ws)?;
+        let proposed_cost = expert.cost(q.map, &proposal);
+        let regret = (proposed_cost / optimum.cost - 1.0).max(0.0);
+        // the user's improvement: the optimal sub-path over a window of the proposal
+        let moves = proposal.len() - 1;
+        let i = if c.window >= moves {
+            0
+        } else {
+            rng.below(moves - c.window + 1)
+        };
+        let j = i.saturating_add(c.window).min(moves);
+        let fix = expert.path(q.map, proposal[i], proposal[j], &mut ws)?;
+        let mut improved_path = proposal[..i].to_vec();
+        improved_path.extend_from_slice(&fix.cells);
+        improved_path.extend_from_slice(&proposal[j + 1..]);
+        let improved = expert.cost(q.map, &improved_path) < proposed_cost;
+        if improved {
+            let (fy, fi) = (
+                map.path_features(&proposal),
+                map.path_features(&improved_path),
+            );
+            for ((w, a), b) in theta.iter_mut().zip(&fy).zip(&fi) {
+                *w += c.step * (a - b);
+            }
+            bounds.project(&mut theta);
+        }
+        regret_sum += regret;
+        let r = CoactiveRound {
+            round: t,
+            regret,
+            average_regret: regret_sum / t as f64,
+            improved,
+            weights: theta.clone(),
+        };
+        let stop = progress(&r) == Control::Stop;
+        rounds.push(r);
+        if stop {
+            interrupted = t < c.rounds;
+            break;
+        }
+    }
+    let mut model = linear_model(ds, &theta, "coactive");
+    model.iterations = rounds.len();
+    model.objective = rounds.last().map_or(f64::NAN, |r| r.average_regret);
+    model.training = json!({
+        "objective_is": "average regret: true cost of the proposal / optimal − 1, over the rounds",
+        "window": c.window, "step": c.step, "seed": c.seed,
+        "regret": rounds.iter().map(|r| r.regret).collect::<Vec<_>>(),
+    });
+    Ok(CoactiveOutcome {
+        model,
+        rounds,
+        interrupted,
+    })
+}
+
+/// DAgger's learning curve: held-out mean cost ratio against expert-labelled paths, with
+/// the batch baseline when it was computed.
+#[cfg(feature = "plots")]
+pub fn dagger_chart(
+    rounds: &[DaggerRound],
+) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
+    use crate::render::figure::{LegendPosition, LineChart, Series, TickLabels};
+    use crate::render::SERIES_COLOURS;
+    let dagger: Vec<(f64, f64)> = rounds
+        .iter()
+        .filter_map(|r| r.held_out.map(|h| (r.expert_paths as f64, h)))
+        .collect();
+    let batch: Vec<(f64, f64)> = rounds
+        .iter()
+        .filter_map(|r| r.batch_held_out.map(|h| (r.expert_paths as f64, h)))
+        .collect();
+    let mut series = vec![Series {
+        label: "DAgger (expert labels on the learner's own plans)",
+        color: SERIES_COLOURS[0],
+        points: &dagger,
+        dashed: false,
+    }];
+    if !batch.is_empty() {
+        series.push(Series {
+            label: "batch (expert paths for random queries)",
+            color: SERIES_COLOURS[2],
+            points: &batch,
+            dashed: true,
+        });
+    }
+    LineChart {
+        title: "DAgger: held-out cost ratio against expert-labelled paths",
+        x_label: "expert-labelled paths",
+        y_label: "held-out mean cost ratio (1 = optimal)",
+        series,
+        notes: vec![
+            "Cost ratio = true cost of the planned path / true cost of the expert's, on held-out maps; lower is better."
+                .into(),
+        ],
+        width: 960,
+        height: 540,
+        legend_at: LegendPosition::UpperRight,
+        x_ticks: TickLabels::Plain,
+    }
+    .render()
+}
+
+/// Coactive learning's average regret against rounds, with the C/√T reference through the
+/// first round.
+#[cfg(feature = "plots")]
+pub fn coactive_chart(
+    rounds: &[CoactiveRound],
+) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
+    use crate::render::figure::{LegendPosition, LineChart, Series, TickLabels};
+    use crate::render::SERIES_COLOURS;
+    let avg: Vec<(f64, f64)> = rounds
+        .iter()
+        .map(|r| (r.round as f64, r.average_regret))
+        .collect();
+    let c = rounds.first().map_or(0.0, |r| r.average_regret);
+    let reference: Vec<(f64, f64)> = rounds
+        .iter()
+        .map(|r| (r.round as f64, c / (r.round as f64).sqrt()))
+        .collect();
+    LineChart {
+        title: "Coactive learning: average regret against rounds",
+        x_label: "rounds T",
+        y_label: "average regret (true cost of proposal / optimal − 1)",
+        series: vec![
+            Series {
+                label: "preference perceptron",
+                color: SERIES_COLOURS[0],
+                points: &avg,
+                dashed: false,
+            },
+            Series {
+                label: "C/√T reference (through round 1)",
+                color: SERIES_COLOURS[2],
+                points: &reference,
+                dashed: true,
+            },
+        ],
+        notes: vec![
+            "Each round the simulated user replaces a window of the proposed path by its true-cost optimal sub-path."
+                .into(),
+        ],
+        width: 960,
+        height: 540,
+        legend_at: LegendPosition::UpperRight,
+        x_ticks: TickLabels::Plain,
+    }
+    .render()
+}

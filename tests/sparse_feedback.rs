@@ -1,0 +1,320 @@
+//! Learning from less than a perfect demonstration: waypoint completion against an
+//! independent shortest-path search, the latent learner with waypoints on every cell = the
+//! ordinary learner, CCCP rounds, DAgger and coactive learning deterministic for a seed, and
+//! the coactive update with an always-optimal user as a perceptron that stops changing.
+
+use mmp::data::GridDataset;
+use mmp::learn::subgradient::{Control, Silent};
+use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
+use mmp::nav::{generate_split, NavSynth};
+use mmp::plan::{GridPlanner, GridSearch};
+use mmp::synth::Rng;
+use mmp::train::{train, Dataset, TrainConfig, TrainError};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Dijkstra over cells with the planner's move costs, written here from the definition.
+fn brute_distance(p: &GridPlanner, cost: &[f64], a: (usize, usize), b: (usize, usize)) -> f64 {
+    let n = p.rows * p.cols;
+    let mut dist = vec![f64::INFINITY; n];
+    let mut heap = BinaryHeap::new();
+    dist[a.0 * p.cols + a.1] = 0.0;
+    heap.push(Reverse((0u64, a.0 * p.cols + a.1)));
+    while let Some(Reverse((d, x))) = heap.pop() {
+        let d = f64::from_bits(d);
+        if d > dist[x] {
+            continue;
+        }
+        let (r, c) = (x / p.cols, x % p.cols);
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                if nr < 0 || nc < 0 || nr as usize >= p.rows || nc as usize >= p.cols {
+                    continue;
+                }
+                let y = nr as usize * p.cols + nc as usize;
+                let step = p.move_cost(cost, (r, c), (nr as usize, nc as usize));
+                if step.is_finite() && d + step < dist[y] {
+                    dist[y] = d + step;
+                    heap.push(Reverse(((d + step).to_bits(), y)));
+                }
+            }
+        }
+    }
+    dist[b.0 * p.cols + b.1]
+}
+
+#[test]
+fn waypoint_completion_is_the_optimal_path_through_the_waypoints() {
+    let mut rng = Rng(11);
+    for trial in 0..20 {
+        let (rows, cols) = (12 + trial % 5, 10 + trial % 7);
+        let p = GridPlanner::new(rows, cols);
+        let cost: Vec<f64> = (0..rows * cols)
+            .map(|_| {
+                if rng.uniform() < 0.1 {
+                    f64::INFINITY
+                } else {
+                    1.0 + 9.0 * rng.uniform()
+                }
+            })
+            .collect();
+        let free: Vec<(usize, usize)> = (0..rows * cols)
+            .filter(|&x| cost[x].is_finite())
+            .map(|x| (x / cols, x % cols))
+            .collect();
+        let waypoints: Vec<(usize, usize)> = (0..2 + trial % 4)
+            .map(|_| free[rng.below(free.len())])
+            .collect();
+        let expected: f64 = waypoints
+            .windows(2)
+            .map(|l| brute_distance(&p, &cost, l[0], l[1]))
+            .sum();
+        match p.path_through(&cost, &waypoints, &mut GridSearch::default()) {
+            Ok(path) => {
+                assert!(
+                    (path.cost - expected).abs() <= 1e-9 * expected.max(1.0),
+                    "{trial}"
+                );
+                assert!(
+                    (p.path_cost(&cost, &path.cells) - path.cost).abs() <= 1e-9 * expected.max(1.0)
+                );
+                // visits the waypoints in order
+                let mut next = 0;
+                for c in &path.cells {
+                    if next < waypoints.len() && *c == waypoints[next] {
+                        next += 1;
+                    }
+                }
+                assert_eq!(
+                    next,
+                    waypoints.len(),
+                    "{trial}: waypoints not visited in order"
+                );
+            }
+            Err(_) => assert!(expected.is_infinite(), "{trial}: a path exists"),
+        }
+    }
+}
+
+fn nav(size: usize, maps: usize, paths: usize, seed: u64) -> (GridDataset, GridDataset) {
+    let s = NavSynth {
+        size,
+        maps,
+        paths,
+        seed,
+        ..Default::default()
+    };
+    generate_split(&s, 2).unwrap()
+}
+
+#[test]
+fn waypoints_on_every_cell_train_the_ordinary_model() {
+    let (full, _) = nav(32, 2, 3, 4);
+    let sparse = full.sparsified(1);
+    assert!(sparse.has_waypoints() && sparse.maps.iter().all(|m| m.paths.is_empty()));
+    for algorithm in [
+        mmp::train::Algorithm::Bundle,
+        mmp::train::Algorithm::Subgradient,
+        mmp::train::Algorithm::MaxEnt,
+    ] {
+        let c = TrainConfig {
+            algorithm,
+            iterations: 30,
+            ..Default::default()
+        };
+        let a = train(&Dataset::Grid(full.clone()), &c, &mut Silent)
+            .unwrap()
+            .model;
+        let b = train(&Dataset::Grid(sparse.clone()), &c, &mut Silent)
+            .unwrap()
+            .model;
+        assert_eq!(a.theta(), b.theta(), "{algorithm:?}");
+        assert_eq!(b.training["latent"]["rounds"].as_array().unwrap().len(), 1);
+        assert_eq!(b.training["latent"]["converged"], true);
+    }
+}
+
+#[test]
+fn sparse_waypoints_are_completed_and_cccp_stops_when_completions_settle() {
+    let (full, _) = nav(48, 2, 3, 9);
+    let sparse = full.sparsified(12);
+    let t = train(
+        &Dataset::Grid(sparse.clone()),
+        &TrainConfig::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    let rounds = t.model.training["latent"]["rounds"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(!rounds.is_empty() && rounds.len() <= mmp::train::DEFAULT_LATENT_ROUNDS);
+    if t.model.training["latent"]["converged"] == true {
+        assert_eq!(rounds.last().unwrap()["changed"], 0);
+    }
+    // the completions under the final model pass through every waypoint
+    let done = sparse
+        .complete_waypoints(|k| t.model.grid_cost_map(&sparse.maps[k].map))
+        .unwrap();
+    for (rec, comp) in sparse.maps.iter().zip(&done.maps) {
+        for (w, path) in rec.waypoints.iter().zip(&comp.paths) {
+            assert_eq!(path.first(), w.first());
+            assert_eq!(path.last(), w.last());
+            assert!(w.iter().all(|c| path.contains(c)));
+        }
+    }
+    // options that do not apply are refused
+    let c = TrainConfig {
+        latent_rounds: Some(3),
+        ..Default::default()
+    };
+    let err = train(&Dataset::Grid(full), &c, &mut Silent).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            TrainError::Config {
+                option: "--latent-rounds",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unreachable_waypoint_is_named() {
+    let (mut full, _) = nav(32, 1, 1, 2);
+    // wall off a free cell completely and make it a waypoint
+    let rec = &mut full.maps[0];
+    let m = &rec.map;
+    let (rows, cols) = (m.rows(), m.cols());
+    let target = (16usize, 16usize);
+    let mut blocked: Vec<bool> = (0..rows * cols).map(|x| m.is_blocked(x)).collect();
+    for dr in -1i64..=1 {
+        for dc in -1i64..=1 {
+            if dr != 0 || dc != 0 {
+                blocked[(16 + dr) as usize * cols + (16 + dc) as usize] = true;
+            }
+        }
+    }
+    blocked[target.0 * cols + target.1] = false;
+    let map = mmp::learn::GridMap::new(
+        rows,
+        cols,
+        m.dim(),
+        m.features().to_vec(),
+        Some(blocked.clone()),
+    )
+    .unwrap();
+    let path = rec.paths[0].clone();
+    let free = path
+        .iter()
+        .copied()
+        .find(|&(r, c)| !blocked[r * cols + c])
+        .unwrap();
+    let ds = GridDataset::new(
+        full.feature_names.clone(),
+        full.connectivity,
+        vec![mmp::data::GridRecord {
+            map: std::sync::Arc::new(map),
+            paths: Vec::new(),
+            waypoints: vec![vec![free, target]],
+            weight: 1.0,
+            true_cost: None,
+        }],
+    )
+    .unwrap();
+    let err = train(&Dataset::Grid(ds), &TrainConfig::default(), &mut Silent)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("maps[0].waypoints[0]: "), "{err}");
+}
+
+#[test]
+fn dagger_is_deterministic_and_grows_the_aggregate() {
+    let (train_ds, test) = nav(32, 2, 2, 5);
+    let c = DaggerConfig {
+        rounds: 2,
+        every: 6,
+        ..Default::default()
+    };
+    let run = || dagger(&train_ds, Some(&test), &c, &mut |_| Control::Continue).unwrap();
+    let (a, b) = (run(), run());
+    assert_eq!(a.rounds, b.rounds);
+    assert_eq!(a.model.theta(), b.model.theta());
+    assert_eq!(a.rounds.len(), 3);
+    assert_eq!(a.rounds[0].expert_paths, 4);
+    assert!(a
+        .rounds
+        .windows(2)
+        .all(|w| w[1].expert_paths > w[0].expert_paths));
+    assert!(a.rounds.iter().all(|r| r.held_out.unwrap() >= 1.0 - 1e-9));
+    // the batch baseline with the same number of paths is the first fit at round 0
+    assert_eq!(a.rounds[0].held_out, a.rounds[0].batch_held_out);
+    // stopping after the first round returns that model
+    let stopped = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
+    assert!(stopped.interrupted && stopped.rounds.len() == 1);
+}
+
+#[test]
+fn coactive_is_deterministic_for_a_seed() {
+    let (train_ds, _) = nav(32, 2, 3, 6);
+    let c = CoactiveConfig {
+        rounds: 60,
+        ..Default::default()
+    };
+    let run = |seed| {
+        coactive(
+            &train_ds,
+            &CoactiveConfig { seed, ..c.clone() },
+            &mut |_| Control::Continue,
+        )
+        .unwrap()
+    };
+    let (a, b, other) = (run(1), run(1), run(2));
+    assert_eq!(a.rounds, b.rounds);
+    assert_ne!(a.rounds, other.rounds);
+}
+
+#[test]
+fn coactive_with_an_always_optimal_user_is_a_perceptron_that_stops_changing() {
+    let (train_ds, _) = nav(24, 1, 2, 8);
+    let c = CoactiveConfig {
+        rounds: 400,
+        window: usize::MAX,
+        step: 0.05,
+        seed: 3,
+    };
+    let out = coactive(&train_ds, &c, &mut |_| Control::Continue).unwrap();
+    assert!(
+        out.rounds.iter().filter(|r| r.improved).count() >= 2,
+        "the user never corrected"
+    );
+    let mut previous: Option<Vec<f64>> = None;
+    for r in &out.rounds {
+        if let Some(p) = &previous {
+            if !r.improved {
+                assert_eq!(
+                    &r.weights, p,
+                    "round {}: no improvement, no update",
+                    r.round
+                );
+            }
+        }
+        // the user's answer is optimal: an optimal proposal is never "improved"
+        if r.regret == 0.0 {
+            assert!(!r.improved, "round {}", r.round);
+        }
+        previous = Some(r.weights.clone());
+    }
+    // a linear true cost (the roads expert) in the span of the features: the perceptron
+    // makes finitely many mistakes, so the weights stop changing
+    let tail = &out.rounds[out.rounds.len() - 50..];
+    assert!(
+        tail.iter().all(|r| !r.improved),
+        "still updating at the end"
+    );
+    assert!(tail.iter().all(|r| r.weights == tail[0].weights));
+    assert!(tail.iter().all(|r| r.regret < 1e-9));
+}
