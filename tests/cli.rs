@@ -955,3 +955,180 @@ fn a_minimal_hand_written_model_plans() {
     ]);
     assert!(err.contains("has cost 0: grid costs must be > 0"), "{err}");
 }
+
+#[test]
+fn waypoints_and_interactive_learning_from_the_shell() {
+    let d = tmp();
+    let p = |n: &str| d.path().join(n);
+    let nav = p("nav");
+    ok(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&nav),
+        "--size",
+        "32",
+        "--maps",
+        "2",
+        "--paths",
+        "2",
+        "--test-maps",
+        "1",
+        "--waypoints",
+        "5",
+    ]);
+    let train = nav.join("train/manifest.json");
+    let test = nav.join("test/manifest.json");
+    assert!(
+        json(&train)["maps"][0]["waypoints"]
+            .as_array()
+            .unwrap()
+            .len()
+            == 2
+    );
+    let out = ok(&[
+        "train",
+        s(&train),
+        "-o",
+        s(&p("w.json")),
+        "--latent-rounds",
+        "4",
+    ]);
+    assert!(out.contains("model written"), "{out}");
+    let latent = &json(&p("w.json"))["training"]["latent"];
+    assert!(latent["rounds"].as_array().unwrap().len() <= 4);
+    // coactive and DAgger write a model and a learning curve
+    ok(&[
+        "interactive",
+        s(&test),
+        "--mode",
+        "coactive",
+        "--rounds",
+        "30",
+        "-o",
+        s(&p("c.json")),
+    ]);
+    assert!(p("c.png").exists() && json(&p("c.json"))["algorithm"] == "coactive");
+    let out = ok(&[
+        "interactive",
+        "examples/nav/train/manifest.json",
+        "--mode",
+        "dagger",
+        "--rounds",
+        "1",
+        "--test",
+        "examples/nav/test/manifest.json",
+        "-o",
+        s(&p("d.json")),
+        "--plot",
+        s(&p("curve.png")),
+    ]);
+    assert!(
+        out.contains("held-out ratio") && p("curve.png").exists(),
+        "{out}"
+    );
+    // refusals, before any work
+    for (args, needle) in [
+        (
+            vec![
+                "interactive",
+                s(&test),
+                "--mode",
+                "dagger",
+                "--rounds",
+                "1",
+                "--window",
+                "3",
+                "-o",
+                s(&p("x.json")),
+            ],
+            "--window",
+        ),
+        (
+            vec![
+                "interactive",
+                s(&test),
+                "--mode",
+                "coactive",
+                "--rounds",
+                "1",
+                "--every",
+                "3",
+                "-o",
+                s(&p("x.json")),
+            ],
+            "--every",
+        ),
+        (
+            vec![
+                "interactive",
+                "examples/tabular.json",
+                "--mode",
+                "coactive",
+                "--rounds",
+                "1",
+                "-o",
+                s(&p("x.json")),
+            ],
+            "grid datasets",
+        ),
+        (
+            vec![
+                "interactive",
+                s(&test),
+                "--mode",
+                "coactive",
+                "--rounds",
+                "0",
+                "-o",
+                s(&p("x.json")),
+            ],
+            "--rounds 0",
+        ),
+        (
+            vec![
+                "interactive",
+                s(&test),
+                "--mode",
+                "coactive",
+                "--rounds",
+                "5",
+                "--step",
+                "-1",
+                "-o",
+                s(&p("x.json")),
+            ],
+            "--step -1",
+        ),
+        (
+            vec![
+                "train",
+                s(&test),
+                "-o",
+                s(&p("x.json")),
+                "--latent-rounds",
+                "3",
+            ],
+            "--latent-rounds",
+        ),
+        (
+            vec![
+                "train",
+                s(&train),
+                "-o",
+                s(&p("x.json")),
+                "--checkpoint",
+                s(&p("ck")),
+            ],
+            "--checkpoint",
+        ),
+        (
+            vec!["gen", "nav", "--out", s(&p("g")), "--waypoints", "0"],
+            "--waypoints 0",
+        ),
+    ] {
+        let err = fails(&args);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!p("x.json").exists(), "{args:?} wrote a model");
+    }
+}

@@ -214,6 +214,7 @@ fn split_covers_every_part_once_and_balances_examples() {
         connectivity: Some(8),
         examples_per_part: vec![3, 0, 1, 4, 4, 0, 2, 2],
         tabular_loss: None,
+        waypoints: false,
     };
     for n in 1..=10 {
         let s = header.split(n);

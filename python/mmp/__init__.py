@@ -100,7 +100,10 @@ class GridDataset(_Dataset):
       ``(row, col)`` cells, start first, consecutive cells adjacent;
     * ``blocked`` (optional): ``(H, W)`` bool array of impassable cells;
     * ``weight`` (optional, default 1): the map's weight in the objective;
-    * ``true_cost`` (optional): ``(H, W)`` hidden cost, > 0, for evaluation.
+    * ``true_cost`` (optional): ``(H, W)`` hidden cost, > 0, for evaluation;
+    * ``waypoints`` (optional, beside or instead of ``paths``): sparse demonstrations, each
+      an ``N×2`` array of ordered cells, start first and goal last, consecutive cells not
+      necessarily adjacent; training completes them (see ``mmp train``'s waypoints).
 
     Errors (``ValueError``) name the map and path: ``maps[2].paths[0][5]: ...``.
     """
@@ -111,7 +114,7 @@ class GridDataset(_Dataset):
         feature_names: Sequence[str],
         connectivity: int = 8,
     ) -> None:
-        feats, paths, blocked, weights, costs = [], [], [], [], []
+        feats, paths, blocked, weights, costs, waypoints = [], [], [], [], [], []
         for k, m in enumerate(maps):
             what = f"maps[{k}]"
             f = _field(m, "features")
@@ -120,6 +123,8 @@ class GridDataset(_Dataset):
             feats.append(_features(f, f"{what}.features"))
             ps = _field(m, "paths", [])
             paths.append([_cells(p, f"{what}.paths[{i}]") for i, p in enumerate(ps)])
+            ws = _field(m, "waypoints", [])
+            waypoints.append([_cells(w, f"{what}.waypoints[{i}]") for i, w in enumerate(ws)])
             b = _field(m, "blocked")
             blocked.append(None if b is None else np.ascontiguousarray(b, dtype=bool))
             weights.append(float(_field(m, "weight", 1.0)))
@@ -133,6 +138,7 @@ class GridDataset(_Dataset):
             blocked,
             weights,
             costs,
+            waypoints,
         )
 
     @property

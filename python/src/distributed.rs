@@ -67,10 +67,7 @@ impl PyHeader {
 
     /// Raises `ValueError` unless `config` can be trained on this data remotely.
     fn check(&self, config: &PyConfig) -> PyResult<()> {
-        config
-            .inner
-            .validate_remote(self.inner.kind)
-            .map_err(train_error)
+        self.inner.check(&config.inner).map_err(train_error)
     }
 }
 

@@ -95,6 +95,41 @@ fn connectivity(k: u32) -> PyResult<Connectivity> {
         .ok_or_else(|| PyValueError::new_err(format!("connectivity {k}: must be 4 or 8")))
 }
 
+/// `maps[k].{field}`: lists of N×2 (row, col) cells, checked for shape and sign (the
+/// library checks the rest).
+fn cell_lists(
+    what: &str,
+    field: &str,
+    lists: &[PyReadonlyArray2<'_, i64>],
+    map: &GridMap,
+) -> PyResult<Vec<Vec<(usize, usize)>>> {
+    let mut out = Vec::with_capacity(lists.len());
+    for (p, list) in lists.iter().enumerate() {
+        let a = list.as_array();
+        if a.ncols() != 2 {
+            return Err(PyValueError::new_err(format!(
+                "{what}.{field}[{p}]: expected N×2 (row, col) cells, got shape {:?}",
+                a.shape()
+            )));
+        }
+        let mut cells = Vec::with_capacity(a.nrows());
+        for (i, rc) in a.rows().into_iter().enumerate() {
+            if rc[0] < 0 || rc[1] < 0 {
+                return Err(PyValueError::new_err(format!(
+                    "{what}.{field}[{p}][{i}]: cell ({}, {}) is outside the {}×{} map",
+                    rc[0],
+                    rc[1],
+                    map.rows(),
+                    map.cols()
+                )));
+            }
+            cells.push((rc[0] as usize, rc[1] as usize));
+        }
+        out.push(cells);
+    }
+    Ok(out)
+}
+
 /// A grid dataset (`mmp-grid/1`) in memory.
 #[pyclass(name = "GridData", module = "mmp._mmp", frozen)]
 struct PyGridData {
@@ -111,7 +146,7 @@ struct PyTabularData {
 impl PyGridData {
     /// Builds a checked dataset from per-map arrays (see `mmp.GridDataset`).
     #[new]
-    #[pyo3(signature = (feature_names, connectivity, features, paths, blocked, weights, true_costs))]
+    #[pyo3(signature = (feature_names, connectivity, features, paths, blocked, weights, true_costs, waypoints=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         feature_names: Vec<String>,
@@ -121,10 +156,14 @@ impl PyGridData {
         blocked: Vec<Option<PyReadonlyArrayDyn<'_, bool>>>,
         weights: Vec<f64>,
         true_costs: Vec<Option<PyReadonlyArray2<'_, f64>>>,
+        waypoints: Option<Vec<Vec<PyReadonlyArray2<'_, i64>>>>,
     ) -> PyResult<Self> {
         let conn = self::connectivity(connectivity)?;
         let n = features.len();
-        if [paths.len(), blocked.len(), weights.len(), true_costs.len()] != [n; 4] {
+        let wps = waypoints;
+        if [paths.len(), blocked.len(), weights.len(), true_costs.len()] != [n; 4]
+            || wps.as_ref().is_some_and(|w| w.len() != n)
+        {
             return Err(value_error("one entry per map is needed in every list"));
         }
         let mut maps = Vec::with_capacity(n);
@@ -137,30 +176,11 @@ impl PyGridData {
         for (k, ((((f, ps), b), weight), tc)) in parts.enumerate() {
             let what = format!("maps[{k}]");
             let map = Arc::new(grid_map(f, b, &what)?);
-            let mut cells_of = Vec::with_capacity(ps.len());
-            for (p, path) in ps.iter().enumerate() {
-                let a = path.as_array();
-                if a.ncols() != 2 {
-                    return Err(PyValueError::new_err(format!(
-                        "{what}.paths[{p}]: expected N×2 (row, col) cells, got shape {:?}",
-                        a.shape()
-                    )));
-                }
-                let mut cells = Vec::with_capacity(a.nrows());
-                for (i, rc) in a.rows().into_iter().enumerate() {
-                    if rc[0] < 0 || rc[1] < 0 {
-                        return Err(PyValueError::new_err(format!(
-                            "{what}.paths[{p}][{i}]: cell ({}, {}) is outside the {}×{} map",
-                            rc[0],
-                            rc[1],
-                            map.rows(),
-                            map.cols()
-                        )));
-                    }
-                    cells.push((rc[0] as usize, rc[1] as usize));
-                }
-                cells_of.push(cells);
-            }
+            let cells_of = cell_lists(&what, "paths", &ps, &map)?;
+            let waypoints = match &wps {
+                Some(w) => cell_lists(&what, "waypoints", &w[k], &map)?,
+                None => Vec::new(),
+            };
             let true_cost = match tc {
                 Some(t) => {
                     if t.shape() != [map.rows(), map.cols()] {
@@ -178,7 +198,7 @@ impl PyGridData {
             maps.push(GridRecord {
                 map,
                 paths: cells_of,
-                waypoints: Vec::new(),
+                waypoints,
                 weight,
                 true_cost,
             });
@@ -201,6 +221,7 @@ impl PyGridData {
         let mut blocked = Vec::new();
         let mut weights = Vec::new();
         let mut costs = Vec::new();
+        let mut waypoints = Vec::new();
         for k in 0..g.maps.len() {
             let rec = &g.maps[k];
             feats.push(self.features(py, k)?);
@@ -216,6 +237,12 @@ impl PyGridData {
                 None => None,
             });
             weights.push(rec.weight);
+            waypoints.push(
+                rec.waypoints
+                    .iter()
+                    .map(|p| cells_array(py, p))
+                    .collect::<Vec<_>>(),
+            );
             costs.push(match &rec.true_cost {
                 Some(c) => Some(
                     Array2::from_shape_vec((m.rows(), m.cols()), c.clone())
@@ -234,6 +261,7 @@ impl PyGridData {
             blocked,
             weights,
             costs,
+            waypoints,
         )
             .into_pyobject(py)?;
         Ok((py.get_type::<PyGridData>().into_any(), args))

@@ -152,3 +152,12 @@ def test_the_shell_command_writes_the_same_model(client, nav, tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert bad.returncode == 1 and "manifest.json.missing" in bad.stderr, bad.stderr
+
+
+def test_waypoint_datasets_are_refused(client, nav):
+    data, _ = nav
+    maps = [{"features": data.features(k), "waypoints": [p[::5] for p in data.paths(k)]}
+            for k in range(data.n_maps)]
+    sparse = mmp.GridDataset(maps, data.feature_names)
+    with pytest.raises(ValueError, match="waypoint"):
+        mmp.train(sparse, iterations=3, client=client)

@@ -188,3 +188,28 @@ def test_generated_terrain_and_the_example_script(repo, tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "Taxi: expert return" in out.stdout and "navigation:" in out.stdout
+
+
+def test_waypoint_datasets_train_as_the_cli_does(cli, tmp_path):
+    import pickle
+
+    train, _ = mmp.generate_nav(size=32, maps=2, paths=3, test_maps=1, seed=2)
+    maps = []
+    for k in range(train.n_maps):
+        sparse = [np.vstack([p[::6], p[-1:]]) for p in train.paths(k)]
+        maps.append({"features": train.features(k), "waypoints": sparse})
+    ds = mmp.GridDataset(maps, train.feature_names)
+    assert ds.n_examples == 6
+    again = pickle.loads(pickle.dumps(ds._inner))
+    ds.save(tmp_path / "manifest.json")
+    manifest = load_json(tmp_path / "manifest.json")
+    assert len(manifest["maps"][0]["waypoints"]) == 3
+    py = mmp.train(ds, iterations=40)
+    assert py.report["latent"]["waypoint_demos"] == 6
+    cli("train", tmp_path / "manifest.json", "--iterations", 40, "-o", tmp_path / "m.json", "-q")
+    assert np.array_equal(py.weights, mmp.Model.load(tmp_path / "m.json").weights)
+    assert np.array_equal(mmp.train(mmp.GridDataset._wrap(again), iterations=40).weights, py.weights)
+    with pytest.raises(ValueError, match=r"maps\[0\]\.waypoints\[0\]\[1\]"):
+        mmp.GridDataset(
+            [{"features": train.features(0), "waypoints": [[(1, 1), (1, 1)]]}], train.feature_names
+        )

@@ -83,6 +83,8 @@ pub struct GridHeader {
     pub feature_names: Vec<String>,
     pub connectivity: Connectivity,
     pub paths_per_map: Vec<usize>,
+    /// Whether any map carries waypoint demonstrations.
+    pub waypoints: bool,
 }
 
 /// Reads a grid manifest's [`GridHeader`] (the JSON only).
@@ -97,10 +99,15 @@ pub fn read_grid_header(path: &Path) -> Result<GridHeader, IoError> {
             None => Ok(0),
         })
         .collect::<Result<_, IoError>>()?;
+    let mut waypoints = false;
+    for m in &items {
+        waypoints |= m.opt("waypoints")?.is_some();
+    }
     Ok(GridHeader {
         feature_names,
         connectivity,
         paths_per_map,
+        waypoints,
     })
 }
 

@@ -534,7 +534,7 @@ pub fn dagger_chart(
         ],
         width: 960,
         height: 540,
-        legend_at: LegendPosition::UpperRight,
+        legend_at: LegendPosition::LowerRight,
         x_ticks: TickLabels::Plain,
     }
     .render()

@@ -48,6 +48,8 @@ pub struct DatasetHeader {
     pub examples_per_part: Vec<usize>,
     /// Tabular only: the dataset's loss and loss scale (the defaults of the config).
     pub tabular_loss: Option<(LossKind, f64)>,
+    /// Grid only: whether any map has waypoint demonstrations (not distributed).
+    pub waypoints: bool,
 }
 
 impl DatasetHeader {
@@ -60,6 +62,7 @@ impl DatasetHeader {
                 connectivity: Some(g.connectivity.count()),
                 examples_per_part: g.maps.iter().map(|m| m.paths.len()).collect(),
                 tabular_loss: None,
+                waypoints: g.has_waypoints(),
             },
             Dataset::Tabular(t) => DatasetHeader {
                 kind: ModelKind::Tabular,
@@ -67,6 +70,7 @@ impl DatasetHeader {
                 connectivity: None,
                 examples_per_part: vec![1; t.examples.len()],
                 tabular_loss: Some((t.loss, t.loss_scale)),
+                waypoints: false,
             },
         }
     }
@@ -83,9 +87,22 @@ impl DatasetHeader {
                 connectivity: Some(h.connectivity.count()),
                 examples_per_part: h.paths_per_map,
                 tabular_loss: None,
+                waypoints: h.waypoints,
             });
         }
         Ok(Self::of(&super::read_dataset(path)?))
+    }
+
+    /// [`TrainConfig::validate_remote`] for this data, and no waypoint demonstrations.
+    pub fn check(&self, config: &TrainConfig) -> Result<(), TrainError> {
+        config.validate_remote(self.kind)?;
+        if self.waypoints {
+            return Err(super::config_error(
+                "waypoints",
+                "waypoint demonstrations are completed anew each round: train them on one machine",
+            ));
+        }
+        Ok(())
     }
 
     /// Number of parts (grid maps, tabular examples).
@@ -470,7 +487,7 @@ pub fn train_remote(
     oracle: &dyn RemoteOracle,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
-    config.validate_remote(header.kind)?;
+    header.check(config)?;
     let n = header.n_examples();
     if examples.weights.len() != n || examples.expert_counts.len() != n {
         return Err(super::config_error(
