@@ -318,3 +318,51 @@ fn coactive_with_an_always_optimal_user_is_a_perceptron_that_stops_changing() {
     assert!(tail.iter().all(|r| r.weights == tail[0].weights));
     assert!(tail.iter().all(|r| r.regret < 1e-9));
 }
+
+#[test]
+fn a_warm_start_reaches_the_same_optimum_sooner() {
+    let (full, _) = nav(32, 2, 3, 12);
+    let data = Dataset::Grid(full);
+    for algorithm in [
+        mmp::train::Algorithm::Bundle,
+        mmp::train::Algorithm::Subgradient,
+    ] {
+        let c = TrainConfig {
+            algorithm,
+            iterations: 200,
+            ..Default::default()
+        };
+        let cold = train(&data, &c, &mut Silent).unwrap().model;
+        let warm_config = TrainConfig {
+            start: Some(cold.theta()),
+            ..c.clone()
+        };
+        let warm = train(&data, &warm_config, &mut Silent).unwrap().model;
+        assert!(
+            warm.objective <= cold.objective * (1.0 + 1e-6),
+            "{algorithm:?}: {} vs {}",
+            warm.objective,
+            cold.objective
+        );
+        if algorithm == mmp::train::Algorithm::Bundle {
+            assert!(
+                warm.iterations < cold.iterations,
+                "{} vs {}",
+                warm.iterations,
+                cold.iterations
+            );
+        }
+    }
+    let bad = |c: TrainConfig| train(&data, &c, &mut Silent).unwrap_err().to_string();
+    let e = bad(TrainConfig {
+        start: Some(vec![1.0; 3]),
+        ..Default::default()
+    });
+    assert!(e.starts_with("start 3 weights"), "{e}");
+    let e = bad(TrainConfig {
+        algorithm: mmp::train::Algorithm::Qp,
+        start: Some(vec![1.0; 9]),
+        ..Default::default()
+    });
+    assert!(e.contains("warm starts apply"), "{e}");
+}

@@ -163,6 +163,7 @@ impl TrainArgs {
                 folds: self.folds,
             }),
             latent_rounds: self.latent_rounds,
+            start: None,
         })
     }
 }

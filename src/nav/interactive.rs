@@ -4,8 +4,9 @@
 //! * **DAgger** (Ross, Gordon & Bagnell, AISTATS 2011): each round plans every training
 //!   query with the current model, asks the expert for the optimal path to the goal from
 //!   states on the learner's own plan (every k cells), adds those paths to the aggregate
-//!   dataset and retrains on all of it. Retraining the λ-regularised MMP objective on the
-//!   aggregate is follow-the-leader on strongly convex losses, a no-regret online learner.
+//!   dataset and retrains on all of it, warm-started at the previous round's weights (bundle
+//!   and subgradient). Retraining the λ-regularised MMP objective on the aggregate is
+//!   follow-the-leader on strongly convex losses, a no-regret online learner.
 //! * **Coactive learning** (Shivaswamy & Joachims 2012; Jain, Wojcik, Joachims & Saxena,
 //!   NIPS 2013): each round proposes the plan y_t = argmin θ_t·Φ(y) for one query; the user
 //!   improves a window of it (the true-cost optimal sub-path between two of its cells), ȳ_t;
@@ -289,8 +290,21 @@ pub fn dagger(
     let mut rounds = Vec::new();
     let mut model;
     let mut round = 0;
+    let warm = matches!(
+        c.train.algorithm,
+        crate::train::Algorithm::Bundle | crate::train::Algorithm::Subgradient
+    );
+    let mut start: Option<Vec<f64>> = None;
     loop {
-        model = fit(&with_paths(ds, &aggregate), &c.train)?;
+        // retrain on the aggregate, warm-started at the previous round's weights
+        let config = TrainConfig {
+            start: start.clone(),
+            ..c.train.clone()
+        };
+        model = fit(&with_paths(ds, &aggregate), &config)?;
+        if warm {
+            start = Some(model.theta());
+        }
         let score = |m: &Model| test.map(|t| held_out_ratio(m, t)).transpose();
         let batch_held_out = if c.baseline && test.is_some() {
             let mut paths: Vec<(usize, Vec<(usize, usize)>)> = aggregate[..qs.len()].to_vec();

@@ -116,6 +116,9 @@ pub struct TrainConfig {
     /// Grid data with waypoint demonstrations: at most this many completion rounds
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
     pub latent_rounds: Option<usize>,
+    /// Bundle and subgradient: start from these weights θ₀ (grid: bias first), projected
+    /// onto the box, instead of the box's origin (warm starts; the optimum is the same).
+    pub start: Option<Vec<f64>>,
 }
 
 impl Default for TrainConfig {
@@ -138,6 +141,7 @@ impl Default for TrainConfig {
             threads: None,
             select: None,
             latent_rounds: None,
+            start: None,
         }
     }
 }
@@ -296,6 +300,22 @@ impl TrainConfig {
                 "--algo",
                 "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
             ));
+        }
+        if let Some(w) = &self.start {
+            if !matches!(algo, Algorithm::Bundle | Algorithm::Subgradient) {
+                return Err(config_error(
+                    "start",
+                    format!(
+                        "warm starts apply to --algo bundle and subgradient, not --algo {name}"
+                    ),
+                ));
+            }
+            if let Some(x) = w.iter().find(|x| !x.is_finite()) {
+                return Err(config_error(
+                    "start",
+                    format!("{x}: weights must be finite"),
+                ));
+            }
         }
         if let Some(s) = &self.select {
             if !algo.is_mmp() {

@@ -495,14 +495,33 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
         Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.n_examples())?),
         None => None,
     };
+    // a warm start: θ₀ projected onto the box
+    let start = match &c.start {
+        Some(w) if w.len() != bounds.dim() => {
+            return Err(config_error(
+                "start",
+                format!("{} weights, the data has {}", w.len(), bounds.dim()),
+            ))
+        }
+        Some(w) => {
+            let mut w = w.clone();
+            bounds.project(&mut w);
+            Some(w)
+        }
+        None => None,
+    };
     match c.algorithm {
         Algorithm::Bundle => {
             let learner = c.bundle_params().validate()?;
-            let fit = match state {
-                Some(v) => {
+            let fit = match (state, start) {
+                (Some(v), _) => {
                     learner.resume(examples, bounds, parse_state::<BundleState>(v)?, observer)?
                 }
-                None => learner.fit(examples, bounds, observer)?,
+                (None, Some(w)) => {
+                    let st = BundleState::new(w, examples.n_examples());
+                    learner.resume(examples, bounds, st, observer)?
+                }
+                (None, None) => learner.fit(examples, bounds, observer)?,
             };
             Ok(MarginFit {
                 extra: json!({"planes": fit.state.n_planes()}),
@@ -518,11 +537,15 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
         _ => {
             let params = c.subgradient_params();
             let learner = params.clone().validate()?;
-            let fit = match state {
-                Some(v) => {
+            let fit = match (state, start) {
+                (Some(v), _) => {
                     learner.resume(examples, bounds, parse_state::<LearnerState>(v)?, observer)?
                 }
-                None => learner.fit(examples, bounds, observer)?,
+                (None, Some(w)) => {
+                    let st = LearnerState::new(w, params.seed);
+                    learner.resume(examples, bounds, st, observer)?
+                }
+                (None, None) => learner.fit(examples, bounds, observer)?,
             };
             Ok(MarginFit {
                 oracle_calls: fit.state.oracle_calls(examples.n_examples(), params.mode)
