@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::Control;
 use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
-use mmp::nav::interactive::{CoactiveConfig, DaggerConfig};
+use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, Outcome};
 use mmp::train::{read_dataset, Dataset, TrainConfig};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -101,7 +101,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     }
     let data = grid(&a.dataset)?;
     let file = a.dataset.display().to_string();
-    let (model, img, interrupted, summary) = if a.mode == "dagger" {
+    if a.mode == "dagger" {
         for (given, option) in [(a.window != 16, "--window"), (a.step != 0.1, "--step")] {
             if given {
                 anyhow::bail!("{option}: applies to --mode coactive only");
@@ -129,23 +129,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
-        let mut lines = String::from("round  expert paths  held-out ratio  batch ratio\n");
-        for r in &out.rounds {
-            let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.4}"));
-            lines += &format!(
-                "{:>5}  {:>12}  {:>14}  {:>11}\n",
-                r.round,
-                r.expert_paths,
-                f(r.held_out),
-                f(r.batch_held_out)
-            );
-        }
-        (
-            out.model,
-            dagger_chart(&out.rounds)?,
-            out.interrupted,
-            lines,
-        )
+        finish(a, &plot, out.table(), dagger_chart(&out.rounds)?, out)
     } else {
         for (given, option) in [
             (a.test.is_some(), "--test"),
@@ -174,21 +158,21 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
-        let last = out.rounds.last().map_or(f64::NAN, |r| r.average_regret);
-        let lines = format!(
-            "{} rounds: average regret {last:.4} (last round {:.4})\n",
-            out.rounds.len(),
-            out.rounds.last().map_or(f64::NAN, |r| r.regret)
-        );
-        (
-            out.model,
-            coactive_chart(&out.rounds)?,
-            out.interrupted,
-            lines,
-        )
-    };
+        finish(a, &plot, out.summary(), coactive_chart(&out.rounds)?, out)
+    }
+}
+
+/// Writes the model and the picture, prints the summary, exits 130 when interrupted.
+fn finish<R>(
+    a: &InteractiveArgs,
+    plot: &Path,
+    summary: String,
+    img: mmp::render::Canvas,
+    out: Outcome<R>,
+) -> Result<()> {
+    let (model, interrupted) = (out.model, out.interrupted);
     model.write(&a.output)?;
-    mmp::io::png::write_png(&plot, &img)?;
+    mmp::io::png::write_png(plot, &img)?;
     if !a.quiet {
         print!("{summary}");
         println!(

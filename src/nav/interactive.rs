@@ -234,13 +234,49 @@ pub struct DaggerRound {
     pub batch_held_out: Option<f64>,
 }
 
-/// The outcome of [`dagger`]: the last model and every round.
+/// The outcome of an interactive run: the last model and every round.
 #[derive(Debug, Clone)]
-pub struct DaggerOutcome {
+pub struct Outcome<R> {
     pub model: Model,
-    pub rounds: Vec<DaggerRound>,
+    pub rounds: Vec<R>,
     /// Stopped by the caller before the last round.
     pub interrupted: bool,
+}
+
+/// The outcome of [`dagger`].
+pub type DaggerOutcome = Outcome<DaggerRound>;
+/// The outcome of [`coactive`].
+pub type CoactiveOutcome = Outcome<CoactiveRound>;
+
+impl DaggerOutcome {
+    /// The rounds as a table: round, expert paths, held-out ratio, batch ratio.
+    pub fn table(&self) -> String {
+        let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.4}"));
+        let mut out = String::from("round  expert paths  held-out ratio  batch ratio\n");
+        for r in &self.rounds {
+            out += &format!(
+                "{:>5}  {:>12}  {:>14}  {:>11}\n",
+                r.round,
+                r.expert_paths,
+                f(r.held_out),
+                f(r.batch_held_out)
+            );
+        }
+        out
+    }
+}
+
+impl CoactiveOutcome {
+    /// One line: rounds, average regret, the last round's regret.
+    pub fn summary(&self) -> String {
+        let last = self.rounds.last();
+        format!(
+            "{} rounds: average regret {:.4} (last round {:.4})\n",
+            self.rounds.len(),
+            last.map_or(f64::NAN, |r| r.average_regret),
+            last.map_or(f64::NAN, |r| r.regret)
+        )
+    }
 }
 
 fn setting(option: &'static str, value: impl ToString, message: &'static str) -> InteractiveError {
@@ -384,14 +420,6 @@ pub struct CoactiveRound {
     pub weights: Vec<f64>,
 }
 
-/// The outcome of [`coactive`].
-#[derive(Debug, Clone)]
-pub struct CoactiveOutcome {
-    pub model: Model,
-    pub rounds: Vec<CoactiveRound>,
-    pub interrupted: bool,
-}
-
 /// A linear grid model of θ = (bias, weights…) on the dataset's features.
 fn linear_model(ds: &GridDataset, theta: &[f64], algorithm: &str) -> Model {
     Model {
@@ -507,13 +535,36 @@ pub fn coactive(
     })
 }
 
+/// A 960×540 learning curve with plain x ticks.
+#[cfg(feature = "plots")]
+fn curve(
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    series: Vec<crate::render::figure::Series<'_>>,
+    note: &str,
+    legend_at: crate::render::figure::LegendPosition,
+) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
+    crate::render::figure::LineChart {
+        title,
+        x_label,
+        y_label,
+        series,
+        notes: vec![note.into()],
+        width: 960,
+        height: 540,
+        legend_at,
+        x_ticks: crate::render::figure::TickLabels::Plain,
+    }
+    .render()
+}
+
 /// DAgger's learning curve: held-out mean cost ratio against expert-labelled paths, with
 /// the batch baseline when it was computed.
 #[cfg(feature = "plots")]
 pub fn dagger_chart(
     rounds: &[DaggerRound],
 ) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
-    use crate::render::figure::{LegendPosition, LineChart, Series, TickLabels};
+    use crate::render::figure::{LegendPosition, Series};
     use crate::render::SERIES_COLOURS;
     let dagger: Vec<(f64, f64)> = rounds
         .iter()
@@ -537,21 +588,13 @@ pub fn dagger_chart(
             dashed: true,
         });
     }
-    LineChart {
-        title: "DAgger: held-out cost ratio against expert-labelled paths",
-        x_label: "expert-labelled paths",
-        y_label: "held-out mean cost ratio (1 = optimal)",
+    curve(
+        "DAgger: held-out cost ratio against expert-labelled paths",
+        ("expert-labelled paths", "held-out mean cost ratio (1 = optimal)"),
         series,
-        notes: vec![
-            "Cost ratio = true cost of the planned path / true cost of the expert's, on held-out maps; lower is better."
-                .into(),
-        ],
-        width: 960,
-        height: 540,
-        legend_at: LegendPosition::LowerRight,
-        x_ticks: TickLabels::Plain,
-    }
-    .render()
+        "Cost ratio = true cost of the planned path / true cost of the expert's, on held-out maps; lower is better.",
+        LegendPosition::LowerRight,
+    )
 }
 
 /// Coactive learning's average regret against rounds, with the C/√T reference through the
@@ -560,7 +603,7 @@ pub fn dagger_chart(
 pub fn coactive_chart(
     rounds: &[CoactiveRound],
 ) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
-    use crate::render::figure::{LegendPosition, LineChart, Series, TickLabels};
+    use crate::render::figure::{LegendPosition, Series};
     use crate::render::SERIES_COLOURS;
     let avg: Vec<(f64, f64)> = rounds
         .iter()
@@ -571,11 +614,10 @@ pub fn coactive_chart(
         .iter()
         .map(|r| (r.round as f64, c / (r.round as f64).sqrt()))
         .collect();
-    LineChart {
-        title: "Coactive learning: average regret against rounds",
-        x_label: "rounds T",
-        y_label: "average regret (true cost of proposal / optimal − 1)",
-        series: vec![
+    curve(
+        "Coactive learning: average regret against rounds",
+        ("rounds T", "average regret (true cost of proposal / optimal − 1)"),
+        vec![
             Series {
                 label: "preference perceptron",
                 color: SERIES_COLOURS[0],
@@ -589,14 +631,7 @@ pub fn coactive_chart(
                 dashed: true,
             },
         ],
-        notes: vec![
-            "Each round the simulated user replaces a window of the proposed path by its true-cost optimal sub-path."
-                .into(),
-        ],
-        width: 960,
-        height: 540,
-        legend_at: LegendPosition::UpperRight,
-        x_ticks: TickLabels::Plain,
-    }
-    .render()
+        "Each round the simulated user replaces a window of the proposed path by its true-cost optimal sub-path.",
+        LegendPosition::UpperRight,
+    )
 }
