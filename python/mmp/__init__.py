@@ -32,6 +32,8 @@ __all__ = [
     "plan",
     "solve",
     "generate_nav",
+    "dagger",
+    "coactive",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -377,6 +379,57 @@ _CONFIG_OPTIONS = (
 def _options(values: Mapping[str, Any]) -> dict:
     """The configuration's keyword arguments, for building the same Config on a worker."""
     return {k: values[k] for k in _CONFIG_OPTIONS}
+
+
+def dagger(
+    dataset: GridDataset,
+    test: Optional[GridDataset] = None,
+    rounds: int = 5,
+    every: int = 8,
+    algo: str = "bundle",
+    lam: Optional[float] = None,
+    baseline: bool = True,
+    seed: int = 1,
+    callback: Optional[Callable[[dict], Any]] = None,
+) -> Tuple[Model, list]:
+    """DAgger with a simulated expert (the optimal planner under each map's ``true_cost``):
+    ``mmp interactive --mode dagger``. The dataset's paths give the queries; each round plans
+    them with the current model, asks the expert for the optimal path to the goal from every
+    ``every``-th cell of the learner's plan, adds those paths and retrains (warm-started).
+    With ``test``, each round is scored on it beside a batch baseline with as many expert
+    paths for random queries. Returns ``(model, rounds)``, ``rounds`` a list of dicts
+    (round, expert_paths, held_out, batch_held_out); ``callback(round)`` returning ``False``
+    stops after that round."""
+    config = _mmp.Config(algo, lam)
+    return _mmp.dagger_py(
+        _inner_of(dataset), None if test is None else _inner_of(test), int(rounds),
+        int(every), config, bool(baseline), int(seed), callback,
+    )
+
+
+def coactive(
+    dataset: GridDataset,
+    rounds: int = 200,
+    window: int = 16,
+    step: float = 0.1,
+    seed: int = 1,
+    callback: Optional[Callable[[dict], Any]] = None,
+) -> Tuple[Model, list]:
+    """Coactive learning with a simulated user: ``mmp interactive --mode coactive``. Each
+    round proposes the plan for one query, the user replaces ``window`` moves of it by the
+    true-cost optimal sub-path, and the preference perceptron steps by ``step`` times the
+    feature difference, projected onto the positive-cost box. Returns ``(model, rounds)``,
+    ``rounds`` a list of dicts (round, regret, average_regret, improved, weights)."""
+    return _mmp.coactive_py(
+        _inner_of(dataset), int(rounds), int(window), float(step), int(seed), callback
+    )
+
+
+def _inner_of(dataset: Any) -> Any:
+    inner = getattr(dataset, "_inner", None)
+    if inner is None:
+        raise ValueError("dataset: expected an mmp.GridDataset")
+    return inner
 
 
 def generate_nav(

@@ -126,6 +126,24 @@ class Shard:
     ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def policy_gaps(self, model: Model) -> List[Tuple[float, float, float]]: ...
 
+def dagger_py(
+    dataset: Any,
+    test: Optional[Any] = None,
+    rounds: int = 5,
+    every: int = 8,
+    config: Optional[Config] = None,
+    baseline: bool = True,
+    seed: int = 1,
+    callback: Optional[Callable[[dict], Any]] = None,
+) -> Tuple[Model, List[dict]]: ...
+def coactive_py(
+    dataset: Any,
+    rounds: int = 200,
+    window: int = 16,
+    step: float = 0.1,
+    seed: int = 1,
+    callback: Optional[Callable[[dict], Any]] = None,
+) -> Tuple[Model, List[dict]]: ...
 def dataset_part(dataset: Any, start: int, end: int) -> Any: ...
 def train_remote_py(
     header: Header,

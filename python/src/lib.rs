@@ -20,6 +20,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 mod distributed;
+mod interactive;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -978,5 +979,7 @@ fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<distributed::PyShard>()?;
     m.add_function(wrap_pyfunction!(distributed::dataset_part, m)?)?;
     m.add_function(wrap_pyfunction!(distributed::train_remote_py, m)?)?;
+    m.add_function(wrap_pyfunction!(interactive::dagger_py, m)?)?;
+    m.add_function(wrap_pyfunction!(interactive::coactive_py, m)?)?;
     Ok(())
 }

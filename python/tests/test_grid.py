@@ -213,3 +213,25 @@ def test_waypoint_datasets_train_as_the_cli_does(cli, tmp_path):
         mmp.GridDataset(
             [{"features": train.features(0), "waypoints": [[(1, 1), (1, 1)]]}], train.feature_names
         )
+
+
+def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
+    train, test = mmp.generate_nav(size=32, maps=2, paths=2, test_maps=1, seed=5)
+    seen = []
+    model, rounds = mmp.dagger(train, test, rounds=2, every=6, callback=seen.append)
+    assert [r["round"] for r in rounds] == [0, 1, 2] and len(seen) == 3
+    assert rounds[0]["expert_paths"] == 4 and rounds[2]["expert_paths"] > rounds[1]["expert_paths"]
+    assert all(r["held_out"] >= 1.0 - 1e-9 for r in rounds)
+    # the same loop as the command line, on the same files
+    for name, ds in [("train", train), ("test", test)]:
+        (tmp_path / name).mkdir()
+        ds.save(tmp_path / name / "manifest.json")
+    cli("interactive", tmp_path / "train" / "manifest.json", "--mode", "dagger", "--rounds", 2,
+        "--every", 6, "--test", tmp_path / "test" / "manifest.json", "-o", tmp_path / "d.json", "-q")
+    assert np.array_equal(mmp.Model.load(tmp_path / "d.json").weights, model.weights)
+    co, co_rounds = mmp.coactive(train, rounds=40, callback=lambda r: r["round"] < 10)
+    assert len(co_rounds) == 10 and co.algorithm == "coactive"
+    with pytest.raises(ValueError, match="--step"):
+        mmp.coactive(train, rounds=3, step=0.0)
+    with pytest.raises(ValueError, match="grid datasets"):
+        mmp.coactive(mmp.read_dataset(repo / "examples" / "tabular.json"))

@@ -1,0 +1,137 @@
+//! `mmp.dagger` and `mmp.coactive`: the library's interactive loops with the simulated
+//! expert, the GIL released, each round passed to an optional Python callback (which stops
+//! the run by returning `False`), Ctrl-C honoured between rounds.
+
+use crate::{dataset_of, value_error, PyConfig, PyModel};
+use mmp::learn::subgradient::Control;
+use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig, InteractiveError};
+use mmp::train::Dataset;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Arc;
+
+fn grid(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Arc<Dataset>> {
+    let d = dataset_of(obj)?;
+    if !matches!(&*d, Dataset::Grid(_)) {
+        return Err(value_error(format!(
+            "{what}: interactive learning takes grid datasets"
+        )));
+    }
+    Ok(d)
+}
+
+fn interactive_error(e: InteractiveError) -> PyErr {
+    match e {
+        InteractiveError::Train(t) => crate::train_error(t),
+        e => value_error(e),
+    }
+}
+
+/// Calls `callback(round as a dict)` with the GIL; `Stop` on `False`, an exception or Ctrl-C
+/// (the error is kept for the caller to raise).
+fn report<T: serde::Serialize>(
+    callback: &Option<Py<PyAny>>,
+    round: &T,
+    error: &mut Option<PyErr>,
+) -> Control {
+    let result = Python::attach(|py| -> PyResult<bool> {
+        py.check_signals()?;
+        let Some(cb) = callback else {
+            return Ok(true);
+        };
+        let text = serde_json::to_string(round).map_err(value_error)?;
+        let d = py.import("json")?.call_method1("loads", (text,))?;
+        let d: Bound<'_, PyDict> = d.cast_into()?;
+        let out = cb.bind(py).call1((d,))?;
+        Ok(!out.is_instance_of::<pyo3::types::PyBool>() || out.is_truthy()?)
+    });
+    match result {
+        Ok(true) => Control::Continue,
+        Ok(false) => Control::Stop,
+        Err(e) => {
+            *error = Some(e);
+            Control::Stop
+        }
+    }
+}
+
+fn rounds_list<T: serde::Serialize>(py: Python<'_>, rounds: &[T]) -> PyResult<Py<PyAny>> {
+    let text = serde_json::to_string(rounds).map_err(value_error)?;
+    Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
+}
+
+/// DAgger (see `mmp.dagger`): returns (model, rounds).
+#[pyfunction]
+#[pyo3(signature = (dataset, test=None, rounds=5, every=8, config=None, baseline=true, seed=1, callback=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dagger_py(
+    py: Python<'_>,
+    dataset: &Bound<'_, PyAny>,
+    test: Option<&Bound<'_, PyAny>>,
+    rounds: usize,
+    every: usize,
+    config: Option<&PyConfig>,
+    baseline: bool,
+    seed: u64,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<(PyModel, Py<PyAny>)> {
+    let train = grid(dataset, "dataset")?;
+    let test = test.map(|t| grid(t, "test")).transpose()?;
+    let c = DaggerConfig {
+        rounds,
+        every,
+        train: config.map(|c| c.inner.clone()).unwrap_or_default(),
+        baseline,
+        seed,
+    };
+    c.train.validate(&train).map_err(crate::train_error)?;
+    let mut error = None;
+    let out = py.detach(|| {
+        let (Dataset::Grid(g), t) = (&*train, test.as_deref()) else {
+            unreachable!("checked above")
+        };
+        let t = t.map(|d| match d {
+            Dataset::Grid(g) => g,
+            Dataset::Tabular(_) => unreachable!("checked above"),
+        });
+        dagger(g, t, &c, &mut |r| report(&callback, r, &mut error))
+    });
+    if let Some(e) = error {
+        return Err(e);
+    }
+    let out = out.map_err(interactive_error)?;
+    Ok((PyModel { inner: out.model }, rounds_list(py, &out.rounds)?))
+}
+
+/// Coactive learning (see `mmp.coactive`): returns (model, rounds).
+#[pyfunction]
+#[pyo3(signature = (dataset, rounds=200, window=16, step=0.1, seed=1, callback=None))]
+pub(crate) fn coactive_py(
+    py: Python<'_>,
+    dataset: &Bound<'_, PyAny>,
+    rounds: usize,
+    window: usize,
+    step: f64,
+    seed: u64,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<(PyModel, Py<PyAny>)> {
+    let train = grid(dataset, "dataset")?;
+    let c = CoactiveConfig {
+        rounds,
+        window,
+        step,
+        seed,
+    };
+    let mut error = None;
+    let out = py.detach(|| {
+        let Dataset::Grid(g) = &*train else {
+            unreachable!("checked above")
+        };
+        coactive(g, &c, &mut |r| report(&callback, r, &mut error))
+    });
+    if let Some(e) = error {
+        return Err(e);
+    }
+    let out = out.map_err(interactive_error)?;
+    Ok((PyModel { inner: out.model }, rounds_list(py, &out.rounds)?))
+}
