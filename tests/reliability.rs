@@ -576,3 +576,43 @@ fn sigint_stops_a_qp_solve_promptly() {
     assert!(err.contains("the QP solve was stopped"), "{err}");
     assert!(!m.exists(), "an interrupted QP must not write a model");
 }
+
+#[test]
+fn sigint_stops_interactive_learning_and_writes_the_model_so_far() {
+    let d = tempfile::tempdir().unwrap();
+    let data = d.path().join("nav");
+    let o = run(&["gen", "nav", "--out", s(&data), "--size", "64", "--maps", "1", "--paths", "3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = d.path().join("co.json");
+    let child = bin()
+        .args([
+            "interactive",
+            s(&data.join("train/manifest.json")),
+            "--mode",
+            "coactive",
+            "--rounds",
+            "100000000",
+            "-o",
+            s(&m),
+            "-q",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("model so far"), "{err}");
+    let model = json(&m);
+    assert_eq!(model["algorithm"], "coactive");
+    let rounds = model["iterations"].as_u64().unwrap();
+    assert!(rounds > 0 && rounds < 100_000_000, "{rounds}");
+    assert!(d.path().join("co.png").exists());
+}
