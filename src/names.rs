@@ -18,8 +18,8 @@ fn list(names: &[&str]) -> String {
     }
 }
 
-/// `named_enum!(Type, "what", { Variant => "name", ... })`: `Type::ALL`, `Type::name()` and
-/// `FromStr` (error [`UnknownName`]).
+/// `named_enum!(Type, "what", { Variant => "name", ... })`: `Type::ALL`, `Type::name()`,
+/// `FromStr` (error [`UnknownName`]) and, with the `cli` feature, `clap::ValueEnum`.
 macro_rules! named_enum {
     ($t:ident, $what:literal, { $($v:ident => $n:literal),+ $(,)? }) => {
         impl $t {
@@ -44,6 +44,16 @@ macro_rules! named_enum {
                         found: s.to_string(),
                         expected: Self::ALL.iter().map(|v| v.name()).collect(),
                     })
+            }
+        }
+        // command-line arguments of this type are typed and list their values in --help
+        #[cfg(feature = "cli")]
+        impl clap::ValueEnum for $t {
+            fn value_variants<'a>() -> &'a [Self] {
+                Self::ALL
+            }
+            fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+                Some(clap::builder::PossibleValue::new(self.name()))
             }
         }
     };

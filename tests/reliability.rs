@@ -581,7 +581,18 @@ fn sigint_stops_a_qp_solve_promptly() {
 fn sigint_stops_interactive_learning_and_writes_the_model_so_far() {
     let d = tempfile::tempdir().unwrap();
     let data = d.path().join("nav");
-    let o = run(&["gen", "nav", "--out", s(&data), "--size", "64", "--maps", "1", "--paths", "3"]);
+    let o = run(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&data),
+        "--size",
+        "64",
+        "--maps",
+        "1",
+        "--paths",
+        "3",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m = d.path().join("co.json");
     let child = bin()

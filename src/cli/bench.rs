@@ -14,8 +14,8 @@ pub enum BenchCommand {
     /// are scored with the infinite-horizon optimal policy of the learned reward.
     Objectworld {
         /// Comma-separated numbers of demonstrations.
-        #[arg(long, default_value = "4,8,16,32,64,128")]
-        demos: String,
+        #[arg(long, value_delimiter = ',', default_value = "4,8,16,32,64,128")]
+        demos: Vec<usize>,
         /// Worlds per setting (mean and standard deviation are reported).
         #[arg(long, default_value_t = 8)]
         restarts: usize,
@@ -23,18 +23,23 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 32)]
         size: usize,
         /// continuous or discrete features.
-        #[arg(long, default_value = "continuous")]
-        features: String,
+        #[arg(long, value_enum, default_value = "continuous")]
+        features: mmp::objectworld::FeatureKind,
         /// Comma-separated learners: mmp (subgradient, --loss), qp (the same MMP problem solved
         /// exactly by Clarabel), maxent, learch (regression trees, exponentiated costs),
         /// projection.
-        #[arg(long, default_value = "mmp,qp,maxent,learch,projection")]
-        learners: String,
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "mmp,qp,maxent,learch,projection"
+        )]
+        learners: Vec<mmp::objectworld::BenchLearner>,
         /// MMP loss: state (default) or action. (With the action loss the max-margin optimum
         /// on this protocol is w ≈ 0, whose policy is arbitrary: EVD ≈ 37, as the reference's
         /// ≈ 38.)
-        #[arg(long, default_value = "state")]
-        loss: String,
+        #[arg(long, value_enum, default_value = "state")]
+        loss: mmp::learn::LossKind,
         /// MMP loss scale ℓ.
         #[arg(long, default_value_t = 1.0)]
         loss_scale: f64,
@@ -66,30 +71,13 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         seed,
         out,
     } = cmd;
-    let counts: Vec<usize> = demos
-        .split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<usize>()
-                .with_context(|| format!("--demos: {s:?} is not a number"))
-        })
-        .collect::<Result<_>>()?;
     let config = BenchConfig {
-        demos: counts.clone(),
+        demos: demos.clone(),
         restarts: *restarts,
         size: *size,
-        features: features
-            .parse()
-            .map_err(|e| anyhow::anyhow!("--features: {e}"))?,
-        learners: learners
-            .split(',')
-            .map(|n| {
-                n.trim()
-                    .parse()
-                    .map_err(|e| anyhow::anyhow!("--learners: {e}"))
-            })
-            .collect::<Result<_>>()?,
-        loss: loss.parse().map_err(|e| anyhow::anyhow!("--loss: {e}"))?,
+        features: *features,
+        learners: learners.clone(),
+        loss: *loss,
         loss_scale: *loss_scale,
         lambda: *lambda,
         iterations: *iterations,
@@ -99,7 +87,7 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let t0 = Instant::now();
     let results = config.run(&mut |r, c| {
-        if c + 1 == counts.len() {
+        if c + 1 == demos.len() {
             eprintln!(
                 "[{:6.1} s] restart {}/{} done",
                 t0.elapsed().as_secs_f64(),

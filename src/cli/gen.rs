@@ -29,8 +29,8 @@ pub enum GenCommand {
         seed: u64,
         /// Behaviour: roads (keeps to roads), trees (hides in the trees) or nonlinear (a true
         /// cost outside the span of the features).
-        #[arg(long, default_value = "roads")]
-        expert: String,
+        #[arg(long, value_enum, default_value = "roads")]
+        expert: Behaviour,
         /// σ of the expert's log-normal cost noise (0: a perfect expert).
         #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
         noise: f64,
@@ -86,8 +86,8 @@ pub enum GenCommand {
         #[arg(long, default_value_t = 8)]
         demo_len: usize,
         /// Features: continuous (distances to the nearest object of each colour) or discrete.
-        #[arg(long, default_value = "continuous", value_parser = ["continuous", "discrete"])]
-        features: String,
+        #[arg(long, value_enum, default_value = "continuous")]
+        features: mmp::objectworld::FeatureKind,
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
@@ -130,7 +130,7 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 maps: *maps,
                 paths: *paths,
                 seed: *seed,
-                behaviour: expert.parse::<Behaviour>().map_err(anyhow::Error::msg)?,
+                behaviour: *expert,
                 noise: *noise,
             };
             let (train, test) = mmp::nav::generate_split(&s, test_maps.unwrap_or(*maps))?;
@@ -189,9 +189,7 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                 size: *size,
                 demos: *demos,
                 demo_len: *demo_len,
-                features: features
-                    .parse()
-                    .map_err(|e| anyhow::anyhow!("--features: {e}"))?,
+                features: *features,
                 seed: *seed,
             };
             synth.check()?;

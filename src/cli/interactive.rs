@@ -4,8 +4,8 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::Control;
 use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
-use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, Outcome};
-use mmp::train::{read_dataset, Dataset, TrainConfig};
+use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, InteractiveMode, Outcome};
+use mmp::train::{read_dataset, Algorithm, Dataset, TrainConfig};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -16,8 +16,8 @@ pub struct InteractiveArgs {
     pub dataset: PathBuf,
     /// dagger: label the learner's own plans and retrain; coactive: the user improves a
     /// window of each proposal, the preference perceptron updates.
-    #[arg(long, value_parser = ["dagger", "coactive"])]
-    pub mode: String,
+    #[arg(long, value_enum)]
+    pub mode: InteractiveMode,
     /// Rounds (DAgger: after the first fit; coactive: one proposal each).
     #[arg(long)]
     pub rounds: usize,
@@ -37,8 +37,8 @@ pub struct InteractiveArgs {
     #[arg(long)]
     pub no_baseline: bool,
     /// DAgger: the learner retrained each round.
-    #[arg(long, default_value = "bundle")]
-    pub algo: String,
+    #[arg(long, value_enum, default_value = "bundle")]
+    pub algo: Algorithm,
     /// DAgger: regularisation λ.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.01)]
     pub lambda: f64,
@@ -101,7 +101,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     }
     let data = grid(&a.dataset)?;
     let file = a.dataset.display().to_string();
-    if a.mode == "dagger" {
+    if a.mode == InteractiveMode::Dagger {
         for (given, option) in [(a.window != 16, "--window"), (a.step != 0.1, "--step")] {
             if given {
                 anyhow::bail!("{option}: applies to --mode coactive only");
@@ -112,7 +112,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             rounds: a.rounds,
             every: a.every,
             train: TrainConfig {
-                algorithm: a.algo.parse().map_err(anyhow::Error::msg)?,
+                algorithm: a.algo,
                 lambda: a.lambda,
                 ..Default::default()
             },
@@ -135,7 +135,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             (a.test.is_some(), "--test"),
             (a.every != 8, "--every"),
             (a.no_baseline, "--no-baseline"),
-            (a.algo != "bundle", "--algo"),
+            (a.algo != Algorithm::Bundle, "--algo"),
             (a.lambda != 0.01, "--lambda"),
         ] {
             if given {

@@ -4,7 +4,8 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Control, IterationRecord, Mode, Observer, StepRule, StopReason};
 use mmp::train::{
-    finite_or_null, Checkpoint, CheckpointWriter, Dataset, SelectConfig, TrainConfig,
+    finite_or_null, Algorithm, Checkpoint, CheckpointWriter, Dataset, LossChoice, SelectConfig,
+    TrainConfig,
 };
 use serde_json::json;
 use std::io::{IsTerminal, Write};
@@ -24,8 +25,8 @@ pub struct TrainArgs {
     /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
     /// projected L-BFGS over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees).
-    #[arg(long, default_value = "bundle", value_parser = ["bundle", "subgradient", "qp", "maxent", "projection", "learch"])]
-    pub algo: String,
+    #[arg(long, value_enum, default_value = "bundle")]
+    pub algo: Algorithm,
     /// Horizon T in steps. Tabular data: every learner but MaxEnt trains on the T-step
     /// time-unrolled MDP (for demonstrations of T steps; default: none, the MDP as given);
     /// MaxEnt runs T-step soft backups (default infinite, discounted; needed when the discount
@@ -48,8 +49,8 @@ pub struct TrainArgs {
     pub lambda: f64,
     /// Loss: state | action (tabular) | smoothed (grid; grows with distance from the path).
     /// Default: the dataset's own (tabular), state (grid).
-    #[arg(long)]
-    pub loss: Option<String>,
+    #[arg(long, value_enum)]
+    pub loss: Option<LossChoice>,
     /// Loss scale ℓ. Default: the dataset's own (tabular), 1 (grid).
     #[arg(long, allow_negative_numbers = true)]
     pub loss_scale: Option<f64>,
@@ -64,11 +65,11 @@ pub struct TrainArgs {
     /// Subgradient step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
     /// [default: 1/t]
     #[arg(long)]
-    pub step: Option<String>,
+    pub step: Option<StepRule>,
     /// Subgradient mode. batch: all examples per step; online: one example per step, shuffled
     /// by --seed. [default: batch]
-    #[arg(long)]
-    pub mode: Option<String>,
+    #[arg(long, value_enum)]
+    pub mode: Option<Mode>,
     /// Seed of the online order.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -127,29 +128,14 @@ impl TrainArgs {
     /// ranges and applicability).
     pub fn config(&self) -> Result<TrainConfig> {
         Ok(TrainConfig {
-            algorithm: self.algo.parse().map_err(anyhow::Error::msg)?,
+            algorithm: self.algo,
             lambda: self.lambda,
-            loss: self
-                .loss
-                .as_deref()
-                .map(str::parse)
-                .transpose()
-                .map_err(anyhow::Error::msg)?,
+            loss: self.loss,
             loss_scale: self.loss_scale,
             loss_sigma: self.loss_sigma,
             iterations: self.iterations,
-            step: self
-                .step
-                .as_deref()
-                .map(str::parse::<StepRule>)
-                .transpose()
-                .map_err(anyhow::Error::msg)?,
-            mode: self
-                .mode
-                .as_deref()
-                .map(str::parse::<Mode>)
-                .transpose()
-                .map_err(anyhow::Error::msg)?,
+            step: self.step,
+            mode: self.mode,
             seed: self.seed,
             tolerance: self.tolerance,
             horizon: self.horizon,

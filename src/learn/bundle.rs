@@ -162,23 +162,11 @@ struct Master {
     multipliers: Vec<Vec<f64>>,
 }
 
+super::iterative_learner!(BundleLearner, BundleParams, BundleFit, |_s, b, n| {
+    BundleState::new(b.origin(), n)
+});
+
 impl BundleLearner {
-    /// The parameters.
-    pub fn params(&self) -> &BundleParams {
-        &self.params
-    }
-
-    /// Fits from the start of the box ([`Bounds::origin`]).
-    pub fn fit<O: MaxOracle + ?Sized>(
-        &self,
-        examples: &O,
-        bounds: &Bounds,
-        observer: &mut dyn Observer,
-    ) -> Result<BundleFit, LearnError> {
-        let state = BundleState::new(bounds.origin(), examples.n_examples());
-        self.resume(examples, bounds, state, observer)
-    }
-
     /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
     /// as an uninterrupted run.
     pub fn resume<O: MaxOracle + ?Sized>(

@@ -14,6 +14,33 @@
 //! IRL) and [`projection`] (apprenticeship learning) work on the same tabular examples so that
 //! methods can be compared on the same data.
 
+/// `params()` and `fit()` of an iterative learner with a `resume(examples, bounds, state,
+/// observer)`: `fit` resumes from the fresh state `$fresh`, built from the learner, the box
+/// and the number of examples (the start of the box, [`Bounds::origin`]).
+macro_rules! iterative_learner {
+    ($learner:ty, $params:ty, $fitted:ty, |$s:ident, $b:ident, $n:ident| $fresh:expr) => {
+        impl $learner {
+            /// The parameters.
+            pub fn params(&self) -> &$params {
+                &self.params
+            }
+
+            /// Fits from the start of the box ([`Bounds::origin`]).
+            pub fn fit<O: $crate::learn::MaxOracle + ?Sized>(
+                &self,
+                examples: &O,
+                bounds: &$crate::learn::Bounds,
+                observer: &mut dyn $crate::learn::subgradient::Observer,
+            ) -> Result<$fitted, $crate::learn::LearnError> {
+                let ($s, $b, $n) = (self, bounds, examples.n_examples());
+                let state = $fresh;
+                self.resume(examples, bounds, state, observer)
+            }
+        }
+    };
+}
+pub(crate) use iterative_learner;
+
 mod bounds;
 pub mod bundle;
 mod example;

@@ -408,23 +408,14 @@ pub fn lower_bound(objective: f64, w: &[f64], g: &[f64], lambda: f64, bounds: &B
     lb
 }
 
+super::iterative_learner!(
+    SubgradientLearner,
+    SubgradientParams,
+    SubgradientFit,
+    |s, b, _n| { LearnerState::new(b.origin(), s.params.seed) }
+);
+
 impl SubgradientLearner {
-    /// The parameters.
-    pub fn params(&self) -> &SubgradientParams {
-        &self.params
-    }
-
-    /// Fits from the start of the box ([`Bounds::origin`]).
-    pub fn fit<O: MaxOracle + ?Sized>(
-        &self,
-        examples: &O,
-        bounds: &Bounds,
-        observer: &mut dyn Observer,
-    ) -> Result<SubgradientFit, LearnError> {
-        let state = LearnerState::new(bounds.origin(), self.params.seed);
-        self.resume(examples, bounds, state, observer)
-    }
-
     /// Continues from `state` (a checkpoint) to the iteration budget; the result is the same
     /// as an uninterrupted run.
     pub fn resume<O: MaxOracle + ?Sized>(

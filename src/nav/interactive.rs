@@ -51,6 +51,20 @@ pub enum InteractiveError {
     Train(#[from] TrainError),
 }
 
+/// Which interactive loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InteractiveMode {
+    /// [`dagger`].
+    Dagger,
+    /// [`coactive`].
+    Coactive,
+}
+
+crate::names::named_enum!(InteractiveMode, "mode", {
+    Dagger => "dagger",
+    Coactive => "coactive",
+});
+
 /// One planning problem: a start and a goal on one map of the dataset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Query {
