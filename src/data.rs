@@ -417,3 +417,61 @@ impl GridDataset {
         Bounds::positive_costs(self.dim() + 1, loss_scale, epsilon)
     }
 }
+
+/// What the driver knows of the whole dataset without its maps: the kind, the feature
+/// names, the connectivity (grid), the default loss (tabular) and how many examples each
+/// part (grid map, tabular example) holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetHeader {
+    pub kind: crate::model::ModelKind,
+    /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
+    pub feature_names: Vec<String>,
+    /// Grid only: 4 or 8.
+    pub connectivity: Option<u32>,
+    /// Examples in each part: expert paths per grid map, 1 per tabular example.
+    pub examples_per_part: Vec<usize>,
+    /// Tabular only: the dataset's loss and loss scale (the defaults of the config).
+    pub tabular_loss: Option<(crate::learn::LossKind, f64)>,
+    /// Grid only: whether any map has waypoint demonstrations (not distributed).
+    pub waypoints: bool,
+}
+
+impl DatasetHeader {
+    /// Number of parts (grid maps, tabular examples).
+    pub fn n_parts(&self) -> usize {
+        self.examples_per_part.len()
+    }
+
+    /// Number of learner examples.
+    pub fn n_examples(&self) -> usize {
+        self.examples_per_part.iter().sum()
+    }
+
+    /// Up to `n` contiguous, non-empty ranges of parts with about equal numbers of examples
+    /// (parts without examples ride along with their neighbours).
+    pub fn split(&self, n: usize) -> Vec<std::ops::Range<usize>> {
+        let parts = self.n_parts();
+        let n = n.clamp(1, parts.max(1));
+        let total = self.n_examples().max(1);
+        let e = &self.examples_per_part;
+        let mut out = Vec::with_capacity(n);
+        let (mut start, mut seen) = (0, 0);
+        for j in 0..n {
+            let later = n - j - 1;
+            let mut end = parts;
+            if later > 0 {
+                // at least one part, then more while short of the share and parts remain
+                // for every later shard
+                end = start + 1;
+                seen += e[start];
+                while end < parts - later && seen * n < total * (j + 1) {
+                    seen += e[end];
+                    end += 1;
+                }
+            }
+            out.push(start..end);
+            start = end;
+        }
+        out
+    }
+}

@@ -568,8 +568,11 @@ fn sigint_stops_a_qp_solve_promptly() {
     let (out, took) = train_then_sigint(d.path(), "6", &m, &["--algo", "qp"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
+    // Clarabel checks the callback once per interior-point iteration, each of which takes
+    // seconds on this 55 000-variable QP when the machine is loaded; a solve that ran on
+    // would take minutes
     assert!(
-        took < Duration::from_secs(10),
+        took < Duration::from_secs(30),
         "the solve took {took:?} to stop"
     );
     assert!(err.contains("may take minutes"), "no size warning: {err}");

@@ -10,7 +10,7 @@ use super::json::Located;
 use super::npy::{read_f32, read_f64_2d, read_mask, write_f32, write_f64, write_mask};
 use super::tabular::check_format;
 use super::{write_json, IoError};
-use crate::data::{GridDataset, GridRecord};
+use crate::data::{DatasetHeader, GridDataset, GridRecord};
 use crate::learn::GridMap;
 use crate::plan::Connectivity;
 use serde_json::{json, Value};
@@ -76,19 +76,10 @@ pub fn read_grid_part(path: &Path, part: Range<usize>) -> Result<GridDataset, Io
     parse_grid_part(&super::read_bytes(path)?, path, Some(part))
 }
 
-/// What a grid manifest says without its arrays: feature names, connectivity and the
-/// number of expert paths of each map (for a driver that leaves the maps to its workers).
-#[derive(Debug, Clone, PartialEq)]
-pub struct GridHeader {
-    pub feature_names: Vec<String>,
-    pub connectivity: Connectivity,
-    pub paths_per_map: Vec<usize>,
-    /// Whether any map carries waypoint demonstrations.
-    pub waypoints: bool,
-}
-
-/// Reads a grid manifest's [`GridHeader`] (the JSON only).
-pub fn read_grid_header(path: &Path) -> Result<GridHeader, IoError> {
+/// What a grid manifest says without its arrays (the JSON only): feature names,
+/// connectivity, paths per map, whether any map has waypoints — for a driver that leaves the
+/// maps to its workers.
+pub fn read_grid_header(path: &Path) -> Result<DatasetHeader, IoError> {
     let value: Value = super::parse_json(&super::read_bytes(path)?, path)?;
     let root = Located::root(&value, path);
     let (feature_names, connectivity, items) = manifest_fields(&root)?;
@@ -103,10 +94,12 @@ pub fn read_grid_header(path: &Path) -> Result<GridHeader, IoError> {
     for m in &items {
         waypoints |= m.opt("waypoints")?.is_some();
     }
-    Ok(GridHeader {
+    Ok(DatasetHeader {
+        kind: crate::model::ModelKind::Grid,
         feature_names,
-        connectivity,
-        paths_per_map,
+        connectivity: Some(connectivity.count()),
+        examples_per_part: paths_per_map,
+        tabular_loss: None,
         waypoints,
     })
 }

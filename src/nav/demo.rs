@@ -566,15 +566,6 @@ fn behaviour_pictures(
 const BUNDLE: [u8; 3] = crate::render::SERIES_COLOURS[0];
 const SUBGRADIENT: [u8; 3] = crate::render::SERIES_COLOURS[2];
 
-fn line<'a>(label: &'a str, color: [u8; 3], points: &'a [(f64, f64)], dashed: bool) -> Series<'a> {
-    Series {
-        label,
-        color,
-        points,
-        dashed,
-    }
-}
-
 /// Best objective and certified lower bound of both learners against planning calls.
 fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderError> {
     let curve = |t: &Trained, lower: bool| -> Vec<(f64, f64)> {
@@ -602,10 +593,10 @@ fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderErr
         x_label: "loss-augmented planning calls (log scale)",
         y_label: "MMP objective c(w)",
         series: vec![
-            line("bundle: best objective", BUNDLE, &bu, false),
-            line("bundle: lower bound", BUNDLE, &bl, true),
-            line("subgradient: best objective", SUBGRADIENT, &su, false),
-            line("subgradient: lower bound", SUBGRADIENT, &sl, true),
+            Series::new("bundle: best objective", BUNDLE, &bu, false),
+            Series::new("bundle: lower bound", BUNDLE, &bl, true),
+            Series::new("subgradient: best objective", SUBGRADIENT, &su, false),
+            Series::new("subgradient: lower bound", SUBGRADIENT, &sl, true),
         ],
         notes: vec![
             "The optimum lies between each learner's best objective (solid, an upper bound) and \

@@ -22,6 +22,11 @@ use crate::learn::subgradient::{Control, Silent};
 use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
 use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
 use crate::plan::{GridPath, GridSearch, PlanError};
+#[cfg(feature = "plots")]
+use crate::render::{
+    figure::{LegendPosition, RenderError, Series},
+    Canvas, SERIES_COLOURS,
+};
 use crate::synth::Rng;
 use crate::train::{Dataset, TrainConfig, TrainError};
 use serde_json::json;
@@ -554,10 +559,10 @@ pub fn coactive(
 fn curve(
     title: &str,
     (x_label, y_label): (&str, &str),
-    series: Vec<crate::render::figure::Series<'_>>,
+    series: Vec<Series<'_>>,
     note: &str,
-    legend_at: crate::render::figure::LegendPosition,
-) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
+    legend_at: LegendPosition,
+) -> Result<Canvas, RenderError> {
     crate::render::figure::LineChart {
         title,
         x_label,
@@ -575,11 +580,7 @@ fn curve(
 /// DAgger's learning curve: held-out mean cost ratio against expert-labelled paths, with
 /// the batch baseline when it was computed.
 #[cfg(feature = "plots")]
-pub fn dagger_chart(
-    rounds: &[DaggerRound],
-) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
-    use crate::render::figure::{LegendPosition, Series};
-    use crate::render::SERIES_COLOURS;
+pub fn dagger_chart(rounds: &[DaggerRound]) -> Result<Canvas, RenderError> {
     let dagger: Vec<(f64, f64)> = rounds
         .iter()
         .filter_map(|r| r.held_out.map(|h| (r.expert_paths as f64, h)))
@@ -588,19 +589,19 @@ pub fn dagger_chart(
         .iter()
         .filter_map(|r| r.batch_held_out.map(|h| (r.expert_paths as f64, h)))
         .collect();
-    let mut series = vec![Series {
-        label: "DAgger (expert labels on the learner's own plans)",
-        color: SERIES_COLOURS[0],
-        points: &dagger,
-        dashed: false,
-    }];
+    let mut series = vec![Series::new(
+        "DAgger (expert labels on the learner's own plans)",
+        SERIES_COLOURS[0],
+        &dagger,
+        false,
+    )];
     if !batch.is_empty() {
-        series.push(Series {
-            label: "batch (expert paths for random queries)",
-            color: SERIES_COLOURS[2],
-            points: &batch,
-            dashed: true,
-        });
+        series.push(Series::new(
+            "batch (expert paths for random queries)",
+            SERIES_COLOURS[2],
+            &batch,
+            true,
+        ));
     }
     curve(
         "DAgger: held-out cost ratio against expert-labelled paths",
@@ -614,11 +615,7 @@ pub fn dagger_chart(
 /// Coactive learning's average regret against rounds, with the C/√T reference through the
 /// first round.
 #[cfg(feature = "plots")]
-pub fn coactive_chart(
-    rounds: &[CoactiveRound],
-) -> Result<crate::render::Canvas, crate::render::figure::RenderError> {
-    use crate::render::figure::{LegendPosition, Series};
-    use crate::render::SERIES_COLOURS;
+pub fn coactive_chart(rounds: &[CoactiveRound]) -> Result<Canvas, RenderError> {
     let avg: Vec<(f64, f64)> = rounds
         .iter()
         .map(|r| (r.round as f64, r.average_regret))
@@ -632,18 +629,13 @@ pub fn coactive_chart(
         "Coactive learning: average regret against rounds",
         ("rounds T", "average regret (true cost of proposal / optimal − 1)"),
         vec![
-            Series {
-                label: "preference perceptron",
-                color: SERIES_COLOURS[0],
-                points: &avg,
-                dashed: false,
-            },
-            Series {
-                label: "C/√T reference (through round 1)",
-                color: SERIES_COLOURS[2],
-                points: &reference,
-                dashed: true,
-            },
+            Series::new("preference perceptron", SERIES_COLOURS[0], &avg, false),
+            Series::new(
+                "C/√T reference (through round 1)",
+                SERIES_COLOURS[2],
+                &reference,
+                true,
+            ),
         ],
         "Each round the simulated user replaces a window of the proposed path by its true-cost optimal sub-path.",
         LegendPosition::UpperRight,

@@ -120,12 +120,7 @@ impl BenchResults {
             .iter()
             .zip(&points)
             .enumerate()
-            .map(|(li, (l, pts))| Series {
-                label: l.name(),
-                color: COLOURS[li % COLOURS.len()],
-                points: pts,
-                dashed: false,
-            })
+            .map(|(li, (l, pts))| Series::new(l.name(), COLOURS[li % COLOURS.len()], pts, false))
             .collect();
         LineChart {
             title: "objectworld: expected value difference against demonstrations",

@@ -438,6 +438,18 @@ pub struct Series<'a> {
     pub dashed: bool,
 }
 
+impl<'a> Series<'a> {
+    /// A line of `points` labelled `label` in `color`, dashed for bounds and references.
+    pub fn new(label: &'a str, color: Rgb, points: &'a [(f64, f64)], dashed: bool) -> Self {
+        Series {
+            label,
+            color,
+            points,
+            dashed,
+        }
+    }
+}
+
 /// How the x axis labels its ticks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TickLabels {

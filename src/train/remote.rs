@@ -19,6 +19,7 @@ use super::{
     tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset, Recording, TrainConfig,
     TrainError, Trained,
 };
+pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
 use crate::io::IoError;
 use crate::learn::subgradient::{Mode, Observer, StopReason};
@@ -33,24 +34,6 @@ use std::cell::RefCell;
 use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
-
-/// What the driver knows of the whole dataset without its maps: the kind, the feature
-/// names, the connectivity (grid), the default loss (tabular) and how many examples each
-/// part (grid map, tabular example) holds.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DatasetHeader {
-    pub kind: ModelKind,
-    /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
-    pub feature_names: Vec<String>,
-    /// Grid only: 4 or 8.
-    pub connectivity: Option<u32>,
-    /// Examples in each part: expert paths per grid map, 1 per tabular example.
-    pub examples_per_part: Vec<usize>,
-    /// Tabular only: the dataset's loss and loss scale (the defaults of the config).
-    pub tabular_loss: Option<(LossKind, f64)>,
-    /// Grid only: whether any map has waypoint demonstrations (not distributed).
-    pub waypoints: bool,
-}
 
 impl DatasetHeader {
     /// The header of a dataset in memory.
@@ -80,15 +63,7 @@ impl DatasetHeader {
     pub fn read(path: &Path) -> Result<Self, IoError> {
         let v: serde_json::Value = crate::io::read_json(path)?;
         if v.get("format").and_then(|f| f.as_str()) == Some(crate::io::grid::GRID_FORMAT) {
-            let h = crate::io::grid::read_grid_header(path)?;
-            return Ok(DatasetHeader {
-                kind: ModelKind::Grid,
-                feature_names: h.feature_names,
-                connectivity: Some(h.connectivity.count()),
-                examples_per_part: h.paths_per_map,
-                tabular_loss: None,
-                waypoints: h.waypoints,
-            });
+            return crate::io::grid::read_grid_header(path);
         }
         Ok(Self::of(&super::read_dataset(path)?))
     }
@@ -103,44 +78,6 @@ impl DatasetHeader {
             ));
         }
         Ok(())
-    }
-
-    /// Number of parts (grid maps, tabular examples).
-    pub fn n_parts(&self) -> usize {
-        self.examples_per_part.len()
-    }
-
-    /// Number of learner examples.
-    pub fn n_examples(&self) -> usize {
-        self.examples_per_part.iter().sum()
-    }
-
-    /// Up to `n` contiguous, non-empty ranges of parts with about equal numbers of examples
-    /// (parts without examples ride along with their neighbours).
-    pub fn split(&self, n: usize) -> Vec<Range<usize>> {
-        let parts = self.n_parts();
-        let n = n.clamp(1, parts.max(1));
-        let total = self.n_examples().max(1);
-        let e = &self.examples_per_part;
-        let mut out = Vec::with_capacity(n);
-        let (mut start, mut seen) = (0, 0);
-        for j in 0..n {
-            let later = n - j - 1;
-            let mut end = parts;
-            if later > 0 {
-                // at least one part, then more while short of the share and parts remain
-                // for every later shard
-                end = start + 1;
-                seen += e[start];
-                while end < parts - later && seen * n < total * (j + 1) {
-                    seen += e[end];
-                    end += 1;
-                }
-            }
-            out.push(start..end);
-            start = end;
-        }
-        out
     }
 }
 
