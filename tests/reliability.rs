@@ -232,19 +232,22 @@ fn train_then_sigint(dir: &Path, paths: &str, model: &Path, extra: &[&str]) -> (
         paths,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest = data.join("train/manifest.json");
+    let mut args = vec!["train", s(&manifest), "-o", s(model)];
+    args.extend_from_slice(extra);
+    sigint_after(&args, Duration::from_millis(1500))
+}
+
+/// Runs `mmp ARGS`, sends SIGINT after `wait` and returns the output and how long the run
+/// took to stop after the signal.
+fn sigint_after(args: &[&str], wait: Duration) -> (Output, Duration) {
     let child = bin()
-        .args([
-            "train",
-            s(&data.join("train/manifest.json")),
-            "-o",
-            s(model),
-        ])
-        .args(extra)
+        .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(wait);
     let t0 = Instant::now();
     let k = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -598,29 +601,19 @@ fn sigint_stops_interactive_learning_and_writes_the_model_so_far() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m = d.path().join("co.json");
-    let child = bin()
-        .args([
-            "interactive",
-            s(&data.join("train/manifest.json")),
-            "--mode",
-            "coactive",
-            "--rounds",
-            "100000000",
-            "-o",
-            s(&m),
-            "-q",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let k = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    let out = child.wait_with_output().unwrap();
+    let manifest = data.join("train/manifest.json");
+    let args = [
+        "interactive",
+        s(&manifest),
+        "--mode",
+        "coactive",
+        "--rounds",
+        "100000000",
+        "-o",
+        s(&m),
+        "-q",
+    ];
+    let (out, _) = sigint_after(&args, Duration::from_millis(1500));
     assert_eq!(out.status.code(), Some(130));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("model so far"), "{err}");
