@@ -192,6 +192,25 @@ pub struct GridRecord {
     pub true_cost: Option<Vec<f64>>,
 }
 
+impl GridRecord {
+    /// The true cost per cell with +∞ on blocked cells (what a planner under the true cost
+    /// sees), when the record has a true cost.
+    pub fn true_cost_map(&self) -> Option<Vec<f64>> {
+        self.true_cost.as_ref().map(|t| {
+            t.iter()
+                .enumerate()
+                .map(|(x, &c)| {
+                    if self.map.is_blocked(x) {
+                        f64::INFINITY
+                    } else {
+                        c
+                    }
+                })
+                .collect()
+        })
+    }
+}
+
 /// A grid dataset (`mmp-grid/1`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridDataset {
@@ -241,19 +260,7 @@ fn check_waypoints(map: &GridMap, cells: &[(usize, usize)]) -> Result<(), (usize
         ));
     }
     for (i, &(r, c)) in cells.iter().enumerate() {
-        if r >= map.rows() || c >= map.cols() {
-            return Err((
-                i,
-                format!(
-                    "[{r}, {c}] is outside the {}×{} map",
-                    map.rows(),
-                    map.cols()
-                ),
-            ));
-        }
-        if map.is_blocked(r * map.cols() + c) {
-            return Err((i, format!("[{r}, {c}] is a blocked cell")));
-        }
+        crate::learn::check_cell(map, (r, c)).map_err(|m| (i, m))?;
         if i > 0 && cells[i - 1] == (r, c) {
             return Err((i, format!("[{r}, {c}] repeats the previous waypoint")));
         }

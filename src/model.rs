@@ -196,6 +196,36 @@ impl Default for LossSpec {
 }
 
 impl Model {
+    /// A linear model of θ (grid: bias first, then the weights; tabular: the weights) with
+    /// nothing measured yet: objective NaN, 0 iterations, empty `training`.
+    pub fn linear(
+        kind: ModelKind,
+        feature_names: Vec<String>,
+        theta: &[f64],
+        algorithm: &str,
+        lambda: f64,
+        connectivity: Option<u32>,
+        loss: LossSpec,
+    ) -> Model {
+        let (bias, weights) = match kind {
+            ModelKind::Grid => (theta[0], theta[1..].to_vec()),
+            ModelKind::Tabular => (0.0, theta.to_vec()),
+        };
+        Model {
+            format: MODEL_FORMAT.into(),
+            kind,
+            feature_names,
+            cost: CostModel::Linear { bias, weights },
+            algorithm: algorithm.into(),
+            lambda,
+            objective: f64::NAN,
+            iterations: 0,
+            connectivity,
+            loss,
+            training: serde_json::json!({}),
+        }
+    }
+
     /// The weights of the (log-)linear part, one per feature name.
     pub fn weights(&self) -> &[f64] {
         self.cost.weights()

@@ -349,19 +349,17 @@ def train(
     computes on one machine, bit for bit (see :mod:`mmp.distributed`). ``dataset`` may then
     be a dataset file, which the workers read themselves.
     """
-    config = _mmp.Config(
-        algo, lam, loss, loss_scale, iterations, horizon, tolerance, threads, seed, step, mode,
-        bool(select),
-    )
+    opts = _options(locals())
+    opts["select"] = bool(select)
     ckpt = None if checkpoint is None else str(checkpoint)
     res = None if resume is None else str(resume)
     if client is not None:
         from . import distributed
 
         return distributed._train(
-            client, dataset, config, _options(locals()), shards, callback, ckpt,
-            checkpoint_every, res,
+            client, dataset, opts, shards, callback, ckpt, checkpoint_every, res
         )
+    config = _mmp.Config(**opts)
     if isinstance(dataset, (str, os.PathLike)):
         dataset = read_dataset(dataset)
     inner = getattr(dataset, "_inner", None)

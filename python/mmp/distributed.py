@@ -178,7 +178,6 @@ class _Rounds:
 def _train(
     client: Any,
     dataset: Any,
-    config: Any,
     opts: dict,
     shards: Optional[int],
     callback: Optional[Callable[[dict], Any]],
@@ -188,7 +187,9 @@ def _train(
     retries: int = 2,
     on_round: Optional[Callable[[int, Any, list], None]] = None,
 ) -> Any:
-    """`mmp.train(..., client=client)`: see the module documentation."""
+    """`mmp.train(..., client=client)`: see the module documentation. `opts` are the
+    configuration's keyword arguments, from which the driver and every worker build it."""
+    config = _mmp.Config(**opts)
     if isinstance(dataset, (str, os.PathLike)):
         path: Optional[str] = os.path.abspath(os.fspath(dataset))
         header = _mmp.Header.read(path)

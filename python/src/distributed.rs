@@ -3,8 +3,8 @@
 //! is the library's `train_remote` with a Python function as its transport.
 
 use crate::{
-    dataset_of, io_error, train_error, training_failed, value_error, Checkpoints, PyConfig,
-    PyGridData, PyModel, PyObserver, PyTabularData,
+    dataset_of, io_error, train_error, value_error, Checkpoints, PyConfig, PyGridData, PyModel,
+    PyObserver, PyTabularData,
 };
 use mmp::data::GridDataset;
 use mmp::learn::{Augmented, PolicyGap};
@@ -340,9 +340,5 @@ pub(crate) fn train_remote_py(
     if let Some(e) = remote.error.into_inner().ok().flatten() {
         return Err(e);
     }
-    match result {
-        Ok(t) if observer.error.is_none() => Ok(PyModel { inner: t.model }),
-        Ok(_) => Err(observer.error.expect("checked")),
-        Err(e) => Err(training_failed(observer, e)),
-    }
+    crate::trained_model(result, observer)
 }

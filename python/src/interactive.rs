@@ -2,22 +2,22 @@
 //! expert, the GIL released, each round passed to an optional Python callback (which stops
 //! the run by returning `False`), Ctrl-C honoured between rounds.
 
-use crate::{dataset_of, value_error, PyConfig, PyModel};
+use crate::{dataset_of, value_error, PyConfig, PyGridData, PyModel};
+use mmp::data::GridDataset;
 use mmp::learn::subgradient::Control;
 use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig, InteractiveError};
-use mmp::train::Dataset;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::sync::Arc;
 
-fn grid(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Arc<Dataset>> {
-    let d = dataset_of(obj)?;
-    if !matches!(&*d, Dataset::Grid(_)) {
-        return Err(value_error(format!(
-            "{what}: interactive learning takes grid datasets"
-        )));
+/// The grid dataset behind `obj` (a `ValueError` for tabular data and other objects).
+fn grid<'a>(obj: &'a Bound<'_, PyAny>, what: &str) -> PyResult<&'a GridDataset> {
+    if let Ok(g) = obj.cast::<PyGridData>() {
+        return Ok(g.get().grid());
     }
-    Ok(d)
+    dataset_of(obj)?;
+    Err(value_error(format!(
+        "{what}: interactive learning takes grid datasets"
+    )))
 }
 
 fn interactive_error(e: InteractiveError) -> PyErr {
@@ -84,18 +84,11 @@ pub(crate) fn dagger_py(
         baseline,
         seed,
     };
-    c.train.validate(&train).map_err(crate::train_error)?;
+    c.train
+        .validate_for_kind(true)
+        .map_err(crate::train_error)?;
     let mut error = None;
-    let out = py.detach(|| {
-        let (Dataset::Grid(g), t) = (&*train, test.as_deref()) else {
-            unreachable!("checked above")
-        };
-        let t = t.map(|d| match d {
-            Dataset::Grid(g) => g,
-            Dataset::Tabular(_) => unreachable!("checked above"),
-        });
-        dagger(g, t, &c, &mut |r| report(&callback, r, &mut error))
-    });
+    let out = py.detach(|| dagger(train, test, &c, &mut |r| report(&callback, r, &mut error)));
     if let Some(e) = error {
         return Err(e);
     }
@@ -123,12 +116,7 @@ pub(crate) fn coactive_py(
         seed,
     };
     let mut error = None;
-    let out = py.detach(|| {
-        let Dataset::Grid(g) = &*train else {
-            unreachable!("checked above")
-        };
-        coactive(g, &c, &mut |r| report(&callback, r, &mut error))
-    });
+    let out = py.detach(|| coactive(train, &c, &mut |r| report(&callback, r, &mut error)));
     if let Some(e) = error {
         return Err(e);
     }

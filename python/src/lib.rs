@@ -597,16 +597,21 @@ impl Checkpoints {
     }
 }
 
-/// The Python exception for a failed training run (the observer's own error first).
-fn training_failed(observer: PyObserver, e: TrainError) -> PyErr {
+/// The model of a training run, or its Python exception: the observer's own error (a
+/// callback's exception, Ctrl-C) first, then the library's.
+fn trained_model(
+    result: Result<mmp::train::Trained, TrainError>,
+    observer: PyObserver,
+) -> PyResult<PyModel> {
     if let Some(e) = observer.error {
-        return e;
+        return Err(e);
     }
-    match e {
-        TrainError::Learn(mmp::learn::LearnError::Interrupted(_)) => {
-            PyKeyboardInterrupt::new_err("training interrupted")
+    match result {
+        Ok(t) => Ok(PyModel { inner: t.model }),
+        Err(TrainError::Learn(mmp::learn::LearnError::Interrupted(_))) => {
+            Err(PyKeyboardInterrupt::new_err("training interrupted"))
         }
-        e => train_error(e),
+        Err(e) => Err(train_error(e)),
     }
 }
 
@@ -634,11 +639,7 @@ fn train(
             mmp::train::train_from(&data, config, resume, obs)
         })
     });
-    match result {
-        Ok(t) if observer.error.is_none() => Ok(PyModel { inner: t.model }),
-        Ok(_) => Err(observer.error.expect("checked")),
-        Err(e) => Err(training_failed(observer, e)),
-    }
+    trained_model(result, observer)
 }
 
 /// A learned cost (grid) or reward (tabular) model.

@@ -92,9 +92,8 @@ def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, nav):
 
     from mmp import distributed as d
 
-    config = mmp._mmp.Config("bundle", iterations=ITERATIONS)
     opts = dict(algo="bundle", iterations=ITERATIONS)
-    model = d._train(client, manifest, config, opts, None, None, None, 10, None, on_round=kill_one)
+    model = d._train(client, manifest, opts, None, None, None, 10, None, on_round=kill_one)
     assert killed
     same(local, model)
     client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker

@@ -30,24 +30,24 @@ pub struct InteractiveArgs {
     /// DAgger: held-out grid dataset with true costs to score each round on.
     #[arg(long)]
     pub test: Option<PathBuf>,
-    /// DAgger: ask the expert from every K-th cell of the learner's plan.
-    #[arg(long, default_value_t = 8)]
-    pub every: usize,
+    /// DAgger: ask the expert from every K-th cell of the learner's plan [default: 8].
+    #[arg(long)]
+    pub every: Option<usize>,
     /// DAgger: skip the batch baseline (as many expert paths for random queries).
     #[arg(long)]
     pub no_baseline: bool,
-    /// DAgger: the learner retrained each round.
-    #[arg(long, value_enum, default_value = "bundle")]
-    pub algo: Algorithm,
-    /// DAgger: regularisation λ.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.01)]
-    pub lambda: f64,
-    /// Coactive: moves of the proposal the user improves.
-    #[arg(long, default_value_t = 16)]
-    pub window: usize,
-    /// Coactive: perceptron step η.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.1)]
-    pub step: f64,
+    /// DAgger: the learner retrained each round [default: bundle].
+    #[arg(long, value_enum)]
+    pub algo: Option<Algorithm>,
+    /// DAgger: regularisation λ [default: 0.01].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lambda: Option<f64>,
+    /// Coactive: moves of the proposal the user improves [default: 16].
+    #[arg(long)]
+    pub window: Option<usize>,
+    /// Coactive: perceptron step η [default: 0.1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub step: Option<f64>,
     /// Seed (coactive query order and windows; DAgger's baseline queries).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -102,26 +102,31 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     let data = grid(&a.dataset)?;
     let file = a.dataset.display().to_string();
     if a.mode == InteractiveMode::Dagger {
-        for (given, option) in [(a.window != 16, "--window"), (a.step != 0.1, "--step")] {
+        for (given, option) in [
+            (a.window.is_some(), "--window"),
+            (a.step.is_some(), "--step"),
+        ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode coactive only");
             }
         }
         let test = a.test.as_deref().map(grid).transpose()?;
+        let (defaults, train) = (DaggerConfig::default(), TrainConfig::default());
         let config = DaggerConfig {
             rounds: a.rounds,
-            every: a.every,
+            every: a.every.unwrap_or(defaults.every),
             train: TrainConfig {
-                algorithm: a.algo,
-                lambda: a.lambda,
-                ..Default::default()
+                algorithm: a.algo.unwrap_or(train.algorithm),
+                lambda: a.lambda.unwrap_or(train.lambda),
+                ..train
             },
             baseline: !a.no_baseline,
             seed: a.seed,
         };
+        // the learner trains on full expert paths of grid maps
         config
             .train
-            .validate(&Dataset::Grid(data.clone()))
+            .validate_for_kind(true)
             .with_context(|| file.clone())?;
         let b = bar(a.rounds + 1, a.quiet);
         let out = dagger(&data, test.as_ref(), &config, &mut |r| {
@@ -133,19 +138,20 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     } else {
         for (given, option) in [
             (a.test.is_some(), "--test"),
-            (a.every != 8, "--every"),
+            (a.every.is_some(), "--every"),
             (a.no_baseline, "--no-baseline"),
-            (a.algo != Algorithm::Bundle, "--algo"),
-            (a.lambda != 0.01, "--lambda"),
+            (a.algo.is_some(), "--algo"),
+            (a.lambda.is_some(), "--lambda"),
         ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode dagger only");
             }
         }
+        let defaults = CoactiveConfig::default();
         let config = CoactiveConfig {
             rounds: a.rounds,
-            window: a.window,
-            step: a.step,
+            window: a.window.unwrap_or(defaults.window),
+            step: a.step.unwrap_or(defaults.step),
             seed: a.seed,
         };
         let b = bar(a.rounds, a.quiet);

@@ -124,10 +124,10 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    /// The library's configuration for these arguments (parsing only; the library checks
+    /// The library's configuration for these arguments (clap parsed them; the library checks
     /// ranges and applicability).
-    pub fn config(&self) -> Result<TrainConfig> {
-        Ok(TrainConfig {
+    pub fn config(&self) -> TrainConfig {
+        TrainConfig {
             algorithm: self.algo,
             lambda: self.lambda,
             loss: self.loss,
@@ -150,7 +150,7 @@ impl TrainArgs {
             }),
             latent_rounds: self.latent_rounds,
             start: None,
-        })
+        }
     }
 }
 
@@ -310,7 +310,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     if let Some(p) = &a.checkpoint {
         mmp::io::check_writable(p)?;
     }
-    let config = a.config()?;
+    let config = a.config();
     let data = mmp::train::read_dataset(&a.dataset)?;
     let t = train_on(a, &config, &data)?;
     if let (Some(sel), false) = (&t.selection, a.quiet) {

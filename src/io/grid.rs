@@ -70,28 +70,20 @@ pub fn parse_grid(bytes: &[u8], path: &Path) -> Result<GridDataset, IoError> {
     parse_grid_part(bytes, path, None)
 }
 
-/// Maps `part` of the grid dataset at `path` (a shard): only their arrays are read; errors
-/// name the maps by their index in the whole manifest. Refuses an empty or out-of-range part.
-pub fn read_grid_part(path: &Path, part: Range<usize>) -> Result<GridDataset, IoError> {
-    parse_grid_part(&super::read_bytes(path)?, path, Some(part))
-}
-
-/// What a grid manifest says without its arrays (the JSON only): feature names,
+/// What grid manifest bytes (from `path`) say without the arrays: feature names,
 /// connectivity, paths per map, whether any map has waypoints — for a driver that leaves the
 /// maps to its workers.
-pub fn read_grid_header(path: &Path) -> Result<DatasetHeader, IoError> {
-    let value: Value = super::parse_json(&super::read_bytes(path)?, path)?;
+pub fn parse_grid_header(bytes: &[u8], path: &Path) -> Result<DatasetHeader, IoError> {
+    let value: Value = super::parse_json(bytes, path)?;
     let root = Located::root(&value, path);
     let (feature_names, connectivity, items) = manifest_fields(&root)?;
-    let paths_per_map = items
-        .iter()
-        .map(|m| match m.opt("paths")? {
-            Some(p) => Ok(p.items()?.len()),
-            None => Ok(0),
-        })
-        .collect::<Result<_, IoError>>()?;
+    let mut paths_per_map = Vec::with_capacity(items.len());
     let mut waypoints = false;
     for m in &items {
+        paths_per_map.push(match m.opt("paths")? {
+            Some(p) => p.items()?.len(),
+            None => 0,
+        });
         waypoints |= m.opt("waypoints")?.is_some();
     }
     Ok(DatasetHeader {
@@ -134,7 +126,10 @@ fn manifest_fields<'a>(
     Ok((feature_names, connectivity, items))
 }
 
-fn parse_grid_part(
+/// Maps `part` of the grid manifest `bytes` from `path` (a shard; `None`: every map): only
+/// their arrays are read; errors name the maps by their index in the whole manifest.
+/// Refuses an empty or out-of-range part.
+pub fn parse_grid_part(
     bytes: &[u8],
     path: &Path,
     part: Option<Range<usize>>,

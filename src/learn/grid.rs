@@ -211,6 +211,20 @@ fn path_err(cell: Option<usize>, message: String) -> PathError {
 /// Checks an expert path on `map` without building an example: at least 2 cells, every
 /// cell in the map and free, every step a legal move of `planner` (adjacent, no corner cut).
 /// Needs no per-cell buffers.
+/// A cell of a path or waypoint list must lie in the map and be free.
+pub(crate) fn check_cell(map: &GridMap, (r, c): (usize, usize)) -> Result<(), String> {
+    if r >= map.rows || c >= map.cols {
+        return Err(format!(
+            "[{r}, {c}] is outside the {}×{} map",
+            map.rows, map.cols
+        ));
+    }
+    if map.is_blocked(r * map.cols + c) {
+        return Err(format!("[{r}, {c}] is a blocked cell"));
+    }
+    Ok(())
+}
+
 pub fn check_path(
     map: &GridMap,
     path: &[(usize, usize)],
@@ -226,15 +240,7 @@ pub fn check_path(
         ));
     }
     for (k, &(r, c)) in path.iter().enumerate() {
-        if r >= map.rows || c >= map.cols {
-            return Err(path_err(
-                Some(k),
-                format!("[{r}, {c}] is outside the {}×{} map", map.rows, map.cols),
-            ));
-        }
-        if map.is_blocked(r * map.cols + c) {
-            return Err(path_err(Some(k), format!("[{r}, {c}] is a blocked cell")));
-        }
+        check_cell(map, (r, c)).map_err(|m| path_err(Some(k), m))?;
         if k > 0 && !planner.is_legal_move(|x| map.is_blocked(x), path[k - 1], (r, c)) {
             let (pr, pc) = path[k - 1];
             return Err(path_err(Some(k), format!(

@@ -62,6 +62,7 @@ pub use example::{
     TabularExample,
 };
 pub use fit::Fit;
+pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use objective::{evaluate, Evaluation, MaxOracle};
 

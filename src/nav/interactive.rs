@@ -20,7 +20,7 @@
 use crate::data::{GridDataset, GridRecord};
 use crate::learn::subgradient::{Control, Silent};
 use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
-use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
+use crate::model::{LossSpec, Model, ModelKind};
 use crate::plan::{GridPath, GridSearch, PlanError};
 #[cfg(feature = "plots")]
 use crate::render::{
@@ -92,22 +92,7 @@ impl<'a> Expert<'a> {
             .maps
             .iter()
             .enumerate()
-            .map(|(k, r)| {
-                let t = r
-                    .true_cost
-                    .as_ref()
-                    .ok_or(InteractiveError::NoTrueCost(k))?;
-                Ok(t.iter()
-                    .enumerate()
-                    .map(|(x, &c)| {
-                        if r.map.is_blocked(x) {
-                            f64::INFINITY
-                        } else {
-                            c
-                        }
-                    })
-                    .collect())
-            })
+            .map(|(k, r)| r.true_cost_map().ok_or(InteractiveError::NoTrueCost(k)))
             .collect::<Result<_, InteractiveError>>()?;
         Ok(Expert { ds, costs })
     }
@@ -155,23 +140,7 @@ pub fn random_queries(ds: &GridDataset, count: usize, seed: u64) -> Vec<Query> {
         .map(|i| {
             let k = i % ds.maps.len();
             let m = &ds.maps[k].map;
-            let free = |rng: &mut Rng| loop {
-                let x = rng.below(m.cells());
-                if !m.is_blocked(x) {
-                    return (x / m.cols(), x % m.cols());
-                }
-            };
-            let far = 0.5 * m.rows().min(m.cols()) as f64;
-            let mut best = (free(&mut rng), free(&mut rng));
-            for _ in 0..200 {
-                let (a, b) = (free(&mut rng), free(&mut rng));
-                let d =
-                    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
-                if d >= far && a != b {
-                    best = (a, b);
-                    break;
-                }
-            }
+            let best = super::far_pair(m.rows(), m.cols(), &|x| m.is_blocked(x), &mut rng);
             Query {
                 map: k,
                 start: best.0,
@@ -306,8 +275,8 @@ fn setting(option: &'static str, value: impl ToString, message: &'static str) ->
     }
 }
 
-fn fit(ds: &GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
-    Ok(crate::train::train(&Dataset::Grid(ds.clone()), c, &mut Silent)?.model)
+fn fit(ds: GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
+    Ok(crate::train::train(&Dataset::Grid(ds), c, &mut Silent)?.model)
 }
 
 /// DAgger with the simulated expert on the training queries of `ds`, scored on `test`
@@ -341,7 +310,8 @@ pub fn dagger(
     for q in &qs {
         aggregate.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
     }
-    let extra = random_queries(ds, c.rounds * qs.len() * 64, c.seed);
+    // the batch baseline's expert paths: the original queries', then random queries'
+    let mut batch = aggregate.clone();
     let mut rounds = Vec::new();
     let mut model;
     let mut round = 0;
@@ -356,17 +326,18 @@ pub fn dagger(
             start: start.clone(),
             ..c.train.clone()
         };
-        model = fit(&with_paths(ds, &aggregate), &config)?;
+        model = fit(with_paths(ds, &aggregate), &config)?;
         if warm {
             start = Some(model.theta());
         }
         let score = |m: &Model| test.map(|t| held_out_ratio(m, t)).transpose();
         let batch_held_out = if c.baseline && test.is_some() {
-            let mut paths: Vec<(usize, Vec<(usize, usize)>)> = aggregate[..qs.len()].to_vec();
-            for q in extra.iter().take(aggregate.len() - qs.len()) {
-                paths.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
+            // random_queries(n) is a prefix of random_queries(m) for n < m
+            let extra = random_queries(ds, aggregate.len() - qs.len(), c.seed);
+            for q in &extra[batch.len() - qs.len()..] {
+                batch.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
             }
-            score(&fit(&with_paths(ds, &paths), &c.train)?)?
+            score(&fit(with_paths(ds, &batch), &c.train)?)?
         } else {
             None
         };
@@ -439,29 +410,6 @@ pub struct CoactiveRound {
     pub weights: Vec<f64>,
 }
 
-/// A linear grid model of θ = (bias, weights…) on the dataset's features.
-fn linear_model(ds: &GridDataset, theta: &[f64], algorithm: &str) -> Model {
-    Model {
-        format: MODEL_FORMAT.into(),
-        kind: ModelKind::Grid,
-        feature_names: ds.feature_names.clone(),
-        cost: CostModel::Linear {
-            bias: theta[0],
-            weights: theta[1..].to_vec(),
-        },
-        algorithm: algorithm.into(),
-        lambda: 0.0,
-        objective: f64::NAN,
-        iterations: 0,
-        connectivity: Some(ds.connectivity.count()),
-        loss: LossSpec {
-            kind: "none".into(),
-            scale: 0.0,
-        },
-        training: json!({}),
-    }
-}
-
 /// Coactive learning with the simulated user on the queries of `ds` (cycled in a seeded
 /// random order), from uniform cost θ = (1, 0, …).
 pub fn coactive(
@@ -486,11 +434,17 @@ pub fn coactive(
     bounds.project(&mut theta);
     let mut rng = Rng(c.seed);
     let mut ws = GridSearch::default();
+    // the true optimum of each query, for the regret
+    let optimum: Vec<f64> = qs
+        .iter()
+        .map(|q| Ok(expert.path(q.map, q.start, q.goal, &mut ws)?.cost))
+        .collect::<Result<_, InteractiveError>>()?;
     let mut rounds: Vec<CoactiveRound> = Vec::new();
     let mut regret_sum = 0.0;
     let mut interrupted = false;
     for t in 1..=c.rounds {
-        let q = qs[rng.below(qs.len())];
+        let qi = rng.below(qs.len());
+        let q = qs[qi];
         let map = &ds.maps[q.map].map;
         let cost = map.cost_map(&theta);
         let proposal = ds
@@ -498,9 +452,8 @@ pub fn coactive(
             .shortest_path(&cost, q.start, q.goal, &mut ws)
             .map_err(|source| InteractiveError::Plan { map: q.map, source })?
             .cells;
-        let optimum = expert.path(q.map, q.start, q.goal, &mut ws)?;
         let proposed_cost = expert.cost(q.map, &proposal);
-        let regret = (proposed_cost / optimum.cost - 1.0).max(0.0);
+        let regret = (proposed_cost / optimum[qi] - 1.0).max(0.0);
         // the user's improvement: the optimal sub-path over a window of the proposal
         let moves = proposal.len() - 1;
         let i = if c.window >= moves {
@@ -539,7 +492,21 @@ pub fn coactive(
             break;
         }
     }
-    let mut model = linear_model(ds, &theta, "coactive");
+    let no_loss = LossSpec {
+        kind: "none".into(),
+        scale: 0.0,
+    };
+    let conn = Some(ds.connectivity.count());
+    let names = ds.feature_names.clone();
+    let mut model = Model::linear(
+        ModelKind::Grid,
+        names,
+        &theta,
+        "coactive",
+        0.0,
+        conn,
+        no_loss,
+    );
     model.iterations = rounds.len();
     model.objective = rounds.last().map_or(f64::NAN, |r| r.average_regret);
     model.training = json!({

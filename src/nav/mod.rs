@@ -159,28 +159,36 @@ fn noise_field(n: usize, rng: &mut Rng) -> Vec<f32> {
 
 /// Start/goal pairs at least `size/2` apart (Euclidean), on free cells.
 fn endpoints(t: &Terrain, count: usize, rng: &mut Rng) -> Vec<((usize, usize), (usize, usize))> {
-    let n = t.size;
+    (0..count)
+        .map(|_| far_pair(t.size, t.size, &|x| t.blocked[x], rng))
+        .collect()
+}
+
+/// A random pair of free cells of a `rows × cols` map at least half its shorter side apart
+/// (Euclidean), or the last pair drawn when 200 tries find none.
+pub(crate) fn far_pair(
+    rows: usize,
+    cols: usize,
+    blocked: &dyn Fn(usize) -> bool,
+    rng: &mut Rng,
+) -> ((usize, usize), (usize, usize)) {
     let free = |rng: &mut Rng| loop {
-        let x = rng.below(n * n);
-        if !t.blocked[x] {
-            return (x / n, x % n);
+        let x = rng.below(rows * cols);
+        if !blocked(x) {
+            return (x / cols, x % cols);
         }
     };
-    (0..count)
-        .map(|_| {
-            let mut best = (free(rng), free(rng));
-            for _ in 0..200 {
-                let (a, b) = (free(rng), free(rng));
-                let d =
-                    ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
-                if d >= 0.5 * n as f64 {
-                    best = (a, b);
-                    break;
-                }
-            }
-            best
-        })
-        .collect()
+    let far = 0.5 * rows.min(cols) as f64;
+    let mut best = (free(rng), free(rng));
+    for _ in 0..200 {
+        let (a, b) = (free(rng), free(rng));
+        let d = ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
+        if d >= far {
+            best = (a, b);
+            break;
+        }
+    }
+    best
 }
 
 /// Generates `maps` terrains with `paths` expert demonstrations each; the expert plans
@@ -310,6 +318,7 @@ pub fn evaluate_with(
         .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
         .collect();
     let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| cost_of(&m.map)).collect();
+    let truths: Vec<Option<Vec<f64>>> = ds.maps.iter().map(|m| m.true_cost_map()).collect();
     jobs.par_iter()
         .map_init(GridSearch::default, |ws, &(k, p)| {
             let rec = &ds.maps[k];
@@ -320,8 +329,7 @@ pub fn evaluate_with(
                 .map_err(|e| (k, p, e))?;
             Ok(compare(
                 &planner,
-                &rec.map,
-                rec.true_cost.as_deref(),
+                truths[k].as_deref(),
                 k,
                 p,
                 &planned,
@@ -331,9 +339,10 @@ pub fn evaluate_with(
         .collect()
 }
 
+/// Compares a planned path with the expert's; `truth` is the true cost map with +∞ on
+/// blocked cells.
 fn compare(
     planner: &GridPlanner,
-    map: &GridMap,
     truth: Option<&[f64]>,
     k: usize,
     p: usize,
@@ -345,14 +354,8 @@ fn compare(
     let q: HashSet<(usize, usize)> = planned.cells.iter().copied().collect();
     let inter = e.intersection(&q).count();
     let union = e.union(&q).count();
-    let cost_ratio = truth.map(|t| {
-        let blocked: Vec<f64> = t
-            .iter()
-            .enumerate()
-            .map(|(x, &c)| if map.is_blocked(x) { f64::INFINITY } else { c })
-            .collect();
-        planner.path_cost(&blocked, &planned.cells) / planner.path_cost(&blocked, expert)
-    });
+    let cost_ratio =
+        truth.map(|t| planner.path_cost(t, &planned.cells) / planner.path_cost(t, expert));
     PathEval {
         map: k,
         path: p,

@@ -8,8 +8,9 @@
 //!
 //! 1. *completion*: h_i = the cheapest path through the waypoints of demonstration i under
 //!    the current cost (the concave part linearised at w_t;
-//!    [`crate::plan::GridPlanner::path_through`]; legs between adjacent waypoints are the
-//!    demonstrated move);
+//!    the optimal leg between consecutive waypoints, as
+//!    [`crate::plan::GridPlanner::path_through`] joins them, except that a leg between
+//!    adjacent waypoints is the demonstrated move);
 //! 2. *learning*: the ordinary (convex) problem with the completed paths as expert paths and
 //!    the loss defined on them, solved by the configured learner.
 //!
@@ -92,7 +93,7 @@ impl GridDataset {
                         cells.push(leg[1]);
                     } else {
                         let part = planner
-                            .path_through(&c, leg, &mut ws)
+                            .shortest_path(&c, leg[0], leg[1], &mut ws)
                             .map_err(|e| fail(e.to_string()))?;
                         cells.extend_from_slice(&part.cells[1..]);
                     }
@@ -115,16 +116,19 @@ pub(super) fn train_latent(
     let origin = ds
         .bounds(c.loss_scale.unwrap_or(1.0), POSITIVITY_EPSILON)
         .origin();
-    let mut completed = ds.complete_waypoints(|k| ds.maps[k].map.cost_map(&origin))?;
+    let mut completed = Dataset::Grid(ds.complete_waypoints(|k| ds.maps[k].map.cost_map(&origin))?);
     let mut history = Vec::new();
     let mut seconds = 0.0;
     let mut round = 0;
     loop {
         round += 1;
-        let mut t = train_checked(&Dataset::Grid(completed.clone()), c, None, observer)?;
+        let mut t = train_checked(&completed, c, None, observer)?;
         seconds += t.seconds;
         let next = ds.complete_waypoints(|k| t.model.grid_cost_map(&ds.maps[k].map))?;
-        let changed = completed
+        let Dataset::Grid(previous) = &completed else {
+            unreachable!("completions are grid data")
+        };
+        let changed = previous
             .maps
             .iter()
             .zip(&next.maps)
@@ -142,6 +146,6 @@ pub(super) fn train_latent(
             t.model.training["seconds"] = json!(seconds);
             return Ok(t);
         }
-        completed = next;
+        completed = Dataset::Grid(next);
     }
 }

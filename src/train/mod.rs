@@ -38,7 +38,7 @@ use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer
 use crate::learn::{
     Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
-use crate::model::{CostModel, LossSpec, Model, ModelKind, MODEL_FORMAT};
+use crate::model::{CostModel, LossSpec, Model, ModelKind};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
@@ -116,25 +116,49 @@ impl Dataset {
     }
 }
 
-/// Reads a grid manifest (`mmp-grid/1`) or a tabular dataset (`mmp-tabular/1`), told apart
-/// by their `format` field.
-pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
-    let v: serde_json::Value = crate::io::read_json(path)?;
+/// The two dataset formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DatasetFormat {
+    Grid,
+    Tabular,
+}
+
+/// Reads a dataset file once: its bytes and the format its `format` field names.
+pub(crate) fn read_tagged(path: &Path) -> Result<(Vec<u8>, DatasetFormat), IoError> {
+    let bytes = crate::io::read_bytes(path)?;
+    let v: serde_json::Value = crate::io::parse_json(&bytes, path)?;
     let invalid = |message: String| IoError::Invalid {
         path: path.to_path_buf(),
         field: "format".into(),
         message,
     };
-    match v.get("format").and_then(|f| f.as_str()) {
-        Some("mmp-grid/1") => Ok(Dataset::Grid(crate::io::grid::read_grid(path)?)),
-        Some("mmp-tabular/1") => Ok(Dataset::Tabular(crate::io::tabular::read_tabular(path)?)),
-        Some(other) => Err(invalid(format!(
-            "unknown format \"{other}\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")"
-        ))),
-        None => Err(invalid(
-            "missing field \"format\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")".into(),
-        )),
-    }
+    let format = match v.get("format").and_then(|f| f.as_str()) {
+        Some("mmp-grid/1") => DatasetFormat::Grid,
+        Some("mmp-tabular/1") => DatasetFormat::Tabular,
+        Some(other) => {
+            return Err(invalid(format!(
+                "unknown format \"{other}\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")"
+            )))
+        }
+        None => {
+            return Err(invalid(
+                "missing field \"format\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")".into(),
+            ))
+        }
+    };
+    Ok((bytes, format))
+}
+
+/// Reads a grid manifest (`mmp-grid/1`) or a tabular dataset (`mmp-tabular/1`), told apart
+/// by their `format` field.
+pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
+    let (bytes, format) = read_tagged(path)?;
+    Ok(match format {
+        DatasetFormat::Grid => Dataset::Grid(crate::io::grid::parse_grid(&bytes, path)?),
+        DatasetFormat::Tabular => {
+            Dataset::Tabular(crate::io::tabular::parse_tabular(&bytes, path)?)
+        }
+    })
 }
 
 /// Why training failed.
@@ -383,12 +407,18 @@ fn tabular_feature_names(d: usize) -> Vec<String> {
 
 /// A learner's per-example error on a grid dataset, located as `maps[k].paths[p]`.
 fn locate(ds: &GridDataset, e: LearnError) -> TrainError {
+    locate_with(e, |i| ds.example_origin(i))
+}
+
+/// A per-example learner error as `maps[k].paths[p]` where `origin(example)` knows the map
+/// and path; other errors (and examples it does not know) as they are.
+fn locate_with(e: LearnError, origin: impl Fn(usize) -> Option<(usize, usize)>) -> TrainError {
     let (example, message) = match &e {
         LearnError::Example { example, message } => (*example, message.clone()),
         LearnError::Plan { example, source } => (*example, format!("planning failed: {source}")),
         _ => return e.into(),
     };
-    match ds.example_origin(example) {
+    match origin(example) {
         Some((map, path)) => TrainError::Path { map, path, message },
         None => e.into(),
     }
@@ -403,23 +433,15 @@ fn base_model(
     loss: LossSpec,
     connectivity: Option<u32>,
 ) -> Model {
-    let (bias, weights) = match kind {
-        ModelKind::Grid => (theta[0], theta[1..].to_vec()),
-        ModelKind::Tabular => (0.0, theta.to_vec()),
-    };
-    Model {
-        format: MODEL_FORMAT.into(),
+    Model::linear(
         kind,
         feature_names,
-        cost: CostModel::Linear { bias, weights },
-        algorithm: c.algorithm.name().into(),
-        lambda: c.lambda,
-        objective: f64::NAN,
-        iterations: 0,
+        theta,
+        c.algorithm.name(),
+        c.lambda,
         connectivity,
         loss,
-        training: json!({}),
-    }
+    )
 }
 
 /// A LEARCH model: `bias` and `weights` are the log-linear part θ, the trees ride along.
@@ -495,7 +517,7 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
         Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.n_examples())?),
         None => None,
     };
-    // a warm start: θ₀ projected onto the box
+    // the start: a warm start θ₀ projected onto the box, or the box's origin
     let start = match &c.start {
         Some(w) if w.len() != bounds.dim() => {
             return Err(config_error(
@@ -506,23 +528,18 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
         Some(w) => {
             let mut w = w.clone();
             bounds.project(&mut w);
-            Some(w)
+            w
         }
-        None => None,
+        None => bounds.origin(),
     };
     match c.algorithm {
         Algorithm::Bundle => {
             let learner = c.bundle_params().validate()?;
-            let fit = match (state, start) {
-                (Some(v), _) => {
-                    learner.resume(examples, bounds, parse_state::<BundleState>(v)?, observer)?
-                }
-                (None, Some(w)) => {
-                    let st = BundleState::new(w, examples.n_examples());
-                    learner.resume(examples, bounds, st, observer)?
-                }
-                (None, None) => learner.fit(examples, bounds, observer)?,
+            let state = match state {
+                Some(v) => parse_state::<BundleState>(v)?,
+                None => BundleState::new(start, examples.n_examples()),
             };
+            let fit = learner.resume(examples, bounds, state, observer)?;
             Ok(MarginFit {
                 extra: json!({"planes": fit.state.n_planes()}),
                 weights: fit.weights,
@@ -537,16 +554,11 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
         _ => {
             let params = c.subgradient_params();
             let learner = params.clone().validate()?;
-            let fit = match (state, start) {
-                (Some(v), _) => {
-                    learner.resume(examples, bounds, parse_state::<LearnerState>(v)?, observer)?
-                }
-                (None, Some(w)) => {
-                    let st = LearnerState::new(w, params.seed);
-                    learner.resume(examples, bounds, st, observer)?
-                }
-                (None, None) => learner.fit(examples, bounds, observer)?,
+            let state = match state {
+                Some(v) => parse_state::<LearnerState>(v)?,
+                None => LearnerState::new(start, params.seed),
             };
+            let fit = learner.resume(examples, bounds, state, observer)?;
             Ok(MarginFit {
                 oracle_calls: fit.state.oracle_calls(examples.n_examples(), params.mode)
                     + examples.n_examples() as u64,

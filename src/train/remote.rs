@@ -15,9 +15,9 @@
 //! implements [`RemoteOracle`]. The driver never sees a map.
 
 use super::{
-    base_model, gaps_json, grid_loss, grid_spec, policy_gaps, record_margin_fit, run_margin,
-    tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset, Recording, TrainConfig,
-    TrainError, Trained,
+    base_model, gaps_json, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged,
+    record_margin_fit, run_margin, tabular_feature_names, tabular_loss, tabular_spec, Checkpoint,
+    Dataset, DatasetFormat, Recording, TrainConfig, TrainError, Trained,
 };
 pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
@@ -61,24 +61,31 @@ impl DatasetHeader {
     /// The header of a dataset file: a grid manifest's JSON alone (its arrays are left to
     /// the shards), or a whole tabular file.
     pub fn read(path: &Path) -> Result<Self, IoError> {
-        let v: serde_json::Value = crate::io::read_json(path)?;
-        if v.get("format").and_then(|f| f.as_str()) == Some(crate::io::grid::GRID_FORMAT) {
-            return crate::io::grid::read_grid_header(path);
-        }
-        Ok(Self::of(&super::read_dataset(path)?))
+        let (bytes, format) = read_tagged(path)?;
+        Ok(match format {
+            DatasetFormat::Grid => crate::io::grid::parse_grid_header(&bytes, path)?,
+            DatasetFormat::Tabular => Self::of(&Dataset::Tabular(
+                crate::io::tabular::parse_tabular(&bytes, path)?,
+            )),
+        })
     }
 
     /// [`TrainConfig::validate_remote`] for this data, and no waypoint demonstrations.
     pub fn check(&self, config: &TrainConfig) -> Result<(), TrainError> {
         config.validate_remote(self.kind)?;
         if self.waypoints {
-            return Err(super::config_error(
-                "waypoints",
-                "waypoint demonstrations are completed anew each round: train them on one machine",
-            ));
+            return Err(waypoints_refused());
         }
         Ok(())
     }
+}
+
+/// Waypoint demonstrations are completed anew each CCCP round, which a shard cannot do.
+fn waypoints_refused() -> TrainError {
+    super::config_error(
+        "waypoints",
+        "waypoint demonstrations are completed anew each round: train them on one machine",
+    )
 }
 
 /// The examples a shard plans.
@@ -98,7 +105,6 @@ enum ShardExamples {
 /// for `config`: they plan to the same numbers.
 #[derive(Debug)]
 pub struct Shard {
-    parts: Range<usize>,
     /// Grid: (map, path) of each example, maps numbered in the whole dataset.
     origins: Vec<(usize, usize)>,
     /// Index of the shard's first example in the whole dataset.
@@ -131,10 +137,7 @@ impl Shard {
             ));
         }
         if matches!(part, Dataset::Grid(g) if g.has_waypoints()) {
-            return Err(super::config_error(
-                "waypoints",
-                "waypoint demonstrations are completed anew each round: train them on one machine",
-            ));
+            return Err(waypoints_refused());
         }
         let (origins, examples) = match part {
             Dataset::Grid(g) => (
@@ -163,7 +166,6 @@ impl Shard {
             }
         };
         Ok(Shard {
-            parts,
             origins,
             first_example,
             examples,
@@ -179,25 +181,22 @@ impl Shard {
         first_example: usize,
         config: &TrainConfig,
     ) -> Result<Self, TrainError> {
-        let v: serde_json::Value = crate::io::read_json(path)?;
-        let part = if v.get("format").and_then(|f| f.as_str()) == Some(crate::io::grid::GRID_FORMAT)
-        {
-            Dataset::Grid(crate::io::grid::read_grid_part(path, parts.clone())?)
-        } else {
-            let Dataset::Tabular(t) = super::read_dataset(path)? else {
-                unreachable!("read_dataset reads grid manifests as grid data")
-            };
-            Dataset::Tabular(
-                tabular_part(t, parts.clone())
-                    .map_err(|message| IoError::invalid(path, "examples", message))?,
-            )
+        let (bytes, format) = read_tagged(path)?;
+        let part = match format {
+            DatasetFormat::Grid => Dataset::Grid(crate::io::grid::parse_grid_part(
+                &bytes,
+                path,
+                Some(parts.clone()),
+            )?),
+            DatasetFormat::Tabular => {
+                let t = crate::io::tabular::parse_tabular(&bytes, path)?;
+                Dataset::Tabular(
+                    tabular_part(t, parts.clone())
+                        .map_err(|message| IoError::invalid(path, "examples", message))?,
+                )
+            }
         };
         Self::new(&part, parts, first_example, config)
-    }
-
-    /// The parts it holds.
-    pub fn parts(&self) -> Range<usize> {
-        self.parts.clone()
     }
 
     /// Number of examples.
@@ -250,17 +249,15 @@ impl Shard {
         }
     }
 
+    /// Per-example errors as `maps[k].paths[p]` (grid), else renumbered into the whole
+    /// dataset.
     fn locate(&self, e: LearnError) -> TrainError {
-        let (example, message) = match &e {
-            LearnError::Example { example, message } => (*example, message.clone()),
-            LearnError::Plan { example, source } => {
-                (*example, format!("planning failed: {source}"))
-            }
-            _ => return e.into(),
-        };
-        match self.origins.get(example) {
-            Some(&(map, path)) => TrainError::Path { map, path, message },
-            None => shift_example(e, self.first_example).into(),
+        if !matches!(e, LearnError::Example { .. } | LearnError::Plan { .. }) {
+            return e.into();
+        }
+        match locate_with(e, |i| self.origins.get(i).copied()) {
+            TrainError::Learn(e) => shift_example(e, self.first_example).into(),
+            located => located,
         }
     }
 }
@@ -358,7 +355,9 @@ impl MaxOracle for Remote<'_> {
     fn expert_counts(&self, i: usize) -> &[f64] {
         &self.examples.expert_counts[i]
     }
-    fn plan_all(&self, w: &[f64], _with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
+    fn plan_all(&self, w: &[f64], with_loss: bool) -> Result<Vec<Augmented>, LearnError> {
+        // shards plan loss-augmented, which is all the margin learners ask for
+        debug_assert!(with_loss, "remote shards plan with the loss only");
         let n = self.n_examples();
         let fail = |message: String| LearnError::Param {
             name: "remote planning",
