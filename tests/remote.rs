@@ -131,8 +131,10 @@ fn remote_training_equals_local_bit_for_bit() {
     let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
     for (name, data) in [("grid", nav()), ("tabular", tabular)] {
         for algorithm in [Algorithm::Bundle, Algorithm::Subgradient] {
+            // a given λ: training whose planning runs elsewhere does not cross-validate
             let config = TrainConfig {
                 algorithm,
+                lambda: Some(0.01),
                 iterations: 40,
                 ..Default::default()
             };

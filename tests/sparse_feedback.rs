@@ -118,8 +118,10 @@ fn waypoints_on_every_cell_train_the_ordinary_model() {
         mmp::train::Algorithm::Subgradient,
         mmp::train::Algorithm::MaxEnt,
     ] {
+        // a given λ (waypoint data are not cross-validated, full paths would be)
         let c = TrainConfig {
             algorithm,
+            lambda: Some(0.01),
             iterations: 30,
             ..Default::default()
         };
@@ -329,6 +331,7 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
     ] {
         let c = TrainConfig {
             algorithm,
+            lambda: Some(0.01),
             iterations: 200,
             ..Default::default()
         };

@@ -335,8 +335,11 @@ def train(
     """Learns a cost (grid) or reward (tabular) model; ``mmp train``'s defaults throughout.
 
     ``algo``: ``bundle`` (default, certified gap), ``subgradient``, ``qp``, ``maxent``,
-    ``projection``, ``learch``. ``lam``: λ of λ/2‖w‖² (default 0.01); ``select=True`` chooses
-    it by cross-validation. ``callback(record)`` receives each iteration as a dict
+    ``projection``, ``learch``. ``lam``: λ of λ/2‖w‖², fixed. By default the MMP learners
+    (bundle, subgradient, qp) choose it by 5-fold cross-validation when the data has at least
+    5 paths, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
+    one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
+    cross-validates whatever it costs. ``callback(record)`` receives each iteration as a dict
     (iteration, objective, best_objective, lower_bound, gap, mean_loss, oracle_calls, weights)
     and stops training by returning ``False``. ``checkpoint``: save the learner's state there
     every ``checkpoint_every`` iterations (bundle, subgradient); ``resume``: continue from

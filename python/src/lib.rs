@@ -509,7 +509,7 @@ impl PyConfig {
             algorithm: algo
                 .parse::<Algorithm>()
                 .map_err(|e| value_error(format!("algo: {e}")))?,
-            lambda: lam.unwrap_or(d.lambda),
+            lambda: lam,
             loss: loss
                 .map(|l| l.parse::<LossChoice>())
                 .transpose()
@@ -712,6 +712,17 @@ impl PyModel {
     #[getter]
     fn lam(&self) -> f64 {
         self.inner.lambda
+    }
+
+    /// Where λ came from: "given", "cross-validation", "automatic cross-validation" or
+    /// "default" (None for models written before this was recorded).
+    #[getter]
+    fn lambda_choice(&self) -> Option<String> {
+        self.inner
+            .training
+            .get("lambda_choice")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned)
     }
 
     #[getter]

@@ -111,13 +111,14 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             }
         }
         let test = a.test.as_deref().map(grid).transpose()?;
-        let (defaults, train) = (DaggerConfig::default(), TrainConfig::default());
+        let defaults = DaggerConfig::default();
+        let train = defaults.train.clone();
         let config = DaggerConfig {
             rounds: a.rounds,
             every: a.every.unwrap_or(defaults.every),
             train: TrainConfig {
                 algorithm: a.algo.unwrap_or(train.algorithm),
-                lambda: a.lambda.unwrap_or(train.lambda),
+                lambda: a.lambda.or(train.lambda),
                 ..train
             },
             baseline: !a.no_baseline,

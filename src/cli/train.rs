@@ -44,9 +44,13 @@ pub struct TrainArgs {
     /// data add the loss to the reward instead).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     pub learch_margin: f64,
-    /// Regularisation λ of λ/2‖w‖².
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.01)]
-    pub lambda: f64,
+    /// Regularisation λ of λ/2‖w‖², fixed. Default: bundle, subgradient and qp choose it by
+    /// 5-fold cross-validation (as --select does) when the data has at least 5 paths,
+    /// examples or demonstrations to hold out and the choice is estimated to take at most
+    /// 60 s on one core, and use 0.01 otherwise (the run says which); the other learners
+    /// use 0.01.
+    #[arg(long, allow_negative_numbers = true)]
+    pub lambda: Option<f64>,
     /// Loss: state | action (tabular) | smoothed (grid; grows with distance from the path).
     /// Default: the dataset's own (tabular), state (grid).
     #[arg(long, value_enum)]
@@ -102,6 +106,7 @@ pub struct TrainArgs {
     /// --select: the λ values to try.
     #[arg(
         long,
+        requires = "select",
         allow_negative_numbers = true,
         value_delimiter = ',',
         default_value = "0.00001,0.0001,0.001,0.01,0.1,1,10"
@@ -109,10 +114,15 @@ pub struct TrainArgs {
     pub select_lambdas: Vec<f64>,
     /// --select: the loss scales to try (default: the dataset's own, 1 on grids; the
     /// objective depends on λ and the loss scale only through their product).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(
+        long,
+        requires = "select",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
     pub select_loss_scales: Option<Vec<f64>>,
     /// --select: number of folds.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, requires = "select", default_value_t = 5)]
     pub folds: usize,
     /// Grid datasets with waypoint demonstrations: at most this many rounds of completing
     /// the demonstrations under the learned cost and retraining [default: 10].

@@ -173,8 +173,20 @@ impl BundleLearner {
         &self,
         examples: &O,
         bounds: &Bounds,
+        st: BundleState,
+        observer: &mut dyn Observer,
+    ) -> Result<BundleFit, LearnError> {
+        self.resume_with(examples, bounds, st, observer, MASTER_SCHEDULE)
+    }
+
+    /// [`BundleLearner::resume`] with the master QP's solver settings given.
+    fn resume_with<O: MaxOracle + ?Sized>(
+        &self,
+        examples: &O,
+        bounds: &Bounds,
         mut st: BundleState,
         observer: &mut dyn Observer,
+        schedule: &[(u32, f64)],
     ) -> Result<BundleFit, LearnError> {
         let p = &self.params;
         let d = check_shapes(examples, bounds)?;
@@ -234,7 +246,7 @@ impl BundleLearner {
                 }
             }
             st.incumbent.offer(&w, objective);
-            let master = solve_master(&q, &st.planes, bounds, lambda)?;
+            let master = solve_master(&q, &st.planes, bounds, lambda, schedule)?;
             st.incumbent.raise(master.dual_value);
             // forget planes that have not been active for max_idle iterations
             let threshold = 1e-12;
@@ -299,6 +311,12 @@ impl BundleLearner {
     }
 }
 
+/// Clarabel settings tried in turn on the master QP, as (interior-point iteration limit,
+/// tolerance), until one solves it: the first is what a well-scaled master needs; the others
+/// give a badly scaled one (tiny λ against large plane offsets) more iterations at looser
+/// tolerances.
+const MASTER_SCHEDULE: &[(u32, f64)] = &[(200, 1e-10), (1000, 1e-8), (4000, 1e-6)];
+
 /// Minimises the cutting-plane model over the box:
 ///
 /// ```text
@@ -307,11 +325,20 @@ impl BundleLearner {
 ///
 /// with q_i = β_i/n, variables `[w (d) | ξ (n)]`, and returns its minimiser and the exact dual
 /// value of (repaired) multipliers.
+///
+/// A solvable master never fails: Clarabel's answer is tried with each setting of `schedule`
+/// in turn, and when none reaches `Solved` the last finite answer is used anyway. That is
+/// safe because the answer is only (a) the next point to evaluate, whose objective is then
+/// computed exactly, and (b) multipliers that are repaired into the dual feasible set before
+/// D(α) is evaluated, so the lower bound is a proof whatever the solver's accuracy. With no
+/// finite answer at all, α = 0 (D(0) = min_W λ/2‖w‖², still a bound) and the trial point
+/// is the Lagrangian minimiser clip(−Σ α a / λ).
 fn solve_master(
     q_of: &[f64],
     planes: &[Vec<Plane>],
     bounds: &Bounds,
     lambda: f64,
+    schedule: &[(u32, f64)],
 ) -> Result<Master, LearnError> {
     let d = bounds.dim();
     let n = q_of.len();
@@ -366,25 +393,39 @@ fn solve_master(
     for (i, qi) in q[d..].iter_mut().enumerate() {
         *qi = q_of[i];
     }
-    let settings = clarabel_settings(200, 1e-10)?;
     let cones = [SupportedConeT::NonnegativeConeT(r)];
-    let mut solver =
-        DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).map_err(|e| LearnError::Qp {
-            status: format!("bundle master setup failed: {e}"),
-            advice: "this is a bug in the master assembly; please report it".into(),
-        })?;
-    solver.solve();
-    let sol = &solver.solution;
-    if let Some(e) = status_error(sol.status) {
-        return Err(e);
+    // Clarabel's answer is used only as a trial point and as multipliers that are repaired
+    // below, so any finite answer is usable: a status short of solved is retried with more
+    // iterations and looser tolerances, and the last answer is kept if none solves.
+    let mut answer: Option<(Vec<f64>, Vec<f64>)> = None;
+    for &(max_iter, tolerance) in schedule {
+        let settings = clarabel_settings(max_iter, tolerance)?;
+        let mut solver =
+            DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).map_err(|e| LearnError::Qp {
+                status: format!("bundle master setup failed: {e}"),
+                advice: "this is a bug in the master assembly; please report it".into(),
+            })?;
+        solver.solve();
+        let sol = &solver.solution;
+        let finite = sol.x.iter().chain(&sol.z).all(|v| v.is_finite());
+        if finite {
+            answer = Some((sol.x.clone(), sol.z.clone()));
+        }
+        if finite && status_error(sol.status).is_none() {
+            break;
+        }
     }
+    // no finite answer at all: zero multipliers (D(0) is still a valid bound) and their
+    // Lagrangian minimiser as the trial point
+    let solved = answer.is_some();
+    let (x, z) = answer.unwrap_or_else(|| (vec![0.0; n_vars], vec![0.0; r]));
     // repair the multipliers into the dual feasible set and evaluate D(α) exactly
     let mut multipliers = Vec::with_capacity(n);
     let mut k = 0;
     let mut s = vec![0.0; d];
     let mut dual_value = 0.0;
     for (i, ps) in planes.iter().enumerate() {
-        let mut alpha: Vec<f64> = sol.z[k..k + ps.len()].iter().map(|z| z.max(0.0)).collect();
+        let mut alpha: Vec<f64> = z[k..k + ps.len()].iter().map(|z| z.max(0.0)).collect();
         k += ps.len();
         let total: f64 = alpha.iter().sum();
         let qi = q_of[i];
@@ -404,11 +445,96 @@ fn solve_master(
     let mut w_dual: Vec<f64> = s.iter().map(|sj| -sj / lambda).collect();
     bounds.project(&mut w_dual);
     dual_value += 0.5 * lambda * dot(&w_dual, &w_dual) + dot(&s, &w_dual);
-    let mut weights = sol.x[..d].to_vec();
+    let mut weights = if solved {
+        x[..d].to_vec()
+    } else {
+        w_dual.clone()
+    };
     bounds.project(&mut weights);
     Ok(Master {
         weights,
         dual_value,
         multipliers,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::qp::QpParams;
+    use crate::learn::subgradient::Silent;
+    use crate::synth::{tabular_gridworlds, TabularSynth};
+
+    fn data() -> (Vec<crate::learn::TabularExample>, Bounds) {
+        let (ds, _) = tabular_gridworlds(&TabularSynth {
+            seed: 3,
+            size: 5,
+            ..Default::default()
+        });
+        let ex = ds.examples(None, None).unwrap();
+        let d = ex[0].features().dim();
+        (ex, Bounds::free(d))
+    }
+
+    /// A master solve cut short (one interior-point iteration, `MaxIterations`) is not an
+    /// error: the learner goes on, and every bound it reports is still ≤ the QP optimum.
+    #[test]
+    fn master_cut_short_keeps_a_valid_certificate() {
+        let (ex, bounds) = data();
+        let lambda = 0.01;
+        let optimum = QpParams {
+            lambda,
+            ..Default::default()
+        }
+        .fit(&ex, &bounds)
+        .unwrap()
+        .objective;
+        let learner = BundleParams {
+            lambda,
+            iterations: 60,
+            tolerance: 0.0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap();
+        let mut lower = Vec::new();
+        let mut obs = |r: &IterationRecord| {
+            lower.push(r.lower_bound);
+            Control::Continue
+        };
+        let st = BundleState::new(bounds.origin(), ex.len());
+        let fit = learner
+            .resume_with(&ex[..], &bounds, st, &mut obs, &[(1, 1e-10)])
+            .unwrap();
+        assert!(fit.objective >= optimum - 1e-9 * optimum.abs());
+        for l in &lower {
+            assert!(
+                *l <= optimum + 1e-9 * optimum.abs(),
+                "bound {l} > optimum {optimum}"
+            );
+        }
+        assert!(fit.weights.iter().all(|w| w.is_finite()));
+    }
+
+    /// A schedule whose first setting fails and whose second solves gives exactly the
+    /// ordinary run (the retry is taken, and the failed attempt leaves no trace).
+    #[test]
+    fn master_retry_equals_the_ordinary_run() {
+        let (ex, bounds) = data();
+        let learner = BundleParams::default().validate().unwrap();
+        let plain = learner.fit(&ex[..], &bounds, &mut Silent).unwrap();
+        let st = BundleState::new(bounds.origin(), ex.len());
+        let retried = learner
+            .resume_with(
+                &ex[..],
+                &bounds,
+                st,
+                &mut Silent,
+                &[(1, 1e-10), (200, 1e-10)],
+            )
+            .unwrap();
+        assert_eq!(plain.weights, retried.weights);
+        assert_eq!(plain.iterations, retried.iterations);
+        assert_eq!(plain.stop, StopReason::Converged);
+    }
 }

@@ -259,7 +259,7 @@ pub fn run_demo(
     ));
 
     // 4. more demonstrations: 1, 2, 4, 8 training paths (the 8-path point is the main model)
-    let mut curve = learning_curve(&train_ds, &test, &[1, 2, 4], train_config.lambda)?;
+    let mut curve = learning_curve(&train_ds, &test, &[1, 2, 4], train_config.lambda_value())?;
     curve.push(CurvePoint {
         demonstrations: train_ds.maps.iter().map(|m| m.paths.len()).sum(),
         lambda: trained.model.lambda,
@@ -277,7 +277,7 @@ pub fn run_demo(
         out,
         config,
         &train_ds.feature_names,
-        train_config.lambda,
+        train_config.lambda_value(),
         &mut written,
     )?;
     say("two behaviours done");
@@ -286,7 +286,7 @@ pub fn run_demo(
     let sg_config = TrainConfig {
         algorithm: Algorithm::Subgradient,
         select: None,
-        lambda: trained.model.lambda,
+        lambda: Some(trained.model.lambda),
         loss_scale: Some(trained.model.loss.scale),
         ..train_config.clone()
     };

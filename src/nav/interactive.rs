@@ -202,7 +202,12 @@ impl Default for DaggerConfig {
         DaggerConfig {
             rounds: 5,
             every: 8,
-            train: TrainConfig::default(),
+            // one λ for every round: the automatic choice would not apply to the
+            // warm-started rounds
+            train: TrainConfig {
+                lambda: Some(crate::train::DEFAULT_LAMBDA),
+                ..TrainConfig::default()
+            },
             baseline: true,
             seed: 1,
         }

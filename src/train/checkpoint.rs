@@ -29,12 +29,18 @@ fn subgradient_name() -> String {
     "subgradient".into()
 }
 
+/// The learner's parameters as the user gave them: `lambda` is null when it is chosen
+/// automatically (the same data and options choose the same λ again on resume).
 fn params_of(c: &TrainConfig) -> serde_json::Value {
     let v = match c.algorithm {
         Algorithm::Bundle => serde_json::to_value(c.bundle_params()),
         _ => serde_json::to_value(c.subgradient_params()),
     };
-    v.unwrap_or_default()
+    let mut v = v.unwrap_or_default();
+    if let (None, Some(o)) = (c.lambda, v.as_object_mut()) {
+        o.insert("lambda".into(), serde_json::Value::Null);
+    }
+    v
 }
 
 impl Checkpoint {
@@ -65,14 +71,9 @@ impl Checkpoint {
         Ok(crate::io::read_json(path)?)
     }
 
-    /// The state, after checking that the checkpoint belongs to `config` (only the
-    /// iteration budget may differ) and to data with `dim` weights and `n` examples.
-    pub(crate) fn state_for(
-        self,
-        config: &TrainConfig,
-        dim: usize,
-        n: usize,
-    ) -> Result<serde_json::Value, TrainError> {
+    /// Checks that the checkpoint belongs to `config` as the user gave it, before λ is
+    /// chosen (only the iteration budget may differ).
+    pub(crate) fn check_config(&self, config: &TrainConfig) -> Result<(), TrainError> {
         let bad = |field, message: String| TrainError::Checkpoint { field, message };
         if self.format != CHECKPOINT_FORMAT {
             return Err(bad(
@@ -108,6 +109,13 @@ impl Checkpoint {
                 format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", self.params, self.loss, self.loss_scale),
             ));
         }
+        Ok(())
+    }
+
+    /// The state, after checking that it fits data with `dim` weights and `n` examples
+    /// (the configuration is checked by [`Checkpoint::check_config`]).
+    pub(crate) fn state_for(self, dim: usize, n: usize) -> Result<serde_json::Value, TrainError> {
+        let bad = |field, message: String| TrainError::Checkpoint { field, message };
         let n_weights = self
             .state
             .get("weights")

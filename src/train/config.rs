@@ -83,8 +83,10 @@ impl Default for SelectConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainConfig {
     pub algorithm: Algorithm,
-    /// Regularisation λ of λ/2‖w‖².
-    pub lambda: f64,
+    /// Regularisation λ of λ/2‖w‖². `None` (the default): MMP learners choose it by
+    /// cross-validation when the data allows ([`super::LambdaChoice`], `train::auto`), the
+    /// others use [`super::DEFAULT_LAMBDA`].
+    pub lambda: Option<f64>,
     /// Default: the dataset's own (tabular), `State` (grid).
     pub loss: Option<LossChoice>,
     /// Loss scale ℓ; default: the dataset's own (tabular), 1 (grid).
@@ -111,7 +113,8 @@ pub struct TrainConfig {
     /// Worker threads for per-example planning: sizes rayon's global pool, which can be done
     /// once per process (default: all cores).
     pub threads: Option<usize>,
-    /// Choose λ by cross-validation first (MMP learners).
+    /// Choose λ by cross-validation first (MMP learners), whatever it costs; excludes a
+    /// given `lambda`.
     pub select: Option<SelectConfig>,
     /// Grid data with waypoint demonstrations: at most this many completion rounds
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
@@ -125,7 +128,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
             algorithm: Algorithm::Bundle,
-            lambda: 0.01,
+            lambda: None,
             loss: None,
             loss_scale: None,
             loss_sigma: 2.0,
@@ -147,10 +150,15 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// The λ a fixed-λ run uses: the given one, else [`super::DEFAULT_LAMBDA`].
+    pub fn lambda_value(&self) -> f64 {
+        self.lambda.unwrap_or(super::DEFAULT_LAMBDA)
+    }
+
     /// The bundle learner's parameters.
     pub fn bundle_params(&self) -> BundleParams {
         BundleParams {
-            lambda: self.lambda,
+            lambda: self.lambda_value(),
             iterations: self.iterations,
             tolerance: self.tolerance,
             ..Default::default()
@@ -160,7 +168,7 @@ impl TrainConfig {
     /// The subgradient learner's parameters.
     pub fn subgradient_params(&self) -> SubgradientParams {
         SubgradientParams {
-            lambda: self.lambda,
+            lambda: self.lambda_value(),
             iterations: self.iterations,
             step: self.step.unwrap_or(StepRule::InverseT),
             mode: self.mode.unwrap_or(Mode::Batch),
@@ -209,24 +217,31 @@ impl TrainConfig {
         let algo = self.algorithm;
         let name = algo.name();
         // λ: MaxEnt accepts 0 (no regularisation), the others need > 0
-        let lambda_ok = if algo == Algorithm::MaxEnt {
-            self.lambda.is_finite() && self.lambda >= 0.0
-        } else {
-            self.lambda.is_finite() && self.lambda > 0.0
-        };
-        if !lambda_ok && self.select.is_none() {
-            return Err(config_error(
-                "--lambda",
-                format!(
-                    "{} must be finite and {} for --algo {name}",
-                    self.lambda,
-                    if algo == Algorithm::MaxEnt {
-                        "≥ 0"
-                    } else {
-                        "> 0"
-                    }
-                ),
-            ));
+        if let Some(lambda) = self.lambda {
+            let ok = if algo == Algorithm::MaxEnt {
+                lambda.is_finite() && lambda >= 0.0
+            } else {
+                lambda.is_finite() && lambda > 0.0
+            };
+            if !ok {
+                return Err(config_error(
+                    "--lambda",
+                    format!(
+                        "{lambda} must be finite and {} for --algo {name}",
+                        if algo == Algorithm::MaxEnt {
+                            "≥ 0"
+                        } else {
+                            "> 0"
+                        }
+                    ),
+                ));
+            }
+            if self.select.is_some() {
+                return Err(config_error(
+                    "--lambda",
+                    format!("{lambda} fixes λ, which selection would choose: give one of them"),
+                ));
+            }
         }
         if self.iterations == 0 {
             return Err(config_error("--iterations", "0: give at least 1"));

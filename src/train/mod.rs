@@ -16,12 +16,17 @@
 //! subgradient) report every iteration to the caller's [`Observer`], which may stop the run;
 //! checkpoints are an observer too ([`CheckpointWriter`]), and [`train_from`] resumes one.
 
+mod auto;
 mod checkpoint;
 mod config;
 mod latent;
 pub mod remote;
 mod summary;
 
+pub use auto::{
+    held_out_units, selection_seconds, AutoSkip, LambdaChoice, AUTO_BUDGET_SECONDS, DEFAULT_LAMBDA,
+    MIN_HELD_OUT_UNITS,
+};
 pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
 pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
@@ -224,8 +229,10 @@ pub struct Trained {
     pub history: Vec<HistoryPoint>,
     /// Why the learner stopped (`Iterations` for learners without a stopping rule).
     pub stop: StopReason,
-    /// The cross-validation table when the config asked for one.
+    /// The cross-validation table when λ was selected.
     pub selection: Option<crate::select::Selection>,
+    /// Where the model's λ came from.
+    pub lambda_choice: LambdaChoice,
     pub seconds: f64,
 }
 
@@ -278,6 +285,9 @@ pub fn train_from(
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
     config.validate(dataset)?;
+    if let Some(ck) = &checkpoint {
+        ck.check_config(config)?;
+    }
     let run = move || -> Result<Trained, TrainError> {
         if let Dataset::Grid(g) = dataset {
             if g.has_waypoints() {
@@ -290,12 +300,26 @@ pub fn train_from(
                 return latent::train_latent(g, config, observer);
             }
         }
-        let Some(select) = &config.select else {
-            return train_checked(dataset, config, checkpoint, observer);
+        let (select, choice) = match auto::plan(dataset, config) {
+            auto::LambdaPlan::Fixed(lambda, choice) => {
+                let fixed = TrainConfig {
+                    lambda: Some(lambda),
+                    ..config.clone()
+                };
+                let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
+                t.model.training["lambda_choice"] = json!(choice.tag());
+                t.lambda_choice = choice;
+                return Ok(t);
+            }
+            auto::LambdaPlan::Select(select, choice) => (select, choice),
         };
         let params = crate::select::SelectParams {
             lambdas: select.lambdas.clone(),
-            loss_scales: select.loss_scales.clone(),
+            // a given loss scale is kept (only λ·ℓ matters)
+            loss_scales: select
+                .loss_scales
+                .clone()
+                .or_else(|| config.loss_scale.map(|s| vec![s])),
             folds: select.folds,
             learner: crate::learn::bundle::BundleParams {
                 tolerance: config.tolerance.max(1e-6),
@@ -312,14 +336,16 @@ pub fn train_from(
         };
         let chosen = selection.chosen();
         let final_config = TrainConfig {
-            lambda: chosen.lambda,
+            lambda: Some(chosen.lambda),
             loss_scale: Some(chosen.loss_scale),
             select: None,
             ..config.clone()
         };
         let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
         t.model.training["selection"] = serde_json::to_value(&selection).unwrap_or_default();
+        t.model.training["lambda_choice"] = json!(choice.tag());
         t.selection = Some(selection);
+        t.lambda_choice = choice;
         Ok(t)
     };
     if let Some(n) = config.threads {
@@ -438,7 +464,7 @@ fn base_model(
         feature_names,
         theta,
         c.algorithm.name(),
-        c.lambda,
+        c.lambda_value(),
         connectivity,
         loss,
     )
@@ -514,7 +540,7 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
     observer: &mut dyn Observer,
 ) -> Result<MarginFit, TrainError> {
     let state = match checkpoint {
-        Some(ck) => Some(ck.state_for(c, bounds.dim(), examples.n_examples())?),
+        Some(ck) => Some(ck.state_for(bounds.dim(), examples.n_examples())?),
         None => None,
     };
     // the start: a warm start θ₀ projected onto the box, or the box's origin
@@ -634,7 +660,7 @@ fn train_checked(
                         None => GridHorizon::Factor(2.0),
                     };
                     let fit = GridMaxEntParams {
-                        lambda: c.lambda,
+                        lambda: c.lambda_value(),
                         iterations: c.iterations,
                         horizon,
                         ..Default::default()
@@ -676,7 +702,7 @@ fn train_checked(
                         })
                         .collect::<Result<_, _>>()?;
                     let fit = QpParams {
-                        lambda: c.lambda,
+                        lambda: c.lambda_value(),
                         ..Default::default()
                     }
                     .fit_observed(&tab, &bounds, &mut rec)?;
@@ -731,7 +757,7 @@ fn train_checked(
                         None => Horizon::Discounted { tolerance: 1e-10 },
                     };
                     let fit = MaxEntParams {
-                        lambda: c.lambda,
+                        lambda: c.lambda_value(),
                         iterations: c.iterations,
                         horizon,
                         ..Default::default()
@@ -767,7 +793,7 @@ fn train_checked(
                 }
                 Algorithm::Qp => {
                     let fit = QpParams {
-                        lambda: c.lambda,
+                        lambda: c.lambda_value(),
                         ..Default::default()
                     }
                     .fit_observed(examples, &bounds, &mut rec)?;
@@ -808,6 +834,7 @@ fn train_checked(
         history: rec.history,
         stop,
         selection: None,
+        lambda_choice: LambdaChoice::Given,
         seconds,
     })
 }

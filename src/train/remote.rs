@@ -466,6 +466,9 @@ pub fn train_remote(
         oracle,
         error: RefCell::new(None),
     };
+    if let Some(ck) = &checkpoint {
+        ck.check_config(config)?;
+    }
     let fit = run_margin(config, &remote, &bounds, checkpoint, &mut rec);
     if let Some(e) = remote.error.into_inner() {
         return Err(e);
@@ -490,6 +493,11 @@ pub fn train_remote(
     }
     let seconds = start.elapsed().as_secs_f64();
     model.training["seconds"] = json!(seconds);
+    let lambda_choice = match config.lambda {
+        Some(_) => super::LambdaChoice::Given,
+        None => super::LambdaChoice::Default(super::AutoSkip::Remote),
+    };
+    model.training["lambda_choice"] = json!(lambda_choice.tag());
     Ok(Trained {
         model,
         history: rec.history,
@@ -499,6 +507,7 @@ pub fn train_remote(
             fit.stop
         },
         selection: None,
+        lambda_choice,
         seconds,
     })
 }

@@ -43,6 +43,7 @@ impl Trained {
             "trained {} ({kind}) on {dataset}: objective {:.6} after {} iterations in {:.2} s\n",
             m.algorithm, m.objective, m.iterations, self.seconds
         );
+        out += &format!("λ = {} {}\n", m.lambda, self.lambda_choice);
         if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
             let rel = m.training["relative_gap"].as_f64().unwrap_or(f64::NAN);
             out += &format!(

@@ -1,0 +1,241 @@
+//! λ chosen by default: cross-validation when no λ is given and the data allows it (and the
+//! same model as asking for selection), the fixed default with the reason otherwise, a given
+//! λ as it is; and on gymnasium's FrozenLake 8×8 (third-party data, written by
+//! `bench/frozenlake/make_dataset.py`) the default model is close to the expert's policy.
+
+use mmp::data::TabularDataset;
+use mmp::learn::subgradient::Silent;
+use mmp::mdp::Mdp;
+use mmp::nav::{generate_split, NavSynth};
+use mmp::plan::Planner;
+use mmp::plan::ValueIteration;
+use mmp::train::{
+    read_dataset, selection_seconds, train, AutoSkip, Dataset, LambdaChoice, SelectConfig,
+    TrainConfig, AUTO_BUDGET_SECONDS, DEFAULT_LAMBDA,
+};
+
+fn frozenlake() -> Dataset {
+    read_dataset("tests/data/frozenlake8x8.json".as_ref()).unwrap()
+}
+
+/// V^π(0) under `reward` (state 0 is FrozenLake's start, where every demonstration
+/// begins) for the stochastic policy `pi(x)` = probabilities over x's rows, by fixed-point
+/// iteration to 1e-13.
+fn policy_value(mdp: &Mdp, reward: &[f64], pi: impl Fn(usize) -> Vec<f64>) -> f64 {
+    let n = mdp.n_states();
+    let probs: Vec<Vec<f64>> = (0..n).map(&pi).collect();
+    let mut v = vec![0.0; n];
+    for _ in 0..100_000 {
+        let mut next = vec![0.0; n];
+        for x in 0..n {
+            if mdp.is_terminal(x) {
+                continue;
+            }
+            for (row, p) in mdp.rows(x).zip(&probs[x]) {
+                let q = reward[row]
+                    + mdp.discount() * mdp.successors(row).map(|(y, q)| q * v[y]).sum::<f64>();
+                next[x] += p * q;
+            }
+        }
+        let delta = next
+            .iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        v = next;
+        if delta < 1e-13 {
+            break;
+        }
+    }
+    v[0]
+}
+
+/// The greedy policy of `reward` as per-state probabilities (1 on the chosen row).
+fn greedy(mdp: &Mdp, reward: &[f64]) -> impl Fn(usize) -> Vec<f64> {
+    let plan = ValueIteration::default().plan(mdp, reward).unwrap();
+    let (policy, starts): (Vec<_>, Vec<_>) = (0..mdp.n_states())
+        .map(|x| (plan.policy[x], mdp.rows(x).start))
+        .unzip();
+    let lens: Vec<usize> = (0..mdp.n_states()).map(|x| mdp.rows(x).len()).collect();
+    move |x| {
+        let mut p = vec![0.0; lens[x]];
+        if let Some(row) = policy[x] {
+            p[row - starts[x]] = 1.0;
+        }
+        p
+    }
+}
+
+/// How far the learned reward's greedy policy gets from the uniformly random policy to the
+/// optimal one, in true discounted return from the start (1 = optimal, 0 = random).
+fn frozenlake_score(t: &TabularDataset, model: &mmp::model::Model) -> f64 {
+    let r = &t.examples[0];
+    // the true reward: 1 on reaching the goal = the expected one-hot of reward 1 (feature 1)
+    let truth: Vec<f64> = (0..r.mdp.n_rows())
+        .map(|row| r.features.row(row)[1])
+        .collect();
+    let learned = model.tabular_reward(&r.features);
+    let optimal = policy_value(&r.mdp, &truth, greedy(&r.mdp, &truth));
+    let random = policy_value(&r.mdp, &truth, |x| {
+        let k = r.mdp.rows(x).len();
+        vec![1.0 / k as f64; k]
+    });
+    let ours = policy_value(&r.mdp, &truth, greedy(&r.mdp, &learned));
+    // the optimal start value, as make_dataset.py prints it
+    assert!((optimal - 0.41464).abs() < 1e-5, "{optimal}");
+    (ours - random) / (optimal - random)
+}
+
+#[test]
+fn frozenlake_default_and_select_learn_the_expert_policy() {
+    let data = frozenlake();
+    let Dataset::Tabular(t) = &data else {
+        unreachable!()
+    };
+    let default = train(&data, &TrainConfig::default(), &mut Silent).unwrap();
+    assert_eq!(
+        default.lambda_choice,
+        LambdaChoice::Selected { automatic: true }
+    );
+    assert_eq!(
+        default.model.training["lambda_choice"],
+        "automatic cross-validation"
+    );
+    let selected = train(
+        &data,
+        &TrainConfig {
+            select: Some(SelectConfig::default()),
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(
+        selected.lambda_choice,
+        LambdaChoice::Selected { automatic: false }
+    );
+    // the automatic choice is the explicit selection, model for model
+    assert_eq!(default.model.lambda, selected.model.lambda);
+    assert_eq!(default.model.theta(), selected.model.theta());
+    let score = frozenlake_score(t, &default.model);
+    assert!(score >= 0.85, "default model scores {score}");
+    // what the fixed old default learned: a policy no better than random
+    let fixed = train(
+        &data,
+        &TrainConfig {
+            lambda: Some(DEFAULT_LAMBDA),
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(fixed.lambda_choice, LambdaChoice::Given);
+    assert_eq!(fixed.model.lambda, DEFAULT_LAMBDA);
+    let fixed_score = frozenlake_score(t, &fixed.model);
+    assert!(fixed_score < 0.2, "λ = 0.01 scores {fixed_score}");
+}
+
+#[test]
+fn too_few_units_use_the_default_and_say_why() {
+    // three tabular examples: too few to hold out
+    let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
+    let t = train(&data, &TrainConfig::default(), &mut Silent).unwrap();
+    assert_eq!(t.model.lambda, DEFAULT_LAMBDA);
+    assert_eq!(
+        t.lambda_choice,
+        LambdaChoice::Default(AutoSkip::FewUnits {
+            units: 3,
+            what: "examples"
+        })
+    );
+    assert!(t.selection.is_none());
+    assert!(
+        t.summary("x").contains("3 examples to hold out"),
+        "{}",
+        t.summary("x")
+    );
+    // the other learners use the default
+    let m = train(
+        &data,
+        &TrainConfig {
+            algorithm: mmp::train::Algorithm::MaxEnt,
+            iterations: 5,
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(m.model.lambda, DEFAULT_LAMBDA);
+    assert_eq!(
+        m.lambda_choice,
+        LambdaChoice::Default(AutoSkip::Learner(mmp::train::Algorithm::MaxEnt))
+    );
+}
+
+#[test]
+fn a_given_lambda_is_used_and_selection_with_it_is_refused() {
+    let data = frozenlake();
+    let t = train(
+        &data,
+        &TrainConfig {
+            lambda: Some(0.5),
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(t.model.lambda, 0.5);
+    assert!(t.selection.is_none());
+    let err = train(
+        &data,
+        &TrainConfig {
+            lambda: Some(0.5),
+            select: Some(SelectConfig::default()),
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("--lambda") && err.contains("0.5"), "{err}");
+}
+
+#[test]
+fn the_budget_decides_on_large_grids() {
+    let synth = |size| NavSynth {
+        size,
+        maps: 2,
+        paths: 4,
+        seed: 3,
+        ..Default::default()
+    };
+    let (small, _) = generate_split(&synth(32), 1).unwrap();
+    let (large, _) = generate_split(&synth(512), 1).unwrap();
+    let (small, large) = (Dataset::Grid(small), Dataset::Grid(large));
+    let s = SelectConfig::default();
+    // 8 paths on 2 maps: 5 folds × 7 λ × 30 iterations × 4/5 of 8 plans of the map's cells
+    let expected = |cells: f64| 5.0 * 7.0 * 30.0 * 0.8 * 8.0 * cells * 1e-7;
+    let rel = |a: f64, b: f64| (a - b).abs() / b;
+    assert!(rel(selection_seconds(&small, &s, None), expected(32.0 * 32.0)) < 1e-12);
+    assert!(rel(selection_seconds(&large, &s, None), expected(512.0 * 512.0)) < 1e-12);
+    assert!(selection_seconds(&large, &s, None) > AUTO_BUDGET_SECONDS);
+    let t = train(&small, &TrainConfig::default(), &mut Silent).unwrap();
+    assert_eq!(t.lambda_choice, LambdaChoice::Selected { automatic: true });
+    assert!(t.selection.is_some());
+    let t = train(
+        &large,
+        &TrainConfig {
+            iterations: 3,
+            ..Default::default()
+        },
+        &mut Silent,
+    )
+    .unwrap();
+    match t.lambda_choice {
+        LambdaChoice::Default(AutoSkip::Budget { seconds }) => {
+            assert!(seconds > AUTO_BUDGET_SECONDS)
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(t.model.lambda, DEFAULT_LAMBDA);
+}
