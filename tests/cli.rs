@@ -1,6 +1,7 @@
 //! End-to-end tests of the `mmp` binary: the README's commands, both learners on the shipped
 //! datasets of each format, planning, evaluation, the demo, and clear errors on bad input.
 
+use mmp::train::{read_dataset, Dataset};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -210,7 +211,51 @@ fn train_plan_and_eval_on_the_shipped_grid_dataset() {
     .unwrap();
     assert_eq!(p["path"][0], path[0]);
     assert_eq!(p["path"].as_array().unwrap().last(), path.last());
-    assert!(p["cost"].as_f64().unwrap() > 0.0);
+    // the reported cost is the sum of the printed path's moves, len·(c(x)+c(x'))/2, under the
+    // model's cost map of that map
+    let Dataset::Grid(test) = read_dataset("examples/nav/test/manifest.json".as_ref()).unwrap()
+    else {
+        unreachable!()
+    };
+    let model = mmp::model::Model::read(&sg).unwrap();
+    let map = &test.maps[0].map;
+    let costs = model.grid_cost_map(map);
+    let cells: Vec<(usize, usize)> = p["path"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            (
+                c[0].as_u64().unwrap() as usize,
+                c[1].as_u64().unwrap() as usize,
+            )
+        })
+        .collect();
+    let by_hand: f64 = cells
+        .windows(2)
+        .map(|m| {
+            let (a, b) = (m[0], m[1]);
+            let (dr, dc) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+            assert!(
+                dr <= 1 && dc <= 1 && dr + dc > 0,
+                "not a move: {a:?} → {b:?}"
+            );
+            let len = if dr + dc == 2 { 2f64.sqrt() } else { 1.0 };
+            len * (costs[a.0 * map.cols() + a.1] + costs[b.0 * map.cols() + b.1]) / 2.0
+        })
+        .sum();
+    let cost = p["cost"].as_f64().unwrap();
+    assert!(
+        (cost - by_hand).abs() < 1e-9 * by_hand,
+        "{cost} vs {by_hand}"
+    );
+    // and it is the optimum: the library's planner on the same map finds the same cost
+    let lib = model.plan(map, cells[0], *cells.last().unwrap()).unwrap();
+    assert!(
+        (lib.cost - cost).abs() < 1e-9 * cost,
+        "{} vs {cost}",
+        lib.cost
+    );
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
 }
 
@@ -239,11 +284,16 @@ fn plan_rejects_bad_endpoints() {
     assert!(fails(&a).contains("outside the 32×32 map"));
     let mut a = base.to_vec();
     a.extend(["--start", "0;0", "--goal", "1,1"]);
-    fails(&a);
-    // a blocked goal: find one in the mask
+    let err = fails(&a);
+    assert!(err.contains("--start") && err.contains("0;0"), "{err}");
+    // a blocked goal: the mask's first blocked cell (the example map has some)
     let mask = std::fs::read("examples/nav/test/map0_blocked.npy").unwrap();
     let hdr = mask.iter().position(|&b| b == b'\n').unwrap() + 1;
-    if let Some(i) = mask[hdr..].iter().position(|&b| b == 1) {
+    let i = mask[hdr..]
+        .iter()
+        .position(|&b| b == 1)
+        .expect("the example mask has a blocked cell");
+    {
         let goal = format!("{},{}", i / 32, i % 32);
         let mut a = base.to_vec();
         a.extend([
@@ -310,14 +360,22 @@ fn gen_writes_datasets_that_load() {
         "smoothed",
         "-q",
     ]);
-    ok(&[
+    let e: serde_json::Value = serde_json::from_str(&ok(&[
         "eval",
         "--model",
         s(&model),
         s(&nav.join("test/manifest.json")),
-    ]);
-    fails(&["gen", "nav", "--out", s(&nav), "--size", "4"]);
-    fails(&["gen", "nav", "--out", s(&nav), "--expert", "pirate"]);
+        "--json",
+    ]))
+    .unwrap();
+    // 2 held-out maps × 2 paths, each scored; a trained model cannot beat the expert's
+    // optimal paths under the expert's own cost
+    assert_eq!(e["paths"].as_array().unwrap().len(), 4);
+    assert!(e["mean"]["mean_cost_ratio"].as_f64().unwrap() >= 1.0 - 1e-9);
+    let err = fails(&["gen", "nav", "--out", s(&nav), "--size", "4"]);
+    assert!(err.contains("--size") && err.contains('4'), "{err}");
+    let err = fails(&["gen", "nav", "--out", s(&nav), "--expert", "pirate"]);
+    assert!(err.contains("pirate") && err.contains("roads"), "{err}");
 }
 
 #[test]
@@ -499,14 +557,19 @@ fn bad_inputs_give_clear_errors() {
         );
     }
     // not a model
-    fails(&[
+    let err = fails(&[
         "eval",
         "--model",
         s(&dir.join("grid0.json")),
         "examples/nav/test/manifest.json",
     ]);
+    assert!(
+        err.contains("grid0.json") && err.contains("format"),
+        "{err}"
+    );
     // bad parameters
     let p = write(dir, "good2.json", &tab(good));
+    let before = std::fs::read(&out).unwrap();
     assert!(fails(&["train", s(&p), "-o", o, "--lambda", "0"]).contains("lambda"));
     assert!(fails(&[
         "train",
@@ -525,8 +588,8 @@ fn bad_inputs_give_clear_errors() {
     assert!(fails(&["train", s(&p), "-o", o, "--step", "const:5"])
         .contains("--step applies to --algo subgradient only, not --algo bundle"));
     assert!(fails(&["train", s(&p), "-o", o, "--loss", "smoothed"]).contains("unknown loss"));
-    // nothing half-written: the failed runs left no model behind
-    assert!(!out.exists() || json(&out)["format"] == "mmp-model/1");
+    // nothing half-written: the failed runs left the model written before as it was
+    assert_eq!(std::fs::read(&out).unwrap(), before);
 }
 
 #[test]

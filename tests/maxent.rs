@@ -43,27 +43,69 @@ fn gradient_matches_finite_differences() {
     }
 }
 
+/// The soft value is the fixed point V(x) = log Σ_a exp(r(x,a) + γ Σ p(x'|x,a) V(x')),
+/// computed here independently; the visitation is the soft policy's π(a|x) = exp(Q − V)
+/// flow, Σ_a μ(x,a) = s(x) + γ Σ p μ, with total mass 1/(1−γ) (Σ_{t<H} γ^t finite).
 #[test]
 fn soft_values_are_a_fixed_point_and_visitation_has_the_right_mass() {
     let ex = examples(5);
     let e = &ex[0];
+    let mdp = e.mdp();
     let r = e.reward(&[0.3, -1.0, 0.5, 0.2], false);
-    let p = soft_plan(e.mdp(), &r, Horizon::Discounted { tolerance: 1e-12 }).unwrap();
+    let p = soft_plan(mdp, &r, Horizon::Discounted { tolerance: 1e-12 }).unwrap();
+    let g = mdp.discount();
+    let n = mdp.n_states();
+    let q =
+        |v: &[f64], sa: usize| r[sa] + g * mdp.successors(sa).map(|(y, p)| p * v[y]).sum::<f64>();
+    let mut v = vec![0.0; n];
+    for _ in 0..100_000 {
+        let next: Vec<f64> = (0..n)
+            .map(|x| {
+                if mdp.is_terminal(x) {
+                    return 0.0;
+                }
+                let qs: Vec<f64> = mdp.rows(x).map(|sa| q(&v, sa)).collect();
+                let m = qs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                m + qs.iter().map(|q| (q - m).exp()).sum::<f64>().ln()
+            })
+            .collect();
+        let delta = next
+            .iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        v = next;
+        if delta < 1e-14 {
+            break;
+        }
+    }
+    let sv: f64 = mdp.start().iter().zip(&v).map(|(s, v)| s * v).sum();
+    assert!((p.value - sv).abs() < 1e-10, "{} vs {sv}", p.value);
+    // μ is the soft policy's flow
+    let mut inflow: Vec<f64> = mdp.start().to_vec();
+    for sa in 0..mdp.n_rows() {
+        for (y, pr) in mdp.successors(sa) {
+            inflow[y] += g * pr * p.visitation[sa];
+        }
+    }
+    for x in (0..n).filter(|&x| !mdp.is_terminal(x)) {
+        for sa in mdp.rows(x) {
+            let pi = (q(&v, sa) - v[x]).exp();
+            assert!(
+                (p.visitation[sa] - pi * inflow[x]).abs() < 1e-8,
+                "state {x} row {sa}: μ {} vs π·inflow {}",
+                p.visitation[sa],
+                pi * inflow[x]
+            );
+        }
+    }
     let total: f64 = p.visitation.iter().sum();
-    assert!((total - 1.0 / (1.0 - e.mdp().discount())).abs() < 1e-8);
+    assert!((total - 1.0 / (1.0 - g)).abs() < 1e-8);
     // finite horizon H: total mass Σ_{t<H} γ^t
     let h = 7;
-    let q = soft_plan(e.mdp(), &r, Horizon::Finite(h)).unwrap();
-    let g = e.mdp().discount();
+    let q = soft_plan(mdp, &r, Horizon::Finite(h)).unwrap();
     let expect: f64 = (0..h).map(|t| g.powi(t as i32)).sum();
     assert!((q.visitation.iter().sum::<f64>() - expect).abs() < 1e-9);
-    // a discount-1 MDP needs the finite horizon
-    let (_, w) = tabular_gridworlds(&TabularSynth {
-        size: 3,
-        examples: 1,
-        ..Default::default()
-    });
-    assert_eq!(w.len(), 4);
 }
 
 #[test]

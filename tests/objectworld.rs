@@ -1,6 +1,8 @@
 //! Objectworld: dynamics and features as specified, EVD 0 for the true reward, the unrolled
 //! MDP holds the demonstrations' flow, and the benchmark command runs.
 
+mod common;
+
 use mmp::learn::{LossKind, MarginExample};
 use mmp::objectworld::{generate, FeatureKind};
 use mmp::synth::Rng;
@@ -25,13 +27,37 @@ fn dynamics_features_and_true_reward_follow_the_protocol() {
     assert_eq!(w.features.dim(), 4);
     let d = generate(16, FeatureKind::Discrete, 3);
     assert_eq!(d.features.dim(), 4 * 15);
-    // rewards take the three specified values and the true reward scores EVD 0
+    // rewards take the three specified values
     assert!(w.reward.iter().all(|r| [0.0, 5.0, -10.0].contains(r)));
-    let (evd, mis) = w.score(&w.reward);
-    assert!(evd.abs() < 1e-6 && mis == 0.0);
-    // a reward of zero (an arbitrary policy) is worse
-    let (evd0, _) = w.score(&vec![0.0; m.n_rows()]);
-    assert!(evd0 > 0.0);
+    // the stored optimum is the true reward's, computed independently
+    let (v_star, _) = common::brute_optimal(m, &w.reward);
+    for (a, b) in v_star.iter().zip(&w.values) {
+        assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+    }
+    // EVD and misprediction of random learned rewards against an independent computation:
+    // s·V*_true − s·V^π_true for π greedy under the learned reward
+    let mut rng = Rng(17);
+    for _ in 0..3 {
+        let learned: Vec<f64> = (0..m.n_rows()).map(|_| rng.uniform() - 0.5).collect();
+        let (_, pi) = common::brute_optimal(m, &learned);
+        let v_pi = common::policy_value(m, &w.reward, &pi);
+        let s = m.start();
+        let evd: f64 = (0..m.n_states())
+            .map(|x| s[x] * (v_star[x] - v_pi[x]))
+            .sum();
+        let q = |x: usize, sa: usize| {
+            w.reward[sa] + 0.9 * m.successors(sa).map(|(y, p)| p * v_star[y]).sum::<f64>()
+                - v_star[x]
+        };
+        let wrong = (0..m.n_states())
+            .filter(|&x| pi[x].is_some_and(|sa| q(x, sa) < -1e-9 * (1.0 + v_star[x].abs())))
+            .count() as f64
+            / m.n_states() as f64;
+        let (got_evd, got_mis) = w.score(&learned);
+        assert!(evd > 0.0);
+        assert!((got_evd - evd).abs() < 1e-7, "EVD {got_evd} vs {evd}");
+        assert_eq!(got_mis, wrong);
+    }
     // about 5% of cells hold objects
     let big = generate(64, FeatureKind::Continuous, 9);
     let frac = big.objects.len() as f64 / (64.0 * 64.0);
@@ -48,8 +74,6 @@ fn unrolled_example_holds_the_demonstration_flow() {
     assert!((mass - expect).abs() < 1e-12);
     // any policy's flow on the unrolled MDP has the same mass
     let p = ex.plan(&[1.0, -1.0, 0.5, 0.0], false).unwrap();
-    let counts = p.feature_counts.len();
-    assert_eq!(counts, 4);
     let plan = mmp::plan::Planner::plan(
         &ex.planner(),
         ex.mdp(),
@@ -57,6 +81,16 @@ fn unrolled_example_holds_the_demonstration_flow() {
     )
     .unwrap();
     assert!((plan.visitation.iter().sum::<f64>() - expect).abs() < 1e-9);
+    // the example's feature counts are Fᵀμ of that plan, summed here row by row
+    let mut counts = [0.0; 4];
+    for (row, m) in plan.visitation.iter().enumerate() {
+        for (c, f) in counts.iter_mut().zip(ex.features().row(row)) {
+            *c += m * f;
+        }
+    }
+    for (a, b) in p.feature_counts.iter().zip(&counts) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
 }
 
 #[test]

@@ -15,6 +15,8 @@ import mmp
 
 distributed = pytest.importorskip("distributed")
 
+# a given λ: distributed training does not cross-validate (one machine would, by default)
+LAM = 0.01
 ITERATIONS = 25
 
 
@@ -51,18 +53,18 @@ def same(a, b):
 @pytest.mark.parametrize("algo", ["bundle", "subgradient"])
 def test_grid_equals_one_machine_bit_for_bit(client, nav, algo):
     data, manifest = nav
-    local = mmp.train(data, algo=algo, iterations=ITERATIONS)
-    same(local, mmp.train(manifest, algo=algo, iterations=ITERATIONS, client=client))
-    same(local, mmp.train(data, algo=algo, iterations=ITERATIONS, client=client, shards=3))
+    local = mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS)
+    same(local, mmp.train(manifest, lam=LAM, algo=algo, iterations=ITERATIONS, client=client))
+    same(local, mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=3))
 
 
 @pytest.mark.parametrize("algo", ["bundle", "subgradient"])
 def test_tabular_equals_one_machine_bit_for_bit(client, repo, algo):
     path = str(repo / "examples" / "tabular.json")
     data = mmp.read_dataset(path)
-    local = mmp.train(data, algo=algo, iterations=ITERATIONS)
-    same(local, mmp.train(path, algo=algo, iterations=ITERATIONS, client=client))
-    same(local, mmp.train(data, algo=algo, iterations=ITERATIONS, client=client, shards=3))
+    local = mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS)
+    same(local, mmp.train(path, lam=LAM, algo=algo, iterations=ITERATIONS, client=client))
+    same(local, mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=3))
 
 
 def test_gymnasium_dataset_equals_one_machine(client):
@@ -73,13 +75,13 @@ def test_gymnasium_dataset_equals_one_machine(client):
     _, _, _, _, policy = expert(env, 0.95)
     demos, _ = rollout(env, policy, 5, 0)
     data = mmp.TabularDataset.from_gymnasium(env, demos, discount=0.95)
-    local = mmp.train(data, iterations=10)
-    same(local, mmp.train(data, iterations=10, client=client))
+    local = mmp.train(data, lam=LAM, iterations=10)
+    same(local, mmp.train(data, lam=LAM, iterations=10, client=client))
 
 
 def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, nav):
     data, manifest = nav
-    local = mmp.train(data, algo="bundle", iterations=ITERATIONS)
+    local = mmp.train(data, lam=LAM, algo="bundle", iterations=ITERATIONS)
     killed = []
 
     def kill_one(round_index, c, futures):
@@ -92,7 +94,7 @@ def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, nav):
 
     from mmp import distributed as d
 
-    opts = dict(algo="bundle", iterations=ITERATIONS)
+    opts = dict(algo="bundle", lam=LAM, iterations=ITERATIONS)
     model = d._train(client, manifest, opts, None, None, None, 10, None, on_round=kill_one)
     assert killed
     same(local, model)
@@ -104,7 +106,7 @@ def test_a_shard_that_cannot_load_names_the_map(client, nav, tmp_path):
     data.save(tmp_path / "manifest.json")
     os.remove(tmp_path / "map3.npy")
     with pytest.raises(OSError, match=r"map3\.npy") as e:
-        mmp.train(str(tmp_path / "manifest.json"), iterations=3, client=client)
+        mmp.train(str(tmp_path / "manifest.json"), lam=LAM, iterations=3, client=client)
     assert "parts 2..4" in str(e.value)
 
 
@@ -114,23 +116,23 @@ def test_options_that_cannot_be_distributed_are_refused_before_any_work(client, 
         (dict(algo="qp"), "--algo"),
         (dict(algo="maxent"), "--algo"),
         (dict(algo="subgradient", mode="online"), "--mode"),
-        (dict(select=True), "--select"),
+        (dict(select=True, lam=None), "--select"),
         (dict(shards=0), "shards"),
         (dict(lam=-1.0), "--lambda"),
     ]:
         with pytest.raises(ValueError, match=word):
-            mmp.train(manifest, client=client, **kwargs)
+            mmp.train(manifest, **{"lam": LAM, "client": client, **kwargs})
 
 
 def test_checkpoint_and_resume_equal_an_uninterrupted_run(client, nav, tmp_path):
     _, manifest = nav
-    full = mmp.train(manifest, algo="subgradient", iterations=20, client=client)
+    full = mmp.train(manifest, lam=LAM, algo="subgradient", iterations=20, client=client)
     ck = tmp_path / "run.ckpt"
     mmp.train(
-        manifest, algo="subgradient", iterations=8, client=client, checkpoint=ck,
+        manifest, lam=LAM, algo="subgradient", iterations=8, client=client, checkpoint=ck,
         checkpoint_every=4,
     )
-    resumed = mmp.train(manifest, algo="subgradient", iterations=20, client=client, resume=ck)
+    resumed = mmp.train(manifest, lam=LAM, algo="subgradient", iterations=20, client=client, resume=ck)
     same(full, resumed)
 
 
@@ -144,7 +146,7 @@ def test_the_shell_command_writes_the_same_model(client, nav, tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert "model written to" in r.stdout
-    same(mmp.train(data, iterations=ITERATIONS), mmp.Model.load(out))
+    same(mmp.train(data, lam=LAM, iterations=ITERATIONS), mmp.Model.load(out))
     bad = subprocess.run(
         [sys.executable, "-m", "mmp.distributed", "train", manifest + ".missing", "-o", out,
          "--scheduler", client.scheduler.address],
@@ -159,4 +161,4 @@ def test_waypoint_datasets_are_refused(client, nav):
             for k in range(data.n_maps)]
     sparse = mmp.GridDataset(maps, data.feature_names)
     with pytest.raises(ValueError, match="waypoint"):
-        mmp.train(sparse, iterations=3, client=client)
+        mmp.train(sparse, lam=LAM, iterations=3, client=client)

@@ -134,3 +134,40 @@ def test_solve_matches_a_hand_computed_chain():
     r = np.ones((3, 1))
     v, pi = mmp.solve(t, r, 0.5, terminals=np.array([2]))
     assert v.tolist() == pytest.approx([1.5, 1.0, 0.0]) and pi.tolist() == [0, 0, -1]
+
+
+def test_frozenlake_8x8_slippery_defaults_learn_the_expert_policy():
+    """gymnasium's FrozenLake 8×8 (slippery), 100 expert episodes, every default: λ is
+    chosen by cross-validation (the fixed 0.01 learns a policy no better than random) and
+    the greedy policy of the learned reward reaches the goal nearly as often as the expert's.
+    Score: (P_goal(learned) − P_goal(random)) / (P_goal(expert) − P_goal(random)), exact."""
+    env = make("FrozenLake", map_name="8x8", is_slippery=True)
+    discount = 0.95
+    rows, S, A, F, policy = expert(env, discount)
+    demos, _ = rollout(env, policy, 100, 0)
+    ds = mmp.TabularDataset.from_gymnasium(env, demos, discount=discount)
+    T = np.zeros((S + 1, A, S + 1))
+    for s, a, s2, p in rows:
+        T[int(s), int(a), int(s2)] += p
+    goal = (F @ np.array([0.0, 1.0])).reshape(S + 1, A)  # the chance of reward 1 (the goal)
+
+    def p_goal(pi):  # pi: (S+1, A) action probabilities; undiscounted, from state 0
+        P = np.einsum("sa,san->sn", pi, T)
+        r = (pi * goal).sum(axis=1)
+        P[S], r[S] = 0.0, 0.0
+        return np.linalg.solve(np.eye(S + 1) - P, r)[0]
+
+    def greedy(reward):
+        _, pi = mmp.solve(rows, reward, discount, terminals=np.array([S]))
+        out = np.zeros((S + 1, A))
+        out[np.arange(S), np.asarray(pi)[:S]] = 1.0
+        return out
+
+    random, best = p_goal(np.full((S + 1, A), 1.0 / A)), p_goal(greedy(goal))
+    model = mmp.train(ds)
+    assert model.lambda_choice == "automatic cross-validation"
+    score = (p_goal(greedy(model.reward(F).reshape(S + 1, A))) - random) / (best - random)
+    assert score >= 0.85, (model.lam, score)
+    fixed = mmp.train(ds, lam=0.01)
+    assert fixed.lambda_choice == "given"
+    assert (p_goal(greedy(fixed.reward(F).reshape(S + 1, A))) - random) / (best - random) < 0.2

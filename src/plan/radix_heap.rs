@@ -92,28 +92,36 @@ impl RadixHeap {
 #[cfg(test)]
 mod tests {
     use super::RadixHeap;
+    /// Pops come out in key order, and what comes out is exactly what went in: the sorted
+    /// popped (key, value) pairs equal the sorted pushed ones (nothing dropped or doubled).
     #[test]
-    fn pops_in_order() {
+    fn pops_in_order_and_returns_every_entry_once() {
         let mut h = RadixHeap::default();
         let mut s = 12345u64;
-        let mut keys = Vec::new();
+        let mut pushed = Vec::new();
+        let mut popped = Vec::new();
         let mut last = 0;
-        for round in 0..2000 {
+        for round in 0..2000u32 {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
             let k = last + (s >> 40);
             h.push(k, round);
-            keys.push(k);
+            pushed.push((k, round));
             if round % 3 == 0 {
-                let (k, _) = h.pop().unwrap();
+                let (k, v) = h.pop().unwrap();
                 assert!(k >= last);
                 last = k;
+                popped.push((k, v));
             }
         }
-        while let Some((k, _)) = h.pop() {
+        while let Some((k, v)) = h.pop() {
             assert!(k >= last);
             last = k;
+            popped.push((k, v));
         }
         assert!(h.is_empty());
+        pushed.sort_unstable();
+        popped.sort_unstable();
+        assert_eq!(pushed, popped);
     }
 }
 

@@ -101,3 +101,42 @@ pub fn brute_force_values(mdp: &Mdp, reward: &[f64]) -> Vec<f64> {
         }
     }
 }
+
+/// Optimal values V*(x) = max_a r(x,a) + γ Σ p V*(x') and the first maximising row per
+/// state, by plain value iteration to 1e-13 (independent of the library's planners).
+pub fn brute_optimal(mdp: &Mdp, reward: &[f64]) -> (Vec<f64>, Vec<Option<usize>>) {
+    let n = mdp.n_states();
+    let q = |v: &[f64], sa: usize| {
+        reward[sa] + mdp.discount() * mdp.successors(sa).map(|(y, p)| p * v[y]).sum::<f64>()
+    };
+    let mut v = vec![0.0; n];
+    for _ in 0..1_000_000 {
+        let next: Vec<f64> = (0..n)
+            .map(|x| {
+                mdp.rows(x)
+                    .map(|sa| q(&v, sa))
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .map(|m| if m == f64::NEG_INFINITY { 0.0 } else { m })
+            .collect();
+        let delta = next
+            .iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        v = next;
+        if delta < 1e-13 {
+            break;
+        }
+    }
+    let policy = (0..n)
+        .map(|x| {
+            mdp.rows(x)
+                .fold(None, |best: Option<usize>, sa| match best {
+                    Some(b) if q(&v, b) >= q(&v, sa) => Some(b),
+                    _ => Some(sa),
+                })
+        })
+        .collect();
+    (v, policy)
+}
