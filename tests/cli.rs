@@ -37,6 +37,54 @@ fn fails(args: &[&str]) -> String {
     err
 }
 
+/// `mmp plan`'s JSON `planned` on held-out map 0 of the shipped grid dataset, under the
+/// model file `model`: its cost is the sum of the printed path's moves, len·(c(x)+c(x'))/2
+/// under the model's cost map, and the optimum the library's planner finds.
+fn check_planned_cost(model: &Path, planned: &serde_json::Value) {
+    let Dataset::Grid(test) = read_dataset("examples/nav/test/manifest.json".as_ref()).unwrap()
+    else {
+        unreachable!()
+    };
+    let model = mmp::model::Model::read(model).unwrap();
+    let map = &test.maps[0].map;
+    let costs = model.grid_cost_map(map);
+    let cells: Vec<(usize, usize)> = planned["path"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            (
+                c[0].as_u64().unwrap() as usize,
+                c[1].as_u64().unwrap() as usize,
+            )
+        })
+        .collect();
+    let by_hand: f64 = cells
+        .windows(2)
+        .map(|m| {
+            let (a, b) = (m[0], m[1]);
+            let (dr, dc) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+            assert!(
+                dr <= 1 && dc <= 1 && dr + dc > 0,
+                "not a move: {a:?} → {b:?}"
+            );
+            let len = if dr + dc == 2 { 2f64.sqrt() } else { 1.0 };
+            len * (costs[a.0 * map.cols() + a.1] + costs[b.0 * map.cols() + b.1]) / 2.0
+        })
+        .sum();
+    let cost = planned["cost"].as_f64().unwrap();
+    assert!(
+        (cost - by_hand).abs() < 1e-9 * by_hand,
+        "{cost} vs {by_hand}"
+    );
+    let lib = model.plan(map, cells[0], *cells.last().unwrap()).unwrap();
+    assert!(
+        (lib.cost - cost).abs() < 1e-9 * cost,
+        "{} vs {cost}",
+        lib.cost
+    );
+}
+
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
@@ -211,51 +259,7 @@ fn train_plan_and_eval_on_the_shipped_grid_dataset() {
     .unwrap();
     assert_eq!(p["path"][0], path[0]);
     assert_eq!(p["path"].as_array().unwrap().last(), path.last());
-    // the reported cost is the sum of the printed path's moves, len·(c(x)+c(x'))/2, under the
-    // model's cost map of that map
-    let Dataset::Grid(test) = read_dataset("examples/nav/test/manifest.json".as_ref()).unwrap()
-    else {
-        unreachable!()
-    };
-    let model = mmp::model::Model::read(&sg).unwrap();
-    let map = &test.maps[0].map;
-    let costs = model.grid_cost_map(map);
-    let cells: Vec<(usize, usize)> = p["path"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| {
-            (
-                c[0].as_u64().unwrap() as usize,
-                c[1].as_u64().unwrap() as usize,
-            )
-        })
-        .collect();
-    let by_hand: f64 = cells
-        .windows(2)
-        .map(|m| {
-            let (a, b) = (m[0], m[1]);
-            let (dr, dc) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
-            assert!(
-                dr <= 1 && dc <= 1 && dr + dc > 0,
-                "not a move: {a:?} → {b:?}"
-            );
-            let len = if dr + dc == 2 { 2f64.sqrt() } else { 1.0 };
-            len * (costs[a.0 * map.cols() + a.1] + costs[b.0 * map.cols() + b.1]) / 2.0
-        })
-        .sum();
-    let cost = p["cost"].as_f64().unwrap();
-    assert!(
-        (cost - by_hand).abs() < 1e-9 * by_hand,
-        "{cost} vs {by_hand}"
-    );
-    // and it is the optimum: the library's planner on the same map finds the same cost
-    let lib = model.plan(map, cells[0], *cells.last().unwrap()).unwrap();
-    assert!(
-        (lib.cost - cost).abs() < 1e-9 * cost,
-        "{} vs {cost}",
-        lib.cost
-    );
+    check_planned_cost(&sg, &p);
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
 }
 
@@ -704,7 +708,25 @@ fn learch_models_train_plan_and_evaluate() {
         "maxent",
         "-q",
     ]);
+    // the command's model is the library's, weight for weight
+    let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
+    let lib = |algorithm, iterations, tolerance| {
+        mmp::train::train(
+            &tabular,
+            &mmp::train::TrainConfig {
+                algorithm,
+                iterations,
+                tolerance,
+                ..Default::default()
+            },
+            &mut mmp::learn::subgradient::Silent,
+        )
+        .unwrap()
+        .model
+    };
+    let maxent = lib(mmp::train::Algorithm::MaxEnt, 500, 1e-6);
     assert_eq!(json(&me)["algorithm"], "maxent");
+    assert_eq!(json(&me)["weights"], serde_json::json!(maxent.weights()));
     ok(&[
         "train",
         "examples/tabular.json",
@@ -718,7 +740,22 @@ fn learch_models_train_plan_and_evaluate() {
         "40",
         "-q",
     ]);
-    assert!(json(&me)["training"]["mixture"].as_array().is_some());
+    let projection = lib(mmp::train::Algorithm::Projection, 40, 0.01);
+    let mixture: Vec<f64> = json(&me)["training"]["mixture"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_f64().unwrap())
+        .collect();
+    assert!((mixture.iter().sum::<f64>() - 1.0).abs() < 1e-6 && mixture.iter().all(|&m| m >= 0.0));
+    assert_eq!(
+        json(&me)["weights"],
+        serde_json::json!(projection.weights())
+    );
+    assert_eq!(
+        json(&me)["training"]["mixture"],
+        projection.training["mixture"]
+    );
 }
 
 #[test]
@@ -917,8 +954,15 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
         (train_tab(&["--iterations", "0"]), "--iterations 0", &m),
         (train_tab(&["--loss-scale", "-2"]), "--loss-scale -2", &m),
     ];
+    let log = d.path().join("iterations.jsonl");
     for (args, says, output) in &cases {
-        let t0 = std::time::Instant::now();
+        // a training run writes its first iteration to --log: refused before any work, it
+        // writes none
+        let mut args = args.clone();
+        if args[0] == "train" {
+            args.extend(["--log", s(&log)]);
+        }
+        let args = &args;
         let err = fails(args);
         assert!(err.contains(says), "mmp {args:?}: {err}");
         assert!(
@@ -930,10 +974,7 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
             "mmp {args:?} left {} behind",
             output.display()
         );
-        assert!(
-            t0.elapsed().as_secs() < 10,
-            "mmp {args:?} did work before refusing"
-        );
+        assert!(!log.exists(), "mmp {args:?} trained before refusing");
     }
     // an output that cannot be written is reported before training, in the write's words
     for (out, says) in [
@@ -1003,7 +1044,8 @@ fn a_minimal_hand_written_model_plans() {
     ]);
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(j["path"][0], serde_json::json!([27, 7]));
-    assert!(j["cost"].as_f64().unwrap() > 0.0);
+    // unit weights, bias 0: each cell costs the sum of its features
+    check_planned_cost(&good, &j);
     let zero = write(d.path(), "zero.json", &model("[0,0,0,0,0,0,0,0]"));
     let err = fails(&[
         "plan",
@@ -1072,6 +1114,29 @@ fn waypoints_and_interactive_learning_from_the_shell() {
         s(&p("c.json")),
     ]);
     assert!(p("c.png").exists() && json(&p("c.json"))["algorithm"] == "coactive");
+    // the command's models are the library's (same defaults, same seed)
+    let grid = |path: &Path| match read_dataset(path).unwrap() {
+        Dataset::Grid(g) => g,
+        Dataset::Tabular(_) => unreachable!(),
+    };
+    use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
+    let lib = coactive(
+        &grid(&test),
+        &CoactiveConfig {
+            rounds: 30,
+            ..Default::default()
+        },
+        &mut |_| mmp::learn::subgradient::Control::Continue,
+    )
+    .unwrap();
+    assert_eq!(
+        json(&p("c.json"))["weights"],
+        serde_json::json!(lib.model.weights())
+    );
+    assert_eq!(
+        json(&p("c.json"))["bias"],
+        serde_json::json!(lib.model.bias())
+    );
     let out = ok(&[
         "interactive",
         "examples/nav/train/manifest.json",
@@ -1089,6 +1154,26 @@ fn waypoints_and_interactive_learning_from_the_shell() {
     assert!(
         out.contains("held-out ratio") && p("curve.png").exists(),
         "{out}"
+    );
+    let lib = dagger(
+        &grid(Path::new("examples/nav/train/manifest.json")),
+        Some(&grid(Path::new("examples/nav/test/manifest.json"))),
+        &DaggerConfig {
+            rounds: 1,
+            ..Default::default()
+        },
+        &mut |_| mmp::learn::subgradient::Control::Continue,
+    )
+    .unwrap();
+    assert_eq!(
+        json(&p("d.json"))["weights"],
+        serde_json::json!(lib.model.weights())
+    );
+    // the printed held-out ratio of the last round is the library's
+    let last = lib.rounds.last().unwrap().held_out.unwrap();
+    assert!(
+        out.contains(&format!("{last:.4}")),
+        "{last:.4} not in {out}"
     );
     // refusals, before any work
     for (args, needle) in [

@@ -43,13 +43,19 @@ fn two_behaviours_follow_their_experts() {
     assert!(roads.heldout_on_road > trees.heldout_on_road);
     assert!(trees.heldout_in_trees > roads.heldout_in_trees);
     for r in &two.runs {
-        assert!(r.heldout_cost_ratio >= 1.0 - 1e-9 && r.heldout_cost_ratio < 1.5);
+        // each plans within 2% of its own expert on the held-out map (measured: 1.000, 1.005)
+        assert!(
+            r.heldout_cost_ratio >= 1.0 - 1e-9 && r.heldout_cost_ratio < 1.02,
+            "{:?}: {}",
+            r.behaviour,
+            r.heldout_cost_ratio
+        );
         assert_eq!(r.heldout_planned.first(), r.heldout_expert.first());
     }
 }
 
 #[test]
-fn more_demonstrations_do_not_hurt_much() {
+fn more_demonstrations_help() {
     let synth = NavSynth {
         size: 48,
         maps: 2,
@@ -67,5 +73,8 @@ fn more_demonstrations_do_not_hurt_much() {
         curve[0].mean_cost_ratio.unwrap(),
         curve[1].mean_cost_ratio.unwrap(),
     );
-    assert!(all <= one + 0.02, "1 demo {one}, 6 demos {all}");
+    // measured: 1.737 from one demonstration, 1.010 from six
+    assert!(one >= 1.0 - 1e-9 && all >= 1.0 - 1e-9);
+    assert!(all < 1.03, "6 demos {all}");
+    assert!(all < one - 0.3, "1 demo {one}, 6 demos {all}");
 }

@@ -78,7 +78,9 @@ fn bad_roads_are_refused_with_the_value() {
         Highway::new(20, -0.5, 0).err(),
         Some(HighwayError::Slip(-0.5))
     );
-    assert!(Highway::new(20, f64::NAN, 0).is_err());
+    assert!(
+        matches!(Highway::new(20, f64::NAN, 0).err(), Some(HighwayError::Slip(s)) if s.is_nan())
+    );
     let e = Highway::new(usize::MAX, 0.1, 0).unwrap_err().to_string();
     assert!(
         e.contains("period") && e.contains(&usize::MAX.to_string()),

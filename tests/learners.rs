@@ -403,52 +403,88 @@ fn losses_and_expert_visitation_follow_the_definitions() {
     assert!(TabularExample::new(mdp, f, mu, vec![0.0; 6], f64::NAN).is_err());
 }
 
+/// The name of the parameter a validation refused.
+fn refused<T: std::fmt::Debug>(r: Result<T, mmp::learn::LearnError>) -> &'static str {
+    match r {
+        Err(mmp::learn::LearnError::Param { name, .. }) => name,
+        other => panic!("expected a parameter error, got {other:?}"),
+    }
+}
+
 #[test]
 fn parameter_validation() {
     let ok = SubgradientParams::default();
     assert!(ok.clone().validate().is_ok());
-    assert!(SubgradientParams {
-        lambda: 0.0,
-        ..ok.clone()
+    let cases = [
+        (
+            SubgradientParams {
+                lambda: 0.0,
+                ..ok.clone()
+            },
+            "lambda",
+        ),
+        (
+            SubgradientParams {
+                lambda: f64::NAN,
+                ..ok.clone()
+            },
+            "lambda",
+        ),
+        (
+            SubgradientParams {
+                iterations: 0,
+                ..ok.clone()
+            },
+            "iterations",
+        ),
+        (
+            SubgradientParams {
+                step: StepRule::InverseSqrt(-1.0),
+                ..ok.clone()
+            },
+            "step",
+        ),
+        (
+            SubgradientParams {
+                lambda: 1.0,
+                step: StepRule::Constant(5.0),
+                ..ok.clone()
+            },
+            "step",
+        ),
+        (
+            SubgradientParams {
+                tolerance: -1.0,
+                ..ok.clone()
+            },
+            "tolerance",
+        ),
+    ];
+    for (params, name) in cases {
+        assert_eq!(refused(params.clone().validate()), name, "{params:?}");
     }
-    .validate()
-    .is_err());
-    assert!(SubgradientParams {
-        lambda: f64::NAN,
-        ..ok.clone()
-    }
-    .validate()
-    .is_err());
-    assert!(SubgradientParams {
-        iterations: 0,
-        ..ok.clone()
-    }
-    .validate()
-    .is_err());
-    assert!(SubgradientParams {
-        step: StepRule::InverseSqrt(-1.0),
-        ..ok.clone()
-    }
-    .validate()
-    .is_err());
-    assert!(SubgradientParams {
-        tolerance: -1.0,
-        ..ok
-    }
-    .validate()
-    .is_err());
-    assert!("const:0.1".parse::<StepRule>().is_ok());
-    assert!("sqrt:2".parse::<StepRule>().is_ok());
-    assert!("1/t".parse::<StepRule>().is_ok());
-    assert!("fast".parse::<StepRule>().is_err());
+    assert_eq!("const:0.1".parse::<StepRule>(), Ok(StepRule::Constant(0.1)));
+    assert_eq!("sqrt:2".parse::<StepRule>(), Ok(StepRule::InverseSqrt(2.0)));
+    assert_eq!("1/t".parse::<StepRule>(), Ok(StepRule::InverseT));
+    let err = "fast".parse::<StepRule>().unwrap_err();
+    assert!(
+        err.contains("\"fast\"") && err.contains("const:ALPHA"),
+        "{err}"
+    );
     let ex = tabular(1);
-    assert!(QpParams {
+    let neg = QpParams {
         lambda: -1.0,
         ..Default::default()
+    };
+    assert_eq!(refused(neg.fit(&ex, &Bounds::free(4))), "lambda");
+    // a box of the wrong dimension
+    match QpParams::default().fit(&ex, &Bounds::free(3)) {
+        Err(e) => assert!(
+            e.to_string().contains('3') && e.to_string().contains('4'),
+            "{e}"
+        ),
+        Ok(_) => panic!("a 3-dimensional box for 4 features was accepted"),
     }
-    .fit(&ex, &Bounds::free(4))
-    .is_err());
-    assert!(QpParams::default().fit(&ex, &Bounds::free(3)).is_err());
 }
 
 #[test]

@@ -130,11 +130,29 @@ fn feature_errors() {
 
 #[test]
 fn gridworld_errors() {
-    assert!(GridWorld::new(vec![], &[], 1.0, 0.0).is_err());
-    assert!(GridWorld::new(vec![vec![1.0, 2.0], vec![1.0]], &[], 1.0, 0.0).is_err());
-    assert!(GridWorld::new(vec![vec![f64::NAN]], &[], 1.0, 0.0).is_err());
-    assert!(GridWorld::new(vec![vec![1.0]], &[(0, 3)], 1.0, 0.0).is_err());
-    assert!(GridWorld::new(vec![vec![1.0]], &[], 1.0, 1.5).is_err());
+    let says = |r: Result<GridWorld, MdpError>, words: &[&str]| {
+        let e = r.err().expect("refused").to_string();
+        for w in words {
+            assert!(e.contains(w), "{w:?} missing from {e:?}");
+        }
+    };
+    says(GridWorld::new(vec![], &[], 1.0, 0.0), &["non-empty"]);
+    says(
+        GridWorld::new(vec![vec![1.0, 2.0], vec![1.0]], &[], 1.0, 0.0),
+        &["row 1", "1 entries", "row 0 has 2"],
+    );
+    says(
+        GridWorld::new(vec![vec![f64::NAN]], &[], 1.0, 0.0),
+        &["rewards[0][0]", "not finite"],
+    );
+    says(
+        GridWorld::new(vec![vec![1.0]], &[(0, 3)], 1.0, 0.0),
+        &["terminals[0]", "[0, 3]", "1×1"],
+    );
+    says(
+        GridWorld::new(vec![vec![1.0]], &[], 1.0, 1.5),
+        &["slip 1.5"],
+    );
     // γ = 1 without terminals fails when turned into an MDP
     let w = GridWorld::new(vec![vec![-1.0, -1.0]], &[], 1.0, 0.0).unwrap();
     assert_eq!(

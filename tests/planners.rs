@@ -76,12 +76,17 @@ proptest! {
 
     #[test]
     fn grid_planner_matches_generic_dijkstra(seed in any::<u64>(), rows in 2usize..12, cols in 2usize..12,
-                                             eight in any::<bool>(), cut in any::<bool>(), narrow in any::<bool>()) {
+                                             eight in any::<bool>(), cut in any::<bool>(), range in 0usize..3) {
         let mut rng = Rng(seed);
-        // narrow cost ranges take the A* branch, wide ones the bucketed Dijkstra
-        let spread = if narrow { 0.5 } else { 4.0 };
+        // narrow cost ranges take the A* branch one-to-one, wider ones the bucketed Dijkstra;
+        // costs spanning 1–10⁶ overflow the buckets and take the radix heap without heuristic
+        let draw = |rng: &mut Rng| match range {
+            0 => 0.5 + 0.5 * rng.uniform(),
+            1 => 0.5 + 4.0 * rng.uniform(),
+            _ => 10f64.powf(6.0 * rng.uniform()),
+        };
         let cost: Vec<f64> = (0..rows * cols)
-            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { 0.5 + spread * rng.uniform() })
+            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { draw(&mut rng) })
             .collect();
         let mut gp = GridPlanner::new(rows, cols);
         gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
@@ -93,7 +98,38 @@ proptest! {
         let (sc, tc) = ((s / cols, s % cols), (t / cols, t % cols));
         let mut ws = GridSearch::default();
         let to_go = gp.cost_to_go(&cost, tc, &mut ws).unwrap();
-        // generic graph Dijkstra on the explicit MDP (only where every open cell reaches t)
+        // Bellman–Ford over the moves `move_cost` defines: the reference on every map,
+        // disconnected ones included (unreachable cells: +∞ in both)
+        let mut reference = vec![f64::INFINITY; rows * cols];
+        reference[t] = 0.0;
+        for _ in 0..rows * cols {
+            let mut changed = false;
+            for &a in &open {
+                for (dr, dc) in [(-1isize, -1isize), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+                    let (r, c) = (a / cols, a % cols);
+                    let (br, bc) = (r as isize + dr, c as isize + dc);
+                    if br < 0 || bc < 0 || br as usize >= rows || bc as usize >= cols {
+                        continue;
+                    }
+                    let b = br as usize * cols + bc as usize;
+                    let m = gp.move_cost(&cost, (r, c), (br as usize, bc as usize));
+                    if m.is_finite() && m + reference[b] < reference[a] - 1e-15 {
+                        reference[a] = m + reference[b];
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        for &i in &open {
+            prop_assert!(
+                to_go[i] == reference[i] || (to_go[i] - reference[i]).abs() < 1e-9 * (1.0 + reference[i]),
+                "cell {}: {} vs {}", i, to_go[i], reference[i]
+            );
+        }
+        // generic graph Dijkstra on the explicit MDP, which needs every open cell to reach t
         let connected = open.iter().all(|&i| to_go[i].is_finite());
         if connected {
             let (mdp, reward) = gp.to_mdp(&cost, sc, tc).unwrap();
@@ -180,9 +216,18 @@ fn shortest_path_planners_reject_bad_costs() {
         Err(PlanError::NonPositiveCellCost { row: 1, col: 1, .. })
     ));
     cost[4] = -2.0;
-    assert!(gp.cost_to_go(&cost, (0, 0), &mut ws).is_err());
+    assert!(matches!(
+        gp.cost_to_go(&cost, (0, 0), &mut ws),
+        Err(PlanError::NonPositiveCellCost { row: 1, col: 1, .. })
+    ));
     cost[4] = f64::NAN;
-    assert!(gp.shortest_path(&cost, (0, 0), (2, 2), &mut ws).is_err());
+    let err = gp
+        .shortest_path(&cost, (0, 0), (2, 2), &mut ws)
+        .unwrap_err();
+    assert!(
+        matches!(err, PlanError::NonPositiveCellCost { row: 1, col: 1, .. }),
+        "{err:?}"
+    );
     cost[4] = f64::INFINITY;
     assert!(matches!(
         gp.shortest_path(&cost, (1, 1), (2, 2), &mut ws),

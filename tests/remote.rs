@@ -228,9 +228,21 @@ fn split_covers_every_part_once_and_balances_examples() {
         }
         assert!(s.iter().all(|r| !r.is_empty()), "{n}: {s:?}");
     }
-    let two = header.split(2);
+    // 16 examples split exactly where balance is possible: 8 + 8, and 4 × 4 (by hand: the
+    // prefix sums 3, 3, 4, 8, 12, 12, 14, 16 reach each share at these parts)
     let count = |r: &Range<usize>| header.examples_per_part[r.clone()].iter().sum::<usize>();
-    assert!(two.iter().all(|r| count(r) >= 6), "{two:?}");
+    assert_eq!(header.split(2), vec![0..4, 4..8]);
+    assert_eq!(header.split(4), vec![0..3, 3..4, 4..5, 5..8]);
+    assert!(header.split(4).iter().all(|r| count(r) == 4));
+    // three shards: no contiguous split beats the largest shard's count
+    let three = header.split(3);
+    let largest = three.iter().map(count).max().unwrap();
+    let best = (1..8)
+        .flat_map(|a| (a + 1..8).map(move |b| (a, b)))
+        .map(|(a, b)| count(&(0..a)).max(count(&(a..b))).max(count(&(b..8))))
+        .min()
+        .unwrap();
+    assert_eq!(largest, best, "{three:?}");
 }
 
 #[test]
