@@ -78,3 +78,41 @@ fn more_demonstrations_help() {
     assert!(all < 1.03, "6 demos {all}");
     assert!(all < one - 0.3, "1 demo {one}, 6 demos {all}");
 }
+
+/// `nav::evaluate` on a 2×3 map worked by hand. Feature 1 marks cell (0,1); θ = (bias 1,
+/// w 10) makes it cost 11, so the planner detours through row 1: (0,0) (1,0) (1,1) (1,2)
+/// (0,2), 4 unit moves under the true cost 1 everywhere, against the expert's straight
+/// (0,0) (0,1) (0,2) of 2 moves: cost ratio 4/2 = 2; the expert cells missed: (0,1), loss
+/// 1/3; overlap |{(0,0),(0,2)}| / 6 cells = 1/3. With w = 0 the plan is the expert's.
+#[test]
+fn held_out_metrics_match_a_hand_computed_map() {
+    use mmp::data::{GridDataset, GridRecord};
+    use mmp::nav::{evaluate, summarise};
+    use mmp::plan::Connectivity;
+    use std::sync::Arc;
+    let feats = vec![0f32, 1.0, 0.0, 0.0, 0.0, 0.0];
+    let map = GridMap::new(2, 3, 1, feats, None).unwrap();
+    let ds = GridDataset::new(
+        vec!["marked".into()],
+        Connectivity::Four,
+        vec![GridRecord {
+            map: Arc::new(map),
+            paths: vec![vec![(0, 0), (0, 1), (0, 2)]],
+            waypoints: vec![],
+            weight: 1.0,
+            true_cost: Some(vec![1.0; 6]),
+        }],
+    )
+    .unwrap();
+    let e = &evaluate(&ds, &[1.0, 10.0]).unwrap()[0];
+    assert_eq!((e.planned_cells, e.expert_cells), (5, 3));
+    assert!((e.cost_ratio.unwrap() - 2.0).abs() < 1e-12);
+    assert!((e.loss - 1.0 / 3.0).abs() < 1e-12);
+    assert!((e.overlap - 1.0 / 3.0).abs() < 1e-12);
+    let same = &evaluate(&ds, &[1.0, 0.0]).unwrap()[0];
+    assert_eq!(same.cost_ratio, Some(1.0));
+    assert_eq!((same.loss, same.overlap), (0.0, 1.0));
+    let s = summarise(&[e.clone(), same.clone()]);
+    assert!((s.mean_cost_ratio.unwrap() - 1.5).abs() < 1e-12);
+    assert!((s.mean_overlap - 2.0 / 3.0).abs() < 1e-12);
+}

@@ -89,14 +89,12 @@ fn every_learner_reports_and_stops_on_request() {
         &gex,
         &Bounds::free(gb.dim()),
     );
-    // the QP has no iterations of ours: it asks poll() every 50 ms and stops with
-    // Interrupted (this small one may be solved before the first poll; `tests/reliability.rs`
-    // stops a long one)
+    // the QP has no iterations of ours: it asks poll() before the solve and every 50 ms
+    // during it, and stops with Interrupted (`tests/reliability.rs` stops a long solve)
     let mut o = StopAtFirst::default();
     match QpParams::default().fit_with(&ex, &free, &mut o) {
-        Err(LearnError::Interrupted(_)) => assert!(o.polls >= 1),
-        Ok(_) => {}
-        Err(e) => panic!("qp: {e}"),
+        Err(LearnError::Interrupted(0)) => assert_eq!(o.polls, 1),
+        other => panic!("qp went on after the observer said stop: {other:?}"),
     }
 }
 

@@ -131,7 +131,7 @@ fn feature_errors() {
 #[test]
 fn gridworld_errors() {
     let says = |r: Result<GridWorld, MdpError>, words: &[&str]| {
-        let e = r.err().expect("refused").to_string();
+        let e = r.map(|_| ()).expect_err("refused").to_string();
         for w in words {
             assert!(e.contains(w), "{w:?} missing from {e:?}");
         }

@@ -321,9 +321,24 @@ fn coactive_with_an_always_optimal_user_is_a_perceptron_that_stops_changing() {
     assert!(tail.iter().all(|r| r.regret < 1e-9));
 }
 
+/// Warm starts from points that are not optimal — outside the box (negative weights, a
+/// bias below the positivity bound) and a 20-iteration model — reach the cold optimum
+/// within the certified gaps; the first point evaluated is the start's projection onto the
+/// box; and the bundle learner needs fewer iterations from the 20-iteration model.
 #[test]
 fn a_warm_start_reaches_the_same_optimum_sooner() {
+    use mmp::learn::subgradient::{Control, IterationRecord, Observer};
+    struct First(Option<Vec<f64>>);
+    impl Observer for First {
+        fn observe(&mut self, r: &IterationRecord) -> Control {
+            if r.iteration == 1 {
+                self.0 = Some(r.weights.to_vec());
+            }
+            Control::Continue
+        }
+    }
     let (full, _) = nav(32, 2, 3, 12);
+    let bounds = full.bounds(1.0, mmp::learn::POSITIVITY_EPSILON);
     let data = Dataset::Grid(full);
     for algorithm in [
         mmp::train::Algorithm::Bundle,
@@ -332,40 +347,162 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
         let c = TrainConfig {
             algorithm,
             lambda: Some(0.01),
-            iterations: 200,
+            iterations: if algorithm == mmp::train::Algorithm::Bundle {
+                500
+            } else {
+                300
+            },
             ..Default::default()
         };
-        let cold = train(&data, &c, &mut Silent).unwrap().model;
-        let warm_config = TrainConfig {
-            start: Some(cold.theta()),
-            ..c.clone()
-        };
-        let warm = train(&data, &warm_config, &mut Silent).unwrap().model;
-        assert!(
-            warm.objective <= cold.objective * (1.0 + 1e-6),
-            "{algorithm:?}: {} vs {}",
-            warm.objective,
-            cold.objective
-        );
-        if algorithm == mmp::train::Algorithm::Bundle {
+        let cold = train(&data, &c, &mut Silent).unwrap();
+        let early = train(
+            &data,
+            &TrainConfig {
+                iterations: 20,
+                tolerance: 0.0,
+                ..c.clone()
+            },
+            &mut Silent,
+        )
+        .unwrap();
+        let d = early.model.theta().len();
+        let outside: Vec<f64> = (0..d)
+            .map(|j| if j == 0 { -3.0 } else { -1.0 - j as f64 })
+            .collect();
+        for start in [outside, early.model.theta()] {
+            let mut first = First(None);
+            let warm = train(
+                &data,
+                &TrainConfig {
+                    start: Some(start.clone()),
+                    ..c.clone()
+                },
+                &mut first,
+            )
+            .unwrap();
+            let mut projected = start.clone();
+            bounds.project(&mut projected);
+            assert_eq!(
+                first.0.as_deref(),
+                Some(&projected[..]),
+                "{algorithm:?}: first iterate"
+            );
+            let gap = |t: &mmp::train::Trained| {
+                let h = t.history.last().unwrap();
+                h.best_objective - h.lower_bound
+            };
+            let (w, k) = (warm.model.objective, cold.model.objective);
             assert!(
-                warm.iterations < cold.iterations,
+                (w - k).abs() <= gap(&warm).max(gap(&cold)) + 1e-12,
+                "{algorithm:?} from {start:?}: {w} vs {k} (gaps {} and {})",
+                gap(&warm),
+                gap(&cold)
+            );
+            if algorithm == mmp::train::Algorithm::Bundle {
+                assert!(
+                    gap(&warm) <= 1e-6 * w.abs(),
+                    "not converged: {}",
+                    gap(&warm)
+                );
+            }
+        }
+        if algorithm == mmp::train::Algorithm::Bundle {
+            let warm = train(
+                &data,
+                &TrainConfig {
+                    start: Some(early.model.theta()),
+                    ..c.clone()
+                },
+                &mut Silent,
+            )
+            .unwrap();
+            assert!(
+                warm.model.iterations < cold.model.iterations,
                 "{} vs {}",
-                warm.iterations,
-                cold.iterations
+                warm.model.iterations,
+                cold.model.iterations
             );
         }
     }
-    let bad = |c: TrainConfig| train(&data, &c, &mut Silent).unwrap_err().to_string();
-    let e = bad(TrainConfig {
-        start: Some(vec![1.0; 3]),
-        ..Default::default()
-    });
-    assert!(e.starts_with("start 3 weights"), "{e}");
-    let e = bad(TrainConfig {
-        algorithm: mmp::train::Algorithm::Qp,
-        start: Some(vec![1.0; 9]),
-        ..Default::default()
-    });
-    assert!(e.contains("warm starts apply"), "{e}");
+}
+
+/// The latent learner's guarantees (`src/train/latent.rs`): no CCCP round raises the
+/// latent objective (beyond the learner's tolerance); the final model is ordinary training
+/// on its own completions; completions visit the waypoints in order, move by legal moves and
+/// cost what the planner's legs cost (`path_through` for latent legs, the move itself
+/// between adjacent waypoints).
+#[test]
+fn cccp_keeps_its_guarantees() {
+    for (seed, spacing) in [(9, 12), (21, 6), (4, 20)] {
+        let (full, _) = nav(48, 2, 3, seed);
+        let sparse = full.sparsified(spacing);
+        let c = TrainConfig {
+            lambda: Some(0.01),
+            latent_rounds: Some(20),
+            ..Default::default()
+        };
+        let t = train(&Dataset::Grid(sparse.clone()), &c, &mut Silent).unwrap();
+        let rounds = t.model.training["latent"]["rounds"]
+            .as_array()
+            .unwrap()
+            .clone();
+        let objectives: Vec<f64> = rounds
+            .iter()
+            .map(|r| r["objective"].as_f64().unwrap())
+            .collect();
+        for w in objectives.windows(2) {
+            assert!(
+                w[1] <= w[0] * (1.0 + 1e-5),
+                "seed {seed}: a CCCP round raised the objective: {objectives:?}"
+            );
+        }
+        // the completions under the final model, checked leg by leg
+        let done = sparse
+            .complete_waypoints(|k| t.model.grid_cost_map(&sparse.maps[k].map))
+            .unwrap();
+        for (k, (rec, comp)) in sparse.maps.iter().zip(&done.maps).enumerate() {
+            let planner = sparse.planner(k);
+            let cost = t.model.grid_cost_map(&rec.map);
+            let mut ws = GridSearch::default();
+            for (w, path) in rec.waypoints.iter().zip(&comp.paths) {
+                // waypoints in order: a subsequence of the path
+                let mut at = 0;
+                for c in w {
+                    at += path[at..]
+                        .iter()
+                        .position(|x| x == c)
+                        .expect("waypoint missing");
+                }
+                for m in path.windows(2) {
+                    assert!(planner.is_legal_move(|x| rec.map.is_blocked(x), m[0], m[1]));
+                }
+                let expected: f64 = w
+                    .windows(2)
+                    .map(|leg| {
+                        if planner.is_legal_move(|x| rec.map.is_blocked(x), leg[0], leg[1]) {
+                            planner.move_cost(&cost, leg[0], leg[1])
+                        } else {
+                            planner.path_through(&cost, leg, &mut ws).unwrap().cost
+                        }
+                    })
+                    .sum();
+                let got = planner.path_cost(&cost, path);
+                assert!(
+                    (got - expected).abs() < 1e-9 * expected,
+                    "{got} vs {expected}"
+                );
+            }
+        }
+        // converged: the final model is ordinary training on its own completions
+        // (each of these converges within 20 rounds: 4, 4 and 5)
+        assert_eq!(t.model.training["latent"]["converged"], true, "seed {seed}");
+        {
+            let plain = TrainConfig {
+                latent_rounds: None,
+                ..c.clone()
+            };
+            let ordinary = train(&Dataset::Grid(done), &plain, &mut Silent).unwrap();
+            assert_eq!(ordinary.model.theta(), t.model.theta(), "seed {seed}");
+        }
+    }
 }

@@ -195,8 +195,8 @@ impl QpParams {
         self.fit_observed(examples, bounds, &mut super::subgradient::Silent)
     }
 
-    /// [`QpParams::fit`], asking `observer.poll()` every 50 ms while Clarabel solves (on a
-    /// thread of its own); [`Control::Stop`](super::subgradient::Control::Stop) ends the solve
+    /// [`QpParams::fit`], asking `observer.poll()` once before the solve and every 50 ms
+    /// while Clarabel solves (on a thread of its own); [`Control::Stop`](super::subgradient::Control::Stop) ends the solve
     /// after its current interior-point iteration with [`LearnError::Interrupted`].
     pub fn fit_observed(
         &self,
@@ -208,6 +208,11 @@ impl QpParams {
         use std::sync::Arc;
         let prob = self.build(examples, bounds)?;
         let (n, d) = (examples.len(), examples[0].dim());
+        // asked once before the solve starts, so a caller that stops at once (or a Ctrl-C
+        // already pressed) is heard even when the solve would end before the first 50 ms
+        if observer.poll() == super::subgradient::Control::Stop {
+            return Err(LearnError::Interrupted(0));
+        }
         let stop = Arc::new(AtomicBool::new(false));
         let (tx, rx) = std::sync::mpsc::channel::<()>();
         std::thread::scope(|scope| {

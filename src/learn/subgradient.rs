@@ -440,10 +440,13 @@ impl SubgradientLearner {
             let c0 = evaluate(examples, &st.weights, lambda)?.objective;
             st.radius = (2.0 * c0 / lambda).sqrt();
         }
+        // the point the iteration's objective is evaluated at (batch: before the step)
+        let mut evaluated = st.weights.clone();
         while st.iteration < p.iterations {
             let mut step_size = 0.0;
             let eval = match p.mode {
                 Mode::Batch => {
+                    evaluated.clone_from(&st.weights);
                     let ev = evaluate(examples, &st.weights, lambda)?;
                     self.account(&mut st, &ev.subgradient, ev.objective, bounds);
                     st.steps += 1;
@@ -475,6 +478,7 @@ impl SubgradientLearner {
                     }
                     let ev = evaluate(examples, &st.weights, lambda)?;
                     self.account(&mut st, &ev.subgradient, ev.objective, bounds);
+                    evaluated.clone_from(&st.weights);
                     ev
                 }
             };
@@ -494,7 +498,7 @@ impl SubgradientLearner {
                 step_size,
                 subgradient_norm: norm(&eval.subgradient),
                 oracle_calls: st.oracle_calls(n, p.mode),
-                weights: &st.weights,
+                weights: &evaluated,
                 state: Snapshot::Subgradient(&st),
             };
             if observer.observe(&record) == Control::Stop {

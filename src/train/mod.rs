@@ -297,7 +297,13 @@ pub fn train_from(
                         "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
                     ));
                 }
-                return latent::train_latent(g, config, observer);
+                let mut t = latent::train_latent(g, config, observer)?;
+                t.lambda_choice = match config.lambda {
+                    Some(_) => LambdaChoice::Given,
+                    None => LambdaChoice::Default(AutoSkip::Waypoints),
+                };
+                t.model.training["lambda_choice"] = json!(t.lambda_choice.tag());
+                return Ok(t);
             }
         }
         let (select, choice) = match auto::plan(dataset, config) {
