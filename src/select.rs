@@ -24,7 +24,7 @@
 
 use crate::data::{Demo, GridDataset, TabularDataset};
 use crate::learn::bundle::BundleParams;
-use crate::learn::subgradient::Silent;
+use crate::learn::subgradient::{Control, IterationRecord, Observer, Silent, StopReason};
 use crate::learn::{GridLoss, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
 use crate::plan::Planner;
 
@@ -87,6 +87,27 @@ impl Selection {
     /// The selected trial.
     pub fn chosen(&self) -> &Trial {
         &self.trials[self.best]
+    }
+}
+
+/// Passes the caller's stop requests (`poll`) to every fold's fit, and nothing else: the
+/// folds' iterations are not the caller's training run.
+struct PollOnly<'a>(&'a mut dyn Observer);
+
+impl Observer for PollOnly<'_> {
+    fn observe(&mut self, _: &IterationRecord) -> Control {
+        self.0.poll()
+    }
+    fn poll(&mut self) -> Control {
+        self.0.poll()
+    }
+}
+
+/// A fold's fit stopped by the caller ends the selection.
+fn check_stopped(stop: StopReason, iterations: usize) -> Result<(), LearnError> {
+    match stop {
+        StopReason::Interrupted => Err(LearnError::Interrupted(iterations)),
+        _ => Ok(()),
     }
 }
 
@@ -192,6 +213,18 @@ impl SelectParams {
 
     /// Cross-validates on a grid dataset with the given loss kind (the scale is searched).
     pub fn select_grid(&self, ds: &GridDataset, loss: GridLoss) -> Result<Selection, LearnError> {
+        self.select_grid_observed(ds, loss, &mut Silent)
+    }
+
+    /// [`SelectParams::select_grid`], stopped with [`LearnError::Interrupted`] when
+    /// `observer` asks (its `poll` is asked after every iteration of every fold's fit).
+    pub fn select_grid_observed(
+        &self,
+        ds: &GridDataset,
+        loss: GridLoss,
+        observer: &mut dyn Observer,
+    ) -> Result<Selection, LearnError> {
+        let mut poll = PollOnly(observer);
         let scales = self.check(1.0)?;
         let units: Vec<(usize, usize)> = ds
             .maps
@@ -228,7 +261,8 @@ impl SelectParams {
                     ..self.learner.clone()
                 }
                 .validate()?
-                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut Silent)?;
+                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
+                check_stopped(fit.stop, fit.iterations)?;
                 let evals = crate::nav::evaluate(test, &fit.weights).map_err(|(k, p, e)| {
                     LearnError::Example {
                         example: 0,
@@ -248,6 +282,19 @@ impl SelectParams {
         loss: Option<LossKind>,
         horizon: Option<usize>,
     ) -> Result<Selection, LearnError> {
+        self.select_tabular_observed(ds, loss, horizon, &mut Silent)
+    }
+
+    /// [`SelectParams::select_tabular`], stopped with [`LearnError::Interrupted`] when
+    /// `observer` asks (its `poll` is asked after every iteration of every fold's fit).
+    pub fn select_tabular_observed(
+        &self,
+        ds: &TabularDataset,
+        loss: Option<LossKind>,
+        horizon: Option<usize>,
+        observer: &mut dyn Observer,
+    ) -> Result<Selection, LearnError> {
+        let mut poll = PollOnly(observer);
         let scales = self.check(ds.loss_scale)?;
         let kind = loss.unwrap_or(ds.loss);
         let by_examples = ds.examples.len() >= 2;
@@ -326,7 +373,8 @@ impl SelectParams {
                     ..self.learner.clone()
                 }
                 .validate()?
-                .fit(&ex, &train.bounds(), &mut Silent)?;
+                .fit(&ex, &train.bounds(), &mut poll)?;
+                check_stopped(fit.stop, fit.iterations)?;
                 let mut total = 0.0;
                 for (i, e) in held {
                     let plan = e

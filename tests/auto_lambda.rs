@@ -239,3 +239,36 @@ fn the_budget_decides_on_large_grids() {
     }
     assert_eq!(t.model.lambda, DEFAULT_LAMBDA);
 }
+
+/// A stop asked for while λ is being chosen ends the selection (its folds' fits poll the
+/// caller's observer), instead of being heard only when the final fit starts.
+#[test]
+fn a_stop_during_the_automatic_choice_is_heard() {
+    use mmp::learn::subgradient::{Control, IterationRecord, Observer};
+    use mmp::learn::LearnError;
+    use mmp::train::TrainError;
+    struct StopAtOnce {
+        polls: usize,
+        observed: usize,
+    }
+    impl Observer for StopAtOnce {
+        fn observe(&mut self, _: &IterationRecord) -> Control {
+            self.observed += 1;
+            Control::Stop
+        }
+        fn poll(&mut self) -> Control {
+            self.polls += 1;
+            Control::Stop
+        }
+    }
+    let mut o = StopAtOnce {
+        polls: 0,
+        observed: 0,
+    };
+    match train(&frozenlake(), &TrainConfig::default(), &mut o) {
+        Err(TrainError::Learn(LearnError::Interrupted(_))) => {}
+        other => panic!("expected an interrupted selection, got {other:?}"),
+    }
+    // the folds' iterations are not reported as the run's own
+    assert_eq!((o.polls, o.observed), (1, 0));
+}

@@ -215,9 +215,15 @@ fn sigint_stops(algo: &str) {
 }
 
 /// Generates a 96² map with `paths` expert paths under `dir`, starts `mmp train` on it with
-/// `extra` arguments, sends SIGINT after 1.5 s and returns the output and how long the run
-/// took to stop after the signal.
-fn train_then_sigint(dir: &Path, paths: &str, model: &Path, extra: &[&str]) -> (Output, Duration) {
+/// `extra` arguments, sends SIGINT once `ready` holds and returns the output and how long the
+/// run took to stop after the signal.
+fn train_then_sigint(
+    dir: &Path,
+    paths: &str,
+    model: &Path,
+    extra: &[&str],
+    ready: Ready,
+) -> (Output, Duration) {
     let data = dir.join("nav");
     let o = run(&[
         "gen",
@@ -235,38 +241,99 @@ fn train_then_sigint(dir: &Path, paths: &str, model: &Path, extra: &[&str]) -> (
     let manifest = data.join("train/manifest.json");
     let mut args = vec!["train", s(&manifest), "-o", s(model)];
     args.extend_from_slice(extra);
-    sigint_after(&args, Duration::from_millis(1500))
+    sigint_when(&args, ready)
 }
 
-/// Runs `mmp ARGS`, sends SIGINT after `wait` and returns the output and how long the run
-/// took to stop after the signal.
-fn sigint_after(args: &[&str], wait: Duration) -> (Output, Duration) {
-    let child = bin()
+/// What a run shows once its work has begun (and its Ctrl-C handler is installed).
+enum Ready<'a> {
+    /// A line in this log file (`--log`: written after each iteration or round).
+    LogLine(&'a Path),
+    /// This text on stderr.
+    Stderr(&'static str),
+}
+
+/// Runs `mmp ARGS`, sends SIGINT as soon as `ready` is observed (at most 120 s) and
+/// returns the output and how long the run took to stop after the signal.
+fn sigint_when(args: &[&str], ready: Ready) -> (Output, Duration) {
+    use std::io::Read;
+    let mut child = bin()
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(wait);
+    let mut pipe = child.stderr.take().unwrap();
+    let stderr = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink = stderr.clone();
+    let reader = std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = pipe.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            sink.lock().unwrap().extend_from_slice(&buf[..n]);
+        }
+    });
     let t0 = Instant::now();
+    loop {
+        let seen = match &ready {
+            Ready::LogLine(p) => std::fs::read(p).is_ok_and(|b| b.contains(&b'\n')),
+            Ready::Stderr(text) => String::from_utf8_lossy(&stderr.lock().unwrap()).contains(text),
+        };
+        if seen {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "mmp {args:?} ended ({status}) before it was ready: {}",
+                String::from_utf8_lossy(&stderr.lock().unwrap())
+            );
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "mmp {args:?} never got ready"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let t1 = Instant::now();
     let k = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(k.success());
-    let out = child.wait_with_output().unwrap();
-    (out, t0.elapsed())
+    let status = child.wait().unwrap();
+    let took = t1.elapsed();
+    reader.join().unwrap();
+    let stderr = stderr.lock().unwrap().clone();
+    (
+        Output {
+            status,
+            stdout: Vec::new(),
+            stderr,
+        },
+        took,
+    )
 }
 
 #[test]
 fn sigint_stops_maxent_on_grids_and_writes_the_latest_model() {
     let d = tempfile::tempdir().unwrap();
     let m = d.path().join("m.json");
+    let log = d.path().join("log.jsonl");
     let (out, _) = train_then_sigint(
         d.path(),
         "4",
         &m,
-        &["--algo", "maxent", "--iterations", "100000", "-q"],
+        &[
+            "--algo",
+            "maxent",
+            "--iterations",
+            "100000",
+            "-q",
+            "--log",
+            s(&log),
+        ],
+        Ready::LogLine(&log),
     );
     assert_eq!(out.status.code(), Some(130));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -568,7 +635,13 @@ fn plan_reports_an_unreachable_goal() {
 fn sigint_stops_a_qp_solve_promptly() {
     let d = tempfile::tempdir().unwrap();
     let m = d.path().join("m.json");
-    let (out, took) = train_then_sigint(d.path(), "6", &m, &["--algo", "qp"]);
+    let (out, took) = train_then_sigint(
+        d.path(),
+        "6",
+        &m,
+        &["--algo", "qp", "--lambda", "0.01"],
+        Ready::Stderr("may take minutes"),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     // Clarabel checks the callback once per interior-point iteration, each of which takes
@@ -600,6 +673,7 @@ fn sigint_stops_interactive_learning_and_writes_the_model_so_far() {
         "3",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = d.path().join("rounds.jsonl");
     let m = d.path().join("co.json");
     let manifest = data.join("train/manifest.json");
     let args = [
@@ -612,8 +686,10 @@ fn sigint_stops_interactive_learning_and_writes_the_model_so_far() {
         "-o",
         s(&m),
         "-q",
+        "--log",
+        s(&log),
     ];
-    let (out, _) = sigint_after(&args, Duration::from_millis(1500));
+    let (out, _) = sigint_when(&args, Ready::LogLine(&log));
     assert_eq!(out.status.code(), Some(130));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("model so far"), "{err}");

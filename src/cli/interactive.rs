@@ -27,6 +27,10 @@ pub struct InteractiveArgs {
     /// The learning-curve picture [default: OUTPUT with .png].
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Write one JSON line per round to this file as it ends (DAgger: round, expert paths,
+    /// held-out ratios; coactive: round, regret, average regret, improved, weights).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
     /// DAgger: held-out grid dataset with true costs to score each round on.
     #[arg(long)]
     pub test: Option<PathBuf>,
@@ -96,6 +100,9 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         .unwrap_or_else(|| a.output.with_extension("png"));
     mmp::io::check_writable(&a.output)?;
     mmp::io::check_writable(&plot)?;
+    if let Some(log) = &a.log {
+        mmp::io::check_writable(log)?;
+    }
     if a.rounds == 0 {
         anyhow::bail!("--rounds 0: give at least 1");
     }
@@ -130,11 +137,14 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             .validate_for_kind(true)
             .with_context(|| file.clone())?;
         let b = bar(a.rounds + 1, a.quiet);
+        let mut log = RoundLog::create(a.log.as_deref())?;
         let out = dagger(&data, test.as_ref(), &config, &mut |r| {
+            log.write(r);
             step(&b, r.round + 1, format!("{} expert paths", r.expert_paths))
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
+        log.finish()?;
         finish(a, &plot, out.table(), dagger_chart(&out.rounds)?, out)
     } else {
         for (given, option) in [
@@ -156,7 +166,9 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             seed: a.seed,
         };
         let b = bar(a.rounds, a.quiet);
+        let mut log = RoundLog::create(a.log.as_deref())?;
         let out = coactive(&data, &config, &mut |r| {
+            log.write(r);
             step(
                 &b,
                 r.round,
@@ -165,7 +177,50 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
+        log.finish()?;
         finish(a, &plot, out.summary(), coactive_chart(&out.rounds)?, out)
+    }
+}
+
+/// `--log`: one JSON line per round, flushed as the round ends (a failed write is reported
+/// when the run ends, not mid-round).
+struct RoundLog {
+    file: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
+    error: Option<std::io::Error>,
+}
+
+impl RoundLog {
+    fn create(path: Option<&Path>) -> Result<Self> {
+        let file = match path {
+            Some(p) => Some((
+                p.to_path_buf(),
+                std::io::BufWriter::new(
+                    std::fs::File::create(p)
+                        .with_context(|| format!("{}: cannot write the log", p.display()))?,
+                ),
+            )),
+            None => None,
+        };
+        Ok(RoundLog { file, error: None })
+    }
+
+    fn write(&mut self, round: &impl serde::Serialize) {
+        use std::io::Write;
+        if let (Some((_, f)), None) = (&mut self.file, &self.error) {
+            let line = serde_json::to_string(round).unwrap_or_default();
+            if let Err(e) = writeln!(f, "{line}").and_then(|_| f.flush()) {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    fn finish(self) -> Result<()> {
+        match (self.file, self.error) {
+            (Some((p, _)), Some(e)) => {
+                Err(anyhow::Error::new(e).context(format!("{}: writing the log", p.display())))
+            }
+            _ => Ok(()),
+        }
     }
 }
 

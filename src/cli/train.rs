@@ -238,7 +238,8 @@ impl Observer for TrainObserver {
                 "oracle_calls": r.oracle_calls,
                 "elapsed_s": self.start.elapsed().as_secs_f64(),
             });
-            if writeln!(w, "{line}").is_err() {
+            // flushed per iteration: the log can be followed while the run goes on
+            if writeln!(w, "{line}").and_then(|_| w.flush()).is_err() {
                 self.log_error = true;
                 return Control::Stop;
             }
@@ -302,11 +303,12 @@ pub fn train_on(
     }
     .map_err(resume_at);
     obs.finish()?;
-    if trained.is_err()
-        && crate::cli::interrupted()
-        && config.algorithm == mmp::train::Algorithm::Qp
-    {
-        eprintln!("interrupted: the QP solve was stopped; no model was written");
+    if trained.is_err() && crate::cli::interrupted() {
+        if config.algorithm == mmp::train::Algorithm::Qp {
+            eprintln!("interrupted: the QP solve was stopped; no model was written");
+        } else {
+            eprintln!("interrupted while choosing λ by cross-validation; no model was written");
+        }
         std::process::exit(130);
     }
     let mut trained = trained?;

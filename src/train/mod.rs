@@ -334,11 +334,14 @@ pub fn train_from(
         };
         let selection = match dataset {
             Dataset::Grid(ds) => params
-                .select_grid(ds, grid_loss(config))
+                .select_grid_observed(ds, grid_loss(config), observer)
                 .map_err(|e| locate(ds, e))?,
-            Dataset::Tabular(ds) => {
-                params.select_tabular(ds, tabular_loss(config), config.horizon)?
-            }
+            Dataset::Tabular(ds) => params.select_tabular_observed(
+                ds,
+                tabular_loss(config),
+                config.horizon,
+                observer,
+            )?,
         };
         let chosen = selection.chosen();
         let final_config = TrainConfig {
