@@ -1,7 +1,6 @@
 import json
 import os
 import pathlib
-import shutil
 import subprocess
 
 import pytest
@@ -10,18 +9,27 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 def mmp_binary():
-    """The `mmp` command: $MMP_BIN (CI sets it) or the repository's release build."""
+    """The `mmp` command of this repository: $MMP_BIN (CI sets it) or its release build —
+    never one found on PATH, which may be another version. Missing, the tests that need it
+    fail: they are not skipped."""
     env = os.environ.get("MMP_BIN")
     if env:
         assert pathlib.Path(env).exists(), f"MMP_BIN={env} does not exist"
         return env
     p = REPO / "target" / "release" / "mmp"
-    if p.exists():
-        return str(p)
-    found = shutil.which("mmp")
-    if found:
-        return found
-    pytest.skip("the mmp binary is not built (cargo build --release)")
+    assert p.exists(), f"{p} is not built: run `cargo build --release` (or set MMP_BIN)"
+    return str(p)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With MMP_NO_SKIPS=1 (CI sets it) a skipped test is a failure: a suite that passes
+    while tests did not run is not a pass."""
+    outcome = yield
+    report = outcome.get_result()
+    if os.environ.get("MMP_NO_SKIPS") == "1" and report.skipped:
+        report.outcome = "failed"
+        report.longrepr = f"skipped, and MMP_NO_SKIPS=1 forbids skips: {report.longrepr}"
 
 
 @pytest.fixture

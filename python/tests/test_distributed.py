@@ -13,7 +13,7 @@ import pytest
 
 import mmp
 
-distributed = pytest.importorskip("distributed")
+import distributed
 
 # a given λ: distributed training does not cross-validate (one machine would, by default)
 LAM = 0.01
@@ -68,8 +68,7 @@ def test_tabular_equals_one_machine_bit_for_bit(client, repo, algo):
 
 
 def test_gymnasium_dataset_equals_one_machine(client):
-    pytest.importorskip("gymnasium")
-    from test_tabular import expert, make, rollout  # the Taxi test's expert demonstrations
+    from test_gymnasium import expert, make, rollout  # the Taxi test's expert demonstrations
 
     env = make("Taxi")
     _, _, _, _, policy = expert(env, 0.95)
@@ -79,26 +78,35 @@ def test_gymnasium_dataset_equals_one_machine(client):
     same(local, mmp.train(data, lam=LAM, iterations=10, client=client))
 
 
-def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, nav):
-    data, manifest = nav
-    local = mmp.train(data, lam=LAM, algo="bundle", iterations=ITERATIONS)
-    killed = []
-
-    def kill_one(round_index, c, futures):
-        # round 3's tasks are submitted and running: kill the process of shard 0's worker
-        if round_index == 3 and not killed:
-            pids = c.run(os.getpid)
-            holder = next(iter(pids))
-            os.kill(pids[holder], signal.SIGKILL)
-            killed.append(holder)
-
+def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, tmp_path):
+    """A worker SIGKILLed while round 3's tasks are still running (checked: at least one of
+    the round's futures had not finished when the kill was sent; 400² maps make a task take
+    tens of milliseconds) changes nothing: the same model as one machine."""
     from mmp import distributed as d
 
-    opts = dict(algo="bundle", lam=LAM, iterations=ITERATIONS)
-    model = d._train(client, manifest, opts, None, None, None, 10, None, on_round=kill_one)
-    assert killed
-    same(local, model)
-    client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
+    data, _ = mmp.generate_nav(size=400, maps=2, paths=2, test_maps=1, seed=3)
+    data.save(tmp_path / "manifest.json")
+    manifest = str(tmp_path / "manifest.json")
+    iterations = 8
+    local = mmp.train(data, lam=LAM, algo="bundle", iterations=iterations)
+    opts = dict(algo="bundle", lam=LAM, iterations=iterations)
+    for attempt in range(3):
+        struck = []
+
+        def kill_one(round_index, c, futures):
+            if round_index == 3 and not struck:
+                running = [not f.done() for f in futures]
+                pids = c.run(os.getpid)
+                os.kill(pids[next(iter(pids))], signal.SIGKILL)
+                struck.append(any(running))
+
+        model = d._train(client, manifest, opts, None, None, None, 10, None, on_round=kill_one)
+        assert struck, "the kill was never sent"
+        same(local, model)
+        client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
+        if struck[0]:
+            return
+    pytest.fail("three kills in a row came after round 3's tasks had finished")
 
 
 def test_a_shard_that_cannot_load_names_the_map(client, nav, tmp_path):

@@ -3,7 +3,9 @@ map and path, models that go both ways between Python and the CLI, one copy of t
 features."""
 
 import json
-import resource
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -103,14 +105,15 @@ def test_other_errors_are_python_exceptions(repo, tmp_path):
         mmp.train(ds, algo="sgd")
     with pytest.raises(ValueError, match="--horizon|horizon"):
         mmp.train(ds, algo="subgradient", horizon=5)
-    with pytest.raises(OSError):
-        mmp.read_dataset(tmp_path / "missing.json")
-    with pytest.raises(OSError):
-        mmp.Model.load(tmp_path / "missing.json")
+    missing = str(tmp_path / "missing.json")
+    with pytest.raises(OSError, match=re.escape(missing) + ": cannot read"):
+        mmp.read_dataset(missing)
+    with pytest.raises(OSError, match=re.escape(missing) + ": cannot read"):
+        mmp.Model.load(missing)
     model = mmp.train(ds, iterations=3)
-    with pytest.raises(ValueError, match="layers"):
+    with pytest.raises(ValueError, match="3 .*layers|layers.* 3"):
         model.cost_map(np.ones((4, 4, 3)))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"cell \(9, 9\) is outside the 4×4 map"):
         mmp.plan(np.ones((4, 4)), (0, 0), (9, 9))
 
 
@@ -153,22 +156,30 @@ def test_keyboard_interrupt_stops_training(repo):
 
 def test_large_map_is_copied_at_most_once(tmp_path):
     """A 4096²×8 float32 map (512 MiB): building the dataset and training add at most one copy
-    of the features (plus per-cell planning buffers, a fraction of it)."""
-    n, d = 4096, 8
-    features = np.random.default_rng(0).random((n, n, d), dtype=np.float32)
-    path = np.array([[i, i] for i in range(0, 200)])
-    size = features.nbytes
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    ds = mmp.GridDataset([{"features": features, "paths": [path]}], [f"f{j}" for j in range(d)])
-    after_dataset = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    model = mmp.train(ds, iterations=2)
-    after_train = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    of the features (plus per-cell planning buffers, a fraction of it). Measured in a fresh
+    interpreter: the peak RSS of this one has been raised by earlier tests."""
+    script = """
+import resource, numpy as np, mmp
+rss = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+n, d = 4096, 8
+features = np.random.default_rng(0).random((n, n, d), dtype=np.float32)
+path = np.array([[i, i] for i in range(0, 200)])
+before = rss()
+ds = mmp.GridDataset([{"features": features, "paths": [path]}], [f"f{j}" for j in range(d)])
+after_dataset = rss()
+model = mmp.train(ds, lam=0.01, iterations=2)
+print(features.nbytes, before, after_dataset, rss(), model.iterations)
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    size, before, after_dataset, after_train, iterations = map(int, out.stdout.split())
     print(f"features {size / 2**20:.0f} MiB; peak RSS +{(after_dataset - before) / 2**20:.0f} MiB "
           f"after the dataset, +{(after_train - before) / 2**20:.0f} MiB after training")
+    # the features themselves are in `before` (generated first): the measure is real
+    assert before >= size
     assert after_dataset - before <= 1.05 * size
     # training adds per-cell buffers (cost map, margin map, search state), not feature copies
     assert after_train - before <= 2.0 * size
-    assert model.iterations == 2
+    assert iterations == 2
 
 
 def test_generated_terrain_and_the_example_script(repo, tmp_path):
@@ -231,6 +242,11 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     assert np.array_equal(mmp.Model.load(tmp_path / "d.json").weights, model.weights)
     co, co_rounds = mmp.coactive(train, rounds=40, callback=lambda r: r["round"] < 10)
     assert len(co_rounds) == 10 and co.algorithm == "coactive"
+    # stopped after round 10: the model is that round's weights (bias first), and the
+    # first 10 rounds are those of an uninterrupted run
+    assert np.allclose(np.concatenate([[co.bias], co.weights]), co_rounds[-1]["weights"], rtol=0, atol=0)
+    _, all_rounds = mmp.coactive(train, rounds=40)
+    assert [r["weights"] for r in all_rounds[:10]] == [r["weights"] for r in co_rounds]
     with pytest.raises(ValueError, match="--step"):
         mmp.coactive(train, rounds=3, step=0.0)
     with pytest.raises(ValueError, match="grid datasets"):
