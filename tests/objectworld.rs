@@ -126,12 +126,39 @@ fn bench_command_prints_a_table_and_writes_results() {
         serde_json::from_slice(&std::fs::read(d.path().join("objectworld.json")).unwrap()).unwrap();
     let t = j["table"].as_array().unwrap();
     assert_eq!(t.len(), 2);
-    for row in t {
-        for l in ["mmp", "qp", "maxent", "learch", "projection"] {
-            assert!(
-                row[l]["evd"].as_f64().unwrap() >= -1e-9,
-                "EVD cannot be negative"
-            );
+    // the command's table is the library's benchmark on the same settings, number for number
+    // (EVD, transfer EVD, misprediction; seconds differ run to run)
+    use mmp::objectworld::{BenchConfig, BenchLearner};
+    let lib = BenchConfig {
+        demos: vec![2, 4],
+        restarts: 2,
+        size: 8,
+        features: FeatureKind::Continuous,
+        learners: BenchLearner::ALL.to_vec(),
+        loss: LossKind::State,
+        loss_scale: 1.0,
+        lambda: 0.01,
+        iterations: 20,
+        seed: 1,
+    }
+    .run(&mut |_, _| true)
+    .unwrap();
+    for (ci, row) in t.iter().enumerate() {
+        for (li, l) in lib.config.learners.iter().enumerate() {
+            let cell = lib.cell(li, ci);
+            let got = &row[l.name()];
+            for (key, want) in [
+                ("evd", cell.evd),
+                ("transfer_evd", cell.transfer_evd),
+                ("misprediction", cell.misprediction),
+            ] {
+                let v = got[key].as_f64().unwrap();
+                assert!(
+                    (v - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "{l:?} {key}: {v} vs {want}"
+                );
+            }
+            assert!(cell.evd >= -1e-9 && (0.0..=1.0).contains(&cell.misprediction));
         }
     }
     assert!(std::fs::read(d.path().join("objectworld.png"))
