@@ -2,7 +2,7 @@
 
 mod cli;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,13 +49,28 @@ enum Command {
     Gen(cli::gen::GenCommand),
 }
 
+/// Every option of every subcommand takes negative numbers as values, so that a value out
+/// of range (`--iterations -5`) reaches the option's own check and is named there, instead of
+/// being taken for an unknown flag.
+fn negative_numbers(c: clap::Command) -> clap::Command {
+    c.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers)
+}
+
 fn main() -> ExitCode {
     // Die quietly on a closed pipe (`mmp eval … | head`), as command-line tools do.
     #[cfg(unix)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    let cli = Cli::from_arg_matches(&negative_numbers(Cli::command()).get_matches())
+        .unwrap_or_else(|e| e.exit());
     cli::install_interrupt_handler();
     let result = match cli.command {
         Command::Demo(args) => cli::demo::run(&args),

@@ -11,12 +11,12 @@ import mmp
 
 # --- 1. Taxi: demonstrations from the optimal policy, a reward learned from them ---------
 import gymnasium as gym
-from mmp import _gym
 
 env = gym.make("Taxi-v4") if "Taxi-v4" in gym.registry else gym.make("Taxi-v3")
-rows, S, A, F, values = _gym.transition_table(env)  # (s, a, s', p), features, reward values
-true_reward = (F @ values).reshape(S + 1, A)
-_, expert = mmp.solve(rows, true_reward, 0.95, terminals=np.array([S]))
+table = mmp.gym.transition_table(env)  # the env's MDP as arrays: transitions, reward, …
+rows, F, values = table.transitions, table.features, table.reward_values
+S, A = table.n_states - 1, table.n_actions  # S: the absorbing terminal
+_, expert = mmp.solve(rows, table.reward, 0.95, terminals=table.terminals)
 
 
 def rollout(policy, episodes=10):
@@ -40,7 +40,8 @@ taxi = mmp.TabularDataset.from_gymnasium(env, demos, discount=0.95)
 model = mmp.train(taxi)  # the bundle learner, with a certified optimality gap
 _, greedy = mmp.solve(rows, model.reward(F).reshape(S + 1, A), 0.95, terminals=np.array([S]))
 print(f"Taxi: expert return {expert_return:.2f}, learned greedy policy {rollout(greedy)[1]:.2f}")
-print(f"      reward weights per reward value {dict(zip(values, model.weights.round(3)))}")
+weights = ", ".join(f"{v:g}: {w:.3f}" for v, w in zip(values.tolist(), model.weights.tolist()))
+print(f"      reward weight per reward value ({weights})")
 
 # --- 2. Navigation: a road-loving expert on generated terrain ----------------------------
 train, held_out = mmp.generate_nav(size=96, maps=2, paths=4, test_maps=1, seed=3)

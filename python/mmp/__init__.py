@@ -1,15 +1,22 @@
 """Maximum Margin Planning: learn a planner's cost function from expert demonstrations.
 
-NumPy in and out, on the Rust library `mmp` (the same code and files as the `mmp` command):
+NumPy in and out, on the Rust library `mmp` (the same code and files as the `mmp` command).
+From the repository's root:
 
->>> import mmp
+>>> import mmp, numpy as np
 >>> data = mmp.read_dataset("examples/nav/train/manifest.json")
 >>> model = mmp.train(data)                      # `mmp train`'s defaults (bundle learner)
+>>> features = np.load("examples/nav/test/map0.npy")
 >>> path, cost = model.plan(features, (27, 7), (9, 9))
+>>> path[0].tolist(), path[-1].tolist()
+([27, 7], [9, 9])
 
 Datasets: :class:`GridDataset` (feature maps and expert paths), :class:`TabularDataset`
-(an MDP and demonstrations, also from a gymnasium toy-text environment). Errors are
-``ValueError`` for bad input and ``OSError`` for files, with the library's messages.
+(an MDP and demonstrations, also from a gymnasium toy-text environment; :mod:`mmp.gym`
+turns one into the arrays :func:`solve` takes). Arguments are converted as NumPy users
+expect (lists, ints, float32, bool masks); anything else raises ``TypeError`` or
+``ValueError`` naming the argument. Errors from the library are ``ValueError`` for bad
+input and ``OSError`` for files, with the library's messages.
 """
 
 from __future__ import annotations
@@ -20,8 +27,9 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Tuple, 
 
 import numpy as np
 
-from . import _mmp
-from ._mmp import Model, plan, solve
+from . import _convert as _c
+from . import _mmp, gym
+from ._mmp import Model
 
 __all__ = [
     "GridDataset",
@@ -34,6 +42,7 @@ __all__ = [
     "generate_nav",
     "dagger",
     "coactive",
+    "gym",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -48,25 +57,16 @@ def _field(m: Any, name: str, default: Any = None) -> Any:
     return default if v is None else v
 
 
-def _features(a: Any, what: str) -> np.ndarray:
-    a = np.asarray(a)
-    if a.dtype not in (np.float32, np.float64):
-        if not np.issubdtype(a.dtype, np.number):
-            raise ValueError(f"{what}: expected numbers, got dtype {a.dtype}")
-        a = a.astype(np.float64)
+def _cells(p: Any, what: str) -> np.ndarray:
+    if isinstance(p, (list, tuple)) and len(p) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    a = _c.array(p, what, "int64", (2,), "N×2 (row, col) cells")
+    if a.shape[1] != 2:
+        raise ValueError(f"{what}: expected N×2 (row, col) cells, got shape {a.shape}")
     return a
 
 
-def _cells(p: Any, what: str) -> np.ndarray:
-    a = np.asarray(p)
-    if a.size == 0:
-        a = a.reshape(0, 2)
-    if a.ndim != 2 or a.shape[1] != 2:
-        raise ValueError(f"{what}: expected N×2 (row, col) cells, got shape {a.shape}")
-    if not np.issubdtype(a.dtype, np.integer):
-        if not np.all(np.isfinite(a)) or np.any(a != np.round(a)):
-            raise ValueError(f"{what}: cells must be integers")
-    return np.ascontiguousarray(a, dtype=np.int64)
+_MAP_KEYS = ("features", "paths", "blocked", "weight", "true_cost", "waypoints")
 
 
 class _Dataset:
@@ -117,24 +117,29 @@ class GridDataset(_Dataset):
         connectivity: int = 8,
     ) -> None:
         feats, paths, blocked, weights, costs, waypoints = [], [], [], [], [], []
+        feature_names = _c.names(feature_names, "feature_names")
+        if isinstance(maps, Mapping) or isinstance(maps, (str, bytes)):
+            raise TypeError("maps: expected a list of maps (dicts or objects), got one mapping")
         for k, m in enumerate(maps):
             what = f"maps[{k}]"
+            if isinstance(m, Mapping):
+                _c.keys(m, what, _MAP_KEYS)
             f = _field(m, "features")
             if f is None:
                 raise ValueError(f"{what}: missing 'features'")
-            feats.append(_features(f, f"{what}.features"))
+            feats.append(_c.array(f, f"{what}.features", "float", (3,), "(H, W, d)"))
             ps = _field(m, "paths", [])
             paths.append([_cells(p, f"{what}.paths[{i}]") for i, p in enumerate(ps)])
             ws = _field(m, "waypoints", [])
             waypoints.append([_cells(w, f"{what}.waypoints[{i}]") for i, w in enumerate(ws)])
             b = _field(m, "blocked")
-            blocked.append(None if b is None else np.ascontiguousarray(b, dtype=bool))
-            weights.append(float(_field(m, "weight", 1.0)))
+            blocked.append(None if b is None else _c.array(b, f"{what}.blocked", "bool", (2,), "(H, W) mask"))
+            weights.append(_c.number(_field(m, "weight", 1.0), f"{what}.weight"))
             tc = _field(m, "true_cost")
-            costs.append(None if tc is None else np.ascontiguousarray(tc, dtype=np.float64))
+            costs.append(None if tc is None else _c.array(tc, f"{what}.true_cost", "float64", (2,), "(H, W)"))
         self._inner = _mmp.GridData(
-            [str(n) for n in feature_names],
-            int(connectivity),
+            feature_names,
+            _c.integer(connectivity, "connectivity"),
             feats,
             paths,
             blocked,
@@ -167,16 +172,61 @@ class GridDataset(_Dataset):
 
 
 def _transition_rows(transitions: Any) -> Tuple[np.ndarray, Optional[int], Optional[int]]:
-    t = np.asarray(transitions, dtype=np.float64)
+    t = _c.array(transitions, "transitions", "float64", (2, 3), "(s, a, s', p) rows or S×A×S")
     if t.ndim == 3:
+        _finite(t, "transitions")
         s, a, s2 = np.nonzero(t)
         rows = np.stack([s, a, s2, t[s, a, s2]], axis=1)
         return rows, t.shape[0], t.shape[1]
-    if t.ndim == 2 and t.shape[1] == 4:
-        return t, None, None
-    raise ValueError(
-        f"transitions: expected (s, a, s', p) rows (K×4) or a dense S×A×S array, got shape {t.shape}"
-    )
+    if t.shape[1] != 4:
+        raise ValueError(
+            f"transitions: expected (s, a, s', p) rows (K×4) or a dense S×A×S array, got shape {t.shape}"
+        )
+    ids = t[:, :3]
+    bad = ~np.isfinite(ids) | (ids != np.round(ids)) | (ids < 0)
+    if bad.any():
+        i, j = (int(x) for x in np.argwhere(bad)[0])
+        what = ("state", "action", "next state")[j]
+        raise ValueError(f"transitions[{i}][{j}]: {what} {t[i, j]} is not a non-negative integer")
+    bad_p = ~np.isfinite(t[:, 3])
+    if bad_p.any():
+        i = int(np.argmax(bad_p))
+        raise ValueError(f"transitions[{i}][3]: probability {t[i, 3]} is not finite")
+    return t, None, None
+
+
+def _finite(a: np.ndarray, name: str) -> None:
+    """Refuses NaN and ±inf, naming the first index."""
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = [int(x) for x in np.argwhere(bad)[0]]
+        raise ValueError(f"{name}{i}: {a[tuple(i)]} is not finite")
+
+
+def _demos(demos: Any) -> list:
+    """Episodes of (state, action) pairs of non-negative integers."""
+    if isinstance(demos, (str, bytes)) or not isinstance(demos, Iterable):
+        raise TypeError(f"demos: expected a list of episodes, got {type(demos).__name__}")
+    out = []
+    for i, d in enumerate(demos):
+        if isinstance(d, (str, bytes)) or not isinstance(d, Iterable):
+            raise TypeError(
+                f"demos[{i}]: expected an episode (a sequence of (state, action) pairs), got "
+                f"{d!r}; demos is a list of episodes"
+            )
+        ep = []
+        for j, pair in enumerate(d):
+            if isinstance(pair, (str, bytes)) or not isinstance(pair, Iterable):
+                raise TypeError(
+                    f"demos[{i}][{j}]: expected a (state, action) pair, got {pair!r}; demos is "
+                    "a list of episodes, each a list of pairs"
+                )
+            pair = list(pair)
+            if len(pair) != 2:
+                raise ValueError(f"demos[{i}][{j}]: expected a (state, action) pair, got {len(pair)} values")
+            ep.append([_c.integer(pair[0], f"demos[{i}][{j}] state"), _c.integer(pair[1], f"demos[{i}][{j}] action")])
+        out.append(ep)
+    return out
 
 
 class TabularDataset(_Dataset):
@@ -201,48 +251,60 @@ class TabularDataset(_Dataset):
         *,
         n_states: Optional[int] = None,
         n_actions: Optional[int] = None,
-        terminals: Iterable[int] = (),
+        terminals: Optional[Iterable[int]] = (),
         start: Optional[Sequence[float]] = None,
         loss: str = "state",
         loss_scale: float = 1.0,
         weight: float = 1.0,
     ) -> None:
         rows, ds, da = _transition_rows(transitions)
-        f = np.asarray(features, dtype=np.float64)
-        if f.ndim != 2:
-            raise ValueError(f"features: expected a 2-D array, got shape {f.shape}")
-        demo_list = [[[int(s), int(a)] for s, a in d] for d in demos]
+        f = _c.array(features, "features", "float64", (2,), "(S·A, d) or (S, d)")
+        _finite(f, "features")
+        discount = _c.number(discount, "discount")
+        loss_scale = _c.number(loss_scale, "loss_scale")
+        weight = _c.number(weight, "weight")
+        if not isinstance(loss, str):
+            raise TypeError(f"loss: expected \"state\" or \"action\", got {loss!r}")
+        demo_list = _demos(demos)
+        term = [] if terminals is None else _c.array(list(terminals) if not isinstance(terminals, np.ndarray) else terminals, "terminals", "int64", (1,)).tolist()
+        for i, x in enumerate(term):
+            if x < 0:
+                raise ValueError(f"terminals[{i}]: {x} is negative")
         seen_s = [s for d in demo_list for s, _ in d]
-        seen_a = [a for d in demo_list for _, a in d]
         if n_states is None:
             cands = [ds] if ds is not None else []
             if rows.size:
                 cands.append(int(max(rows[:, 0].max(), rows[:, 2].max())) + 1)
             cands += [max(seen_s) + 1] if seen_s else []
-            cands += [max(terminals, default=-1) + 1]
+            cands += [max(term, default=-1) + 1]
             n_states = max(c for c in cands if c is not None)
+        # the actions are the transitions' (a demonstrated action they lack is the
+        # library's error, named with its demo)
         if n_actions is None:
             cands = [da] if da is not None else []
             if rows.size:
                 cands.append(int(rows[:, 1].max()) + 1)
-            cands += [max(seen_a) + 1] if seen_a else []
             n_actions = max(cands) if cands else 1
+        n_states = _c.integer(n_states, "n_states", minimum=1)
+        n_actions = _c.integer(n_actions, "n_actions", minimum=1)
         example: dict = {
-            "n_states": int(n_states),
-            "n_actions": int(n_actions),
+            "n_states": n_states,
+            "n_actions": n_actions,
             "transitions": [[int(r[0]), int(r[1]), int(r[2]), float(r[3])] for r in rows],
-            "discount": float(discount),
-            "terminals": [int(s) for s in terminals],
+            "discount": discount,
+            "terminals": [int(x) for x in term],
             "demos": demo_list,
-            "weight": float(weight),
+            "weight": weight,
         }
         key = "state_features" if f.shape[0] == n_states and n_actions > 1 else "features"
         example[key] = f.tolist()
         if start is not None:
-            example["start"] = [float(p) for p in start]
+            st = _c.array(start, "start", "float64", (1,))
+            _finite(st, "start")
+            example["start"] = st.tolist()
         doc = {
             "format": "mmp-tabular/1",
-            "loss": {"kind": loss, "scale": float(loss_scale)},
+            "loss": {"kind": loss, "scale": loss_scale},
             "examples": [example],
         }
         self._inner = _mmp.TabularData.from_json(json.dumps(doc), "<TabularDataset>")
@@ -269,7 +331,11 @@ class TabularDataset(_Dataset):
         from . import _gym
 
         table, n_states, n_actions, default_features, _ = _gym.transition_table(env)
-        f = default_features if features is None else np.asarray(features, dtype=np.float64)
+        f = (
+            default_features
+            if features is None
+            else _c.array(features, "features", "float64", (2,), "(S, d) or (S·A, d)")
+        )
         if f.shape[0] not in (n_states, (n_states + 1) * n_actions, n_states * n_actions):
             raise ValueError(
                 f"features: {f.shape[0]} rows, expected {n_states} (states) or "
@@ -303,8 +369,9 @@ class TabularDataset(_Dataset):
 Dataset = Union[GridDataset, TabularDataset]
 
 
-def read_dataset(path: PathLike) -> Dataset:
-    """Reads a grid manifest (``mmp-grid/1``) or a tabular dataset (``mmp-tabular/1``)."""
+def read_dataset(path: PathLike) -> Union[GridDataset, TabularDataset]:
+    """Reads a grid manifest (``mmp-grid/1``) as a :class:`GridDataset` or a tabular dataset
+    (``mmp-tabular/1``) as a :class:`TabularDataset` (check with ``isinstance``)."""
     inner = _mmp.read_dataset(str(path))
     if isinstance(inner, _mmp.GridData):
         return GridDataset._wrap(inner)
@@ -340,8 +407,12 @@ def train(
     5 paths, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
     one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
     cross-validates whatever it costs. ``callback(record)`` receives each iteration as a dict
-    (iteration, objective, best_objective, lower_bound, gap, mean_loss, oracle_calls, weights)
-    and stops training by returning ``False``. ``checkpoint``: save the learner's state there
+    (``phase`` ``"iteration"``, iteration, objective, best_objective, lower_bound, gap,
+    mean_loss, oracle_calls, weights) and, while a learner without iterations of its own
+    solves (``qp``, every 50 ms) or λ is being chosen, ``{"phase": "waiting", "elapsed_s":
+    …}``; returning ``False`` (or any falsy value but ``None``, e.g. ``np.False_``) stops
+    training, an exception it raises propagates. ``threads``: the planning threads of this
+    call (a pool of its own; calls may differ). ``checkpoint``: save the learner's state there
     every ``checkpoint_every`` iterations (bundle, subgradient); ``resume``: continue from
     such a file (the result equals an uninterrupted run). The GIL is released while training;
     Ctrl-C raises ``KeyboardInterrupt`` promptly. Options that do not apply to ``algo`` or to
@@ -352,8 +423,8 @@ def train(
     computes on one machine, bit for bit (see :mod:`mmp.distributed`). ``dataset`` may then
     be a dataset file, which the workers read themselves.
     """
-    opts = _options(locals())
-    opts["select"] = bool(select)
+    opts = _checked_options(locals())
+    checkpoint_every = _c.integer(checkpoint_every, "checkpoint_every", minimum=1)
     ckpt = None if checkpoint is None else str(checkpoint)
     res = None if resume is None else str(resume)
     if client is not None:
@@ -382,6 +453,34 @@ def _options(values: Mapping[str, Any]) -> dict:
     return {k: values[k] for k in _CONFIG_OPTIONS}
 
 
+def _text(value: Any, name: str, allow_none: bool = True) -> Optional[str]:
+    if value is None and allow_none:
+        return None
+    if not isinstance(value, str):
+        raise TypeError(f"{name}: expected a string, got {type(value).__name__} {value!r}")
+    return value
+
+
+def _checked_options(values: Mapping[str, Any]) -> dict:
+    """:func:`_options` with every value converted and range-checked by name."""
+    o = _options(values)
+    o["algo"] = _text(o["algo"], "algo", allow_none=False)
+    o["lam"] = _c.number(o["lam"], "lam", allow_none=True)
+    o["loss"] = _text(o["loss"], "loss")
+    o["loss_scale"] = _c.number(o["loss_scale"], "loss_scale", allow_none=True)
+    o["iterations"] = _c.integer(o["iterations"], "iterations", minimum=1, allow_none=True)
+    o["horizon"] = _c.integer(o["horizon"], "horizon", minimum=1, allow_none=True)
+    o["tolerance"] = _c.number(o["tolerance"], "tolerance", allow_none=True)
+    o["threads"] = _c.integer(o["threads"], "threads", minimum=1, maximum=4096, allow_none=True)
+    o["seed"] = _c.integer(o["seed"], "seed", allow_none=True)
+    o["step"] = _text(o["step"], "step")
+    o["mode"] = _text(o["mode"], "mode")
+    if not isinstance(o["select"], (bool, np.bool_)):
+        raise TypeError(f"select: expected True or False, got {o['select']!r}")
+    o["select"] = bool(o["select"])
+    return o
+
+
 def dagger(
     dataset: GridDataset,
     test: Optional[GridDataset] = None,
@@ -401,10 +500,11 @@ def dagger(
     paths for random queries. Returns ``(model, rounds)``, ``rounds`` a list of dicts
     (round, expert_paths, held_out, batch_held_out); ``callback(round)`` returning ``False``
     stops after that round."""
-    config = _mmp.Config(algo, lam)
+    config = _mmp.Config(_text(algo, "algo", allow_none=False), _c.number(lam, "lam", allow_none=True))
     return _mmp.dagger_py(
-        _inner_of(dataset), None if test is None else _inner_of(test), int(rounds),
-        int(every), config, bool(baseline), int(seed), callback,
+        _inner_of(dataset), None if test is None else _inner_of(test),
+        _c.integer(rounds, "rounds", minimum=1), _c.integer(every, "every", minimum=1),
+        config, bool(baseline), _c.integer(seed, "seed"), callback,
     )
 
 
@@ -422,7 +522,9 @@ def coactive(
     feature difference, projected onto the positive-cost box. Returns ``(model, rounds)``,
     ``rounds`` a list of dicts (round, regret, average_regret, improved, weights)."""
     return _mmp.coactive_py(
-        _inner_of(dataset), int(rounds), int(window), float(step), int(seed), callback
+        _inner_of(dataset), _c.integer(rounds, "rounds", minimum=1),
+        _c.integer(window, "window", minimum=1), _c.number(step, "step"),
+        _c.integer(seed, "seed"), callback,
     )
 
 
@@ -447,6 +549,48 @@ def generate_nav(
     ``trees`` or ``nonlinear``; ``noise``: σ of the expert's log-normal cost noise.
     Requests that cannot fit in memory raise ``ValueError`` before allocating."""
     train_, test_ = _mmp.generate_nav(
-        int(size), int(maps), int(paths), int(test_maps), int(seed), expert, float(noise)
+        _c.integer(size, "size", minimum=1), _c.integer(maps, "maps", minimum=1),
+        _c.integer(paths, "paths", minimum=1), _c.integer(test_maps, "test_maps"),
+        _c.integer(seed, "seed"), _text(expert, "expert", allow_none=False),
+        _c.number(noise, "noise"),
     )
     return GridDataset._wrap(train_), GridDataset._wrap(test_)
+
+
+def plan(
+    cost_map: Any,
+    start: Any,
+    goal: Any,
+    blocked: Any = None,
+    connectivity: int = 8,
+) -> Tuple[np.ndarray, float]:
+    """The cheapest path on an ``(H, W)`` cost map (costs > 0; +inf or ``blocked`` cells are
+    impassable) from ``start`` to ``goal`` (``(row, col)`` pairs): ``(path, cost)``, the path
+    an ``(N, 2)`` int64 array of cells. Moves are 4- or 8-connected, a move costing
+    len·(c(x) + c(x'))/2 (no corner cutting). Ctrl-C interrupts it."""
+    return _mmp.plan(
+        _c.array(cost_map, "cost_map", "float64", (2,), "(H, W) costs"),
+        _c.cell(start, "start"),
+        _c.cell(goal, "goal"),
+        None if blocked is None else _c.array(blocked, "blocked", "bool", (2,), "(H, W) mask"),
+        _c.integer(connectivity, "connectivity"),
+    )
+
+
+def solve(
+    transitions: Any,
+    reward: Any,
+    discount: float,
+    terminals: Any = None,
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Optimal values and a greedy policy of a tabular MDP by value iteration:
+    ``transitions`` are ``(s, a, s', p)`` rows (``K×4``), ``reward`` an ``(S, A)`` array,
+    ``terminals`` absorbing states (value 0, policy −1). Returns ``(values, policy)``;
+    :func:`mmp.gym.transition_table` gives the arrays of a gymnasium environment. Ctrl-C
+    interrupts it at once (the abandoned solve finishes in the background)."""
+    t = _c.array(transitions, "transitions", "float64", (2,), "(s, a, s', p) rows")
+    r = _c.array(reward, "reward", "float64", (2,), "(S, A)")
+    term = None
+    if terminals is not None:
+        term = _c.array(terminals, "terminals", "int64", (1,), "state ids")
+    return _mmp.solve(t, r, _c.number(discount, "discount"), term)

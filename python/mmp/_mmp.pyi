@@ -15,6 +15,7 @@ class GridData:
         blocked: Sequence[Optional[npt.NDArray[np.bool_]]],
         weights: Sequence[float],
         true_costs: Sequence[Optional[npt.NDArray[np.float64]]],
+        waypoints: Sequence[Sequence[npt.NDArray[np.int64]]],
     ) -> None: ...
     def save(self, path: str) -> None: ...
     @property
@@ -43,7 +44,10 @@ class Model:
     @property
     def weights(self) -> npt.NDArray[np.float64]: ...
     @property
-    def bias(self) -> float: ...
+    def bias(self) -> float:
+        """Grid models: the constant b of the cost b + w·φ(x) per cell (≥ loss scale + ε, so
+        every loss-augmented cost stays positive); LEARCH: the log-cost's constant; tabular
+        models: 0 (their reward is F w)."""
     @property
     def feature_names(self) -> List[str]: ...
     @property
@@ -51,7 +55,9 @@ class Model:
     @property
     def algorithm(self) -> str: ...
     @property
-    def lam(self) -> float: ...
+    def lam(self) -> float:
+        """The λ of λ/2‖w‖² the model was trained with (given, or chosen: see
+        ``lambda_choice``)."""
     @property
     def lambda_choice(self) -> Optional[str]: ...
     @property
@@ -62,19 +68,18 @@ class Model:
     def is_learch(self) -> bool: ...
     @property
     def report(self) -> dict: ...
-    def cost_map(
-        self, features: np.ndarray, blocked: Optional[npt.NDArray[np.bool_]] = None
-    ) -> npt.NDArray[np.float64]: ...
-    def reward(self, features: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def cost_map(self, features: npt.ArrayLike, blocked: Optional[npt.ArrayLike] = None) -> npt.NDArray[np.float64]: ...
+    def reward(self, features: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Tabular models: F w per row; grid models: minus the cost, −(b + F w)."""
     def plan(
         self,
-        features: np.ndarray,
-        start: Tuple[int, int],
-        goal: Tuple[int, int],
-        blocked: Optional[npt.NDArray[np.bool_]] = None,
+        features: npt.ArrayLike,
+        start: Sequence[int],
+        goal: Sequence[int],
+        blocked: Optional[npt.ArrayLike] = None,
     ) -> Tuple[npt.NDArray[np.int64], float]: ...
 
-def read_dataset(path: str) -> Any: ...
+def read_dataset(path: str) -> "GridData | TabularData": ...
 class Config:
     def __init__(
         self,

@@ -15,11 +15,11 @@ Faults: a round's tasks are retried and, when a worker dies, recomputed elsewher
 missing on its new worker is rebuilt from the file, or from the scattered data, which is
 replicated on two workers); the model is unchanged. A round that cannot complete raises
 :class:`RoundError` naming the shard; with ``checkpoint=`` the run can then be resumed with
-``resume=``.
+``resume=`` (a running scheduler is needed, so this is not a doctest)::
 
->>> from distributed import Client
->>> client = Client("tcp://scheduler:8786")
->>> model = mmp.train("tiles/manifest.json", client=client, checkpoint="run.ckpt")
+    from distributed import Client
+    client = Client("tcp://scheduler:8786")
+    model = mmp.train("tiles/manifest.json", client=client, checkpoint="run.ckpt")
 
 From a shell: ``python -m mmp.distributed train MANIFEST -o MODEL.json --scheduler tcp://…``.
 """

@@ -327,10 +327,7 @@ pub(crate) fn train_remote_py(
         n: examples.weights.len(),
         error: Mutex::new(None),
     };
-    let mut observer = PyObserver {
-        callback,
-        error: None,
-    };
+    let mut observer = PyObserver::new(callback);
     let config = &config.inner;
     let result = py.detach(|| {
         checkpoints.run(config, label, &mut observer, |resume, obs| {

@@ -27,7 +27,8 @@ fn interactive_error(e: InteractiveError) -> PyErr {
     }
 }
 
-/// Calls `callback(round as a dict)` with the GIL; `Stop` on `False`, an exception or Ctrl-C
+/// Calls `callback(round as a dict)` with the GIL; `Stop` on a falsy return other than
+/// `None` (`False`, `np.False_`), an exception or Ctrl-C
 /// (the error is kept for the caller to raise).
 fn report<T: serde::Serialize>(
     callback: &Option<Py<PyAny>>,
@@ -43,7 +44,7 @@ fn report<T: serde::Serialize>(
         let d = py.import("json")?.call_method1("loads", (text,))?;
         let d: Bound<'_, PyDict> = d.cast_into()?;
         let out = cb.bind(py).call1((d,))?;
-        Ok(!out.is_instance_of::<pyo3::types::PyBool>() || out.is_truthy()?)
+        crate::continues(&out)
     });
     match result {
         Ok(true) => Control::Continue,

@@ -17,6 +17,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 mod distributed;
@@ -428,45 +429,50 @@ fn dataset_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Dataset>> {
     ))
 }
 
-/// Passes each iteration to the Python callback (with the GIL) and honours Ctrl-C.
-struct PyObserver {
-    callback: Option<Py<PyAny>>,
-    error: Option<PyErr>,
+/// Passes each iteration to the Python callback (with the GIL) and honours Ctrl-C: the run
+/// happens on a thread of its own ([`wait_on`]), the waiting main thread checks for signals
+/// and sets `interrupt`, which stops the learner at its next iteration or poll.
+pub(crate) struct PyObserver {
+    pub(crate) callback: Option<Py<PyAny>>,
+    pub(crate) error: Option<PyErr>,
+    pub(crate) interrupt: Arc<AtomicBool>,
+    pub(crate) started: std::time::Instant,
 }
 
-impl Observer for PyObserver {
-    fn observe(&mut self, r: &IterationRecord) -> Control {
-        if let Some(cb) = &self.callback {
-            let result = Python::attach(|py| -> PyResult<bool> {
-                let d = PyDict::new(py);
-                d.set_item("iteration", r.iteration)?;
-                d.set_item("objective", r.objective)?;
-                d.set_item("best_objective", r.best_objective)?;
-                d.set_item("lower_bound", r.lower_bound)?;
-                d.set_item("gap", r.gap)?;
-                d.set_item("mean_loss", r.mean_loss)?;
-                d.set_item("oracle_calls", r.oracle_calls)?;
-                d.set_item("weights", r.weights.to_pyarray(py))?;
-                let out = cb.bind(py).call1((d,))?;
-                // only an explicit False stops
-                Ok(!out.is_instance_of::<pyo3::types::PyBool>() || out.is_truthy()?)
-            });
-            match result {
-                Ok(true) => {}
-                Ok(false) => return Control::Stop,
-                Err(e) => {
-                    self.error = Some(e);
-                    return Control::Stop;
-                }
-            }
+impl PyObserver {
+    pub(crate) fn new(callback: Option<Py<PyAny>>) -> Self {
+        PyObserver {
+            callback,
+            error: None,
+            interrupt: Arc::new(AtomicBool::new(false)),
+            started: std::time::Instant::now(),
         }
-        self.poll()
     }
 
-    fn poll(&mut self) -> Control {
-        if self.error.is_some() {
+    /// Calls the callback with `record` (built under the GIL); an exception is kept and stops.
+    fn call(&mut self, record: impl FnOnce(Python<'_>) -> PyResult<Bound<'_, PyDict>>) -> Control {
+        let Some(cb) = &self.callback else {
+            return Control::Continue;
+        };
+        let result = Python::attach(|py| -> PyResult<bool> {
+            let d = record(py)?;
+            continues(&cb.bind(py).call1((d,))?)
+        });
+        match result {
+            Ok(true) => Control::Continue,
+            Ok(false) => Control::Stop,
+            Err(e) => {
+                self.error = Some(e);
+                Control::Stop
+            }
+        }
+    }
+
+    fn stopped(&mut self) -> Control {
+        if self.error.is_some() || self.interrupt.load(Ordering::SeqCst) {
             return Control::Stop;
         }
+        // on the main thread (the distributed driver) signals are checked here too
         match Python::attach(|py| py.check_signals()) {
             Ok(()) => Control::Continue,
             Err(e) => {
@@ -475,6 +481,123 @@ impl Observer for PyObserver {
             }
         }
     }
+}
+
+/// Whether a callback's return value lets the run go on: `None` (no return) or anything
+/// truthy; `False` and every falsy value (NumPy's `np.False_`, 0) stop it.
+pub(crate) fn continues(out: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(out.is_none() || out.is_truthy()?)
+}
+
+impl Observer for PyObserver {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        let c = self.call(|py| {
+            let d = PyDict::new(py);
+            d.set_item("phase", "iteration")?;
+            d.set_item("iteration", r.iteration)?;
+            d.set_item("objective", r.objective)?;
+            d.set_item("best_objective", r.best_objective)?;
+            d.set_item("lower_bound", r.lower_bound)?;
+            d.set_item("gap", r.gap)?;
+            d.set_item("mean_loss", r.mean_loss)?;
+            d.set_item("oracle_calls", r.oracle_calls)?;
+            d.set_item("weights", r.weights.to_pyarray(py))?;
+            Ok(d)
+        });
+        if c == Control::Stop {
+            return c;
+        }
+        self.stopped()
+    }
+
+    /// Asked during solves without iterations of ours (the QP, every 50 ms) and by λ
+    /// selection's folds: the callback gets `{"phase": "waiting", "elapsed_s": …}`.
+    fn poll(&mut self) -> Control {
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let c = self.call(|py| {
+            let d = PyDict::new(py);
+            d.set_item("phase", "waiting")?;
+            d.set_item("elapsed_s", elapsed)?;
+            Ok(d)
+        });
+        if c == Control::Stop {
+            return c;
+        }
+        self.stopped()
+    }
+}
+
+/// Runs `work` on a thread of its own while the calling (main) thread waits with the GIL
+/// released, checking for Ctrl-C every 50 ms; Ctrl-C sets `interrupt` (an observer reading it
+/// stops the work at its next iteration) and is returned beside `work`'s result once `work`
+/// has stopped.
+fn wait_on<T: Send>(
+    py: Python<'_>,
+    interrupt: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    let mut signal = None;
+    let out = std::thread::scope(|scope| {
+        let handle = scope.spawn(work);
+        while !handle.is_finished() {
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
+            if signal.is_none() {
+                if let Err(e) = py.check_signals() {
+                    signal = Some(e);
+                    interrupt.store(true, Ordering::SeqCst);
+                }
+            }
+        }
+        handle.join()
+    });
+    match out {
+        Ok(v) => (v, signal),
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
+}
+
+/// Runs `work`, which cannot be stopped midway, on a thread of its own while the calling
+/// thread waits, checking for Ctrl-C every 50 ms: Ctrl-C returns `KeyboardInterrupt` at once
+/// (the abandoned computation finishes in the background and its result is dropped).
+fn abandonable<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(work());
+    });
+    // the receiver stays on this thread: sleep without the GIL, then look
+    loop {
+        match rx.try_recv() {
+            Ok(v) => return Ok(v),
+            Err(std::sync::mpsc::TryRecvError::Empty) => {
+                py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
+                py.check_signals()?;
+            }
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                return Err(PyValueError::new_err(
+                    "the computation failed (its thread panicked)",
+                ))
+            }
+        }
+    }
+}
+
+/// `mmp._convert.NAME(*args)`: the Python API's one argument-conversion layer, used by the
+/// extension's methods too.
+fn convert<'py>(
+    py: Python<'py>,
+    name: &str,
+    args: impl pyo3::call::PyCallArgs<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    py.import("mmp._convert")?.getattr(name)?.call1(args)
+}
+
+/// A (row, col) argument through `mmp._convert.cell`.
+fn cell_arg(py: Python<'_>, value: &Bound<'_, PyAny>, name: &str) -> PyResult<(usize, usize)> {
+    let (r, c): (i64, i64) = convert(py, "cell", (value, name))?.extract()?;
+    Ok((r as usize, c as usize))
 }
 
 /// A training configuration (see `mmp.train` for the parameters; `None` keeps `mmp train`'s
@@ -607,7 +730,24 @@ fn trained_model(
         return Err(e);
     }
     match result {
-        Ok(t) => Ok(PyModel { inner: t.model }),
+        Ok(t) => {
+            // the library's advice about the model, as Python warnings
+            Python::attach(|py| -> PyResult<()> {
+                let warnings = py.import("warnings")?;
+                for advice in t.advice() {
+                    warnings.call_method1(
+                        "warn",
+                        (
+                            advice.to_string(),
+                            py.get_type::<pyo3::exceptions::PyUserWarning>(),
+                            3,
+                        ),
+                    )?;
+                }
+                Ok(())
+            })?;
+            Ok(PyModel { inner: t.model })
+        }
         Err(TrainError::Learn(mmp::learn::LearnError::Interrupted(_))) => {
             Err(PyKeyboardInterrupt::new_err("training interrupted"))
         }
@@ -630,15 +770,16 @@ fn train(
     let data = dataset_of(dataset)?;
     let config = &config.inner;
     let checkpoints = Checkpoints::new(checkpoint, checkpoint_every, resume)?;
-    let mut observer = PyObserver {
-        callback,
-        error: None,
-    };
-    let result = py.detach(|| {
+    let mut observer = PyObserver::new(callback);
+    let interrupt = observer.interrupt.clone();
+    let (result, signal) = wait_on(py, &interrupt, || {
         checkpoints.run(config, "<python>", &mut observer, |resume, obs| {
             mmp::train::train_from(&data, config, resume, obs)
         })
     });
+    if let Some(e) = signal {
+        return Err(e);
+    }
     trained_model(result, observer)
 }
 
@@ -750,16 +891,17 @@ impl PyModel {
     }
 
     /// The cost per cell of an (H, W, d) feature map: an (H, W) float64 array, +inf on
-    /// blocked cells.
+    /// blocked cells. `features`: any array-like of numbers (float32 is used as is);
+    /// `blocked`: an (H, W) mask (bool or 0/1).
     #[pyo3(signature = (features, blocked=None))]
     fn cost_map<'py>(
         &self,
         py: Python<'py>,
         features: &Bound<'py, PyAny>,
-        blocked: Option<PyReadonlyArrayDyn<'py, bool>>,
+        blocked: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         grid_only(&self.inner)?;
-        let map = self.checked_map(features, blocked)?;
+        let map = self.checked_map(py, features, blocked)?;
         let cost = py.detach(|| self.inner.grid_cost_map(&map));
         Ok(Array2::from_shape_vec((map.rows(), map.cols()), cost)
             .map_err(value_error)?
@@ -767,13 +909,26 @@ impl PyModel {
             .into_any())
     }
 
-    /// The reward of each row of an (n, d) feature array (tabular models: F w; LEARCH:
-    /// −exp(log-cost)).
+    /// The reward of each row of an (n, d) feature array: tabular models F w (LEARCH:
+    /// −exp(log-cost)); grid models minus their cost, −(bias + F w) (LEARCH: −exp(log-cost)),
+    /// so that the reward of a grid model's row is what planning maximises.
     fn reward<'py>(
         &self,
         py: Python<'py>,
-        features: PyReadonlyArray2<'py, f64>,
+        features: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let features = convert(
+            py,
+            "array",
+            (
+                features,
+                "features",
+                "float64",
+                (2,),
+                "(n, d) rows of features",
+            ),
+        )?;
+        let features: PyReadonlyArray2<'py, f64> = features.extract()?;
         let a = features.as_array();
         let (n, d) = (a.nrows(), a.ncols());
         if d != self.inner.weights().len() {
@@ -783,22 +938,30 @@ impl PyModel {
             )));
         }
         let f = Features::new(n, d, a.iter().copied().collect()).map_err(value_error)?;
-        Ok(self.inner.tabular_reward(&f).into_pyarray(py).into_any())
+        let mut reward = self.inner.tabular_reward(&f);
+        if self.inner.kind == ModelKind::Grid
+            && matches!(self.inner.cost, mmp::model::CostModel::Linear { .. })
+        {
+            let b = self.inner.bias();
+            reward.iter_mut().for_each(|r| *r = -(b + *r));
+        }
+        Ok(reward.into_pyarray(py).into_any())
     }
 
-    /// Plans from `start` to `goal` ((row, col)) on an (H, W, d) feature map under this
-    /// model's cost: (path as (N, 2) int64, cost).
+    /// Plans from `start` to `goal` ((row, col) pairs: tuples, lists or arrays) on an
+    /// (H, W, d) feature map under this model's cost: (path as (N, 2) int64, cost).
     #[pyo3(signature = (features, start, goal, blocked=None))]
     fn plan<'py>(
         &self,
         py: Python<'py>,
         features: &Bound<'py, PyAny>,
-        start: (usize, usize),
-        goal: (usize, usize),
-        blocked: Option<PyReadonlyArrayDyn<'py, bool>>,
+        start: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+        blocked: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, f64)> {
         grid_only(&self.inner)?;
-        let map = self.checked_map(features, blocked)?;
+        let (start, goal) = (cell_arg(py, start, "start")?, cell_arg(py, goal, "goal")?);
+        let map = self.checked_map(py, features, blocked)?;
         let path = py
             .detach(|| self.inner.plan(&map, start, goal))
             .map_err(value_error)?;
@@ -820,10 +983,24 @@ impl PyModel {
 impl PyModel {
     fn checked_map(
         &self,
+        py: Python<'_>,
         features: &Bound<'_, PyAny>,
-        blocked: Option<PyReadonlyArrayDyn<'_, bool>>,
+        blocked: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<GridMap> {
-        let map = grid_map(features, blocked, "map")?;
+        let features = convert(
+            py,
+            "array",
+            (features, "features", "float", (3,), "(H, W, d)"),
+        )?;
+        let blocked = blocked
+            .filter(|b| !b.is_none())
+            .map(|b| convert(py, "array", (b, "blocked", "bool", (2,), "(H, W) mask")))
+            .transpose()?;
+        let mask: Option<PyReadonlyArrayDyn<'_, bool>> = match &blocked {
+            Some(b) => Some(b.extract()?),
+            None => None,
+        };
+        let map = grid_map(&features, mask, "map")?;
         if map.dim() != self.inner.weights().len() {
             return Err(value_error(format!(
                 "features: {} layers, the model has {} ({:?})",
@@ -929,9 +1106,12 @@ fn solve<'py>(
     for (sa, rr) in row_reward.iter_mut().enumerate() {
         *rr = r[[mdp.state_of_row(sa), mdp.action_of_row(sa) as usize]];
     }
-    let plan = py
-        .detach(|| ValueIteration::default().plan(&mdp, &row_reward))
-        .map_err(value_error)?;
+    // Ctrl-C returns at once (the solve runs on a thread of its own)
+    let (mdp, plan) = abandonable(py, move || {
+        let plan = ValueIteration::default().plan(&mdp, &row_reward);
+        (mdp, plan)
+    })?;
+    let plan = plan.map_err(value_error)?;
     let policy: Vec<i64> = plan
         .policy
         .iter()
@@ -967,8 +1147,8 @@ fn generate_nav(
             .map_err(|e| value_error(format!("expert: {e}")))?,
         noise,
     };
-    let (train, test) = py
-        .detach(|| mmp::nav::generate_split(&synth, test_maps))
+    // Ctrl-C returns at once (the generator runs on a thread of its own)
+    let (train, test) = abandonable(py, move || mmp::nav::generate_split(&synth, test_maps))?
         .map_err(value_error)?;
     let wrap = |d| PyGridData {
         inner: Arc::new(Dataset::Grid(d)),

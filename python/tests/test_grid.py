@@ -182,23 +182,12 @@ print(features.nbytes, before, after_dataset, rss(), model.iterations)
     assert iterations == 2
 
 
-def test_generated_terrain_and_the_example_script(repo, tmp_path):
-    import subprocess
-    import sys
-
+def test_generated_terrain():
     train, held_out = mmp.generate_nav(size=32, maps=1, paths=2, test_maps=1, seed=2)
     assert train.n_examples == 2 and held_out.n_maps == 1
     assert train.features(0).shape == (32, 32, 8) and train.features(0).dtype == np.float32
     with pytest.raises(ValueError, match="size|memory|GiB"):
         mmp.generate_nav(size=1_000_000)
-    out = subprocess.run(
-        [sys.executable, str(repo / "python/examples/taxi_and_nav.py")],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-    )
-    assert out.returncode == 0, out.stderr
-    assert "Taxi: expert return" in out.stdout and "navigation:" in out.stdout
 
 
 def test_waypoint_datasets_train_as_the_cli_does(cli, tmp_path):

@@ -129,6 +129,9 @@ def test_frozenlake_8x8_slippery_defaults_learn_the_expert_policy():
     assert model.lambda_choice == "automatic cross-validation"
     score = (p_goal(greedy(model.reward(F).reshape(S + 1, A))) - random) / (best - random)
     assert score >= 0.85, (model.lam, score)
-    fixed = mmp.train(ds, lam=0.01)
+    # the fixed λ = 0.01 learns a model that disagrees with the demonstrations: a warning
+    # says what to try
+    with pytest.warns(UserWarning, match="disagrees with most of the demonstrations; try choosing λ"):
+        fixed = mmp.train(ds, lam=0.01)
     assert fixed.lambda_choice == "given"
     assert (p_goal(greedy(fixed.reward(F).reshape(S + 1, A))) - random) / (best - random) < 0.2

@@ -328,6 +328,11 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     if let (Some(sel), false) = (&t.selection, a.quiet) {
         print!("{sel}");
     }
+    if !a.quiet {
+        for advice in t.advice() {
+            eprintln!("warning: {}: {advice}", a.dataset.display());
+        }
+    }
     t.model.write(&a.output)?;
     let interrupted = t.stop == StopReason::Interrupted || crate::cli::interrupted();
     if !a.quiet {

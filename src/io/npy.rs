@@ -83,7 +83,17 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
     let item = match dtype.as_str() {
         "<f8" | ">f8" | "<i8" | ">i8" | "<u8" | ">u8" => 8,
         "<f4" | ">f4" | "<i4" | ">i4" | "<u4" | ">u4" => 4,
-        _ => 1,
+        "|b1" | "|u1" | "|i1" => 1,
+        other => {
+            return Err(IoError::invalid(
+                path,
+                "(npy dtype)",
+                format!(
+                    "dtype {} ({other}) is not supported: use float32 or float64 (features, costs) or bool (masks)",
+                    dtype_name(other)
+                ),
+            ))
+        }
     };
     let expected = shape
         .iter()
@@ -100,6 +110,29 @@ fn header(path: &Path, bytes: &[u8]) -> Result<(String, Vec<usize>), IoError> {
         ));
     }
     Ok((dtype, shape))
+}
+
+/// NumPy's name for a dtype descriptor (`<f2` → `float16`), for errors.
+fn dtype_name(descr: &str) -> String {
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    let (kind, size) = code.split_at(
+        code.find(|c: char| c.is_ascii_digit())
+            .unwrap_or(code.len()),
+    );
+    let bits = size.parse::<usize>().map(|b| b * 8).unwrap_or(0);
+    match kind {
+        "f" => format!("float{bits}"),
+        "i" => format!("int{bits}"),
+        "u" => format!("uint{bits}"),
+        "c" => format!("complex{bits}"),
+        "b" => "bool".into(),
+        "O" => "object".into(),
+        "U" => "str (unicode)".into(),
+        "S" => "bytes".into(),
+        "M" => "datetime64".into(),
+        "m" => "timedelta64".into(),
+        _ => "unknown".into(),
+    }
 }
 
 /// Parses and checks the header (including the number of dimensions) and opens the data.

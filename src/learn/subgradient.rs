@@ -209,8 +209,9 @@ pub enum Control {
 /// Receives progress; kept apart from the step (progress bars, logs, checkpoints, Ctrl-C).
 /// Every learner calls [`Observer::observe`] after each of its iterations; solves without
 /// iterations of ours (the QP) call [`Observer::poll`] every 50 ms instead. Either may
-/// return [`Control::Stop`]: the learner then stops and returns what it has.
-pub trait Observer {
+/// return [`Control::Stop`]: the learner then stops and returns what it has. Observers are
+/// `Send`: a run with its own thread pool (`TrainConfig::threads`) calls them from that pool.
+pub trait Observer: Send {
     fn observe(&mut self, record: &IterationRecord) -> Control;
     /// Asked periodically during long solves that have no iterations to report.
     fn poll(&mut self) -> Control {
@@ -226,7 +227,7 @@ impl Observer for Silent {
     }
 }
 
-impl<F: FnMut(&IterationRecord) -> Control> Observer for F {
+impl<F: FnMut(&IterationRecord) -> Control + Send> Observer for F {
     fn observe(&mut self, record: &IterationRecord) -> Control {
         self(record)
     }

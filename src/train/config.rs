@@ -110,8 +110,8 @@ pub struct TrainConfig {
     pub learch_depth: usize,
     pub learch_step: f64,
     pub learch_margin: f64,
-    /// Worker threads for per-example planning: sizes rayon's global pool, which can be done
-    /// once per process (default: all cores).
+    /// Worker threads for per-example planning, in a pool of the run's own (default: rayon's
+    /// global pool, all cores).
     pub threads: Option<usize>,
     /// Choose λ by cross-validation first (MMP learners), whatever it costs; excludes a
     /// given `lambda`.

@@ -61,6 +61,44 @@ pub enum Advice {
     },
     #[error("the QP has about {variables} variables (one per state of every example) and may take minutes and gigabytes; --algo bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)")]
     LargeQp { variables: usize },
+    /// After training: the learned reward's greedy policy disagrees with most demonstrated
+    /// actions of an example ([`Trained::advice`]).
+    #[error("example {example}: only {:.1}% of the demonstrated actions are optimal under the learned reward, so the model disagrees with most of the demonstrations; {}", 100.0 * agreement, if *selected { "λ was already chosen by cross-validation: try the action loss, other features, or the maxent learner" } else { "try choosing λ by cross-validation (select), a smaller λ, or the action loss" })]
+    PolicyDisagrees {
+        example: usize,
+        agreement: f64,
+        /// Whether λ was chosen by cross-validation already.
+        selected: bool,
+    },
+}
+
+/// Below this share of optimal demonstrated actions [`Trained::advice`] warns.
+pub const POLICY_AGREEMENT_WARNING: f64 = 0.5;
+
+impl Trained {
+    /// What a user should know about the trained model: tabular examples whose demonstrated
+    /// actions are mostly not optimal under the learned reward (agreement below
+    /// [`POLICY_AGREEMENT_WARNING`]).
+    pub fn advice(&self) -> Vec<Advice> {
+        let selected = matches!(self.lambda_choice, LambdaChoice::Selected { .. });
+        let gaps = self
+            .model
+            .training
+            .get("expert_policy_gap")
+            .and_then(|g| g.as_array());
+        gaps.into_iter()
+            .flatten()
+            .enumerate()
+            .filter_map(|(example, g)| {
+                let agreement = g.get("agreement")?.as_f64()?;
+                (agreement < POLICY_AGREEMENT_WARNING).then_some(Advice::PolicyDisagrees {
+                    example,
+                    agreement,
+                    selected,
+                })
+            })
+            .collect()
+    }
 }
 
 /// A dataset of either kind, as read by [`read_dataset`].
@@ -357,22 +395,16 @@ pub fn train_from(
         t.lambda_choice = choice;
         Ok(t)
     };
-    if let Some(n) = config.threads {
-        // rayon's global pool can be sized once per process: the first call decides
-        let built = rayon::ThreadPoolBuilder::new()
+    match config.threads {
+        // a pool of this call's own: the thread count holds for this run only, and
+        // `threads` may differ from call to call in one process
+        Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
-            .build_global();
-        if built.is_err() && rayon::current_num_threads() != n {
-            return Err(config_error(
-                "--threads",
-                format!(
-                    "{n}: this process already plans on {} threads (the thread count can be set once per process)",
-                    rayon::current_num_threads()
-                ),
-            ));
-        }
+            .build()
+            .map_err(|e| config_error("--threads", format!("{n}: {e}")))?
+            .install(run),
+        None => run(),
     }
-    run()
 }
 
 pub(crate) fn grid_loss(c: &TrainConfig) -> GridLoss {
