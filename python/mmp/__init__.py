@@ -326,7 +326,17 @@ class TabularDataset(_Dataset):
         absorbing terminal numbered after them (state ``S``). Default features: the expected
         one-hot of each distinct reward value, ``f(s, a)_j = Σ p·[r = r_j]``, so the true reward
         is representable (weights = the reward values). ``demos`` are ``(obs, action)``
-        episodes, e.g. collected with the environment's own ``step``.
+        episodes, e.g. collected with the environment's own ``step``;
+        :func:`mmp.gym.transition_table` gives the same MDP as arrays for :func:`solve`.
+
+        What to expect: :func:`train` chooses λ by cross-validation when there are at least 5
+        episodes (on FrozenLake 8×8, 100 episodes: a policy 97 % as good as the expert's,
+        where a fixed λ = 0.01 is no better than random); with fewer, give ``lam`` (small
+        values, 1e-4…1e-5, suit rewards of this size) or ``select=True``. A trained model
+        that disagrees with most demonstrated actions comes with a ``UserWarning``. On
+        deterministic FrozenLake with every episode from one start, the max-margin objective
+        is met by a reward that makes falling in a hole cheap; ``algo="maxent"`` recovers the
+        goal there (BENCHMARKS.md, gymnasium).
         """
         from . import _gym
 
