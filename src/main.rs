@@ -34,6 +34,9 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Score a grid model on a dataset: cost ratio under the true cost, loss, overlap.
     Eval(cli::eval::EvalArgs),
+    /// Write what a model learned on a dataset as .npy: the reward of every state-action row
+    /// (tabular) or the cost of every cell (grid), for linear and LEARCH models alike.
+    Reward(cli::reward::RewardArgs),
     /// Benchmarks that compare learners on standard problems.
     #[command(subcommand)]
     Bench(cli::bench::BenchCommand),
@@ -80,6 +83,7 @@ fn main() -> ExitCode {
         Command::Bench(cmd) => cli::bench::run(&cmd),
         Command::Highway(args) => cli::highway::run(&args),
         Command::Eval(args) => cli::eval::run(&args),
+        Command::Reward(args) => cli::reward::run(&args),
         Command::Plan(args) => cli::plan::run(&args),
         Command::Interactive(args) => cli::interactive::run(&args),
     };

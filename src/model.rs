@@ -177,6 +177,25 @@ pub enum ModelError {
     },
     #[error(transparent)]
     Plan(#[from] crate::plan::PlanError),
+    #[error("kind: this is a {model} model, the dataset is {data} data")]
+    DataKind {
+        model: &'static str,
+        data: &'static str,
+    },
+    #[error("the dataset has {data} features, the model {model} ({names:?})")]
+    Features {
+        data: usize,
+        model: usize,
+        names: Vec<String>,
+    },
+}
+
+/// What a model assigns to one example or map of a dataset ([`Model::reward_of`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RewardArray {
+    /// `[n_states·n_actions]` for a tabular example, `[H, W]` for a grid map.
+    pub shape: Vec<usize>,
+    pub values: Vec<f64>,
 }
 
 /// The loss used in training.
@@ -285,6 +304,70 @@ impl Model {
             corner_cutting: false,
         };
         Ok(planner.shortest_path(&cost, start, goal, &mut GridSearch::default())?)
+    }
+
+    /// What the model learned, on every example (tabular) or map (grid) of `data`, for
+    /// another tool to read:
+    ///
+    /// * tabular: the reward of row `s·A + a` (the dataset files' feature indexing), shape
+    ///   `[n_states·n_actions]`: F w, or for LEARCH −exp(bias + F w + Σ trees); rows of
+    ///   terminal states and of actions a state does not have are 0. Training on the T-step
+    ///   unrolled MDP (`horizon`) learns the same reward for every copy (x, t, a) of a row,
+    ///   so this is also that model's reward;
+    /// * grid: the cost of every cell, shape `[H, W]`: bias + w·φ(x) (LEARCH: exp(log-cost)),
+    ///   +∞ on blocked cells.
+    ///
+    /// Errors: a model of the other kind, or of another number of features.
+    pub fn reward_of(&self, data: &crate::train::Dataset) -> Result<Vec<RewardArray>, ModelError> {
+        use crate::train::Dataset;
+        let kind_name = |k: ModelKind| k.name();
+        let (want, dim) = match data {
+            Dataset::Grid(g) => (ModelKind::Grid, g.dim()),
+            Dataset::Tabular(t) => (
+                ModelKind::Tabular,
+                t.examples.first().map_or(0, |r| r.features.dim()),
+            ),
+        };
+        if self.kind != want {
+            return Err(ModelError::DataKind {
+                model: kind_name(self.kind),
+                data: kind_name(want),
+            });
+        }
+        if dim != self.weights().len() {
+            return Err(ModelError::Features {
+                data: dim,
+                model: self.weights().len(),
+                names: self.feature_names.clone(),
+            });
+        }
+        Ok(match data {
+            Dataset::Grid(g) => g
+                .maps
+                .iter()
+                .map(|m| RewardArray {
+                    shape: vec![m.map.rows(), m.map.cols()],
+                    values: self.grid_cost_map(&m.map),
+                })
+                .collect(),
+            Dataset::Tabular(t) => t
+                .examples
+                .iter()
+                .map(|r| {
+                    let per_row = self.tabular_reward(&r.features);
+                    let a = r.n_actions;
+                    let mut values = vec![0.0; r.mdp.n_states() * a];
+                    for (row, v) in per_row.iter().enumerate() {
+                        let x = r.mdp.state_of_row(row);
+                        values[x * a + r.mdp.action_of_row(row) as usize] = *v;
+                    }
+                    RewardArray {
+                        shape: vec![values.len()],
+                        values,
+                    }
+                })
+                .collect(),
+        })
     }
 
     /// The reward per state-action row of a tabular model on `features`: F w, or for LEARCH

@@ -69,8 +69,10 @@ class Model:
     @property
     def report(self) -> dict: ...
     def cost_map(self, features: npt.ArrayLike, blocked: Optional[npt.ArrayLike] = None) -> npt.NDArray[np.float64]: ...
-    def reward(self, features: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """Tabular models: F w per row; grid models: minus the cost, −(b + F w)."""
+    def reward(self, features: Any) -> Any:
+        """An (n, d) feature array: the reward per row (tabular models F w; grid models minus
+        the cost, −(b + F w)). A dataset: a list of arrays, one per example or map, as
+        ``mmp reward`` writes them."""
     def plan(
         self,
         features: npt.ArrayLike,

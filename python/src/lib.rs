@@ -912,11 +912,26 @@ impl PyModel {
     /// The reward of each row of an (n, d) feature array: tabular models F w (LEARCH:
     /// −exp(log-cost)); grid models minus their cost, −(bias + F w) (LEARCH: −exp(log-cost)),
     /// so that the reward of a grid model's row is what planning maximises.
+    ///
+    /// Given a dataset (an `mmp.GridDataset`/`mmp.TabularDataset`) instead: a list with one
+    /// array per example or map, as `mmp reward` writes them (tabular: the reward of row
+    /// s·A + a, terminal rows 0; grid: the (H, W) cost map).
     fn reward<'py>(
         &self,
         py: Python<'py>,
         features: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = features.getattr("_inner").ok();
+        if let Some(data) = inner.as_ref().and_then(|d| dataset_of(d).ok()) {
+            let arrays = self.inner.reward_of(&data).map_err(value_error)?;
+            let list = pyo3::types::PyList::empty(py);
+            for a in arrays {
+                let arr = numpy::ndarray::ArrayD::from_shape_vec(a.shape, a.values)
+                    .map_err(value_error)?;
+                list.append(arr.into_pyarray(py))?;
+            }
+            return Ok(list.into_any());
+        }
         let features = convert(
             py,
             "array",

@@ -274,3 +274,17 @@ def test_ctrl_c_interrupts_long_calls_within_a_second(call):
     finally:
         killer.join()
         signal.signal(signal.SIGINT, previous)
+
+
+def test_a_model_reward_on_a_dataset_is_what_mmp_reward_writes(grid, cli, tmp_path):
+    from conftest import REPO
+
+    ds, model = grid
+    held_out = mmp.read_dataset(REPO / "examples/nav/test/manifest.json")
+    (cost,) = model.reward(held_out)
+    m = tmp_path / "m.json"
+    model.save(m)
+    cli("reward", "--model", m, REPO / "examples/nav/test/manifest.json", "-o", tmp_path / "c.npy")
+    assert np.array_equal(np.load(tmp_path / "c.npy"), cost)
+    assert np.array_equal(cost, model.cost_map(np.load(REPO / "examples/nav/test/map0.npy"),
+                                                np.load(REPO / "examples/nav/test/map0_blocked.npy")))

@@ -7,6 +7,7 @@ pub mod gen;
 pub mod highway;
 pub mod interactive;
 pub mod plan;
+pub mod reward;
 pub mod solve;
 pub mod train;
 
