@@ -1122,6 +1122,7 @@ fn waypoints_and_interactive_learning_from_the_shell() {
     use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
     let lib = coactive(
         &grid(&test),
+        None,
         &CoactiveConfig {
             rounds: 30,
             ..Default::default()

@@ -269,6 +269,7 @@ fn coactive_is_deterministic_for_a_seed() {
     let run = |seed| {
         coactive(
             &train_ds,
+            None,
             &CoactiveConfig { seed, ..c.clone() },
             &mut |_| Control::Continue,
         )
@@ -282,13 +283,17 @@ fn coactive_is_deterministic_for_a_seed() {
 #[test]
 fn coactive_with_an_always_optimal_user_is_a_perceptron_that_stops_changing() {
     let (train_ds, _) = nav(24, 1, 2, 8);
+    // the classic perceptron: plain steps, the last iterate
     let c = CoactiveConfig {
         rounds: 400,
         window: usize::MAX,
         step: 0.05,
+        normalized: false,
+        averaged: false,
         seed: 3,
+        ..Default::default()
     };
-    let out = coactive(&train_ds, &c, &mut |_| Control::Continue).unwrap();
+    let out = coactive(&train_ds, None, &c, &mut |_| Control::Continue).unwrap();
     assert!(
         out.rounds.iter().filter(|r| r.improved).count() >= 2,
         "the user never corrected"
@@ -505,4 +510,69 @@ fn cccp_keeps_its_guarantees() {
             assert_eq!(ordinary.model.theta(), t.model.theta(), "seed {seed}");
         }
     }
+}
+
+/// The averaged coactive iterate is what the docs say: θ̄_t is the mean of θ_1..θ_t, the model
+/// is θ̄_T (bias first); a normalised update moves θ by η before the projection (by at most
+/// η after it); with a test set the model's held-out ratio is reported every `eval_every`
+/// rounds and at the last, and equals `nav::evaluate` of θ̄ at that round.
+#[test]
+fn the_averaged_coactive_iterate_is_the_mean_of_the_rounds() {
+    let (train_ds, test_ds) = nav(32, 2, 3, 6);
+    let c = CoactiveConfig {
+        rounds: 45,
+        step: 0.2,
+        eval_every: 20,
+        normalized: true,
+        ..Default::default()
+    };
+    assert!(c.averaged, "the default");
+    let out = coactive(&train_ds, Some(&test_ds), &c, &mut |_| Control::Continue).unwrap();
+    let d = out.rounds[0].weights.len();
+    let mut sum = vec![0.0; d];
+    let mut previous = {
+        let mut t = vec![0.0; d];
+        t[0] = 1.0;
+        t
+    };
+    for r in &out.rounds {
+        for (s, w) in sum.iter_mut().zip(&r.weights) {
+            *s += w;
+        }
+        for (a, s) in r.averaged.iter().zip(&sum) {
+            assert!((a - s / r.round as f64).abs() < 1e-12, "round {}", r.round);
+        }
+        let moved = r
+            .weights
+            .iter()
+            .zip(&previous)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        assert!(moved <= c.step + 1e-12, "round {}: moved {moved}", r.round);
+        if !r.improved {
+            assert_eq!(moved, 0.0);
+        }
+        let scored = [20, 40, 45].contains(&r.round);
+        assert_eq!(r.held_out.is_some(), scored, "round {}", r.round);
+        if let Some(h) = r.held_out {
+            let evals = mmp::nav::evaluate(&test_ds, &r.averaged).unwrap();
+            assert_eq!(Some(h), mmp::nav::summarise(&evals).mean_cost_ratio);
+        }
+        previous = r.weights.clone();
+    }
+    assert!(out.rounds.iter().any(|r| r.improved));
+    assert_eq!(out.model.theta(), out.rounds.last().unwrap().averaged);
+    // the last iterate, when asked for
+    let last = coactive(
+        &train_ds,
+        None,
+        &CoactiveConfig {
+            averaged: false,
+            ..c
+        },
+        &mut |_| Control::Continue,
+    )
+    .unwrap();
+    assert_eq!(last.model.theta(), last.rounds.last().unwrap().weights);
 }

@@ -525,16 +525,23 @@ def coactive(
     step: float = 0.1,
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
+    test: Optional[GridDataset] = None,
+    normalized: bool = False,
+    averaged: bool = True,
 ) -> Tuple[Model, list]:
     """Coactive learning with a simulated user: ``mmp interactive --mode coactive``. Each
     round proposes the plan for one query, the user replaces ``window`` moves of it by the
     true-cost optimal sub-path, and the preference perceptron steps by ``step`` times the
-    feature difference, projected onto the positive-cost box. Returns ``(model, rounds)``,
-    ``rounds`` a list of dicts (round, regret, average_regret, improved, weights)."""
+    feature difference Δ (``normalized``: by ``step``·Δ/‖Δ‖), projected onto the positive-cost
+    box. The model is the averaged iterate θ̄ (the mean of θ over the rounds; ``averaged=False``:
+    the last θ). With ``test``, the model's held-out cost ratio is scored every 10 rounds and
+    at the last. Returns ``(model, rounds)``, ``rounds`` a list of dicts (round, regret,
+    average_regret, improved, weights, averaged, held_out)."""
     return _mmp.coactive_py(
         _inner_of(dataset), _c.integer(rounds, "rounds", minimum=1),
         _c.integer(window, "window", minimum=1), _c.number(step, "step"),
-        _c.integer(seed, "seed"), callback,
+        _c.integer(seed, "seed"), callback, None if test is None else _inner_of(test),
+        bool(normalized), bool(averaged),
     )
 
 

@@ -152,6 +152,9 @@ def coactive_py(
     step: float = 0.1,
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
+    test: Optional[Any] = None,
+    normalized: bool = False,
+    averaged: bool = True,
 ) -> Tuple[Model, List[dict]]: ...
 def dataset_part(dataset: Any, start: int, end: int) -> Any: ...
 def train_remote_py(

@@ -99,7 +99,8 @@ pub(crate) fn dagger_py(
 
 /// Coactive learning (see `mmp.coactive`): returns (model, rounds).
 #[pyfunction]
-#[pyo3(signature = (dataset, rounds=200, window=16, step=0.1, seed=1, callback=None))]
+#[pyo3(signature = (dataset, rounds=200, window=16, step=0.1, seed=1, callback=None, test=None, normalized=false, averaged=true))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn coactive_py(
     py: Python<'_>,
     dataset: &Bound<'_, PyAny>,
@@ -108,16 +109,23 @@ pub(crate) fn coactive_py(
     step: f64,
     seed: u64,
     callback: Option<Py<PyAny>>,
+    test: Option<&Bound<'_, PyAny>>,
+    normalized: bool,
+    averaged: bool,
 ) -> PyResult<(PyModel, Py<PyAny>)> {
     let train = grid(dataset, "dataset")?;
+    let test = test.map(|t| grid(t, "test")).transpose()?;
     let c = CoactiveConfig {
         rounds,
         window,
         step,
+        normalized,
+        averaged,
         seed,
+        ..CoactiveConfig::default()
     };
     let mut error = None;
-    let out = py.detach(|| coactive(train, &c, &mut |r| report(&callback, r, &mut error)));
+    let out = py.detach(|| coactive(train, test, &c, &mut |r| report(&callback, r, &mut error)));
     if let Some(e) = error {
         return Err(e);
     }

@@ -231,9 +231,9 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     assert np.array_equal(mmp.Model.load(tmp_path / "d.json").weights, model.weights)
     co, co_rounds = mmp.coactive(train, rounds=40, callback=lambda r: r["round"] < 10)
     assert len(co_rounds) == 10 and co.algorithm == "coactive"
-    # stopped after round 10: the model is that round's weights (bias first), and the
-    # first 10 rounds are those of an uninterrupted run
-    assert np.allclose(np.concatenate([[co.bias], co.weights]), co_rounds[-1]["weights"], rtol=0, atol=0)
+    # stopped after round 10: the model is that round's averaged iterate (bias first), and
+    # the first 10 rounds are those of an uninterrupted run
+    assert np.concatenate([[co.bias], co.weights]).tolist() == co_rounds[-1]["averaged"]
     _, all_rounds = mmp.coactive(train, rounds=40)
     assert [r["weights"] for r in all_rounds[:10]] == [r["weights"] for r in co_rounds]
     with pytest.raises(ValueError, match="--step"):

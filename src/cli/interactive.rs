@@ -31,7 +31,8 @@ pub struct InteractiveArgs {
     /// held-out ratios; coactive: round, regret, average regret, improved, weights).
     #[arg(long)]
     pub log: Option<PathBuf>,
-    /// DAgger: held-out grid dataset with true costs to score each round on.
+    /// A held-out grid dataset with true costs to score on (DAgger: each round; coactive:
+    /// every 10 rounds and the last).
     #[arg(long)]
     pub test: Option<PathBuf>,
     /// DAgger: ask the expert from every K-th cell of the learner's plan [default: 8].
@@ -49,9 +50,17 @@ pub struct InteractiveArgs {
     /// Coactive: moves of the proposal the user improves [default: 16].
     #[arg(long)]
     pub window: Option<usize>,
-    /// Coactive: perceptron step η [default: 0.1].
+    /// Coactive: perceptron step η of θ ← Π(θ + η Δ), Δ the feature difference of the
+    /// proposal and its improvement [default: 0.1].
     #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
+    /// Coactive: normalise each update, θ ← Π(θ + η Δ/‖Δ‖): every update moves θ by η (η is
+    /// then in θ's units).
+    #[arg(long)]
+    pub normalized_step: bool,
+    /// Coactive: return the last iterate θ_T instead of the averaged θ̄_T.
+    #[arg(long)]
+    pub last_iterate: bool,
     /// Seed (coactive query order and windows; DAgger's baseline queries).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -112,6 +121,8 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         for (given, option) in [
             (a.window.is_some(), "--window"),
             (a.step.is_some(), "--step"),
+            (a.normalized_step, "--normalized-step"),
+            (a.last_iterate, "--last-iterate"),
         ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode coactive only");
@@ -148,7 +159,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         finish(a, &plot, out.table(), dagger_chart(&out.rounds)?, out)
     } else {
         for (given, option) in [
-            (a.test.is_some(), "--test"),
             (a.every.is_some(), "--every"),
             (a.no_baseline, "--no-baseline"),
             (a.algo.is_some(), "--algo"),
@@ -158,16 +168,20 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
                 anyhow::bail!("{option}: applies to --mode dagger only");
             }
         }
+        let test = a.test.as_deref().map(grid).transpose()?;
         let defaults = CoactiveConfig::default();
         let config = CoactiveConfig {
             rounds: a.rounds,
             window: a.window.unwrap_or(defaults.window),
             step: a.step.unwrap_or(defaults.step),
+            normalized: a.normalized_step,
+            averaged: !a.last_iterate,
             seed: a.seed,
+            ..defaults
         };
         let b = bar(a.rounds, a.quiet);
         let mut log = RoundLog::create(a.log.as_deref())?;
-        let out = coactive(&data, &config, &mut |r| {
+        let out = coactive(&data, test.as_ref(), &config, &mut |r| {
             log.write(r);
             step(
                 &b,

@@ -264,10 +264,12 @@ impl CoactiveOutcome {
     pub fn summary(&self) -> String {
         let last = self.rounds.last();
         format!(
-            "{} rounds: average regret {:.4} (last round {:.4})\n",
+            "{} rounds: average regret {:.4} (last round {:.4}){}\n",
             self.rounds.len(),
             last.map_or(f64::NAN, |r| r.average_regret),
-            last.map_or(f64::NAN, |r| r.regret)
+            last.map_or(f64::NAN, |r| r.regret),
+            last.and_then(|r| r.held_out)
+                .map_or(String::new(), |h| format!(", held-out ratio {h:.4}"))
         )
     }
 }
@@ -383,10 +385,21 @@ pub fn dagger(
 pub struct CoactiveConfig {
     pub rounds: usize,
     /// The user improves `window` moves of the proposal (`usize::MAX`: the whole path, an
-    /// always-optimal user).
+    /// always-optimal user). (The feature difference of the two paths is the window's alone:
+    /// outside it they share their moves.)
     pub window: usize,
     /// Perceptron step η.
     pub step: f64,
+    /// Normalise each update by the feature difference: θ ← Π(θ + η Δ/‖Δ‖), Δ = Φ(proposal) −
+    /// Φ(improved), so every update moves θ by η whatever the paths' lengths (the plain
+    /// perceptron's θ ← Π(θ + η Δ) otherwise).
+    pub normalized: bool,
+    /// The model returned is the averaged iterate θ̄_T = (1/T) Σ_t θ_t (the online-to-batch
+    /// conversion of the perceptron's regret bound) rather than the last θ_T.
+    pub averaged: bool,
+    /// With a test set, score the returned model's iterate (averaged or last) every this many
+    /// rounds (and at the last).
+    pub eval_every: usize,
     pub seed: u64,
 }
 
@@ -396,6 +409,9 @@ impl Default for CoactiveConfig {
             rounds: 200,
             window: 16,
             step: 0.1,
+            normalized: false,
+            averaged: true,
+            eval_every: 10,
             seed: 1,
         }
     }
@@ -413,12 +429,19 @@ pub struct CoactiveRound {
     pub improved: bool,
     /// θ after the round's update.
     pub weights: Vec<f64>,
+    /// θ̄ = the mean of θ over rounds 1..=round.
+    pub averaged: Vec<f64>,
+    /// Held-out mean cost ratio of the model's iterate (θ̄ when `averaged`, else θ) on the
+    /// test set, on the rounds it was scored.
+    pub held_out: Option<f64>,
 }
 
 /// Coactive learning with the simulated user on the queries of `ds` (cycled in a seeded
-/// random order), from uniform cost θ = (1, 0, …).
+/// random order), from uniform cost θ = (1, 0, …); scored on `test` when given (every
+/// `eval_every` rounds and at the last).
 pub fn coactive(
     ds: &GridDataset,
+    test: Option<&GridDataset>,
     c: &CoactiveConfig,
     progress: &mut dyn FnMut(&CoactiveRound) -> Control,
 ) -> Result<CoactiveOutcome, InteractiveError> {
@@ -427,6 +450,9 @@ pub fn coactive(
     }
     if c.window == 0 {
         return Err(setting("--window", 0, "must be at least 1 move"));
+    }
+    if c.eval_every == 0 {
+        return Err(setting("--eval-every", 0, "must be at least 1 round"));
     }
     let expert = Expert::new(ds)?;
     let qs = queries(ds);
@@ -445,6 +471,7 @@ pub fn coactive(
         .map(|q| Ok(expert.path(q.map, q.start, q.goal, &mut ws)?.cost))
         .collect::<Result<_, InteractiveError>>()?;
     let mut rounds: Vec<CoactiveRound> = Vec::new();
+    let mut mean = theta.clone();
     let mut regret_sum = 0.0;
     let mut interrupted = false;
     for t in 1..=c.rounds {
@@ -477,18 +504,42 @@ pub fn coactive(
                 map.path_features(&proposal),
                 map.path_features(&improved_path),
             );
-            for ((w, a), b) in theta.iter_mut().zip(&fy).zip(&fi) {
-                *w += c.step * (a - b);
+            let delta: Vec<f64> = fy.iter().zip(&fi).map(|(a, b)| a - b).collect();
+            let norm = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
+            let eta = if c.normalized {
+                c.step / norm.max(1e-300)
+            } else {
+                c.step
+            };
+            if norm > 0.0 {
+                for (w, d) in theta.iter_mut().zip(&delta) {
+                    *w += eta * d;
+                }
+                bounds.project(&mut theta);
             }
-            bounds.project(&mut theta);
+        }
+        // θ̄_t = θ̄_{t−1} + (θ_t − θ̄_{t−1}) / t
+        for (m, w) in mean.iter_mut().zip(&theta) {
+            *m += (w - *m) / t as f64;
         }
         regret_sum += regret;
+        let scored = if c.averaged { &mean } else { &theta };
+        let held_out = match test {
+            Some(test) if t % c.eval_every == 0 || t == c.rounds => {
+                let evals = crate::nav::evaluate(test, scored)
+                    .map_err(|(map, _, source)| InteractiveError::Plan { map, source })?;
+                crate::nav::summarise(&evals).mean_cost_ratio
+            }
+            _ => None,
+        };
         let r = CoactiveRound {
             round: t,
             regret,
             average_regret: regret_sum / t as f64,
             improved,
             weights: theta.clone(),
+            averaged: mean.clone(),
+            held_out,
         };
         let stop = progress(&r) == Control::Stop;
         rounds.push(r);
@@ -503,10 +554,14 @@ pub fn coactive(
     };
     let conn = Some(ds.connectivity.count());
     let names = ds.feature_names.clone();
+    let returned = match rounds.last() {
+        Some(r) if c.averaged => r.averaged.clone(),
+        _ => theta.clone(),
+    };
     let mut model = Model::linear(
         ModelKind::Grid,
         names,
-        &theta,
+        &returned,
         "coactive",
         0.0,
         conn,
@@ -517,6 +572,8 @@ pub fn coactive(
     model.training = json!({
         "objective_is": "average regret: true cost of the proposal / optimal − 1, over the rounds",
         "window": c.window, "step": c.step, "seed": c.seed,
+        "normalized": c.normalized, "averaged": c.averaged,
+        "iterate": if c.averaged { "averaged: the mean of θ over the rounds" } else { "last" },
         "regret": rounds.iter().map(|r| r.regret).collect::<Vec<_>>(),
     });
     Ok(CoactiveOutcome {
