@@ -125,7 +125,7 @@ pub struct TrainArgs {
     #[arg(long, requires = "select", default_value_t = 5)]
     pub folds: usize,
     /// Grid datasets with waypoint demonstrations: at most this many rounds of completing
-    /// the demonstrations under the learned cost and retraining [default: 10].
+    /// the demonstrations under the learned cost and retraining [default: 20] (from each of several starting costs, the best kept).
     #[arg(long)]
     pub latent_rounds: Option<usize>,
     /// Print nothing but errors.

@@ -15,9 +15,15 @@
 //!    the loss defined on them, solved by the configured learner.
 //!
 //! until no completion changes (each round does not increase the latent objective when the
-//! learner solves its problem). Round 0 completes under the box's start (uniform cost: the
-//! shortest paths through the waypoints). With waypoints on every cell the completion is
-//! the path itself and the result equals ordinary training.
+//! learner solves its problem and the loss does not depend on h; here the loss is defined on
+//! the completed path, so a round can raise the objective: a run then ends and keeps its best
+//! round). Round 0 completes under each of several starting costs ([`latent_starts`]: the
+//! box's origin and one per feature) and the run with the lowest final objective is kept:
+//! from the origin alone (uniform cost: the shortest paths through the waypoints), waypoints
+//! far apart complete to straight lines that the uniform cost learned from them completes
+//! to again, a fixed point (held-out 1.69 at 64 cells apart, 1.04 with the starts). With
+//! waypoints on every cell the completion is the path itself under any cost (one run) and
+//! the result equals ordinary training.
 
 use super::{train_checked, Dataset, TrainConfig, TrainError, Trained};
 use crate::data::GridDataset;
@@ -27,7 +33,7 @@ use crate::plan::GridSearch;
 use serde_json::json;
 
 /// Completion rounds when the config does not say.
-pub const DEFAULT_LATENT_ROUNDS: usize = 10;
+pub const DEFAULT_LATENT_ROUNDS: usize = 20;
 
 impl GridDataset {
     /// Whether any map carries waypoint demonstrations.
@@ -106,23 +112,95 @@ impl GridDataset {
     }
 }
 
-/// Trains on a grid dataset with waypoint demonstrations by CCCP (see the module docs).
+/// Trains on a grid dataset with waypoint demonstrations by CCCP (see the module docs),
+/// from every start of [`latent_starts`], keeping the run with the lowest final objective.
 pub(super) fn train_latent(
     ds: &GridDataset,
     c: &TrainConfig,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
-    let rounds = c.latent_rounds.unwrap_or(DEFAULT_LATENT_ROUNDS);
     let origin = ds
         .bounds(c.loss_scale.unwrap_or(1.0), POSITIVITY_EPSILON)
         .origin();
-    let mut completed = Dataset::Grid(ds.complete_waypoints(|k| ds.maps[k].map.cost_map(&origin))?);
+    let mut best: Option<Trained> = None;
+    let starts = latent_starts(&origin);
+    let n_starts = starts.len();
+    // a start whose first completions equal an earlier start's would repeat its run
+    // (CCCP is deterministic): waypoints on every cell complete alike under every cost
+    let mut seen: Vec<GridDataset> = Vec::new();
+    for (k, theta0) in starts.into_iter().enumerate() {
+        let first = ds.complete_waypoints(|m| ds.maps[m].map.cost_map(&theta0))?;
+        if seen.iter().any(|s| {
+            s.maps
+                .iter()
+                .zip(&first.maps)
+                .all(|(a, b)| a.paths == b.paths)
+        }) {
+            continue;
+        }
+        seen.push(first.clone());
+        let t = cccp(ds, c, first, observer)?;
+        let interrupted = t.stop == StopReason::Interrupted;
+        let better = best
+            .as_ref()
+            .is_none_or(|b| t.model.objective < b.model.objective);
+        if better {
+            let mut t = t;
+            t.model.training["latent"]["start"] = json!(k);
+            t.model.training["latent"]["starts"] = json!(n_starts);
+            best = Some(t);
+        }
+        if interrupted {
+            break;
+        }
+    }
+    Ok(best.expect("at least one start"))
+}
+
+/// The starting costs of the CCCP runs: the box's origin (uniform cost: shortest paths
+/// through the waypoints) and, per feature j, the origin with weight 1 on j (an expert who
+/// avoids feature j): sparse waypoints leave the uniform start at its straight-line
+/// completions, a fixed point, where another start finds the terrain the expert keeps to.
+fn latent_starts(origin: &[f64]) -> Vec<Vec<f64>> {
+    let mut out = vec![origin.to_vec()];
+    for j in 1..origin.len() {
+        let mut t = origin.to_vec();
+        t[j] += 1.0;
+        out.push(t);
+    }
+    out
+}
+
+/// A fingerprint of a dataset's completed paths (to recognise completions seen before).
+fn completions_key(g: &GridDataset) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for m in &g.maps {
+        m.paths.hash(&mut h);
+    }
+    h.finish()
+}
+
+/// One CCCP run from the completions `first`.
+fn cccp(
+    ds: &GridDataset,
+    c: &TrainConfig,
+    first: GridDataset,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    let rounds = c.latent_rounds.unwrap_or(DEFAULT_LATENT_ROUNDS);
+    let first_key = completions_key(&first);
+    let mut completed = Dataset::Grid(first);
     let mut history = Vec::new();
     let mut seconds = 0.0;
     let mut round = 0;
+    // the round with the lowest objective so far
+    let mut best: Option<Trained> = None;
+    let mut best_round = 0;
+    let mut seen = vec![first_key];
     loop {
         round += 1;
-        let mut t = train_checked(&completed, c, None, observer)?;
+        let t = train_checked(&completed, c, None, observer)?;
         seconds += t.seconds;
         let next = ds.complete_waypoints(|k| t.model.grid_cost_map(&ds.maps[k].map))?;
         let Dataset::Grid(previous) = &completed else {
@@ -136,12 +214,32 @@ pub(super) fn train_latent(
             .sum::<usize>();
         history.push(json!({"round": round, "objective": t.model.objective, "changed": changed}));
         let converged = changed == 0;
-        if converged || round >= rounds || t.stop == StopReason::Interrupted {
+        // the loss is defined on the completed paths, so a round can raise the objective
+        // and completions can come back: the run keeps its best round, and ends when the
+        // completions settle, repeat an earlier round's (a cycle) or the rounds run out
+        let key = completions_key(&next);
+        let cycle = !converged && seen.contains(&key);
+        seen.push(key);
+        let interrupted = t.stop == StopReason::Interrupted;
+        let improves = best
+            .as_ref()
+            .is_none_or(|b| t.model.objective < b.model.objective);
+        if improves {
+            best = Some(t);
+            best_round = round;
+        }
+        if converged || cycle || round >= rounds || interrupted {
+            let mut t = best.expect("the first round is kept");
             t.model.training["latent"] = json!({
                 "waypoint_demos": ds.n_waypoint_demos(),
                 "rounds": history,
-                "converged": converged,
+                "converged": converged && best_round == round,
+                "stopped": if converged { "completions settled" } else if cycle { "completions repeat an earlier round's" } else if interrupted { "interrupted" } else { "round limit" },
+                "best_round": best_round,
             });
+            if interrupted {
+                t.stop = StopReason::Interrupted;
+            }
             t.seconds = seconds;
             t.model.training["seconds"] = json!(seconds);
             return Ok(t);
