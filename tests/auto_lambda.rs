@@ -3,6 +3,8 @@
 //! λ as it is; and on gymnasium's FrozenLake 8×8 (third-party data, written by
 //! `bench/frozenlake/make_dataset.py`) the default model is close to the expert's policy.
 
+mod common;
+
 use mmp::data::TabularDataset;
 use mmp::learn::subgradient::Silent;
 use mmp::mdp::Mdp;
@@ -24,29 +26,19 @@ fn frozenlake() -> Dataset {
 fn policy_value(mdp: &Mdp, reward: &[f64], pi: impl Fn(usize) -> Vec<f64>) -> f64 {
     let n = mdp.n_states();
     let probs: Vec<Vec<f64>> = (0..n).map(&pi).collect();
-    let mut v = vec![0.0; n];
-    for _ in 0..100_000 {
-        let mut next = vec![0.0; n];
-        for x in 0..n {
-            if mdp.is_terminal(x) {
-                continue;
-            }
-            for (row, p) in mdp.rows(x).zip(&probs[x]) {
-                let q = reward[row]
-                    + mdp.discount() * mdp.successors(row).map(|(y, q)| q * v[y]).sum::<f64>();
-                next[x] += p * q;
-            }
-        }
-        let delta = next
-            .iter()
-            .zip(&v)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        v = next;
-        if delta < 1e-13 {
-            break;
-        }
-    }
+    let v = common::fixed_point(n, 1e-13, |v| {
+        (0..n)
+            .map(|x| {
+                mdp.rows(x)
+                    .zip(&probs[x])
+                    .map(|(row, p)| {
+                        let next: f64 = mdp.successors(row).map(|(y, q)| q * v[y]).sum();
+                        p * (reward[row] + mdp.discount() * next)
+                    })
+                    .sum()
+            })
+            .collect()
+    });
     v[0]
 }
 

@@ -1,6 +1,8 @@
 //! MaxEnt IRL: the gradient matches finite differences of J, soft values satisfy the soft
 //! Bellman equation, and learning recovers the expert's behaviour on realizable data.
 
+mod common;
+
 use mmp::learn::maxent::{objective, soft_plan, Horizon, MaxEntParams};
 use mmp::learn::TabularExample;
 use mmp::synth::{tabular_gridworlds, Rng, TabularSynth};
@@ -57,28 +59,18 @@ fn soft_values_are_a_fixed_point_and_visitation_has_the_right_mass() {
     let n = mdp.n_states();
     let q =
         |v: &[f64], sa: usize| r[sa] + g * mdp.successors(sa).map(|(y, p)| p * v[y]).sum::<f64>();
-    let mut v = vec![0.0; n];
-    for _ in 0..100_000 {
-        let next: Vec<f64> = (0..n)
+    let v = common::fixed_point(n, 1e-14, |v| {
+        (0..n)
             .map(|x| {
                 if mdp.is_terminal(x) {
                     return 0.0;
                 }
-                let qs: Vec<f64> = mdp.rows(x).map(|sa| q(&v, sa)).collect();
+                let qs: Vec<f64> = mdp.rows(x).map(|sa| q(v, sa)).collect();
                 let m = qs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                 m + qs.iter().map(|q| (q - m).exp()).sum::<f64>().ln()
             })
-            .collect();
-        let delta = next
-            .iter()
-            .zip(&v)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        v = next;
-        if delta < 1e-14 {
-            break;
-        }
-    }
+            .collect()
+    });
     let sv: f64 = mdp.start().iter().zip(&v).map(|(s, v)| s * v).sum();
     assert!((p.value - sv).abs() < 1e-10, "{} vs {sv}", p.value);
     // μ is the soft policy's flow

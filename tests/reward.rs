@@ -18,6 +18,15 @@ fn mmp(args: &[&str]) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
+/// A JSON array of numbers.
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
 }
@@ -44,12 +53,7 @@ fn npy_f64(p: &Path) -> (Vec<usize>, Vec<f64>) {
 /// log-cost of a LEARCH model at features `x`, from the model file alone.
 fn learch_log_cost(m: &serde_json::Value, x: &[f64]) -> f64 {
     let l = &m["learch"];
-    let theta: Vec<f64> = l["theta"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let theta = floats(&l["theta"]);
     let x32: Vec<f64> = x.iter().map(|v| *v as f32 as f64).collect();
     let mut s = theta[0] + theta[1..].iter().zip(&x32).map(|(w, f)| w * f).sum::<f64>();
     for (tree, step) in l["trees"]
@@ -86,41 +90,16 @@ fn tabular_by_hand(model: &serde_json::Value, example: &serde_json::Value) -> Ve
         example["n_actions"].as_u64().unwrap() as usize,
     );
     let rows: Vec<Vec<f64>> = match example.get("features") {
-        Some(f) => f
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                r.as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap())
-                    .collect()
-            })
-            .collect(),
+        Some(f) => f.as_array().unwrap().iter().map(floats).collect(),
         None => {
             let sf = example["state_features"].as_array().unwrap();
-            (0..s * a)
-                .map(|i| {
-                    sf[i / a]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .map(|v| v.as_f64().unwrap())
-                        .collect()
-                })
-                .collect()
+            (0..s * a).map(|i| floats(&sf[i / a])).collect()
         }
     };
     let terminal: Vec<usize> = example["terminals"].as_array().map_or(vec![], |t| {
         t.iter().map(|v| v.as_u64().unwrap() as usize).collect()
     });
-    let w: Vec<f64> = model["weights"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let w = floats(&model["weights"]);
     (0..s * a)
         .map(|i| {
             if terminal.contains(&(i / a)) {
@@ -214,12 +193,7 @@ fn grid_costs_equal_the_model_evaluated_by_hand() {
         let (shape, values) = npy_f64(&out);
         assert_eq!(shape, features.shape[..2].to_vec());
         let model = json(&m);
-        let w: Vec<f64> = model["weights"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let w = floats(&model["weights"]);
         let b = model["bias"].as_f64().unwrap();
         let by_hand: Vec<f64> = (0..shape[0] * shape[1])
             .map(|x| {

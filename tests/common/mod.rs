@@ -109,26 +109,16 @@ pub fn brute_optimal(mdp: &Mdp, reward: &[f64]) -> (Vec<f64>, Vec<Option<usize>>
     let q = |v: &[f64], sa: usize| {
         reward[sa] + mdp.discount() * mdp.successors(sa).map(|(y, p)| p * v[y]).sum::<f64>()
     };
-    let mut v = vec![0.0; n];
-    for _ in 0..1_000_000 {
-        let next: Vec<f64> = (0..n)
+    let v = fixed_point(n, 1e-13, |v| {
+        (0..n)
             .map(|x| {
                 mdp.rows(x)
-                    .map(|sa| q(&v, sa))
+                    .map(|sa| q(v, sa))
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .map(|m| if m == f64::NEG_INFINITY { 0.0 } else { m })
-            .collect();
-        let delta = next
-            .iter()
-            .zip(&v)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        v = next;
-        if delta < 1e-13 {
-            break;
-        }
-    }
+            .collect()
+    });
     let policy = (0..n)
         .map(|x| {
             mdp.rows(x)
@@ -139,4 +129,23 @@ pub fn brute_optimal(mdp: &Mdp, reward: &[f64]) -> (Vec<f64>, Vec<Option<usize>>
         })
         .collect();
     (v, policy)
+}
+
+/// Iterates v ← step(v) from v = 0 (n entries) until no entry moves by `tolerance` (at most a
+/// million steps): value iteration's and policy evaluation's loop, written once.
+pub fn fixed_point(n: usize, tolerance: f64, step: impl Fn(&[f64]) -> Vec<f64>) -> Vec<f64> {
+    let mut v = vec![0.0; n];
+    for _ in 0..1_000_000 {
+        let next = step(&v);
+        let delta = next
+            .iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        v = next;
+        if delta < tolerance {
+            break;
+        }
+    }
+    v
 }
