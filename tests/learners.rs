@@ -550,3 +550,25 @@ fn box_and_ball_projection_is_the_euclidean_projection() {
         }
     }
 }
+
+/// `iterations` is the QP's interior-point iteration limit in a training run (it used to be
+/// accepted and ignored for `--algo qp`).
+#[test]
+fn the_qp_honours_the_iteration_budget() {
+    use mmp::train::{read_dataset, train, Algorithm, TrainConfig, TrainError};
+    let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
+    let c = |iterations| TrainConfig {
+        algorithm: Algorithm::Qp,
+        lambda: Some(0.01),
+        iterations,
+        ..Default::default()
+    };
+    match train(&data, &c(2), &mut mmp::learn::subgradient::Silent) {
+        Err(TrainError::Learn(mmp::learn::LearnError::Qp { status, .. })) => {
+            assert_eq!(status, "MaxIterations")
+        }
+        other => panic!("expected the iteration limit, got {other:?}"),
+    }
+    let t = train(&data, &c(500), &mut mmp::learn::subgradient::Silent).unwrap();
+    assert!(t.model.iterations > 2 && t.model.iterations < 500);
+}

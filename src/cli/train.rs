@@ -62,8 +62,8 @@ pub struct TrainArgs {
     #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
     pub loss_sigma: f64,
     /// Iterations: bundle rounds (one loss-augmented plan per example each), subgradient
-    /// steps (epochs in online mode), MaxEnt L-BFGS iterations, LEARCH trees,
-    /// projection-method rounds.
+    /// steps (epochs in online mode), the QP's interior-point iteration limit, MaxEnt L-BFGS
+    /// iterations, LEARCH trees, projection-method rounds.
     #[arg(long, default_value_t = 500)]
     pub iterations: usize,
     /// Subgradient step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).

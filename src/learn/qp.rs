@@ -323,10 +323,10 @@ pub(crate) fn status_error(status: SolverStatus) -> Option<LearnError> {
             "the problem is unbounded: with discount 1 some cycle may have non-negative reward; use a discount below 1 or positive costs"
         }
         SolverStatus::MaxIterations | SolverStatus::MaxTime => {
-            "raise the iteration limit, or loosen the tolerance"
+            "Clarabel stopped at its iteration limit (QpParams::max_iterations, the iterations of a training run); the bundle learner (the default) reaches the same optimum with a certified gap"
         }
         _ => {
-            "numerical trouble: rescale the features to comparable magnitudes (e.g. into [0, 1]), raise lambda, or use --algo subgradient"
+            "numerical trouble: rescale the features to comparable magnitudes (e.g. into [0, 1]), raise λ, or use the bundle learner (the default) or the subgradient learner"
         }
     };
     Some(LearnError::Qp {

@@ -93,8 +93,8 @@ pub struct TrainConfig {
     pub loss_scale: Option<f64>,
     /// Width σ (cells) of the smoothed grid loss.
     pub loss_sigma: f64,
-    /// Bundle rounds, subgradient steps (epochs online), MaxEnt L-BFGS iterations, LEARCH
-    /// trees, projection rounds.
+    /// Bundle rounds, subgradient steps (epochs online), the QP's interior-point iteration
+    /// limit, MaxEnt L-BFGS iterations, LEARCH trees, projection rounds.
     pub iterations: usize,
     /// Subgradient only (default 1/t).
     pub step: Option<StepRule>,

@@ -744,6 +744,8 @@ fn train_checked(
                         .collect::<Result<_, _>>()?;
                     let fit = QpParams {
                         lambda: c.lambda_value(),
+                        // the interior-point iteration limit (Clarabel needs ~20–60)
+                        max_iterations: u32::try_from(c.iterations).unwrap_or(u32::MAX),
                         ..Default::default()
                     }
                     .fit_observed(&tab, &bounds, &mut rec)?;
@@ -835,6 +837,8 @@ fn train_checked(
                 Algorithm::Qp => {
                     let fit = QpParams {
                         lambda: c.lambda_value(),
+                        // the interior-point iteration limit (Clarabel needs ~20–60)
+                        max_iterations: u32::try_from(c.iterations).unwrap_or(u32::MAX),
                         ..Default::default()
                     }
                     .fit_observed(examples, &bounds, &mut rec)?;
