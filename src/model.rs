@@ -320,7 +320,6 @@ impl Model {
     /// Errors: a model of the other kind, or of another number of features.
     pub fn reward_of(&self, data: &crate::train::Dataset) -> Result<Vec<RewardArray>, ModelError> {
         use crate::train::Dataset;
-        let kind_name = |k: ModelKind| k.name();
         let (want, dim) = match data {
             Dataset::Grid(g) => (ModelKind::Grid, g.dim()),
             Dataset::Tabular(t) => (
@@ -330,8 +329,8 @@ impl Model {
         };
         if self.kind != want {
             return Err(ModelError::DataKind {
-                model: kind_name(self.kind),
-                data: kind_name(want),
+                model: self.kind.name(),
+                data: want.name(),
             });
         }
         if dim != self.weights().len() {

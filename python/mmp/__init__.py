@@ -174,7 +174,7 @@ class GridDataset(_Dataset):
 def _transition_rows(transitions: Any) -> Tuple[np.ndarray, Optional[int], Optional[int]]:
     t = _c.array(transitions, "transitions", "float64", (2, 3), "(s, a, s', p) rows or S×A×S")
     if t.ndim == 3:
-        _finite(t, "transitions")
+        _c.finite(t, "transitions")
         s, a, s2 = np.nonzero(t)
         rows = np.stack([s, a, s2, t[s, a, s2]], axis=1)
         return rows, t.shape[0], t.shape[1]
@@ -193,14 +193,6 @@ def _transition_rows(transitions: Any) -> Tuple[np.ndarray, Optional[int], Optio
         i = int(np.argmax(bad_p))
         raise ValueError(f"transitions[{i}][3]: probability {t[i, 3]} is not finite")
     return t, None, None
-
-
-def _finite(a: np.ndarray, name: str) -> None:
-    """Refuses NaN and ±inf, naming the first index."""
-    bad = ~np.isfinite(a)
-    if bad.any():
-        i = [int(x) for x in np.argwhere(bad)[0]]
-        raise ValueError(f"{name}{i}: {a[tuple(i)]} is not finite")
 
 
 def _demos(demos: Any) -> list:
@@ -259,14 +251,17 @@ class TabularDataset(_Dataset):
     ) -> None:
         rows, ds, da = _transition_rows(transitions)
         f = _c.array(features, "features", "float64", (2,), "(S·A, d) or (S, d)")
-        _finite(f, "features")
+        _c.finite(f, "features")
         discount = _c.number(discount, "discount")
         loss_scale = _c.number(loss_scale, "loss_scale")
         weight = _c.number(weight, "weight")
         if not isinstance(loss, str):
             raise TypeError(f"loss: expected \"state\" or \"action\", got {loss!r}")
         demo_list = _demos(demos)
-        term = [] if terminals is None else _c.array(list(terminals) if not isinstance(terminals, np.ndarray) else terminals, "terminals", "int64", (1,)).tolist()
+        term = []
+        if terminals is not None:
+            ids = terminals if isinstance(terminals, np.ndarray) else list(terminals)
+            term = _c.array(ids, "terminals", "int64", (1,)).tolist()
         for i, x in enumerate(term):
             if x < 0:
                 raise ValueError(f"terminals[{i}]: {x} is negative")
@@ -300,7 +295,7 @@ class TabularDataset(_Dataset):
         example[key] = f.tolist()
         if start is not None:
             st = _c.array(start, "start", "float64", (1,))
-            _finite(st, "start")
+            _c.finite(st, "start")
             example["start"] = st.tolist()
         doc = {
             "format": "mmp-tabular/1",
@@ -463,28 +458,20 @@ def _options(values: Mapping[str, Any]) -> dict:
     return {k: values[k] for k in _CONFIG_OPTIONS}
 
 
-def _text(value: Any, name: str, allow_none: bool = True) -> Optional[str]:
-    if value is None and allow_none:
-        return None
-    if not isinstance(value, str):
-        raise TypeError(f"{name}: expected a string, got {type(value).__name__} {value!r}")
-    return value
-
-
 def _checked_options(values: Mapping[str, Any]) -> dict:
     """:func:`_options` with every value converted and range-checked by name."""
     o = _options(values)
-    o["algo"] = _text(o["algo"], "algo", allow_none=False)
+    o["algo"] = _c.text(o["algo"], "algo", allow_none=False)
     o["lam"] = _c.number(o["lam"], "lam", allow_none=True)
-    o["loss"] = _text(o["loss"], "loss")
+    o["loss"] = _c.text(o["loss"], "loss")
     o["loss_scale"] = _c.number(o["loss_scale"], "loss_scale", allow_none=True)
     o["iterations"] = _c.integer(o["iterations"], "iterations", minimum=1, allow_none=True)
     o["horizon"] = _c.integer(o["horizon"], "horizon", minimum=1, allow_none=True)
     o["tolerance"] = _c.number(o["tolerance"], "tolerance", allow_none=True)
     o["threads"] = _c.integer(o["threads"], "threads", minimum=1, maximum=4096, allow_none=True)
     o["seed"] = _c.integer(o["seed"], "seed", allow_none=True)
-    o["step"] = _text(o["step"], "step")
-    o["mode"] = _text(o["mode"], "mode")
+    o["step"] = _c.text(o["step"], "step")
+    o["mode"] = _c.text(o["mode"], "mode")
     if not isinstance(o["select"], (bool, np.bool_)):
         raise TypeError(f"select: expected True or False, got {o['select']!r}")
     o["select"] = bool(o["select"])
@@ -510,7 +497,7 @@ def dagger(
     paths for random queries. Returns ``(model, rounds)``, ``rounds`` a list of dicts
     (round, expert_paths, held_out, batch_held_out); ``callback(round)`` returning ``False``
     stops after that round."""
-    config = _mmp.Config(_text(algo, "algo", allow_none=False), _c.number(lam, "lam", allow_none=True))
+    config = _mmp.Config(_c.text(algo, "algo", allow_none=False), _c.number(lam, "lam", allow_none=True))
     return _mmp.dagger_py(
         _inner_of(dataset), None if test is None else _inner_of(test),
         _c.integer(rounds, "rounds", minimum=1), _c.integer(every, "every", minimum=1),
@@ -568,7 +555,7 @@ def generate_nav(
     train_, test_ = _mmp.generate_nav(
         _c.integer(size, "size", minimum=1), _c.integer(maps, "maps", minimum=1),
         _c.integer(paths, "paths", minimum=1), _c.integer(test_maps, "test_maps"),
-        _c.integer(seed, "seed"), _text(expert, "expert", allow_none=False),
+        _c.integer(seed, "seed"), _c.text(expert, "expert", allow_none=False),
         _c.number(noise, "noise"),
     )
     return GridDataset._wrap(train_), GridDataset._wrap(test_)

@@ -163,3 +163,21 @@ def keys(d: Any, name: str, allowed: Sequence[str]) -> None:
         raise ValueError(
             f"{name}: unknown key {unknown[0]!r} (allowed: {', '.join(allowed)})"
         )
+
+
+def finite(a: np.ndarray, name: str) -> None:
+    """Refuses NaN and ±inf in an array, naming the first index: ``name[i, j]: nan is not
+    finite``."""
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = [int(x) for x in np.argwhere(bad)[0]]
+        raise ValueError(f"{name}{i}: {a[tuple(i)]} is not finite")
+
+
+def text(value: Any, name: str, allow_none: bool = True) -> Optional[str]:
+    """A string argument (``None`` allowed unless ``allow_none=False``)."""
+    if value is None and allow_none:
+        return None
+    if not isinstance(value, str):
+        raise TypeError(f"{name}: expected a string, got {type(value).__name__} {value!r}")
+    return value

@@ -528,7 +528,7 @@ impl Observer for PyObserver {
 }
 
 /// Runs `work` on a thread of its own while the calling (main) thread waits with the GIL
-/// released, checking for Ctrl-C every 50 ms; Ctrl-C sets `interrupt` (an observer reading it
+/// released, checking for Ctrl-C every 20 ms; Ctrl-C sets `interrupt` (an observer reading it
 /// stops the work at its next iteration) and is returned beside `work`'s result once `work`
 /// has stopped.
 fn wait_on<T: Send>(
@@ -557,7 +557,7 @@ fn wait_on<T: Send>(
 }
 
 /// Runs `work`, which cannot be stopped midway, on a thread of its own while the calling
-/// thread waits, checking for Ctrl-C every 50 ms: Ctrl-C returns `KeyboardInterrupt` at once
+/// thread waits, checking for Ctrl-C every 20 ms: Ctrl-C returns `KeyboardInterrupt` at once
 /// (the abandoned computation finishes in the background and its result is dropped).
 fn abandonable<T: Send + 'static>(
     py: Python<'_>,

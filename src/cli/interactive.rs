@@ -1,5 +1,6 @@
 //! `mmp interactive DATASET --mode dagger|coactive --rounds N -o MODEL.json`.
 
+use crate::cli::log::JsonLines;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::Control;
@@ -116,6 +117,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         anyhow::bail!("--rounds 0: give at least 1");
     }
     let data = grid(&a.dataset)?;
+    let test = a.test.as_deref().map(grid).transpose()?;
     let file = a.dataset.display().to_string();
     if a.mode == InteractiveMode::Dagger {
         for (given, option) in [
@@ -128,7 +130,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
                 anyhow::bail!("{option}: applies to --mode coactive only");
             }
         }
-        let test = a.test.as_deref().map(grid).transpose()?;
         let defaults = DaggerConfig::default();
         let train = defaults.train.clone();
         let config = DaggerConfig {
@@ -148,14 +149,16 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             .validate_for_kind(true)
             .with_context(|| file.clone())?;
         let b = bar(a.rounds + 1, a.quiet);
-        let mut log = RoundLog::create(a.log.as_deref())?;
+        let mut log = round_log(a)?;
         let out = dagger(&data, test.as_ref(), &config, &mut |r| {
-            log.write(r);
+            log.iter_mut().for_each(|l| {
+                l.write(r);
+            });
             step(&b, r.round + 1, format!("{} expert paths", r.expert_paths))
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
-        log.finish()?;
+        log.iter_mut().try_for_each(JsonLines::finish)?;
         finish(a, &plot, out.table(), dagger_chart(&out.rounds)?, out)
     } else {
         for (given, option) in [
@@ -168,7 +171,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
                 anyhow::bail!("{option}: applies to --mode dagger only");
             }
         }
-        let test = a.test.as_deref().map(grid).transpose()?;
         let defaults = CoactiveConfig::default();
         let config = CoactiveConfig {
             rounds: a.rounds,
@@ -180,9 +182,11 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             ..defaults
         };
         let b = bar(a.rounds, a.quiet);
-        let mut log = RoundLog::create(a.log.as_deref())?;
+        let mut log = round_log(a)?;
         let out = coactive(&data, test.as_ref(), &config, &mut |r| {
-            log.write(r);
+            log.iter_mut().for_each(|l| {
+                l.write(r);
+            });
             step(
                 &b,
                 r.round,
@@ -191,51 +195,18 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         })
         .with_context(|| file.clone())?;
         b.finish_and_clear();
-        log.finish()?;
+        log.iter_mut().try_for_each(JsonLines::finish)?;
         finish(a, &plot, out.summary(), coactive_chart(&out.rounds)?, out)
     }
 }
 
-/// `--log`: one JSON line per round, flushed as the round ends (a failed write is reported
-/// when the run ends, not mid-round).
-struct RoundLog {
-    file: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
-    error: Option<std::io::Error>,
-}
-
-impl RoundLog {
-    fn create(path: Option<&Path>) -> Result<Self> {
-        let file = match path {
-            Some(p) => Some((
-                p.to_path_buf(),
-                std::io::BufWriter::new(
-                    std::fs::File::create(p)
-                        .with_context(|| format!("{}: cannot write the log", p.display()))?,
-                ),
-            )),
-            None => None,
-        };
-        Ok(RoundLog { file, error: None })
-    }
-
-    fn write(&mut self, round: &impl serde::Serialize) {
-        use std::io::Write;
-        if let (Some((_, f)), None) = (&mut self.file, &self.error) {
-            let line = serde_json::to_string(round).unwrap_or_default();
-            if let Err(e) = writeln!(f, "{line}").and_then(|_| f.flush()) {
-                self.error = Some(e);
-            }
-        }
-    }
-
-    fn finish(self) -> Result<()> {
-        match (self.file, self.error) {
-            (Some((p, _)), Some(e)) => {
-                Err(anyhow::Error::new(e).context(format!("{}: writing the log", p.display())))
-            }
-            _ => Ok(()),
-        }
-    }
+/// `--log`: one JSON line per round as it ends (a failed write is reported when the run
+/// ends, not mid-round).
+fn round_log(a: &InteractiveArgs) -> Result<Option<JsonLines>> {
+    a.log
+        .as_deref()
+        .map(|p| JsonLines::open(p, false))
+        .transpose()
 }
 
 /// Writes the model and the picture, prints the summary, exits 130 when interrupted.

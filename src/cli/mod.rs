@@ -6,6 +6,7 @@ pub mod eval;
 pub mod gen;
 pub mod highway;
 pub mod interactive;
+pub mod log;
 pub mod plan;
 pub mod reward;
 pub mod solve;

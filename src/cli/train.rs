@@ -1,6 +1,6 @@
 //! `mmp train DATASET --output MODEL.json`.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Control, IterationRecord, Mode, Observer, StepRule, StopReason};
 use mmp::train::{
@@ -8,7 +8,7 @@ use mmp::train::{
     TrainConfig,
 };
 use serde_json::json;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -167,8 +167,7 @@ impl TrainArgs {
 /// Progress bar, JSON-lines log and Ctrl-C, kept apart from the learner.
 pub struct TrainObserver {
     bar: ProgressBar,
-    log: Option<(PathBuf, std::io::BufWriter<std::fs::File>)>,
-    log_error: bool,
+    log: Option<crate::cli::log::JsonLines>,
     start: Instant,
 }
 
@@ -185,36 +184,21 @@ impl TrainObserver {
             )
             .expect("a valid template"),
         );
-        let log = match log {
-            Some(p) => {
-                let f = std::fs::OpenOptions::new()
-                    .create(true)
-                    .write(true)
-                    .append(append)
-                    .truncate(!append)
-                    .open(p)
-                    .with_context(|| format!("{}: cannot create the log file", p.display()))?;
-                Some((p.to_path_buf(), std::io::BufWriter::new(f)))
-            }
-            None => None,
-        };
+        let log = log
+            .map(|p| crate::cli::log::JsonLines::open(p, append))
+            .transpose()?;
         Ok(TrainObserver {
             bar,
             log,
-            log_error: false,
             start: Instant::now(),
         })
     }
     pub fn finish(&mut self) -> Result<()> {
         self.bar.finish_and_clear();
-        if let Some((p, w)) = &mut self.log {
-            if self.log_error {
-                anyhow::bail!("{}: cannot write the log", p.display());
-            }
-            w.flush()
-                .with_context(|| format!("{}: cannot write the log", p.display()))?;
+        match &mut self.log {
+            Some(log) => log.finish(),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -225,7 +209,7 @@ impl Observer for TrainObserver {
             "objective {:.6} gap {:.2e}",
             r.best_objective, r.gap
         ));
-        if let Some((_, w)) = &mut self.log {
+        if let Some(log) = &mut self.log {
             let line = json!({
                 "iteration": r.iteration,
                 "objective": r.objective,
@@ -238,9 +222,7 @@ impl Observer for TrainObserver {
                 "oracle_calls": r.oracle_calls,
                 "elapsed_s": self.start.elapsed().as_secs_f64(),
             });
-            // flushed per iteration: the log can be followed while the run goes on
-            if writeln!(w, "{line}").and_then(|_| w.flush()).is_err() {
-                self.log_error = true;
+            if !log.write(&line) {
                 return Control::Stop;
             }
         }

@@ -175,10 +175,17 @@ pub fn with_paths(ds: &GridDataset, paths: &[(usize, Vec<(usize, usize)>)]) -> G
 
 /// Mean true-cost ratio (planned / expert) of `model` on the paths of `test`.
 pub fn held_out_ratio(model: &Model, test: &GridDataset) -> Result<f64, InteractiveError> {
-    let evals = super::evaluate_with(test, &|m: &GridMap| model.grid_cost_map(m))
+    mean_ratio(test, &|m: &GridMap| model.grid_cost_map(m))?.ok_or(InteractiveError::NoTrueCost(0))
+}
+
+/// The mean cost ratio on `test` under `cost_of` (`None` without true costs).
+fn mean_ratio(
+    test: &GridDataset,
+    cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
+) -> Result<Option<f64>, InteractiveError> {
+    let evals = super::evaluate_with(test, cost_of)
         .map_err(|(map, _, source)| InteractiveError::Plan { map, source })?;
-    let s = super::summarise(&evals);
-    s.mean_cost_ratio.ok_or(InteractiveError::NoTrueCost(0))
+    Ok(super::summarise(&evals).mean_cost_ratio)
 }
 
 /// Settings of [`dagger`].
@@ -452,7 +459,7 @@ pub fn coactive(
         return Err(setting("--window", 0, "must be at least 1 move"));
     }
     if c.eval_every == 0 {
-        return Err(setting("--eval-every", 0, "must be at least 1 round"));
+        return Err(setting("eval_every", 0, "must be at least 1 round"));
     }
     let expert = Expert::new(ds)?;
     let qs = queries(ds);
@@ -526,9 +533,7 @@ pub fn coactive(
         let scored = if c.averaged { &mean } else { &theta };
         let held_out = match test {
             Some(test) if t % c.eval_every == 0 || t == c.rounds => {
-                let evals = crate::nav::evaluate(test, scored)
-                    .map_err(|(map, _, source)| InteractiveError::Plan { map, source })?;
-                crate::nav::summarise(&evals).mean_cost_ratio
+                mean_ratio(test, &|m: &GridMap| m.cost_map(scored))?
             }
             _ => None,
         };
@@ -554,14 +559,11 @@ pub fn coactive(
     };
     let conn = Some(ds.connectivity.count());
     let names = ds.feature_names.clone();
-    let returned = match rounds.last() {
-        Some(r) if c.averaged => r.averaged.clone(),
-        _ => theta.clone(),
-    };
+    let returned = if c.averaged { &mean } else { &theta };
     let mut model = Model::linear(
         ModelKind::Grid,
         names,
-        &returned,
+        returned,
         "coactive",
         0.0,
         conn,

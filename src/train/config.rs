@@ -165,6 +165,16 @@ impl TrainConfig {
         }
     }
 
+    /// The QP learner's parameters: `iterations` is Clarabel's interior-point iteration
+    /// limit (it needs ~20–60).
+    pub fn qp_params(&self) -> crate::learn::qp::QpParams {
+        crate::learn::qp::QpParams {
+            lambda: self.lambda_value(),
+            max_iterations: u32::try_from(self.iterations).unwrap_or(u32::MAX),
+            ..Default::default()
+        }
+    }
+
     /// The subgradient learner's parameters.
     pub fn subgradient_params(&self) -> SubgradientParams {
         SubgradientParams {

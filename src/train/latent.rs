@@ -127,19 +127,15 @@ pub(super) fn train_latent(
     let n_starts = starts.len();
     // a start whose first completions equal an earlier start's would repeat its run
     // (CCCP is deterministic): waypoints on every cell complete alike under every cost
-    let mut seen: Vec<GridDataset> = Vec::new();
+    let mut seen = Vec::new();
     for (k, theta0) in starts.into_iter().enumerate() {
         let first = ds.complete_waypoints(|m| ds.maps[m].map.cost_map(&theta0))?;
-        if seen.iter().any(|s| {
-            s.maps
-                .iter()
-                .zip(&first.maps)
-                .all(|(a, b)| a.paths == b.paths)
-        }) {
+        let key = completions_key(&first);
+        if seen.contains(&key) {
             continue;
         }
-        seen.push(first.clone());
-        let t = cccp(ds, c, first, observer)?;
+        seen.push(key);
+        let t = cccp(ds, c, first, key, observer)?;
         let interrupted = t.stop == StopReason::Interrupted;
         let better = best
             .as_ref()
@@ -181,15 +177,15 @@ fn completions_key(g: &GridDataset) -> u64 {
     h.finish()
 }
 
-/// One CCCP run from the completions `first`.
+/// One CCCP run from the completions `first` (whose [`completions_key`] is `first_key`).
 fn cccp(
     ds: &GridDataset,
     c: &TrainConfig,
     first: GridDataset,
+    first_key: u64,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
     let rounds = c.latent_rounds.unwrap_or(DEFAULT_LATENT_ROUNDS);
-    let first_key = completions_key(&first);
     let mut completed = Dataset::Grid(first);
     let mut history = Vec::new();
     let mut seconds = 0.0;

@@ -38,7 +38,6 @@ use crate::learn::learch::{LearchFit, LearchParams};
 use crate::learn::maxent::{Horizon, MaxEntParams};
 use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
 use crate::learn::projection::ProjectionParams;
-use crate::learn::qp::QpParams;
 use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::learn::{
     Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
@@ -76,6 +75,12 @@ pub enum Advice {
 pub const POLICY_AGREEMENT_WARNING: f64 = 0.5;
 
 impl Trained {
+    /// Records where λ came from, here and in the model's `training.lambda_choice`.
+    pub(crate) fn set_lambda_choice(&mut self, choice: LambdaChoice) {
+        self.model.training["lambda_choice"] = json!(choice.tag());
+        self.lambda_choice = choice;
+    }
+
     /// What a user should know about the trained model: tabular examples whose demonstrated
     /// actions are mostly not optimal under the learned reward (agreement below
     /// [`POLICY_AGREEMENT_WARNING`]).
@@ -336,11 +341,10 @@ pub fn train_from(
                     ));
                 }
                 let mut t = latent::train_latent(g, config, observer)?;
-                t.lambda_choice = match config.lambda {
+                t.set_lambda_choice(match config.lambda {
                     Some(_) => LambdaChoice::Given,
                     None => LambdaChoice::Default(AutoSkip::Waypoints),
-                };
-                t.model.training["lambda_choice"] = json!(t.lambda_choice.tag());
+                });
                 return Ok(t);
             }
         }
@@ -351,8 +355,7 @@ pub fn train_from(
                     ..config.clone()
                 };
                 let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
-                t.model.training["lambda_choice"] = json!(choice.tag());
-                t.lambda_choice = choice;
+                t.set_lambda_choice(choice);
                 return Ok(t);
             }
             auto::LambdaPlan::Select(select, choice) => (select, choice),
@@ -390,9 +393,8 @@ pub fn train_from(
         };
         let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
         t.model.training["selection"] = serde_json::to_value(&selection).unwrap_or_default();
-        t.model.training["lambda_choice"] = json!(choice.tag());
         t.selection = Some(selection);
-        t.lambda_choice = choice;
+        t.set_lambda_choice(choice);
         Ok(t)
     };
     match config.threads {
@@ -742,13 +744,7 @@ fn train_checked(
                             })
                         })
                         .collect::<Result<_, _>>()?;
-                    let fit = QpParams {
-                        lambda: c.lambda_value(),
-                        // the interior-point iteration limit (Clarabel needs ~20–60)
-                        max_iterations: u32::try_from(c.iterations).unwrap_or(u32::MAX),
-                        ..Default::default()
-                    }
-                    .fit_observed(&tab, &bounds, &mut rec)?;
+                    let fit = c.qp_params().fit_observed(&tab, &bounds, &mut rec)?;
                     let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations as usize;
@@ -835,13 +831,7 @@ fn train_checked(
                     model
                 }
                 Algorithm::Qp => {
-                    let fit = QpParams {
-                        lambda: c.lambda_value(),
-                        // the interior-point iteration limit (Clarabel needs ~20–60)
-                        max_iterations: u32::try_from(c.iterations).unwrap_or(u32::MAX),
-                        ..Default::default()
-                    }
-                    .fit_observed(examples, &bounds, &mut rec)?;
+                    let fit = c.qp_params().fit_observed(examples, &bounds, &mut rec)?;
                     let mut model =
                         base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;

@@ -493,12 +493,7 @@ pub fn train_remote(
     }
     let seconds = start.elapsed().as_secs_f64();
     model.training["seconds"] = json!(seconds);
-    let lambda_choice = match config.lambda {
-        Some(_) => super::LambdaChoice::Given,
-        None => super::LambdaChoice::Default(super::AutoSkip::Remote),
-    };
-    model.training["lambda_choice"] = json!(lambda_choice.tag());
-    Ok(Trained {
+    let mut t = Trained {
         model,
         history: rec.history,
         stop: if rec.stopped {
@@ -507,7 +502,12 @@ pub fn train_remote(
             fit.stop
         },
         selection: None,
-        lambda_choice,
+        lambda_choice: super::LambdaChoice::Given,
         seconds,
-    })
+    };
+    t.set_lambda_choice(match config.lambda {
+        Some(_) => super::LambdaChoice::Given,
+        None => super::LambdaChoice::Default(super::AutoSkip::Remote),
+    });
+    Ok(t)
 }
