@@ -403,6 +403,7 @@ def train(
     resume: Optional[PathLike] = None,
     client: Any = None,
     shards: Optional[int] = None,
+    worker_timeout: Optional[float] = None,
 ) -> Model:
     """Learns a cost (grid) or reward (tabular) model; ``mmp train``'s defaults throughout.
 
@@ -426,7 +427,10 @@ def train(
     ``client``: a ``distributed.Client``; the examples are then planned on its workers, in
     ``shards`` parts (default: one per worker), and the model is the one this function
     computes on one machine, bit for bit (see :mod:`mmp.distributed`). ``dataset`` may then
-    be a dataset file, which the workers read themselves.
+    be a dataset file, which the workers read themselves. Workers may die, leave or join
+    mid-run: their shards are rebuilt elsewhere and the model does not change; a round with
+    no live worker for ``worker_timeout`` seconds (default 60) raises
+    :class:`mmp.distributed.RoundError`, as does a shard that cannot be planned anywhere.
     """
     opts = _checked_options(locals())
     checkpoint_every = _c.integer(checkpoint_every, "checkpoint_every", minimum=1)
@@ -435,9 +439,13 @@ def train(
     if client is not None:
         from . import distributed
 
+        timeout = _c.number(worker_timeout, "worker_timeout", allow_none=True)
         return distributed._train(
-            client, dataset, opts, shards, callback, ckpt, checkpoint_every, res
+            client, dataset, opts, shards, callback, ckpt, checkpoint_every, res, timeout
         )
+    for name, value in (("shards", shards), ("worker_timeout", worker_timeout)):
+        if value is not None:
+            raise ValueError(f"{name}: {value!r}: only with client= (distributed training)")
     config = _mmp.Config(**opts)
     if isinstance(dataset, (str, os.PathLike)):
         dataset = read_dataset(dataset)

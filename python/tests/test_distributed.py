@@ -7,12 +7,15 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 
 import mmp
+from mmp import distributed as d
 
+import dask
 import distributed
 
 # a given λ: distributed training does not cross-validate (one machine would, by default)
@@ -23,7 +26,7 @@ ITERATIONS = 25
 @pytest.fixture(scope="module")
 def client():
     cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     c = distributed.Client(cluster)
     yield c
@@ -78,44 +81,56 @@ def test_gymnasium_dataset_equals_one_machine(client):
     same(local, mmp.train(data, lam=LAM, iterations=10, client=client))
 
 
-def test_a_worker_killed_mid_round_leaves_the_model_unchanged(client, tmp_path):
-    """A worker SIGKILLed while round 3's tasks are still running (checked: at least one of
-    the round's futures had not finished when the kill was sent; 400² maps make a task take
-    tens of milliseconds) changes nothing: the same model as one machine."""
-    from mmp import distributed as d
-
+def test_a_worker_killed_while_its_task_runs_leaves_the_model_unchanged(client, tmp_path):
+    """A worker SIGKILLed while its task of round 3 is still running (checked: the future had
+    not finished when the kill was sent; 400² maps make a task take tens of milliseconds)
+    changes nothing: the same model as one machine."""
     data, _ = mmp.generate_nav(size=400, maps=2, paths=2, test_maps=1, seed=3)
     data.save(tmp_path / "manifest.json")
     manifest = str(tmp_path / "manifest.json")
-    iterations = 8
-    local = mmp.train(data, lam=LAM, algo="bundle", iterations=iterations)
-    opts = dict(algo="bundle", lam=LAM, iterations=iterations)
+    opts = dict(algo="bundle", lam=LAM, iterations=8)
+    local = mmp.train(data, **opts)
     for attempt in range(3):
         struck = []
 
-        def kill_one(round_index, c, futures):
-            if round_index == 3 and not struck:
-                running = [not f.done() for f in futures]
-                pids = c.run(os.getpid)
-                os.kill(pids[next(iter(pids))], signal.SIGKILL)
-                struck.append(any(running))
+        def kill_running(e):
+            if first_try(e, "round", 3) and not struck:
+                struck.append(not e.futures[0].done())
+                kill(e.client, e.placement[0])
 
-        model = d._train(client, manifest, opts, None, None, None, 10, None, on_round=kill_one)
+        model = d._train(client, manifest, opts, None, None, None, 10, None,
+                         on_event=kill_running)
         assert struck, "the kill was never sent"
         same(local, model)
         client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
         if struck[0]:
             return
-    pytest.fail("three kills in a row came after round 3's tasks had finished")
+    pytest.fail("three kills in a row came after round 3's task had finished")
 
 
-def test_a_shard_that_cannot_load_names_the_map(client, nav, tmp_path):
+def test_a_shard_no_worker_can_read_names_the_map(client, nav, tmp_path):
+    """A map missing from the storage fails to load on every worker in turn; the RoundError
+    names the shard, the file and, with checkpoint=, the file to resume from."""
     data, _ = nav
     data.save(tmp_path / "manifest.json")
     os.remove(tmp_path / "map3.npy")
-    with pytest.raises(OSError, match=r"map3\.npy") as e:
+    ck = tmp_path / "run.ckpt"
+    with pytest.raises(d.RoundError, match=r"map3\.npy") as e:
+        mmp.train(str(tmp_path / "manifest.json"), lam=LAM, iterations=3, client=client,
+                  checkpoint=ck)
+    assert "parts 2..4" in str(e.value) and "any of the 2 workers" in str(e.value)
+    assert e.value.shard.startswith("shard 1 (parts 2..4") and isinstance(e.value.cause, OSError)
+    assert e.value.checkpoint == str(ck) and f'resume="{ck}"' in str(e.value)
+
+
+def test_invalid_data_in_a_shard_is_raised_as_it_is(client, nav, tmp_path):
+    """Invalid data is not a fault of the cluster: the library's ValueError, naming the map."""
+    data, _ = nav
+    data.save(tmp_path / "manifest.json")
+    np.save(tmp_path / "map2.npy", -np.load(tmp_path / "map2.npy") - 1.0)
+    with pytest.raises(ValueError, match=r"map2\.npy") as e:
         mmp.train(str(tmp_path / "manifest.json"), lam=LAM, iterations=3, client=client)
-    assert "parts 2..4" in str(e.value)
+    assert "is -1: features must be finite and ≥ 0" in str(e.value)
 
 
 def test_options_that_cannot_be_distributed_are_refused_before_any_work(client, nav):
@@ -170,3 +185,216 @@ def test_waypoint_datasets_are_refused(client, nav):
     sparse = mmp.GridDataset(maps, data.feature_names)
     with pytest.raises(ValueError, match="waypoint"):
         mmp.train(sparse, lam=LAM, iterations=3, client=client)
+
+
+# ---- faults: workers killed, added, or all gone --------------------------------------------
+#
+# A cluster of 3 worker processes (nannies restart a killed one, at a new address). Each
+# scenario trains with the kills sent from the driver's round hook at fixed rounds, for a
+# dataset in memory and the same dataset as a manifest on shared storage, REPEATS times
+# each (a race would show), and every run must end with the one-machine model bit for bit.
+
+REPEATS = int(os.environ.get("MMP_DASK_REPEATS", "10"))
+FAULT_OPTS = dict(algo="subgradient", lam=LAM, iterations=10)
+
+
+@pytest.fixture(scope="module")
+def three():
+    # LocalCluster closes a nanny whose worker name is missing 15 s after a removal (its
+    # "lost-worker-timeout"): with a kill every second that can strike a worker being
+    # restarted. A real cluster has no such rule; the tests need the nannies to stay.
+    with dask.config.set({"distributed.deploy.lost-worker-timeout": "1h"}):
+        cluster = distributed.LocalCluster(
+            n_workers=3, threads_per_worker=1, processes=True, dashboard_address=":0"
+        )
+        c = distributed.Client(cluster)
+        yield cluster, c
+        c.close()
+        cluster.close()
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """6 maps of 24² × 2 paths, in memory and as a manifest, and the one-machine model."""
+    train, _ = mmp.generate_nav(size=24, maps=6, paths=2, test_maps=1, seed=11)
+    path = tmp_path_factory.mktemp("small") / "manifest.json"
+    train.save(path)
+    return {"memory": train, "file": str(path)}, mmp.train(train, **FAULT_OPTS)
+
+
+def kill(client, address):
+    """SIGKILLs the worker process at `address` (its nanny starts a new one elsewhere)."""
+    pid = client.run(os.getpid, workers=[address])[address]
+    os.kill(pid, signal.SIGKILL)
+
+
+def healthy(cluster, client, n, gone=()):
+    """Waits until the scheduler lists exactly `n` workers, none of them in `gone`."""
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        live = set(client.scheduler_info()["workers"])
+        if len(live) == n and not live & set(gone):
+            return sorted(live)
+        time.sleep(0.05)
+    pytest.fail(f"the cluster did not come back to {n} workers: {sorted(live)}")
+
+
+def run_with(three, data, hook, shards=None):
+    """One distributed training with `hook(event, state)` called at every event."""
+    cluster, client = three
+    state = {"killed": [], "events": []}
+    state["start"] = healthy(cluster, client, 3, gone=())
+
+    def on_event(e):
+        state["events"].append((e.kind, e.round, e.attempt, sorted(e.futures), list(e.placement)))
+        hook(e, state)
+
+    model = d._train(client, data, dict(FAULT_OPTS), shards, None, None, 10, None,
+                     on_event=on_event)
+    healthy(cluster, client, 3, gone=state["killed"])
+    return model, state
+
+
+def first_try(e, kind, round_index):
+    return e.kind == kind and e.round == round_index and e.attempt == 0
+
+
+def kill_one(e, s):
+    if first_try(e, "round", 3):
+        s["killed"].append(e.placement[0])
+        kill(e.client, e.placement[0])
+
+
+def kill_two_of_three(e, s):
+    """Two of the three original workers, at rounds 3 and 6."""
+    if first_try(e, "round", 3) or first_try(e, "round", 6):
+        victim = next(w for w in e.placement if w in s["start"] and w not in s["killed"])
+        s["killed"].append(victim)
+        kill(e.client, victim)
+
+
+def kill_every_holder(e, s):
+    """Shard 0's worker at round 3, then the worker its copy was rebuilt on at round 5: no
+    worker holds the shard any more, the driver's copy (or the file) is all that is left."""
+    if first_try(e, "round", 3) or first_try(e, "round", 5):
+        holder = e.placement[0]
+        assert holder not in s["killed"]
+        s["killed"].append(holder)
+        kill(e.client, holder)
+
+
+def kill_during_rebuild(e, s):
+    """Shard 0's worker at round 3, then the worker rebuilding it while its build runs."""
+    if first_try(e, "round", 3):
+        s["killed"].append(e.placement[0])
+        kill(e.client, e.placement[0])
+    elif e.kind == "build" and 0 in e.futures and len(s["killed"]) == 1:
+        s["rebuild_running"] = not e.futures[0].done()
+        s["killed"].append(e.placement[0])
+        kill(e.client, e.placement[0])
+
+
+def builds_of(state, shard):
+    return sum(1 for kind, _, _, shards, _ in state["events"] if kind == "build" and shard in shards)
+
+
+@pytest.mark.parametrize("source", ["memory", "file"])
+@pytest.mark.parametrize(
+    "hook, kills",
+    [(kill_one, 1), (kill_two_of_three, 2), (kill_every_holder, 2), (kill_during_rebuild, 2)],
+    ids=["one", "two-of-three", "every-holder", "during-rebuild"],
+)
+def test_killed_workers_leave_the_model_unchanged(three, small, source, hook, kills):
+    datasets, local = small
+    running = []
+    for repeat in range(REPEATS):
+        model, state = run_with(three, datasets[source], hook)
+        assert len(state["killed"]) == kills, (repeat, state["killed"])
+        same(local, model)
+        # the killed workers' shards were rebuilt elsewhere, and only those
+        assert builds_of(state, 0) >= 1 + kills if hook is not kill_two_of_three else True
+        if hook is kill_during_rebuild:
+            assert builds_of(state, 0) >= 3, state["events"]
+            running.append(state["rebuild_running"])
+    if hook is kill_during_rebuild:  # the kill must land mid-build at least sometimes
+        assert any(running), f"every kill came after the rebuild had finished: {running}"
+
+
+@pytest.mark.parametrize("source", ["memory", "file"])
+def test_a_worker_that_joins_takes_shards(three, small, source):
+    """6 shards on 3 workers; a 4th worker joins at round 3 and takes one from the busiest;
+    it leaves again after the run (a retirement, not a kill)."""
+    cluster, client = three
+    datasets, local = small
+    for repeat in range(REPEATS):
+        def join(e, s):
+            if first_try(e, "round", 3):
+                before = set(e.client.scheduler_info()["workers"])
+                cluster.scale(4)
+                e.client.wait_for_workers(4, timeout=60)
+                s["joined"] = (set(e.client.scheduler_info()["workers"]) - before).pop()
+
+        cluster_state = healthy(cluster, client, 3)
+        state = {"killed": [], "events": []}
+
+        def on_event(e):
+            state["events"].append((e.kind, e.round, e.attempt, sorted(e.futures), list(e.placement)))
+            join(e, state)
+
+        model = d._train(client, datasets[source], dict(FAULT_OPTS), 6, None, None, 10, None,
+                         on_event=on_event)
+        same(local, model)
+        later = [p for kind, r, _, _, p in state["events"] if kind == "round" and r > 3]
+        assert later and all(p.count(state["joined"]) == 1 for p in later), (repeat, later)
+        assert all(max(p.count(w) for w in set(p)) == 2 for p in later)
+        cluster.scale(3)
+        healthy(cluster, client, 3)
+        assert cluster_state
+
+
+def test_no_workers_left_raises_round_error_within_the_timeout_and_resume_recovers(
+    small, tmp_path
+):
+    """All workers retired at round 4: RoundError after worker_timeout (1 s), naming the
+    checkpoint; with workers back, resume= finishes with the one-machine model."""
+    datasets, local = small
+    cluster = distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
+    )
+    client = distributed.Client(cluster)
+    ck = tmp_path / "run.ckpt"
+    try:
+        stamps = {}
+
+        def leave(e):
+            if first_try(e, "round", 4) and "gone" not in stamps:
+                cluster.scale(0)
+                while client.scheduler_info()["workers"]:
+                    time.sleep(0.02)
+                stamps["gone"] = time.monotonic()
+
+        with pytest.raises(d.RoundError, match="no worker for 1 s") as e:
+            d._train(client, datasets["file"], dict(FAULT_OPTS), None, None, str(ck), 2, None,
+                     worker_timeout=1.0, on_event=leave)
+        waited = time.monotonic() - stamps["gone"]
+        assert 1.0 <= waited < 10.0, waited
+        assert e.value.shard is None and e.value.checkpoint == str(ck)
+        assert f'resume="{ck}"' in str(e.value) and ck.exists()
+        cluster.scale(2)
+        client.wait_for_workers(2, timeout=60)
+        resumed = mmp.train(datasets["memory"], client=client, resume=ck, **FAULT_OPTS)
+        same(local, resumed)
+    finally:
+        client.close()
+        cluster.close()
+
+
+def test_worker_timeout_is_checked(client, nav):
+    _, manifest = nav
+    for bad, kind in [(-1.0, ValueError), (float("nan"), ValueError), ("5", TypeError)]:
+        with pytest.raises(kind, match="worker_timeout"):
+            mmp.train(manifest, lam=LAM, client=client, worker_timeout=bad)
+    with pytest.raises(ValueError, match="worker_timeout.*only with client="):
+        mmp.train(manifest, lam=LAM, worker_timeout=5.0)
+    with pytest.raises(ValueError, match="shards.*only with client="):
+        mmp.train(manifest, lam=LAM, shards=2)
