@@ -57,9 +57,8 @@ def main():
                 t = per_round(lambda cb: mmp.train(path, client=client, callback=cb, **opts))
                 rows.append((f"dask, {workers} worker{'s' if workers > 1 else ''}", n, t))
             # engine overhead: one round of tasks on empty shards, one per worker
-            config = mmp._mmp.Config(**{k: v for k, v in opts.items()})
-            specs = [("bench", i, 0, 1, 0, f"{tmp}/empty/manifest.json") for i in range(workers)]
-            rounds = d._Rounds(client, specs, opts, 0, None)
+            specs = [d._Spec(i, 0, 1, 0, f"{tmp}/empty/manifest.json") for i in range(workers)]
+            rounds = d._Rounds(client, "bench", specs, opts)
             w = np.ones(9)
             rounds._map(d._plan_task, w)  # build the shards
             ts = []
@@ -69,7 +68,7 @@ def main():
                 ts.append(time.perf_counter() - t0)
             rows.append((f"dask, {workers} worker{'s' if workers > 1 else ''}: empty shards", 0,
                          statistics.median(ts)))
-            client.run(d._evict, "bench")
+            rounds.close()
     print(f"| setting | examples ({SIZE}² maps, 4 paths each) | seconds per round |")
     print("|---|---:|---:|")
     for name, n, t in rows:

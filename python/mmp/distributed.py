@@ -152,6 +152,38 @@ def _evict(run: str, indices: Optional[Sequence[int]] = None) -> int:
 # ---- on the driver ----------------------------------------------------------------------
 
 
+def _placement(home: Sequence[Optional[str]], live: Sequence[str], rebalance: bool) -> List[str]:
+    """Each shard's worker: its holder `home[i]` when that is a live worker, else the least
+    loaded live worker (ties: the first in `live`), so a lost worker's shards spread over as
+    many survivors as there are shards to place; with `rebalance`, shards then move from the
+    busiest to the idlest worker (the highest-numbered shard first) while their counts differ
+    by 2 or more, which is how a worker that joined takes shards."""
+    if not live:
+        raise ValueError("placement: no live worker")
+    order = {w: k for k, w in enumerate(live)}
+    target = [w if w in order else None for w in home]
+    load = {w: 0 for w in live}
+    for w in target:
+        if w is not None:
+            load[w] += 1
+    placed: List[str] = []
+    for w in target:
+        if w is None:
+            w = min(live, key=lambda v: (load[v], order[v]))
+            load[w] += 1
+        placed.append(w)
+    while rebalance:
+        busiest = max(live, key=lambda v: (load[v], -order[v]))
+        idlest = min(live, key=lambda v: (load[v], order[v]))
+        if load[busiest] - load[idlest] < 2:
+            break
+        i = max(j for j, w in enumerate(placed) if w == busiest)
+        placed[i] = idlest
+        load[busiest] -= 1
+        load[idlest] += 1
+    return placed
+
+
 @dataclass(frozen=True)
 class _Spec:
     """Shard `index`: parts `start..end`, its first example `first` in the whole dataset,
@@ -244,32 +276,11 @@ class _Rounds:
             time.sleep(_POLL_S)
 
     def _place(self, live: List[str], rebalance: bool) -> List[str]:
-        """Each shard's worker for this try: where it is held if that worker is alive, else
-        the least loaded live worker; with `rebalance`, shards move from the busiest to the
-        idlest worker while their counts differ by 2 or more."""
+        """Each shard's worker for this try (see :func:`_placement`); forgets the holders
+        that are gone."""
         alive = set(live)
         self.home = [w if w in alive else None for w in self.home]
-        load = {w: 0 for w in live}
-        target: List[Optional[str]] = list(self.home)
-        for w in target:
-            if w is not None:
-                load[w] += 1
-        order = {w: k for k, w in enumerate(live)}
-        for i, w in enumerate(target):
-            if w is None:
-                w = min(live, key=lambda v: (load[v], order[v]))
-                target[i] = w
-                load[w] += 1
-        while rebalance:
-            busiest = max(live, key=lambda v: (load[v], -order[v]))
-            idlest = min(live, key=lambda v: (load[v], order[v]))
-            if load[busiest] - load[idlest] < 2:
-                break
-            i = max(j for j, w in enumerate(target) if w == busiest)
-            target[i] = idlest
-            load[busiest] -= 1
-            load[idlest] += 1
-        return [w for w in target if w is not None]  # every shard has one now
+        return _placement(self.home, live, rebalance)
 
     # -- tasks
 

@@ -398,3 +398,35 @@ def test_worker_timeout_is_checked(client, nav):
         mmp.train(manifest, lam=LAM, worker_timeout=5.0)
     with pytest.raises(ValueError, match="shards.*only with client="):
         mmp.train(manifest, lam=LAM, shards=2)
+
+
+def test_placement_spreads_lost_shards_and_feeds_joining_workers():
+    """The placement rule alone (no cluster): holders kept, a lost worker's shards spread
+    over the least loaded survivors, a joining worker takes shards only from workers that
+    hold 2 or more than it, and nothing moves otherwise."""
+    place = d._placement
+    # first placement: round robin
+    assert place([None] * 5, ["a", "b", "c"], True) == ["a", "b", "c", "a", "b"]
+    # 4 shards per worker; "d" dies: its 4 shards go to 4 different survivors
+    home = [w for w in "abcde" for _ in range(4)]
+    survivors = ["a", "b", "c", "e"]
+    lost = [i for i, w in enumerate(home) if w == "d"]
+    without_d = [None if w == "d" else w for w in home]
+    for rebalance in (False, True):  # 5, 5, 5, 5: nothing to rebalance
+        placed = place(without_d, survivors, rebalance)
+        assert sorted(placed[i] for i in lost) == survivors
+        assert all(placed[i] == home[i] for i in range(len(home)) if i not in lost)
+    # a worker "f" that joined takes shards from the busiest until counts differ by < 2
+    survived = place(without_d, survivors, False)
+    placed = place(survived, survivors + ["f"], True)
+    counts = sorted(placed.count(w) for w in survivors + ["f"])
+    assert counts == [4, 4, 4, 4, 4]
+    moved = [i for i in range(20) if placed[i] != survived[i]]
+    assert len(moved) == 4 and all(placed[i] == "f" for i in moved)
+    # balanced within 1: nothing moves; holders that are gone are replaced, never kept
+    assert place(["a", "a", "b"], ["a", "b"], True) == ["a", "a", "b"]
+    assert place(["a", "a", "b"], ["a", "b", "c"], True) == ["a", "c", "b"]  # 2 vs 0: moves
+    assert place(["a", "a", "b"], ["a", "b", "c"], False) == ["a", "a", "b"]
+    assert "x" not in place(["x", "x"], ["a"], True)
+    with pytest.raises(ValueError, match="no live worker"):
+        place([None], [], True)
