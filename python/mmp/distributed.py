@@ -347,7 +347,7 @@ class _Rounds:
 
     def _build(self, todo: List[int], target: List[str], attempt: int,
                losses: List[int], errors: List[int], causes: List[Any],
-               tried: List[set]) -> None:
+               tried: List[set], avoid: List[set]) -> None:
         """Builds shards `todo` on their `target` workers; a shard whose build succeeded is
         held there (`home`), the others are counted lost or failed."""
         futures: Dict[int, Any] = {}
@@ -380,6 +380,7 @@ class _Rounds:
                     tried[i].add(target[i])
                 else:
                     errors[i] += 1
+                    avoid[i].add(target[i])
                 causes[i] = e
             else:
                 old = self.home[i]
@@ -398,11 +399,16 @@ class _Rounds:
         losses, errors = [0] * n, [0] * n
         causes: List[Any] = [None] * n
         tried: List[set] = [set() for _ in range(n)]  # workers a build raised OSError on
+        avoid: List[set] = [set() for _ in range(n)]  # workers a task raised on
         attempt = 0
         while todo:
             live = self._live_workers(todo)
             target = self._place(live, rebalance=attempt == 0)
-            for i in todo:  # a build that failed on one worker is tried on another
+            for i in todo:  # what failed on one worker is tried on another, if any
+                if target[i] in avoid[i]:
+                    others = [w for w in live if w not in avoid[i] | tried[i]]
+                    if others:
+                        target[i] = others[0]
                 if target[i] in tried[i]:
                     others = [w for w in live if w not in tried[i]]
                     if not others:
@@ -415,7 +421,7 @@ class _Rounds:
                     target[i] = others[0]
             rebuild = [i for i in todo if self.home[i] != target[i]]
             if rebuild:
-                self._build(rebuild, target, attempt, losses, errors, causes, tried)
+                self._build(rebuild, target, attempt, losses, errors, causes, tried, avoid)
             ready = [i for i in todo if self.home[i] == target[i]]
             futures = {i: self._submit(fn, i, target[i], attempt, self.run, i, *extra)
                        for i in ready}
@@ -430,6 +436,7 @@ class _Rounds:
                     if isinstance(o.error, (OSError, ValueError)):
                         raise o.error  # the library's own message, naming the file, map or option
                     errors[i] += 1
+                    avoid[i].add(target[i])
                     causes[i] = o.error
                 else:
                     results[i] = o.value

@@ -25,13 +25,14 @@ ITERATIONS = 25
 
 @pytest.fixture(scope="module")
 def client():
-    cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
-    )
-    c = distributed.Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
+    with dask.config.set({"distributed.deploy.lost-worker-timeout": "1h"}):  # see `three`
+        cluster = distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        )
+        c = distributed.Client(cluster)
+        yield c
+        c.close()
+        cluster.close()
 
 
 @pytest.fixture(scope="module")
@@ -164,7 +165,8 @@ def test_the_shell_command_writes_the_same_model(client, nav, tmp_path):
     out = tmp_path / "model.json"
     r = subprocess.run(
         [sys.executable, "-m", "mmp.distributed", "train", manifest, "-o", out,
-         "--scheduler", client.scheduler.address, "--iterations", str(ITERATIONS)],
+         "--scheduler", client.scheduler.address, "--iterations", str(ITERATIONS),
+         "--worker-timeout", "30"],
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 0, r.stderr
@@ -176,6 +178,12 @@ def test_the_shell_command_writes_the_same_model(client, nav, tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert bad.returncode == 1 and "manifest.json.missing" in bad.stderr, bad.stderr
+    bad = subprocess.run(
+        [sys.executable, "-m", "mmp.distributed", "train", manifest, "-o", out,
+         "--scheduler", client.scheduler.address, "--worker-timeout", "-1"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert bad.returncode == 1 and "worker_timeout: -1.0" in bad.stderr, bad.stderr
 
 
 def test_waypoint_datasets_are_refused(client, nav):
@@ -430,3 +438,74 @@ def test_placement_spreads_lost_shards_and_feeds_joining_workers():
     assert "x" not in place(["x", "x"], ["a"], True)
     with pytest.raises(ValueError, match="no live worker"):
         place([None], [], True)
+
+
+def test_a_task_that_keeps_raising_is_tried_elsewhere_then_named(client, nav):
+    """A task that raises (not invalid data) is tried again, on the other worker first, and
+    after RETRIES + 1 failures the RoundError names the shard and carries the exception."""
+    _, manifest = nav
+    spec = d._Spec(0, 0, 2, 0, manifest)
+    rounds = d._Rounds(client, "retry-test", [spec], dict(FAULT_OPTS), retries=2)
+    try:
+        rounds._map(d._constants_task)  # built on one worker
+        first = rounds.home[0]
+        seen = []
+
+        def boom(run, index):  # pickled by value: nested
+            raise RuntimeError("the planner fell over")
+
+        def record(e):
+            if e.kind == "round":
+                seen.append(e.placement[0])
+
+        rounds.on_event = record
+        with pytest.raises(d.RoundError, match="could not be planned on 3 tries: "
+                           "RuntimeError: the planner fell over") as e:
+            rounds._map(boom)
+        assert e.value.shard == spec.describe() and isinstance(e.value.cause, RuntimeError)
+        assert e.value.checkpoint is None and "pass checkpoint=" in str(e.value)
+        assert seen[0] == first and seen[1] != first, seen  # the second try went elsewhere
+        # a task that raises once and then succeeds: retried elsewhere (rebuilt there)
+
+        def once(run, index):
+            import os
+            marker = f"/tmp/mmp-flaky-{os.getppid()}-{run}"
+            if not os.path.exists(marker):
+                open(marker, "w").close()
+                raise RuntimeError("transient")
+            os.remove(marker)
+            return d._held(run, index).constants()
+
+        seen.clear()
+        [(weights, _)] = rounds._map(once)
+        assert len(weights) == 4 and len(seen) == 2 and seen[0] != seen[1], seen
+        assert rounds.home[0] == seen[1]
+    finally:
+        rounds.close()
+
+
+def test_a_shard_that_kills_every_worker_it_runs_on_is_named(three, small):
+    """A task that kills its worker (as running out of memory would) is redone on another
+    worker, and after MAX_LOSSES deaths in one round the RoundError names the shard."""
+    cluster, client = three
+    datasets, _ = small
+    healthy(cluster, client, 3)
+    spec = d._Spec(0, 0, 2, 0, datasets["file"])
+    rounds = d._Rounds(client, "oom-test", [spec], dict(FAULT_OPTS))
+    try:
+        rounds._map(d._constants_task)
+        seen = []
+        rounds.on_event = lambda e: seen.append(e.placement[0]) if e.kind == "round" else None
+
+        def die(run, index):
+            import os
+            import signal
+            os.kill(os.getpid(), signal.SIGKILL)
+
+        with pytest.raises(d.RoundError, match="its worker was lost 3 times") as e:
+            rounds._map(die)
+        assert e.value.shard == spec.describe() and len(seen) == d.MAX_LOSSES
+        assert len(set(seen)) == d.MAX_LOSSES, seen  # each try on a fresh worker
+    finally:
+        rounds.close()
+    healthy(cluster, client, 3, gone=seen)
