@@ -6,7 +6,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use mmp::learn::bundle::BundleParams;
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::subgradient::SubgradientParams;
+use mmp::learn::Silent;
 use mmp::learn::{evaluate, GridLoss};
 use mmp::nav::{generate_dataset, NavSynth};
 use std::hint::black_box;

@@ -7,7 +7,8 @@
 //! environment only the Rust-side comparisons run). mmp runs on one thread unless noted.
 
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::subgradient::SubgradientParams;
+use mmp::learn::Silent;
 use mmp::learn::{GridLoss, MarginExample};
 use mmp::mdp::gridworld::GridWorld;
 use mmp::nav::{generate_dataset, NavSynth};
@@ -56,7 +57,7 @@ fn peer(py: &Option<PathBuf>, root: &Path, cmd: &str, dir: &Path) -> Option<Valu
 }
 
 fn random_costs(n: usize, seed: u64) -> Vec<f64> {
-    let mut rng = mmp::synth::Rng(seed);
+    let mut rng = mmp::rng::Rng(seed);
     (0..n * n).map(|_| 1.0 + 9.0 * rng.uniform()).collect()
 }
 
@@ -152,7 +153,7 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
 }
 
 fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
-    let mut rng = mmp::synth::Rng(5);
+    let mut rng = mmp::rng::Rng(5);
     let rewards: Vec<Vec<f64>> = (0..n)
         .map(|_| (0..n).map(|_| -rng.uniform()).collect())
         .collect();

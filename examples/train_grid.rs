@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release --example train_grid`
 
-use mmp::learn::subgradient::Silent;
+use mmp::learn::Silent;
 use mmp::train::{read_dataset, train, TrainConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example train_tabular`
 
-use mmp::learn::subgradient::{Control, IterationRecord};
+use mmp::learn::{Control, IterationRecord};
 use mmp::train::{read_dataset, train, SelectConfig, TrainConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

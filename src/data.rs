@@ -430,7 +430,7 @@ impl GridDataset {
 /// part (grid map, tabular example) holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetHeader {
-    pub kind: crate::model::ModelKind,
+    pub kind: ModelKind,
     /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
     pub feature_names: Vec<String>,
     /// Grid only: 4 or 8.
@@ -480,5 +480,56 @@ impl DatasetHeader {
             start = end;
         }
         out
+    }
+}
+
+/// What the weights apply to (`grid` when a file does not say).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    #[default]
+    /// Cell cost `bias + Σ_j weights[j]·φ_j` on grid maps.
+    Grid,
+    /// Reward `Σ_j weights[j]·f_j` of a tabular state-action.
+    Tabular,
+}
+
+crate::names::named_enum!(ModelKind, "model kind", {
+    Grid => "grid",
+    Tabular => "tabular",
+});
+
+/// A dataset of either kind, as read by [`crate::train::read_dataset`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dataset {
+    Grid(GridDataset),
+    Tabular(TabularDataset),
+}
+
+impl Dataset {
+    /// About how many variables the compact QP (`Algorithm::Qp`) has: one value variable per
+    /// state (grid cell) of every example. Its solve grows superlinearly with it: 3 000
+    /// variables take under a second, the demo's 131 000 two minutes.
+    pub fn qp_variables(&self) -> usize {
+        match self {
+            Dataset::Grid(g) => g
+                .maps
+                .iter()
+                .map(|m| m.map.rows() * m.map.cols() * (m.paths.len() + m.waypoints.len()))
+                .sum(),
+            Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
+        }
+    }
+
+    /// Number of learner examples (grid paths, tabular examples).
+    pub fn n_examples(&self) -> usize {
+        match self {
+            Dataset::Grid(g) => g
+                .maps
+                .iter()
+                .map(|m| m.paths.len() + m.waypoints.len())
+                .sum(),
+            Dataset::Tabular(t) => t.examples.len(),
+        }
     }
 }

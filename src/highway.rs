@@ -11,7 +11,8 @@
 use crate::learn::{Demo, LossKind, TabularExample};
 use crate::mdp::{Features, Mdp, MdpBuilder};
 use crate::plan::{visitation, Planner, Policy, ValueIteration};
-use crate::synth::{rollout, Rng};
+use crate::rng::Rng;
+use crate::synth::rollout;
 
 /// Road positions: 0 and 4 are shoulders, 1–3 lanes.
 pub const POSITIONS: usize = 5;

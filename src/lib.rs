@@ -19,7 +19,7 @@
 //! Train on a grid dataset, save the model, and plan on a map it has not seen:
 //!
 //! ```
-//! use mmp::learn::subgradient::Silent;
+//! use mmp::learn::Silent;
 //! use mmp::train::{read_dataset, train, TrainConfig};
 //!
 //! let data = read_dataset("examples/nav/train/manifest.json".as_ref())?;
@@ -43,6 +43,7 @@
 //! invariants are in `ARCHITECTURE.md`.
 
 pub mod data;
+pub mod eval;
 pub mod highway;
 pub mod io;
 pub mod learn;
@@ -54,6 +55,7 @@ pub mod objectworld;
 pub mod plan;
 pub mod render;
 pub mod resources;
+pub mod rng;
 pub mod select;
 pub mod synth;
 pub mod train;

@@ -12,21 +12,7 @@ use std::path::Path;
 /// The format tag.
 pub const MODEL_FORMAT: &str = "mmp-model/1";
 
-/// What the weights apply to (`grid` when a file does not say).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ModelKind {
-    #[default]
-    /// Cell cost `bias + Σ_j weights[j]·φ_j` on grid maps.
-    Grid,
-    /// Reward `Σ_j weights[j]·f_j` of a tabular state-action.
-    Tabular,
-}
-
-crate::names::named_enum!(ModelKind, "model kind", {
-    Grid => "grid",
-    Tabular => "tabular",
-});
+pub use crate::data::ModelKind;
 
 /// How features become a cost (grid) or a reward (tabular).
 #[derive(Debug, Clone, PartialEq)]
@@ -318,8 +304,8 @@ impl Model {
     ///   +∞ on blocked cells.
     ///
     /// Errors: a model of the other kind, or of another number of features.
-    pub fn reward_of(&self, data: &crate::train::Dataset) -> Result<Vec<RewardArray>, ModelError> {
-        use crate::train::Dataset;
+    pub fn reward_of(&self, data: &crate::data::Dataset) -> Result<Vec<RewardArray>, ModelError> {
+        use crate::data::Dataset;
         let (want, dim) = match data {
             Dataset::Grid(g) => (ModelKind::Grid, g.dim()),
             Dataset::Tabular(t) => (

@@ -24,7 +24,7 @@
 
 use crate::data::{Demo, GridDataset, TabularDataset};
 use crate::learn::bundle::BundleParams;
-use crate::learn::subgradient::{Control, IterationRecord, Observer, Silent, StopReason};
+use crate::learn::{Control, IterationRecord, Observer, Silent, StopReason};
 use crate::learn::{GridLoss, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
 use crate::plan::Planner;
 
@@ -263,12 +263,11 @@ impl SelectParams {
                 .validate()?
                 .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
                 check_stopped(fit.stop, fit.iterations)?;
-                let evals = crate::nav::evaluate(test, &fit.weights).map_err(|(k, p, e)| {
-                    LearnError::Example {
+                let evals =
+                    crate::eval::evaluate(test, &fit.weights).map_err(|e| LearnError::Example {
                         example: 0,
-                        message: format!("held-out maps[{k}].paths[{p}]: {e}"),
-                    }
-                })?;
+                        message: format!("held-out {e}"),
+                    })?;
                 Ok(evals.iter().map(|e| 1.0 - e.overlap).sum::<f64>() / evals.len() as f64)
             },
         )

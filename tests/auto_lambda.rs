@@ -6,7 +6,7 @@
 mod common;
 
 use mmp::data::TabularDataset;
-use mmp::learn::subgradient::Silent;
+use mmp::learn::Silent;
 use mmp::mdp::Mdp;
 use mmp::nav::{generate_split, NavSynth};
 use mmp::plan::Planner;
@@ -236,8 +236,8 @@ fn the_budget_decides_on_large_grids() {
 /// caller's observer), instead of being heard only when the final fit starts.
 #[test]
 fn a_stop_during_the_automatic_choice_is_heard() {
-    use mmp::learn::subgradient::{Control, IterationRecord, Observer};
     use mmp::learn::LearnError;
+    use mmp::learn::{Control, IterationRecord, Observer};
     use mmp::train::TrainError;
     struct StopAtOnce {
         polls: usize,

@@ -5,10 +5,12 @@
 
 use mmp::learn::bundle::{BundleParams, BundleState};
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{Control, IterationRecord, Silent, Snapshot, SubgradientParams};
+use mmp::learn::subgradient::SubgradientParams;
 use mmp::learn::{evaluate, Bounds, GridExample, GridLoss, GridMap, TabularExample};
+use mmp::learn::{Control, IterationRecord, Silent, Snapshot};
 use mmp::nav::{generate_dataset, NavSynth};
-use mmp::synth::{tabular_gridworlds, Rng, TabularSynth};
+use mmp::rng::Rng;
+use mmp::synth::{tabular_gridworlds, TabularSynth};
 use std::sync::Arc;
 
 fn tabular(seed: u64, size: usize) -> Vec<TabularExample> {

@@ -719,7 +719,7 @@ fn learch_models_train_plan_and_evaluate() {
                 tolerance,
                 ..Default::default()
             },
-            &mut mmp::learn::subgradient::Silent,
+            &mut mmp::learn::Silent,
         )
         .unwrap()
         .model
@@ -1127,7 +1127,7 @@ fn waypoints_and_interactive_learning_from_the_shell() {
             rounds: 30,
             ..Default::default()
         },
-        &mut |_| mmp::learn::subgradient::Control::Continue,
+        &mut |_| mmp::learn::Control::Continue,
     )
     .unwrap();
     assert_eq!(
@@ -1163,7 +1163,7 @@ fn waypoints_and_interactive_learning_from_the_shell() {
             rounds: 1,
             ..Default::default()
         },
-        &mut |_| mmp::learn::subgradient::Control::Continue,
+        &mut |_| mmp::learn::Control::Continue,
     )
     .unwrap();
     assert_eq!(

@@ -4,7 +4,7 @@
 use mmp::learn::GridMap;
 use mmp::nav::experiments::{learning_curve, nearest_free_cell, two_behaviours};
 use mmp::nav::{generate_dataset, Behaviour, NavSynth};
-use mmp::synth::Rng;
+use mmp::rng::Rng;
 
 #[test]
 fn nearest_free_cell_is_the_closest_in_chebyshev_distance() {

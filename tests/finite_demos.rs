@@ -6,7 +6,7 @@ use mmp::data::{TabularDataset, TabularRecord};
 use mmp::learn::bundle::BundleParams;
 use mmp::learn::maxent::{Horizon, MaxEntParams};
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::Silent;
+use mmp::learn::Silent;
 use mmp::learn::{Bounds, GridLoss, LearnError, LossKind, MarginExample, TabularExample};
 use mmp::mdp::{Features, Mdp, MdpBuilder};
 use mmp::nav::{generate_dataset, NavSynth};

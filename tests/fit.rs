@@ -8,8 +8,9 @@ use mmp::learn::maxent::MaxEntParams;
 use mmp::learn::maxent_grid::GridMaxEntParams;
 use mmp::learn::projection::ProjectionParams;
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{Control, IterationRecord, Observer, SubgradientParams};
+use mmp::learn::subgradient::SubgradientParams;
 use mmp::learn::{Bounds, Fit, GridExample, GridLoss, LearnError, TabularExample};
+use mmp::learn::{Control, IterationRecord, Observer};
 use mmp::nav::{generate_dataset, NavSynth};
 
 /// Counts the iterations it sees and stops at the first.

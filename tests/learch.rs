@@ -2,9 +2,10 @@
 //! span of the features LEARCH beats linear MMP on held-out maps.
 
 use mmp::learn::learch::LearchParams;
-use mmp::learn::subgradient::{Silent, SubgradientParams};
+use mmp::learn::subgradient::SubgradientParams;
 use mmp::learn::tree::Tree;
 use mmp::learn::GridLoss;
+use mmp::learn::Silent;
 use mmp::nav::{evaluate, evaluate_with, generate_dataset, summarise, Behaviour, NavSynth};
 
 #[test]

@@ -3,13 +3,13 @@
 //! realizable problems, finite differences, the constant-step ball, determinism.
 
 use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::{
-    Control, IterationRecord, Mode, Silent, StepRule, SubgradientParams,
-};
+use mmp::learn::subgradient::{Mode, StepRule, SubgradientParams};
 use mmp::learn::{evaluate, Bounds, GridExample, GridLoss, GridMap, LossKind, TabularExample};
+use mmp::learn::{Control, IterationRecord, Silent};
 use mmp::mdp::Features;
 use mmp::plan::{visitation, GridPlanner, Planner, Policy, ValueIteration, VisitationOptions};
-use mmp::synth::{tabular_gridworlds, Rng, TabularSynth};
+use mmp::rng::Rng;
+use mmp::synth::{tabular_gridworlds, TabularSynth};
 use std::sync::Arc;
 
 fn tabular(seed: u64) -> Vec<TabularExample> {
@@ -563,12 +563,12 @@ fn the_qp_honours_the_iteration_budget() {
         iterations,
         ..Default::default()
     };
-    match train(&data, &c(2), &mut mmp::learn::subgradient::Silent) {
+    match train(&data, &c(2), &mut mmp::learn::Silent) {
         Err(TrainError::Learn(mmp::learn::LearnError::Qp { status, .. })) => {
             assert_eq!(status, "MaxIterations")
         }
         other => panic!("expected the iteration limit, got {other:?}"),
     }
-    let t = train(&data, &c(500), &mut mmp::learn::subgradient::Silent).unwrap();
+    let t = train(&data, &c(500), &mut mmp::learn::Silent).unwrap();
     assert!(t.model.iterations > 2 && t.model.iterations < 500);
 }

@@ -5,7 +5,8 @@ mod common;
 
 use mmp::learn::maxent::{objective, soft_plan, Horizon, MaxEntParams};
 use mmp::learn::TabularExample;
-use mmp::synth::{tabular_gridworlds, Rng, TabularSynth};
+use mmp::rng::Rng;
+use mmp::synth::{tabular_gridworlds, TabularSynth};
 
 fn examples(seed: u64) -> Vec<TabularExample> {
     let (ds, _) = tabular_gridworlds(&TabularSynth {

@@ -9,7 +9,7 @@ use mmp::learn::{Bounds, GridExample, GridLoss, GridMap};
 use mmp::nav::{evaluate, generate_dataset, summarise, Behaviour, NavSynth};
 use mmp::plan::grid::Connectivity;
 use mmp::plan::GridPlanner;
-use mmp::synth::Rng;
+use mmp::rng::Rng;
 use std::sync::Arc;
 
 fn small_example(connectivity: Connectivity, seed: u64) -> GridExample {

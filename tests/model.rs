@@ -2,7 +2,7 @@
 //! the file keeps DESIGN §3's flat fields, and a file whose LEARCH part disagrees with its
 //! weights is refused naming the field.
 
-use mmp::learn::subgradient::Silent;
+use mmp::learn::Silent;
 use mmp::model::{CostModel, Model};
 use mmp::train::{read_dataset, train, Algorithm, TrainConfig};
 

@@ -5,7 +5,7 @@ mod common;
 
 use mmp::learn::{LossKind, MarginExample};
 use mmp::objectworld::{generate, FeatureKind};
-use mmp::synth::Rng;
+use mmp::rng::Rng;
 
 #[test]
 fn dynamics_features_and_true_reward_follow_the_protocol() {
@@ -175,10 +175,7 @@ fn learch_learns_positive_costs_that_beat_an_uninformed_policy() {
         iterations: 100,
         ..Default::default()
     }
-    .fit_tabular_observed(
-        std::slice::from_ref(&ex),
-        &mut mmp::learn::subgradient::Silent,
-    )
+    .fit_tabular_observed(std::slice::from_ref(&ex), &mut mmp::learn::Silent)
     .unwrap();
     let r = fit.model.tabular_reward(&w.features);
     assert!(
@@ -194,7 +191,8 @@ fn learch_learns_positive_costs_that_beat_an_uninformed_policy() {
 
 #[test]
 fn qp_and_subgradient_reach_the_same_optimum_on_objectworld() {
-    use mmp::learn::subgradient::{Silent, SubgradientParams};
+    use mmp::learn::subgradient::SubgradientParams;
+    use mmp::learn::Silent;
     let w = generate(8, FeatureKind::Continuous, 2);
     let demos = w.demos(16, 8, &mut Rng(9));
     let ex = w.unrolled_example(&demos, LossKind::State, 1.0, 8);

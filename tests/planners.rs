@@ -80,7 +80,7 @@ proptest! {
         let mut rng = Rng(seed);
         // narrow cost ranges take the A* branch one-to-one, wider ones the bucketed Dijkstra;
         // costs spanning 1–10⁶ overflow the buckets and take the radix heap without heuristic
-        let draw = |rng: &mut mmp::synth::Rng| match range {
+        let draw = |rng: &mut mmp::rng::Rng| match range {
             0 => 0.5 + 0.5 * rng.uniform(),
             1 => 0.5 + 4.0 * rng.uniform(),
             _ => 10f64.powf(6.0 * rng.uniform()),

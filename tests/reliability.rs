@@ -1,8 +1,9 @@
 //! Reliability: interrupted runs lose nothing, results are deterministic across thread
 //! counts, divergence and positivity are handled, and bad arrays are reported clearly.
 
-use mmp::learn::subgradient::{Control, IterationRecord, StepRule, SubgradientParams};
+use mmp::learn::subgradient::{StepRule, SubgradientParams};
 use mmp::learn::{Bounds, GridExample, GridLoss, GridMap, LearnError};
+use mmp::learn::{Control, IterationRecord};
 use mmp::plan::GridPlanner;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -465,7 +466,7 @@ fn divergence_is_detected() {
     }
     .validate()
     .unwrap()
-    .fit(&ex, &bounds, &mut mmp::learn::subgradient::Silent);
+    .fit(&ex, &bounds, &mut mmp::learn::Silent);
     match r {
         Err(LearnError::Diverged { .. }) => {}
         other => panic!("expected divergence, got {other:?}"),

@@ -4,7 +4,7 @@
 //! the map.
 
 use mmp::data::GridDataset;
-use mmp::learn::subgradient::Silent;
+use mmp::learn::Silent;
 use mmp::learn::{Augmented, PolicyGap};
 use mmp::model::Model;
 use mmp::nav::{generate_split, NavSynth};

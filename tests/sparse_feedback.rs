@@ -4,11 +4,11 @@
 //! the coactive update with an always-optimal user as a perceptron that stops changing.
 
 use mmp::data::GridDataset;
-use mmp::learn::subgradient::{Control, Silent};
+use mmp::learn::{Control, Silent};
 use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
 use mmp::nav::{generate_split, NavSynth};
 use mmp::plan::{GridPlanner, GridSearch};
-use mmp::synth::Rng;
+use mmp::rng::Rng;
 use mmp::train::{train, Dataset, TrainConfig, TrainError};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -332,7 +332,7 @@ fn coactive_with_an_always_optimal_user_is_a_perceptron_that_stops_changing() {
 /// box; and the bundle learner needs fewer iterations from the 20-iteration model.
 #[test]
 fn a_warm_start_reaches_the_same_optimum_sooner() {
-    use mmp::learn::subgradient::{Control, IterationRecord, Observer};
+    use mmp::learn::{Control, IterationRecord, Observer};
     struct First(Option<Vec<f64>>);
     impl Observer for First {
         fn observe(&mut self, r: &IterationRecord) -> Control {

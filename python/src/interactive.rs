@@ -4,7 +4,7 @@
 
 use crate::{dataset_of, value_error, PyConfig, PyGridData, PyModel};
 use mmp::data::GridDataset;
-use mmp::learn::subgradient::Control;
+use mmp::learn::Control;
 use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig, InteractiveError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -4,8 +4,9 @@
 
 use mmp::data::{GridDataset, GridRecord};
 use mmp::io::IoError;
-use mmp::learn::subgradient::{Control, IterationRecord, Observer, StepRule};
+use mmp::learn::subgradient::StepRule;
 use mmp::learn::GridMap;
+use mmp::learn::{Control, IterationRecord, Observer};
 use mmp::mdp::{Features, MdpBuilder};
 use mmp::model::{Model, ModelKind};
 use mmp::plan::{Connectivity, GridPlanner, GridSearch, Planner, ValueIteration};

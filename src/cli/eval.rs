@@ -1,8 +1,8 @@
 //! `mmp eval --model M.json DATASET`: per-path and mean cost ratio, loss and overlap.
 
 use anyhow::{bail, Context, Result};
+use mmp::eval::{evaluate_with, summarise, EvalSummary, PathEval};
 use mmp::model::{Model, ModelKind};
-use mmp::nav::{evaluate_with, summarise, EvalSummary, PathEval};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug, Clone)]
@@ -42,7 +42,7 @@ pub fn eval(model_path: &Path, dataset: &Path) -> Result<(Vec<PathEval>, EvalSum
     let ds = mmp::io::grid::read_grid(dataset)?;
     let model = load_grid_model(model_path, &ds.feature_names)?;
     let evals = evaluate_with(&ds, &|m| model.grid_cost_map(m))
-        .map_err(|(k, p, e)| anyhow::anyhow!("{}: maps[{k}].paths[{p}]: {e}", dataset.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dataset.display()))?;
     let summary = summarise(&evals);
     Ok((evals, summary))
 }

@@ -3,7 +3,7 @@
 use crate::cli::log::JsonLines;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mmp::learn::subgradient::Control;
+use mmp::learn::Control;
 use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
 use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, InteractiveMode, Outcome};
 use mmp::train::{read_dataset, Algorithm, Dataset, TrainConfig};

@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mmp::learn::subgradient::{Control, IterationRecord, Mode, Observer, StepRule, StopReason};
+use mmp::learn::subgradient::{Mode, StepRule};
+use mmp::learn::{Control, IterationRecord, Observer, StopReason};
 use mmp::train::{
     finite_or_null, Algorithm, Checkpoint, CheckpointWriter, Dataset, LossChoice, SelectConfig,
     TrainConfig,

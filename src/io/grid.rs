@@ -87,7 +87,7 @@ pub fn parse_grid_header(bytes: &[u8], path: &Path) -> Result<DatasetHeader, IoE
         waypoints |= m.opt("waypoints")?.is_some();
     }
     Ok(DatasetHeader {
-        kind: crate::model::ModelKind::Grid,
+        kind: crate::data::ModelKind::Grid,
         feature_names,
         connectivity: Some(connectivity.count()),
         examples_per_part: paths_per_map,

@@ -39,8 +39,9 @@
 //! dropped, which bounds the master QP (the dual bound stays valid: it is computed for the
 //! QP actually solved).
 
+use super::observe::{Control, IterationRecord, Observer, Snapshot, StopReason};
 use super::qp::{clarabel_settings, status_error};
-use super::subgradient::{Control, Incumbent, IterationRecord, Observer, Snapshot, StopReason};
+pub use super::state::{BundleState, Plane};
 use super::{check_shapes, dot, Bounds, LearnError, MaxOracle};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
@@ -87,51 +88,6 @@ impl BundleParams {
             });
         }
         Ok(BundleLearner { params: self })
-    }
-}
-
-/// One cutting plane a·w + b ≤ H_i(w) of one example.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Plane {
-    /// a = F_iᵀ(μ − μ_i).
-    pub slope: Vec<f64>,
-    /// b = l_i·μ.
-    pub offset: f64,
-    /// Consecutive iterations with a zero multiplier.
-    pub idle: usize,
-}
-
-/// Everything needed to continue a run exactly where it stopped (serialisable for
-/// checkpoints).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BundleState {
-    /// Completed iterations.
-    pub iteration: usize,
-    /// Loss-augmented planning calls so far (n per iteration).
-    pub oracle_calls: u64,
-    /// The next point to evaluate (the last master minimiser).
-    pub weights: Vec<f64>,
-    /// The best point so far and the certified lower bound (stored flat in checkpoints).
-    #[serde(flatten)]
-    pub incumbent: Incumbent,
-    /// The cached planes of each example.
-    pub planes: Vec<Vec<Plane>>,
-}
-
-impl BundleState {
-    /// A fresh state at `w0` for `n` examples.
-    pub fn new(w0: Vec<f64>, n: usize) -> Self {
-        BundleState {
-            iteration: 0,
-            oracle_calls: 0,
-            incumbent: Incumbent::new(w0.clone()),
-            weights: w0,
-            planes: vec![Vec::new(); n],
-        }
-    }
-    /// Number of cached planes.
-    pub fn n_planes(&self) -> usize {
-        self.planes.iter().map(Vec::len).sum()
     }
 }
 
@@ -462,7 +418,7 @@ fn solve_master(
 mod tests {
     use super::*;
     use crate::learn::qp::QpParams;
-    use crate::learn::subgradient::Silent;
+    use crate::learn::Silent;
     use crate::synth::{tabular_gridworlds, TabularSynth};
 
     fn data() -> (Vec<crate::learn::TabularExample>, Bounds) {

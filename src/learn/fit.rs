@@ -7,7 +7,8 @@ use super::maxent::{MaxEntFit, MaxEntParams};
 use super::maxent_grid::{GridMaxEntFit, GridMaxEntParams};
 use super::projection::{ProjectionFit, ProjectionParams};
 use super::qp::{QpFit, QpParams};
-use super::subgradient::{Observer, SubgradientFit, SubgradientLearner};
+use super::subgradient::{SubgradientFit, SubgradientLearner};
+use super::Observer;
 use super::{Bounds, GridExample, LearnError, MarginExample, TabularExample};
 
 /// A learner that fits examples of type `E`.

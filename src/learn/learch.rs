@@ -152,17 +152,17 @@ impl LearchParams {
         t: usize,
         history: &[f64],
         n_examples: usize,
-        observer: &mut dyn crate::learn::subgradient::Observer,
+        observer: &mut dyn crate::learn::Observer,
     ) -> bool {
         self.update(model, samples, t);
-        let record = crate::learn::subgradient::IterationRecord::plain(
+        let record = crate::learn::IterationRecord::plain(
             t,
             history.last().copied().unwrap_or(f64::NAN),
             history.iter().copied().fold(f64::INFINITY, f64::min),
             (t * n_examples) as u64,
             &model.theta,
         );
-        observer.observe(&record) == crate::learn::subgradient::Control::Stop
+        observer.observe(&record) == crate::learn::Control::Stop
     }
 
     /// One functional-gradient step from samples (φ, g): g > 0 where the expert goes more
@@ -223,7 +223,7 @@ impl LearchParams {
     pub fn fit_tabular_observed(
         &self,
         examples: &[TabularExample],
-        observer: &mut dyn crate::learn::subgradient::Observer,
+        observer: &mut dyn crate::learn::Observer,
     ) -> Result<LearchFit, LearnError> {
         self.check(examples.len())?;
         let d = examples[0].features().dim();
@@ -318,7 +318,7 @@ impl LearchParams {
     pub fn fit_observed(
         &self,
         examples: &[GridExample],
-        observer: &mut dyn crate::learn::subgradient::Observer,
+        observer: &mut dyn crate::learn::Observer,
     ) -> Result<LearchFit, LearnError> {
         self.check(examples.len())?;
         let d = examples[0].map().dim();

@@ -193,7 +193,7 @@ pub struct MaxEntFit {
     pub objective: f64,
     pub gradient_norm: f64,
     pub iterations: usize,
-    pub stop: super::subgradient::StopReason,
+    pub stop: super::StopReason,
 }
 
 /// J(w) and ∇J(w) over the examples (planned in parallel, reduced in order).
@@ -283,7 +283,7 @@ impl MaxEntParams {
     /// Minimises J by L-BFGS from w = 0. Fails with [`LearnError::Unbounded`] when the
     /// objective is proved unbounded below (see `check_bounded`).
     pub fn fit(&self, examples: &[TabularExample]) -> Result<MaxEntFit, LearnError> {
-        self.fit_observed(examples, &mut super::subgradient::Silent)
+        self.fit_observed(examples, &mut super::Silent)
     }
 
     /// [`MaxEntParams::fit`], reporting every L-BFGS iteration to `observer` (which may stop
@@ -291,9 +291,9 @@ impl MaxEntParams {
     pub fn fit_observed(
         &self,
         examples: &[TabularExample],
-        observer: &mut dyn super::subgradient::Observer,
+        observer: &mut dyn super::Observer,
     ) -> Result<MaxEntFit, LearnError> {
-        use super::subgradient::{Control, IterationRecord, StopReason};
+        use super::{Control, IterationRecord, StopReason};
         let mut evaluations = 1u64;
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return Err(LearnError::Param {
@@ -388,13 +388,7 @@ impl MaxEntParams {
 
 impl MaxEntFit {
     /// The fit at weights `w` with objective `f` and gradient `g` after `it` iterations.
-    fn at(
-        w: Vec<f64>,
-        f: f64,
-        g: &[f64],
-        it: usize,
-        stop: super::subgradient::StopReason,
-    ) -> MaxEntFit {
+    fn at(w: Vec<f64>, f: f64, g: &[f64], it: usize, stop: super::StopReason) -> MaxEntFit {
         MaxEntFit {
             gradient_norm: dot(g, g).sqrt(),
             weights: w,

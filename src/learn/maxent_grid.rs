@@ -542,7 +542,7 @@ impl GridMaxEntParams {
         examples: &[GridExample],
         bounds: &Bounds,
     ) -> Result<GridMaxEntFit, LearnError> {
-        self.fit_observed(examples, bounds, &mut super::subgradient::Silent)
+        self.fit_observed(examples, bounds, &mut super::Silent)
     }
 
     /// [`GridMaxEntParams::fit`], reporting every projected L-BFGS iteration to `observer`
@@ -551,9 +551,9 @@ impl GridMaxEntParams {
         &self,
         examples: &[GridExample],
         bounds: &Bounds,
-        observer: &mut dyn super::subgradient::Observer,
+        observer: &mut dyn super::Observer,
     ) -> Result<GridMaxEntFit, LearnError> {
-        use super::subgradient::{Control, IterationRecord};
+        use super::{Control, IterationRecord};
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }

@@ -30,7 +30,7 @@ macro_rules! iterative_learner {
                 &self,
                 examples: &O,
                 bounds: &$crate::learn::Bounds,
-                observer: &mut dyn $crate::learn::subgradient::Observer,
+                observer: &mut dyn $crate::learn::Observer,
             ) -> Result<$fitted, $crate::learn::LearnError> {
                 let ($s, $b, $n) = (self, bounds, examples.n_examples());
                 let state = $fresh;
@@ -51,8 +51,10 @@ pub mod learch;
 pub mod maxent;
 pub mod maxent_grid;
 mod objective;
+pub mod observe;
 pub mod projection;
 pub mod qp;
+pub mod state;
 pub mod subgradient;
 pub mod tree;
 
@@ -65,6 +67,8 @@ pub use fit::Fit;
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use objective::{evaluate, Evaluation, MaxOracle};
+pub use observe::{Control, IterationRecord, Observer, Silent, Snapshot, StopReason};
+pub use state::{BundleState, Incumbent, LearnerState, Plane};
 
 use crate::mdp::MdpError;
 use crate::plan::PlanError;

@@ -139,7 +139,7 @@ fn mixture(mu_e: &[f64], mus: &[Vec<f64>]) -> Vec<f64> {
 impl ProjectionParams {
     /// Runs the projection method on tabular examples.
     pub fn fit(&self, examples: &[TabularExample]) -> Result<ProjectionFit, LearnError> {
-        self.fit_observed(examples, &mut crate::learn::subgradient::Silent)
+        self.fit_observed(examples, &mut crate::learn::Silent)
     }
 
     /// [`ProjectionParams::fit`], reporting every round to `observer` (its objective is the
@@ -147,7 +147,7 @@ impl ProjectionParams {
     pub fn fit_observed(
         &self,
         examples: &[TabularExample],
-        observer: &mut dyn crate::learn::subgradient::Observer,
+        observer: &mut dyn crate::learn::Observer,
     ) -> Result<ProjectionFit, LearnError> {
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
@@ -190,14 +190,14 @@ impl ProjectionParams {
             let c = (dot(&step, &w) / denom).clamp(0.0, 1.0);
             bar.iter_mut().zip(&step).for_each(|(b, s)| *b += c * s);
             let best = margins.iter().copied().fold(f64::INFINITY, f64::min);
-            let record = crate::learn::subgradient::IterationRecord::plain(
+            let record = crate::learn::IterationRecord::plain(
                 round,
                 t,
                 best,
                 ((round + 1) * examples.len()) as u64,
                 &w,
             );
-            if observer.observe(&record) == crate::learn::subgradient::Control::Stop {
+            if observer.observe(&record) == crate::learn::Control::Stop {
                 break;
             }
         }

@@ -192,17 +192,17 @@ impl QpParams {
 
     /// Builds and solves the QP; statuses other than solved become typed errors with advice.
     pub fn fit(&self, examples: &[TabularExample], bounds: &Bounds) -> Result<QpFit, LearnError> {
-        self.fit_observed(examples, bounds, &mut super::subgradient::Silent)
+        self.fit_observed(examples, bounds, &mut super::Silent)
     }
 
     /// [`QpParams::fit`], asking `observer.poll()` once before the solve and every 50 ms
-    /// while Clarabel solves (on a thread of its own); [`Control::Stop`](super::subgradient::Control::Stop) ends the solve
+    /// while Clarabel solves (on a thread of its own); [`Control::Stop`](super::Control::Stop) ends the solve
     /// after its current interior-point iteration with [`LearnError::Interrupted`].
     pub fn fit_observed(
         &self,
         examples: &[TabularExample],
         bounds: &Bounds,
-        observer: &mut dyn super::subgradient::Observer,
+        observer: &mut dyn super::Observer,
     ) -> Result<QpFit, LearnError> {
         use std::sync::atomic::{AtomicBool, Ordering};
         use std::sync::Arc;
@@ -210,7 +210,7 @@ impl QpParams {
         let (n, d) = (examples.len(), examples[0].dim());
         // asked once before the solve starts, so a caller that stops at once (or a Ctrl-C
         // already pressed) is heard even when the solve would end before the first 50 ms
-        if observer.poll() == super::subgradient::Control::Stop {
+        if observer.poll() == super::Control::Stop {
             return Err(LearnError::Interrupted(0));
         }
         let stop = Arc::new(AtomicBool::new(false));
@@ -226,7 +226,7 @@ impl QpParams {
             while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
                 rx.recv_timeout(std::time::Duration::from_millis(50))
             {
-                if observer.poll() == super::subgradient::Control::Stop {
+                if observer.poll() == super::Control::Stop {
                     stop.store(true, Ordering::SeqCst);
                 }
             }

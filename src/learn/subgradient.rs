@@ -19,6 +19,8 @@
 //! `gap = best objective − lower bound` certifies the suboptimality of the best iterate.
 
 use super::objective::{evaluate, example_subgradient};
+pub use super::observe::{Control, IterationRecord, Observer, Silent, Snapshot, StopReason};
+pub use super::state::{Incumbent, LearnerState};
 use super::{dot, Bounds, LearnError, MaxOracle};
 use serde::{Deserialize, Serialize};
 
@@ -143,193 +145,6 @@ impl SubgradientParams {
     }
 }
 
-/// What an observer sees after every iteration.
-#[derive(Debug, Clone, PartialEq)]
-pub struct IterationRecord<'a> {
-    pub iteration: usize,
-    /// c(w_t) at the current iterate.
-    pub objective: f64,
-    pub best_objective: f64,
-    pub lower_bound: f64,
-    pub gap: f64,
-    /// Mean loss l_i·μ*_i of the loss-augmented solutions at w_t.
-    pub mean_loss: f64,
-    pub step_size: f64,
-    pub subgradient_norm: f64,
-    /// Loss-augmented planning calls so far (the expensive "max oracle").
-    pub oracle_calls: u64,
-    /// The point w_t the objective was evaluated at.
-    pub weights: &'a [f64],
-    /// The learner's resumable state after this iteration.
-    pub state: Snapshot<'a>,
-}
-
-/// A learner's resumable state, as an observer sees it (for checkpoints).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Snapshot<'a> {
-    Subgradient(&'a LearnerState),
-    Bundle(&'a super::bundle::BundleState),
-    /// Learners that cannot resume (MaxEnt, LEARCH, projection).
-    None,
-}
-
-impl<'a> IterationRecord<'a> {
-    /// The record of a learner without a certificate or resumable state: no lower bound
-    /// (−∞), no gap (+∞), no mean loss (NaN).
-    pub fn plain(
-        iteration: usize,
-        objective: f64,
-        best_objective: f64,
-        oracle_calls: u64,
-        weights: &'a [f64],
-    ) -> Self {
-        IterationRecord {
-            iteration,
-            objective,
-            best_objective,
-            lower_bound: f64::NEG_INFINITY,
-            gap: f64::INFINITY,
-            mean_loss: f64::NAN,
-            step_size: f64::NAN,
-            subgradient_norm: f64::NAN,
-            oracle_calls,
-            weights,
-            state: Snapshot::None,
-        }
-    }
-}
-
-/// Whether to go on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Control {
-    Continue,
-    Stop,
-}
-
-/// Receives progress; kept apart from the step (progress bars, logs, checkpoints, Ctrl-C).
-/// Every learner calls [`Observer::observe`] after each of its iterations; solves without
-/// iterations of ours (the QP) call [`Observer::poll`] every 50 ms instead. Either may
-/// return [`Control::Stop`]: the learner then stops and returns what it has. Observers are
-/// `Send`: a run with its own thread pool (`TrainConfig::threads`) calls them from that pool.
-pub trait Observer: Send {
-    fn observe(&mut self, record: &IterationRecord) -> Control;
-    /// Asked periodically during long solves that have no iterations to report.
-    fn poll(&mut self) -> Control {
-        Control::Continue
-    }
-}
-
-/// An observer that does nothing.
-pub struct Silent;
-impl Observer for Silent {
-    fn observe(&mut self, _: &IterationRecord) -> Control {
-        Control::Continue
-    }
-}
-
-impl<F: FnMut(&IterationRecord) -> Control + Send> Observer for F {
-    fn observe(&mut self, record: &IterationRecord) -> Control {
-        self(record)
-    }
-}
-
-/// Everything needed to continue a run exactly where it stopped (serialisable for
-/// checkpoints; non-finite numbers are stored as the strings "inf", "-inf", "nan", since JSON
-/// has no such numbers, and finite ones round-trip exactly).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LearnerState {
-    /// Completed iterations.
-    pub iteration: usize,
-    /// Completed individual steps (t of the step rule).
-    pub steps: u64,
-    pub weights: Vec<f64>,
-    /// The best point so far and the certified lower bound (stored flat in checkpoints).
-    #[serde(flatten)]
-    pub incumbent: Incumbent,
-    /// Σ_t t·w_t and Σ_t t (the t-weighted average of Lacoste-Julien et al. 2012).
-    pub weighted_sum: Vec<f64>,
-    pub weight_total: f64,
-    pub rng: u64,
-    /// R = √(2 c(w_0)/λ), set at the first evaluation (∞ before).
-    #[serde(with = "extended_f64")]
-    pub radius: f64,
-}
-
-/// The best point evaluated so far and the best certified lower bound on the optimum, kept
-/// by the bundle and the subgradient learner alike.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Incumbent {
-    pub best_weights: Vec<f64>,
-    /// c(best_weights); +∞ before the first evaluation.
-    #[serde(with = "extended_f64")]
-    pub best_objective: f64,
-    /// A proven lower bound on min_W c; −∞ before the first.
-    #[serde(with = "extended_f64")]
-    pub lower_bound: f64,
-}
-
-impl Incumbent {
-    /// Nothing evaluated yet (`w0` stands in as the best point).
-    pub fn new(w0: Vec<f64>) -> Self {
-        Incumbent {
-            best_weights: w0,
-            best_objective: f64::INFINITY,
-            lower_bound: f64::NEG_INFINITY,
-        }
-    }
-    /// Keeps `w` if c(w) = `objective` beats the best so far.
-    pub fn offer(&mut self, w: &[f64], objective: f64) {
-        if objective < self.best_objective {
-            self.best_objective = objective;
-            self.best_weights = w.to_vec();
-        }
-    }
-    /// Keeps `bound` if it is higher than the best lower bound so far.
-    pub fn raise(&mut self, bound: f64) {
-        if bound > self.lower_bound {
-            self.lower_bound = bound;
-        }
-    }
-    /// best_objective − lower_bound: the certified suboptimality of `best_weights`.
-    pub fn gap(&self) -> f64 {
-        self.best_objective - self.lower_bound
-    }
-}
-
-pub(crate) mod extended_f64 {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(*v)
-        } else if v.is_nan() {
-            s.serialize_str("nan")
-        } else if *v > 0.0 {
-            s.serialize_str("inf")
-        } else {
-            s.serialize_str("-inf")
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Num {
-            F(f64),
-            S(String),
-        }
-        match Num::deserialize(d)? {
-            Num::F(x) => Ok(x),
-            Num::S(s) => match s.as_str() {
-                "inf" => Ok(f64::INFINITY),
-                "-inf" => Ok(f64::NEG_INFINITY),
-                "nan" => Ok(f64::NAN),
-                _ => Err(serde::de::Error::custom(format!("not a number: {s:?}"))),
-            },
-        }
-    }
-}
-
 impl LearnerState {
     /// A fresh state at `w0`.
     pub fn new(w0: Vec<f64>, seed: u64) -> Self {
@@ -364,15 +179,6 @@ impl LearnerState {
                 .collect()
         }
     }
-}
-
-/// Why a fit stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum StopReason {
-    Iterations,
-    Converged,
-    Interrupted,
 }
 
 /// The outcome of a fit.
@@ -461,7 +267,7 @@ impl SubgradientLearner {
                 Mode::Online => {
                     let mut order: Vec<usize> = (0..n).collect();
                     // the crate's one seeded generator (SplitMix64), its state kept in `st.rng`
-                    let mut rng = crate::synth::Rng(st.rng);
+                    let mut rng = crate::rng::Rng(st.rng);
                     for i in (1..n).rev() {
                         order.swap(i, rng.below(i + 1));
                     }

@@ -9,7 +9,7 @@ use super::{evaluate, feature_image, generate_split, summarise, Behaviour, EvalS
 use super::{GenerateError, NavSynth};
 use crate::data::GridDataset;
 use crate::io::IoError;
-use crate::learn::subgradient::{Control, IterationRecord, Observer};
+use crate::learn::{Control, IterationRecord, Observer};
 use crate::learn::{GridExample, GridLoss, GridMap};
 use crate::plan::{GridSearch, PlanError};
 use crate::render::figure::{
@@ -247,9 +247,7 @@ pub fn run_demo(
     let theta = trained.model.theta();
 
     // 3. held-out evaluation
-    let eval_err = |(k, p, e): (usize, usize, PlanError)| {
-        DemoError::Example(format!("maps[{k}].paths[{p}]: {e}"))
-    };
+    let eval_err = |e: crate::eval::EvalError| DemoError::Example(e.to_string());
     let evals = evaluate(&test, &theta).map_err(eval_err)?;
     let summary = summarise(&evals);
     let train_summary = summarise(&evaluate(&train_ds, &theta).map_err(eval_err)?);

@@ -5,7 +5,7 @@ use super::terrain::{generate, layer, Terrain};
 use super::{evaluate, summarise, true_cost, Behaviour};
 use crate::data::GridDataset;
 use crate::learn::bundle::BundleParams;
-use crate::learn::subgradient::Silent;
+use crate::learn::Silent;
 use crate::learn::{Bounds, GridExample, GridLoss, GridMap, LearnError, POSITIVITY_EPSILON};
 use crate::plan::{GridPlanner, GridSearch, PlanError};
 use std::sync::Arc;
@@ -93,8 +93,11 @@ pub fn learning_curve(
         }
         .validate()?
         .fit(&ex, &sub.bounds(1.0, POSITIVITY_EPSILON), &mut Silent)?;
-        let e = evaluate(test, &fit.weights)
-            .map_err(|(map, path, source)| ExperimentError::Evaluate { map, path, source })?;
+        let e = evaluate(test, &fit.weights).map_err(|e| ExperimentError::Evaluate {
+            map: e.map,
+            path: e.path,
+            source: e.source,
+        })?;
         let s = summarise(&e);
         out.push(CurvePoint {
             demonstrations: sub.maps.iter().map(|m| m.paths.len()).sum(),

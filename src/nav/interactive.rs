@@ -18,8 +18,8 @@
 //! function, which may stop them (the model so far is returned).
 
 use crate::data::{GridDataset, GridRecord};
-use crate::learn::subgradient::{Control, Silent};
 use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
+use crate::learn::{Control, Silent};
 use crate::model::{LossSpec, Model, ModelKind};
 use crate::plan::{GridPath, GridSearch, PlanError};
 #[cfg(feature = "plots")]
@@ -27,7 +27,7 @@ use crate::render::{
     figure::{LegendPosition, RenderError, Series},
     Canvas, SERIES_COLOURS,
 };
-use crate::synth::Rng;
+use crate::rng::Rng;
 use crate::train::{Dataset, TrainConfig, TrainError};
 use serde_json::json;
 use std::sync::Arc;
@@ -183,8 +183,10 @@ fn mean_ratio(
     test: &GridDataset,
     cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<Option<f64>, InteractiveError> {
-    let evals = super::evaluate_with(test, cost_of)
-        .map_err(|(map, _, source)| InteractiveError::Plan { map, source })?;
+    let evals = super::evaluate_with(test, cost_of).map_err(|e| InteractiveError::Plan {
+        map: e.map,
+        source: e.source,
+    })?;
     Ok(super::summarise(&evals).mean_cost_ratio)
 }
 

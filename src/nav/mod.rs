@@ -11,8 +11,8 @@ pub mod terrain;
 
 use crate::data::{GridDataset, GridRecord};
 use crate::learn::GridMap;
-use crate::plan::{Connectivity, GridPath, GridPlanner, GridSearch, PlanError};
-use crate::synth::Rng;
+use crate::plan::{Connectivity, GridPlanner, GridSearch, PlanError};
+use crate::rng::Rng;
 use rayon::prelude::*;
 use std::sync::Arc;
 use terrain::{generate, Terrain, FEATURE_NAMES};
@@ -259,113 +259,7 @@ pub enum GenerateError {
     Plan(#[from] PlanError),
 }
 
-/// Metrics of one planned path against the expert's.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PathEval {
-    pub map: usize,
-    pub path: usize,
-    /// True cost of the planned path / true cost of the expert's path (1 is perfect;
-    /// below 1 when a noisy expert was itself suboptimal). `None` without a true cost.
-    pub cost_ratio: Option<f64>,
-    /// Fraction of the expert's cells that the planned path misses.
-    pub loss: f64,
-    /// |planned ∩ expert| / |planned ∪ expert| over cells (Jaccard overlap).
-    pub overlap: f64,
-    pub planned_cells: usize,
-    pub expert_cells: usize,
-}
-
-/// Mean metrics over paths.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct EvalSummary {
-    pub paths: usize,
-    pub mean_cost_ratio: Option<f64>,
-    pub mean_loss: f64,
-    pub mean_overlap: f64,
-}
-
-/// Summarises per-path metrics.
-pub fn summarise(evals: &[PathEval]) -> EvalSummary {
-    let n = evals.len().max(1) as f64;
-    let ratios: Vec<f64> = evals.iter().filter_map(|e| e.cost_ratio).collect();
-    EvalSummary {
-        paths: evals.len(),
-        mean_cost_ratio: (!ratios.is_empty() && ratios.len() == evals.len())
-            .then(|| ratios.iter().sum::<f64>() / ratios.len() as f64),
-        mean_loss: evals.iter().map(|e| e.loss).sum::<f64>() / n,
-        mean_overlap: evals.iter().map(|e| e.overlap).sum::<f64>() / n,
-    }
-}
-
-/// Plans every path's start → goal on the linear cost map `θ` and compares with the
-/// expert. Errors name the map and path.
-pub fn evaluate(
-    ds: &GridDataset,
-    theta: &[f64],
-) -> Result<Vec<PathEval>, (usize, usize, PlanError)> {
-    evaluate_with(ds, &|m: &GridMap| m.cost_map(theta))
-}
-
-/// [`evaluate`] for any cost model, given as the map → cost-map function.
-pub fn evaluate_with(
-    ds: &GridDataset,
-    cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
-) -> Result<Vec<PathEval>, (usize, usize, PlanError)> {
-    let jobs: Vec<(usize, usize)> = ds
-        .maps
-        .iter()
-        .enumerate()
-        .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
-        .collect();
-    let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| cost_of(&m.map)).collect();
-    let truths: Vec<Option<Vec<f64>>> = ds.maps.iter().map(|m| m.true_cost_map()).collect();
-    jobs.par_iter()
-        .map_init(GridSearch::default, |ws, &(k, p)| {
-            let rec = &ds.maps[k];
-            let expert = &rec.paths[p];
-            let planner = ds.planner(k);
-            let planned = planner
-                .shortest_path(&costs[k], expert[0], *expert.last().unwrap(), ws)
-                .map_err(|e| (k, p, e))?;
-            Ok(compare(
-                &planner,
-                truths[k].as_deref(),
-                k,
-                p,
-                &planned,
-                expert,
-            ))
-        })
-        .collect()
-}
-
-/// Compares a planned path with the expert's; `truth` is the true cost map with +∞ on
-/// blocked cells.
-fn compare(
-    planner: &GridPlanner,
-    truth: Option<&[f64]>,
-    k: usize,
-    p: usize,
-    planned: &GridPath,
-    expert: &[(usize, usize)],
-) -> PathEval {
-    use std::collections::HashSet;
-    let e: HashSet<(usize, usize)> = expert.iter().copied().collect();
-    let q: HashSet<(usize, usize)> = planned.cells.iter().copied().collect();
-    let inter = e.intersection(&q).count();
-    let union = e.union(&q).count();
-    let cost_ratio =
-        truth.map(|t| planner.path_cost(t, &planned.cells) / planner.path_cost(t, expert));
-    PathEval {
-        map: k,
-        path: p,
-        cost_ratio,
-        loss: 1.0 - inter as f64 / e.len() as f64,
-        overlap: inter as f64 / union as f64,
-        planned_cells: planned.cells.len(),
-        expert_cells: expert.len(),
-    }
-}
+pub use crate::eval::{evaluate, evaluate_with, summarise, EvalError, EvalSummary, PathEval};
 
 /// An overhead-map picture of a feature map. Maps with the generated terrain layers get
 /// class colours (road grey, trees dark green, water blue, grass light green, buildings

@@ -4,7 +4,7 @@
 //! Generation is O(cells) per layer, so 1024² and larger maps take well under a second.
 
 use crate::learn::GridMap;
-use crate::synth::Rng;
+use crate::rng::Rng;
 
 /// The feature layers, in order.
 pub const FEATURE_NAMES: [&str; 8] = [

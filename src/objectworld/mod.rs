@@ -17,7 +17,8 @@ pub use results::{BenchCell, BenchResults};
 use crate::learn::{Demo, LearnError, LossKind, TabularExample};
 use crate::mdp::{Features, Mdp, MdpBuilder};
 use crate::plan::{q_values, Planner, Policy, ValueIteration};
-use crate::synth::{rollout, Rng};
+use crate::rng::Rng;
+use crate::synth::rollout;
 
 /// Which feature set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -317,8 +318,9 @@ pub fn fit_learner(
     lambda: f64,
     iterations: usize,
 ) -> Result<LearnedReward, crate::learn::LearnError> {
-    use crate::learn::subgradient::{Silent, SubgradientParams};
+    use crate::learn::subgradient::SubgradientParams;
     use crate::learn::Bounds;
+    use crate::learn::Silent;
     let one = std::slice::from_ref(ex);
     let free = Bounds::free(ex.features().dim());
     Ok(match learner {

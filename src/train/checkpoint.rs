@@ -1,7 +1,7 @@
 //! Checkpoints of the iterative MMP learners, written by an observer (as argmin does).
 
 use super::{Algorithm, TrainConfig, TrainError};
-use crate::learn::subgradient::{Control, IterationRecord, Observer, Snapshot};
+use crate::learn::{Control, IterationRecord, Observer, Snapshot};
 use std::path::{Path, PathBuf};
 
 /// The checkpoint file's format tag.

@@ -27,8 +27,8 @@
 
 use super::{train_checked, Dataset, TrainConfig, TrainError, Trained};
 use crate::data::GridDataset;
-use crate::learn::subgradient::{Observer, StopReason};
 use crate::learn::POSITIVITY_EPSILON;
+use crate::learn::{Observer, StopReason};
 use crate::plan::GridSearch;
 use serde_json::json;
 

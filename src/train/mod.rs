@@ -2,7 +2,7 @@
 //!
 //! ```no_run
 //! use mmp::train::{read_dataset, train, TrainConfig};
-//! use mmp::learn::subgradient::Silent;
+//! use mmp::learn::Silent;
 //!
 //! let data = read_dataset("examples/tabular.json".as_ref())?;
 //! let trained = train(&data, &TrainConfig::default(), &mut Silent)?;
@@ -31,17 +31,17 @@ pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
 pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
 
-use crate::data::{GridDataset, TabularDataset};
+use crate::data::GridDataset;
 use crate::io::IoError;
 use crate::learn::bundle::BundleState;
 use crate::learn::learch::{LearchFit, LearchParams};
 use crate::learn::maxent::{Horizon, MaxEntParams};
 use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
 use crate::learn::projection::ProjectionParams;
-use crate::learn::subgradient::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::learn::{
     Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
+use crate::learn::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::model::{CostModel, LossSpec, Model, ModelKind};
 use serde_json::json;
 use std::path::Path;
@@ -106,28 +106,10 @@ impl Trained {
     }
 }
 
-/// A dataset of either kind, as read by [`read_dataset`].
-#[derive(Debug, Clone, PartialEq)]
-pub enum Dataset {
-    Grid(GridDataset),
-    Tabular(TabularDataset),
-}
+pub use crate::data::Dataset;
 
+/// What training needs to know of a dataset beyond its contents.
 impl Dataset {
-    /// About how many variables the compact QP (`Algorithm::Qp`) has: one value variable per
-    /// state (grid cell) of every example. Its solve grows superlinearly with it: 3 000
-    /// variables take under a second, the demo's 131 000 two minutes.
-    pub fn qp_variables(&self) -> usize {
-        match self {
-            Dataset::Grid(g) => g
-                .maps
-                .iter()
-                .map(|m| m.map.rows() * m.map.cols() * (m.paths.len() + m.waypoints.len()))
-                .sum(),
-            Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
-        }
-    }
-
     /// What a user should know before training `config` on this data (the run goes ahead
     /// either way): demonstrations cut short where `--horizon` is the right model, and a QP
     /// that will take minutes.
@@ -149,18 +131,6 @@ impl Dataset {
             }
         }
         out
-    }
-
-    /// Number of learner examples (grid paths, tabular examples).
-    pub fn n_examples(&self) -> usize {
-        match self {
-            Dataset::Grid(g) => g
-                .maps
-                .iter()
-                .map(|m| m.paths.len() + m.waypoints.len())
-                .sum(),
-            Dataset::Tabular(t) => t.examples.len(),
-        }
     }
 }
 

@@ -22,11 +22,12 @@ use super::{
 pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
 use crate::io::IoError;
-use crate::learn::subgradient::{Mode, Observer, StopReason};
+use crate::learn::subgradient::Mode;
 use crate::learn::{
     Augmented, Bounds, Demo, GridExample, LearnError, LossKind, MarginExample, MaxOracle,
     PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
+use crate::learn::{Observer, StopReason};
 use crate::model::{Model, ModelKind};
 use crate::train::Algorithm;
 use serde_json::json;

@@ -4,7 +4,7 @@
 
 use mmp::mdp::{Mdp, MdpBuilder};
 
-pub use mmp::synth::Rng;
+pub use mmp::rng::Rng;
 
 /// A random MDP: `n` states, 1..=max_actions actions each, up to 3 successors per row.
 pub fn random_mdp(rng: &mut Rng, n: usize, max_actions: usize, gamma: f64) -> Mdp {

@@ -1,0 +1,106 @@
+//! The observer protocol every learner speaks: after each iteration a learner hands an
+//! [`IterationRecord`] to an [`Observer`], which answers [`Control::Continue`] or
+//! [`Control::Stop`]; progress bars, logs, checkpoints and Ctrl-C are observers, kept apart
+//! from the steps (as in argmin). Below every learner; depends only on their states.
+
+use super::state::{BundleState, LearnerState};
+use serde::{Deserialize, Serialize};
+
+/// What an observer sees after every iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationRecord<'a> {
+    pub iteration: usize,
+    /// c(w_t) at the current iterate.
+    pub objective: f64,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    /// Mean loss l_i·μ*_i of the loss-augmented solutions at w_t.
+    pub mean_loss: f64,
+    pub step_size: f64,
+    pub subgradient_norm: f64,
+    /// Loss-augmented planning calls so far (the expensive "max oracle").
+    pub oracle_calls: u64,
+    /// The point w_t the objective was evaluated at.
+    pub weights: &'a [f64],
+    /// The learner's resumable state after this iteration.
+    pub state: Snapshot<'a>,
+}
+
+/// A learner's resumable state, as an observer sees it (for checkpoints).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Snapshot<'a> {
+    Subgradient(&'a LearnerState),
+    Bundle(&'a BundleState),
+    /// Learners that cannot resume (MaxEnt, LEARCH, projection).
+    None,
+}
+
+impl<'a> IterationRecord<'a> {
+    /// The record of a learner without a certificate or resumable state: no lower bound
+    /// (−∞), no gap (+∞), no mean loss (NaN).
+    pub fn plain(
+        iteration: usize,
+        objective: f64,
+        best_objective: f64,
+        oracle_calls: u64,
+        weights: &'a [f64],
+    ) -> Self {
+        IterationRecord {
+            iteration,
+            objective,
+            best_objective,
+            lower_bound: f64::NEG_INFINITY,
+            gap: f64::INFINITY,
+            mean_loss: f64::NAN,
+            step_size: f64::NAN,
+            subgradient_norm: f64::NAN,
+            oracle_calls,
+            weights,
+            state: Snapshot::None,
+        }
+    }
+}
+
+/// Whether to go on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
+/// Receives progress; kept apart from the step (progress bars, logs, checkpoints, Ctrl-C).
+/// Every learner calls [`Observer::observe`] after each of its iterations; solves without
+/// iterations of ours (the QP) call [`Observer::poll`] every 50 ms instead. Either may
+/// return [`Control::Stop`]: the learner then stops and returns what it has. Observers are
+/// `Send`: a run with its own thread pool (`TrainConfig::threads`) calls them from that pool.
+pub trait Observer: Send {
+    fn observe(&mut self, record: &IterationRecord) -> Control;
+    /// Asked periodically during long solves that have no iterations to report.
+    fn poll(&mut self) -> Control {
+        Control::Continue
+    }
+}
+
+/// An observer that does nothing.
+pub struct Silent;
+impl Observer for Silent {
+    fn observe(&mut self, _: &IterationRecord) -> Control {
+        Control::Continue
+    }
+}
+
+impl<F: FnMut(&IterationRecord) -> Control + Send> Observer for F {
+    fn observe(&mut self, record: &IterationRecord) -> Control {
+        self(record)
+    }
+}
+
+/// Why a fit stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    Iterations,
+    Converged,
+    Interrupted,
+}

@@ -1,0 +1,187 @@
+//! The library's import graph points downwards: every module of `src/` (packages: a file
+//! or a directory under `src/`) uses only modules of lower layers, and the graph has no
+//! cycle. An edge is any `crate::module` path in code (comments, doc links and
+//! `#[cfg(test)]` sections are not code); `pub use` re-exports of a package's own children
+//! are its façade, not an edge. The binary (`main.rs`, `cli/`) sits on top and uses the
+//! library as `mmp::`, so it is not part of this graph.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs;
+use std::path::Path;
+
+/// Bottom to top; a package may use packages of strictly lower layers only.
+const LAYERS: &[&[&str]] = &[
+    &["names", "resources", "rng", "render"],
+    &["mdp"],
+    &["plan"],
+    &["learn"],
+    &["data"],
+    &["io"],
+    &["model", "eval"],
+    &["select", "synth"],
+    &["train"],
+    &["nav", "objectworld", "highway"],
+];
+
+fn layer_of(package: &str) -> Option<usize> {
+    LAYERS.iter().position(|l| l.contains(&package))
+}
+
+/// Code lines of a source file: no comments, nothing after the first `#[cfg(test)]`.
+fn code_of(text: &str) -> String {
+    let text = text.split("#[cfg(test)]").next().unwrap_or("");
+    text.lines()
+        .map(|l| match l.find("//") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The packages a file's code names as `crate::name` or inside `use crate::{name, …}`.
+fn packages_used(code: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut rest = code;
+    while let Some(i) = rest.find("crate::") {
+        let after = &rest[i + "crate::".len()..];
+        if let Some(group) = after.strip_prefix('{') {
+            // use crate::{a::X, b, c::{…}}: the first identifier of each top-level item
+            let mut depth = 0usize;
+            let mut item_start = true;
+            for (k, ch) in group.char_indices() {
+                match ch {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => break,
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => item_start = true,
+                    c if item_start && (c.is_ascii_alphabetic() || c == '_') => {
+                        out.insert(ident(&group[k..]));
+                        item_start = false;
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            let name = ident(after);
+            if !name.is_empty() {
+                out.insert(name);
+            }
+        }
+        rest = &rest[i + "crate::".len()..];
+    }
+    out
+}
+
+fn package_of(src: &Path, file: &Path) -> String {
+    let rel = file.strip_prefix(src).unwrap();
+    let first = rel
+        .components()
+        .next()
+        .unwrap()
+        .as_os_str()
+        .to_string_lossy();
+    first.trim_end_matches(".rs").to_string()
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for entry in fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for file in files {
+        let package = package_of(&src, &file);
+        if ["lib", "main", "cli"].contains(&package.as_str()) {
+            continue;
+        }
+        let code = code_of(&fs::read_to_string(&file).unwrap());
+        let used = packages_used(&code);
+        let entry = graph.entry(package.clone()).or_default();
+        for u in used {
+            if u != package && u != "self" && u != "super" {
+                entry.insert(u);
+            }
+        }
+    }
+    graph
+}
+
+#[test]
+fn every_import_points_to_a_lower_layer() {
+    let graph = import_graph();
+    let mut wrong = Vec::new();
+    for (from, tos) in &graph {
+        let Some(lf) = layer_of(from) else {
+            wrong.push(format!("{from}: not in LAYERS (add it where it belongs)"));
+            continue;
+        };
+        for to in tos {
+            match layer_of(to) {
+                Some(lt) if lt < lf => {}
+                Some(lt) => wrong.push(format!("{from} (layer {lf}) uses {to} (layer {lt})")),
+                None => wrong.push(format!("{from} uses {to}, which is not in LAYERS")),
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "upward or unknown imports:\n{}",
+        wrong.join("\n")
+    );
+    // the layers are a strict order, so there is no cycle; check it directly all the same
+    let mut state: BTreeMap<&str, u8> = BTreeMap::new();
+    fn visit<'a>(
+        v: &'a str,
+        g: &'a BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<&'a str, u8>,
+        stack: &mut Vec<&'a str>,
+    ) {
+        match state.get(v) {
+            Some(1) => panic!("import cycle: {} → {v}", stack.join(" → ")),
+            Some(_) => return,
+            None => {}
+        }
+        state.insert(v, 1);
+        stack.push(v);
+        for w in g.get(v).into_iter().flatten() {
+            visit(w, g, state, stack);
+        }
+        stack.pop();
+        state.insert(v, 2);
+    }
+    for v in graph.keys() {
+        visit(v, &graph, &mut state, &mut Vec::new());
+    }
+}
+
+#[test]
+fn the_graph_reader_sees_what_it_must() {
+    // the reader itself, on text whose imports are known
+    let code = code_of(
+        "use crate::data::X;\nuse crate::{plan::{A, B}, learn, model::M};\n\
+         // crate::nav in a comment\n/// [`crate::train`] in a doc link\n\
+         fn f() { crate::eval::evaluate(); }\n#[cfg(test)]\nmod tests { use crate::cli; }",
+    );
+    let used: Vec<String> = packages_used(&code).into_iter().collect();
+    assert_eq!(used, ["data", "eval", "learn", "model", "plan"]);
+    // and the real graph has the edges everyone knows of
+    let graph = import_graph();
+    assert!(graph["train"].contains("learn") && graph["learn"].contains("plan"));
+    assert!(graph["select"].contains("eval"), "{:?}", graph["select"]);
+}
