@@ -100,7 +100,7 @@ impl TabularDataset {
                 per_layer as u64 * (horizon as u64 + 1)
             })
             .sum();
-        crate::resources::check_request("--horizon", horizon, bytes).map_err(|e| {
+        crate::resources::check_request("horizon", horizon, bytes).map_err(|e| {
             LearnError::Param {
                 name: "horizon",
                 message: e.to_string(),

@@ -108,39 +108,29 @@ impl TabularSynth {
     /// [0, 1]; discount in (0, 1), as these worlds have no terminals) and that the dataset
     /// fits in the available memory, before anything is allocated.
     pub fn check(&self) -> Result<(), SynthError> {
-        require(self.size >= 2, "--size", self.size, "must be ≥ 2")?;
-        require(
-            self.examples >= 1,
-            "--examples",
-            self.examples,
-            "must be ≥ 1",
-        )?;
-        require(self.dim >= 1, "--dim", self.dim, "must be ≥ 1")?;
+        require(self.size >= 2, "size", self.size, "must be ≥ 2")?;
+        require(self.examples >= 1, "examples", self.examples, "must be ≥ 1")?;
+        require(self.dim >= 1, "dim", self.dim, "must be ≥ 1")?;
         require(
             self.demos_per_example >= 1,
-            "--demos",
+            "demos",
             self.demos_per_example,
             "must be ≥ 1",
         )?;
-        require(
-            self.demo_len >= 1,
-            "--demo-len",
-            self.demo_len,
-            "must be ≥ 1",
-        )?;
+        require(self.demo_len >= 1, "demo_len", self.demo_len, "must be ≥ 1")?;
         require(
             (0.0..=1.0).contains(&self.slip),
-            "--slip",
+            "slip",
             self.slip,
             "is outside [0, 1]",
         )?;
         require(
             self.discount > 0.0 && self.discount < 1.0,
-            "--discount",
+            "discount",
             self.discount,
             "must lie in (0, 1) (these worlds have no terminals)",
         )?;
-        crate::resources::check_request("--size", self.size, self.memory_bytes())?;
+        crate::resources::check_request("size", self.size, self.memory_bytes())?;
         Ok(())
     }
 

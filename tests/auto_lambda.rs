@@ -189,7 +189,7 @@ fn a_given_lambda_is_used_and_selection_with_it_is_refused() {
     )
     .unwrap_err()
     .to_string();
-    assert!(err.contains("--lambda") && err.contains("0.5"), "{err}");
+    assert!(err.starts_with("lambda: ") && err.contains("0.5"), "{err}");
 }
 
 #[test]

@@ -590,7 +590,7 @@ fn bad_inputs_give_clear_errors() {
     .contains("1/λ"));
     // an option of another learner is refused, not ignored
     assert!(fails(&["train", s(&p), "-o", o, "--step", "const:5"])
-        .contains("--step applies to --algo subgradient only, not --algo bundle"));
+        .contains("--step applies to algorithm subgradient only, not algorithm bundle"));
     assert!(fails(&["train", s(&p), "-o", o, "--loss", "smoothed"]).contains("unknown loss"));
     // nothing half-written: the failed runs left the model written before as it was
     assert_eq!(std::fs::read(&out).unwrap(), before);
@@ -768,7 +768,7 @@ fn options_that_do_not_apply_are_refused_before_any_work() {
     for (args, says) in [
         (
             vec!["train", grid, "-o", o, "--horizon", "5"],
-            "--horizon applies to grid datasets with --algo maxent only",
+            "--horizon applies to grid datasets with algorithm maxent only",
         ),
         (
             vec!["train", tab, "-o", o, "--algo", "maxent", "--horizon", "0"],
@@ -778,7 +778,7 @@ fn options_that_do_not_apply_are_refused_before_any_work() {
         (vec!["train", tab, "-o", o, "--threads", "0"], "--threads 0"),
         (
             vec!["train", tab, "-o", o, "--mode", "online"],
-            "--mode applies to --algo subgradient only",
+            "--mode applies to algorithm subgradient only",
         ),
         (
             vec!["train", tab, "-o", o, "--select", "--algo", "maxent"],

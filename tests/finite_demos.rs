@@ -161,7 +161,7 @@ fn maxent_refuses_an_unbounded_objective_and_trains_with_a_horizon() {
     .fit(&ex);
     match fit {
         Err(LearnError::Unbounded { message, .. }) => {
-            assert!(message.contains("--horizon"), "{message}")
+            assert!(message.contains("with horizon T"), "{message}")
         }
         other => panic!("expected the unbounded error, got {other:?}"),
     }

@@ -185,3 +185,45 @@ fn the_graph_reader_sees_what_it_must() {
     assert!(graph["train"].contains("learn") && graph["learn"].contains("plan"));
     assert!(graph["select"].contains("eval"), "{:?}", graph["select"]);
 }
+
+#[test]
+fn library_text_speaks_of_options_not_flags() {
+    // Errors and advice of the library name options by their field (`lambda`, `horizon`);
+    // the command line renders them as flags (`cli::words`), Python as keyword arguments.
+    // So no string literal of the library may contain a `--flag`.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut found = Vec::new();
+    for file in files {
+        let package = package_of(&src, &file);
+        if ["main", "cli"].contains(&package.as_str()) {
+            continue;
+        }
+        for (n, line) in code_of(&fs::read_to_string(&file).unwrap())
+            .lines()
+            .enumerate()
+        {
+            // inside a string literal: an odd number of quotes before the flag
+            let mut quotes = 0;
+            let bytes = line.as_bytes();
+            for (i, &b) in bytes.iter().enumerate() {
+                if b == b'"' && (i == 0 || bytes[i - 1] != b'\\') {
+                    quotes += 1;
+                }
+                if quotes % 2 == 1
+                    && bytes[i..].starts_with(b"--")
+                    && bytes.get(i + 2).is_some_and(|c| c.is_ascii_lowercase())
+                {
+                    found.push(format!("{}:{}: {}", file.display(), n + 1, line.trim()));
+                    break;
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "flags in library text:\n{}",
+        found.join("\n")
+    );
+}

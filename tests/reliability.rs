@@ -162,7 +162,7 @@ fn kill_9_then_resume(algo: &str) {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains(&format!("the checkpoint is of --algo {algo}")),
+        err.contains(&format!("the checkpoint is of algorithm {algo}")),
         "{err}"
     );
 }

@@ -254,7 +254,7 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
                 algorithm: Algorithm::Qp,
                 ..Default::default()
             },
-            "--algo",
+            "algorithm:",
         ),
         (
             TrainConfig {
@@ -262,14 +262,14 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
                 mode: Some(mmp::learn::subgradient::Mode::Online),
                 ..Default::default()
             },
-            "--mode",
+            "mode:",
         ),
         (
             TrainConfig {
                 select: Some(Default::default()),
                 ..Default::default()
             },
-            "--select",
+            "select:",
         ),
     ] {
         let err = remote(&data, 2, &TrainConfig::default(), &config)

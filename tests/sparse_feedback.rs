@@ -176,7 +176,7 @@ fn sparse_waypoints_are_completed_and_cccp_stops_when_completions_settle() {
         matches!(
             err,
             TrainError::Config {
-                option: "--latent-rounds",
+                option: "latent_rounds",
                 ..
             }
         ),

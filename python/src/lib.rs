@@ -35,9 +35,25 @@ fn io_error(e: IoError) -> PyErr {
     }
 }
 
+/// The keyword argument of `mmp.train` that sets the library option `name`.
+fn kwarg(name: &str) -> &str {
+    match name {
+        "lambda" => "lam",
+        "algorithm" => "algo",
+        n => n,
+    }
+}
+
+/// A training error in Python's words: options named by their keyword argument.
 fn train_error(e: TrainError) -> PyErr {
     match e {
         TrainError::Io(io) => io_error(io),
+        TrainError::Config { option, message } => {
+            value_error(format!("{}: {message}", kwarg(option)))
+        }
+        TrainError::Learn(mmp::learn::LearnError::Param { name, message }) => {
+            value_error(format!("{}: {message}", kwarg(name)))
+        }
         e => value_error(e),
     }
 }

@@ -92,6 +92,24 @@ def test_training_options_are_range_checked_by_name(grid, kwargs, word):
         mmp.train(ds, **kwargs)
 
 
+def test_library_errors_name_keyword_arguments_not_flags(grid):
+    """Ranges the library checks (not the conversion layer) come back naming the keyword
+    argument a Python user passed: ``lam``, not the command line's ``--lambda``."""
+    ds, _ = grid
+    for kwargs, start in [
+        (dict(lam=-1), "lam: -1 must be finite and > 0 for algorithm bundle"),
+        (dict(algo="maxent", lam=-0.5), "lam: -0.5 must be finite and ≥ 0 for algorithm maxent"),
+        (dict(step="const:5"), "step: applies to algorithm subgradient only"),
+        (dict(algo="subgradient", step="const:500", lam=0.01), "step: constant step 500"),
+        (dict(tolerance=-1.0), "tolerance: -1 must be finite"),
+        (dict(algo="projection"), "algo: projection: grid datasets train with"),
+    ]:
+        with pytest.raises(ValueError) as e:
+            mmp.train(ds, **kwargs)
+        assert str(e.value).startswith(start), (kwargs, str(e.value))
+        assert "--" not in str(e.value), str(e.value)
+
+
 def test_other_integers_are_range_checked_by_name(grid, repo):
     ds, model = grid
     features = np.load(repo / "examples/nav/test/map0.npy")

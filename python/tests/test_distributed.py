@@ -137,12 +137,12 @@ def test_invalid_data_in_a_shard_is_raised_as_it_is(client, nav, tmp_path):
 def test_options_that_cannot_be_distributed_are_refused_before_any_work(client, nav):
     _, manifest = nav
     for kwargs, word in [
-        (dict(algo="qp"), "--algo"),
-        (dict(algo="maxent"), "--algo"),
-        (dict(algo="subgradient", mode="online"), "--mode"),
-        (dict(select=True, lam=None), "--select"),
-        (dict(shards=0), "shards"),
-        (dict(lam=-1.0), "--lambda"),
+        (dict(algo="qp"), "^algo: qp: "),
+        (dict(algo="maxent"), "^algo: maxent: "),
+        (dict(algo="subgradient", mode="online"), "^mode: "),
+        (dict(select=True, lam=None), "^select: "),
+        (dict(shards=0), "^shards: 0"),
+        (dict(lam=-1.0), "^lam: -1 must be finite and > 0"),
     ]:
         with pytest.raises(ValueError, match=word):
             mmp.train(manifest, **{"lam": LAM, "client": client, **kwargs})

@@ -103,7 +103,7 @@ def test_other_errors_are_python_exceptions(repo, tmp_path):
     ds = mmp.read_dataset(repo / TRAIN)
     with pytest.raises(ValueError, match="unknown learner"):
         mmp.train(ds, algo="sgd")
-    with pytest.raises(ValueError, match="--horizon|horizon"):
+    with pytest.raises(ValueError, match="^horizon: applies to grid datasets with algorithm maxent"):
         mmp.train(ds, algo="subgradient", horizon=5)
     missing = str(tmp_path / "missing.json")
     with pytest.raises(OSError, match=re.escape(missing) + ": cannot read"):
@@ -236,7 +236,7 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     assert np.concatenate([[co.bias], co.weights]).tolist() == co_rounds[-1]["averaged"]
     _, all_rounds = mmp.coactive(train, rounds=40)
     assert [r["weights"] for r in all_rounds[:10]] == [r["weights"] for r in co_rounds]
-    with pytest.raises(ValueError, match="--step"):
+    with pytest.raises(ValueError, match="^step 0: must be finite and > 0"):
         mmp.coactive(train, rounds=3, step=0.0)
     with pytest.raises(ValueError, match="grid datasets"):
         mmp.coactive(mmp.read_dataset(repo / "examples" / "tabular.json"))

@@ -42,7 +42,7 @@ pub fn eval(model_path: &Path, dataset: &Path) -> Result<(Vec<PathEval>, EvalSum
     let ds = mmp::io::grid::read_grid(dataset)?;
     let model = load_grid_model(model_path, &ds.feature_names)?;
     let evals = evaluate_with(&ds, &|m| model.grid_cost_map(m))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", dataset.display()))?;
+        .with_context(|| dataset.display().to_string())?;
     let summary = summarise(&evals);
     Ok((evals, summary))
 }

@@ -11,6 +11,7 @@ pub mod plan;
 pub mod reward;
 pub mod solve;
 pub mod train;
+pub mod words;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -244,11 +244,11 @@ pub fn train_on(
     data: &Dataset,
 ) -> Result<mmp::train::Trained> {
     let file = a.dataset.display().to_string();
-    let at = |e: mmp::train::TrainError| anyhow::anyhow!("{file}: {e}");
+    let at = |e: mmp::train::TrainError| anyhow::Error::new(e).context(file.clone());
     config.validate(data).map_err(at)?;
     if !a.quiet {
         for advice in data.advice(config) {
-            eprintln!("warning: {file}: {advice}");
+            eprintln!("warning: {file}: {}", super::words::advice(&advice));
         }
     }
     if matches!(data, Dataset::Grid(g) if g.has_waypoints()) && a.checkpoint.is_some() {
@@ -268,7 +268,7 @@ pub fn train_on(
     }
     let resume_at = |e: mmp::train::TrainError| match (&e, &a.resume) {
         (mmp::train::TrainError::Checkpoint { .. }, Some(p)) => {
-            anyhow::anyhow!("{}: {e}", p.display())
+            anyhow::Error::new(e).context(p.display().to_string())
         }
         _ => at(e),
     };
@@ -313,7 +313,11 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     if !a.quiet {
         for advice in t.advice() {
-            eprintln!("warning: {}: {advice}", a.dataset.display());
+            eprintln!(
+                "warning: {}: {}",
+                a.dataset.display(),
+                super::words::advice(&advice)
+            );
         }
     }
     t.model.write(&a.output)?;

@@ -270,7 +270,7 @@ fn check_bounded(examples: &[TabularExample], d: &[f64]) -> Result<(), LearnErro
             return Err(LearnError::Unbounded {
                 example: i,
                 message: format!(
-                    "example {i}: the MaxEnt objective is unbounded below: the demonstrations' discounted visitation has mass {mass:.4}, less than any policy's ({min_mass:.4}), so they stop before a terminal and under-count the expert's visitation, and along the current weights they score {:.3e} (mean per example) above the best policy of the MDP; train on the time-unrolled MDP with --horizon T, T = the demonstrations' length",
+                    "example {i}: the MaxEnt objective is unbounded below: the demonstrations' discounted visitation has mass {mass:.4}, less than any policy's ({min_mass:.4}), so they stop before a terminal and under-count the expert's visitation, and along the current weights they score {:.3e} (mean per example) above the best policy of the MDP; train on the time-unrolled MDP with horizon T, T = the demonstrations' length",
                     -r
                 ),
             });

@@ -304,11 +304,11 @@ pub fn dagger(
     progress: &mut dyn FnMut(&DaggerRound) -> Control,
 ) -> Result<DaggerOutcome, InteractiveError> {
     if c.every == 0 {
-        return Err(setting("--every", 0, "must be at least 1"));
+        return Err(setting("every", 0, "must be at least 1"));
     }
     if c.train.select.is_some() || c.train.latent_rounds.is_some() {
         return Err(setting(
-            "--select",
+            "select",
             "",
             "does not apply to interactive learning",
         ));
@@ -455,10 +455,10 @@ pub fn coactive(
     progress: &mut dyn FnMut(&CoactiveRound) -> Control,
 ) -> Result<CoactiveOutcome, InteractiveError> {
     if !(c.step.is_finite() && c.step > 0.0) {
-        return Err(setting("--step", c.step, "must be finite and > 0"));
+        return Err(setting("step", c.step, "must be finite and > 0"));
     }
     if c.window == 0 {
-        return Err(setting("--window", 0, "must be at least 1 move"));
+        return Err(setting("window", 0, "must be at least 1 move"));
     }
     if c.eval_every == 0 {
         return Err(setting("eval_every", 0, "must be at least 1 round"));

@@ -90,25 +90,25 @@ impl NavSynth {
         use crate::resources::RequestError;
         if self.size < 16 {
             return Err(RequestError::new(
-                "--size",
+                "size",
                 self.size,
                 "is too small (at least 16)",
             ));
         }
         if self.maps == 0 {
-            return Err(RequestError::new("--maps", 0, "give at least 1"));
+            return Err(RequestError::new("maps", 0, "give at least 1"));
         }
         if self.paths == 0 {
-            return Err(RequestError::new("--paths", 0, "give at least 1"));
+            return Err(RequestError::new("paths", 0, "give at least 1"));
         }
         if !(self.noise.is_finite() && self.noise >= 0.0) {
             return Err(RequestError::new(
-                "--noise",
+                "noise",
                 self.noise,
                 "must be finite and ≥ 0",
             ));
         }
-        crate::resources::check_request("--size", self.size, self.memory_bytes(extra_maps))
+        crate::resources::check_request("size", self.size, self.memory_bytes(extra_maps))
     }
 }
 

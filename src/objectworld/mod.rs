@@ -394,22 +394,18 @@ impl DatasetSynth {
         use crate::synth::require;
         require(
             (2..=1024).contains(&self.size),
-            "--size",
+            "size",
             self.size,
             "must lie in [2, 1024]",
         )?;
-        require(self.demos >= 1, "--demos", self.demos, "must be at least 1")?;
+        require(self.demos >= 1, "demos", self.demos, "must be at least 1")?;
         require(
             self.demo_len >= 1,
-            "--demo-len",
+            "demo_len",
             self.demo_len,
             "must be at least 1",
         )?;
-        crate::resources::check_request(
-            "--size",
-            self.size,
-            memory_bytes(self.size, self.features),
-        )?;
+        crate::resources::check_request("size", self.size, memory_bytes(self.size, self.features))?;
         Ok(())
     }
 
@@ -487,27 +483,23 @@ impl BenchConfig {
             message,
         };
         if self.size < 4 {
-            return Err(bad("--size", self.size.to_string(), "must be ≥ 4"));
+            return Err(bad("size", self.size.to_string(), "must be ≥ 4"));
         }
         if self.restarts == 0 {
-            return Err(bad("--restarts", "0".into(), "must be ≥ 1"));
+            return Err(bad("restarts", "0".into(), "must be ≥ 1"));
         }
         if self.demos.is_empty() || self.demos.contains(&0) {
             return Err(bad(
-                "--demos",
+                "demos",
                 format!("{:?}", self.demos),
                 "needs at least one count, each ≥ 1",
             ));
         }
         if self.learners.is_empty() {
-            return Err(bad(
-                "--learners",
-                String::new(),
-                "needs at least one learner",
-            ));
+            return Err(bad("learners", String::new(), "needs at least one learner"));
         }
         crate::resources::check_request(
-            "--size",
+            "size",
             self.size,
             2 * memory_bytes(self.size, self.features),
         )?;

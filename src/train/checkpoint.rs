@@ -48,9 +48,9 @@ impl Checkpoint {
     pub fn template(config: &TrainConfig, dataset: &str) -> Result<Self, TrainError> {
         if !matches!(config.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
             return Err(super::config_error(
-                "--checkpoint",
+                "checkpoint",
                 format!(
-                    "is written by --algo bundle and subgradient only, not --algo {}",
+                    "is written by algorithm bundle and subgradient only, not algorithm {}",
                     config.algorithm.name()
                 ),
             ));
@@ -89,7 +89,7 @@ impl Checkpoint {
             return Err(bad(
                 "learner",
                 format!(
-                    "the checkpoint is of --algo {}, not --algo {name}",
+                    "the checkpoint is of algorithm {}, not algorithm {name}",
                     self.learner
                 ),
             ));
@@ -106,7 +106,7 @@ impl Checkpoint {
         {
             return Err(bad(
                 "params",
-                format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only --iterations may change)", self.params, self.loss, self.loss_scale),
+                format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only iterations may change)", self.params, self.loss, self.loss_scale),
             ));
         }
         Ok(())

@@ -193,10 +193,10 @@ impl TrainConfig {
         self.validate_for_kind(matches!(data, Dataset::Grid(_)))?;
         let waypoints = matches!(data, Dataset::Grid(g) if g.has_waypoints());
         match (self.latent_rounds, waypoints) {
-            (Some(0), _) => return Err(config_error("--latent-rounds", "0: give at least 1")),
+            (Some(0), _) => return Err(config_error("latent_rounds", "0: give at least 1")),
             (Some(_), false) => {
                 return Err(config_error(
-                    "--latent-rounds",
+                    "latent_rounds",
                     "applies to grid datasets with waypoint demonstrations only",
                 ))
             }
@@ -204,7 +204,7 @@ impl TrainConfig {
         }
         if waypoints && self.select.is_some() {
             return Err(config_error(
-                "--select",
+                "select",
                 "cross-validation does not complete waypoint demonstrations; choose λ on data with full paths",
             ));
         }
@@ -212,7 +212,7 @@ impl TrainConfig {
             if let Dataset::Tabular(t) = data {
                 if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {
                     return Err(config_error(
-                        "--horizon",
+                        "horizon",
                         format!("required: example {i} has discount 1, so MaxEnt needs a finite horizon H (steps)"),
                     ));
                 }
@@ -235,9 +235,9 @@ impl TrainConfig {
             };
             if !ok {
                 return Err(config_error(
-                    "--lambda",
+                    "lambda",
                     format!(
-                        "{lambda} must be finite and {} for --algo {name}",
+                        "{lambda} must be finite and {} for algorithm {name}",
                         if algo == Algorithm::MaxEnt {
                             "≥ 0"
                         } else {
@@ -248,73 +248,67 @@ impl TrainConfig {
             }
             if self.select.is_some() {
                 return Err(config_error(
-                    "--lambda",
+                    "lambda",
                     format!("{lambda} fixes λ, which selection would choose: give one of them"),
                 ));
             }
         }
         if self.iterations == 0 {
-            return Err(config_error("--iterations", "0: give at least 1"));
+            return Err(config_error("iterations", "0: give at least 1"));
         }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(config_error(
-                "--tolerance",
+                "tolerance",
                 format!("{} must be finite and ≥ 0", self.tolerance),
             ));
         }
         if let Some(s) = self.loss_scale {
             if !(s.is_finite() && s >= 0.0) {
                 return Err(config_error(
-                    "--loss-scale",
+                    "loss_scale",
                     format!("{s} must be finite and ≥ 0"),
                 ));
             }
         }
         if !(self.loss_sigma.is_finite() && self.loss_sigma > 0.0) {
             return Err(config_error(
-                "--loss-sigma",
+                "loss_sigma",
                 format!("{} must be finite and > 0", self.loss_sigma),
             ));
         }
-        for (given, option) in [
-            (self.step.is_some(), "--step"),
-            (self.mode.is_some(), "--mode"),
-        ] {
+        for (given, option) in [(self.step.is_some(), "step"), (self.mode.is_some(), "mode")] {
             if given && algo != Algorithm::Subgradient {
                 return Err(config_error(
                     option,
-                    format!("applies to --algo subgradient only, not --algo {name}"),
+                    format!("applies to algorithm subgradient only, not algorithm {name}"),
                 ));
             }
         }
         if self.horizon == Some(0) {
             return Err(config_error(
-                "--horizon",
+                "horizon",
                 "0: the horizon must be at least 1 step",
             ));
         }
         if grid && self.horizon.is_some() && algo != Algorithm::MaxEnt {
             return Err(config_error(
-                "--horizon",
-                format!("applies to grid datasets with --algo maxent only (grid paths end at their goal), not --algo {name}"),
+                "horizon",
+                format!("applies to grid datasets with algorithm maxent only (grid paths end at their goal), not algorithm {name}"),
             ));
         }
         if self.threads == Some(0) {
-            return Err(config_error(
-                "--threads",
-                "0: give at least 1 worker thread",
-            ));
+            return Err(config_error("threads", "0: give at least 1 worker thread"));
         }
         match (grid, self.loss) {
             (true, Some(super::LossChoice::Action)) => {
                 return Err(config_error(
-                    "--loss",
+                    "loss",
                     "action: grid datasets take state or smoothed",
                 ))
             }
             (false, Some(super::LossChoice::Smoothed)) => {
                 return Err(config_error(
-                    "--loss",
+                    "loss",
                     "smoothed: unknown loss \"smoothed\" for tabular datasets (expected state or action)",
                 ))
             }
@@ -322,7 +316,7 @@ impl TrainConfig {
         }
         if grid && algo == Algorithm::Projection {
             return Err(config_error(
-                "--algo",
+                "algorithm",
                 "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
             ));
         }
@@ -331,7 +325,7 @@ impl TrainConfig {
                 return Err(config_error(
                     "start",
                     format!(
-                        "warm starts apply to --algo bundle and subgradient, not --algo {name}"
+                        "warm starts apply to algorithm bundle and subgradient, not algorithm {name}"
                     ),
                 ));
             }
@@ -345,19 +339,19 @@ impl TrainConfig {
         if let Some(s) = &self.select {
             if !algo.is_mmp() {
                 return Err(config_error(
-                    "--select",
-                    format!("chooses λ and the loss scale of the MMP objective: use it with --algo bundle, subgradient or qp, not --algo {name}"),
+                    "select",
+                    format!("chooses λ and the loss scale of the MMP objective: use it with algorithm bundle, subgradient or qp, not algorithm {name}"),
                 ));
             }
             if s.folds < 2 {
                 return Err(config_error(
-                    "--folds",
+                    "folds",
                     format!("{} must be at least 2", s.folds),
                 ));
             }
             if let Some(l) = s.lambdas.iter().find(|l| !(l.is_finite() && **l > 0.0)) {
                 return Err(config_error(
-                    "--select-lambdas",
+                    "select_lambdas",
                     format!("λ = {l} must be finite and > 0"),
                 ));
             }
@@ -368,13 +362,13 @@ impl TrainConfig {
         if algo == Algorithm::Learch {
             if !(self.learch_step.is_finite() && self.learch_step > 0.0) {
                 return Err(config_error(
-                    "--learch-step",
+                    "learch_step",
                     format!("{} must be finite and > 0", self.learch_step),
                 ));
             }
             if !(self.learch_margin.is_finite() && (0.0..1.0).contains(&self.learch_margin)) {
                 return Err(config_error(
-                    "--learch-margin",
+                    "learch_margin",
                     format!("{} must lie in [0, 1)", self.learch_margin),
                 ));
             }

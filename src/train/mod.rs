@@ -50,15 +50,16 @@ use thiserror::Error;
 
 /// Something worth saying before a run ([`Dataset::advice`]).
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum Advice {
-    #[error("example {example}: the demonstrations stop after at most {steps} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; pass --horizon {steps} to train on the {steps}-step time-unrolled MDP", 100.0 * tail)]
+    #[error("example {example}: the demonstrations stop after at most {steps} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; train with horizon {steps} (steps) on the {steps}-step time-unrolled MDP", 100.0 * tail)]
     TruncatedDemos {
         example: usize,
         steps: usize,
         /// γ^T, the share of the discounted flow after the demonstrations end.
         tail: f64,
     },
-    #[error("the QP has about {variables} variables (one per state of every example) and may take minutes and gigabytes; --algo bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)")]
+    #[error("the QP has about {variables} variables (one per state of every example) and may take minutes and gigabytes; algorithm bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)")]
     LargeQp { variables: usize },
     /// After training: the learned reward's greedy policy disagrees with most demonstrated
     /// actions of an example ([`Trained::advice`]).
@@ -183,7 +184,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
 #[derive(Debug, Error)]
 pub enum TrainError {
     /// An option out of range, or one the chosen learner or data would ignore.
-    #[error("{option} {message}")]
+    #[error("{option}: {message}")]
     Config {
         option: &'static str,
         message: String,
@@ -306,7 +307,7 @@ pub fn train_from(
             if g.has_waypoints() {
                 if checkpoint.is_some() {
                     return Err(config_error(
-                        "--resume",
+                        "resume",
                         "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
                     ));
                 }
@@ -373,7 +374,7 @@ pub fn train_from(
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
-            .map_err(|e| config_error("--threads", format!("{n}: {e}")))?
+            .map_err(|e| config_error("threads", format!("{n}: {e}")))?
             .install(run),
         None => run(),
     }

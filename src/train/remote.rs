@@ -390,7 +390,7 @@ impl TrainConfig {
         let bad = |option, message: String| Err(super::config_error(option, message));
         if !matches!(self.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
             return bad(
-                "--algo",
+                "algorithm",
                 format!(
                     "{}: distributed training runs bundle or subgradient (the learners whose data enter only through per-example planning)",
                     self.algorithm.name()
@@ -399,13 +399,13 @@ impl TrainConfig {
         }
         if self.mode == Some(Mode::Online) {
             return bad(
-                "--mode",
+                "mode",
                 "online: online steps plan one example at a time; distributed training runs batch mode".into(),
             );
         }
         if self.select.is_some() {
             return bad(
-                "--select",
+                "select",
                 "cross-validation is not distributed; choose λ on one machine (or a sample) and pass it".into(),
             );
         }
