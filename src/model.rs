@@ -53,10 +53,13 @@ pub struct Model {
     pub feature_names: Vec<String>,
     /// The cost (grid) or reward (tabular) as a function of the features.
     pub cost: CostModel,
+    /// The learner that made it ([`UNTRAINED`] for a hand-written model).
     pub algorithm: String,
+    /// λ of the training objective; NaN when unknown (a hand-written model).
     pub lambda: f64,
-    /// c(w) of the stored weights on the training set.
+    /// c(w) of the stored weights on the training set; NaN when unknown.
     pub objective: f64,
+    /// 0 for a hand-written model.
     pub iterations: usize,
     /// Grid models: 4 or 8.
     pub connectivity: Option<u32>,
@@ -65,6 +68,18 @@ pub struct Model {
     /// The training report: everything else about the run (step rule, mode, seed, gap,
     /// timings, dataset sizes, selection table), as stored in the file's `training` object.
     pub training: serde_json::Value,
+}
+
+/// The `algorithm` of a model that no learner made (a hand-written file without one).
+pub const UNTRAINED: &str = "untrained";
+
+fn untrained() -> String {
+    UNTRAINED.to_string()
+}
+
+/// A number that may be unknown: NaN in memory, absent in the file.
+fn known(x: f64) -> Option<f64> {
+    (!x.is_nan()).then_some(x)
 }
 
 /// The model as stored on disk (DESIGN §3).
@@ -76,9 +91,15 @@ struct ModelFile {
     feature_names: Vec<String>,
     weights: Vec<f64>,
     bias: f64,
+    /// Optional (a hand-written model has none): default [`UNTRAINED`].
+    #[serde(default = "untrained")]
     algorithm: String,
-    lambda: f64,
-    objective: f64,
+    /// Optional: unknown (NaN in memory) when absent, and then not written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    lambda: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    objective: Option<f64>,
+    #[serde(default)]
     iterations: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     connectivity: Option<u32>,
@@ -116,8 +137,8 @@ impl TryFrom<ModelFile> for Model {
             feature_names: f.feature_names,
             cost,
             algorithm: f.algorithm,
-            lambda: f.lambda,
-            objective: f.objective,
+            lambda: f.lambda.unwrap_or(f64::NAN),
+            objective: f.objective.unwrap_or(f64::NAN),
             iterations: f.iterations,
             connectivity: f.connectivity,
             loss: f.loss,
@@ -139,8 +160,8 @@ impl From<Model> for ModelFile {
             weights,
             bias,
             algorithm: m.algorithm,
-            lambda: m.lambda,
-            objective: m.objective,
+            lambda: known(m.lambda),
+            objective: known(m.objective),
             iterations: m.iterations,
             connectivity: m.connectivity,
             loss: m.loss,

@@ -64,3 +64,44 @@ fn learch_part_disagreeing_with_weights_is_refused() {
     let e = Model::read(&p).unwrap_err().to_string();
     assert!(e.contains("learch.theta") && e.contains("m.json"), "{e}");
 }
+
+/// DESIGN §3's minimum: `format`, `feature_names`, `weights` and `bias`. Such a file loads
+/// (algorithm "untrained", λ and objective unknown, 0 iterations), plans, and is written
+/// back without the fields it never had; `mmp eval` scores it like the trained model with
+/// the same weights.
+#[test]
+fn a_hand_written_model_of_the_four_fields_loads_plans_and_evaluates() {
+    let dir = tempfile::tempdir().unwrap();
+    let trained = trained(Algorithm::Bundle, 30);
+    let minimal = serde_json::json!({
+        "format": "mmp-model/1",
+        "feature_names": trained.feature_names,
+        "weights": trained.weights(),
+        "bias": trained.bias(),
+    });
+    let p = dir.path().join("hand.json");
+    std::fs::write(&p, serde_json::to_vec(&minimal).unwrap()).unwrap();
+    let m = Model::read(&p).unwrap();
+    assert_eq!(m.algorithm, mmp::model::UNTRAINED);
+    assert!(m.lambda.is_nan() && m.objective.is_nan() && m.iterations == 0);
+    assert_eq!((m.weights(), m.bias()), (trained.weights(), trained.bias()));
+    let (back, raw) = round_trip(&m);
+    assert_eq!(back.weights(), m.weights());
+    for absent in ["lambda", "objective"] {
+        assert!(raw.get(absent).is_none(), "{absent} written: {raw}");
+    }
+    // the CLI evaluates it exactly as the trained model
+    let t = dir.path().join("trained.json");
+    trained.write(&t).unwrap();
+    let eval = |model: &std::path::Path| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_mmp"))
+            .args(["eval", "--model"])
+            .arg(model)
+            .args(["examples/nav/test/manifest.json", "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    assert_eq!(eval(&p), eval(&t));
+}
