@@ -21,7 +21,7 @@ mod checkpoint;
 mod config;
 mod latent;
 pub mod remote;
-mod summary;
+pub mod summary;
 
 pub use auto::{
     held_out_units, selection_seconds, AutoSkip, LambdaChoice, AUTO_BUDGET_SECONDS, DEFAULT_LAMBDA,

@@ -6,6 +6,11 @@ use crate::model::{CostModel, ModelKind};
 use crate::select::{HeldOut, Selection};
 use std::fmt;
 
+/// Beyond this many examples the summary gives their mean and the worst ones.
+pub const SUMMARY_ROWS: usize = 5;
+/// Beyond this many features the summary gives the largest weights only.
+pub const SUMMARY_FEATURES: usize = 24;
+
 impl fmt::Display for Selection {
     /// The validation table: one row per (λ, loss scale) with its score, the chosen row marked.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -63,15 +68,58 @@ impl Trained {
             .training
             .get("expert_policy_gap")
             .and_then(|g| g.as_array());
-        for (i, g) in gaps.into_iter().flatten().enumerate() {
+        let gaps: Vec<(usize, f64, f64)> = gaps
+            .into_iter()
+            .flatten()
+            .enumerate()
+            .map(|(i, g)| {
+                let agreement = g["agreement"].as_f64().unwrap_or(0.0);
+                (i, agreement, g["max_gap"].as_f64().unwrap_or(0.0))
+            })
+            .collect();
+        let line = |(i, agreement, gap): (usize, f64, f64)| {
+            format!(
+                "example {i}: demonstrated actions optimal under the learned reward: {:.1}% (max Q-gap {gap:.3e})\n",
+                100.0 * agreement
+            )
+        };
+        if gaps.len() <= SUMMARY_ROWS {
+            gaps.iter().for_each(|&g| out += &line(g));
+        } else {
+            let mean = gaps.iter().map(|g| g.1).sum::<f64>() / gaps.len() as f64;
             out += &format!(
-                "example {i}: demonstrated actions optimal under the learned reward: {:.1}% (max Q-gap {:.3e})\n",
-                100.0 * g["agreement"].as_f64().unwrap_or(0.0),
-                g["max_gap"].as_f64().unwrap_or(0.0)
+                "{} examples: demonstrated actions optimal under the learned reward: {:.1}% on average; the {} worst:\n",
+                gaps.len(),
+                100.0 * mean,
+                SUMMARY_ROWS
             );
+            let mut worst = gaps.clone();
+            worst.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            worst
+                .iter()
+                .take(SUMMARY_ROWS)
+                .for_each(|&g| out += &format!("  {}", line(g)));
+            out += "  (every example: training.expert_policy_gap in the model file)\n";
         }
-        for (n, w) in m.feature_names.iter().zip(m.weights()) {
-            out += &format!("  {n:>12} {w:>10.4}\n");
+        let weights: Vec<(&String, f64)> = m
+            .feature_names
+            .iter()
+            .zip(m.weights().iter().copied())
+            .collect();
+        if weights.len() <= SUMMARY_FEATURES {
+            for (n, w) in weights {
+                out += &format!("  {n:>12} {w:>10.4}\n");
+            }
+        } else {
+            let mut largest = weights.clone();
+            largest.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            out += &format!(
+                "{} weights; the {SUMMARY_ROWS} largest in magnitude (all of them: the model file):\n",
+                weights.len()
+            );
+            for (n, w) in largest.into_iter().take(SUMMARY_ROWS) {
+                out += &format!("  {n:>12} {w:>10.4}\n");
+            }
         }
         out
     }
