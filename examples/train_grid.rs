@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "objective {:.4}, certified gap {:.1e}, bias {:.3}, weights {:?}",
         model.objective,
-        model.training["gap"].as_f64().unwrap_or(f64::NAN),
+        model.training.gap.unwrap_or(f64::NAN),
         model.bias(),
         model.weights()
     );

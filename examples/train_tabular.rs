@@ -29,9 +29,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         m.lambda, m.objective, m.iterations
     );
     println!("reward weights {:?}", m.weights());
-    println!(
-        "demonstrated actions optimal under the learned reward: {}",
-        m.training["expert_policy_gap"]
-    );
+    for (i, g) in m.training.expert_policy_gap.iter().flatten().enumerate() {
+        println!(
+            "example {i}: {:.1}% of the demonstrated actions are optimal under the learned reward",
+            100.0 * g.agreement
+        );
+    }
     Ok(())
 }

@@ -35,7 +35,7 @@
 //! )?;
 //! let path = model.plan(&map, (27, 7), (9, 9))?;
 //! assert_eq!(path.cells.first(), Some(&(27, 7)));
-//! assert!(trained.model.training["relative_gap"].as_f64().unwrap() <= 1e-6);
+//! assert!(trained.model.training.relative_gap.unwrap() <= 1e-6);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -54,6 +54,7 @@ pub mod nav;
 pub mod objectworld;
 pub mod plan;
 pub mod render;
+pub mod report;
 pub mod resources;
 pub mod rng;
 pub mod select;

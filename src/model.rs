@@ -13,6 +13,7 @@ use std::path::Path;
 pub const MODEL_FORMAT: &str = "mmp-model/1";
 
 pub use crate::data::ModelKind;
+pub use crate::report::TrainingReport;
 
 /// How features become a cost (grid) or a reward (tabular).
 #[derive(Debug, Clone, PartialEq)]
@@ -67,7 +68,7 @@ pub struct Model {
     pub loss: LossSpec,
     /// The training report: everything else about the run (step rule, mode, seed, gap,
     /// timings, dataset sizes, selection table), as stored in the file's `training` object.
-    pub training: serde_json::Value,
+    pub training: TrainingReport,
 }
 
 /// The `algorithm` of a model that no learner made (a hand-written file without one).
@@ -105,8 +106,8 @@ struct ModelFile {
     connectivity: Option<u32>,
     #[serde(default)]
     loss: LossSpec,
-    #[serde(default)]
-    training: serde_json::Value,
+    #[serde(default, deserialize_with = "crate::report::lenient")]
+    training: TrainingReport,
     /// LEARCH models: θ = (bias, weights…) and the trees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     learch: Option<LearchModel>,
@@ -248,7 +249,7 @@ impl Model {
             iterations: 0,
             connectivity,
             loss,
-            training: serde_json::json!({}),
+            training: TrainingReport::default(),
         }
     }
 

@@ -90,8 +90,8 @@ fn frozenlake_default_and_select_learn_the_expert_policy() {
         LambdaChoice::Selected { automatic: true }
     );
     assert_eq!(
-        default.model.training["lambda_choice"],
-        "automatic cross-validation"
+        default.model.training.lambda_choice.as_deref(),
+        Some("automatic cross-validation")
     );
     let selected = train(
         &data,

@@ -754,7 +754,7 @@ fn learch_models_train_plan_and_evaluate() {
     );
     assert_eq!(
         json(&me)["training"]["mixture"],
-        projection.training["mixture"]
+        serde_json::json!(projection.training.mixture)
     );
 }
 

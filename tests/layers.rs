@@ -15,7 +15,7 @@ const LAYERS: &[&[&str]] = &[
     &["mdp"],
     &["plan"],
     &["learn"],
-    &["data"],
+    &["data", "report"],
     &["io"],
     &["model", "eval"],
     &["select", "synth"],

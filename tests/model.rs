@@ -105,3 +105,45 @@ fn a_hand_written_model_of_the_four_fields_loads_plans_and_evaluates() {
     };
     assert_eq!(eval(&p), eval(&t));
 }
+
+/// Model files written before the report was typed (December 2026, one per learner and
+/// data kind, in `tests/data/models_2026_12/`) load with every `training` key typed (none
+/// left over in `other`), and are written back with the same report, less the `null`s.
+#[test]
+fn models_written_before_the_typed_report_load_typed_and_round_trip() {
+    fn without_nulls(v: &serde_json::Value) -> serde_json::Value {
+        match v {
+            serde_json::Value::Object(m) => m
+                .iter()
+                .filter(|(_, x)| !x.is_null())
+                .map(|(k, x)| (k.clone(), without_nulls(x)))
+                .collect::<serde_json::Map<_, _>>()
+                .into(),
+            serde_json::Value::Array(a) => a.iter().map(without_nulls).collect(),
+            x => x.clone(),
+        }
+    }
+    let mut seen = 0;
+    for entry in std::fs::read_dir("tests/data/models_2026_12").unwrap() {
+        let path = entry.unwrap().path();
+        let m = Model::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            m.training.other.is_empty(),
+            "{}: untyped {:?}",
+            path.display(),
+            m.training.other.keys()
+        );
+        let before: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        let (back, raw) = round_trip(&m);
+        assert_eq!(back, m, "{}", path.display());
+        // latent rounds keep their objective even when it is not finite (null there)
+        let (b, r) = (
+            without_nulls(&before["training"]),
+            without_nulls(&raw["training"]),
+        );
+        assert_eq!(b, r, "{}", path.display());
+        seen += 1;
+    }
+    assert!(seen >= 9, "{seen} files");
+}

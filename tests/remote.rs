@@ -111,19 +111,15 @@ fn assert_same(local: &Model, remote: &Model, what: &str) {
     assert_eq!(local.iterations, remote.iterations, "{what}");
     assert_eq!(local.loss, remote.loss, "{what}");
     assert_eq!(local.feature_names, remote.feature_names, "{what}");
-    for key in [
-        "lower_bound",
-        "gap",
-        "oracle_calls",
-        "examples",
-        "expert_policy_gap",
-    ] {
-        assert_eq!(
-            local.training.get(key),
-            remote.training.get(key),
-            "{what}: {key}"
-        );
-    }
+    let (l, r) = (&local.training, &remote.training);
+    assert_eq!(l.lower_bound, r.lower_bound, "{what}: lower_bound");
+    assert_eq!(l.gap, r.gap, "{what}: gap");
+    assert_eq!(l.oracle_calls, r.oracle_calls, "{what}: oracle_calls");
+    assert_eq!(l.examples, r.examples, "{what}: examples");
+    assert_eq!(
+        l.expert_policy_gap, r.expert_policy_gap,
+        "{what}: expert_policy_gap"
+    );
 }
 
 #[test]

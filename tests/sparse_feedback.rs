@@ -132,8 +132,9 @@ fn waypoints_on_every_cell_train_the_ordinary_model() {
             .unwrap()
             .model;
         assert_eq!(a.theta(), b.theta(), "{algorithm:?}");
-        assert_eq!(b.training["latent"]["rounds"].as_array().unwrap().len(), 1);
-        assert_eq!(b.training["latent"]["converged"], true);
+        let latent = b.training.latent.as_ref().unwrap();
+        assert_eq!(latent.rounds.len(), 1);
+        assert!(latent.converged);
     }
 }
 
@@ -147,13 +148,11 @@ fn sparse_waypoints_are_completed_and_cccp_stops_when_completions_settle() {
         &mut Silent,
     )
     .unwrap();
-    let rounds = t.model.training["latent"]["rounds"]
-        .as_array()
-        .unwrap()
-        .clone();
+    let latent = t.model.training.latent.as_ref().unwrap();
+    let rounds = &latent.rounds;
     assert!(!rounds.is_empty() && rounds.len() <= mmp::train::DEFAULT_LATENT_ROUNDS);
-    if t.model.training["latent"]["converged"] == true {
-        assert_eq!(rounds.last().unwrap()["changed"], 0);
+    if latent.converged {
+        assert_eq!(rounds.last().unwrap().changed, 0);
     }
     // the completions under the final model pass through every waypoint
     let done = sparse
@@ -448,18 +447,11 @@ fn cccp_keeps_its_guarantees() {
             ..Default::default()
         };
         let t = train(&Dataset::Grid(sparse.clone()), &c, &mut Silent).unwrap();
-        let rounds = t.model.training["latent"]["rounds"]
-            .as_array()
-            .unwrap()
-            .clone();
-        let objectives: Vec<f64> = rounds
-            .iter()
-            .map(|r| r["objective"].as_f64().unwrap())
-            .collect();
+        let latent = t.model.training.latent.as_ref().unwrap();
+        let objectives: Vec<f64> = latent.rounds.iter().map(|r| r.objective).collect();
         // the loss follows the completions, so a round may raise the objective: the model
         // is the round with the lowest one (the first such), and the run ended for a reason
-        let latent = &t.model.training["latent"];
-        let kept = latent["best_round"].as_u64().unwrap() as usize;
+        let kept = latent.best_round;
         assert_eq!(t.model.objective, objectives[kept - 1]);
         assert!(
             objectives.iter().all(|o| *o >= t.model.objective),
@@ -468,7 +460,7 @@ fn cccp_keeps_its_guarantees() {
         assert!(objectives[..kept - 1]
             .iter()
             .all(|o| *o > t.model.objective));
-        let stopped = latent["stopped"].as_str().unwrap();
+        let stopped = latent.stopped.as_str();
         assert!(
             [
                 "completions settled",
@@ -479,7 +471,7 @@ fn cccp_keeps_its_guarantees() {
             "{stopped}"
         );
         assert_eq!(
-            latent["converged"] == true,
+            latent.converged,
             stopped == "completions settled" && kept == objectives.len()
         );
         // the completions under the final model, checked leg by leg
@@ -520,7 +512,7 @@ fn cccp_keeps_its_guarantees() {
             }
         }
         // converged: the final model is ordinary training on its own completions
-        if t.model.training["latent"]["converged"] == true {
+        if t.model.training.latent.as_ref().unwrap().converged {
             converged += 1;
             let plain = TrainConfig {
                 latent_rounds: None,

@@ -876,11 +876,7 @@ impl PyModel {
     /// "default" (None for models written before this was recorded).
     #[getter]
     fn lambda_choice(&self) -> Option<String> {
-        self.inner
-            .training
-            .get("lambda_choice")
-            .and_then(|v| v.as_str())
-            .map(str::to_owned)
+        self.inner.training.lambda_choice.clone()
     }
 
     #[getter]

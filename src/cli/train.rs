@@ -295,7 +295,7 @@ pub fn train_on(
         std::process::exit(130);
     }
     let mut trained = trained?;
-    trained.model.training["dataset"] = json!(file);
+    trained.model.training.dataset = Some(file);
     Ok(trained)
 }
 

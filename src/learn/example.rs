@@ -256,7 +256,7 @@ impl MarginExample for TabularExample {
 }
 
 /// How far the demonstrated actions are from optimal under a reward.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PolicyGap {
     /// Fraction of demonstrated (state, action) visits whose action is optimal (Q within
     /// `1e-9·(1 + |V|)` of V*).

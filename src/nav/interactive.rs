@@ -27,6 +27,7 @@ use crate::render::{
     figure::{LegendPosition, RenderError, Series},
     Canvas, SERIES_COLOURS,
 };
+use crate::report::{Step, TrainingReport};
 use crate::rng::Rng;
 use crate::train::{Dataset, TrainConfig, TrainError};
 use serde_json::json;
@@ -367,7 +368,7 @@ pub fn dagger(
         rounds.push(r);
         if stop || round == c.rounds {
             model.algorithm = format!("dagger+{}", c.train.algorithm.name());
-            model.training["dagger"] = json!({"rounds": rounds, "every": c.every});
+            model.training.dagger = Some(json!({"rounds": rounds, "every": c.every}));
             return Ok(DaggerOutcome {
                 model,
                 interrupted: stop && round < c.rounds,
@@ -573,13 +574,26 @@ pub fn coactive(
     );
     model.iterations = rounds.len();
     model.objective = rounds.last().map_or(f64::NAN, |r| r.average_regret);
-    model.training = json!({
-        "objective_is": "average regret: true cost of the proposal / optimal − 1, over the rounds",
-        "window": c.window, "step": c.step, "seed": c.seed,
-        "normalized": c.normalized, "averaged": c.averaged,
-        "iterate": if c.averaged { "averaged: the mean of θ over the rounds" } else { "last" },
-        "regret": rounds.iter().map(|r| r.regret).collect::<Vec<_>>(),
-    });
+    model.training = TrainingReport {
+        objective_is: Some(
+            "average regret: true cost of the proposal / optimal − 1, over the rounds".into(),
+        ),
+        window: Some(c.window),
+        step: Some(Step::Size(c.step)),
+        seed: Some(c.seed),
+        normalized: Some(c.normalized),
+        averaged: Some(c.averaged),
+        iterate: Some(
+            if c.averaged {
+                "averaged: the mean of θ over the rounds"
+            } else {
+                "last"
+            }
+            .into(),
+        ),
+        regret: Some(rounds.iter().map(|r| r.regret).collect()),
+        ..Default::default()
+    };
     Ok(CoactiveOutcome {
         model,
         rounds,

@@ -30,7 +30,7 @@ use crate::data::GridDataset;
 use crate::learn::POSITIVITY_EPSILON;
 use crate::learn::{Observer, StopReason};
 use crate::plan::GridSearch;
-use serde_json::json;
+use crate::report::{LatentReport, LatentRound};
 
 /// Completion rounds when the config does not say.
 pub const DEFAULT_LATENT_ROUNDS: usize = 20;
@@ -142,8 +142,10 @@ pub(super) fn train_latent(
             .is_none_or(|b| t.model.objective < b.model.objective);
         if better {
             let mut t = t;
-            t.model.training["latent"]["start"] = json!(k);
-            t.model.training["latent"]["starts"] = json!(n_starts);
+            if let Some(latent) = t.model.training.latent.as_mut() {
+                latent.start = Some(k);
+                latent.starts = Some(n_starts);
+            }
             best = Some(t);
         }
         if interrupted {
@@ -208,7 +210,11 @@ fn cccp(
             .zip(&next.maps)
             .map(|(a, b)| a.paths.iter().zip(&b.paths).filter(|(x, y)| x != y).count())
             .sum::<usize>();
-        history.push(json!({"round": round, "objective": t.model.objective, "changed": changed}));
+        history.push(LatentRound {
+            round,
+            objective: t.model.objective,
+            changed,
+        });
         let converged = changed == 0;
         // the loss is defined on the completed paths, so a round can raise the objective
         // and completions can come back: the run keeps its best round, and ends when the
@@ -226,18 +232,29 @@ fn cccp(
         }
         if converged || cycle || round >= rounds || interrupted {
             let mut t = best.expect("the first round is kept");
-            t.model.training["latent"] = json!({
-                "waypoint_demos": ds.n_waypoint_demos(),
-                "rounds": history,
-                "converged": converged && best_round == round,
-                "stopped": if converged { "completions settled" } else if cycle { "completions repeat an earlier round's" } else if interrupted { "interrupted" } else { "round limit" },
-                "best_round": best_round,
+            t.model.training.latent = Some(LatentReport {
+                waypoint_demos: ds.n_waypoint_demos(),
+                rounds: history,
+                converged: converged && best_round == round,
+                stopped: if converged {
+                    "completions settled"
+                } else if cycle {
+                    "completions repeat an earlier round's"
+                } else if interrupted {
+                    "interrupted"
+                } else {
+                    "round limit"
+                }
+                .into(),
+                best_round,
+                start: None,
+                starts: None,
             });
             if interrupted {
                 t.stop = StopReason::Interrupted;
             }
             t.seconds = seconds;
-            t.model.training["seconds"] = json!(seconds);
+            t.model.training.seconds = Some(seconds);
             return Ok(t);
         }
         completed = Dataset::Grid(next);

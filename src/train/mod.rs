@@ -43,6 +43,7 @@ use crate::learn::{
 };
 use crate::learn::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::model::{CostModel, LossSpec, Model, ModelKind};
+use crate::report::{finite_value, HorizonReport, Step, TrainingReport};
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
@@ -78,7 +79,7 @@ pub const POLICY_AGREEMENT_WARNING: f64 = 0.5;
 impl Trained {
     /// Records where λ came from, here and in the model's `training.lambda_choice`.
     pub(crate) fn set_lambda_choice(&mut self, choice: LambdaChoice) {
-        self.model.training["lambda_choice"] = json!(choice.tag());
+        self.model.training.lambda_choice = Some(choice.tag().to_string());
         self.lambda_choice = choice;
     }
 
@@ -87,16 +88,12 @@ impl Trained {
     /// [`POLICY_AGREEMENT_WARNING`]).
     pub fn advice(&self) -> Vec<Advice> {
         let selected = matches!(self.lambda_choice, LambdaChoice::Selected { .. });
-        let gaps = self
-            .model
-            .training
-            .get("expert_policy_gap")
-            .and_then(|g| g.as_array());
+        let gaps = self.model.training.expert_policy_gap.as_deref();
         gaps.into_iter()
             .flatten()
             .enumerate()
             .filter_map(|(example, g)| {
-                let agreement = g.get("agreement")?.as_f64()?;
+                let agreement = g.agreement;
                 (agreement < POLICY_AGREEMENT_WARNING).then_some(Advice::PolicyDisagrees {
                     example,
                     agreement,
@@ -363,7 +360,7 @@ pub fn train_from(
             ..config.clone()
         };
         let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
-        t.model.training["selection"] = serde_json::to_value(&selection).unwrap_or_default();
+        t.model.training.selection = serde_json::to_value(&selection).ok();
         t.selection = Some(selection);
         t.set_lambda_choice(choice);
         Ok(t)
@@ -417,11 +414,14 @@ fn policy_gaps(
         .collect()
 }
 
-fn gaps_json(gaps: &[PolicyGap]) -> serde_json::Value {
-    json!(gaps
-        .iter()
-        .map(|g| json!({"agreement": g.agreement, "max_gap": g.max_gap, "mean_gap": g.mean_gap}))
-        .collect::<Vec<_>>())
+/// The QP's report: Clarabel's status and the size of the compact QP.
+fn qp_report(fit: &crate::learn::qp::QpFit) -> TrainingReport {
+    TrainingReport {
+        status: Some(fit.status.clone()),
+        variables: Some(fit.n_variables),
+        constraints: Some(fit.n_constraints),
+        ..Default::default()
+    }
 }
 
 /// The loss recorded in a grid model.
@@ -496,12 +496,14 @@ fn learch_model(
     let mut model = base_model(c, kind, feature_names, &fit.model.theta, loss, connectivity);
     model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
     model.iterations = fit.history.len();
-    model.training = json!({
-        "objective_is": "mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost",
-        "depth": c.learch_depth, "step": c.learch_step,
-        "margin": (kind == ModelKind::Grid).then_some(c.learch_margin),
-        "trees": fit.model.trees.len(),
-    });
+    model.training = TrainingReport {
+        objective_is: Some("mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost".into()),
+        depth: Some(c.learch_depth),
+        step: Some(Step::Size(c.learch_step)),
+        margin: (kind == ModelKind::Grid).then_some(c.learch_margin),
+        trees: Some(fit.model.trees.len()),
+        ..Default::default()
+    };
     model.cost = CostModel::Learch(fit.model);
     model
 }
@@ -534,7 +536,8 @@ struct MarginFit {
     iterations: usize,
     oracle_calls: u64,
     stop: StopReason,
-    extra: serde_json::Value,
+    /// The learner's own fields of the report.
+    extra: TrainingReport,
 }
 
 /// A checkpoint's learner state.
@@ -581,7 +584,10 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
             };
             let fit = learner.resume(examples, bounds, state, observer)?;
             Ok(MarginFit {
-                extra: json!({"planes": fit.state.n_planes()}),
+                extra: TrainingReport {
+                    planes: Some(fit.state.n_planes()),
+                    ..Default::default()
+                },
                 weights: fit.weights,
                 objective: fit.objective,
                 lower_bound: fit.lower_bound,
@@ -602,13 +608,14 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
             Ok(MarginFit {
                 oracle_calls: fit.state.oracle_calls(examples.n_examples(), params.mode)
                     + examples.n_examples() as u64,
-                extra: json!({
-                    "step": params.step.to_string(),
-                    "mode": params.mode,
-                    "seed": params.seed,
-                    "best_objective": fit.best_objective,
-                    "averaged_objective": fit.averaged_objective,
-                }),
+                extra: TrainingReport {
+                    step: Some(Step::Rule(params.step.to_string())),
+                    mode: Some(params.mode),
+                    seed: Some(params.seed),
+                    best_objective: finite_value(fit.best_objective),
+                    averaged_objective: finite_value(fit.averaged_objective),
+                    ..Default::default()
+                },
                 weights: fit.weights,
                 objective: fit.objective,
                 lower_bound: fit.lower_bound,
@@ -623,18 +630,15 @@ fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
 fn record_margin_fit(c: &TrainConfig, model: &mut Model, fit: &MarginFit) {
     model.objective = fit.objective;
     model.iterations = fit.iterations;
-    let mut t = json!({
-        "tolerance": c.tolerance,
-        "stop": fit.stop,
-        "lower_bound": finite_or_null(fit.lower_bound),
-        "gap": finite_or_null(fit.gap),
-        "relative_gap": finite_or_null(fit.gap / fit.objective.abs().max(1e-12)),
-        "oracle_calls": fit.oracle_calls,
-    });
-    if let (Some(t), Some(e)) = (t.as_object_mut(), fit.extra.as_object()) {
-        t.extend(e.clone());
-    }
-    model.training = t;
+    model.training = TrainingReport {
+        tolerance: Some(c.tolerance),
+        stop: Some(fit.stop),
+        lower_bound: finite_value(fit.lower_bound),
+        gap: finite_value(fit.gap),
+        relative_gap: finite_value(fit.gap / fit.objective.abs().max(1e-12)),
+        oracle_calls: Some(fit.oracle_calls),
+        ..fit.extra.clone()
+    };
 }
 
 /// Trains with a validated configuration and fixed λ and loss (no selection).
@@ -688,15 +692,20 @@ fn train_checked(
                     let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations;
-                    model.training = json!({
-                        "objective_is": "mean negative log-likelihood of the expert paths + λ/2‖θ‖²",
-                        "projected_gradient": fit.projected_gradient,
-                        "history": fit.history,
-                        "horizon": match horizon {
-                            GridHorizon::Steps(h) => json!(h),
-                            GridHorizon::Factor(f) => json!(format!("{f} × expert moves")),
-                        },
-                    });
+                    model.training = TrainingReport {
+                        objective_is: Some(
+                            "mean negative log-likelihood of the expert paths + λ/2‖θ‖²".into(),
+                        ),
+                        projected_gradient: finite_value(fit.projected_gradient),
+                        history: Some(fit.history.clone()),
+                        horizon: Some(match horizon {
+                            GridHorizon::Steps(h) => HorizonReport::Steps(h),
+                            GridHorizon::Factor(f) => {
+                                HorizonReport::Rule(format!("{f} × expert moves"))
+                            }
+                        }),
+                        ..Default::default()
+                    };
                     model
                 }
                 Algorithm::Qp => {
@@ -719,7 +728,7 @@ fn train_checked(
                     let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations as usize;
-                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                    model.training = qp_report(&fit);
                     model
                 }
                 Algorithm::Bundle | Algorithm::Subgradient => {
@@ -736,8 +745,8 @@ fn train_checked(
                 }
                 Algorithm::Projection => unreachable!("refused by validate()"),
             };
-            model.training["examples"] = json!(examples.len());
-            model.training["maps"] = json!(ds.maps.len());
+            model.training.examples = Some(examples.len());
+            model.training.maps = Some(ds.maps.len());
             model
         }
         Dataset::Tabular(ds) => {
@@ -778,7 +787,10 @@ fn train_checked(
                         base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations;
-                    model.training = json!({"gradient_norm": fit.gradient_norm});
+                    model.training = TrainingReport {
+                        gradient_norm: finite_value(fit.gradient_norm),
+                        ..Default::default()
+                    };
                     model
                 }
                 Algorithm::Projection => {
@@ -791,14 +803,15 @@ fn train_checked(
                         base_model(c, ModelKind::Tabular, names, &fit.best_reward, spec, None);
                     model.objective = fit.best_distance;
                     model.iterations = fit.margins.len();
-                    model.training = json!({
-                        "objective_is": "distance of the best single reward's feature expectations to the expert's",
-                        "converged": fit.converged,
-                        "margins": fit.margins,
-                        "mixture": fit.mixture,
-                        "mixture_distance": fit.mixture_distance,
-                        "rewards": fit.rewards,
-                    });
+                    model.training = TrainingReport {
+                        objective_is: Some("distance of the best single reward's feature expectations to the expert's".into()),
+                        converged: Some(fit.converged),
+                        margins: Some(fit.margins.clone()),
+                        mixture: Some(fit.mixture.clone()),
+                        mixture_distance: finite_value(fit.mixture_distance),
+                        rewards: Some(fit.rewards.clone()),
+                        ..Default::default()
+                    };
                     model
                 }
                 Algorithm::Qp => {
@@ -807,7 +820,7 @@ fn train_checked(
                         base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
                     model.objective = fit.objective;
                     model.iterations = fit.iterations as usize;
-                    model.training = json!({"status": fit.status, "variables": fit.n_variables, "constraints": fit.n_constraints});
+                    model.training = qp_report(&fit);
                     model
                 }
                 Algorithm::Bundle | Algorithm::Subgradient => {
@@ -819,13 +832,13 @@ fn train_checked(
                     model
                 }
             };
-            model.training["examples"] = json!(examples.len());
-            model.training["horizon"] = json!(c.horizon);
+            model.training.examples = Some(examples.len());
+            model.training.horizon = c.horizon.map(HorizonReport::Steps);
             // how far the demonstrated actions are from optimal under the learned reward
             // (on the original MDP: the reward is stationary)
             let demos: Vec<&[Demo]> = ds.examples.iter().map(|r| r.demos.as_slice()).collect();
             let gaps = policy_gaps(&model, &original, &demos, 0)?;
-            model.training["expert_policy_gap"] = gaps_json(&gaps);
+            model.training.expert_policy_gap = Some(gaps);
             model
         }
     };
@@ -834,7 +847,7 @@ fn train_checked(
         stop = StopReason::Interrupted;
     }
     let mut model = model;
-    model.training["seconds"] = json!(seconds);
+    model.training.seconds = Some(seconds);
     Ok(Trained {
         model,
         history: rec.history,

@@ -15,9 +15,9 @@
 //! implements [`RemoteOracle`]. The driver never sees a map.
 
 use super::{
-    base_model, gaps_json, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged,
-    record_margin_fit, run_margin, tabular_feature_names, tabular_loss, tabular_spec, Checkpoint,
-    Dataset, DatasetFormat, Recording, TrainConfig, TrainError, Trained,
+    base_model, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged, record_margin_fit,
+    run_margin, tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset,
+    DatasetFormat, Recording, TrainConfig, TrainError, Trained,
 };
 pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
@@ -30,7 +30,6 @@ use crate::learn::{
 use crate::learn::{Observer, StopReason};
 use crate::model::{Model, ModelKind};
 use crate::train::Algorithm;
-use serde_json::json;
 use std::cell::RefCell;
 use std::ops::Range;
 use std::path::Path;
@@ -484,16 +483,16 @@ pub fn train_remote(
         header.connectivity,
     );
     record_margin_fit(config, &mut model, &fit);
-    model.training["examples"] = json!(n);
+    model.training.examples = Some(n);
     match header.kind {
-        ModelKind::Grid => model.training["maps"] = json!(header.n_parts()),
+        ModelKind::Grid => model.training.maps = Some(header.n_parts()),
         ModelKind::Tabular => {
-            model.training["horizon"] = json!(config.horizon);
-            model.training["expert_policy_gap"] = gaps_json(&oracle.policy_gaps(&model)?);
+            model.training.horizon = config.horizon.map(crate::report::HorizonReport::Steps);
+            model.training.expert_policy_gap = Some(oracle.policy_gaps(&model)?);
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    model.training["seconds"] = json!(seconds);
+    model.training.seconds = Some(seconds);
     let mut t = Trained {
         model,
         history: rec.history,

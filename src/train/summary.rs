@@ -49,8 +49,8 @@ impl Trained {
             m.algorithm, m.objective, m.iterations, self.seconds
         );
         out += &format!("λ = {} {}\n", m.lambda, self.lambda_choice);
-        if let Some(g) = m.training.get("gap").and_then(|g| g.as_f64()) {
-            let rel = m.training["relative_gap"].as_f64().unwrap_or(f64::NAN);
+        if let Some(g) = m.training.gap {
+            let rel = m.training.relative_gap.unwrap_or(f64::NAN);
             out += &format!(
                 "certified gap {g:.3e} (relative {rel:.1e}): the optimum of the objective is ≥ {:.6}\n",
                 m.objective - g
@@ -64,18 +64,13 @@ impl Trained {
         } else if m.kind == ModelKind::Grid {
             out += &format!("bias {:.4}\n", m.bias());
         }
-        let gaps = m
+        let gaps: Vec<(usize, f64, f64)> = m
             .training
-            .get("expert_policy_gap")
-            .and_then(|g| g.as_array());
-        let gaps: Vec<(usize, f64, f64)> = gaps
-            .into_iter()
+            .expert_policy_gap
+            .iter()
             .flatten()
             .enumerate()
-            .map(|(i, g)| {
-                let agreement = g["agreement"].as_f64().unwrap_or(0.0);
-                (i, agreement, g["max_gap"].as_f64().unwrap_or(0.0))
-            })
+            .map(|(i, g)| (i, g.agreement, g.max_gap))
             .collect();
         let line = |(i, agreement, gap): (usize, f64, f64)| {
             format!(
