@@ -222,6 +222,7 @@ pub struct GridDataset {
 /// A problem with a dataset built in memory, at `field` (e.g. `maps[2].paths[0][5]`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]
+#[non_exhaustive]
 pub struct DatasetError {
     pub field: String,
     pub message: String,

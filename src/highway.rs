@@ -65,6 +65,7 @@ impl Driver {
 
 /// Why a road cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum HighwayError {
     #[error("period {0}: the traffic pattern needs at least 2 rows")]
     Period(usize),

@@ -174,6 +174,7 @@ impl From<Model> for ModelFile {
 
 /// Why a model cannot be used as asked.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModelError {
     #[error("kind: a tabular model cannot plan on a grid map")]
     Kind,

@@ -21,6 +21,7 @@ pub fn human_bytes(bytes: u64) -> String {
 /// A request refused before any work: the option, its value and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{option} {value}: {message}")]
+#[non_exhaustive]
 pub struct RequestError {
     pub option: &'static str,
     pub value: String,

@@ -74,6 +74,7 @@ impl Default for TabularSynth {
 /// and demonstrations by the optimal policy for the hidden reward w_true·f, where the
 /// A generator setting out of range, or a request larger than the machine.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SynthError {
     #[error("{option} {value}: {message}")]
     Setting {

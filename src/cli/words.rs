@@ -54,6 +54,7 @@ fn render_one(e: &(dyn Error + 'static)) -> Option<String> {
                 message,
             } => Some(format!("{} {value}: {message}", flag(option))),
             SynthError::Request(r) => Some(request(r)),
+            _ => None,
         };
     }
     if let Some(GenerateError::Request(r)) = e.downcast_ref::<GenerateError>() {

@@ -15,6 +15,7 @@ use thiserror::Error;
 
 /// An input or output problem, always naming the file.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum IoError {
     #[error("{}: cannot read: {cause}", path.display())]
     Read {

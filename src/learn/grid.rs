@@ -15,6 +15,7 @@ use std::sync::Arc;
 
 /// Why a feature map cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GridMapError {
     #[error("map shape {rows}×{cols}×{dim} has an empty dimension")]
     Empty {
@@ -189,6 +190,7 @@ pub enum GridLoss {
 
 /// A problem with an expert path or example settings; `cell` is the index into the path of
 /// the offending cell, when one is at fault.
+#[non_exhaustive]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathError {
     pub cell: Option<usize>,

@@ -99,6 +99,7 @@ pub trait MarginExample: Sync {
 
 /// Why learning failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LearnError {
     #[error("invalid parameter {name}: {message}")]
     Param { name: &'static str, message: String },

@@ -118,6 +118,7 @@ impl Mdp {
 
 /// A violation found while building an [`Mdp`]; each names the state (and action) at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum MdpError {
     #[error("the MDP has no states")]
     NoStates,

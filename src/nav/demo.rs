@@ -49,6 +49,7 @@ pub struct DemoOutcome {
 
 /// Why the demo failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum DemoError {
     #[error(transparent)]
     Generate(#[from] GenerateError),

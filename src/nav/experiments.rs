@@ -13,6 +13,7 @@ use thiserror::Error;
 
 /// Why an experiment failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum ExperimentError {
     #[error(transparent)]
     Learn(#[from] LearnError),

@@ -35,6 +35,7 @@ use std::sync::Arc;
 
 /// Why an interactive run failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum InteractiveError {
     #[error(
         "maps[{0}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav`)"

@@ -252,6 +252,7 @@ pub fn generate_split(
 
 /// Why generating navigation data failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GenerateError {
     #[error(transparent)]
     Request(#[from] crate::resources::RequestError),

@@ -451,6 +451,7 @@ pub struct BenchScore {
 
 /// Why the benchmark stopped.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum BenchError {
     #[error("{option} {value}: {message}")]
     Config {

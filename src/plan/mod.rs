@@ -42,6 +42,7 @@ pub trait Planner: Send + Sync {
 
 /// Why planning failed. Each variant names the state (and action) at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum PlanError {
     #[error("reward has {got} entries, the MDP has {expected} state-action rows")]
     RewardLength { got: usize, expected: usize },

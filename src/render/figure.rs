@@ -37,6 +37,7 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Why a figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
 #[error("drawing a figure: {0}")]
+#[non_exhaustive]
 pub struct RenderError(String);
 
 fn failed<E: std::fmt::Debug>(e: E) -> RenderError {

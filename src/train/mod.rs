@@ -179,6 +179,7 @@ pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
 
 /// Why training failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum TrainError {
     /// An option out of range, or one the chosen learner or data would ignore.
     #[error("{option}: {message}")]
