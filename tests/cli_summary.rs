@@ -4,19 +4,41 @@
 //! beyond that the largest in magnitude.
 
 use mmp::train::summary::{SUMMARY_FEATURES, SUMMARY_ROWS};
-use std::process::Command;
 
+mod common;
+
+/// Everything `mmp` printed, stdout then stderr.
 fn mmp(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_mmp"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap() + &String::from_utf8(o.stderr).unwrap()
+    let (out, err) = common::mmp_ok(args);
+    out + &err
+}
+
+/// Generates a tabular dataset of `examples` examples with `dim` features at `data`,
+/// trains on it into `model` and returns what `mmp train` printed.
+fn gen_and_train(data: &str, model: &str, examples: usize, dim: usize) -> String {
+    let (examples, dim) = (examples.to_string(), dim.to_string());
+    mmp(&[
+        "gen",
+        "tabular",
+        "--out",
+        data,
+        "--examples",
+        &examples,
+        "--dim",
+        &dim,
+        "--size",
+        "4",
+    ]);
+    mmp(&[
+        "train",
+        data,
+        "-o",
+        model,
+        "--lambda",
+        "0.01",
+        "--iterations",
+        "30",
+    ])
 }
 
 #[test]
@@ -27,28 +49,7 @@ fn many_examples_and_features_are_summarised() {
     let (d, m) = (data.to_str().unwrap(), model.to_str().unwrap());
     let examples = 3 * SUMMARY_ROWS;
     let dim = SUMMARY_FEATURES + 6;
-    mmp(&[
-        "gen",
-        "tabular",
-        "--out",
-        d,
-        "--examples",
-        &examples.to_string(),
-        "--dim",
-        &dim.to_string(),
-        "--size",
-        "4",
-    ]);
-    let out = mmp(&[
-        "train",
-        d,
-        "-o",
-        m,
-        "--lambda",
-        "0.01",
-        "--iterations",
-        "30",
-    ]);
+    let out = gen_and_train(d, m, examples, dim);
     let per_example: Vec<&str> = out.lines().filter(|l| l.contains("example ")).collect();
     assert_eq!(per_example.len(), SUMMARY_ROWS, "{out}");
     // the worst ones, worst first, as the model file has them
@@ -92,28 +93,7 @@ fn many_examples_and_features_are_summarised() {
         "{out}"
     );
     // and few examples are listed one by one
-    mmp(&[
-        "gen",
-        "tabular",
-        "--out",
-        d,
-        "--examples",
-        "2",
-        "--dim",
-        "3",
-        "--size",
-        "4",
-    ]);
-    let out = mmp(&[
-        "train",
-        d,
-        "-o",
-        m,
-        "--lambda",
-        "0.01",
-        "--iterations",
-        "30",
-    ]);
+    let out = gen_and_train(d, m, 2, 3);
     assert_eq!(
         out.lines().filter(|l| l.starts_with("example ")).count(),
         2,

@@ -2,20 +2,13 @@
 //! model file: linear models by hand (F w; grid: bias + w·φ), LEARCH models by walking the
 //! trees of the JSON as DESIGN §3 specifies (features rounded to float32, `x[f] < t` left).
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
 fn mmp(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_mmp"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "mmp {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
+    common::mmp_ok(args).0
 }
 
 /// A JSON array of numbers.

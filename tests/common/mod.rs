@@ -149,3 +149,21 @@ pub fn fixed_point(n: usize, tolerance: f64, step: impl Fn(&[f64]) -> Vec<f64>) 
     }
     v
 }
+
+/// Runs the `mmp` binary and returns its (stdout, stderr); panics naming the arguments and
+/// the error when it fails.
+pub fn mmp_ok(args: &[&str]) -> (String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_mmp"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "mmp {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (
+        String::from_utf8(o.stdout).unwrap(),
+        String::from_utf8(o.stderr).unwrap(),
+    )
+}
