@@ -2,8 +2,8 @@
 //! conversion into learner examples.
 
 use crate::learn::{
-    demo_rows, empirical_start, expert_visitation, loss_vector, Bounds, GridExample, GridLoss,
-    GridMap, LearnError, LossKind, TabularExample,
+    demo_rows, empirical_start, expert_visitation, loss_vector, Bounds, FieldError, GridExample,
+    GridLoss, GridMap, LearnError, LossKind, TabularExample,
 };
 use crate::mdp::{unroll, unroll_rows, Features, Mdp};
 use crate::plan::{Connectivity, GridPlanner};
@@ -58,10 +58,7 @@ impl TabularDataset {
                     scale,
                     r.weight,
                 )
-                .map_err(|message| LearnError::Example {
-                    example: i,
-                    message,
-                })
+                .map_err(|e| e.at(i))
             })
             .collect()
     }
@@ -110,10 +107,7 @@ impl TabularDataset {
             .iter()
             .enumerate()
             .map(|(i, r)| {
-                let at = |message: String| LearnError::Example {
-                    example: i,
-                    message,
-                };
+                let at = |e: FieldError| e.at(i);
                 let rows = demo_rows(&r.mdp, &r.demos).map_err(at)?;
                 let loss = loss_vector(&r.mdp, &rows, kind, scale);
                 let start = r
@@ -123,7 +117,7 @@ impl TabularDataset {
                 let mdp = r
                     .mdp
                     .with_start(start)
-                    .map_err(|e| at(format!("start: {e}")))?;
+                    .map_err(|e| at(FieldError::new("start", e.to_string())))?;
                 let (unrolled, features) = unroll(&mdp, &r.features, horizon)
                     .map_err(|source| LearnError::Mdp { example: i, source })?;
                 let s = mdp.n_states();

@@ -420,7 +420,7 @@ impl Model {
         }
         if let CostModel::Learch(l) = &m.cost {
             l.validate(m.feature_names.len())
-                .map_err(|msg| bad("learch", msg))?;
+                .map_err(|e| bad(&format!("learch.{}", e.field), e.message))?;
         }
         // a grid model's costs must be positive on the map it plans on; that is checked by
         // the planner there (a hand-written model with bias 0 and positive weights plans on

@@ -354,10 +354,7 @@ impl SelectParams {
                             1.0,
                         )
                         .map(|e| (*i, e))
-                        .map_err(|message| LearnError::Example {
-                            example: *i,
-                            message,
-                        })
+                        .map_err(|e| e.at(*i))
                     })
                     .collect::<Result<Vec<_>, _>>()?;
                 Ok((train, held))

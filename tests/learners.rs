@@ -391,12 +391,13 @@ fn losses_and_expert_visitation_follow_the_definitions() {
         assert!((a - b).abs() < 1e-12);
     }
     // demo errors name the demo and step
-    assert!(demo_rows(&mdp, &[vec![(0, 1), (0, 0)]])
-        .unwrap_err()
-        .contains("demos[0][1]"));
-    assert!(demo_rows(&mdp, &[vec![(0, 7)]])
-        .unwrap_err()
-        .contains("action 7 does not exist"));
+    assert_eq!(
+        demo_rows(&mdp, &[vec![(0, 1), (0, 0)]]).unwrap_err().field,
+        "demos[0][1]"
+    );
+    let e = demo_rows(&mdp, &[vec![(0, 7)]]).unwrap_err();
+    assert_eq!(e.field, "demos[0][0]");
+    assert!(e.message.contains("action 7 does not exist"), "{e}");
     assert!(demo_rows(&mdp, &[vec![]]).is_err());
     let f = Features::new(6, 1, vec![1.0; 6]).unwrap();
     assert!(TabularExample::new(mdp.clone(), f.clone(), mu.clone(), vec![-1.0; 6], 1.0).is_err());

@@ -193,10 +193,8 @@ pub fn parse_tabular(bytes: &[u8], path: &Path) -> Result<TabularDataset, IoErro
             }
             demos.push(steps);
         }
-        demo_rows(&mdp, &demos).map_err(|m| {
-            let (field, msg) = m.split_once(": ").unwrap_or(("demos", &m));
-            IoError::invalid(path, format!("{}.{field}", ex.path()), msg)
-        })?;
+        demo_rows(&mdp, &demos)
+            .map_err(|e| IoError::invalid(path, format!("{}.{}", ex.path(), e.field), e.message))?;
         let weight = match ex.opt("weight")? {
             Some(w) => {
                 let v = w.f64()?;

@@ -1,6 +1,7 @@
 //! Tabular examples: an explicit MDP, features per state-action row, the expert's
 //! visitation from demonstrations and a loss vector.
 
+use super::FieldError;
 use super::{dot, Augmented, LearnError, MarginExample};
 use crate::mdp::{Features, Mdp};
 use crate::plan::{Planner, ValueIteration};
@@ -21,36 +22,51 @@ pub type Demo = Vec<(usize, u32)>;
 
 /// Checks demos against the dynamics and returns, per demo, the state-action rows visited.
 /// Errors name the demo and step: `demos[k][t]`.
-pub fn demo_rows(mdp: &Mdp, demos: &[Demo]) -> Result<Vec<Vec<usize>>, String> {
+pub fn demo_rows(mdp: &Mdp, demos: &[Demo]) -> Result<Vec<Vec<usize>>, FieldError> {
     if demos.is_empty() {
-        return Err("demos: an example needs at least one demonstration".into());
+        return Err(FieldError::new(
+            "demos",
+            "an example needs at least one demonstration",
+        ));
     }
     let mut out = Vec::with_capacity(demos.len());
     for (k, demo) in demos.iter().enumerate() {
         if demo.is_empty() {
-            return Err(format!("demos[{k}]: empty demonstration"));
+            return Err(FieldError::new(
+                format!("demos[{k}]"),
+                "empty demonstration",
+            ));
         }
         let mut rows = Vec::with_capacity(demo.len());
         for (t, &(x, a)) in demo.iter().enumerate() {
             if x >= mdp.n_states() {
-                return Err(format!(
-                    "demos[{k}][{t}]: state {x} is out of range (the MDP has {} states)",
-                    mdp.n_states()
+                return Err(FieldError::new(
+                    format!("demos[{k}][{t}]"),
+                    format!(
+                        "state {x} is out of range (the MDP has {} states)",
+                        mdp.n_states()
+                    ),
                 ));
             }
             let sa = mdp.row_of(x, a).ok_or_else(|| {
-                if mdp.is_terminal(x) {
-                    format!("demos[{k}][{t}]: state {x} is terminal and has no actions")
-                } else {
-                    format!("demos[{k}][{t}]: action {a} does not exist in state {x}")
-                }
+                FieldError::new(
+                    format!("demos[{k}][{t}]"),
+                    if mdp.is_terminal(x) {
+                        format!("state {x} is terminal and has no actions")
+                    } else {
+                        format!("action {a} does not exist in state {x}")
+                    },
+                )
             })?;
             if t > 0 {
                 let prev = rows[t - 1];
                 if !mdp.successors(prev).any(|(y, p)| y == x && p > 0.0) {
                     let (px, pa) = demo[t - 1];
-                    return Err(format!(
-                        "demos[{k}][{t}]: state {x} cannot follow state {px} under action {pa} (probability 0)"
+                    return Err(FieldError::new(
+                        format!("demos[{k}][{t}]"),
+                        format!(
+                            "state {x} cannot follow state {px} under action {pa} (probability 0)"
+                        ),
                     ));
                 }
             }
@@ -165,25 +181,34 @@ impl TabularExample {
         expert_visitation: Vec<f64>,
         loss: Vec<f64>,
         weight: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, FieldError> {
         if features.n_rows() != mdp.n_rows() {
-            return Err(format!(
-                "features have {} rows, the MDP has {} state-action rows",
-                features.n_rows(),
-                mdp.n_rows()
+            return Err(FieldError::new(
+                "features",
+                format!(
+                    "{} rows, the MDP has {} state-action rows",
+                    features.n_rows(),
+                    mdp.n_rows()
+                ),
             ));
         }
         if expert_visitation.len() != mdp.n_rows() || loss.len() != mdp.n_rows() {
-            return Err("visitation and loss need one entry per state-action row".into());
+            return Err(FieldError::new(
+                "expert_visitation",
+                "visitation and loss need one entry per state-action row",
+            ));
         }
         if let Some(i) = loss.iter().position(|l| !(l.is_finite() && *l >= 0.0)) {
-            return Err(format!(
-                "loss of row {i} is {}: losses must be finite and ≥ 0",
-                loss[i]
+            return Err(FieldError::new(
+                format!("loss[{i}]"),
+                format!("{}: losses must be finite and ≥ 0", loss[i]),
             ));
         }
         if !(weight.is_finite() && weight >= 0.0) {
-            return Err(format!("weight {weight} must be finite and ≥ 0"));
+            return Err(FieldError::new(
+                "weight",
+                format!("{weight} must be finite and ≥ 0"),
+            ));
         }
         let expert_counts = features.weighted_sum(&expert_visitation);
         Ok(TabularExample {
@@ -207,10 +232,12 @@ impl TabularExample {
         kind: LossKind,
         scale: f64,
         weight: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, FieldError> {
         let rows = demo_rows(&mdp, demos)?;
         let start = start.unwrap_or_else(|| empirical_start(mdp.n_states(), demos));
-        let mdp = mdp.with_start(start).map_err(|e| format!("start: {e}"))?;
+        let mdp = mdp
+            .with_start(start)
+            .map_err(|e| FieldError::new("start", e.to_string()))?;
         let mu = expert_visitation(&mdp, &rows);
         let loss = loss_vector(&mdp, &rows, kind, scale);
         TabularExample::new(mdp, features, mu, loss, weight)
@@ -281,9 +308,9 @@ impl TabularExample {
             .values(&self.mdp, reward)
             .map_err(|source| LearnError::Plan { example: 0, source })?;
         let q = crate::plan::q_values(&self.mdp, reward, &v);
-        let rows = demo_rows(&self.mdp, demos).map_err(|message| LearnError::Example {
+        let rows = demo_rows(&self.mdp, demos).map_err(|e| LearnError::Example {
             example: 0,
-            message,
+            message: e.to_string(),
         })?;
         let (mut n, mut agree, mut max_gap, mut sum) = (0usize, 0usize, 0.0f64, 0.0);
         for demo in &rows {

@@ -399,7 +399,7 @@ impl GridExample {
 
     /// The same example as an explicit tabular MDP (one state per cell, one row per legal
     /// move), for the QP learner on small maps.
-    pub fn to_tabular(&self) -> Result<super::TabularExample, String> {
+    pub fn to_tabular(&self) -> Result<super::TabularExample, super::FieldError> {
         let m = &self.map;
         let unit: Vec<f64> = (0..m.rows * m.cols)
             .map(|x| if m.is_blocked(x) { f64::INFINITY } else { 1.0 })
@@ -407,7 +407,7 @@ impl GridExample {
         let (mdp, _) = self
             .planner
             .to_mdp(&unit, self.start(), self.goal())
-            .map_err(|e: MdpError| e.to_string())?;
+            .map_err(|e: MdpError| super::FieldError::new("map", e.to_string()))?;
         let d = m.dim + 1;
         let mut data = Vec::with_capacity(mdp.n_rows() * d);
         let mut loss = Vec::with_capacity(mdp.n_rows());
@@ -420,7 +420,8 @@ impl GridExample {
                 loss.push(self.path_loss(&[a, b]));
             }
         }
-        let features = Features::new(mdp.n_rows(), d, data).map_err(|e| e.to_string())?;
+        let features = Features::new(mdp.n_rows(), d, data)
+            .map_err(|e| super::FieldError::new("features", e.to_string()))?;
         let mut mu = vec![0.0; mdp.n_rows()];
         for w in self.path.windows(2) {
             let (a, b) = (w[0], w[1]);
@@ -428,7 +429,7 @@ impl GridExample {
                 .expect("validated path");
             let sa = mdp
                 .row_of(a.0 * m.cols + a.1, mv as u32)
-                .ok_or("path passes through its own goal")?;
+                .ok_or_else(|| super::FieldError::new("path", "passes through its own goal"))?;
             mu[sa] += 1.0;
         }
         super::TabularExample::new(mdp, features, mu, loss, self.weight)

@@ -69,22 +69,32 @@ impl LearchModel {
             .collect()
     }
     /// Checks dimensions and tree structure.
-    pub fn validate(&self, dim: usize) -> Result<(), String> {
+    pub fn validate(&self, dim: usize) -> Result<(), super::FieldError> {
+        use super::FieldError;
         if self.theta.len() != dim + 1 {
-            return Err(format!(
-                "theta has {} entries, expected {}",
-                self.theta.len(),
-                dim + 1
+            return Err(FieldError::new(
+                "theta",
+                format!("{} entries, expected {}", self.theta.len(), dim + 1),
             ));
         }
         if self.trees.len() != self.steps.len() {
-            return Err("trees and steps differ in length".into());
+            return Err(FieldError::new("steps", "trees and steps differ in length"));
         }
         for (k, t) in self.trees.iter().enumerate() {
-            t.validate(dim).map_err(|m| format!("trees[{k}]: {m}"))?;
+            t.validate(dim)
+                .map_err(|e| e.within(&format!("trees[{k}]")))?;
         }
-        if self.theta.iter().chain(&self.steps).any(|v| !v.is_finite()) {
-            return Err("non-finite parameter".into());
+        if let Some(i) = self.theta.iter().position(|v| !v.is_finite()) {
+            return Err(FieldError::new(
+                format!("theta[{i}]"),
+                "not a finite number",
+            ));
+        }
+        if let Some(i) = self.steps.iter().position(|v| !v.is_finite()) {
+            return Err(FieldError::new(
+                format!("steps[{i}]"),
+                "not a finite number",
+            ));
         }
         Ok(())
     }

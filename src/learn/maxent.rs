@@ -50,17 +50,22 @@ fn logsumexp(q: impl Iterator<Item = f64> + Clone) -> f64 {
 }
 
 /// Soft value iteration and the visitation of its policy from the MDP's start distribution.
-pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan, String> {
+/// Errors: `Param { name: "horizon" }` for a discounted backup at discount 1; `Example` and
+/// `Plan` (with example 0, for the caller to locate) when the values diverge or the
+/// visitation cannot be computed.
+pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan, LearnError> {
     let n = mdp.n_states();
     let g = mdp.discount();
     let q_of = |v: &[f64], sa: usize| reward[sa] + g * mdp.expect(sa, v);
     match horizon {
         Horizon::Discounted { tolerance } => {
             if g >= 1.0 {
-                return Err(
-                    "the discounted soft backup needs a discount below 1; use a finite horizon"
-                        .into(),
-                );
+                return Err(LearnError::Param {
+                    name: "horizon",
+                    message:
+                        "the discounted soft backup needs a discount below 1; use a finite horizon"
+                            .into(),
+                });
             }
             let mut v = vec![0.0; n];
             let mut next = vec![0.0; n];
@@ -79,13 +84,19 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
                 std::mem::swap(&mut v, &mut next);
                 k += 1;
                 if !delta.is_finite() {
-                    return Err("soft values diverged".into());
+                    return Err(LearnError::Example {
+                        example: 0,
+                        message: "soft values diverged".into(),
+                    });
                 }
                 if delta <= tolerance * (1.0 - g) {
                     break;
                 }
                 if k > 10_000_000 {
-                    return Err("soft value iteration did not converge".into());
+                    return Err(LearnError::Example {
+                        example: 0,
+                        message: "soft value iteration did not converge".into(),
+                    });
                 }
             }
             let mut pi = vec![0.0; mdp.n_rows()];
@@ -103,7 +114,8 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
                 tolerance: 1e-12,
                 ..Default::default()
             };
-            let mu = visitation(mdp, &Policy::Stochastic(pi), &opts).map_err(|e| e.to_string())?;
+            let mu = visitation(mdp, &Policy::Stochastic(pi), &opts)
+                .map_err(|source| LearnError::Plan { example: 0, source })?;
             // s·V of the renormalised policy: r·μ + entropy terms; use the fixed point value
             let value = dot(mdp.start(), &v);
             Ok(SoftPlan {
@@ -210,11 +222,15 @@ pub fn objective(
         .par_iter()
         .enumerate()
         .map(|(i, e)| {
-            soft_plan(e.mdp(), &e.reward(w, false), horizon).map_err(|message| {
-                LearnError::Example {
-                    example: i,
-                    message,
+            soft_plan(e.mdp(), &e.reward(w, false), horizon).map_err(|e| match e {
+                LearnError::Param { message, .. } | LearnError::Example { message, .. } => {
+                    LearnError::Example {
+                        example: i,
+                        message,
+                    }
                 }
+                LearnError::Plan { source, .. } => LearnError::Plan { example: i, source },
+                e => e,
             })
         })
         .collect();

@@ -64,6 +64,7 @@ pub use example::{
     TabularExample,
 };
 pub use fit::Fit;
+
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use objective::{evaluate, Evaluation, MaxOracle};
@@ -95,6 +96,40 @@ pub trait MarginExample: Sync {
     fn expert_feature_counts(&self) -> &[f64];
     /// Loss-augmented planning at `w` (set `with_loss = false` for plain planning).
     fn plan(&self, w: &[f64], with_loss: bool) -> Result<Augmented, LearnError>;
+}
+
+/// A value that is not valid, located by its field path (`demos[2][5]`, `loss[3]`,
+/// `trees[0].nodes[4]`): readers prefix it with where the value came from.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {message}")]
+#[non_exhaustive]
+pub struct FieldError {
+    pub field: String,
+    pub message: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        FieldError {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+    /// As a learner error of example `example`.
+    pub fn at(self, example: usize) -> LearnError {
+        LearnError::Example {
+            example,
+            message: self.to_string(),
+        }
+    }
+    /// The same error one level down: `prefix.field` (or `prefix[..]` for an index).
+    pub fn within(self, prefix: &str) -> Self {
+        let sep = if self.field.starts_with('[') { "" } else { "." };
+        FieldError {
+            field: format!("{prefix}{sep}{}", self.field),
+            message: self.message,
+        }
+    }
 }
 
 /// Why learning failed.

@@ -44,14 +44,20 @@ impl Tree {
     }
 
     /// Checks that every index is in range and the tree is acyclic (children after parents).
-    pub fn validate(&self, dim: usize) -> Result<(), String> {
+    pub fn validate(&self, dim: usize) -> Result<(), super::FieldError> {
         if self.nodes.is_empty() {
-            return Err("a tree needs at least one node".into());
+            return Err(super::FieldError::new(
+                "nodes",
+                "a tree needs at least one node",
+            ));
         }
         for (i, n) in self.nodes.iter().enumerate() {
             match n {
                 Node::Leaf { value } if !value.is_finite() => {
-                    return Err(format!("node {i}: leaf value is not finite"))
+                    return Err(super::FieldError::new(
+                        format!("nodes[{i}]"),
+                        "leaf value is not finite",
+                    ))
                 }
                 Node::Split(Split {
                     feature,
@@ -60,20 +66,25 @@ impl Tree {
                     right,
                 }) => {
                     if *feature >= dim {
-                        return Err(format!(
-                            "node {i}: feature {feature} out of range ({dim} features)"
+                        return Err(super::FieldError::new(
+                            format!("nodes[{i}]"),
+                            format!("feature {feature} out of range ({dim} features)"),
                         ));
                     }
                     if !threshold.is_finite() {
-                        return Err(format!("node {i}: threshold is not finite"));
+                        return Err(super::FieldError::new(
+                            format!("nodes[{i}]"),
+                            "threshold is not finite",
+                        ));
                     }
                     if *left <= i
                         || *right <= i
                         || *left >= self.nodes.len()
                         || *right >= self.nodes.len()
                     {
-                        return Err(format!(
-                            "node {i}: children must come after their parent and exist"
+                        return Err(super::FieldError::new(
+                            format!("nodes[{i}]"),
+                            "children must come after their parent and exist",
                         ));
                     }
                 }

@@ -713,17 +713,7 @@ fn train_checked(
                     let tab: Vec<TabularExample> = examples
                         .iter()
                         .enumerate()
-                        .map(|(i, e)| {
-                            e.to_tabular().map_err(|message| {
-                                locate(
-                                    ds,
-                                    LearnError::Example {
-                                        example: i,
-                                        message,
-                                    },
-                                )
-                            })
-                        })
+                        .map(|(i, e)| e.to_tabular().map_err(|e| locate(ds, e.at(i))))
                         .collect::<Result<_, _>>()?;
                     let fit = c.qp_params().fit_observed(&tab, &bounds, &mut rec)?;
                     let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);

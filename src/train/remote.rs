@@ -192,7 +192,7 @@ impl Shard {
                 let t = crate::io::tabular::parse_tabular(&bytes, path)?;
                 Dataset::Tabular(
                     tabular_part(t, parts.clone())
-                        .map_err(|message| IoError::invalid(path, "examples", message))?,
+                        .map_err(|e| IoError::invalid(path, "examples", e.to_string()))?,
                 )
             }
         };
@@ -284,13 +284,19 @@ fn grid_examples(
 }
 
 /// Examples `parts` of a tabular dataset.
-pub fn tabular_part(mut t: TabularDataset, parts: Range<usize>) -> Result<TabularDataset, String> {
+pub fn tabular_part(
+    mut t: TabularDataset,
+    parts: Range<usize>,
+) -> Result<TabularDataset, TrainError> {
     if parts.start >= parts.end || parts.end > t.examples.len() {
-        return Err(format!(
-            "the part {}..{} is not a non-empty range of the {} examples",
-            parts.start,
-            parts.end,
-            t.examples.len()
+        return Err(super::config_error(
+            "parts",
+            format!(
+                "{}..{} is not a non-empty range of the {} examples",
+                parts.start,
+                parts.end,
+                t.examples.len()
+            ),
         ));
     }
     t.examples.truncate(parts.end);
