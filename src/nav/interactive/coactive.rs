@@ -1,0 +1,240 @@
+//! Coactive learning with a simulated user (see the module above).
+
+use super::*;
+use crate::data::GridDataset;
+use crate::learn::Control;
+use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
+use crate::model::{LossSpec, Model, ModelKind};
+use crate::plan::GridSearch;
+use crate::report::{Step, TrainingReport};
+use crate::rng::Rng;
+use crate::train::TrainError;
+
+/// The outcome of [`coactive`].
+pub type CoactiveOutcome = Outcome<CoactiveRound>;
+
+impl CoactiveOutcome {
+    /// One line: rounds, average regret, the last round's regret.
+    pub fn summary(&self) -> String {
+        let last = self.rounds.last();
+        format!(
+            "{} rounds: average regret {:.4} (last round {:.4}){}\n",
+            self.rounds.len(),
+            last.map_or(f64::NAN, |r| r.average_regret),
+            last.map_or(f64::NAN, |r| r.regret),
+            last.and_then(|r| r.held_out)
+                .map_or(String::new(), |h| format!(", held-out ratio {h:.4}"))
+        )
+    }
+}
+
+/// Settings of [`coactive`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoactiveConfig {
+    pub rounds: usize,
+    /// The user improves `window` moves of the proposal (`usize::MAX`: the whole path, an
+    /// always-optimal user). (The feature difference of the two paths is the window's alone:
+    /// outside it they share their moves.)
+    pub window: usize,
+    /// Perceptron step η.
+    pub step: f64,
+    /// Normalise each update by the feature difference: θ ← Π(θ + η Δ/‖Δ‖), Δ = Φ(proposal) −
+    /// Φ(improved), so every update moves θ by η whatever the paths' lengths (the plain
+    /// perceptron's θ ← Π(θ + η Δ) otherwise).
+    pub normalized: bool,
+    /// The model returned is the averaged iterate θ̄_T = (1/T) Σ_t θ_t (the online-to-batch
+    /// conversion of the perceptron's regret bound) rather than the last θ_T.
+    pub averaged: bool,
+    /// With a test set, score the returned model's iterate (averaged or last) every this many
+    /// rounds (and at the last).
+    pub eval_every: usize,
+    pub seed: u64,
+}
+
+impl Default for CoactiveConfig {
+    fn default() -> Self {
+        CoactiveConfig {
+            rounds: 200,
+            window: 16,
+            step: 0.1,
+            normalized: false,
+            averaged: true,
+            eval_every: 10,
+            seed: 1,
+        }
+    }
+}
+
+/// One round of [`coactive`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CoactiveRound {
+    pub round: usize,
+    /// True cost of the proposal / true cost of the optimal path − 1.
+    pub regret: f64,
+    /// Mean regret over rounds 1..=round.
+    pub average_regret: f64,
+    /// Whether the user's improvement changed the proposal (else no update).
+    pub improved: bool,
+    /// θ after the round's update.
+    pub weights: Vec<f64>,
+    /// θ̄ = the mean of θ over rounds 1..=round.
+    pub averaged: Vec<f64>,
+    /// Held-out mean cost ratio of the model's iterate (θ̄ when `averaged`, else θ) on the
+    /// test set, on the rounds it was scored.
+    pub held_out: Option<f64>,
+}
+
+/// Coactive learning with the simulated user on the queries of `ds` (cycled in a seeded
+/// random order), from uniform cost θ = (1, 0, …); scored on `test` when given (every
+/// `eval_every` rounds and at the last).
+pub fn coactive(
+    ds: &GridDataset,
+    test: Option<&GridDataset>,
+    c: &CoactiveConfig,
+    progress: &mut dyn FnMut(&CoactiveRound) -> Control,
+) -> Result<CoactiveOutcome, InteractiveError> {
+    if !(c.step.is_finite() && c.step > 0.0) {
+        return Err(setting("step", c.step, "must be finite and > 0"));
+    }
+    if c.window == 0 {
+        return Err(setting("window", 0, "must be at least 1 move"));
+    }
+    if c.eval_every == 0 {
+        return Err(setting("eval_every", 0, "must be at least 1 round"));
+    }
+    let expert = Expert::new(ds)?;
+    let qs = queries(ds);
+    if qs.is_empty() {
+        return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
+    }
+    let bounds = Bounds::positive_costs(ds.dim() + 1, 0.0, POSITIVITY_EPSILON);
+    let mut theta = vec![0.0; ds.dim() + 1];
+    theta[0] = 1.0;
+    bounds.project(&mut theta);
+    let mut rng = Rng(c.seed);
+    let mut ws = GridSearch::default();
+    // the true optimum of each query, for the regret
+    let optimum: Vec<f64> = qs
+        .iter()
+        .map(|q| Ok(expert.path(q.map, q.start, q.goal, &mut ws)?.cost))
+        .collect::<Result<_, InteractiveError>>()?;
+    let mut rounds: Vec<CoactiveRound> = Vec::new();
+    let mut mean = theta.clone();
+    let mut regret_sum = 0.0;
+    let mut interrupted = false;
+    for t in 1..=c.rounds {
+        let qi = rng.below(qs.len());
+        let q = qs[qi];
+        let map = &ds.maps[q.map].map;
+        let cost = map.cost_map(&theta);
+        let proposal = ds
+            .planner(q.map)
+            .shortest_path(&cost, q.start, q.goal, &mut ws)
+            .map_err(|source| InteractiveError::Plan { map: q.map, source })?
+            .cells;
+        let proposed_cost = expert.cost(q.map, &proposal);
+        let regret = (proposed_cost / optimum[qi] - 1.0).max(0.0);
+        // the user's improvement: the optimal sub-path over a window of the proposal
+        let moves = proposal.len() - 1;
+        let i = if c.window >= moves {
+            0
+        } else {
+            rng.below(moves - c.window + 1)
+        };
+        let j = i.saturating_add(c.window).min(moves);
+        let fix = expert.path(q.map, proposal[i], proposal[j], &mut ws)?;
+        let mut improved_path = proposal[..i].to_vec();
+        improved_path.extend_from_slice(&fix.cells);
+        improved_path.extend_from_slice(&proposal[j + 1..]);
+        let improved = expert.cost(q.map, &improved_path) < proposed_cost;
+        if improved {
+            let (fy, fi) = (
+                map.path_features(&proposal),
+                map.path_features(&improved_path),
+            );
+            let delta: Vec<f64> = fy.iter().zip(&fi).map(|(a, b)| a - b).collect();
+            let norm = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
+            let eta = if c.normalized {
+                c.step / norm.max(1e-300)
+            } else {
+                c.step
+            };
+            if norm > 0.0 {
+                for (w, d) in theta.iter_mut().zip(&delta) {
+                    *w += eta * d;
+                }
+                bounds.project(&mut theta);
+            }
+        }
+        // θ̄_t = θ̄_{t−1} + (θ_t − θ̄_{t−1}) / t
+        for (m, w) in mean.iter_mut().zip(&theta) {
+            *m += (w - *m) / t as f64;
+        }
+        regret_sum += regret;
+        let scored = if c.averaged { &mean } else { &theta };
+        let held_out = match test {
+            Some(test) if t % c.eval_every == 0 || t == c.rounds => {
+                mean_ratio(test, &|m: &GridMap| m.cost_map(scored))?
+            }
+            _ => None,
+        };
+        let r = CoactiveRound {
+            round: t,
+            regret,
+            average_regret: regret_sum / t as f64,
+            improved,
+            weights: theta.clone(),
+            averaged: mean.clone(),
+            held_out,
+        };
+        let stop = progress(&r) == Control::Stop;
+        rounds.push(r);
+        if stop {
+            interrupted = t < c.rounds;
+            break;
+        }
+    }
+    let no_loss = LossSpec {
+        kind: "none".into(),
+        scale: 0.0,
+    };
+    let conn = Some(ds.connectivity.count());
+    let names = ds.feature_names.clone();
+    let returned = if c.averaged { &mean } else { &theta };
+    let mut model = Model::linear(
+        ModelKind::Grid,
+        names,
+        returned,
+        "coactive",
+        0.0,
+        conn,
+        no_loss,
+    );
+    model.iterations = rounds.len();
+    model.objective = rounds.last().map_or(f64::NAN, |r| r.average_regret);
+    model.training = TrainingReport {
+        objective_is: Some(
+            "average regret: true cost of the proposal / optimal − 1, over the rounds".into(),
+        ),
+        window: Some(c.window),
+        step: Some(Step::Size(c.step)),
+        seed: Some(c.seed),
+        normalized: Some(c.normalized),
+        averaged: Some(c.averaged),
+        iterate: Some(
+            if c.averaged {
+                "averaged: the mean of θ over the rounds"
+            } else {
+                "last"
+            }
+            .into(),
+        ),
+        regret: Some(rounds.iter().map(|r| r.regret).collect()),
+        ..Default::default()
+    };
+    Ok(CoactiveOutcome {
+        model,
+        rounds,
+        interrupted,
+    })
+}

@@ -1,0 +1,216 @@
+//! Learning from feedback cheaper than full demonstrations, with a simulated expert that
+//! plans optimally under each map's hidden true cost (grid datasets with `true_cost`).
+//!
+//! * **DAgger** (Ross, Gordon & Bagnell, AISTATS 2011): each round plans every training
+//!   query with the current model, asks the expert for the optimal path to the goal from
+//!   states on the learner's own plan (every k cells), adds those paths to the aggregate
+//!   dataset and retrains on all of it, warm-started at the previous round's weights (bundle
+//!   and subgradient). Retraining the λ-regularised MMP objective on the aggregate is
+//!   follow-the-leader on strongly convex losses, a no-regret online learner.
+//! * **Coactive learning** (Shivaswamy & Joachims 2012; Jain, Wojcik, Joachims & Saxena,
+//!   NIPS 2013): each round proposes the plan y_t = argmin θ_t·Φ(y) for one query; the user
+//!   improves a window of it (the true-cost optimal sub-path between two of its cells), ȳ_t;
+//!   the preference perceptron steps θ_{t+1} = Π_W(θ_t + η (Φ(y_t) − Φ(ȳ_t))) (costs: the
+//!   improvement should become cheaper), projected onto the positive-cost box W. The
+//!   regret of round t is true cost(y_t) / true cost(optimal) − 1.
+//!
+//! Both loops are deterministic for their seed; they report each round to a caller's
+//! function, which may stop them (the model so far is returned).
+
+use crate::data::{GridDataset, GridRecord};
+use crate::learn::GridMap;
+use crate::model::Model;
+use crate::plan::{GridPath, GridSearch, PlanError};
+use crate::rng::Rng;
+use crate::train::TrainError;
+use std::sync::Arc;
+
+#[cfg(feature = "plots")]
+mod charts;
+mod coactive;
+mod dagger;
+
+#[cfg(feature = "plots")]
+pub use charts::{coactive_chart, dagger_chart};
+pub use coactive::{coactive, CoactiveConfig, CoactiveOutcome, CoactiveRound};
+pub use dagger::{dagger, DaggerConfig, DaggerOutcome, DaggerRound};
+
+/// Why an interactive run failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum InteractiveError {
+    #[error(
+        "maps[{0}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav`)"
+    )]
+    NoTrueCost(usize),
+    #[error("{option} {value}: {message}")]
+    Setting {
+        option: &'static str,
+        value: String,
+        message: &'static str,
+    },
+    #[error("maps[{map}]: planning failed: {source}")]
+    Plan { map: usize, source: PlanError },
+    #[error("maps[{map}]: {source}")]
+    Model {
+        map: usize,
+        source: crate::model::ModelError,
+    },
+    #[error(transparent)]
+    Train(#[from] TrainError),
+}
+
+/// Which interactive loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InteractiveMode {
+    /// [`dagger`].
+    Dagger,
+    /// [`coactive`].
+    Coactive,
+}
+
+crate::names::named_enum!(InteractiveMode, "mode", {
+    Dagger => "dagger",
+    Coactive => "coactive",
+});
+
+/// One planning problem: a start and a goal on one map of the dataset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Query {
+    pub map: usize,
+    pub start: (usize, usize),
+    pub goal: (usize, usize),
+}
+
+/// The simulated expert: the optimal planner under each map's true cost.
+pub struct Expert<'a> {
+    ds: &'a GridDataset,
+    /// True cost per map, +∞ on blocked cells.
+    costs: Vec<Vec<f64>>,
+}
+
+impl<'a> Expert<'a> {
+    /// The expert of `ds`; every map needs a true cost.
+    pub fn new(ds: &'a GridDataset) -> Result<Self, InteractiveError> {
+        let costs = ds
+            .maps
+            .iter()
+            .enumerate()
+            .map(|(k, r)| r.true_cost_map().ok_or(InteractiveError::NoTrueCost(k)))
+            .collect::<Result<_, InteractiveError>>()?;
+        Ok(Expert { ds, costs })
+    }
+
+    /// The optimal path from `from` to `to` on map `k`.
+    pub fn path(
+        &self,
+        k: usize,
+        from: (usize, usize),
+        to: (usize, usize),
+        ws: &mut GridSearch,
+    ) -> Result<GridPath, InteractiveError> {
+        self.ds
+            .planner(k)
+            .shortest_path(&self.costs[k], from, to, ws)
+            .map_err(|source| InteractiveError::Plan { map: k, source })
+    }
+
+    /// The true cost of a path on map `k`.
+    pub fn cost(&self, k: usize, path: &[(usize, usize)]) -> f64 {
+        self.ds.planner(k).path_cost(&self.costs[k], path)
+    }
+}
+
+/// The queries of a dataset: the start and goal of every expert path, in order.
+pub fn queries(ds: &GridDataset) -> Vec<Query> {
+    ds.maps
+        .iter()
+        .enumerate()
+        .flat_map(|(k, r)| {
+            r.paths.iter().filter(|p| p.len() >= 2).map(move |p| Query {
+                map: k,
+                start: p[0],
+                goal: *p.last().expect("two cells"),
+            })
+        })
+        .collect()
+}
+
+/// `count` seeded random queries on the maps of `ds` (cycling through the maps), between
+/// free cells at least half the map's side apart when such pairs are found.
+pub fn random_queries(ds: &GridDataset, count: usize, seed: u64) -> Vec<Query> {
+    let mut rng = Rng(seed ^ 0xD1B5_4A32_D192_ED03);
+    (0..count)
+        .map(|i| {
+            let k = i % ds.maps.len();
+            let m = &ds.maps[k].map;
+            let best = super::far_pair(m.rows(), m.cols(), &|x| m.is_blocked(x), &mut rng);
+            Query {
+                map: k,
+                start: best.0,
+                goal: best.1,
+            }
+        })
+        .collect()
+}
+
+/// The dataset's maps with `paths` as their expert paths (maps are shared, not copied).
+pub fn with_paths(ds: &GridDataset, paths: &[(usize, Vec<(usize, usize)>)]) -> GridDataset {
+    let mut maps: Vec<GridRecord> = ds
+        .maps
+        .iter()
+        .map(|r| GridRecord {
+            map: Arc::clone(&r.map),
+            paths: Vec::new(),
+            waypoints: Vec::new(),
+            weight: r.weight,
+            true_cost: r.true_cost.clone(),
+        })
+        .collect();
+    for (k, p) in paths {
+        maps[*k].paths.push(p.clone());
+    }
+    GridDataset {
+        feature_names: ds.feature_names.clone(),
+        connectivity: ds.connectivity,
+        maps,
+    }
+}
+
+/// Mean true-cost ratio (planned / expert) of `model` on the paths of `test`.
+pub fn held_out_ratio(model: &Model, test: &GridDataset) -> Result<f64, InteractiveError> {
+    mean_ratio(test, &|m: &GridMap| model.grid_cost_map(m))?.ok_or(InteractiveError::NoTrueCost(0))
+}
+
+/// The mean cost ratio on `test` under `cost_of` (`None` without true costs).
+fn mean_ratio(
+    test: &GridDataset,
+    cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
+) -> Result<Option<f64>, InteractiveError> {
+    let evals = super::evaluate_with(test, cost_of).map_err(|e| InteractiveError::Plan {
+        map: e.map,
+        source: e.source,
+    })?;
+    Ok(super::summarise(&evals).mean_cost_ratio)
+}
+
+/// The outcome of an interactive run: the last model and every round.
+#[derive(Debug, Clone)]
+pub struct Outcome<R> {
+    pub model: Model,
+    pub rounds: Vec<R>,
+    /// Stopped by the caller before the last round.
+    pub interrupted: bool,
+}
+
+pub(super) fn setting(
+    option: &'static str,
+    value: impl ToString,
+    message: &'static str,
+) -> InteractiveError {
+    InteractiveError::Setting {
+        option,
+        value: value.to_string(),
+        message,
+    }
+}
