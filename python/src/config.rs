@@ -1,0 +1,222 @@
+//! The training configuration, checkpoints, and `train`.
+
+use crate::data::dataset_of;
+use crate::errors::io_error;
+use crate::errors::train_error;
+use crate::errors::value_error;
+use crate::model::PyModel;
+use crate::observe::wait_on;
+use crate::observe::PyObserver;
+use mmp::learn::subgradient::StepRule;
+use mmp::learn::Observer;
+use mmp::train::{Algorithm, LossChoice, TrainConfig, TrainError};
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+/// `mmp._convert.NAME(*args)`: the Python API's one argument-conversion layer, used by the
+/// extension's methods too.
+pub(crate) fn convert<'py>(
+    py: Python<'py>,
+    name: &str,
+    args: impl pyo3::call::PyCallArgs<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    py.import("mmp._convert")?.getattr(name)?.call1(args)
+}
+
+/// A (row, col) argument through `mmp._convert.cell`.
+pub(crate) fn cell_arg(
+    py: Python<'_>,
+    value: &Bound<'_, PyAny>,
+    name: &str,
+) -> PyResult<(usize, usize)> {
+    let (r, c): (i64, i64) = convert(py, "cell", (value, name))?.extract()?;
+    Ok((r as usize, c as usize))
+}
+
+/// A training configuration (see `mmp.train` for the parameters; `None` keeps `mmp train`'s
+/// default). Checked against the data when training starts.
+#[pyclass(name = "Config", module = "mmp._mmp", frozen)]
+#[derive(Clone)]
+pub(crate) struct PyConfig {
+    pub(crate) inner: TrainConfig,
+}
+
+#[pymethods]
+impl PyConfig {
+    #[new]
+    #[pyo3(signature = (algo="bundle", lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false))]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        algo: &str,
+        lam: Option<f64>,
+        loss: Option<&str>,
+        loss_scale: Option<f64>,
+        iterations: Option<usize>,
+        horizon: Option<usize>,
+        tolerance: Option<f64>,
+        threads: Option<usize>,
+        seed: Option<u64>,
+        step: Option<&str>,
+        mode: Option<&str>,
+        select: bool,
+    ) -> PyResult<Self> {
+        let d = TrainConfig::default();
+        let inner = TrainConfig {
+            algorithm: algo
+                .parse::<Algorithm>()
+                .map_err(|e| value_error(format!("algo: {e}")))?,
+            lambda: lam,
+            loss: loss
+                .map(|l| l.parse::<LossChoice>())
+                .transpose()
+                .map_err(|e| value_error(format!("loss: {e}")))?,
+            loss_scale,
+            iterations: iterations.unwrap_or(d.iterations),
+            horizon,
+            tolerance: tolerance.unwrap_or(d.tolerance),
+            threads,
+            seed: seed.unwrap_or(d.seed),
+            step: step
+                .map(|s| s.parse::<StepRule>())
+                .transpose()
+                .map_err(|e| value_error(format!("step: {e}")))?,
+            mode: mode
+                .map(|m| m.parse())
+                .transpose()
+                .map_err(|e| value_error(format!("mode: {e}")))?,
+            select: select.then(mmp::train::SelectConfig::default),
+            ..d
+        };
+        Ok(PyConfig { inner })
+    }
+
+    #[getter]
+    pub(crate) fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+}
+
+/// Where a run keeps its checkpoints: written every `every` iterations to `path`, and the
+/// checkpoint to continue from.
+pub(crate) struct Checkpoints {
+    pub(crate) path: Option<PathBuf>,
+    pub(crate) every: usize,
+    pub(crate) resume: Option<mmp::train::Checkpoint>,
+}
+
+impl Checkpoints {
+    pub(crate) fn new(
+        path: Option<PathBuf>,
+        every: usize,
+        resume: Option<PathBuf>,
+    ) -> PyResult<Self> {
+        if every == 0 {
+            return Err(value_error("checkpoint_every: 0: give at least 1"));
+        }
+        if let Some(p) = &path {
+            mmp::io::check_writable(p).map_err(io_error)?;
+        }
+        let resume = match resume {
+            Some(p) => Some(mmp::train::Checkpoint::read(&p).map_err(|e| match e {
+                TrainError::Io(io) => io_error(io),
+                e => value_error(format!("{}: {e}", p.display())),
+            })?),
+            None => None,
+        };
+        Ok(Checkpoints {
+            path,
+            every,
+            resume,
+        })
+    }
+
+    /// Runs `fit(resume, observer)` with a checkpoint writer around `observer` when asked.
+    pub(crate) fn run(
+        self,
+        config: &TrainConfig,
+        label: &str,
+        observer: &mut dyn Observer,
+        fit: impl FnOnce(
+            Option<mmp::train::Checkpoint>,
+            &mut dyn Observer,
+        ) -> Result<mmp::train::Trained, TrainError>,
+    ) -> Result<mmp::train::Trained, TrainError> {
+        match &self.path {
+            Some(path) => {
+                let template = mmp::train::Checkpoint::template(config, label)?;
+                let mut writer =
+                    mmp::train::CheckpointWriter::new(path, self.every, template, observer);
+                let t = fit(self.resume, &mut writer);
+                if let Some(e) = writer.error() {
+                    return Err(e.into());
+                }
+                t
+            }
+            None => fit(self.resume, observer),
+        }
+    }
+}
+
+/// The model of a training run, or its Python exception: the observer's own error (a
+/// callback's exception, Ctrl-C) first, then the library's.
+pub(crate) fn trained_model(
+    result: Result<mmp::train::Trained, TrainError>,
+    observer: PyObserver,
+) -> PyResult<PyModel> {
+    if let Some(e) = observer.error {
+        return Err(e);
+    }
+    match result {
+        Ok(t) => {
+            // the library's advice about the model, as Python warnings
+            Python::attach(|py| -> PyResult<()> {
+                let warnings = py.import("warnings")?;
+                for advice in t.advice() {
+                    warnings.call_method1(
+                        "warn",
+                        (
+                            advice.to_string(),
+                            py.get_type::<pyo3::exceptions::PyUserWarning>(),
+                            3,
+                        ),
+                    )?;
+                }
+                Ok(())
+            })?;
+            Ok(PyModel { inner: t.model })
+        }
+        Err(TrainError::Learn(mmp::learn::LearnError::Interrupted(_))) => {
+            Err(PyKeyboardInterrupt::new_err("training interrupted"))
+        }
+        Err(e) => Err(train_error(e)),
+    }
+}
+
+/// Trains a model on one machine.
+#[pyfunction]
+#[pyo3(signature = (dataset, config, callback=None, checkpoint=None, checkpoint_every=10, resume=None))]
+pub(crate) fn train(
+    py: Python<'_>,
+    dataset: &Bound<'_, PyAny>,
+    config: &PyConfig,
+    callback: Option<Py<PyAny>>,
+    checkpoint: Option<PathBuf>,
+    checkpoint_every: usize,
+    resume: Option<PathBuf>,
+) -> PyResult<PyModel> {
+    let data = dataset_of(dataset)?;
+    let config = &config.inner;
+    let checkpoints = Checkpoints::new(checkpoint, checkpoint_every, resume)?;
+    let mut observer = PyObserver::new(callback);
+    let interrupt = observer.interrupt.clone();
+    let (result, signal) = wait_on(py, &interrupt, || {
+        checkpoints.run(config, "<python>", &mut observer, |resume, obs| {
+            mmp::train::train_from(&data, config, resume, obs)
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    trained_model(result, observer)
+}

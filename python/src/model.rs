@@ -1,0 +1,258 @@
+//! The `Model` class: planning, costs and rewards of a learned model.
+
+use crate::config::cell_arg;
+use crate::config::convert;
+use crate::data::cells_array;
+use crate::data::dataset_of;
+use crate::data::grid_map;
+use crate::errors::io_error;
+use crate::errors::value_error;
+use mmp::learn::GridMap;
+use mmp::mdp::Features;
+use mmp::model::{Model, ModelKind};
+use numpy::ndarray::Array2;
+use numpy::ToPyArray;
+use numpy::{IntoPyArray, PyReadonlyArray2, PyReadonlyArrayDyn};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+/// A learned cost (grid) or reward (tabular) model.
+#[pyclass(name = "Model", module = "mmp._mmp", frozen)]
+pub(crate) struct PyModel {
+    pub(crate) inner: Model,
+}
+
+pub(crate) fn grid_only(m: &Model) -> PyResult<()> {
+    if m.kind != ModelKind::Grid {
+        return Err(value_error("this is a tabular model: it has no cost map"));
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl PyModel {
+    /// A model from its `mmp-model/1` JSON text.
+    #[staticmethod]
+    fn _from_json(json: &str) -> PyResult<Self> {
+        let m = Model::parse(json.as_bytes(), "<model>".as_ref()).map_err(io_error)?;
+        Ok(PyModel { inner: m })
+    }
+
+    /// Pickles as its JSON text (numbers round-trip exactly).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let json = serde_json::to_string(&self.inner).map_err(value_error)?;
+        Ok((py.get_type::<PyModel>().getattr("_from_json")?, (json,)))
+    }
+
+    /// Reads a model file (`mmp-model/1`).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let m = py.detach(|| Model::read(&path)).map_err(io_error)?;
+        Ok(PyModel { inner: m })
+    }
+
+    /// Writes the model atomically; `mmp plan` and `mmp eval` read the same file.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| self.inner.write(&path)).map_err(io_error)
+    }
+
+    /// The weights of the (log-)linear part, one per feature name.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.inner.weights().to_pyarray(py).into_any()
+    }
+
+    #[getter]
+    fn bias(&self) -> f64 {
+        self.inner.bias()
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.inner.feature_names.clone()
+    }
+
+    /// "grid" or "tabular".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.inner.kind.name()
+    }
+
+    #[getter]
+    fn algorithm(&self) -> String {
+        self.inner.algorithm.clone()
+    }
+
+    #[getter]
+    fn lam(&self) -> f64 {
+        self.inner.lambda
+    }
+
+    /// Where λ came from: "given", "cross-validation", "automatic cross-validation" or
+    /// "default" (None for models written before this was recorded).
+    #[getter]
+    fn lambda_choice(&self) -> Option<String> {
+        self.inner.training.lambda_choice.clone()
+    }
+
+    #[getter]
+    fn objective(&self) -> f64 {
+        self.inner.objective
+    }
+
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+
+    /// Whether the cost has LEARCH's trees (then `weights`/`bias` are its log-linear part).
+    #[getter]
+    fn is_learch(&self) -> bool {
+        matches!(self.inner.cost, mmp::model::CostModel::Learch(_))
+    }
+
+    /// The training report (step rule, certified gap, planning calls, timings, selection
+    /// table…) as a dict, as stored in the model file's `training` object.
+    #[getter]
+    fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.inner.training).map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// The cost per cell of an (H, W, d) feature map: an (H, W) float64 array, +inf on
+    /// blocked cells. `features`: any array-like of numbers (float32 is used as is);
+    /// `blocked`: an (H, W) mask (bool or 0/1).
+    #[pyo3(signature = (features, blocked=None))]
+    fn cost_map<'py>(
+        &self,
+        py: Python<'py>,
+        features: &Bound<'py, PyAny>,
+        blocked: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        grid_only(&self.inner)?;
+        let map = self.checked_map(py, features, blocked)?;
+        let cost = py.detach(|| self.inner.grid_cost_map(&map));
+        Ok(Array2::from_shape_vec((map.rows(), map.cols()), cost)
+            .map_err(value_error)?
+            .into_pyarray(py)
+            .into_any())
+    }
+
+    /// The reward of each row of an (n, d) feature array: tabular models F w (LEARCH:
+    /// −exp(log-cost)); grid models minus their cost, −(bias + F w) (LEARCH: −exp(log-cost)),
+    /// so that the reward of a grid model's row is what planning maximises.
+    ///
+    /// Given a dataset (an `mmp.GridDataset`/`mmp.TabularDataset`) instead: a list with one
+    /// array per example or map, as `mmp reward` writes them (tabular: the reward of row
+    /// s·A + a, terminal rows 0; grid: the (H, W) cost map).
+    fn reward<'py>(
+        &self,
+        py: Python<'py>,
+        features: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let inner = features.getattr("_inner").ok();
+        if let Some(data) = inner.as_ref().and_then(|d| dataset_of(d).ok()) {
+            let arrays = self.inner.reward_of(&data).map_err(value_error)?;
+            let list = pyo3::types::PyList::empty(py);
+            for a in arrays {
+                let arr = numpy::ndarray::ArrayD::from_shape_vec(a.shape, a.values)
+                    .map_err(value_error)?;
+                list.append(arr.into_pyarray(py))?;
+            }
+            return Ok(list.into_any());
+        }
+        let features = convert(
+            py,
+            "array",
+            (
+                features,
+                "features",
+                "float64",
+                (2,),
+                "(n, d) rows of features",
+            ),
+        )?;
+        let features: PyReadonlyArray2<'py, f64> = features.extract()?;
+        let a = features.as_array();
+        let (n, d) = (a.nrows(), a.ncols());
+        if d != self.inner.weights().len() {
+            return Err(value_error(format!(
+                "features: {d} columns, the model has {} features",
+                self.inner.weights().len()
+            )));
+        }
+        let f = Features::new(n, d, a.iter().copied().collect()).map_err(value_error)?;
+        let mut reward = self.inner.tabular_reward(&f);
+        if self.inner.kind == ModelKind::Grid
+            && matches!(self.inner.cost, mmp::model::CostModel::Linear { .. })
+        {
+            let b = self.inner.bias();
+            reward.iter_mut().for_each(|r| *r = -(b + *r));
+        }
+        Ok(reward.into_pyarray(py).into_any())
+    }
+
+    /// Plans from `start` to `goal` ((row, col) pairs: tuples, lists or arrays) on an
+    /// (H, W, d) feature map under this model's cost: (path as (N, 2) int64, cost).
+    #[pyo3(signature = (features, start, goal, blocked=None))]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        features: &Bound<'py, PyAny>,
+        start: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+        blocked: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64)> {
+        grid_only(&self.inner)?;
+        let (start, goal) = (cell_arg(py, start, "start")?, cell_arg(py, goal, "goal")?);
+        let map = self.checked_map(py, features, blocked)?;
+        let path = py
+            .detach(|| self.inner.plan(&map, start, goal))
+            .map_err(value_error)?;
+        Ok((cells_array(py, &path.cells), path.cost))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "mmp.Model(kind={:?}, algorithm={:?}, features={:?}, bias={:.4}, weights={:?})",
+            self.kind(),
+            self.inner.algorithm,
+            self.inner.feature_names,
+            self.inner.bias(),
+            self.inner.weights()
+        )
+    }
+}
+
+impl PyModel {
+    fn checked_map(
+        &self,
+        py: Python<'_>,
+        features: &Bound<'_, PyAny>,
+        blocked: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<GridMap> {
+        let features = convert(
+            py,
+            "array",
+            (features, "features", "float", (3,), "(H, W, d)"),
+        )?;
+        let blocked = blocked
+            .filter(|b| !b.is_none())
+            .map(|b| convert(py, "array", (b, "blocked", "bool", (2,), "(H, W) mask")))
+            .transpose()?;
+        let mask: Option<PyReadonlyArrayDyn<'_, bool>> = match &blocked {
+            Some(b) => Some(b.extract()?),
+            None => None,
+        };
+        let map = grid_map(&features, mask, "map")?;
+        if map.dim() != self.inner.weights().len() {
+            return Err(value_error(format!(
+                "features: {} layers, the model has {} ({:?})",
+                map.dim(),
+                self.inner.weights().len(),
+                self.inner.feature_names
+            )));
+        }
+        Ok(map)
+    }
+}

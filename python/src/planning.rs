@@ -1,0 +1,156 @@
+//! Planning and solving without a model file, and the generated terrain.
+
+use crate::data::cells_array;
+use crate::data::connectivity;
+use crate::data::PyGridData;
+use crate::errors::value_error;
+use crate::observe::abandonable;
+use mmp::mdp::MdpBuilder;
+use mmp::plan::{GridPlanner, GridSearch, Planner, ValueIteration};
+use mmp::train::Dataset;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use std::sync::Arc;
+
+/// The cheapest path on an (H, W) cost map (costs > 0; +inf or `blocked` cells are
+/// impassable): (path as (N, 2) int64 of (row, col), cost).
+#[pyfunction]
+#[pyo3(signature = (cost_map, start, goal, blocked=None, connectivity=8))]
+pub(crate) fn plan<'py>(
+    py: Python<'py>,
+    cost_map: PyReadonlyArray2<'py, f64>,
+    start: (usize, usize),
+    goal: (usize, usize),
+    blocked: Option<PyReadonlyArray2<'py, bool>>,
+    connectivity: u32,
+) -> PyResult<(Bound<'py, PyAny>, f64)> {
+    let a = cost_map.as_array();
+    let (rows, cols) = (a.nrows(), a.ncols());
+    let mut cost: Vec<f64> = a.iter().copied().collect();
+    if let Some(b) = blocked {
+        let b = b.as_array();
+        if b.shape() != [rows, cols] {
+            return Err(value_error(format!(
+                "blocked: shape {:?} differs from the cost map's ({rows}, {cols})",
+                b.shape()
+            )));
+        }
+        for (c, &blk) in cost.iter_mut().zip(b.iter()) {
+            if blk {
+                *c = f64::INFINITY;
+            }
+        }
+    }
+    let planner = GridPlanner {
+        rows,
+        cols,
+        connectivity: self::connectivity(connectivity)?,
+        corner_cutting: false,
+    };
+    let path = py
+        .detach(|| planner.shortest_path(&cost, start, goal, &mut GridSearch::default()))
+        .map_err(value_error)?;
+    Ok((cells_array(py, &path.cells), path.cost))
+}
+
+/// Optimal values and a greedy policy of a tabular MDP by value iteration. `transitions`
+/// are (s, a, s', p) rows; `reward` has one entry per (s, a) in an (S, A) array; terminal
+/// states have value 0 and policy −1.
+#[pyfunction]
+#[pyo3(signature = (transitions, reward, discount, terminals=None))]
+pub(crate) fn solve<'py>(
+    py: Python<'py>,
+    transitions: PyReadonlyArray2<'py, f64>,
+    reward: PyReadonlyArray2<'py, f64>,
+    discount: f64,
+    terminals: Option<PyReadonlyArray1<'py, i64>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let r = reward.as_array();
+    let (s, na) = (r.nrows(), r.ncols());
+    let t = transitions.as_array();
+    if t.ncols() != 4 {
+        return Err(value_error(format!(
+            "transitions: expected rows (s, a, s', p), got shape {:?}",
+            t.shape()
+        )));
+    }
+    let mut b = MdpBuilder::new(s).n_actions(na).discount(discount);
+    if let Some(term) = terminals {
+        for (i, &x) in term.as_array().iter().enumerate() {
+            if x < 0 {
+                return Err(value_error(format!("terminals[{i}]: {x} is negative")));
+            }
+            b = b.terminal(x as usize);
+        }
+    }
+    for (i, row) in t.rows().into_iter().enumerate() {
+        let int = |v: f64, what: &str| -> PyResult<usize> {
+            if v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as usize)
+            } else {
+                Err(value_error(format!(
+                    "transitions[{i}]: {what} {v} is not a non-negative integer"
+                )))
+            }
+        };
+        b.push_transition(
+            int(row[0], "state")?,
+            int(row[1], "action")? as u32,
+            int(row[2], "next state")?,
+            row[3],
+        );
+    }
+    let mdp = b.build().map_err(value_error)?;
+    let mut row_reward = vec![0.0; mdp.n_rows()];
+    for (sa, rr) in row_reward.iter_mut().enumerate() {
+        *rr = r[[mdp.state_of_row(sa), mdp.action_of_row(sa) as usize]];
+    }
+    // Ctrl-C returns at once (the solve runs on a thread of its own)
+    let (mdp, plan) = abandonable(py, move || {
+        let plan = ValueIteration::default().plan(&mdp, &row_reward);
+        (mdp, plan)
+    })?;
+    let plan = plan.map_err(value_error)?;
+    let policy: Vec<i64> = plan
+        .policy
+        .iter()
+        .map(|p| p.map_or(-1, |sa| mdp.action_of_row(sa) as i64))
+        .collect();
+    Ok((
+        plan.values.into_pyarray(py).into_any(),
+        policy.into_pyarray(py).into_any(),
+    ))
+}
+
+/// Generated terrain with an expert's paths (`mmp gen nav`): (training, held-out) datasets.
+#[pyfunction]
+#[pyo3(signature = (size, maps, paths, test_maps, seed, expert, noise))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn generate_nav(
+    py: Python<'_>,
+    size: usize,
+    maps: usize,
+    paths: usize,
+    test_maps: usize,
+    seed: u64,
+    expert: &str,
+    noise: f64,
+) -> PyResult<(PyGridData, PyGridData)> {
+    let synth = mmp::nav::NavSynth {
+        size,
+        maps,
+        paths,
+        seed,
+        behaviour: expert
+            .parse()
+            .map_err(|e| value_error(format!("expert: {e}")))?,
+        noise,
+    };
+    // Ctrl-C returns at once (the generator runs on a thread of its own)
+    let (train, test) = abandonable(py, move || mmp::nav::generate_split(&synth, test_maps))?
+        .map_err(value_error)?;
+    let wrap = |d| PyGridData {
+        inner: Arc::new(Dataset::Grid(d)),
+    };
+    Ok((wrap(train), wrap(test)))
+}
