@@ -13,6 +13,7 @@ use std::path::Path;
 pub const MODEL_FORMAT: &str = "mmp-model/1";
 
 pub use crate::data::ModelKind;
+use crate::learn::Algorithm;
 pub use crate::report::TrainingReport;
 
 /// How features become a cost (grid) or a reward (tabular).
@@ -54,8 +55,8 @@ pub struct Model {
     pub feature_names: Vec<String>,
     /// The cost (grid) or reward (tabular) as a function of the features.
     pub cost: CostModel,
-    /// The learner that made it ([`UNTRAINED`] for a hand-written model).
-    pub algorithm: String,
+    /// What made it ([`Origin::Untrained`] for a hand-written model).
+    pub algorithm: Origin,
     /// λ of the training objective; NaN when unknown (a hand-written model).
     pub lambda: f64,
     /// c(w) of the stored weights on the training set; NaN when unknown.
@@ -74,8 +75,70 @@ pub struct Model {
 /// The `algorithm` of a model that no learner made (a hand-written file without one).
 pub const UNTRAINED: &str = "untrained";
 
-fn untrained() -> String {
-    UNTRAINED.to_string()
+/// What made a model — its file's `algorithm`: a learner (`"bundle"`), DAgger around one
+/// (`"dagger+bundle"`), coactive learning (`"coactive"`), or nothing (`"untrained"`, a
+/// hand-written model). A name this version does not know is kept as it is.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Origin {
+    Learner(Algorithm),
+    Dagger(Algorithm),
+    Coactive,
+    #[default]
+    Untrained,
+    Other(String),
+}
+
+impl Origin {
+    /// The name in files.
+    pub fn name(&self) -> String {
+        match self {
+            Origin::Learner(a) => a.name().to_string(),
+            Origin::Dagger(a) => format!("dagger+{}", a.name()),
+            Origin::Coactive => "coactive".into(),
+            Origin::Untrained => UNTRAINED.into(),
+            Origin::Other(s) => s.clone(),
+        }
+    }
+    /// The origin a file's `algorithm` names.
+    pub fn parse(name: &str) -> Origin {
+        if let Ok(a) = name.parse() {
+            return Origin::Learner(a);
+        }
+        if let Some(a) = name.strip_prefix("dagger+").and_then(|a| a.parse().ok()) {
+            return Origin::Dagger(a);
+        }
+        match name {
+            "coactive" => Origin::Coactive,
+            UNTRAINED => Origin::Untrained,
+            other => Origin::Other(other.to_string()),
+        }
+    }
+    /// The learner that fitted the weights, if one did directly.
+    pub fn learner(&self) -> Option<Algorithm> {
+        match self {
+            Origin::Learner(a) => Some(*a),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for Origin {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Origin {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Origin, D::Error> {
+        Ok(Origin::parse(&String::deserialize(d)?))
+    }
 }
 
 /// A number that may be unknown: NaN in memory, absent in the file.
@@ -93,8 +156,8 @@ struct ModelFile {
     weights: Vec<f64>,
     bias: f64,
     /// Optional (a hand-written model has none): default [`UNTRAINED`].
-    #[serde(default = "untrained")]
-    algorithm: String,
+    #[serde(default)]
+    algorithm: Origin,
     /// Optional: unknown (NaN in memory) when absent, and then not written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     lambda: Option<f64>,
@@ -230,7 +293,7 @@ impl Model {
         kind: ModelKind,
         feature_names: Vec<String>,
         theta: &[f64],
-        algorithm: &str,
+        algorithm: Origin,
         lambda: f64,
         connectivity: Option<u32>,
         loss: LossSpec,
@@ -244,7 +307,7 @@ impl Model {
             kind,
             feature_names,
             cost: CostModel::Linear { bias, weights },
-            algorithm: algorithm.into(),
+            algorithm,
             lambda,
             objective: f64::NAN,
             iterations: 0,

@@ -82,7 +82,8 @@ fn a_hand_written_model_of_the_four_fields_loads_plans_and_evaluates() {
     let p = dir.path().join("hand.json");
     std::fs::write(&p, serde_json::to_vec(&minimal).unwrap()).unwrap();
     let m = Model::read(&p).unwrap();
-    assert_eq!(m.algorithm, mmp::model::UNTRAINED);
+    assert_eq!(m.algorithm, mmp::model::Origin::Untrained);
+    assert_eq!(m.algorithm.name(), mmp::model::UNTRAINED);
     assert!(m.lambda.is_nan() && m.objective.is_nan() && m.iterations == 0);
     assert_eq!((m.weights(), m.bias()), (trained.weights(), trained.bias()));
     let (back, raw) = round_trip(&m);
@@ -146,4 +147,35 @@ fn models_written_before_the_typed_report_load_typed_and_round_trip() {
         seen += 1;
     }
     assert!(seen >= 9, "{seen} files");
+}
+
+/// A model's `algorithm` is typed: a learner, DAgger around one, coactive learning, a
+/// hand-written model; a name from another version is kept as it is and written back.
+#[test]
+fn the_origin_of_a_model_is_typed_and_unknown_names_survive() {
+    use mmp::model::Origin;
+    use mmp::train::Algorithm;
+    for (name, origin) in [
+        ("bundle", Origin::Learner(Algorithm::Bundle)),
+        ("maxent", Origin::Learner(Algorithm::MaxEnt)),
+        ("dagger+qp", Origin::Dagger(Algorithm::Qp)),
+        ("coactive", Origin::Coactive),
+        ("untrained", Origin::Untrained),
+        ("gpirl", Origin::Other("gpirl".into())),
+        ("dagger+sgd", Origin::Other("dagger+sgd".into())),
+    ] {
+        assert_eq!(Origin::parse(name), origin);
+        assert_eq!(origin.name(), name);
+        let json = serde_json::to_value(&origin).unwrap();
+        assert_eq!(json, name);
+        assert_eq!(serde_json::from_value::<Origin>(json).unwrap(), origin);
+    }
+    let dagger = Model::read("tests/data/models_2026_12/dagger.json".as_ref()).unwrap();
+    assert_eq!(dagger.algorithm, Origin::Dagger(Algorithm::Bundle));
+    let coactive = Model::read("tests/data/models_2026_12/coactive.json".as_ref()).unwrap();
+    assert_eq!(coactive.algorithm, Origin::Coactive);
+    assert_eq!(
+        trained(Algorithm::Learch, 2).algorithm.learner(),
+        Some(Algorithm::Learch)
+    );
 }

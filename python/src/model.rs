@@ -80,7 +80,7 @@ impl PyModel {
 
     #[getter]
     fn algorithm(&self) -> String {
-        self.inner.algorithm.clone()
+        self.inner.algorithm.name()
     }
 
     #[getter]

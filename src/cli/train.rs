@@ -330,7 +330,10 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         eprintln!(
             "interrupted after {} iterations: the {} model so far was written to {}",
             t.model.iterations,
-            if matches!(t.model.algorithm.as_str(), "subgradient" | "bundle") {
+            if matches!(
+                t.model.algorithm.learner(),
+                Some(Algorithm::Subgradient | Algorithm::Bundle)
+            ) {
                 "best"
             } else {
                 "latest"

@@ -41,6 +41,7 @@ macro_rules! iterative_learner {
 }
 pub(crate) use iterative_learner;
 
+mod algorithm;
 mod bounds;
 pub mod bundle;
 mod example;
@@ -58,6 +59,7 @@ pub mod state;
 pub mod subgradient;
 pub mod tree;
 
+pub use algorithm::Algorithm;
 pub use bounds::{Bounds, POSITIVITY_EPSILON};
 pub use example::{
     demo_rows, empirical_start, expert_visitation, loss_vector, Demo, LossKind, PolicyGap,

@@ -314,7 +314,7 @@ pub fn run_demo(
             "features": names,
         },
         "training": {
-            "algorithm": trained.model.algorithm,
+            "algorithm": trained.model.algorithm.name(),
             "lambda": trained.model.lambda,
             "iterations": trained.model.iterations,
             "objective": trained.model.objective,

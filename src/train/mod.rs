@@ -42,7 +42,7 @@ use crate::learn::{
     Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
 use crate::learn::{Control, IterationRecord, LearnerState, Observer, StopReason};
-use crate::model::{CostModel, LossSpec, Model, ModelKind};
+use crate::model::{CostModel, LossSpec, Model, ModelKind, Origin};
 use crate::report::{finite_value, HorizonReport, Step, TrainingReport};
 use serde_json::json;
 use std::path::Path;
@@ -478,7 +478,7 @@ fn base_model(
         kind,
         feature_names,
         theta,
-        c.algorithm.name(),
+        Origin::Learner(c.algorithm),
         c.lambda_value(),
         connectivity,
         loss,

@@ -4,7 +4,7 @@ use super::*;
 use crate::data::GridDataset;
 use crate::learn::Control;
 use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
-use crate::model::{LossSpec, Model, ModelKind};
+use crate::model::{LossSpec, Model, ModelKind, Origin};
 use crate::plan::GridSearch;
 use crate::report::{Step, TrainingReport};
 use crate::rng::Rng;
@@ -205,7 +205,7 @@ pub fn coactive(
         ModelKind::Grid,
         names,
         returned,
-        "coactive",
+        Origin::Coactive,
         0.0,
         conn,
         no_loss,

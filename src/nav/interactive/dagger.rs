@@ -149,7 +149,7 @@ pub fn dagger(
         let stop = progress(&r) == Control::Stop;
         rounds.push(r);
         if stop || round == c.rounds {
-            model.algorithm = format!("dagger+{}", c.train.algorithm.name());
+            model.algorithm = crate::model::Origin::Dagger(c.train.algorithm);
             model.training.dagger = Some(json!({"rounds": rounds, "every": c.every}));
             return Ok(DaggerOutcome {
                 model,
