@@ -46,12 +46,29 @@ pub struct QpFit {
     pub objective: f64,
     /// Slack ξ_i per example.
     pub slacks: Vec<f64>,
-    /// Solver status (`Solved`, or `AlmostSolved` at reduced accuracy).
-    pub status: String,
+    /// How well Clarabel solved it (other statuses are errors).
+    pub status: QpStatus,
     pub iterations: u32,
     pub solve_seconds: f64,
     pub n_variables: usize,
     pub n_constraints: usize,
+}
+
+/// The status of a solved QP: solved to the tolerance, or at reduced accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpStatus {
+    Solved,
+    AlmostSolved,
+}
+
+impl QpStatus {
+    /// Clarabel's name for it (as stored in a model's report).
+    pub fn name(self) -> &'static str {
+        match self {
+            QpStatus::Solved => "Solved",
+            QpStatus::AlmostSolved => "AlmostSolved",
+        }
+    }
 }
 
 /// The assembled problem, for inspection and benchmarks.
@@ -280,7 +297,11 @@ fn solve_until(
         weights: sol.x[..d].to_vec(),
         objective: sol.obj_val,
         slacks: sol.x[d..d + n].iter().map(|x| x.max(0.0)).collect(),
-        status: format!("{status:?}"),
+        status: if status == SolverStatus::Solved {
+            QpStatus::Solved
+        } else {
+            QpStatus::AlmostSolved
+        },
         iterations: sol.iterations,
         solve_seconds: sol.solve_time,
         n_variables: prob.n_vars,

@@ -418,7 +418,7 @@ fn policy_gaps(
 /// The QP's report: Clarabel's status and the size of the compact QP.
 fn qp_report(fit: &crate::learn::qp::QpFit) -> TrainingReport {
     TrainingReport {
-        status: Some(fit.status.clone()),
+        status: Some(fit.status.name().to_string()),
         variables: Some(fit.n_variables),
         constraints: Some(fit.n_constraints),
         ..Default::default()
