@@ -8,7 +8,6 @@ use crate::model::PyModel;
 use crate::observe::wait_on;
 use crate::observe::PyObserver;
 use mmp::learn::subgradient::StepRule;
-use mmp::learn::Observer;
 use mmp::train::{Algorithm, LossChoice, TrainConfig, TrainError};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
@@ -97,65 +96,21 @@ impl PyConfig {
     }
 }
 
-/// Where a run keeps its checkpoints: written every `every` iterations to `path`, and the
-/// checkpoint to continue from.
-pub(crate) struct Checkpoints {
-    pub(crate) path: Option<PathBuf>,
-    pub(crate) every: usize,
-    pub(crate) resume: Option<mmp::train::Checkpoint>,
-}
-
-impl Checkpoints {
-    pub(crate) fn new(
-        path: Option<PathBuf>,
-        every: usize,
-        resume: Option<PathBuf>,
-    ) -> PyResult<Self> {
-        if every == 0 {
-            return Err(value_error("checkpoint_every: 0: give at least 1"));
-        }
-        if let Some(p) = &path {
-            mmp::io::check_writable(p).map_err(io_error)?;
-        }
-        let resume = match resume {
-            Some(p) => Some(mmp::train::Checkpoint::read(&p).map_err(|e| match e {
-                TrainError::Io(io) => io_error(io),
-                e => value_error(format!("{}: {e}", p.display())),
-            })?),
-            None => None,
-        };
-        Ok(Checkpoints {
-            path,
-            every,
-            resume,
-        })
-    }
-
-    /// Runs `fit(resume, observer)` with a checkpoint writer around `observer` when asked.
-    pub(crate) fn run(
-        self,
-        config: &TrainConfig,
-        label: &str,
-        observer: &mut dyn Observer,
-        fit: impl FnOnce(
-            Option<mmp::train::Checkpoint>,
-            &mut dyn Observer,
-        ) -> Result<mmp::train::Trained, TrainError>,
-    ) -> Result<mmp::train::Trained, TrainError> {
-        match &self.path {
-            Some(path) => {
-                let template = mmp::train::Checkpoint::template(config, label)?;
-                let mut writer =
-                    mmp::train::CheckpointWriter::new(path, self.every, template, observer);
-                let t = fit(self.resume, &mut writer);
-                if let Some(e) = writer.error() {
-                    return Err(e.into());
-                }
-                t
-            }
-            None => fit(self.resume, observer),
-        }
-    }
+/// The library's checkpointing for a Python call: `checkpoint_every` ≥ 1 and the file
+/// writable (both checked before any work), `resume` read (file errors as `OSError`).
+pub(crate) fn checkpointing(
+    path: Option<PathBuf>,
+    every: usize,
+    resume: Option<PathBuf>,
+) -> PyResult<mmp::train::Checkpointing> {
+    let resume = match resume {
+        Some(p) => Some(mmp::train::Checkpoint::read(&p).map_err(|e| match e {
+            TrainError::Io(io) => io_error(io),
+            e => value_error(format!("{}: {e}", p.display())),
+        })?),
+        None => None,
+    };
+    mmp::train::Checkpointing::new(path.as_deref(), every, resume).map_err(train_error)
 }
 
 /// The model of a training run, or its Python exception: the observer's own error (a
@@ -207,13 +162,14 @@ pub(crate) fn train(
 ) -> PyResult<PyModel> {
     let data = dataset_of(dataset)?;
     let config = &config.inner;
-    let checkpoints = Checkpoints::new(checkpoint, checkpoint_every, resume)?;
+    let checkpoints = checkpointing(checkpoint, checkpoint_every, resume)?;
     let mut observer = PyObserver::new(callback);
     let interrupt = observer.interrupt.clone();
     let (result, signal) = wait_on(py, &interrupt, || {
-        checkpoints.run(config, "<python>", &mut observer, |resume, obs| {
-            mmp::train::train_from(&data, config, resume, obs)
-        })
+        mmp::train::Training::new(&data, config)
+            .checkpoints(checkpoints)
+            .label("<python>")
+            .run(&mut observer)
     });
     if let Some(e) = signal {
         return Err(e);

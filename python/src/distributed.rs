@@ -3,8 +3,8 @@
 //! is the library's `train_remote` with a Python function as its transport.
 
 use crate::{
-    dataset_of, io_error, train_error, value_error, Checkpoints, PyConfig, PyGridData, PyModel,
-    PyObserver, PyTabularData,
+    dataset_of, io_error, train_error, value_error, PyConfig, PyGridData, PyModel, PyObserver,
+    PyTabularData,
 };
 use mmp::data::GridDataset;
 use mmp::learn::{Augmented, PolicyGap};
@@ -320,7 +320,7 @@ pub(crate) fn train_remote_py(
             .map(|r| r.to_vec())
             .collect(),
     };
-    let checkpoints = Checkpoints::new(checkpoint, checkpoint_every, resume)?;
+    let checkpoints = crate::config::checkpointing(checkpoint, checkpoint_every, resume)?;
     let remote = PyRemote {
         plan,
         gaps,

@@ -5,8 +5,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Mode, StepRule};
 use mmp::learn::{Control, IterationRecord, Observer, StopReason};
 use mmp::train::{
-    finite_or_null, Algorithm, Checkpoint, CheckpointWriter, Dataset, LossChoice, SelectConfig,
-    TrainConfig,
+    finite_or_null, Algorithm, Checkpoint, Checkpointing, Dataset, LossChoice, SelectConfig,
+    TrainConfig, Training,
 };
 use serde_json::json;
 use std::io::IsTerminal;
@@ -251,9 +251,6 @@ pub fn train_on(
             eprintln!("warning: {file}: {}", super::words::advice(&advice));
         }
     }
-    if matches!(data, Dataset::Grid(g) if g.has_waypoints()) && a.checkpoint.is_some() {
-        anyhow::bail!("--checkpoint: {file} has waypoint demonstrations, which are completed anew each round; checkpoints of them cannot be resumed");
-    }
     let resume = match &a.resume {
         Some(p) => Some(Checkpoint::read(p)?),
         None => None,
@@ -272,19 +269,13 @@ pub fn train_on(
         }
         _ => at(e),
     };
-    let trained = match &a.checkpoint {
-        Some(path) => {
-            let template = Checkpoint::template(config, &file).map_err(at)?;
-            let mut writer = CheckpointWriter::new(path, a.checkpoint_every, template, &mut obs);
-            let t = mmp::train::train_from(data, config, resume, &mut writer);
-            if let Some(e) = writer.error() {
-                return Err(anyhow::Error::new(e).context("writing the checkpoint"));
-            }
-            t
-        }
-        None => mmp::train::train_from(data, config, resume, &mut obs),
-    }
-    .map_err(resume_at);
+    let checkpoints =
+        Checkpointing::new(a.checkpoint.as_deref(), a.checkpoint_every, resume).map_err(at)?;
+    let trained = Training::new(data, config)
+        .checkpoints(checkpoints)
+        .label(file.clone())
+        .run(&mut obs)
+        .map_err(resume_at);
     obs.finish()?;
     if trained.is_err() && crate::cli::interrupted() {
         if config.algorithm == mmp::train::Algorithm::Qp {

@@ -194,3 +194,112 @@ impl Observer for CheckpointWriter<'_> {
         self.inner.poll()
     }
 }
+
+/// Where a run keeps its checkpoints and where it continues from — the one checkpoint
+/// wiring of every front end (the CLI, Python, the distributed trainer): checkpointing is an
+/// observer ([`CheckpointWriter`]) around the caller's, as in argmin.
+#[derive(Debug, Default)]
+pub struct Checkpointing {
+    path: Option<PathBuf>,
+    every: usize,
+    resume: Option<Checkpoint>,
+}
+
+impl Checkpointing {
+    /// Checked before any work: `every` ≥ 1 and `path` (when given) writable.
+    pub fn new(
+        path: Option<&Path>,
+        every: usize,
+        resume: Option<Checkpoint>,
+    ) -> Result<Self, TrainError> {
+        if every == 0 {
+            return Err(super::config_error(
+                "checkpoint_every",
+                "0: give at least 1",
+            ));
+        }
+        if let Some(p) = path {
+            crate::io::check_writable(p)?;
+        }
+        Ok(Checkpointing {
+            path: path.map(Path::to_path_buf),
+            every,
+            resume,
+        })
+    }
+
+    /// The checkpoint the run continues from.
+    pub fn resume(&self) -> Option<&Checkpoint> {
+        self.resume.as_ref()
+    }
+
+    /// Runs `fit(resume, observer)`, with a checkpoint writer around `observer` when a path
+    /// was given (`label` names the dataset in the checkpoint). An error writing a
+    /// checkpoint is the run's error.
+    pub fn run(
+        self,
+        config: &TrainConfig,
+        label: &str,
+        observer: &mut dyn Observer,
+        fit: impl FnOnce(Option<Checkpoint>, &mut dyn Observer) -> Result<super::Trained, TrainError>,
+    ) -> Result<super::Trained, TrainError> {
+        match &self.path {
+            Some(path) => {
+                let template = Checkpoint::template(config, label)?;
+                let mut writer = CheckpointWriter::new(path, self.every, template, observer);
+                let t = fit(self.resume, &mut writer);
+                if let Some(e) = writer.error() {
+                    return Err(e.into());
+                }
+                t
+            }
+            None => fit(self.resume, observer),
+        }
+    }
+}
+
+/// A training run with its options apart from the data and the configuration (argmin's
+/// executor): `Training::new(&data, &config).checkpoints(c).label("file").run(&mut obs)`.
+pub struct Training<'a> {
+    data: &'a super::Dataset,
+    config: &'a TrainConfig,
+    checkpoints: Checkpointing,
+    label: String,
+}
+
+impl<'a> Training<'a> {
+    pub fn new(data: &'a super::Dataset, config: &'a TrainConfig) -> Self {
+        Training {
+            data,
+            config,
+            checkpoints: Checkpointing::default(),
+            label: "<memory>".into(),
+        }
+    }
+    /// Checkpoints to write and to continue from.
+    pub fn checkpoints(mut self, checkpoints: Checkpointing) -> Self {
+        self.checkpoints = checkpoints;
+        self
+    }
+    /// The dataset's name in checkpoints (its file).
+    pub fn label(mut self, label: impl Into<String>) -> Self {
+        self.label = label.into();
+        self
+    }
+    /// Trains ([`super::train_from`]), reporting to `observer`. Waypoint demonstrations
+    /// are completed anew each round, so their runs cannot be checkpointed (refused).
+    pub fn run(self, observer: &mut dyn Observer) -> Result<super::Trained, TrainError> {
+        let (data, config) = (self.data, self.config);
+        let waypoints = matches!(data, super::Dataset::Grid(g) if g.has_waypoints());
+        if waypoints && self.checkpoints.path.is_some() {
+            return Err(super::config_error(
+                "checkpoint",
+                "the dataset has waypoint demonstrations, which are completed anew each round; checkpoints of them cannot be resumed",
+            ));
+        }
+        self.checkpoints
+            .run(config, &self.label, observer, |resume, obs| {
+                super::train_from(data, config, resume, obs)
+            })
+    }
+}

@@ -27,7 +27,7 @@ pub use auto::{
     held_out_units, selection_seconds, AutoSkip, LambdaChoice, AUTO_BUDGET_SECONDS, DEFAULT_LAMBDA,
     MIN_HELD_OUT_UNITS,
 };
-pub use checkpoint::{Checkpoint, CheckpointWriter, CHECKPOINT_FORMAT};
+pub use checkpoint::{Checkpoint, CheckpointWriter, Checkpointing, Training, CHECKPOINT_FORMAT};
 pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
 

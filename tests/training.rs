@@ -1,0 +1,92 @@
+//! The run builder every front end uses (`train::Training` with `train::Checkpointing`):
+//! without options it is `train`; with checkpoints it writes them and a run resumed from one
+//! equals the uninterrupted run; what cannot be checkpointed is refused before any work.
+
+use mmp::learn::Silent;
+use mmp::nav::{generate_split, NavSynth};
+use mmp::train::{
+    read_dataset, train, Algorithm, Checkpoint, Checkpointing, Dataset, TrainConfig, TrainError,
+    Training,
+};
+
+fn config(iterations: usize) -> TrainConfig {
+    TrainConfig {
+        algorithm: Algorithm::Subgradient,
+        lambda: Some(0.01),
+        iterations,
+        tolerance: 0.0,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn training_is_train_and_checkpoints_resume_exactly() {
+    let data = read_dataset("examples/nav/train/manifest.json".as_ref()).unwrap();
+    let plain = train(&data, &config(12), &mut Silent).unwrap().model;
+    let built = Training::new(&data, &config(12))
+        .run(&mut Silent)
+        .unwrap()
+        .model;
+    assert_eq!(built.theta(), plain.theta());
+    assert_eq!(built.objective.to_bits(), plain.objective.to_bits());
+
+    let dir = tempfile::tempdir().unwrap();
+    let ck = dir.path().join("run.ckpt");
+    let checkpoints = Checkpointing::new(Some(&ck), 4, None).unwrap();
+    let first = Training::new(&data, &config(8))
+        .checkpoints(checkpoints)
+        .label("examples/nav/train/manifest.json")
+        .run(&mut Silent)
+        .unwrap();
+    assert_eq!(first.model.iterations, 8);
+    let resume = Checkpoint::read(&ck).unwrap();
+    let checkpoints = Checkpointing::new(None, 4, Some(resume)).unwrap();
+    assert!(checkpoints.resume().is_some());
+    let resumed = Training::new(&data, &config(12))
+        .checkpoints(checkpoints)
+        .run(&mut Silent)
+        .unwrap()
+        .model;
+    assert_eq!(resumed.theta(), plain.theta());
+    assert_eq!(resumed.objective.to_bits(), plain.objective.to_bits());
+}
+
+#[test]
+fn what_cannot_be_checkpointed_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let ck = dir.path().join("run.ckpt");
+    match Checkpointing::new(Some(&ck), 0, None) {
+        Err(TrainError::Config { option, .. }) => assert_eq!(option, "checkpoint_every"),
+        other => panic!("{other:?}"),
+    }
+    let unwritable = dir.path().join("no/such/dir/run.ckpt");
+    assert!(matches!(
+        Checkpointing::new(Some(&unwritable), 5, None),
+        Err(TrainError::Io(_))
+    ));
+    // waypoint demonstrations are completed anew each round: no checkpoints
+    let (full, _) = generate_split(
+        &NavSynth {
+            size: 32,
+            maps: 1,
+            paths: 2,
+            seed: 4,
+            ..Default::default()
+        },
+        1,
+    )
+    .unwrap();
+    let sparse = Dataset::Grid(full.sparsified(8));
+    let checkpoints = Checkpointing::new(Some(&ck), 2, None).unwrap();
+    match Training::new(&sparse, &TrainConfig::default())
+        .checkpoints(checkpoints)
+        .run(&mut Silent)
+    {
+        Err(TrainError::Config { option, message }) => {
+            assert_eq!(option, "checkpoint");
+            assert!(message.contains("waypoint"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!ck.exists(), "nothing is written");
+}
