@@ -306,3 +306,16 @@ def test_a_model_reward_on_a_dataset_is_what_mmp_reward_writes(grid, cli, tmp_pa
     assert np.array_equal(np.load(tmp_path / "c.npy"), cost)
     assert np.array_equal(cost, model.cost_map(np.load(REPO / "examples/nav/test/map0.npy"),
                                                 np.load(REPO / "examples/nav/test/map0_blocked.npy")))
+
+
+def test_waypoint_runs_cannot_be_checkpointed(grid, tmp_path):
+    """Waypoint demonstrations are completed anew each round: the library refuses a
+    checkpoint for them before any work, naming the keyword, and writes nothing."""
+    ds, _ = grid
+    maps = [{"features": ds.features(k), "waypoints": [p[::6] for p in ds.paths(k)]}
+            for k in range(ds.n_maps)]
+    sparse = mmp.GridDataset(maps, ds.feature_names)
+    ck = tmp_path / "run.ckpt"
+    with pytest.raises(ValueError, match="^checkpoint: the dataset has waypoint demonstrations"):
+        mmp.train(sparse, lam=0.01, iterations=3, checkpoint=ck)
+    assert not ck.exists()
