@@ -14,6 +14,7 @@ pub const MODEL_FORMAT: &str = "mmp-model/1";
 
 pub use crate::data::ModelKind;
 use crate::learn::Algorithm;
+use crate::report::finite_value;
 pub use crate::report::TrainingReport;
 
 /// How features become a cost (grid) or a reward (tabular).
@@ -141,11 +142,6 @@ impl<'de> Deserialize<'de> for Origin {
     }
 }
 
-/// A number that may be unknown: NaN in memory, absent in the file.
-fn known(x: f64) -> Option<f64> {
-    (!x.is_nan()).then_some(x)
-}
-
 /// The model as stored on disk (DESIGN §3).
 #[derive(Serialize, Deserialize)]
 struct ModelFile {
@@ -224,8 +220,8 @@ impl From<Model> for ModelFile {
             weights,
             bias,
             algorithm: m.algorithm,
-            lambda: known(m.lambda),
-            objective: known(m.objective),
+            lambda: finite_value(m.lambda),
+            objective: finite_value(m.objective),
             iterations: m.iterations,
             connectivity: m.connectivity,
             loss: m.loss,

@@ -46,12 +46,11 @@ From a shell: ``python -m mmp.distributed train MANIFEST -o MODEL.json --schedul
 from __future__ import annotations
 
 import argparse
-import asyncio
 import os
 import sys
 import time
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -210,7 +209,18 @@ class _Event:
     attempt: int
     client: Any
     futures: Dict[int, Any]
-    placement: List[Optional[str]]
+    placement: List[str]
+
+
+@dataclass
+class _Tries:
+    """What went wrong with one shard in the current round."""
+
+    losses: int = 0  # its worker died or left under it
+    errors: int = 0  # its task raised
+    cause: Any = None  # the last exception, or a sentence
+    unreadable_on: set = field(default_factory=set)  # workers its build raised OSError on
+    failed_on: set = field(default_factory=set)  # workers its task raised on
 
 
 @dataclass
@@ -250,8 +260,6 @@ class _Rounds:
         self.round = 0
         # the live worker that holds a built copy of each shard
         self.home: List[Optional[str]] = [None] * len(specs)
-        # how many times each shard was built, and where (tests, benchmarks)
-        self.built_on: List[List[str]] = [[] for _ in specs]
 
     # -- the cluster as it is now
 
@@ -306,9 +314,7 @@ class _Rounds:
             try:
                 wait(list(pending.values()), timeout=_POLL_S)
                 alive = None
-            except (TimeoutError, asyncio.TimeoutError):
-                alive = set(self._live())
-            except Exception:  # one was cancelled (lost dependencies, …): sorted out below
+            except Exception:  # a timeout, or one was cancelled: sorted out below
                 alive = set(self._live())
             for i, f in list(pending.items()):
                 status = f.status
@@ -346,8 +352,7 @@ class _Rounds:
         )
 
     def _build(self, todo: List[int], target: List[str], attempt: int,
-               losses: List[int], errors: List[int], causes: List[Any],
-               tried: List[set], avoid: List[set]) -> None:
+               tries: List[_Tries]) -> None:
         """Builds shards `todo` on their `target` workers; a shard whose build succeeded is
         held there (`home`), the others are counted lost or failed."""
         futures: Dict[int, Any] = {}
@@ -364,28 +369,28 @@ class _Rounds:
                     s.first, source, self.opts,
                 )
             except Exception as e:  # the worker went away while the copy was sent
-                losses[i] += 1
-                causes[i] = f"sending it to {target[i]} failed: {type(e).__name__}: {e}"
+                tries[i].losses += 1
+                tries[i].cause = f"sending it to {target[i]} failed: {type(e).__name__}: {e}"
         if self.on_event is not None:
             self.on_event(_Event("build", self.round, attempt, self.client, futures, target))
         for i, o in self._collect(futures, target).items():
+            t = tries[i]
             if o.lost is not None:
-                losses[i] += 1
-                causes[i] = f"while it was being built on {target[i]}, {o.lost}"
+                t.losses += 1
+                t.cause = f"while it was being built on {target[i]}, {o.lost}"
             elif o.error is not None:
                 e = o.error
                 if isinstance(e, ValueError):
                     raise e  # invalid data: the library's message, naming the file and map
                 if isinstance(e, OSError):  # unreadable there: another worker may read it
-                    tried[i].add(target[i])
+                    t.unreadable_on.add(target[i])
                 else:
-                    errors[i] += 1
-                    avoid[i].add(target[i])
-                causes[i] = e
+                    t.errors += 1
+                    t.failed_on.add(target[i])
+                t.cause = e
             else:
                 old = self.home[i]
                 self.home[i] = target[i]
-                self.built_on[i].append(target[i])
                 if old is not None and old != target[i]:  # moved: drop the stale copy
                     self.client.run(_evict, self.run, [i], workers=[old], on_error="ignore")
         for f in sent:
@@ -396,64 +401,63 @@ class _Rounds:
         n = len(self.specs)
         results: List[Any] = [None] * n
         todo = list(range(n))
-        losses, errors = [0] * n, [0] * n
-        causes: List[Any] = [None] * n
-        tried: List[set] = [set() for _ in range(n)]  # workers a build raised OSError on
-        avoid: List[set] = [set() for _ in range(n)]  # workers a task raised on
+        tries = [_Tries() for _ in range(n)]
         attempt = 0
         while todo:
             live = self._live_workers(todo)
             target = self._place(live, rebalance=attempt == 0)
             for i in todo:  # what failed on one worker is tried on another, if any
-                if target[i] in avoid[i]:
-                    others = [w for w in live if w not in avoid[i] | tried[i]]
+                t = tries[i]
+                if target[i] in t.failed_on:
+                    others = [w for w in live if w not in t.failed_on | t.unreadable_on]
                     if others:
                         target[i] = others[0]
-                if target[i] in tried[i]:
-                    others = [w for w in live if w not in tried[i]]
+                if target[i] in t.unreadable_on:
+                    others = [w for w in live if w not in t.unreadable_on]
                     if not others:
                         raise self._error(
                             f"{self.specs[i].describe()} could not be built on any of the "
-                            f"{len(tried[i])} workers that tried: {causes[i]}",
+                            f"{len(t.unreadable_on)} workers that tried: {t.cause}",
                             self.specs[i].describe(),
-                            causes[i],
-                        ) from causes[i]
+                            t.cause,
+                        ) from t.cause
                     target[i] = others[0]
             rebuild = [i for i in todo if self.home[i] != target[i]]
             if rebuild:
-                self._build(rebuild, target, attempt, losses, errors, causes, tried, avoid)
+                self._build(rebuild, target, attempt, tries)
             ready = [i for i in todo if self.home[i] == target[i]]
             futures = {i: self._submit(fn, i, target[i], attempt, self.run, i, *extra)
                        for i in ready}
             if self.on_event is not None:
                 self.on_event(_Event("round", self.round, attempt, self.client, futures, target))
             for i, o in self._collect(futures, target).items():
+                t = tries[i]
                 if o.lost is not None:
                     self.home[i] = None
-                    losses[i] += 1
-                    causes[i] = o.lost
+                    t.losses += 1
+                    t.cause = o.lost
                 elif o.error is not None:
                     if isinstance(o.error, (OSError, ValueError)):
                         raise o.error  # the library's own message, naming the file, map or option
-                    errors[i] += 1
-                    avoid[i].add(target[i])
-                    causes[i] = o.error
+                    t.errors += 1
+                    t.failed_on.add(target[i])
+                    t.cause = o.error
                 else:
                     results[i] = o.value
                     todo.remove(i)
             for i in todo:
-                describe = self.specs[i].describe()
-                if losses[i] >= self.max_losses:
+                t, describe = tries[i], self.specs[i].describe()
+                if t.losses >= self.max_losses:
                     raise self._error(
-                        f"{describe}: its worker was lost {losses[i]} times in this round "
-                        f"(last: {causes[i]}); it may be what kills them (memory?)",
+                        f"{describe}: its worker was lost {t.losses} times in this round "
+                        f"(last: {t.cause}); it may be what kills them (memory?)",
                         describe,
-                        causes[i],
+                        t.cause,
                     )
-                if errors[i] > self.retries:
-                    e = causes[i]
+                if t.errors > self.retries:
+                    e = t.cause
                     raise self._error(
-                        f"{describe} could not be planned on {errors[i]} tries: "
+                        f"{describe} could not be planned on {t.errors} tries: "
                         f"{type(e).__name__}: {e}",
                         describe,
                         e,

@@ -247,8 +247,9 @@ def healthy(cluster, client, n, gone=()):
     pytest.fail(f"the cluster did not come back to {n} workers: {sorted(live)}")
 
 
-def run_with(three, data, hook, shards=None):
-    """One distributed training with `hook(event, state)` called at every event."""
+def run_with(three, data, hook, shards=None, settle=True):
+    """One distributed training with `hook(event, state)` called at every event; with
+    `settle`, waits until the cluster is back to 3 workers, none of them killed."""
     cluster, client = three
     state = {"killed": [], "events": []}
     state["start"] = healthy(cluster, client, 3, gone=())
@@ -259,7 +260,8 @@ def run_with(three, data, hook, shards=None):
 
     model = d._train(client, data, dict(FAULT_OPTS), shards, None, None, 10, None,
                      on_event=on_event)
-    healthy(cluster, client, 3, gone=state["killed"])
+    if settle:
+        healthy(cluster, client, 3, gone=state["killed"])
     return model, state
 
 
@@ -319,8 +321,9 @@ def test_killed_workers_leave_the_model_unchanged(three, small, source, hook, ki
         model, state = run_with(three, datasets[source], hook)
         assert len(state["killed"]) == kills, (repeat, state["killed"])
         same(local, model)
-        # the killed workers' shards were rebuilt elsewhere, and only those
-        assert builds_of(state, 0) >= 1 + kills if hook is not kill_two_of_three else True
+        # shard 0's killed workers: it was rebuilt elsewhere each time
+        if hook is not kill_two_of_three:
+            assert builds_of(state, 0) >= 1 + kills
         if hook is kill_during_rebuild:
             assert builds_of(state, 0) >= 3, state["events"]
             running.append(state["rebuild_running"])
@@ -334,30 +337,22 @@ def test_a_worker_that_joins_takes_shards(three, small, source):
     it leaves again after the run (a retirement, not a kill)."""
     cluster, client = three
     datasets, local = small
+
+    def join(e, s):
+        if first_try(e, "round", 3):
+            before = set(e.client.scheduler_info()["workers"])
+            cluster.scale(4)
+            e.client.wait_for_workers(4, timeout=60)
+            s["joined"] = (set(e.client.scheduler_info()["workers"]) - before).pop()
+
     for repeat in range(REPEATS):
-        def join(e, s):
-            if first_try(e, "round", 3):
-                before = set(e.client.scheduler_info()["workers"])
-                cluster.scale(4)
-                e.client.wait_for_workers(4, timeout=60)
-                s["joined"] = (set(e.client.scheduler_info()["workers"]) - before).pop()
-
-        cluster_state = healthy(cluster, client, 3)
-        state = {"killed": [], "events": []}
-
-        def on_event(e):
-            state["events"].append((e.kind, e.round, e.attempt, sorted(e.futures), list(e.placement)))
-            join(e, state)
-
-        model = d._train(client, datasets[source], dict(FAULT_OPTS), 6, None, None, 10, None,
-                         on_event=on_event)
+        model, state = run_with(three, datasets[source], join, shards=6, settle=False)
         same(local, model)
         later = [p for kind, r, _, _, p in state["events"] if kind == "round" and r > 3]
         assert later and all(p.count(state["joined"]) == 1 for p in later), (repeat, later)
         assert all(max(p.count(w) for w in set(p)) == 2 for p in later)
         cluster.scale(3)
         healthy(cluster, client, 3)
-        assert cluster_state
 
 
 def test_no_workers_left_raises_round_error_within_the_timeout_and_resume_recovers(

@@ -20,8 +20,13 @@ pub fn flag(name: &str) -> String {
     }
 }
 
+/// `--option value: message`, the form of every refused setting.
+fn setting(option: &str, value: &str, message: &str) -> String {
+    format!("{} {value}: {message}", flag(option))
+}
+
 fn request(r: &RequestError) -> String {
-    format!("{} {}: {}", flag(r.option), r.value, r.message)
+    setting(r.option, &r.value, &r.message)
 }
 
 fn learn(e: &LearnError) -> Option<String> {
@@ -52,7 +57,7 @@ fn render_one(e: &(dyn Error + 'static)) -> Option<String> {
                 option,
                 value,
                 message,
-            } => Some(format!("{} {value}: {message}", flag(option))),
+            } => Some(setting(option, value, message)),
             SynthError::Request(r) => Some(request(r)),
             _ => None,
         };
@@ -73,7 +78,7 @@ fn render_one(e: &(dyn Error + 'static)) -> Option<String> {
                 option,
                 value,
                 message,
-            } => Some(format!("{} {value}: {message}", flag(option))),
+            } => Some(setting(option, value, message)),
             InteractiveError::Train(t) => render_one(t),
             _ => None,
         };
@@ -84,7 +89,7 @@ fn render_one(e: &(dyn Error + 'static)) -> Option<String> {
                 option,
                 value,
                 message,
-            } => Some(format!("{} {value}: {message}", flag(option))),
+            } => Some(setting(option, value, message)),
             BenchError::Request(r) => Some(request(r)),
             BenchError::Learn(l) => learn(l),
             _ => None,
