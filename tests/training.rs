@@ -90,3 +90,49 @@ fn what_cannot_be_checkpointed_is_refused_before_any_work() {
     }
     assert!(!ck.exists(), "nothing is written");
 }
+
+/// Checkpoints written before checkpoints were typed (`tests/data/checkpoints_2026_12`,
+/// see its README) resume to the model of the uninterrupted run, weights bit for bit.
+#[test]
+fn checkpoints_written_before_load_and_resume_to_the_uninterrupted_model() {
+    let dir = "tests/data/checkpoints_2026_12";
+    for (data, checkpoint, config) in [
+        (
+            "examples/tabular.json",
+            "subgradient_tabular",
+            TrainConfig {
+                algorithm: Algorithm::Subgradient,
+                lambda: Some(0.1),
+                iterations: 40,
+                ..Default::default()
+            },
+        ),
+        (
+            "examples/nav/train/manifest.json",
+            "bundle_grid",
+            TrainConfig {
+                algorithm: Algorithm::Bundle,
+                lambda: Some(0.01),
+                iterations: 200,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let data = read_dataset(data.as_ref()).unwrap();
+        let ck = Checkpoint::read(format!("{dir}/{checkpoint}.json").as_ref()).unwrap();
+        let resumed = Training::new(&data, &config)
+            .checkpoints(Checkpointing::new(None, 10, Some(ck)).unwrap())
+            .run(&mut Silent)
+            .unwrap()
+            .model;
+        let reference =
+            mmp::model::Model::read(format!("{dir}/{checkpoint}.model.json").as_ref()).unwrap();
+        assert_eq!(resumed.theta(), reference.theta(), "{checkpoint}");
+        assert_eq!(resumed.iterations, reference.iterations, "{checkpoint}");
+        assert_eq!(
+            resumed.objective.to_bits(),
+            reference.objective.to_bits(),
+            "{checkpoint}"
+        );
+    }
+}
