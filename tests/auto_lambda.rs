@@ -115,7 +115,12 @@ fn frozenlake_default_and_select_learn_the_expert_policy() {
     let fixed = train(
         &data,
         &TrainConfig {
-            lambda: Some(DEFAULT_LAMBDA),
+            learner: mmp::train::FlatOptions {
+                lambda: Some(DEFAULT_LAMBDA),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         },
         &mut Silent,
@@ -150,8 +155,13 @@ fn too_few_units_use_the_default_and_say_why() {
     let m = train(
         &data,
         &TrainConfig {
-            algorithm: mmp::train::Algorithm::MaxEnt,
-            iterations: 5,
+            learner: mmp::train::FlatOptions {
+                algorithm: mmp::train::Algorithm::MaxEnt,
+                iterations: Some(5),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         },
         &mut Silent,
@@ -170,7 +180,12 @@ fn a_given_lambda_is_used_and_selection_with_it_is_refused() {
     let t = train(
         &data,
         &TrainConfig {
-            lambda: Some(0.5),
+            learner: mmp::train::FlatOptions {
+                lambda: Some(0.5),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         },
         &mut Silent,
@@ -181,7 +196,12 @@ fn a_given_lambda_is_used_and_selection_with_it_is_refused() {
     let err = train(
         &data,
         &TrainConfig {
-            lambda: Some(0.5),
+            learner: mmp::train::FlatOptions {
+                lambda: Some(0.5),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             select: Some(SelectConfig::default()),
             ..Default::default()
         },
@@ -217,7 +237,12 @@ fn the_budget_decides_on_large_grids() {
     let t = train(
         &large,
         &TrainConfig {
-            iterations: 3,
+            learner: mmp::train::FlatOptions {
+                iterations: Some(3),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         },
         &mut Silent,

@@ -710,13 +710,18 @@ fn learch_models_train_plan_and_evaluate() {
     ]);
     // the command's model is the library's, weight for weight
     let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
-    let lib = |algorithm, iterations, tolerance| {
+    let lib = |algorithm, iterations, tolerance: Option<f64>| {
         mmp::train::train(
             &tabular,
             &mmp::train::TrainConfig {
-                algorithm,
-                iterations,
-                tolerance,
+                learner: mmp::train::FlatOptions {
+                    algorithm,
+                    iterations: Some(iterations),
+                    tolerance,
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             },
             &mut mmp::learn::Silent,
@@ -724,7 +729,7 @@ fn learch_models_train_plan_and_evaluate() {
         .unwrap()
         .model
     };
-    let maxent = lib(mmp::train::Algorithm::MaxEnt, 500, 1e-6);
+    let maxent = lib(mmp::train::Algorithm::MaxEnt, 500, None);
     assert_eq!(json(&me)["algorithm"], "maxent");
     assert_eq!(json(&me)["weights"], serde_json::json!(maxent.weights()));
     ok(&[
@@ -740,7 +745,7 @@ fn learch_models_train_plan_and_evaluate() {
         "40",
         "-q",
     ]);
-    let projection = lib(mmp::train::Algorithm::Projection, 40, 0.01);
+    let projection = lib(mmp::train::Algorithm::Projection, 40, Some(0.01));
     let mixture: Vec<f64> = json(&me)["training"]["mixture"]
         .as_array()
         .unwrap()
@@ -942,13 +947,38 @@ fn impossible_requests_are_refused_up_front_and_leave_nothing_behind() {
             &ow,
         ),
         (
-            train_tab(&["--algo", "projection", "--lambda", "-1"]),
+            train_tab(&["--algo", "bundle", "--lambda", "-1"]),
             "--lambda -1",
             &m,
         ),
         (
-            train_tab(&["--algo", "learch", "--lambda=-1"]),
-            "--lambda -1",
+            train_tab(&["--algo", "projection", "--lambda", "0.1"]),
+            "--lambda applies to algorithm bundle, subgradient, qp and maxent only, not algorithm projection",
+            &m,
+        ),
+        (
+            train_tab(&["--algo", "learch", "--learch-depth", "2", "--seed", "3"]),
+            "--seed applies to algorithm subgradient only, not algorithm learch",
+            &m,
+        ),
+        (
+            train_tab(&["--algo", "bundle", "--learch-depth", "2"]),
+            "--learch-depth applies to algorithm learch only, not algorithm bundle",
+            &m,
+        ),
+        (
+            train_tab(&["--algo", "qp", "--tolerance", "0.1"]),
+            "--tolerance applies to algorithm bundle, subgradient and projection only, not algorithm qp",
+            &m,
+        ),
+        (
+            train_tab(&["--loss-sigma", "3"]),
+            "--loss-sigma 3: applies to the smoothed grid loss only (loss smoothed)",
+            &m,
+        ),
+        (
+            train_tab(&["--algo", "learch", "--learch-margin=-1"]),
+            "--learch-margin -1",
             &m,
         ),
         (train_tab(&["--iterations", "0"]), "--iterations 0", &m),

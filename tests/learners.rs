@@ -559,9 +559,14 @@ fn the_qp_honours_the_iteration_budget() {
     use mmp::train::{read_dataset, train, Algorithm, TrainConfig, TrainError};
     let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
     let c = |iterations| TrainConfig {
-        algorithm: Algorithm::Qp,
-        lambda: Some(0.01),
-        iterations,
+        learner: mmp::train::FlatOptions {
+            algorithm: Algorithm::Qp,
+            lambda: Some(0.01),
+            iterations: Some(iterations),
+            ..Default::default()
+        }
+        .learner()
+        .unwrap(),
         ..Default::default()
     };
     match train(&data, &c(2), &mut mmp::learn::Silent) {

@@ -9,8 +9,13 @@ use mmp::train::{read_dataset, train, Algorithm, TrainConfig};
 fn trained(algorithm: Algorithm, iterations: usize) -> Model {
     let data = read_dataset("examples/nav/train/manifest.json".as_ref()).unwrap();
     let config = TrainConfig {
-        algorithm,
-        iterations,
+        learner: mmp::train::FlatOptions {
+            algorithm,
+            iterations: Some(iterations),
+            ..Default::default()
+        }
+        .learner()
+        .unwrap(),
         ..Default::default()
     };
     train(&data, &config, &mut Silent).unwrap().model

@@ -129,9 +129,14 @@ fn remote_training_equals_local_bit_for_bit() {
         for algorithm in [Algorithm::Bundle, Algorithm::Subgradient] {
             // a given λ: training whose planning runs elsewhere does not cross-validate
             let config = TrainConfig {
-                algorithm,
-                lambda: Some(0.01),
-                iterations: 40,
+                learner: mmp::train::FlatOptions {
+                    algorithm,
+                    lambda: Some(0.01),
+                    iterations: Some(40),
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             };
             let local = train(&data, &config, &mut Silent).unwrap().model;
@@ -147,8 +152,13 @@ fn remote_training_equals_local_bit_for_bit() {
 fn tabular_horizon_shards_equal_local() {
     let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
     let config = TrainConfig {
+        learner: mmp::train::FlatOptions {
+            iterations: Some(30),
+            ..Default::default()
+        }
+        .learner()
+        .unwrap(),
         horizon: Some(12),
-        iterations: 30,
         ..Default::default()
     };
     let local = train(&data, &config, &mut Silent).unwrap().model;
@@ -247,15 +257,25 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
     for (config, option) in [
         (
             TrainConfig {
-                algorithm: Algorithm::Qp,
+                learner: mmp::train::FlatOptions {
+                    algorithm: Algorithm::Qp,
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             },
             "algorithm:",
         ),
         (
             TrainConfig {
-                algorithm: Algorithm::Subgradient,
-                mode: Some(mmp::learn::subgradient::Mode::Online),
+                learner: mmp::train::FlatOptions {
+                    algorithm: Algorithm::Subgradient,
+                    mode: Some(mmp::learn::subgradient::Mode::Online),
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             },
             "mode:",

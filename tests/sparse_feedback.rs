@@ -120,9 +120,14 @@ fn waypoints_on_every_cell_train_the_ordinary_model() {
     ] {
         // a given λ (waypoint data are not cross-validated, full paths would be)
         let c = TrainConfig {
-            algorithm,
-            lambda: Some(0.01),
-            iterations: 30,
+            learner: mmp::train::FlatOptions {
+                algorithm,
+                lambda: Some(0.01),
+                iterations: Some(30),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         };
         let a = train(&Dataset::Grid(full.clone()), &c, &mut Silent)
@@ -349,21 +354,31 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
         mmp::train::Algorithm::Subgradient,
     ] {
         let c = TrainConfig {
-            algorithm,
-            lambda: Some(0.01),
-            iterations: if algorithm == mmp::train::Algorithm::Bundle {
-                500
-            } else {
-                300
-            },
+            learner: mmp::train::FlatOptions {
+                algorithm,
+                lambda: Some(0.01),
+                iterations: Some(if algorithm == mmp::train::Algorithm::Bundle {
+                    500
+                } else {
+                    300
+                }),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             ..Default::default()
         };
         let cold = train(&data, &c, &mut Silent).unwrap();
         let early = train(
             &data,
             &TrainConfig {
-                iterations: 20,
-                tolerance: 0.0,
+                learner: mmp::train::FlatOptions {
+                    iterations: Some(20),
+                    tolerance: Some(0.0),
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..c.clone()
             },
             &mut Silent,
@@ -378,7 +393,7 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
             let warm = train(
                 &data,
                 &TrainConfig {
-                    start: Some(start.clone()),
+                    learner: c.learner.with_start(Some(start.clone())),
                     ..c.clone()
                 },
                 &mut first,
@@ -414,7 +429,7 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
             let warm = train(
                 &data,
                 &TrainConfig {
-                    start: Some(early.model.theta()),
+                    learner: c.learner.with_start(Some(early.model.theta())),
                     ..c.clone()
                 },
                 &mut Silent,
@@ -442,7 +457,12 @@ fn cccp_keeps_its_guarantees() {
         let (full, _) = nav(48, 2, 3, seed);
         let sparse = full.sparsified(spacing);
         let c = TrainConfig {
-            lambda: Some(0.01),
+            learner: mmp::train::FlatOptions {
+                lambda: Some(0.01),
+                ..Default::default()
+            }
+            .learner()
+            .unwrap(),
             latent_rounds: Some(20),
             ..Default::default()
         };

@@ -11,10 +11,15 @@ use mmp::train::{
 
 fn config(iterations: usize) -> TrainConfig {
     TrainConfig {
-        algorithm: Algorithm::Subgradient,
-        lambda: Some(0.01),
-        iterations,
-        tolerance: 0.0,
+        learner: mmp::train::FlatOptions {
+            algorithm: Algorithm::Subgradient,
+            lambda: Some(0.01),
+            iterations: Some(iterations),
+            tolerance: Some(0.0),
+            ..Default::default()
+        }
+        .learner()
+        .unwrap(),
         ..Default::default()
     }
 }
@@ -101,9 +106,14 @@ fn checkpoints_written_before_load_and_resume_to_the_uninterrupted_model() {
             "examples/tabular.json",
             "subgradient_tabular",
             TrainConfig {
-                algorithm: Algorithm::Subgradient,
-                lambda: Some(0.1),
-                iterations: 40,
+                learner: mmp::train::FlatOptions {
+                    algorithm: Algorithm::Subgradient,
+                    lambda: Some(0.1),
+                    iterations: Some(40),
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             },
         ),
@@ -111,9 +121,14 @@ fn checkpoints_written_before_load_and_resume_to_the_uninterrupted_model() {
             "examples/nav/train/manifest.json",
             "bundle_grid",
             TrainConfig {
-                algorithm: Algorithm::Bundle,
-                lambda: Some(0.01),
-                iterations: 200,
+                learner: mmp::train::FlatOptions {
+                    algorithm: Algorithm::Bundle,
+                    lambda: Some(0.01),
+                    iterations: Some(200),
+                    ..Default::default()
+                }
+                .learner()
+                .unwrap(),
                 ..Default::default()
             },
         ),

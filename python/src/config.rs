@@ -8,7 +8,7 @@ use crate::model::PyModel;
 use crate::observe::wait_on;
 use crate::observe::PyObserver;
 use mmp::learn::subgradient::StepRule;
-use mmp::train::{Algorithm, LossChoice, TrainConfig, TrainError};
+use mmp::train::{Algorithm, FlatOptions, LossChoice, TrainConfig, TrainError};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -60,39 +60,45 @@ impl PyConfig {
         mode: Option<&str>,
         select: bool,
     ) -> PyResult<Self> {
-        let d = TrainConfig::default();
-        let inner = TrainConfig {
+        let parsed = |option: &str, e: String| value_error(format!("{option}: {e}"));
+        let learner = FlatOptions {
             algorithm: algo
                 .parse::<Algorithm>()
-                .map_err(|e| value_error(format!("algo: {e}")))?,
+                .map_err(|e| parsed("algo", e.to_string()))?,
             lambda: lam,
-            loss: loss
-                .map(|l| l.parse::<LossChoice>())
-                .transpose()
-                .map_err(|e| value_error(format!("loss: {e}")))?,
-            loss_scale,
-            iterations: iterations.unwrap_or(d.iterations),
-            horizon,
-            tolerance: tolerance.unwrap_or(d.tolerance),
-            threads,
-            seed: seed.unwrap_or(d.seed),
+            iterations,
+            tolerance,
             step: step
                 .map(|s| s.parse::<StepRule>())
                 .transpose()
-                .map_err(|e| value_error(format!("step: {e}")))?,
+                .map_err(|e| parsed("step", e.to_string()))?,
             mode: mode
-                .map(|m| m.parse())
+                .map(|m| m.parse::<mmp::learn::subgradient::Mode>())
                 .transpose()
-                .map_err(|e| value_error(format!("mode: {e}")))?,
+                .map_err(|e| parsed("mode", e.to_string()))?,
+            seed,
+            ..Default::default()
+        }
+        .learner()
+        .map_err(train_error)?;
+        let inner = TrainConfig {
+            learner,
+            loss: loss
+                .map(|l| l.parse::<LossChoice>())
+                .transpose()
+                .map_err(|e| parsed("loss", e.to_string()))?,
+            loss_scale,
+            horizon,
+            threads,
             select: select.then(mmp::train::SelectConfig::default),
-            ..d
+            ..Default::default()
         };
         Ok(PyConfig { inner })
     }
 
     #[getter]
     pub(crate) fn iterations(&self) -> usize {
-        self.inner.iterations
+        self.inner.learner.iterations()
     }
 }
 

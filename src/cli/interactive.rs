@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::Control;
 use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
 use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, InteractiveMode, Outcome};
-use mmp::train::{read_dataset, Algorithm, Dataset, TrainConfig};
+use mmp::train::{read_dataset, Algorithm, Dataset, FlatOptions, TrainConfig};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -132,14 +132,22 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         }
         let defaults = DaggerConfig::default();
         let train = defaults.train.clone();
+        // one λ for every round (the default's unless given)
+        let learner = FlatOptions {
+            algorithm: a.algo.unwrap_or(train.algorithm()),
+            lambda: a.lambda,
+            ..Default::default()
+        }
+        .learner()
+        .with_context(|| file.clone())?;
+        let learner = match learner.lambda() {
+            None if learner.has_lambda() => learner.with_lambda(train.lambda_value()),
+            _ => learner,
+        };
         let config = DaggerConfig {
             rounds: a.rounds,
             every: a.every.unwrap_or(defaults.every),
-            train: TrainConfig {
-                algorithm: a.algo.unwrap_or(train.algorithm),
-                lambda: a.lambda.or(train.lambda),
-                ..train
-            },
+            train: TrainConfig { learner, ..train },
             baseline: !a.no_baseline,
             seed: a.seed,
         };

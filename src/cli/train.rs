@@ -1,12 +1,12 @@
 //! `mmp train DATASET --output MODEL.json`.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Mode, StepRule};
 use mmp::learn::{Control, IterationRecord, Observer, StopReason};
 use mmp::train::{
-    finite_or_null, Algorithm, Checkpoint, Checkpointing, Dataset, LossChoice, SelectConfig,
-    TrainConfig, Training,
+    finite_or_null, Algorithm, Checkpoint, Checkpointing, Dataset, FlatOptions, LossChoice,
+    SelectConfig, TrainConfig, Training,
 };
 use serde_json::json;
 use std::io::IsTerminal;
@@ -35,16 +35,16 @@ pub struct TrainArgs {
     /// expert path's moves).
     #[arg(long)]
     pub horizon: Option<usize>,
-    /// LEARCH: regression-tree depth (0: the log-linear variant).
-    #[arg(long, default_value_t = 3)]
-    pub learch_depth: usize,
-    /// LEARCH: step η of η_t = η/√t.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
-    pub learch_step: f64,
+    /// LEARCH: regression-tree depth (0: the log-linear variant). [default: 3]
+    #[arg(long)]
+    pub learch_depth: Option<usize>,
+    /// LEARCH: step η of η_t = η/√t. [default: 0.5]
+    #[arg(long, allow_negative_numbers = true)]
+    pub learch_step: Option<f64>,
     /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m) (grid data; tabular
-    /// data add the loss to the reward instead).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
-    pub learch_margin: f64,
+    /// data add the loss to the reward instead). [default: 0.5]
+    #[arg(long, allow_negative_numbers = true)]
+    pub learch_margin: Option<f64>,
     /// Regularisation λ of λ/2‖w‖², fixed. Default: bundle, subgradient and qp choose it by
     /// 5-fold cross-validation (as --select does) when the data has at least 5 paths,
     /// examples or demonstrations to hold out and the choice is estimated to take at most
@@ -59,14 +59,14 @@ pub struct TrainArgs {
     /// Loss scale ℓ. Default: the dataset's own (tabular), 1 (grid).
     #[arg(long, allow_negative_numbers = true)]
     pub loss_scale: Option<f64>,
-    /// Width σ (cells) of the smoothed grid loss.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
-    pub loss_sigma: f64,
+    /// Width σ (cells) of the smoothed grid loss (--loss smoothed). [default: 2]
+    #[arg(long, allow_negative_numbers = true)]
+    pub loss_sigma: Option<f64>,
     /// Iterations: bundle rounds (one loss-augmented plan per example each), subgradient
     /// steps (epochs in online mode), the QP's interior-point iteration limit, MaxEnt L-BFGS
-    /// iterations, LEARCH trees, projection-method rounds.
-    #[arg(long, default_value_t = 500)]
-    pub iterations: usize,
+    /// iterations, LEARCH trees, projection-method rounds. [default: 500]
+    #[arg(long)]
+    pub iterations: Option<usize>,
     /// Subgradient step rule: 1/t (α_t = 1/(λt)), const:ALPHA (α ≤ 1/λ), sqrt:C (α_t = C/√t).
     /// [default: 1/t]
     #[arg(long)]
@@ -75,13 +75,14 @@ pub struct TrainArgs {
     /// by --seed. [default: batch]
     #[arg(long, value_enum)]
     pub mode: Option<Mode>,
-    /// Seed of the online order.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Subgradient: seed of the online order. [default: 0]
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Stop once the certified relative gap (upper − lower bound) / |upper| falls below this
-    /// (0: run all iterations); bundle and subgradient.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-6)]
-    pub tolerance: f64,
+    /// (0: run all iterations); bundle and subgradient; the projection method's ε.
+    /// [default: 1e-6]
+    #[arg(long, allow_negative_numbers = true)]
+    pub tolerance: Option<f64>,
     /// Worker threads for per-example planning (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -135,24 +136,29 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    /// The library's configuration for these arguments (clap parsed them; the library checks
-    /// ranges and applicability).
-    pub fn config(&self) -> TrainConfig {
-        TrainConfig {
+    /// The library's configuration for these arguments: the flat flags mapped into the
+    /// chosen learner's options once ([`FlatOptions::learner`] refuses a flag it does not
+    /// read); the library checks ranges and applicability.
+    pub fn config(&self) -> Result<TrainConfig, mmp::train::TrainError> {
+        let learner = FlatOptions {
             algorithm: self.algo,
             lambda: self.lambda,
-            loss: self.loss,
-            loss_scale: self.loss_scale,
-            loss_sigma: self.loss_sigma,
             iterations: self.iterations,
+            tolerance: self.tolerance,
             step: self.step,
             mode: self.mode,
             seed: self.seed,
-            tolerance: self.tolerance,
-            horizon: self.horizon,
             learch_depth: self.learch_depth,
             learch_step: self.learch_step,
             learch_margin: self.learch_margin,
+        }
+        .learner()?;
+        Ok(TrainConfig {
+            learner,
+            loss: self.loss,
+            loss_scale: self.loss_scale,
+            loss_sigma: self.loss_sigma,
+            horizon: self.horizon,
             threads: self.threads,
             select: self.select.then(|| SelectConfig {
                 lambdas: self.select_lambdas.clone(),
@@ -160,8 +166,7 @@ impl TrainArgs {
                 folds: self.folds,
             }),
             latent_rounds: self.latent_rounds,
-            start: None,
-        }
+        })
     }
 }
 
@@ -255,13 +260,14 @@ pub fn train_on(
         Some(p) => Some(Checkpoint::read(p)?),
         None => None,
     };
-    let mut obs = TrainObserver::new(a.iterations, a.log.as_deref(), a.resume.is_some(), a.quiet)?;
-    if let Some(it) = resume
-        .as_ref()
-        .and_then(|c| c.state.get("iteration"))
-        .and_then(|i| i.as_u64())
-    {
-        obs.bar.set_position(it);
+    let mut obs = TrainObserver::new(
+        config.learner.iterations(),
+        a.log.as_deref(),
+        a.resume.is_some(),
+        a.quiet,
+    )?;
+    if let Some(ck) = &resume {
+        obs.bar.set_position(ck.iteration() as u64);
     }
     let resume_at = |e: mmp::train::TrainError| match (&e, &a.resume) {
         (mmp::train::TrainError::Checkpoint { .. }, Some(p)) => {
@@ -278,7 +284,7 @@ pub fn train_on(
         .map_err(resume_at);
     obs.finish()?;
     if trained.is_err() && crate::cli::interrupted() {
-        if config.algorithm == mmp::train::Algorithm::Qp {
+        if config.algorithm() == mmp::train::Algorithm::Qp {
             eprintln!("interrupted: the QP solve was stopped; no model was written");
         } else {
             eprintln!("interrupted while choosing λ by cross-validation; no model was written");
@@ -296,7 +302,9 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     if let Some(p) = &a.checkpoint {
         mmp::io::check_writable(p)?;
     }
-    let config = a.config();
+    let config = a
+        .config()
+        .with_context(|| a.dataset.display().to_string())?;
     let data = mmp::train::read_dataset(&a.dataset)?;
     let t = train_on(a, &config, &data)?;
     if let (Some(sel), false) = (&t.selection, a.quiet) {

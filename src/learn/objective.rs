@@ -68,7 +68,7 @@ macro_rules! local_oracle {
     )+};
 }
 
-local_oracle!([E], Vec<E>);
+local_oracle!([E], &[E], Vec<E>);
 
 /// Plans every example at `w` (in parallel) and returns the results in example order.
 pub(crate) fn plan_all<E: MarginExample>(

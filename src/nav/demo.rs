@@ -17,7 +17,10 @@ use crate::render::figure::{
     TickLabels,
 };
 use crate::render::{cell_scale, draw_path, Canvas, AUGMENTED, EXPERT, PLANNED};
-use crate::train::{train, Algorithm, Dataset, SelectConfig, TrainConfig, TrainError, Trained};
+use crate::train::{
+    train, Dataset, LearnerParams, SelectConfig, SubgradientOptions, TrainConfig, TrainError,
+    Trained,
+};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -232,7 +235,7 @@ pub fn run_demo(
     let mut tracker = HeldOutTracker {
         inner: observer,
         test: &test,
-        every: (train_config.iterations / 50).max(1),
+        every: (train_config.learner.iterations() / 50).max(1),
         history: Vec::new(),
     };
     let trained = train(&data, &train_config, &mut tracker)?;
@@ -283,9 +286,11 @@ pub fn run_demo(
 
     // 7. convergence: the bundle learner against the paper's subgradient method
     let sg_config = TrainConfig {
-        algorithm: Algorithm::Subgradient,
+        learner: LearnerParams::Subgradient(SubgradientOptions {
+            lambda: Some(trained.model.lambda),
+            ..Default::default()
+        }),
         select: None,
-        lambda: Some(trained.model.lambda),
         loss_scale: Some(trained.model.loss.scale),
         ..train_config.clone()
     };

@@ -178,7 +178,7 @@ pub(crate) fn plan(dataset: &Dataset, config: &TrainConfig) -> LambdaPlan {
     if let Some(select) = &config.select {
         return LambdaPlan::Select(select.clone(), LambdaChoice::Selected { automatic: false });
     }
-    if let Some(l) = config.lambda {
+    if let Some(l) = config.learner.lambda() {
         return LambdaPlan::Fixed(l, LambdaChoice::Given);
     }
     match auto_skip(dataset, config) {
@@ -192,13 +192,13 @@ pub(crate) fn plan(dataset: &Dataset, config: &TrainConfig) -> LambdaPlan {
 
 /// Why the automatic choice does not apply to `config` on `dataset`, if it does not.
 fn auto_skip(dataset: &Dataset, config: &TrainConfig) -> Option<AutoSkip> {
-    if !config.algorithm.is_mmp() {
-        return Some(AutoSkip::Learner(config.algorithm));
+    if !config.algorithm().is_mmp() {
+        return Some(AutoSkip::Learner(config.algorithm()));
     }
     if matches!(dataset, Dataset::Grid(g) if g.has_waypoints()) {
         return Some(AutoSkip::Waypoints);
     }
-    if config.start.is_some() {
+    if config.learner.start().is_some() {
         return Some(AutoSkip::WarmStart);
     }
     let (units, what) = held_out_units(dataset);

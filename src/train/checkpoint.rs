@@ -1,68 +1,127 @@
 //! Checkpoints of the iterative MMP learners, written by an observer (as argmin does).
 
-use super::{Algorithm, TrainConfig, TrainError};
+use super::{LearnerParams, LearnerSnapshot, LossChoice, TrainConfig, TrainError};
 use crate::learn::{Control, IterationRecord, Observer, Snapshot};
 use std::path::{Path, PathBuf};
 
 /// The checkpoint file's format tag.
 pub const CHECKPOINT_FORMAT: &str = "mmp-checkpoint/1";
 
-/// A learner's resumable state with what it was computed from.
+/// A learner's resumable state with what it was computed from. The file (DESIGN §6) keeps
+/// the format of the first checkpoints: `learner` (default `subgradient`, the only learner
+/// of the first ones) and `params` are the adjacently tagged [`LearnerParams`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "CheckpointFile", into = "CheckpointFile")]
 pub struct Checkpoint {
-    pub format: String,
     /// The dataset it was trained on (a label: the file name for the command line).
     pub dataset: String,
-    /// `subgradient` (the only learner of the first checkpoints, hence the default) or
-    /// `bundle`.
-    #[serde(default = "subgradient_name")]
-    pub learner: String,
-    /// The learner's parameters.
-    pub params: serde_json::Value,
-    pub loss: Option<String>,
+    /// The learner's options as the user gave them: λ is `None` when it is chosen
+    /// automatically (the same data and options choose the same λ again on resume).
+    pub learner: LearnerParams,
+    pub loss: Option<LossChoice>,
     pub loss_scale: Option<f64>,
-    /// The learner's state (`LearnerState` or `BundleState`).
-    pub state: serde_json::Value,
+    /// The learner's state (`None` in a template, before the first write).
+    pub state: Option<LearnerSnapshot>,
+}
+
+/// The checkpoint file as written.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CheckpointFile {
+    format: String,
+    dataset: String,
+    #[serde(default = "subgradient_name")]
+    learner: String,
+    params: serde_json::Value,
+    loss: Option<LossChoice>,
+    loss_scale: Option<f64>,
+    state: serde_json::Value,
 }
 
 fn subgradient_name() -> String {
     "subgradient".into()
 }
 
-/// The learner's parameters as the user gave them: `lambda` is null when it is chosen
-/// automatically (the same data and options choose the same λ again on resume).
-fn params_of(c: &TrainConfig) -> serde_json::Value {
-    let v = match c.algorithm {
-        Algorithm::Bundle => serde_json::to_value(c.bundle_params()),
-        _ => serde_json::to_value(c.subgradient_params()),
-    };
-    let mut v = v.unwrap_or_default();
-    if let (None, Some(o)) = (c.lambda, v.as_object_mut()) {
-        o.insert("lambda".into(), serde_json::Value::Null);
+impl TryFrom<CheckpointFile> for Checkpoint {
+    type Error = String;
+    fn try_from(f: CheckpointFile) -> Result<Self, String> {
+        if f.format != CHECKPOINT_FORMAT {
+            return Err(format!(
+                "format: expected \"{CHECKPOINT_FORMAT}\", found \"{}\"",
+                f.format
+            ));
+        }
+        let learner: LearnerParams = serde_json::from_value(serde_json::json!({
+            "learner": f.learner,
+            "params": f.params,
+        }))
+        .map_err(|e| format!("learner, params: {e}"))?;
+        let state = match (&learner, f.state) {
+            (_, serde_json::Value::Null) => None,
+            (LearnerParams::Bundle(_), v) => Some(LearnerSnapshot::Bundle(
+                serde_json::from_value(v).map_err(|e| format!("state: {e}"))?,
+            )),
+            (LearnerParams::Subgradient(_), v) => Some(LearnerSnapshot::Subgradient(
+                serde_json::from_value(v).map_err(|e| format!("state: {e}"))?,
+            )),
+            (other, _) => {
+                return Err(format!(
+                    "learner: algorithm {} writes no checkpoints (bundle and subgradient do)",
+                    other.algorithm().name()
+                ))
+            }
+        };
+        Ok(Checkpoint {
+            dataset: f.dataset,
+            learner,
+            loss: f.loss,
+            loss_scale: f.loss_scale,
+            state,
+        })
     }
-    v
+}
+
+impl From<Checkpoint> for CheckpointFile {
+    fn from(c: Checkpoint) -> Self {
+        let tagged = serde_json::to_value(&c.learner).unwrap_or_default();
+        CheckpointFile {
+            format: CHECKPOINT_FORMAT.into(),
+            dataset: c.dataset,
+            learner: c.learner.algorithm().name().into(),
+            params: tagged.get("params").cloned().unwrap_or_default(),
+            loss: c.loss,
+            loss_scale: c.loss_scale,
+            state: c
+                .state
+                .map(|s| serde_json::to_value(s).unwrap_or_default())
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// The options a checkpoint must agree on: all but the iteration budget and the warm start
+/// (the state supersedes it).
+fn comparable(p: &LearnerParams) -> LearnerParams {
+    p.with_iterations(0).with_start(None)
 }
 
 impl Checkpoint {
     /// An empty checkpoint of `config` (the state is filled in by [`CheckpointWriter`]).
     pub fn template(config: &TrainConfig, dataset: &str) -> Result<Self, TrainError> {
-        if !matches!(config.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
+        if !config.learner.resumable() {
             return Err(super::config_error(
                 "checkpoint",
                 format!(
                     "is written by algorithm bundle and subgradient only, not algorithm {}",
-                    config.algorithm.name()
+                    config.algorithm().name()
                 ),
             ));
         }
         Ok(Checkpoint {
-            format: CHECKPOINT_FORMAT.into(),
             dataset: dataset.into(),
-            learner: config.algorithm.name().into(),
-            params: params_of(config),
-            loss: config.loss.map(|l| l.name().to_string()),
+            learner: config.learner.clone(),
+            loss: config.loss,
             loss_scale: config.loss_scale,
-            state: serde_json::Value::Null,
+            state: None,
         })
     }
 
@@ -71,42 +130,37 @@ impl Checkpoint {
         Ok(crate::io::read_json(path)?)
     }
 
+    /// The iteration its state was taken after (0 for a template).
+    pub fn iteration(&self) -> usize {
+        self.state.as_ref().map_or(0, LearnerSnapshot::iteration)
+    }
+
     /// Checks that the checkpoint belongs to `config` as the user gave it, before λ is
     /// chosen (only the iteration budget may differ).
     pub(crate) fn check_config(&self, config: &TrainConfig) -> Result<(), TrainError> {
         let bad = |field, message: String| TrainError::Checkpoint { field, message };
-        if self.format != CHECKPOINT_FORMAT {
-            return Err(bad(
-                "format",
-                format!(
-                    "expected \"{CHECKPOINT_FORMAT}\", found \"{}\"",
-                    self.format
-                ),
-            ));
-        }
-        let name = config.algorithm.name();
-        if self.learner != name {
+        let (mine, theirs) = (self.learner.algorithm(), config.algorithm());
+        if mine != theirs {
             return Err(bad(
                 "learner",
                 format!(
-                    "the checkpoint is of algorithm {}, not algorithm {name}",
-                    self.learner
+                    "the checkpoint is of algorithm {}, not algorithm {}",
+                    mine.name(),
+                    theirs.name()
                 ),
             ));
         }
-        let comparable = |mut v: serde_json::Value| {
-            if let Some(o) = v.as_object_mut() {
-                o.remove("iterations");
-            }
-            v
-        };
-        if comparable(self.params.clone()) != comparable(params_of(config))
-            || self.loss != config.loss.map(|l| l.name().to_string())
+        if comparable(&self.learner) != comparable(&config.learner)
+            || self.loss != config.loss
             || self.loss_scale != config.loss_scale
         {
+            let params = serde_json::to_value(comparable(&self.learner))
+                .ok()
+                .and_then(|v| v.get("params").cloned())
+                .unwrap_or_default();
             return Err(bad(
                 "params",
-                format!("the checkpoint was written with {} (loss {:?}, scale {:?}); resume with the same parameters (only iterations may change)", self.params, self.loss, self.loss_scale),
+                format!("the checkpoint was written with {params} (loss {:?}, scale {:?}); resume with the same parameters (only iterations may change)", self.loss.map(|l| l.name()), self.loss_scale),
             ));
         }
         Ok(())
@@ -114,31 +168,30 @@ impl Checkpoint {
 
     /// The state, after checking that it fits data with `dim` weights and `n` examples
     /// (the configuration is checked by [`Checkpoint::check_config`]).
-    pub(crate) fn state_for(self, dim: usize, n: usize) -> Result<serde_json::Value, TrainError> {
+    pub(crate) fn state_for(self, dim: usize, n: usize) -> Result<LearnerSnapshot, TrainError> {
         let bad = |field, message: String| TrainError::Checkpoint { field, message };
-        let n_weights = self
-            .state
-            .get("weights")
-            .and_then(|w| w.as_array())
-            .map(|w| w.len());
-        if n_weights != Some(dim) {
+        let state = self.state.ok_or_else(|| {
+            bad(
+                "state",
+                "empty: the checkpoint holds no learner state".into(),
+            )
+        })?;
+        let n_weights = state.weights().len();
+        if n_weights != dim {
             return Err(bad(
                 "state.weights",
-                format!(
-                    "{} weights, the dataset needs {dim}",
-                    n_weights.unwrap_or(0)
-                ),
+                format!("{n_weights} weights, the dataset needs {dim}"),
             ));
         }
-        if let Some(p) = self.state.get("planes").and_then(|p| p.as_array()) {
-            if p.len() != n {
+        if let LearnerSnapshot::Bundle(b) = &state {
+            if b.planes.len() != n {
                 return Err(bad(
                     "state.planes",
-                    format!("{} examples, the dataset has {n}", p.len()),
+                    format!("{} examples, the dataset has {n}", b.planes.len()),
                 ));
             }
         }
-        Ok(self.state)
+        Ok(state)
     }
 }
 
@@ -177,12 +230,11 @@ impl<'a> CheckpointWriter<'a> {
 impl Observer for CheckpointWriter<'_> {
     fn observe(&mut self, r: &IterationRecord) -> Control {
         if r.iteration % self.every == 0 {
-            let state = match r.state {
-                Snapshot::Subgradient(s) => serde_json::to_value(s),
-                Snapshot::Bundle(s) => serde_json::to_value(s),
+            self.checkpoint.state = Some(match r.state {
+                Snapshot::Subgradient(s) => LearnerSnapshot::Subgradient(s.clone()),
+                Snapshot::Bundle(s) => LearnerSnapshot::Bundle(s.clone()),
                 Snapshot::None => return self.inner.observe(r),
-            };
-            self.checkpoint.state = state.unwrap_or(serde_json::Value::Null);
+            });
             if let Err(e) = crate::io::write_json(&self.path, &self.checkpoint) {
                 self.error = Some(e);
                 return Control::Stop;

@@ -1,8 +1,7 @@
 //! The typed training configuration and its checks.
 
-use super::{config_error, Dataset, TrainError};
+use super::{config_error, Dataset, LearnerParams, TrainError};
 use crate::learn::bundle::BundleParams;
-use crate::learn::subgradient::{Mode, StepRule, SubgradientParams};
 use serde::{Deserialize, Serialize};
 
 pub use crate::learn::Algorithm;
@@ -43,111 +42,90 @@ impl Default for SelectConfig {
     }
 }
 
-/// Everything that decides a training run. `Default` gives `mmp train`'s defaults.
-#[derive(Debug, Clone, PartialEq)]
+/// Everything that decides a training run: the learner with its own options, and what
+/// every learner reads. `Default` gives `mmp train`'s defaults.
+///
+/// ```
+/// use mmp::train::{BundleOptions, LearnerParams, TrainConfig};
+///
+/// let config = TrainConfig {
+///     learner: LearnerParams::Bundle(BundleOptions {
+///         lambda: Some(0.01),
+///         ..Default::default()
+///     }),
+///     threads: Some(2),
+///     ..Default::default()
+/// };
+/// assert_eq!(config.algorithm().name(), "bundle");
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrainConfig {
-    pub algorithm: Algorithm,
-    /// Regularisation λ of λ/2‖w‖². `None` (the default): MMP learners choose it by
-    /// cross-validation when the data allows ([`super::LambdaChoice`], `train::auto`), the
-    /// others use [`super::DEFAULT_LAMBDA`].
-    pub lambda: Option<f64>,
+    /// The learner and its options (λ among them: `None` lets the MMP learners choose it by
+    /// cross-validation when the data allows, [`super::LambdaChoice`]).
+    pub learner: LearnerParams,
     /// Default: the dataset's own (tabular), `State` (grid).
     pub loss: Option<LossChoice>,
     /// Loss scale ℓ; default: the dataset's own (tabular), 1 (grid).
     pub loss_scale: Option<f64>,
-    /// Width σ (cells) of the smoothed grid loss.
-    pub loss_sigma: f64,
-    /// Bundle rounds, subgradient steps (epochs online), the QP's interior-point iteration
-    /// limit, MaxEnt L-BFGS iterations, LEARCH trees, projection rounds.
-    pub iterations: usize,
-    /// Subgradient only (default 1/t).
-    pub step: Option<StepRule>,
-    /// Subgradient only (default batch).
-    pub mode: Option<Mode>,
-    /// Seed of the subgradient method's online order.
-    pub seed: u64,
-    /// Relative certified gap at which bundle and subgradient stop; projection's ε.
-    pub tolerance: f64,
+    /// Width σ (cells) of the smoothed grid loss (loss `smoothed` only; default
+    /// [`DEFAULT_LOSS_SIGMA`]).
+    pub loss_sigma: Option<f64>,
     /// Tabular data: train on the T-step time-unrolled MDP (MaxEnt: T-step soft backups).
     /// Grid data, MaxEnt only: the most moves a path may take.
     pub horizon: Option<usize>,
-    pub learch_depth: usize,
-    pub learch_step: f64,
-    pub learch_margin: f64,
     /// Worker threads for per-example planning, in a pool of the run's own (default: rayon's
     /// global pool, all cores).
     pub threads: Option<usize>,
     /// Choose λ by cross-validation first (MMP learners), whatever it costs; excludes a
-    /// given `lambda`.
+    /// given λ.
     pub select: Option<SelectConfig>,
     /// Grid data with waypoint demonstrations: at most this many completion rounds
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
     pub latent_rounds: Option<usize>,
-    /// Bundle and subgradient: start from these weights θ₀ (grid: bias first), projected
-    /// onto the box, instead of the box's origin (warm starts; the optimum is the same).
-    pub start: Option<Vec<f64>>,
 }
 
-impl Default for TrainConfig {
-    fn default() -> Self {
+/// The smoothed grid loss's default width σ, in cells.
+pub const DEFAULT_LOSS_SIGMA: f64 = 2.0;
+
+impl From<LearnerParams> for TrainConfig {
+    /// `learner` with the shared options' defaults.
+    fn from(learner: LearnerParams) -> Self {
         TrainConfig {
-            algorithm: Algorithm::Bundle,
-            lambda: None,
-            loss: None,
-            loss_scale: None,
-            loss_sigma: 2.0,
-            iterations: 500,
-            step: None,
-            mode: None,
-            seed: 0,
-            tolerance: 1e-6,
-            horizon: None,
-            learch_depth: 3,
-            learch_step: 0.5,
-            learch_margin: 0.5,
-            threads: None,
-            select: None,
-            latent_rounds: None,
-            start: None,
+            learner,
+            ..Default::default()
         }
     }
 }
 
 impl TrainConfig {
+    /// The learner.
+    pub fn algorithm(&self) -> Algorithm {
+        self.learner.algorithm()
+    }
+
     /// The λ a fixed-λ run uses: the given one, else [`super::DEFAULT_LAMBDA`].
     pub fn lambda_value(&self) -> f64 {
-        self.lambda.unwrap_or(super::DEFAULT_LAMBDA)
+        self.learner.lambda_value()
     }
 
-    /// The bundle learner's parameters.
-    pub fn bundle_params(&self) -> BundleParams {
+    /// The width σ of the smoothed grid loss.
+    pub fn loss_sigma_value(&self) -> f64 {
+        self.loss_sigma.unwrap_or(DEFAULT_LOSS_SIGMA)
+    }
+
+    /// The bundle learner that cross-validation fits (at each candidate λ): the run's
+    /// iteration budget, its tolerance (at most 1e-6).
+    pub(crate) fn selection_learner(&self) -> BundleParams {
+        let tolerance = match &self.learner {
+            LearnerParams::Bundle(o) => o.tolerance,
+            LearnerParams::Subgradient(o) => o.tolerance,
+            _ => 1e-6,
+        };
         BundleParams {
             lambda: self.lambda_value(),
-            iterations: self.iterations,
-            tolerance: self.tolerance,
+            iterations: self.learner.iterations(),
+            tolerance: tolerance.max(1e-6),
             ..Default::default()
-        }
-    }
-
-    /// The QP learner's parameters: `iterations` is Clarabel's interior-point iteration
-    /// limit (it needs ~20–60).
-    pub fn qp_params(&self) -> crate::learn::qp::QpParams {
-        crate::learn::qp::QpParams {
-            lambda: self.lambda_value(),
-            max_iterations: u32::try_from(self.iterations).unwrap_or(u32::MAX),
-            ..Default::default()
-        }
-    }
-
-    /// The subgradient learner's parameters.
-    pub fn subgradient_params(&self) -> SubgradientParams {
-        SubgradientParams {
-            lambda: self.lambda_value(),
-            iterations: self.iterations,
-            step: self.step.unwrap_or(StepRule::InverseT),
-            mode: self.mode.unwrap_or(Mode::Batch),
-            seed: self.seed,
-            tolerance: self.tolerance,
         }
     }
 
@@ -172,7 +150,7 @@ impl TrainConfig {
                 "cross-validation does not complete waypoint demonstrations; choose λ on data with full paths",
             ));
         }
-        if self.algorithm == Algorithm::MaxEnt && self.horizon.is_none() {
+        if self.algorithm() == Algorithm::MaxEnt && self.horizon.is_none() {
             if let Dataset::Tabular(t) = data {
                 if let Some(i) = t.examples.iter().position(|e| e.mdp.discount() >= 1.0) {
                     return Err(config_error(
@@ -188,42 +166,13 @@ impl TrainConfig {
     /// The checks of [`TrainConfig::validate`] that need only the kind of data (grid or
     /// tabular), not the data itself.
     pub fn validate_for_kind(&self, grid: bool) -> Result<(), TrainError> {
-        let algo = self.algorithm;
+        self.learner.validate()?;
+        let algo = self.algorithm();
         let name = algo.name();
-        // λ: MaxEnt accepts 0 (no regularisation), the others need > 0
-        if let Some(lambda) = self.lambda {
-            let ok = if algo == Algorithm::MaxEnt {
-                lambda.is_finite() && lambda >= 0.0
-            } else {
-                lambda.is_finite() && lambda > 0.0
-            };
-            if !ok {
-                return Err(config_error(
-                    "lambda",
-                    format!(
-                        "{lambda} must be finite and {} for algorithm {name}",
-                        if algo == Algorithm::MaxEnt {
-                            "≥ 0"
-                        } else {
-                            "> 0"
-                        }
-                    ),
-                ));
-            }
-            if self.select.is_some() {
-                return Err(config_error(
-                    "lambda",
-                    format!("{lambda} fixes λ, which selection would choose: give one of them"),
-                ));
-            }
-        }
-        if self.iterations == 0 {
-            return Err(config_error("iterations", "0: give at least 1"));
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+        if let (Some(lambda), Some(_)) = (self.learner.lambda(), &self.select) {
             return Err(config_error(
-                "tolerance",
-                format!("{} must be finite and ≥ 0", self.tolerance),
+                "lambda",
+                format!("{lambda} fixes λ, which selection would choose: give one of them"),
             ));
         }
         if let Some(s) = self.loss_scale {
@@ -234,17 +183,17 @@ impl TrainConfig {
                 ));
             }
         }
-        if !(self.loss_sigma.is_finite() && self.loss_sigma > 0.0) {
-            return Err(config_error(
-                "loss_sigma",
-                format!("{} must be finite and > 0", self.loss_sigma),
-            ));
-        }
-        for (given, option) in [(self.step.is_some(), "step"), (self.mode.is_some(), "mode")] {
-            if given && algo != Algorithm::Subgradient {
+        if let Some(sigma) = self.loss_sigma {
+            if !(sigma.is_finite() && sigma > 0.0) {
                 return Err(config_error(
-                    option,
-                    format!("applies to algorithm subgradient only, not algorithm {name}"),
+                    "loss_sigma",
+                    format!("{sigma} must be finite and > 0"),
+                ));
+            }
+            if self.loss != Some(LossChoice::Smoothed) {
+                return Err(config_error(
+                    "loss_sigma",
+                    format!("{sigma}: applies to the smoothed grid loss only (loss smoothed)"),
                 ));
             }
         }
@@ -264,13 +213,13 @@ impl TrainConfig {
             return Err(config_error("threads", "0: give at least 1 worker thread"));
         }
         match (grid, self.loss) {
-            (true, Some(super::LossChoice::Action)) => {
+            (true, Some(LossChoice::Action)) => {
                 return Err(config_error(
                     "loss",
                     "action: grid datasets take state or smoothed",
                 ))
             }
-            (false, Some(super::LossChoice::Smoothed)) => {
+            (false, Some(LossChoice::Smoothed)) => {
                 return Err(config_error(
                     "loss",
                     "smoothed: unknown loss \"smoothed\" for tabular datasets (expected state or action)",
@@ -283,22 +232,6 @@ impl TrainConfig {
                 "algorithm",
                 "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
             ));
-        }
-        if let Some(w) = &self.start {
-            if !matches!(algo, Algorithm::Bundle | Algorithm::Subgradient) {
-                return Err(config_error(
-                    "start",
-                    format!(
-                        "warm starts apply to algorithm bundle and subgradient, not algorithm {name}"
-                    ),
-                ));
-            }
-            if let Some(x) = w.iter().find(|x| !x.is_finite()) {
-                return Err(config_error(
-                    "start",
-                    format!("{x}: weights must be finite"),
-                ));
-            }
         }
         if let Some(s) = &self.select {
             if !algo.is_mmp() {
@@ -317,23 +250,6 @@ impl TrainConfig {
                 return Err(config_error(
                     "select_lambdas",
                     format!("λ = {l} must be finite and > 0"),
-                ));
-            }
-        }
-        if algo == Algorithm::Subgradient {
-            self.subgradient_params().validate()?;
-        }
-        if algo == Algorithm::Learch {
-            if !(self.learch_step.is_finite() && self.learch_step > 0.0) {
-                return Err(config_error(
-                    "learch_step",
-                    format!("{} must be finite and > 0", self.learch_step),
-                ));
-            }
-            if !(self.learch_margin.is_finite() && (0.0..1.0).contains(&self.learch_margin)) {
-                return Err(config_error(
-                    "learch_margin",
-                    format!("{} must lie in [0, 1)", self.learch_margin),
                 ));
             }
         }

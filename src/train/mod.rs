@@ -20,6 +20,7 @@ mod auto;
 mod checkpoint;
 mod config;
 mod latent;
+pub mod learner;
 pub mod remote;
 pub mod summary;
 
@@ -28,22 +29,22 @@ pub use auto::{
     MIN_HELD_OUT_UNITS,
 };
 pub use checkpoint::{Checkpoint, CheckpointWriter, Checkpointing, Training, CHECKPOINT_FORMAT};
-pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig};
+pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig, DEFAULT_LOSS_SIGMA};
 pub use latent::DEFAULT_LATENT_ROUNDS;
+pub use learner::{
+    BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted, FittedCost,
+    FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
+    ProjectionOptions, QpOptions, SubgradientOptions,
+};
 
 use crate::data::GridDataset;
 use crate::io::IoError;
-use crate::learn::bundle::BundleState;
-use crate::learn::learch::{LearchFit, LearchParams};
-use crate::learn::maxent::{Horizon, MaxEntParams};
-use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
-use crate::learn::projection::ProjectionParams;
+use crate::learn::{Control, IterationRecord, Observer, StopReason};
 use crate::learn::{
-    Bounds, Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
+    Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
-use crate::learn::{Control, IterationRecord, LearnerState, Observer, StopReason};
 use crate::model::{CostModel, LossSpec, Model, ModelKind, Origin};
-use crate::report::{finite_value, HorizonReport, Step, TrainingReport};
+use crate::report::HorizonReport;
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;
@@ -122,7 +123,7 @@ impl Dataset {
                 });
             }
         }
-        if config.algorithm == Algorithm::Qp {
+        if config.algorithm() == Algorithm::Qp {
             let variables = self.qp_variables();
             if variables > 50_000 {
                 out.push(Advice::LargeQp { variables });
@@ -310,7 +311,7 @@ pub fn train_from(
                     ));
                 }
                 let mut t = latent::train_latent(g, config, observer)?;
-                t.set_lambda_choice(match config.lambda {
+                t.set_lambda_choice(match config.learner.lambda() {
                     Some(_) => LambdaChoice::Given,
                     None => LambdaChoice::Default(AutoSkip::Waypoints),
                 });
@@ -320,7 +321,7 @@ pub fn train_from(
         let (select, choice) = match auto::plan(dataset, config) {
             auto::LambdaPlan::Fixed(lambda, choice) => {
                 let fixed = TrainConfig {
-                    lambda: Some(lambda),
+                    learner: config.learner.with_lambda(lambda),
                     ..config.clone()
                 };
                 let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
@@ -337,10 +338,7 @@ pub fn train_from(
                 .clone()
                 .or_else(|| config.loss_scale.map(|s| vec![s])),
             folds: select.folds,
-            learner: crate::learn::bundle::BundleParams {
-                tolerance: config.tolerance.max(1e-6),
-                ..config.bundle_params()
-            },
+            learner: config.selection_learner(),
         };
         let selection = match dataset {
             Dataset::Grid(ds) => params
@@ -355,7 +353,7 @@ pub fn train_from(
         };
         let chosen = selection.chosen();
         let final_config = TrainConfig {
-            lambda: Some(chosen.lambda),
+            learner: config.learner.with_lambda(chosen.lambda),
             loss_scale: Some(chosen.loss_scale),
             select: None,
             ..config.clone()
@@ -381,7 +379,7 @@ pub fn train_from(
 pub(crate) fn grid_loss(c: &TrainConfig) -> GridLoss {
     match c.loss {
         Some(LossChoice::Smoothed) => GridLoss::Smoothed {
-            sigma: c.loss_sigma,
+            sigma: c.loss_sigma_value(),
         },
         _ => GridLoss::State,
     }
@@ -413,16 +411,6 @@ fn policy_gaps(
                 .map_err(|err| err.at(first + i))?)
         })
         .collect()
-}
-
-/// The QP's report: Clarabel's status and the size of the compact QP.
-fn qp_report(fit: &crate::learn::qp::QpFit) -> TrainingReport {
-    TrainingReport {
-        status: Some(fit.status.name().to_string()),
-        variables: Some(fit.n_variables),
-        constraints: Some(fit.n_constraints),
-        ..Default::default()
-    }
 }
 
 /// The loss recorded in a grid model.
@@ -465,58 +453,31 @@ fn locate_with(e: LearnError, origin: impl Fn(usize) -> Option<(usize, usize)>) 
     }
 }
 
-/// The model record shared by every learner.
-fn base_model(
+/// The model of a fit: the learner's cost model, its objective, iterations and report.
+pub(crate) fn fitted_model(
     c: &TrainConfig,
     kind: ModelKind,
     feature_names: Vec<String>,
-    theta: &[f64],
+    fitted: Fitted,
     loss: LossSpec,
     connectivity: Option<u32>,
 ) -> Model {
-    Model::linear(
+    let mut model = Model::linear(
         kind,
         feature_names,
-        theta,
-        Origin::Learner(c.algorithm),
+        fitted.cost.weights(),
+        Origin::Learner(c.algorithm()),
         c.lambda_value(),
         connectivity,
         loss,
-    )
-}
-
-/// A LEARCH model: `bias` and `weights` are the log-linear part θ, the trees ride along.
-fn learch_model(
-    c: &TrainConfig,
-    kind: ModelKind,
-    feature_names: Vec<String>,
-    fit: LearchFit,
-    loss: LossSpec,
-    connectivity: Option<u32>,
-) -> Model {
-    let mut model = base_model(c, kind, feature_names, &fit.model.theta, loss, connectivity);
-    model.objective = fit.history.last().copied().unwrap_or(f64::NAN);
-    model.iterations = fit.history.len();
-    model.training = TrainingReport {
-        objective_is: Some("mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost".into()),
-        depth: Some(c.learch_depth),
-        step: Some(Step::Size(c.learch_step)),
-        margin: (kind == ModelKind::Grid).then_some(c.learch_margin),
-        trees: Some(fit.model.trees.len()),
-        ..Default::default()
-    };
-    model.cost = CostModel::Learch(fit.model);
-    model
-}
-
-fn learch_params(c: &TrainConfig, margin: f64) -> LearchParams {
-    LearchParams {
-        iterations: c.iterations,
-        step: c.learch_step,
-        depth: c.learch_depth,
-        min_leaf: 5,
-        margin,
+    );
+    model.objective = fitted.report.objective;
+    model.iterations = fitted.report.iterations;
+    model.training = fitted.report.training_report();
+    if let FittedCost::Learch(m) = fitted.cost {
+        model.cost = CostModel::Learch(m);
     }
+    model
 }
 
 /// `x` as JSON, or `null` when it is not finite (JSON has no infinities).
@@ -528,121 +489,18 @@ pub fn finite_or_null(x: f64) -> serde_json::Value {
     }
 }
 
-/// The result of an iterative MMP learner (bundle or subgradient).
-struct MarginFit {
-    weights: Vec<f64>,
-    objective: f64,
-    lower_bound: f64,
-    gap: f64,
-    iterations: usize,
-    oracle_calls: u64,
-    stop: StopReason,
-    /// The learner's own fields of the report.
-    extra: TrainingReport,
-}
-
-/// A checkpoint's learner state.
-fn parse_state<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, TrainError> {
-    serde_json::from_value(v).map_err(|e| TrainError::Checkpoint {
-        field: "state",
-        message: e.to_string(),
-    })
-}
-
-/// Runs the bundle or subgradient learner, from a checkpoint when given.
-fn run_margin<O: crate::learn::MaxOracle + ?Sized>(
-    c: &TrainConfig,
-    examples: &O,
-    bounds: &Bounds,
+/// The learner state to continue from: the checkpoint's, checked against data with `dim`
+/// weights and `n` examples.
+fn resume_state(
     checkpoint: Option<Checkpoint>,
-    observer: &mut dyn Observer,
-) -> Result<MarginFit, TrainError> {
-    let state = match checkpoint {
-        Some(ck) => Some(ck.state_for(bounds.dim(), examples.n_examples())?),
-        None => None,
-    };
-    // the start: a warm start θ₀ projected onto the box, or the box's origin
-    let start = match &c.start {
-        Some(w) if w.len() != bounds.dim() => {
-            return Err(config_error(
-                "start",
-                format!("{} weights, the data has {}", w.len(), bounds.dim()),
-            ))
-        }
-        Some(w) => {
-            let mut w = w.clone();
-            bounds.project(&mut w);
-            w
-        }
-        None => bounds.origin(),
-    };
-    match c.algorithm {
-        Algorithm::Bundle => {
-            let learner = c.bundle_params().validate()?;
-            let state = match state {
-                Some(v) => parse_state::<BundleState>(v)?,
-                None => BundleState::new(start, examples.n_examples()),
-            };
-            let fit = learner.resume(examples, bounds, state, observer)?;
-            Ok(MarginFit {
-                extra: TrainingReport {
-                    planes: Some(fit.state.n_planes()),
-                    ..Default::default()
-                },
-                weights: fit.weights,
-                objective: fit.objective,
-                lower_bound: fit.lower_bound,
-                gap: fit.gap,
-                iterations: fit.iterations,
-                oracle_calls: fit.oracle_calls,
-                stop: fit.stop,
-            })
-        }
-        _ => {
-            let params = c.subgradient_params();
-            let learner = params.clone().validate()?;
-            let state = match state {
-                Some(v) => parse_state::<LearnerState>(v)?,
-                None => LearnerState::new(start, params.seed),
-            };
-            let fit = learner.resume(examples, bounds, state, observer)?;
-            Ok(MarginFit {
-                oracle_calls: fit.state.oracle_calls(examples.n_examples(), params.mode)
-                    + examples.n_examples() as u64,
-                extra: TrainingReport {
-                    step: Some(Step::Rule(params.step.to_string())),
-                    mode: Some(params.mode),
-                    seed: Some(params.seed),
-                    best_objective: finite_value(fit.best_objective),
-                    averaged_objective: finite_value(fit.averaged_objective),
-                    ..Default::default()
-                },
-                weights: fit.weights,
-                objective: fit.objective,
-                lower_bound: fit.lower_bound,
-                gap: fit.gap,
-                iterations: fit.iterations,
-                stop: fit.stop,
-            })
-        }
-    }
+    dim: usize,
+    n: usize,
+) -> Result<Option<LearnerSnapshot>, TrainError> {
+    checkpoint.map(|ck| ck.state_for(dim, n)).transpose()
 }
 
-fn record_margin_fit(c: &TrainConfig, model: &mut Model, fit: &MarginFit) {
-    model.objective = fit.objective;
-    model.iterations = fit.iterations;
-    model.training = TrainingReport {
-        tolerance: Some(c.tolerance),
-        stop: Some(fit.stop),
-        lower_bound: finite_value(fit.lower_bound),
-        gap: finite_value(fit.gap),
-        relative_gap: finite_value(fit.gap / fit.objective.abs().max(1e-12)),
-        oracle_calls: Some(fit.oracle_calls),
-        ..fit.extra.clone()
-    };
-}
-
-/// Trains with a validated configuration and fixed λ and loss (no selection).
+/// Trains with a validated configuration and fixed λ and loss (no selection): prepares the
+/// examples, fits them through the learner's [`Fit`] and builds the model.
 fn train_checked(
     dataset: &Dataset,
     c: &TrainConfig,
@@ -655,174 +513,72 @@ fn train_checked(
         history: Vec::new(),
         stopped: false,
     };
-    let mut stop = StopReason::Iterations;
-    let model = match dataset {
+    let learner = c.learner.as_fit();
+    let (model, stop) = match dataset {
         Dataset::Grid(ds) => {
             let scale = c.loss_scale.unwrap_or(1.0);
             let examples = ds
                 .examples(grid_loss(c), scale)
                 .map_err(|e| locate(ds, e))?;
             let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
-            let spec = grid_spec(c);
-            let conn = Some(ds.connectivity.count());
-            let names = ds.feature_names.clone();
-            let mut model = match c.algorithm {
-                Algorithm::Learch => {
-                    let fit = learch_params(c, c.learch_margin)
-                        .fit_observed(&examples, &mut rec)
-                        .map_err(|e| locate(ds, e))?;
-                    learch_model(c, ModelKind::Grid, names, fit, spec, conn)
-                }
-                Algorithm::MaxEnt => {
-                    let horizon = match c.horizon {
-                        Some(h) => GridHorizon::Steps(h),
-                        None => GridHorizon::Factor(2.0),
-                    };
-                    let fit = GridMaxEntParams {
-                        lambda: c.lambda_value(),
-                        iterations: c.iterations,
-                        horizon,
-                        ..Default::default()
-                    }
-                    .fit_observed(&examples, &ds.bounds(0.0, POSITIVITY_EPSILON), &mut rec)
-                    .map_err(|e| locate(ds, e))?;
-                    let spec = LossSpec {
-                        kind: "none".into(),
-                        scale: 0.0,
-                    };
-                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
-                    model.objective = fit.objective;
-                    model.iterations = fit.iterations;
-                    model.training = TrainingReport {
-                        objective_is: Some(
-                            "mean negative log-likelihood of the expert paths + λ/2‖θ‖²".into(),
-                        ),
-                        projected_gradient: finite_value(fit.projected_gradient),
-                        history: Some(fit.history.clone()),
-                        horizon: Some(match horizon {
-                            GridHorizon::Steps(h) => HorizonReport::Steps(h),
-                            GridHorizon::Factor(f) => {
-                                HorizonReport::Rule(format!("{f} × expert moves"))
-                            }
-                        }),
-                        ..Default::default()
-                    };
-                    model
-                }
-                Algorithm::Qp => {
-                    let tab: Vec<TabularExample> = examples
-                        .iter()
-                        .enumerate()
-                        .map(|(i, e)| e.to_tabular().map_err(|e| locate(ds, e.at(i))))
-                        .collect::<Result<_, _>>()?;
-                    let fit = c.qp_params().fit_observed(&tab, &bounds, &mut rec)?;
-                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
-                    model.objective = fit.objective;
-                    model.iterations = fit.iterations as usize;
-                    model.training = qp_report(&fit);
-                    model
-                }
-                Algorithm::Bundle | Algorithm::Subgradient => {
-                    let fit = run_margin(c, &examples, &bounds, checkpoint, &mut rec).map_err(
-                        |e| match e {
-                            TrainError::Learn(l) => locate(ds, l),
-                            e => e,
-                        },
-                    )?;
-                    stop = fit.stop;
-                    let mut model = base_model(c, ModelKind::Grid, names, &fit.weights, spec, conn);
-                    record_margin_fit(c, &mut model, &fit);
-                    model
-                }
-                Algorithm::Projection => unreachable!("refused by validate()"),
+            let problem = Problem {
+                examples: Examples::Grid(&examples),
+                bounds: &bounds,
+                horizon: c.horizon,
             };
+            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
+            let fitted = learner
+                .fit(problem, resume, &mut rec)
+                .map_err(|e| match e {
+                    TrainError::Learn(l) => locate(ds, l),
+                    e => e,
+                })?;
+            let spec = if learner.records_loss(problem.examples) {
+                grid_spec(c)
+            } else {
+                LossSpec {
+                    kind: "none".into(),
+                    scale: 0.0,
+                }
+            };
+            let stop = fitted.report.stop;
+            let conn = Some(ds.connectivity.count());
+            let mut model = fitted_model(
+                c,
+                ModelKind::Grid,
+                ds.feature_names.clone(),
+                fitted,
+                spec,
+                conn,
+            );
             model.training.examples = Some(examples.len());
             model.training.maps = Some(ds.maps.len());
-            model
+            (model, stop)
         }
         Dataset::Tabular(ds) => {
             let kind = tabular_loss(c);
             let original = ds.examples(kind, c.loss_scale)?;
-            // MaxEnt runs its own finite-horizon soft backups; every other learner trains on
+            // every learner but one that plans over the horizon itself (MaxEnt) trains on
             // the time-unrolled MDP
             let unrolled = match c.horizon {
-                Some(h) if c.algorithm != Algorithm::MaxEnt => {
+                Some(h) if !learner.own_horizon() => {
                     Some(ds.unrolled_examples(kind, c.loss_scale, h)?)
                 }
                 _ => None,
             };
             let examples: &[TabularExample] = unrolled.as_deref().unwrap_or(&original);
             let bounds = ds.bounds();
+            let problem = Problem {
+                examples: Examples::Tabular(examples),
+                bounds: &bounds,
+                horizon: c.horizon,
+            };
+            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
+            let fitted = learner.fit(problem, resume, &mut rec)?;
+            let stop = fitted.report.stop;
             let spec = tabular_spec(c, ds.loss, ds.loss_scale);
             let names = tabular_feature_names(bounds.dim());
-            let mut model = match c.algorithm {
-                Algorithm::Learch => {
-                    // tabular LEARCH adds the loss to the reward: no multiplicative margin
-                    let fit = learch_params(c, 0.0).fit_tabular_observed(examples, &mut rec)?;
-                    learch_model(c, ModelKind::Tabular, names, fit, spec, None)
-                }
-                Algorithm::MaxEnt => {
-                    let horizon = match c.horizon {
-                        Some(h) => Horizon::Finite(h),
-                        None => Horizon::Discounted { tolerance: 1e-10 },
-                    };
-                    let fit = MaxEntParams {
-                        lambda: c.lambda_value(),
-                        iterations: c.iterations,
-                        horizon,
-                        ..Default::default()
-                    }
-                    .fit_observed(examples, &mut rec)?;
-                    stop = fit.stop;
-                    let mut model =
-                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
-                    model.objective = fit.objective;
-                    model.iterations = fit.iterations;
-                    model.training = TrainingReport {
-                        gradient_norm: finite_value(fit.gradient_norm),
-                        ..Default::default()
-                    };
-                    model
-                }
-                Algorithm::Projection => {
-                    let fit = ProjectionParams {
-                        epsilon: c.tolerance.max(1e-12),
-                        max_iterations: c.iterations,
-                    }
-                    .fit_observed(examples, &mut rec)?;
-                    let mut model =
-                        base_model(c, ModelKind::Tabular, names, &fit.best_reward, spec, None);
-                    model.objective = fit.best_distance;
-                    model.iterations = fit.margins.len();
-                    model.training = TrainingReport {
-                        objective_is: Some("distance of the best single reward's feature expectations to the expert's".into()),
-                        converged: Some(fit.converged),
-                        margins: Some(fit.margins.clone()),
-                        mixture: Some(fit.mixture.clone()),
-                        mixture_distance: finite_value(fit.mixture_distance),
-                        rewards: Some(fit.rewards.clone()),
-                        ..Default::default()
-                    };
-                    model
-                }
-                Algorithm::Qp => {
-                    let fit = c.qp_params().fit_observed(examples, &bounds, &mut rec)?;
-                    let mut model =
-                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
-                    model.objective = fit.objective;
-                    model.iterations = fit.iterations as usize;
-                    model.training = qp_report(&fit);
-                    model
-                }
-                Algorithm::Bundle | Algorithm::Subgradient => {
-                    let fit = run_margin(c, examples, &bounds, checkpoint, &mut rec)?;
-                    stop = fit.stop;
-                    let mut model =
-                        base_model(c, ModelKind::Tabular, names, &fit.weights, spec, None);
-                    record_margin_fit(c, &mut model, &fit);
-                    model
-                }
-            };
+            let mut model = fitted_model(c, ModelKind::Tabular, names, fitted, spec, None);
             model.training.examples = Some(examples.len());
             model.training.horizon = c.horizon.map(HorizonReport::Steps);
             // how far the demonstrated actions are from optimal under the learned reward
@@ -830,13 +586,15 @@ fn train_checked(
             let demos: Vec<&[Demo]> = ds.examples.iter().map(|r| r.demos.as_slice()).collect();
             let gaps = policy_gaps(&model, &original, &demos, 0)?;
             model.training.expert_policy_gap = Some(gaps);
-            model
+            (model, stop)
         }
     };
     let seconds = start.elapsed().as_secs_f64();
-    if rec.stopped {
-        stop = StopReason::Interrupted;
-    }
+    let stop = if rec.stopped {
+        StopReason::Interrupted
+    } else {
+        stop
+    };
     let mut model = model;
     model.training.seconds = Some(seconds);
     Ok(Trained {

@@ -15,9 +15,9 @@
 //! implements [`RemoteOracle`]. The driver never sees a map.
 
 use super::{
-    base_model, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged, record_margin_fit,
-    run_margin, tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset,
-    DatasetFormat, Recording, TrainConfig, TrainError, Trained,
+    fitted_model, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged, resume_state,
+    tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset, DatasetFormat,
+    Examples, LearnerParams, Problem, Recording, TrainConfig, TrainError, Trained,
 };
 pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
@@ -29,7 +29,6 @@ use crate::learn::{
 };
 use crate::learn::{Observer, StopReason};
 use crate::model::{Model, ModelKind};
-use crate::train::Algorithm;
 use std::cell::RefCell;
 use std::ops::Range;
 use std::path::Path;
@@ -393,16 +392,10 @@ impl TrainConfig {
     pub fn validate_remote(&self, kind: ModelKind) -> Result<(), TrainError> {
         self.validate_for_kind(kind == ModelKind::Grid)?;
         let bad = |option, message: String| Err(super::config_error(option, message));
-        if !matches!(self.algorithm, Algorithm::Bundle | Algorithm::Subgradient) {
-            return bad(
-                "algorithm",
-                format!(
-                    "{}: distributed training runs bundle or subgradient (the learners whose data enter only through per-example planning)",
-                    self.algorithm.name()
-                ),
-            );
+        if !self.learner.resumable() {
+            return Err(super::learner::not_planned(self.algorithm().name()));
         }
-        if self.mode == Some(Mode::Online) {
+        if matches!(&self.learner, LearnerParams::Subgradient(o) if o.mode == Mode::Online) {
             return bad(
                 "mode",
                 "online: online steps plan one example at a time; distributed training runs batch mode".into(),
@@ -475,20 +468,26 @@ pub fn train_remote(
     if let Some(ck) = &checkpoint {
         ck.check_config(config)?;
     }
-    let fit = run_margin(config, &remote, &bounds, checkpoint, &mut rec);
+    let problem = Problem {
+        examples: Examples::Planned(&remote),
+        bounds: &bounds,
+        horizon: config.horizon,
+    };
+    let fit = resume_state(checkpoint, bounds.dim(), n)
+        .and_then(|resume| config.learner.as_fit().fit(problem, resume, &mut rec));
     if let Some(e) = remote.error.into_inner() {
         return Err(e);
     }
     let fit = fit?;
-    let mut model = base_model(
+    let fit_stop = fit.report.stop;
+    let mut model = fitted_model(
         config,
         header.kind,
         header.feature_names.clone(),
-        &fit.weights,
+        fit,
         spec,
         header.connectivity,
     );
-    record_margin_fit(config, &mut model, &fit);
     model.training.examples = Some(n);
     match header.kind {
         ModelKind::Grid => model.training.maps = Some(header.n_parts()),
@@ -505,13 +504,13 @@ pub fn train_remote(
         stop: if rec.stopped {
             StopReason::Interrupted
         } else {
-            fit.stop
+            fit_stop
         },
         selection: None,
         lambda_choice: super::LambdaChoice::Given,
         seconds,
     };
-    t.set_lambda_choice(match config.lambda {
+    t.set_lambda_choice(match config.learner.lambda() {
         Some(_) => super::LambdaChoice::Given,
         None => super::LambdaChoice::Default(super::AutoSkip::Remote),
     });

@@ -31,10 +31,9 @@ impl Default for DaggerConfig {
             every: 8,
             // one λ for every round: the automatic choice would not apply to the
             // warm-started rounds
-            train: TrainConfig {
-                lambda: Some(crate::train::DEFAULT_LAMBDA),
-                ..TrainConfig::default()
-            },
+            train: TrainConfig::from(
+                crate::train::LearnerParams::default().with_lambda(crate::train::DEFAULT_LAMBDA),
+            ),
             baseline: true,
             seed: 1,
         }
@@ -114,15 +113,12 @@ pub fn dagger(
     let mut rounds = Vec::new();
     let mut model;
     let mut round = 0;
-    let warm = matches!(
-        c.train.algorithm,
-        crate::train::Algorithm::Bundle | crate::train::Algorithm::Subgradient
-    );
+    let warm = c.train.learner.resumable();
     let mut start: Option<Vec<f64>> = None;
     loop {
         // retrain on the aggregate, warm-started at the previous round's weights
         let config = TrainConfig {
-            start: start.clone(),
+            learner: c.train.learner.with_start(start.clone()),
             ..c.train.clone()
         };
         model = fit(with_paths(ds, &aggregate), &config)?;
@@ -149,7 +145,7 @@ pub fn dagger(
         let stop = progress(&r) == Control::Stop;
         rounds.push(r);
         if stop || round == c.rounds {
-            model.algorithm = crate::model::Origin::Dagger(c.train.algorithm);
+            model.algorithm = crate::model::Origin::Dagger(c.train.algorithm());
             model.training.dagger = Some(json!({"rounds": rounds, "every": c.every}));
             return Ok(DaggerOutcome {
                 model,

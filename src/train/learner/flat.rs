@@ -1,0 +1,146 @@
+//! Every learner's options side by side, as a command line or keyword arguments give them,
+//! mapped into [`LearnerParams`] once — the one place that knows which learner reads which
+//! option, so that the CLI and Python refuse alike an option the chosen learner ignores.
+
+use super::{
+    BundleOptions, LearchOptions, LearnerParams, MaxEntOptions, ProjectionOptions, QpOptions,
+    SubgradientOptions,
+};
+use crate::learn::subgradient::{Mode, StepRule};
+use crate::learn::Algorithm;
+use crate::train::TrainError;
+
+/// Options as a flat list gives them; `None`: not given (the learner's default).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FlatOptions {
+    pub algorithm: Algorithm,
+    pub lambda: Option<f64>,
+    pub iterations: Option<usize>,
+    pub tolerance: Option<f64>,
+    pub step: Option<StepRule>,
+    pub mode: Option<Mode>,
+    pub seed: Option<u64>,
+    pub learch_depth: Option<usize>,
+    pub learch_step: Option<f64>,
+    pub learch_margin: Option<f64>,
+}
+
+/// The learners that read each option (`iterations` every one).
+const READERS: &[(&str, &[Algorithm])] = &[
+    (
+        "lambda",
+        &[
+            Algorithm::Bundle,
+            Algorithm::Subgradient,
+            Algorithm::Qp,
+            Algorithm::MaxEnt,
+        ],
+    ),
+    (
+        "tolerance",
+        &[
+            Algorithm::Bundle,
+            Algorithm::Subgradient,
+            Algorithm::Projection,
+        ],
+    ),
+    ("step", &[Algorithm::Subgradient]),
+    ("mode", &[Algorithm::Subgradient]),
+    ("seed", &[Algorithm::Subgradient]),
+    ("learch_depth", &[Algorithm::Learch]),
+    ("learch_step", &[Algorithm::Learch]),
+    ("learch_margin", &[Algorithm::Learch]),
+];
+
+/// "a, b and c".
+fn names(learners: &[Algorithm]) -> String {
+    let names: Vec<&str> = learners.iter().map(|a| a.name()).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+impl FlatOptions {
+    /// The chosen learner's options; an option it does not read is an error naming the
+    /// option (ranges are checked by [`LearnerParams::validate`]).
+    pub fn learner(&self) -> Result<LearnerParams, TrainError> {
+        let a = self.algorithm;
+        let given = [
+            ("lambda", self.lambda.is_some()),
+            ("tolerance", self.tolerance.is_some()),
+            ("step", self.step.is_some()),
+            ("mode", self.mode.is_some()),
+            ("seed", self.seed.is_some()),
+            ("learch_depth", self.learch_depth.is_some()),
+            ("learch_step", self.learch_step.is_some()),
+            ("learch_margin", self.learch_margin.is_some()),
+        ];
+        for (option, is_given) in given {
+            let readers = READERS
+                .iter()
+                .find(|(o, _)| *o == option)
+                .map_or(&[][..], |(_, r)| *r);
+            if is_given && !readers.contains(&a) {
+                return Err(crate::train::config_error(
+                    option,
+                    format!(
+                        "applies to algorithm {} only, not algorithm {}",
+                        names(readers),
+                        a.name()
+                    ),
+                ));
+            }
+        }
+        let mut p = LearnerParams::from(a);
+        if let Some(n) = self.iterations {
+            p = p.with_iterations(n);
+        }
+        match &mut p {
+            LearnerParams::Bundle(o) => {
+                *o = BundleOptions {
+                    lambda: self.lambda,
+                    tolerance: self.tolerance.unwrap_or(o.tolerance),
+                    ..o.clone()
+                }
+            }
+            LearnerParams::Subgradient(o) => {
+                *o = SubgradientOptions {
+                    lambda: self.lambda,
+                    tolerance: self.tolerance.unwrap_or(o.tolerance),
+                    step: self.step.unwrap_or(o.step),
+                    mode: self.mode.unwrap_or(o.mode),
+                    seed: self.seed.unwrap_or(o.seed),
+                    ..o.clone()
+                }
+            }
+            LearnerParams::Qp(o) => {
+                *o = QpOptions {
+                    lambda: self.lambda,
+                    ..o.clone()
+                }
+            }
+            LearnerParams::MaxEnt(o) => {
+                *o = MaxEntOptions {
+                    lambda: self.lambda,
+                    ..o.clone()
+                }
+            }
+            LearnerParams::Projection(o) => {
+                *o = ProjectionOptions {
+                    tolerance: self.tolerance.unwrap_or(o.tolerance),
+                    ..o.clone()
+                }
+            }
+            LearnerParams::Learch(o) => {
+                *o = LearchOptions {
+                    depth: self.learch_depth.unwrap_or(o.depth),
+                    step: self.learch_step.unwrap_or(o.step),
+                    margin: self.learch_margin.unwrap_or(o.margin),
+                    ..o.clone()
+                }
+            }
+        }
+        Ok(p)
+    }
+}

@@ -1,0 +1,96 @@
+//! LEARCH / MMPBoost: exponentiated functional gradient with regression trees
+//! ([`crate::learn::learch`]).
+
+use super::{
+    check, check_iterations, not_planned, not_resumable, Examples, Fit, FitDetail, FitReport,
+    Fitted, FittedCost, LearnerSnapshot, Problem,
+};
+use crate::learn::learch::LearchParams;
+use crate::learn::{Observer, StopReason};
+use crate::train::TrainError;
+use serde::{Deserialize, Serialize};
+
+/// LEARCH's options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LearchOptions {
+    /// Trees (iterations).
+    pub iterations: usize,
+    /// Regression-tree depth (0: the log-linear variant).
+    pub depth: usize,
+    /// η of the step η_t = η/√t (> 0).
+    pub step: f64,
+    /// Grid data: the multiplicative margin α ∈ [0, 1) of the loss-augmented cost
+    /// c·(1 − α·m) (tabular data add the loss to the reward instead).
+    pub margin: f64,
+}
+
+impl Default for LearchOptions {
+    fn default() -> Self {
+        LearchOptions {
+            iterations: 500,
+            depth: 3,
+            step: 0.5,
+            margin: 0.5,
+        }
+    }
+}
+
+impl Fit for LearchOptions {
+    fn validate(&self) -> Result<(), TrainError> {
+        check_iterations(self.iterations)?;
+        check(
+            self.step.is_finite() && self.step > 0.0,
+            "learch_step",
+            format!("{} must be finite and > 0", self.step),
+        )?;
+        check(
+            self.margin.is_finite() && (0.0..1.0).contains(&self.margin),
+            "learch_margin",
+            format!("{} must lie in [0, 1)", self.margin),
+        )
+    }
+
+    fn fit(
+        &self,
+        problem: Problem<'_>,
+        resume: Option<LearnerSnapshot>,
+        observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        if resume.is_some() {
+            return Err(not_resumable("learch"));
+        }
+        let params = |margin| LearchParams {
+            iterations: self.iterations,
+            step: self.step,
+            depth: self.depth,
+            min_leaf: 5,
+            margin,
+        };
+        let (fit, margin) = match problem.examples {
+            Examples::Grid(e) => (
+                params(self.margin).fit_observed(e, observer)?,
+                Some(self.margin),
+            ),
+            // tabular LEARCH adds the loss to the reward: no multiplicative margin
+            Examples::Tabular(e) => (params(0.0).fit_tabular_observed(e, observer)?, None),
+            Examples::Planned(_) => return Err(not_planned("learch")),
+        };
+        Ok(Fitted {
+            report: FitReport {
+                objective: fit.history.last().copied().unwrap_or(f64::NAN),
+                iterations: fit.history.len(),
+                stop: StopReason::Iterations,
+                oracle_calls: None,
+                certificate: None,
+                detail: FitDetail::Learch {
+                    depth: self.depth,
+                    step: self.step,
+                    margin,
+                    trees: fit.model.trees.len(),
+                },
+            },
+            cost: FittedCost::Learch(fit.model),
+        })
+    }
+}

@@ -1,0 +1,77 @@
+//! Abbeel & Ng's projection method, tabular data ([`crate::learn::projection`]).
+
+use super::{
+    check_iterations, check_tolerance, not_planned, not_resumable, Examples, Fit, FitDetail,
+    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+};
+use crate::learn::projection::ProjectionParams;
+use crate::learn::{Observer, StopReason};
+use crate::train::TrainError;
+use serde::{Deserialize, Serialize};
+
+/// The projection method's options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ProjectionOptions {
+    /// Rounds (one optimal policy each).
+    pub iterations: usize,
+    /// ε: stop once the margin falls below it (floored at 1e-12).
+    pub tolerance: f64,
+}
+
+impl Default for ProjectionOptions {
+    fn default() -> Self {
+        ProjectionOptions {
+            iterations: 500,
+            tolerance: 1e-6,
+        }
+    }
+}
+
+impl Fit for ProjectionOptions {
+    fn validate(&self) -> Result<(), TrainError> {
+        check_iterations(self.iterations)?;
+        check_tolerance(self.tolerance)
+    }
+
+    fn fit(
+        &self,
+        problem: Problem<'_>,
+        resume: Option<LearnerSnapshot>,
+        observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        if resume.is_some() {
+            return Err(not_resumable("projection"));
+        }
+        let examples = match problem.examples {
+            Examples::Tabular(e) => e,
+            Examples::Grid(_) => return Err(crate::train::config_error(
+                "algorithm",
+                "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
+            )),
+            Examples::Planned(_) => return Err(not_planned("projection")),
+        };
+        let fit = ProjectionParams {
+            epsilon: self.tolerance.max(1e-12),
+            max_iterations: self.iterations,
+        }
+        .fit_observed(examples, observer)?;
+        Ok(Fitted {
+            report: FitReport {
+                objective: fit.best_distance,
+                iterations: fit.margins.len(),
+                stop: StopReason::Iterations,
+                oracle_calls: None,
+                certificate: None,
+                detail: FitDetail::Projection {
+                    converged: fit.converged,
+                    margins: fit.margins,
+                    mixture: fit.mixture,
+                    mixture_distance: fit.mixture_distance,
+                    rewards: fit.rewards,
+                },
+            },
+            cost: FittedCost::Linear(fit.best_reward),
+        })
+    }
+}

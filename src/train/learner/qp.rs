@@ -1,0 +1,90 @@
+//! The MMP problem-specific QP, solved exactly by Clarabel ([`crate::learn::qp`]).
+
+use super::{
+    check_iterations, check_positive_lambda, not_planned, not_resumable, Examples, Fit, FitDetail,
+    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+};
+use crate::learn::qp::QpParams;
+use crate::learn::{Observer, StopReason, TabularExample};
+use crate::train::TrainError;
+use serde::{Deserialize, Serialize};
+
+/// The QP's options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct QpOptions {
+    /// λ of λ/2‖w‖² (> 0); `None` as for [`super::BundleOptions::lambda`].
+    pub lambda: Option<f64>,
+    /// Clarabel's interior-point iteration limit (it needs ~20–60).
+    pub iterations: usize,
+}
+
+impl Default for QpOptions {
+    fn default() -> Self {
+        QpOptions {
+            lambda: None,
+            iterations: 500,
+        }
+    }
+}
+
+impl QpOptions {
+    /// The learner's own parameters at the λ of a fixed-λ run.
+    pub fn params(&self) -> QpParams {
+        QpParams {
+            lambda: self.lambda.unwrap_or(crate::train::DEFAULT_LAMBDA),
+            max_iterations: u32::try_from(self.iterations).unwrap_or(u32::MAX),
+            ..Default::default()
+        }
+    }
+}
+
+impl Fit for QpOptions {
+    fn validate(&self) -> Result<(), TrainError> {
+        check_positive_lambda(self.lambda)?;
+        check_iterations(self.iterations)
+    }
+
+    fn fit(
+        &self,
+        problem: Problem<'_>,
+        resume: Option<LearnerSnapshot>,
+        observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        if resume.is_some() {
+            return Err(not_resumable("qp"));
+        }
+        // grid paths become the equivalent tabular examples (one state per cell)
+        let converted: Vec<TabularExample>;
+        let examples = match problem.examples {
+            Examples::Tabular(e) => e,
+            Examples::Grid(g) => {
+                converted = g
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| e.to_tabular().map_err(|e| e.at(i)))
+                    .collect::<Result<_, _>>()?;
+                &converted
+            }
+            Examples::Planned(_) => return Err(not_planned("qp")),
+        };
+        let fit = self
+            .params()
+            .fit_observed(examples, problem.bounds, observer)?;
+        Ok(Fitted {
+            report: FitReport {
+                objective: fit.objective,
+                iterations: fit.iterations as usize,
+                stop: StopReason::Iterations,
+                oracle_calls: None,
+                certificate: None,
+                detail: FitDetail::Qp {
+                    status: fit.status,
+                    variables: fit.n_variables,
+                    constraints: fit.n_constraints,
+                },
+            },
+            cost: FittedCost::Linear(fit.weights),
+        })
+    }
+}
