@@ -1,17 +1,14 @@
-//! One protocol for every learner: each reports its iterations to the observer and stops
-//! after the first when the observer asks; the QP stops when `poll` asks; learners without
-//! a box refuse one instead of ignoring it.
+//! One protocol for every learner (`train::Fit`, reached through `train::LearnerParams`):
+//! each reports its iterations to the observer and stops after the first when the observer
+//! asks; the QP stops when `poll` asks; learners without a box refuse one instead of
+//! ignoring it; a learner that cannot resume refuses a state.
 
-use mmp::learn::bundle::BundleParams;
-use mmp::learn::learch::LearchParams;
-use mmp::learn::maxent::MaxEntParams;
-use mmp::learn::maxent_grid::GridMaxEntParams;
-use mmp::learn::projection::ProjectionParams;
-use mmp::learn::qp::QpParams;
-use mmp::learn::subgradient::SubgradientParams;
-use mmp::learn::{Bounds, Fit, GridExample, GridLoss, LearnError, TabularExample};
-use mmp::learn::{Control, IterationRecord, Observer};
+use mmp::learn::{Bounds, Control, GridExample, GridLoss, IterationRecord, LearnError, Observer};
+use mmp::learn::{LearnerState, TabularExample};
 use mmp::nav::{generate_dataset, NavSynth};
+use mmp::train::{
+    Algorithm, Examples, LearnerParams, LearnerSnapshot, Problem, ProjectionOptions, TrainError,
+};
 
 /// Counts the iterations it sees and stops at the first.
 #[derive(Default)]
@@ -33,11 +30,25 @@ impl Observer for StopAtFirst {
     }
 }
 
-fn stops_after_one<E, L: Fit<E>>(what: &str, l: &L, ex: &[E], b: &Bounds) {
-    let mut o = StopAtFirst::default();
-    l.fit_with(ex, b, &mut o)
-        .unwrap_or_else(|e| panic!("{what}: {e}"));
-    assert_eq!(o.seen, 1, "{what} went on after the observer said stop");
+const ALL: [Algorithm; 6] = [
+    Algorithm::Bundle,
+    Algorithm::Subgradient,
+    Algorithm::Qp,
+    Algorithm::MaxEnt,
+    Algorithm::Projection,
+    Algorithm::Learch,
+];
+
+/// Every learner with its defaults (λ fixed: the seam fits, it does not choose λ);
+/// projection with ε small enough to need more than one round.
+fn learner(a: Algorithm) -> LearnerParams {
+    match LearnerParams::from(a).with_lambda(0.01) {
+        LearnerParams::Projection(_) => LearnerParams::Projection(ProjectionOptions {
+            iterations: 30,
+            tolerance: 1e-9,
+        }),
+        p => p,
+    }
 }
 
 fn tabular() -> Vec<TabularExample> {
@@ -62,63 +73,84 @@ fn grid() -> (Vec<GridExample>, Bounds) {
     )
 }
 
-#[test]
-fn every_learner_reports_and_stops_on_request() {
-    let ex = tabular();
-    let free = Bounds::free(ex[0].features().dim());
-    let bundle = BundleParams::default().validate().unwrap();
-    let sg = SubgradientParams::default().validate().unwrap();
-    stops_after_one("bundle", &bundle, &ex, &free);
-    stops_after_one("subgradient", &sg, &ex, &free);
-    stops_after_one("maxent", &MaxEntParams::default(), &ex, &free);
-    stops_after_one(
-        "projection",
-        &ProjectionParams {
-            epsilon: 1e-9,
-            max_iterations: 30,
-        },
-        &ex,
-        &free,
-    );
-    stops_after_one("learch (tabular)", &LearchParams::default(), &ex, &free);
-    let (gex, gb) = grid();
-    stops_after_one("bundle (grid)", &bundle, &gex, &gb);
-    stops_after_one("maxent (grid)", &GridMaxEntParams::default(), &gex, &gb);
-    stops_after_one(
-        "learch (grid)",
-        &LearchParams::default(),
-        &gex,
-        &Bounds::free(gb.dim()),
-    );
-    // the QP has no iterations of ours: it asks poll() before the solve and every 50 ms
-    // during it, and stops with Interrupted (`tests/reliability.rs` stops a long solve)
-    let mut o = StopAtFirst::default();
-    match QpParams::default().fit_with(&ex, &free, &mut o) {
-        Err(LearnError::Interrupted(0)) => assert_eq!(o.polls, 1),
-        other => panic!("qp went on after the observer said stop: {other:?}"),
+fn problem<'a>(examples: Examples<'a>, bounds: &'a Bounds) -> Problem<'a> {
+    Problem {
+        examples,
+        bounds,
+        horizon: None,
     }
 }
 
 #[test]
-fn learners_without_a_box_refuse_one() {
+fn every_learner_reports_and_stops_on_request() {
+    let ex = tabular();
+    let free = Bounds::free(ex[0].features().dim());
+    let (gex, gb) = grid();
+    for a in ALL {
+        let p = learner(a);
+        p.validate().unwrap();
+        let mut runs = vec![("tabular", problem(Examples::Tabular(&ex), &free))];
+        if a != Algorithm::Projection {
+            runs.push(("grid", problem(Examples::Grid(&gex), &gb)));
+        }
+        for (kind, pr) in runs {
+            let what = format!("{} ({kind})", a.name());
+            let mut o = StopAtFirst::default();
+            let fit = p.as_fit().fit(pr, None, &mut o);
+            if a == Algorithm::Qp {
+                // the QP has no iterations of ours: it asks poll() before the solve and every
+                // 50 ms during it, and stops with Interrupted (`tests/reliability.rs` stops a
+                // long solve)
+                match fit {
+                    Err(TrainError::Learn(LearnError::Interrupted(0))) => assert_eq!(o.polls, 1),
+                    other => panic!("{what} went on after the observer said stop: {other:?}"),
+                }
+                continue;
+            }
+            let fit = fit.unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_eq!(o.seen, 1, "{what} went on after the observer said stop");
+            assert!(fit.report.iterations <= 1, "{what}: {:?}", fit.report);
+            assert_eq!(
+                fit.report.certificate.is_some(),
+                p.resumable(),
+                "{what}: the iterative MMP learners certify their gap"
+            );
+        }
+    }
+}
+
+#[test]
+fn learners_without_a_box_refuse_one_and_only_resumable_ones_take_a_state() {
     let ex = tabular();
     let d = ex[0].features().dim();
     let boxed = Bounds {
         lower: vec![0.0; d],
         upper: vec![f64::INFINITY; d],
     };
-    let mut o = StopAtFirst::default();
-    for e in [
-        MaxEntParams::default().fit_with(&ex, &boxed, &mut o).err(),
-        ProjectionParams {
-            epsilon: 1e-3,
-            max_iterations: 5,
-        }
-        .fit_with(&ex, &boxed, &mut o)
-        .err(),
-        LearchParams::default().fit_with(&ex, &boxed, &mut o).err(),
-    ] {
-        let e = e.expect("a box must be refused").to_string();
+    for a in [Algorithm::MaxEnt, Algorithm::Projection, Algorithm::Learch] {
+        let mut o = StopAtFirst::default();
+        let e = learner(a)
+            .as_fit()
+            .fit(problem(Examples::Tabular(&ex), &boxed), None, &mut o)
+            .expect_err("a box must be refused")
+            .to_string();
         assert!(e.contains("Bounds::free"), "{e}");
+        assert_eq!(o.seen, 0, "{}: refused before any work", a.name());
+    }
+    let free = Bounds::free(d);
+    let state = LearnerSnapshot::Subgradient(LearnerState::new(vec![0.0; d], 0));
+    for a in ALL {
+        let p = learner(a);
+        let got = p.as_fit().fit(
+            problem(Examples::Tabular(&ex), &free),
+            Some(state.clone()),
+            &mut mmp::learn::Silent,
+        );
+        match a {
+            // a subgradient state continues the subgradient method; the bundle method
+            // refuses another learner's state
+            Algorithm::Subgradient => assert!(got.is_ok(), "{got:?}"),
+            _ => assert!(got.is_err(), "{}: took a state it cannot use", a.name()),
+        }
     }
 }

@@ -413,8 +413,10 @@ def train(
     5 paths, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
     one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
     cross-validates whatever it costs. ``callback(record)`` receives each iteration as a dict
-    (``phase`` ``"iteration"``, iteration, objective, best_objective, lower_bound, gap,
-    mean_loss, oracle_calls, weights) and, while a learner without iterations of its own
+    (``phase`` ``"iteration"``, ``weights`` and the fields of ``mmp train --log``'s lines:
+    iteration, objective, best_objective, lower_bound, gap, mean_loss, step_size,
+    subgradient_norm, oracle_calls; a number that is not finite yet, such as the gap before
+    the first lower bound, is ``None``) and, while a learner without iterations of its own
     solves (``qp``, every 50 ms) or λ is being chosen, ``{"phase": "waiting", "elapsed_s":
     …}``; returning ``False`` (or any falsy value but ``None``, e.g. ``np.False_``) stops
     training, an exception it raises propagates. ``threads``: the planning threads of this
@@ -455,35 +457,39 @@ def train(
     return _mmp.train(inner, config, callback, ckpt, checkpoint_every, res)
 
 
-_CONFIG_OPTIONS = (
-    "algo", "lam", "loss", "loss_scale", "iterations", "horizon", "tolerance", "threads",
-    "seed", "step", "mode", "select",
-)
+def _select_flag(value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"select: expected True or False, got {value!r}")
+    return bool(value)
+
+
+# The training options of `train` (its signature spells them for users) with the conversion
+# and range check of each, by name: the one list that `_options`, `_checked_options` and
+# `_mmp.Config` (which takes them as keywords) agree on (`tests/test_api.py` checks it).
+_TRAINING_OPTIONS: Mapping[str, Callable[[Any], Any]] = {
+    "algo": lambda v: _c.text(v, "algo", allow_none=False),
+    "lam": lambda v: _c.number(v, "lam", allow_none=True),
+    "loss": lambda v: _c.text(v, "loss"),
+    "loss_scale": lambda v: _c.number(v, "loss_scale", allow_none=True),
+    "iterations": lambda v: _c.integer(v, "iterations", minimum=1, allow_none=True),
+    "horizon": lambda v: _c.integer(v, "horizon", minimum=1, allow_none=True),
+    "tolerance": lambda v: _c.number(v, "tolerance", allow_none=True),
+    "threads": lambda v: _c.integer(v, "threads", minimum=1, maximum=4096, allow_none=True),
+    "seed": lambda v: _c.integer(v, "seed", allow_none=True),
+    "step": lambda v: _c.text(v, "step"),
+    "mode": lambda v: _c.text(v, "mode"),
+    "select": _select_flag,
+}
 
 
 def _options(values: Mapping[str, Any]) -> dict:
     """The configuration's keyword arguments, for building the same Config on a worker."""
-    return {k: values[k] for k in _CONFIG_OPTIONS}
+    return {k: values[k] for k in _TRAINING_OPTIONS}
 
 
 def _checked_options(values: Mapping[str, Any]) -> dict:
     """:func:`_options` with every value converted and range-checked by name."""
-    o = _options(values)
-    o["algo"] = _c.text(o["algo"], "algo", allow_none=False)
-    o["lam"] = _c.number(o["lam"], "lam", allow_none=True)
-    o["loss"] = _c.text(o["loss"], "loss")
-    o["loss_scale"] = _c.number(o["loss_scale"], "loss_scale", allow_none=True)
-    o["iterations"] = _c.integer(o["iterations"], "iterations", minimum=1, allow_none=True)
-    o["horizon"] = _c.integer(o["horizon"], "horizon", minimum=1, allow_none=True)
-    o["tolerance"] = _c.number(o["tolerance"], "tolerance", allow_none=True)
-    o["threads"] = _c.integer(o["threads"], "threads", minimum=1, maximum=4096, allow_none=True)
-    o["seed"] = _c.integer(o["seed"], "seed", allow_none=True)
-    o["step"] = _c.text(o["step"], "step")
-    o["mode"] = _c.text(o["mode"], "mode")
-    if not isinstance(o["select"], (bool, np.bool_)):
-        raise TypeError(f"select: expected True or False, got {o['select']!r}")
-    o["select"] = bool(o["select"])
-    return o
+    return {k: convert(values[k]) for k, convert in _TRAINING_OPTIONS.items()}
 
 
 def dagger(

@@ -620,7 +620,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 def log(r: dict) -> None:
                     print(
                         f"\rround {r['iteration']}: objective {r['best_objective']:.6f} "
-                        f"gap {r['gap']:.2e}",
+                        "gap " + ("-" if r["gap"] is None else f"{r['gap']:.2e}"),
                         end="",
                         file=sys.stderr,
                         flush=True,

@@ -73,13 +73,16 @@ impl Observer for PyObserver {
         let c = self.call(|py| {
             let d = PyDict::new(py);
             d.set_item("phase", "iteration")?;
-            d.set_item("iteration", r.iteration)?;
-            d.set_item("objective", r.objective)?;
-            d.set_item("best_objective", r.best_objective)?;
-            d.set_item("lower_bound", r.lower_bound)?;
-            d.set_item("gap", r.gap)?;
-            d.set_item("mean_loss", r.mean_loss)?;
-            d.set_item("oracle_calls", r.oracle_calls)?;
+            // the fields of the CLI's --log line, serialised once (null → None)
+            if let Ok(serde_json::Value::Object(line)) = serde_json::to_value(r.line()) {
+                for (k, v) in line {
+                    match v {
+                        serde_json::Value::Number(n) if n.is_u64() => d.set_item(k, n.as_u64())?,
+                        serde_json::Value::Number(n) => d.set_item(k, n.as_f64())?,
+                        _ => d.set_item(k, py.None())?,
+                    }
+                }
+            }
             d.set_item("weights", r.weights.to_pyarray(py))?;
             Ok(d)
         });

@@ -100,6 +100,10 @@ def test_library_errors_name_keyword_arguments_not_flags(grid):
         (dict(lam=-1), "lam: -1 must be finite and > 0 for algorithm bundle"),
         (dict(algo="maxent", lam=-0.5), "lam: -0.5 must be finite and ≥ 0 for algorithm maxent"),
         (dict(step="const:5"), "step: applies to algorithm subgradient only"),
+        # an option the learner does not read cannot be given (it used to be ignored)
+        (dict(algo="maxent", seed=3), "seed: applies to algorithm subgradient only, not algorithm maxent"),
+        (dict(algo="qp", tolerance=0.1), "tolerance: applies to algorithm bundle, subgradient and projection only"),
+        (dict(algo="learch", lam=0.1), "lam: applies to algorithm bundle, subgradient, qp and maxent only"),
         (dict(algo="subgradient", step="const:500", lam=0.01), "step: constant step 500"),
         (dict(tolerance=-1.0), "tolerance: -1 must be finite"),
         (dict(algo="projection"), "algo: projection: grid datasets train with"),
@@ -319,3 +323,16 @@ def test_waypoint_runs_cannot_be_checkpointed(grid, tmp_path):
     with pytest.raises(ValueError, match="^checkpoint: the dataset has waypoint demonstrations"):
         mmp.train(sparse, lam=0.01, iterations=3, checkpoint=ck)
     assert not ck.exists()
+
+
+def test_the_training_options_are_one_list():
+    """``mmp.train``'s signature, the conversion table and the extension's ``Config`` name the
+    same training options in the same order (and each has its default in ``train``)."""
+    import inspect
+    import re
+
+    table = list(mmp._TRAINING_OPTIONS)
+    params = list(inspect.signature(mmp.train).parameters)
+    assert params[1 : 1 + len(table)] == table, params
+    config = re.findall(r"(\w+)=", mmp._mmp.Config.__text_signature__)
+    assert config == table, config

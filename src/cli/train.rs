@@ -5,8 +5,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Mode, StepRule};
 use mmp::learn::{Control, IterationRecord, Observer, StopReason};
 use mmp::train::{
-    finite_or_null, Algorithm, Checkpoint, Checkpointing, Dataset, FlatOptions, LossChoice,
-    SelectConfig, TrainConfig, Training,
+    Algorithm, Checkpoint, Checkpointing, Dataset, FlatOptions, LossChoice, SelectConfig,
+    TrainConfig, Training,
 };
 use serde_json::json;
 use std::io::IsTerminal;
@@ -216,18 +216,8 @@ impl Observer for TrainObserver {
             r.best_objective, r.gap
         ));
         if let Some(log) = &mut self.log {
-            let line = json!({
-                "iteration": r.iteration,
-                "objective": r.objective,
-                "best_objective": r.best_objective,
-                "lower_bound": finite_or_null(r.lower_bound),
-                "gap": finite_or_null(r.gap),
-                "mean_loss": r.mean_loss,
-                "step_size": r.step_size,
-                "subgradient_norm": r.subgradient_norm,
-                "oracle_calls": r.oracle_calls,
-                "elapsed_s": self.start.elapsed().as_secs_f64(),
-            });
+            let mut line = serde_json::to_value(r.line()).unwrap_or_default();
+            line["elapsed_s"] = json!(self.start.elapsed().as_secs_f64());
             if !log.write(&line) {
                 return Control::Stop;
             }

@@ -45,7 +45,6 @@ mod algorithm;
 mod bounds;
 pub mod bundle;
 mod example;
-mod fit;
 mod grid;
 mod lbfgs;
 pub mod learch;
@@ -65,12 +64,13 @@ pub use example::{
     demo_rows, empirical_start, expert_visitation, loss_vector, Demo, LossKind, PolicyGap,
     TabularExample,
 };
-pub use fit::Fit;
 
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use objective::{evaluate, Evaluation, MaxOracle};
-pub use observe::{Control, IterationRecord, Observer, Silent, Snapshot, StopReason};
+pub use observe::{
+    Control, IterationLine, IterationRecord, Observer, Silent, Snapshot, StopReason,
+};
 pub use state::{BundleState, Incumbent, LearnerState, Plane};
 
 use crate::mdp::MdpError;

@@ -27,6 +27,39 @@ pub struct IterationRecord<'a> {
     pub state: Snapshot<'a>,
 }
 
+/// The numbers of an iteration as every front end shows them: the CLI's `--log` line and
+/// the Python callback's dict are this, serialised (a non-finite number — no lower bound
+/// yet, no gap, no mean loss — becomes `null`, `None` in Python).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct IterationLine {
+    pub iteration: usize,
+    pub objective: f64,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    pub mean_loss: f64,
+    pub step_size: f64,
+    pub subgradient_norm: f64,
+    pub oracle_calls: u64,
+}
+
+impl IterationRecord<'_> {
+    /// The record's numbers (without the weights and the state).
+    pub fn line(&self) -> IterationLine {
+        IterationLine {
+            iteration: self.iteration,
+            objective: self.objective,
+            best_objective: self.best_objective,
+            lower_bound: self.lower_bound,
+            gap: self.gap,
+            mean_loss: self.mean_loss,
+            step_size: self.step_size,
+            subgradient_norm: self.subgradient_norm,
+            oracle_calls: self.oracle_calls,
+        }
+    }
+}
+
 /// A learner's resumable state, as an observer sees it (for checkpoints).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Snapshot<'a> {

@@ -19,6 +19,7 @@ use crate::mdp::{Features, Mdp, MdpBuilder};
 use crate::plan::{q_values, Planner, Policy, ValueIteration};
 use crate::rng::Rng;
 use crate::synth::rollout;
+use crate::train::{Examples, FittedCost, LearnerParams, Problem, TrainError};
 
 /// Which feature set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -311,64 +312,60 @@ impl LearnedReward {
     }
 }
 
-/// Fits `learner` on one (unrolled) example with the benchmark's settings.
+impl BenchLearner {
+    /// The benchmark's settings of the learner, through the training pipeline's own
+    /// options: `lambda` and `iterations` where the learner has them.
+    pub fn params(self, lambda: f64, iterations: usize) -> LearnerParams {
+        use crate::train::{
+            LearchOptions, MaxEntOptions, ProjectionOptions, QpOptions, SubgradientOptions,
+        };
+        match self {
+            BenchLearner::Mmp => LearnerParams::Subgradient(SubgradientOptions {
+                lambda: Some(lambda),
+                iterations,
+                tolerance: 0.0,
+                ..Default::default()
+            }),
+            BenchLearner::Qp => LearnerParams::Qp(QpOptions {
+                lambda: Some(lambda),
+                ..Default::default()
+            }),
+            BenchLearner::MaxEnt => LearnerParams::MaxEnt(MaxEntOptions {
+                lambda: Some(lambda),
+                iterations,
+            }),
+            BenchLearner::Learch => LearnerParams::Learch(LearchOptions {
+                iterations,
+                ..Default::default()
+            }),
+            BenchLearner::Projection => LearnerParams::Projection(ProjectionOptions {
+                iterations: 30,
+                tolerance: 1e-3,
+            }),
+        }
+    }
+}
+
+/// Fits `learner` on one (unrolled) example with the benchmark's settings, through the
+/// learner's [`crate::train::Fit`] as training does.
 pub fn fit_learner(
     learner: BenchLearner,
     ex: &TabularExample,
     lambda: f64,
     iterations: usize,
-) -> Result<LearnedReward, crate::learn::LearnError> {
-    use crate::learn::subgradient::SubgradientParams;
-    use crate::learn::Bounds;
-    use crate::learn::Silent;
-    let one = std::slice::from_ref(ex);
-    let free = Bounds::free(ex.features().dim());
-    Ok(match learner {
-        BenchLearner::Learch => LearnedReward::Learch(
-            crate::learn::learch::LearchParams {
-                iterations,
-                ..Default::default()
-            }
-            .fit_tabular_observed(one, &mut Silent)?
-            .model,
-        ),
-        BenchLearner::Qp => LearnedReward::Linear(
-            crate::learn::qp::QpParams {
-                lambda,
-                ..Default::default()
-            }
-            .fit(one, &free)?
-            .weights,
-        ),
-        BenchLearner::Mmp => LearnedReward::Linear(
-            SubgradientParams {
-                lambda,
-                iterations,
-                tolerance: 0.0,
-                ..Default::default()
-            }
-            .validate()?
-            .fit(one, &free, &mut Silent)?
-            .weights,
-        ),
-        BenchLearner::MaxEnt => LearnedReward::Linear(
-            crate::learn::maxent::MaxEntParams {
-                lambda,
-                iterations,
-                horizon: crate::learn::maxent::Horizon::Discounted { tolerance: 1e-10 },
-                ..Default::default()
-            }
-            .fit(one)?
-            .weights,
-        ),
-        BenchLearner::Projection => LearnedReward::Linear(
-            crate::learn::projection::ProjectionParams {
-                epsilon: 1e-3,
-                max_iterations: 30,
-            }
-            .fit(one)?
-            .best_reward,
-        ),
+) -> Result<LearnedReward, TrainError> {
+    let params = learner.params(lambda, iterations);
+    let problem = Problem {
+        examples: Examples::Tabular(std::slice::from_ref(ex)),
+        bounds: &crate::learn::Bounds::free(ex.features().dim()),
+        horizon: None,
+    };
+    let fitted = params
+        .as_fit()
+        .fit(problem, None, &mut crate::learn::Silent)?;
+    Ok(match fitted.cost {
+        FittedCost::Linear(w) => LearnedReward::Linear(w),
+        FittedCost::Learch(m) => LearnedReward::Learch(m),
     })
 }
 
@@ -463,6 +460,8 @@ pub enum BenchError {
     Request(#[from] crate::resources::RequestError),
     #[error(transparent)]
     Learn(#[from] LearnError),
+    #[error(transparent)]
+    Train(#[from] TrainError),
     #[error("interrupted")]
     Interrupted,
 }

@@ -71,7 +71,7 @@ pub(super) fn start_weights(
 
 impl Fit for BundleOptions {
     fn validate(&self) -> Result<(), TrainError> {
-        check_positive_lambda(self.lambda)?;
+        check_positive_lambda(self.lambda, "bundle")?;
         check_iterations(self.iterations)?;
         check_tolerance(self.tolerance)?;
         check_start(&self.start)?;

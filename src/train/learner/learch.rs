@@ -2,8 +2,8 @@
 //! ([`crate::learn::learch`]).
 
 use super::{
-    check, check_iterations, not_planned, not_resumable, Examples, Fit, FitDetail, FitReport,
-    Fitted, FittedCost, LearnerSnapshot, Problem,
+    check, check_iterations, not_planned, not_resumable, require_free, Examples, Fit, FitDetail,
+    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
 };
 use crate::learn::learch::LearchParams;
 use crate::learn::{Observer, StopReason};
@@ -73,7 +73,13 @@ impl Fit for LearchOptions {
                 Some(self.margin),
             ),
             // tabular LEARCH adds the loss to the reward: no multiplicative margin
-            Examples::Tabular(e) => (params(0.0).fit_tabular_observed(e, observer)?, None),
+            Examples::Tabular(e) => {
+                require_free(
+                    problem.bounds,
+                    "LEARCH (costs are positive by construction)",
+                )?;
+                (params(0.0).fit_tabular_observed(e, observer)?, None)
+            }
             Examples::Planned(_) => return Err(not_planned("learch")),
         };
         Ok(Fitted {

@@ -3,8 +3,8 @@
 //! grid data ([`crate::learn::maxent_grid`]).
 
 use super::{
-    check, check_iterations, not_planned, not_resumable, Examples, Fit, FitDetail, FitReport,
-    Fitted, FittedCost, LearnerSnapshot, Problem,
+    check, check_iterations, not_planned, not_resumable, require_free, Examples, Fit, FitDetail,
+    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
 };
 use crate::learn::maxent::{Horizon, MaxEntParams};
 use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
@@ -43,7 +43,7 @@ impl Fit for MaxEntOptions {
             check(
                 l.is_finite() && l >= 0.0,
                 "lambda",
-                format!("{l} must be finite and ≥ 0"),
+                format!("{l} must be finite and ≥ 0 for algorithm maxent"),
             )?;
         }
         check_iterations(self.iterations)
@@ -60,6 +60,7 @@ impl Fit for MaxEntOptions {
         }
         match problem.examples {
             Examples::Tabular(examples) => {
+                require_free(problem.bounds, "tabular MaxEnt")?;
                 let horizon = match problem.horizon {
                     Some(h) => Horizon::Finite(h),
                     None => Horizon::Discounted { tolerance: 1e-10 },

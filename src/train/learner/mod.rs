@@ -505,12 +505,12 @@ pub(crate) fn check(ok: bool, field: &'static str, message: String) -> Result<()
 }
 
 /// λ of a learner that needs λ > 0.
-pub(crate) fn check_positive_lambda(lambda: Option<f64>) -> Result<(), TrainError> {
+pub(crate) fn check_positive_lambda(lambda: Option<f64>, learner: &str) -> Result<(), TrainError> {
     match lambda {
         Some(l) => check(
             l.is_finite() && l > 0.0,
             "lambda",
-            format!("{l} must be finite and > 0"),
+            format!("{l} must be finite and > 0 for algorithm {learner}"),
         ),
         None => Ok(()),
     }
@@ -542,6 +542,18 @@ pub(crate) fn check_start(start: &Option<Vec<f64>>) -> Result<(), TrainError> {
         )),
         None => Ok(()),
     }
+}
+
+/// Learners without a box (tabular MaxEnt, projection, LEARCH) refuse any box but
+/// [`Bounds::free`] rather than ignore it.
+pub(crate) fn require_free(bounds: &Bounds, learner: &str) -> Result<(), TrainError> {
+    let free = bounds.lower.iter().all(|l| *l == f64::NEG_INFINITY)
+        && bounds.upper.iter().all(|u| *u == f64::INFINITY);
+    check(
+        free,
+        "bounds",
+        format!("{learner} optimises over all weights: give Bounds::free"),
+    )
 }
 
 /// The refusal of a checkpoint by a learner that cannot resume.

@@ -1,8 +1,8 @@
 //! Abbeel & Ng's projection method, tabular data ([`crate::learn::projection`]).
 
 use super::{
-    check_iterations, check_tolerance, not_planned, not_resumable, Examples, Fit, FitDetail,
-    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+    check_iterations, check_tolerance, not_planned, not_resumable, require_free, Examples, Fit,
+    FitDetail, FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
 };
 use crate::learn::projection::ProjectionParams;
 use crate::learn::{Observer, StopReason};
@@ -51,6 +51,7 @@ impl Fit for ProjectionOptions {
             )),
             Examples::Planned(_) => return Err(not_planned("projection")),
         };
+        require_free(problem.bounds, "the projection method")?;
         let fit = ProjectionParams {
             epsilon: self.tolerance.max(1e-12),
             max_iterations: self.iterations,

@@ -41,7 +41,7 @@ impl QpOptions {
 
 impl Fit for QpOptions {
     fn validate(&self) -> Result<(), TrainError> {
-        check_positive_lambda(self.lambda)?;
+        check_positive_lambda(self.lambda, "qp")?;
         check_iterations(self.iterations)
     }
 

@@ -61,7 +61,7 @@ impl SubgradientOptions {
 
 impl Fit for SubgradientOptions {
     fn validate(&self) -> Result<(), TrainError> {
-        check_positive_lambda(self.lambda)?;
+        check_positive_lambda(self.lambda, "subgradient")?;
         check_iterations(self.iterations)?;
         check_tolerance(self.tolerance)?;
         check_start(&self.start)?;
