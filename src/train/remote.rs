@@ -14,10 +14,12 @@
 //! The transport (a cluster scheduler, threads, a test double) is the caller's: it
 //! implements [`RemoteOracle`]. The driver never sees a map.
 
+use super::model_of::{
+    grid_spec, locate_with, policy_gaps, resume_state, tabular_feature_names, tabular_spec,
+};
 use super::{
-    fitted_model, grid_loss, grid_spec, locate_with, policy_gaps, read_tagged, resume_state,
-    tabular_feature_names, tabular_loss, tabular_spec, Checkpoint, Dataset, DatasetFormat,
-    Examples, LearnerParams, Problem, Recording, TrainConfig, TrainError, Trained,
+    fitted_model, grid_loss, read_tagged, tabular_loss, Checkpoint, Dataset, Examples,
+    LearnerParams, Problem, Recording, TrainConfig, TrainError, Trained,
 };
 pub use crate::data::DatasetHeader;
 use crate::data::{GridDataset, TabularDataset};
@@ -62,10 +64,10 @@ impl DatasetHeader {
     pub fn read(path: &Path) -> Result<Self, IoError> {
         let (bytes, format) = read_tagged(path)?;
         Ok(match format {
-            DatasetFormat::Grid => crate::io::grid::parse_grid_header(&bytes, path)?,
-            DatasetFormat::Tabular => Self::of(&Dataset::Tabular(
-                crate::io::tabular::parse_tabular(&bytes, path)?,
-            )),
+            ModelKind::Grid => crate::io::grid::parse_grid_header(&bytes, path)?,
+            ModelKind::Tabular => Self::of(&Dataset::Tabular(crate::io::tabular::parse_tabular(
+                &bytes, path,
+            )?)),
         })
     }
 
@@ -182,12 +184,12 @@ impl Shard {
     ) -> Result<Self, TrainError> {
         let (bytes, format) = read_tagged(path)?;
         let part = match format {
-            DatasetFormat::Grid => Dataset::Grid(crate::io::grid::parse_grid_part(
+            ModelKind::Grid => Dataset::Grid(crate::io::grid::parse_grid_part(
                 &bytes,
                 path,
                 Some(parts.clone()),
             )?),
-            DatasetFormat::Tabular => {
+            ModelKind::Tabular => {
                 let t = crate::io::tabular::parse_tabular(&bytes, path)?;
                 Dataset::Tabular(
                     tabular_part(t, parts.clone())

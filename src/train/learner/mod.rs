@@ -9,12 +9,17 @@
 //! the [`Fitted`] result; nothing else changes.
 
 mod bundle;
+mod checks;
 mod flat;
 mod learch;
 mod maxent;
 mod projection;
 mod qp;
+mod report;
 mod subgradient;
+
+pub(crate) use checks::*;
+pub use report::{Certificate, FitDetail, FitReport};
 
 pub use bundle::BundleOptions;
 pub use flat::FlatOptions;
@@ -27,13 +32,9 @@ pub use subgradient::SubgradientOptions;
 use super::TrainError;
 use crate::learn::bundle::BundleState;
 use crate::learn::learch::LearchModel;
-use crate::learn::maxent_grid::GridHorizon;
-use crate::learn::qp::QpStatus;
-use crate::learn::subgradient::{Mode, StepRule};
 use crate::learn::{
-    Algorithm, Bounds, GridExample, LearnerState, MaxOracle, Observer, StopReason, TabularExample,
+    Algorithm, Bounds, GridExample, LearnerState, MaxOracle, Observer, TabularExample,
 };
-use crate::report::{finite_value, HorizonReport, Step, TrainingReport};
 use serde::{Deserialize, Serialize};
 
 /// The learner of a run with its own options (linfa's parameters; Clarabel's one settings
@@ -332,242 +333,4 @@ impl FittedCost {
             FittedCost::Learch(m) => &m.theta,
         }
     }
-}
-
-/// How a fit went, for every learner alike, with what is the learner's own in `detail`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FitReport {
-    /// The objective at the returned weights (see [`FitDetail`] for what it is for the
-    /// learners that do not minimise the MMP objective).
-    pub objective: f64,
-    pub iterations: usize,
-    /// Why the learner stopped (`Iterations` for learners without a stopping rule).
-    pub stop: StopReason,
-    /// Loss-augmented planning calls (the MMP iterative learners).
-    pub oracle_calls: Option<u64>,
-    /// The optimality certificate of the bundle and subgradient methods.
-    pub certificate: Option<Certificate>,
-    pub detail: FitDetail,
-}
-
-/// A proven bound on the optimum: `objective − gap ≤ min ≤ objective`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Certificate {
-    pub lower_bound: f64,
-    /// objective − lower bound (≥ the true suboptimality).
-    pub gap: f64,
-    /// The relative gap asked for.
-    pub tolerance: f64,
-}
-
-/// What only one learner reports.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub enum FitDetail {
-    Bundle {
-        /// Cached cutting planes at the end.
-        planes: usize,
-    },
-    Subgradient {
-        step: StepRule,
-        mode: Mode,
-        seed: u64,
-        /// c(best iterate), c(averaged iterate).
-        best_objective: f64,
-        averaged_objective: f64,
-    },
-    Qp {
-        status: QpStatus,
-        variables: usize,
-        constraints: usize,
-    },
-    /// Tabular MaxEnt.
-    MaxEnt { gradient_norm: f64 },
-    /// Grid MaxEnt: the objective is the mean negative log-likelihood + λ/2‖θ‖².
-    GridMaxEnt {
-        projected_gradient: f64,
-        history: Vec<f64>,
-        horizon: GridHorizon,
-    },
-    /// The projection method: the objective is the best reward's distance to the expert's
-    /// feature expectations.
-    Projection {
-        converged: bool,
-        margins: Vec<f64>,
-        mixture: Vec<f64>,
-        mixture_distance: f64,
-        rewards: Vec<Vec<f64>>,
-    },
-    /// LEARCH: the objective is the last iteration's mean margin violation.
-    Learch {
-        depth: usize,
-        step: f64,
-        /// Grid data: the multiplicative margin α.
-        margin: Option<f64>,
-        trees: usize,
-    },
-}
-
-impl FitReport {
-    /// The model file's `training` fields of this fit (DESIGN §3).
-    pub fn training_report(&self) -> TrainingReport {
-        let mut r = TrainingReport {
-            stop: self.certificate.map(|_| self.stop),
-            oracle_calls: self.oracle_calls,
-            ..Default::default()
-        };
-        if let Some(c) = self.certificate {
-            r.tolerance = Some(c.tolerance);
-            r.lower_bound = finite_value(c.lower_bound);
-            r.gap = finite_value(c.gap);
-            r.relative_gap = finite_value(c.gap / self.objective.abs().max(1e-12));
-        }
-        match &self.detail {
-            FitDetail::Bundle { planes } => r.planes = Some(*planes),
-            FitDetail::Subgradient {
-                step,
-                mode,
-                seed,
-                best_objective,
-                averaged_objective,
-            } => {
-                r.step = Some(Step::Rule(step.to_string()));
-                r.mode = Some(*mode);
-                r.seed = Some(*seed);
-                r.best_objective = finite_value(*best_objective);
-                r.averaged_objective = finite_value(*averaged_objective);
-            }
-            FitDetail::Qp {
-                status,
-                variables,
-                constraints,
-            } => {
-                r.status = Some(status.name().to_string());
-                r.variables = Some(*variables);
-                r.constraints = Some(*constraints);
-            }
-            FitDetail::MaxEnt { gradient_norm } => r.gradient_norm = finite_value(*gradient_norm),
-            FitDetail::GridMaxEnt {
-                projected_gradient,
-                history,
-                horizon,
-            } => {
-                r.objective_is =
-                    Some("mean negative log-likelihood of the expert paths + λ/2‖θ‖²".into());
-                r.projected_gradient = finite_value(*projected_gradient);
-                r.history = Some(history.clone());
-                r.horizon = Some(match horizon {
-                    GridHorizon::Steps(h) => HorizonReport::Steps(*h),
-                    GridHorizon::Factor(f) => HorizonReport::Rule(format!("{f} × expert moves")),
-                });
-            }
-            FitDetail::Projection {
-                converged,
-                margins,
-                mixture,
-                mixture_distance,
-                rewards,
-            } => {
-                r.objective_is = Some(
-                    "distance of the best single reward's feature expectations to the expert's"
-                        .into(),
-                );
-                r.converged = Some(*converged);
-                r.margins = Some(margins.clone());
-                r.mixture = Some(mixture.clone());
-                r.mixture_distance = finite_value(*mixture_distance);
-                r.rewards = Some(rewards.clone());
-            }
-            FitDetail::Learch {
-                depth,
-                step,
-                margin,
-                trees,
-            } => {
-                r.objective_is = Some("mean of cost(expert) − cost of the loss-augmented plan at the last iteration; cost = exp(log-cost), tabular reward = −cost".into());
-                r.depth = Some(*depth);
-                r.step = Some(Step::Size(*step));
-                r.margin = *margin;
-                r.trees = Some(*trees);
-            }
-        }
-        r
-    }
-}
-
-/// `Err` naming `field` unless `ok`.
-pub(crate) fn check(ok: bool, field: &'static str, message: String) -> Result<(), TrainError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(super::config_error(field, message))
-    }
-}
-
-/// λ of a learner that needs λ > 0.
-pub(crate) fn check_positive_lambda(lambda: Option<f64>, learner: &str) -> Result<(), TrainError> {
-    match lambda {
-        Some(l) => check(
-            l.is_finite() && l > 0.0,
-            "lambda",
-            format!("{l} must be finite and > 0 for algorithm {learner}"),
-        ),
-        None => Ok(()),
-    }
-}
-
-/// An iteration budget of at least 1.
-pub(crate) fn check_iterations(iterations: usize) -> Result<(), TrainError> {
-    check(iterations > 0, "iterations", "0: give at least 1".into())
-}
-
-/// A tolerance that is finite and ≥ 0.
-pub(crate) fn check_tolerance(tolerance: f64) -> Result<(), TrainError> {
-    check(
-        tolerance.is_finite() && tolerance >= 0.0,
-        "tolerance",
-        format!("{tolerance} must be finite and ≥ 0"),
-    )
-}
-
-/// A warm start of finite weights.
-pub(crate) fn check_start(start: &Option<Vec<f64>>) -> Result<(), TrainError> {
-    match start
-        .as_ref()
-        .and_then(|w| w.iter().find(|x| !x.is_finite()))
-    {
-        Some(x) => Err(super::config_error(
-            "start",
-            format!("{x}: weights must be finite"),
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Learners without a box (tabular MaxEnt, projection, LEARCH) refuse any box but
-/// [`Bounds::free`] rather than ignore it.
-pub(crate) fn require_free(bounds: &Bounds, learner: &str) -> Result<(), TrainError> {
-    let free = bounds.lower.iter().all(|l| *l == f64::NEG_INFINITY)
-        && bounds.upper.iter().all(|u| *u == f64::INFINITY);
-    check(
-        free,
-        "bounds",
-        format!("{learner} optimises over all weights: give Bounds::free"),
-    )
-}
-
-/// The refusal of a checkpoint by a learner that cannot resume.
-pub(crate) fn not_resumable(name: &str) -> TrainError {
-    super::config_error(
-        "resume",
-        format!("algorithm {name} cannot continue from a checkpoint"),
-    )
-}
-
-/// The refusal of examples planned elsewhere by a learner that needs them here.
-pub(crate) fn not_planned(name: &str) -> TrainError {
-    super::config_error(
-        "algorithm",
-        format!("{name}: distributed training runs bundle or subgradient (the learners whose data enter only through per-example planning)"),
-    )
 }

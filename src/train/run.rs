@@ -1,0 +1,276 @@
+//! A training run: λ chosen or fixed, the examples prepared, the learner fitted through its
+//! [`Fit`](super::Fit), the model built.
+
+use super::auto::{self, AutoSkip, LambdaChoice};
+use super::model_of::*;
+use super::{
+    config_error, latent, Checkpoint, Dataset, Examples, Problem, TrainConfig, TrainError,
+};
+use crate::learn::POSITIVITY_EPSILON;
+use crate::learn::{Control, Demo, IterationRecord, Observer, StopReason, TabularExample};
+use crate::model::{LossSpec, Model, ModelKind};
+use crate::report::HorizonReport;
+use std::time::Instant;
+
+/// One point of the convergence history: iteration, objective at w_t, best objective so
+/// far, the certified lower bound, mean loss-augmented loss at w_t and the planning calls
+/// made so far.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct HistoryPoint {
+    pub iteration: usize,
+    pub objective: f64,
+    pub best_objective: f64,
+    pub lower_bound: f64,
+    pub mean_loss: f64,
+    pub oracle_calls: u64,
+}
+
+/// The outcome of [`train`].
+#[derive(Debug, Clone)]
+pub struct Trained {
+    pub model: Model,
+    /// Per-iteration history of the iterative learners (empty for the others).
+    pub history: Vec<HistoryPoint>,
+    /// Why the learner stopped (`Iterations` for learners without a stopping rule).
+    pub stop: StopReason,
+    /// The cross-validation table when λ was selected.
+    pub selection: Option<crate::select::Selection>,
+    /// Where the model's λ came from.
+    pub lambda_choice: LambdaChoice,
+    pub seconds: f64,
+}
+
+/// Records the history (and whether the caller asked to stop) and forwards to the caller's
+/// observer.
+pub(crate) struct Recording<'a> {
+    pub(crate) inner: &'a mut dyn Observer,
+    pub(crate) history: Vec<HistoryPoint>,
+    pub(crate) stopped: bool,
+}
+
+impl Observer for Recording<'_> {
+    fn observe(&mut self, r: &IterationRecord) -> Control {
+        self.history.push(HistoryPoint {
+            iteration: r.iteration,
+            objective: r.objective,
+            best_objective: r.best_objective,
+            lower_bound: r.lower_bound,
+            mean_loss: r.mean_loss,
+            oracle_calls: r.oracle_calls,
+        });
+        let c = self.inner.observe(r);
+        self.stopped |= c == Control::Stop;
+        c
+    }
+    fn poll(&mut self) -> Control {
+        let c = self.inner.poll();
+        self.stopped |= c == Control::Stop;
+        c
+    }
+}
+
+/// Trains a model on `dataset` with `config` (validated first); `observer` sees every
+/// iteration of the iterative learners and may stop them.
+pub fn train(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    train_from(dataset, config, None, observer)
+}
+
+/// [`train`], continuing from `checkpoint` when given (written by [`CheckpointWriter`] with
+/// the same dataset and configuration, except the iteration budget): the result equals that
+/// of an uninterrupted run.
+pub fn train_from(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    config.validate(dataset)?;
+    if let Some(ck) = &checkpoint {
+        ck.check_config(config)?;
+    }
+    let run = move || -> Result<Trained, TrainError> {
+        if let Dataset::Grid(g) = dataset {
+            if g.has_waypoints() {
+                if checkpoint.is_some() {
+                    return Err(config_error(
+                        "resume",
+                        "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
+                    ));
+                }
+                let mut t = latent::train_latent(g, config, observer)?;
+                t.set_lambda_choice(match config.learner.lambda() {
+                    Some(_) => LambdaChoice::Given,
+                    None => LambdaChoice::Default(AutoSkip::Waypoints),
+                });
+                return Ok(t);
+            }
+        }
+        let (select, choice) = match auto::plan(dataset, config) {
+            auto::LambdaPlan::Fixed(lambda, choice) => {
+                let fixed = TrainConfig {
+                    learner: config.learner.with_lambda(lambda),
+                    ..config.clone()
+                };
+                let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
+                t.set_lambda_choice(choice);
+                return Ok(t);
+            }
+            auto::LambdaPlan::Select(select, choice) => (select, choice),
+        };
+        let params = crate::select::SelectParams {
+            lambdas: select.lambdas.clone(),
+            // a given loss scale is kept (only λ·ℓ matters)
+            loss_scales: select
+                .loss_scales
+                .clone()
+                .or_else(|| config.loss_scale.map(|s| vec![s])),
+            folds: select.folds,
+            learner: config.selection_learner(),
+        };
+        let selection = match dataset {
+            Dataset::Grid(ds) => params
+                .select_grid_observed(ds, grid_loss(config), observer)
+                .map_err(|e| locate(ds, e))?,
+            Dataset::Tabular(ds) => params.select_tabular_observed(
+                ds,
+                tabular_loss(config),
+                config.horizon,
+                observer,
+            )?,
+        };
+        let chosen = selection.chosen();
+        let final_config = TrainConfig {
+            learner: config.learner.with_lambda(chosen.lambda),
+            loss_scale: Some(chosen.loss_scale),
+            select: None,
+            ..config.clone()
+        };
+        let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
+        t.model.training.selection = serde_json::to_value(&selection).ok();
+        t.selection = Some(selection);
+        t.set_lambda_choice(choice);
+        Ok(t)
+    };
+    match config.threads {
+        // a pool of this call's own: the thread count holds for this run only, and
+        // `threads` may differ from call to call in one process
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| config_error("threads", format!("{n}: {e}")))?
+            .install(run),
+        None => run(),
+    }
+}
+
+/// Trains with a validated configuration and fixed λ and loss (no selection): prepares the
+/// examples, fits them through the learner's [`Fit`] and builds the model.
+pub(crate) fn train_checked(
+    dataset: &Dataset,
+    c: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    let start = Instant::now();
+    let mut rec = Recording {
+        inner: observer,
+        history: Vec::new(),
+        stopped: false,
+    };
+    let learner = c.learner.as_fit();
+    let (model, stop) = match dataset {
+        Dataset::Grid(ds) => {
+            let scale = c.loss_scale.unwrap_or(1.0);
+            let examples = ds
+                .examples(grid_loss(c), scale)
+                .map_err(|e| locate(ds, e))?;
+            let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
+            let problem = Problem {
+                examples: Examples::Grid(&examples),
+                bounds: &bounds,
+                horizon: c.horizon,
+            };
+            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
+            let fitted = learner
+                .fit(problem, resume, &mut rec)
+                .map_err(|e| match e {
+                    TrainError::Learn(l) => locate(ds, l),
+                    e => e,
+                })?;
+            let spec = if learner.records_loss(problem.examples) {
+                grid_spec(c)
+            } else {
+                LossSpec {
+                    kind: "none".into(),
+                    scale: 0.0,
+                }
+            };
+            let stop = fitted.report.stop;
+            let conn = Some(ds.connectivity.count());
+            let mut model = fitted_model(
+                c,
+                ModelKind::Grid,
+                ds.feature_names.clone(),
+                fitted,
+                spec,
+                conn,
+            );
+            model.training.examples = Some(examples.len());
+            model.training.maps = Some(ds.maps.len());
+            (model, stop)
+        }
+        Dataset::Tabular(ds) => {
+            let kind = tabular_loss(c);
+            let original = ds.examples(kind, c.loss_scale)?;
+            // every learner but one that plans over the horizon itself (MaxEnt) trains on
+            // the time-unrolled MDP
+            let unrolled = match c.horizon {
+                Some(h) if !learner.own_horizon() => {
+                    Some(ds.unrolled_examples(kind, c.loss_scale, h)?)
+                }
+                _ => None,
+            };
+            let examples: &[TabularExample] = unrolled.as_deref().unwrap_or(&original);
+            let bounds = ds.bounds();
+            let problem = Problem {
+                examples: Examples::Tabular(examples),
+                bounds: &bounds,
+                horizon: c.horizon,
+            };
+            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
+            let fitted = learner.fit(problem, resume, &mut rec)?;
+            let stop = fitted.report.stop;
+            let spec = tabular_spec(c, ds.loss, ds.loss_scale);
+            let names = tabular_feature_names(bounds.dim());
+            let mut model = fitted_model(c, ModelKind::Tabular, names, fitted, spec, None);
+            model.training.examples = Some(examples.len());
+            model.training.horizon = c.horizon.map(HorizonReport::Steps);
+            // how far the demonstrated actions are from optimal under the learned reward
+            // (on the original MDP: the reward is stationary)
+            let demos: Vec<&[Demo]> = ds.examples.iter().map(|r| r.demos.as_slice()).collect();
+            let gaps = policy_gaps(&model, &original, &demos, 0)?;
+            model.training.expert_policy_gap = Some(gaps);
+            (model, stop)
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let stop = if rec.stopped {
+        StopReason::Interrupted
+    } else {
+        stop
+    };
+    let mut model = model;
+    model.training.seconds = Some(seconds);
+    Ok(Trained {
+        model,
+        history: rec.history,
+        stop,
+        selection: None,
+        lambda_choice: LambdaChoice::Given,
+        seconds,
+    })
+}
