@@ -266,19 +266,59 @@ pub struct RewardArray {
     pub values: Vec<f64>,
 }
 
-/// The loss used in training.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The loss used in training, with its scale ℓ (DESIGN §3: `{"kind", "scale"}`, `kind`
+/// `"none"` for a model trained without one, `sigma` beside the smoothed loss's kind).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "LossFile", into = "LossFile")]
 pub struct LossSpec {
-    pub kind: String,
+    /// `None`: trained without a loss (grid MaxEnt, coactive learning).
+    pub loss: Option<crate::learn::Loss>,
     pub scale: f64,
 }
 
 impl Default for LossSpec {
     fn default() -> Self {
         LossSpec {
-            kind: "none".into(),
+            loss: None,
             scale: 0.0,
         }
+    }
+}
+
+/// The `loss` object of a model file.
+#[derive(Serialize, Deserialize)]
+struct LossFile {
+    kind: String,
+    scale: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sigma: Option<f64>,
+}
+
+impl From<LossSpec> for LossFile {
+    fn from(s: LossSpec) -> Self {
+        LossFile {
+            kind: s.loss.map_or("none", |l| l.name()).into(),
+            scale: s.scale,
+            sigma: s.loss.and_then(|l| l.sigma()),
+        }
+    }
+}
+
+impl TryFrom<LossFile> for LossSpec {
+    type Error = String;
+    fn try_from(f: LossFile) -> Result<Self, String> {
+        let loss = match f.kind.as_str() {
+            "none" => None,
+            // the smoothed loss of files written before σ was recorded: the default σ
+            name => Some(
+                crate::learn::Loss::named(name, f.sigma)
+                    .map_err(|e| format!("{}: {}", e.field, e.message))?,
+            ),
+        };
+        Ok(LossSpec {
+            loss,
+            scale: f.scale,
+        })
     }
 }
 

@@ -8,7 +8,7 @@ use crate::model::PyModel;
 use crate::observe::wait_on;
 use crate::observe::PyObserver;
 use mmp::learn::subgradient::StepRule;
-use mmp::train::{Algorithm, FlatOptions, LossChoice, TrainConfig, TrainError};
+use mmp::train::{Algorithm, FlatOptions, TrainConfig, TrainError};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -83,10 +83,7 @@ impl PyConfig {
         .map_err(train_error)?;
         let inner = TrainConfig {
             learner,
-            loss: loss
-                .map(|l| l.parse::<LossChoice>())
-                .transpose()
-                .map_err(|e| parsed("loss", e.to_string()))?,
+            loss: TrainConfig::loss_named(loss, None).map_err(train_error)?,
             loss_scale,
             horizon,
             threads,

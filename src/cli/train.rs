@@ -5,8 +5,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::subgradient::{Mode, StepRule};
 use mmp::learn::{Control, IterationRecord, Observer, StopReason};
 use mmp::train::{
-    Algorithm, Checkpoint, Checkpointing, Dataset, FlatOptions, LossChoice, SelectConfig,
-    TrainConfig, Training,
+    Algorithm, Checkpoint, Checkpointing, Dataset, FlatOptions, SelectConfig, TrainConfig, Training,
 };
 use serde_json::json;
 use std::io::IsTerminal;
@@ -54,8 +53,8 @@ pub struct TrainArgs {
     pub lambda: Option<f64>,
     /// Loss: state | action (tabular) | smoothed (grid; grows with distance from the path).
     /// Default: the dataset's own (tabular), state (grid).
-    #[arg(long, value_enum)]
-    pub loss: Option<LossChoice>,
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(mmp::learn::LOSS_NAMES))]
+    pub loss: Option<String>,
     /// Loss scale ℓ. Default: the dataset's own (tabular), 1 (grid).
     #[arg(long, allow_negative_numbers = true)]
     pub loss_scale: Option<f64>,
@@ -155,9 +154,8 @@ impl TrainArgs {
         .learner()?;
         Ok(TrainConfig {
             learner,
-            loss: self.loss,
+            loss: TrainConfig::loss_named(self.loss.as_deref(), self.loss_sigma)?,
             loss_scale: self.loss_scale,
-            loss_sigma: self.loss_sigma,
             horizon: self.horizon,
             threads: self.threads,
             select: self.select.then(|| SelectConfig {

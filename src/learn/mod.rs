@@ -48,6 +48,7 @@ mod example;
 mod grid;
 mod lbfgs;
 pub mod learch;
+mod loss;
 pub mod maxent;
 pub mod maxent_grid;
 mod objective;
@@ -67,6 +68,7 @@ pub use example::{
 
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
+pub use loss::{Loss, DEFAULT_LOSS_SIGMA, LOSS_NAMES};
 pub use objective::{evaluate, Evaluation, MaxOracle};
 pub use observe::{
     Control, IterationLine, IterationRecord, Observer, Silent, Snapshot, StopReason,

@@ -1,6 +1,6 @@
 //! Checkpoints of the iterative MMP learners, written by an observer (as argmin does).
 
-use super::{LearnerParams, LearnerSnapshot, LossChoice, TrainConfig, TrainError};
+use super::{LearnerParams, LearnerSnapshot, Loss, TrainConfig, TrainError};
 use crate::learn::{Control, IterationRecord, Observer, Snapshot};
 use std::path::{Path, PathBuf};
 
@@ -18,7 +18,7 @@ pub struct Checkpoint {
     /// The learner's options as the user gave them: λ is `None` when it is chosen
     /// automatically (the same data and options choose the same λ again on resume).
     pub learner: LearnerParams,
-    pub loss: Option<LossChoice>,
+    pub loss: Option<Loss>,
     pub loss_scale: Option<f64>,
     /// The learner's state (`None` in a template, before the first write).
     pub state: Option<LearnerSnapshot>,
@@ -32,7 +32,10 @@ struct CheckpointFile {
     #[serde(default = "subgradient_name")]
     learner: String,
     params: serde_json::Value,
-    loss: Option<LossChoice>,
+    loss: Option<String>,
+    /// The smoothed loss's σ (absent in the first checkpoints, which did not record it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    loss_sigma: Option<f64>,
     loss_scale: Option<f64>,
     state: serde_json::Value,
 }
@@ -70,10 +73,15 @@ impl TryFrom<CheckpointFile> for Checkpoint {
                 ))
             }
         };
+        let loss = f
+            .loss
+            .map(|name| Loss::named(&name, f.loss_sigma))
+            .transpose()
+            .map_err(|e| format!("{}: {}", e.field, e.message))?;
         Ok(Checkpoint {
             dataset: f.dataset,
             learner,
-            loss: f.loss,
+            loss,
             loss_scale: f.loss_scale,
             state,
         })
@@ -88,7 +96,8 @@ impl From<Checkpoint> for CheckpointFile {
             dataset: c.dataset,
             learner: c.learner.algorithm().name().into(),
             params: tagged.get("params").cloned().unwrap_or_default(),
-            loss: c.loss,
+            loss: c.loss.map(|l| l.name().to_string()),
+            loss_sigma: c.loss.and_then(|l| l.sigma()),
             loss_scale: c.loss_scale,
             state: c
                 .state

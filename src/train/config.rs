@@ -2,25 +2,9 @@
 
 use super::{config_error, Dataset, LearnerParams, TrainError};
 use crate::learn::bundle::BundleParams;
-use serde::{Deserialize, Serialize};
+use crate::learn::Loss;
 
 pub use crate::learn::Algorithm;
-
-/// The loss (DESIGN §1): `state` and `action` for tabular data, `state` and `smoothed` for
-/// grids.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LossChoice {
-    State,
-    Action,
-    Smoothed,
-}
-
-crate::names::named_enum!(LossChoice, "loss", {
-    State => "state",
-    Action => "action",
-    Smoothed => "smoothed",
-});
 
 /// λ (and loss-scale) selection by cross-validation ([`crate::select`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -63,13 +47,11 @@ pub struct TrainConfig {
     /// The learner and its options (λ among them: `None` lets the MMP learners choose it by
     /// cross-validation when the data allows, [`super::LambdaChoice`]).
     pub learner: LearnerParams,
-    /// Default: the dataset's own (tabular), `State` (grid).
-    pub loss: Option<LossChoice>,
+    /// Default: the dataset's own (tabular), `State` (grid). Tabular data take `State` or
+    /// `Action`, grids `State` or `Smoothed`.
+    pub loss: Option<Loss>,
     /// Loss scale ℓ; default: the dataset's own (tabular), 1 (grid).
     pub loss_scale: Option<f64>,
-    /// Width σ (cells) of the smoothed grid loss (loss `smoothed` only; default
-    /// [`DEFAULT_LOSS_SIGMA`]).
-    pub loss_sigma: Option<f64>,
     /// Tabular data: train on the T-step time-unrolled MDP (MaxEnt: T-step soft backups).
     /// Grid data, MaxEnt only: the most moves a path may take.
     pub horizon: Option<usize>,
@@ -83,9 +65,6 @@ pub struct TrainConfig {
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
     pub latent_rounds: Option<usize>,
 }
-
-/// The smoothed grid loss's default width σ, in cells.
-pub const DEFAULT_LOSS_SIGMA: f64 = 2.0;
 
 impl From<LearnerParams> for TrainConfig {
     /// `learner` with the shared options' defaults.
@@ -108,9 +87,26 @@ impl TrainConfig {
         self.learner.lambda_value()
     }
 
-    /// The width σ of the smoothed grid loss.
-    pub fn loss_sigma_value(&self) -> f64 {
-        self.loss_sigma.unwrap_or(DEFAULT_LOSS_SIGMA)
+    /// The loss named `name` with the smoothed loss's width `sigma`, as a command line or
+    /// keyword arguments give them (`None`: not given); errors name `loss` or `loss_sigma`.
+    pub fn loss_named(name: Option<&str>, sigma: Option<f64>) -> Result<Option<Loss>, TrainError> {
+        let field = |f: &str| {
+            if f == "loss_sigma" {
+                "loss_sigma"
+            } else {
+                "loss"
+            }
+        };
+        match (name, sigma) {
+            (Some(name), _) => Loss::named(name, sigma)
+                .map(Some)
+                .map_err(|e| config_error(field(&e.field), e.message)),
+            (None, Some(s)) => Err(config_error(
+                "loss_sigma",
+                format!("{s}: applies to the smoothed grid loss only (loss smoothed)"),
+            )),
+            (None, None) => Ok(None),
+        }
     }
 
     /// The bundle learner that cross-validation fits (at each candidate λ): the run's
@@ -183,17 +179,11 @@ impl TrainConfig {
                 ));
             }
         }
-        if let Some(sigma) = self.loss_sigma {
+        if let Some(Loss::Smoothed { sigma }) = self.loss {
             if !(sigma.is_finite() && sigma > 0.0) {
                 return Err(config_error(
                     "loss_sigma",
                     format!("{sigma} must be finite and > 0"),
-                ));
-            }
-            if self.loss != Some(LossChoice::Smoothed) {
-                return Err(config_error(
-                    "loss_sigma",
-                    format!("{sigma}: applies to the smoothed grid loss only (loss smoothed)"),
                 ));
             }
         }
@@ -213,13 +203,13 @@ impl TrainConfig {
             return Err(config_error("threads", "0: give at least 1 worker thread"));
         }
         match (grid, self.loss) {
-            (true, Some(LossChoice::Action)) => {
+            (true, Some(Loss::Action)) => {
                 return Err(config_error(
                     "loss",
                     "action: grid datasets take state or smoothed",
                 ))
             }
-            (false, Some(LossChoice::Smoothed)) => {
+            (false, Some(Loss::Smoothed { .. })) => {
                 return Err(config_error(
                     "loss",
                     "smoothed: unknown loss \"smoothed\" for tabular datasets (expected state or action)",

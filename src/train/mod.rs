@@ -39,12 +39,13 @@ pub(crate) use model_of::{fitted_model, grid_loss, tabular_loss};
 pub use run::{train, train_from, HistoryPoint, Trained};
 pub(crate) use run::{train_checked, Recording};
 
+pub use crate::learn::Loss;
 pub use auto::{
     held_out_units, selection_seconds, AutoSkip, LambdaChoice, AUTO_BUDGET_SECONDS, DEFAULT_LAMBDA,
     MIN_HELD_OUT_UNITS,
 };
 pub use checkpoint::{Checkpoint, CheckpointWriter, Checkpointing, Training, CHECKPOINT_FORMAT};
-pub use config::{Algorithm, LossChoice, SelectConfig, TrainConfig, DEFAULT_LOSS_SIGMA};
+pub use config::{Algorithm, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
 pub use learner::{
     BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted, FittedCost,

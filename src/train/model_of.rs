@@ -1,27 +1,19 @@
 //! What the pipeline makes of a fit: the losses of the configuration, the model record
 //! (weights, loss, report) and errors located in the dataset.
 
-use super::{Checkpoint, Fitted, FittedCost, LearnerSnapshot, LossChoice, TrainConfig, TrainError};
+use super::{Checkpoint, Fitted, FittedCost, LearnerSnapshot, TrainConfig, TrainError};
 use crate::data::GridDataset;
-use crate::learn::{Demo, GridLoss, LearnError, LossKind, PolicyGap, TabularExample};
+use crate::learn::{Demo, GridLoss, LearnError, Loss, LossKind, PolicyGap, TabularExample};
 use crate::model::{CostModel, LossSpec, Model, ModelKind, Origin};
 use serde_json::json;
 
 pub(crate) fn grid_loss(c: &TrainConfig) -> GridLoss {
-    match c.loss {
-        Some(LossChoice::Smoothed) => GridLoss::Smoothed {
-            sigma: c.loss_sigma_value(),
-        },
-        _ => GridLoss::State,
-    }
+    c.loss.and_then(|l| l.grid()).unwrap_or(GridLoss::State)
 }
 
+/// The tabular loss the configuration asks for (`None`: the dataset's own).
 pub(crate) fn tabular_loss(c: &TrainConfig) -> Option<LossKind> {
-    match c.loss {
-        Some(LossChoice::State) => Some(LossKind::State),
-        Some(LossChoice::Action) => Some(LossKind::Action),
-        _ => None,
-    }
+    c.loss.and_then(|l| l.tabular())
 }
 
 /// How far the demonstrated actions of each example are from optimal under the model's
@@ -47,7 +39,7 @@ pub(crate) fn policy_gaps(
 /// The loss recorded in a grid model.
 pub(crate) fn grid_spec(c: &TrainConfig) -> LossSpec {
     LossSpec {
-        kind: c.loss.map_or("state", LossChoice::name).into(),
+        loss: Some(c.loss.unwrap_or(Loss::State)),
         scale: c.loss_scale.unwrap_or(1.0),
     }
 }
@@ -55,7 +47,7 @@ pub(crate) fn grid_spec(c: &TrainConfig) -> LossSpec {
 /// The loss recorded in a tabular model (the dataset's unless the config overrides it).
 pub(crate) fn tabular_spec(c: &TrainConfig, loss: LossKind, loss_scale: f64) -> LossSpec {
     LossSpec {
-        kind: tabular_loss(c).unwrap_or(loss).name().into(),
+        loss: Some(tabular_loss(c).unwrap_or(loss).into()),
         scale: c.loss_scale.unwrap_or(loss_scale),
     }
 }

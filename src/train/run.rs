@@ -204,10 +204,7 @@ pub(crate) fn train_checked(
             let spec = if learner.records_loss(problem.examples) {
                 grid_spec(c)
             } else {
-                LossSpec {
-                    kind: "none".into(),
-                    scale: 0.0,
-                }
+                LossSpec::default()
             };
             let stop = fitted.report.stop;
             let conn = Some(ds.connectivity.count());

@@ -194,10 +194,7 @@ pub fn coactive(
             break;
         }
     }
-    let no_loss = LossSpec {
-        kind: "none".into(),
-        scale: 0.0,
-    };
+    let no_loss = LossSpec::default();
     let conn = Some(ds.connectivity.count());
     let names = ds.feature_names.clone();
     let returned = if c.averaged { &mean } else { &theta };
