@@ -8,19 +8,28 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum Advice {
     #[error("example {example}: the demonstrations stop after at most {steps} steps without reaching a terminal, but the discount gives the later steps {:.0}% of the flow, so the expert's visitation is under-counted; train with horizon {steps} (steps) on the {steps}-step time-unrolled MDP", 100.0 * tail)]
+    /// Tabular demonstrations that end before a terminal, where a horizon would model them.
     TruncatedDemos {
+        /// The example, in file order.
         example: usize,
+        /// The longest demonstration, in steps.
         steps: usize,
         /// γ^T, the share of the discounted flow after the demonstrations end.
         tail: f64,
     },
     #[error("the QP has about {variables} variables (one per state of every example) and may take minutes and gigabytes; algorithm bundle reaches the same optimum, with a certified gap, in seconds (Ctrl-C stops the solve)")]
-    LargeQp { variables: usize },
+    /// The QP would be large.
+    LargeQp {
+        /// Its variables, about one per state of every example.
+        variables: usize,
+    },
     /// After training: the learned reward's greedy policy disagrees with most demonstrated
     /// actions of an example ([`Trained::advice`]).
     #[error("example {example}: only {:.1}% of the demonstrated actions are optimal under the learned reward, so the model disagrees with most of the demonstrations; {}", 100.0 * agreement, if *selected { "λ was already chosen by cross-validation: try the action loss, other features, or the maxent learner" } else { "try choosing λ by cross-validation (select), a smaller λ, or the action loss" })]
     PolicyDisagrees {
+        /// The example, in file order.
         example: usize,
+        /// The share of demonstrated actions that are optimal (0–1).
         agreement: f64,
         /// Whether λ was chosen by cross-validation already.
         selected: bool,

@@ -46,7 +46,10 @@ pub enum LambdaChoice {
     Given,
     /// Cross-validation chose it; `automatic`: because no λ was given (rather than asked
     /// for explicitly).
-    Selected { automatic: bool },
+    Selected {
+        /// Whether because no λ was given (rather than asked for explicitly).
+        automatic: bool,
+    },
     /// [`DEFAULT_LAMBDA`], since the automatic choice did not apply.
     Default(AutoSkip),
 }
@@ -57,9 +60,17 @@ pub enum AutoSkip {
     /// The learner does not minimise the MMP objective (MaxEnt, projection, LEARCH).
     Learner(Algorithm),
     /// Too few units to hold out.
-    FewUnits { units: usize, what: &'static str },
+    FewUnits {
+        /// Units (paths, examples or demonstrations) there are to hold out.
+        units: usize,
+        /// What the units are (`paths`, `examples`, `demonstrations`).
+        what: &'static str,
+    },
     /// The selection would take longer than [`AUTO_BUDGET_SECONDS`].
-    Budget { seconds: f64 },
+    Budget {
+        /// The estimated seconds of the selection.
+        seconds: f64,
+    },
     /// Waypoint demonstrations (completed during training; cross-validation needs paths).
     Waypoints,
     /// A warm start was given (its λ is the caller's business).

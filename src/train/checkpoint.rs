@@ -18,7 +18,9 @@ pub struct Checkpoint {
     /// The learner's options as the user gave them: λ is `None` when it is chosen
     /// automatically (the same data and options choose the same λ again on resume).
     pub learner: LearnerParams,
+    /// The loss as the user gave it (`None`: the data's default).
     pub loss: Option<Loss>,
+    /// The loss scale as the user gave it.
     pub loss_scale: Option<f64>,
     /// The learner's state (`None` in a template, before the first write).
     pub state: Option<LearnerSnapshot>,
@@ -329,6 +331,7 @@ pub struct Training<'a> {
 }
 
 impl<'a> Training<'a> {
+    /// A run of `config` on `data`: no checkpoints, the dataset named `<memory>`.
     pub fn new(data: &'a super::Dataset, config: &'a TrainConfig) -> Self {
         Training {
             data,

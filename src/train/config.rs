@@ -9,9 +9,11 @@ pub use crate::learn::Algorithm;
 /// λ (and loss-scale) selection by cross-validation ([`crate::select`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SelectConfig {
+    /// The λ values to try (each > 0).
     pub lambdas: Vec<f64>,
     /// `None`: the dataset's loss scale alone.
     pub loss_scales: Option<Vec<f64>>,
+    /// Folds (≥ 2).
     pub folds: usize,
 }
 

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Training as one library call: dataset → examples → learner → [`Model`].
 //!
 //! ```no_run

@@ -337,7 +337,9 @@ pub trait RemoteOracle {
 /// (the shards' [`Shard::example_weights`] and [`Shard::expert_counts`], concatenated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RemoteExamples {
+    /// β_i, per example.
     pub weights: Vec<f64>,
+    /// F_iᵀμ_i, per example.
     pub expert_counts: Vec<Vec<f64>>,
 }
 

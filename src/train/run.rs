@@ -17,17 +17,24 @@ use std::time::Instant;
 /// made so far.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct HistoryPoint {
+    /// Iteration t (from 1).
     pub iteration: usize,
+    /// c(w_t).
     pub objective: f64,
+    /// The best objective so far.
     pub best_objective: f64,
+    /// The certified lower bound so far (−∞ before one).
     pub lower_bound: f64,
+    /// Mean loss of the loss-augmented plans at w_t.
     pub mean_loss: f64,
+    /// Loss-augmented planning calls so far.
     pub oracle_calls: u64,
 }
 
 /// The outcome of [`train`].
 #[derive(Debug, Clone)]
 pub struct Trained {
+    /// The trained model.
     pub model: Model,
     /// Per-iteration history of the iterative learners (empty for the others).
     pub history: Vec<HistoryPoint>,
@@ -37,6 +44,7 @@ pub struct Trained {
     pub selection: Option<crate::select::Selection>,
     /// Where the model's λ came from.
     pub lambda_choice: LambdaChoice,
+    /// Wall-clock seconds of the run.
     pub seconds: f64,
 }
 

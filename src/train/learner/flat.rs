@@ -13,15 +13,25 @@ use crate::train::TrainError;
 /// Options as a flat list gives them; `None`: not given (the learner's default).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FlatOptions {
+    /// The learner.
     pub algorithm: Algorithm,
+    /// λ (bundle, subgradient, qp, maxent).
     pub lambda: Option<f64>,
+    /// The iteration budget (every learner).
     pub iterations: Option<usize>,
+    /// The relative-gap tolerance (bundle, subgradient) or ε (projection).
     pub tolerance: Option<f64>,
+    /// The step rule (subgradient).
     pub step: Option<StepRule>,
+    /// Batch or online (subgradient).
     pub mode: Option<Mode>,
+    /// The online order's seed (subgradient).
     pub seed: Option<u64>,
+    /// Tree depth (learch).
     pub learch_depth: Option<usize>,
+    /// Step η (learch).
     pub learch_step: Option<f64>,
+    /// Multiplicative margin α (learch).
     pub learch_margin: Option<f64>,
 }
 

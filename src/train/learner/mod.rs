@@ -57,12 +57,18 @@ use serde::{Deserialize, Serialize};
 #[serde(tag = "learner", content = "params", rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum LearnerParams {
+    /// The MMP bundle method (the default).
     Bundle(BundleOptions),
+    /// The MMP subgradient method.
     Subgradient(SubgradientOptions),
+    /// The MMP compact QP (Clarabel).
     Qp(QpOptions),
     #[serde(rename = "maxent")]
+    /// Maximum causal entropy IRL.
     MaxEnt(MaxEntOptions),
+    /// Abbeel & Ng's projection method (tabular data).
     Projection(ProjectionOptions),
+    /// LEARCH with regression trees.
     Learch(LearchOptions),
 }
 
@@ -248,6 +254,7 @@ impl<'a> Examples<'a> {
 /// What a learner fits: the examples, the box of weights and the horizon.
 #[derive(Clone, Copy)]
 pub struct Problem<'a> {
+    /// The examples.
     pub examples: Examples<'a>,
     /// The pipeline's box: the positive-cost box for grids (at the run's loss scale), all
     /// weights for tabular data.
@@ -261,7 +268,9 @@ pub struct Problem<'a> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum LearnerSnapshot {
+    /// The bundle method's state.
     Bundle(BundleState),
+    /// The subgradient method's state.
     Subgradient(LearnerState),
 }
 
@@ -312,7 +321,9 @@ pub trait Fit: Send + Sync {
 /// A learner's result: the cost model and how the fit went.
 #[derive(Debug, Clone)]
 pub struct Fitted {
+    /// The learned cost or reward model.
     pub cost: FittedCost,
+    /// How the fit went.
     pub report: FitReport,
 }
 

@@ -12,6 +12,7 @@ pub struct FitReport {
     /// The objective at the returned weights (see [`FitDetail`] for what it is for the
     /// learners that do not minimise the MMP objective).
     pub objective: f64,
+    /// Iterations run.
     pub iterations: usize,
     /// Why the learner stopped (`Iterations` for learners without a stopping rule).
     pub stop: StopReason,
@@ -19,12 +20,14 @@ pub struct FitReport {
     pub oracle_calls: Option<u64>,
     /// The optimality certificate of the bundle and subgradient methods.
     pub certificate: Option<Certificate>,
+    /// What only this learner reports.
     pub detail: FitDetail,
 }
 
 /// A proven bound on the optimum: `objective − gap ≤ min ≤ objective`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Certificate {
+    /// A proven lower bound on the optimum.
     pub lower_bound: f64,
     /// objective − lower bound (≥ the true suboptimality).
     pub gap: f64,
@@ -36,46 +39,70 @@ pub struct Certificate {
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum FitDetail {
+    /// The bundle method.
     Bundle {
         /// Cached cutting planes at the end.
         planes: usize,
     },
+    /// The subgradient method.
     Subgradient {
+        /// The step rule used.
         step: StepRule,
+        /// Batch or online.
         mode: Mode,
+        /// The online order's seed.
         seed: u64,
         /// c(best iterate), c(averaged iterate).
         best_objective: f64,
+        /// c(averaged iterate).
         averaged_objective: f64,
     },
+    /// The QP.
     Qp {
+        /// Clarabel's status.
         status: QpStatus,
+        /// Variables of the compact QP.
         variables: usize,
+        /// Its constraints.
         constraints: usize,
     },
     /// Tabular MaxEnt.
-    MaxEnt { gradient_norm: f64 },
+    MaxEnt {
+        /// The gradient norm at the end.
+        gradient_norm: f64,
+    },
     /// Grid MaxEnt: the objective is the mean negative log-likelihood + λ/2‖θ‖².
     GridMaxEnt {
+        /// The projected gradient's norm at the end.
         projected_gradient: f64,
+        /// The objective per iteration.
         history: Vec<f64>,
+        /// The path-length horizon used.
         horizon: GridHorizon,
     },
     /// The projection method: the objective is the best reward's distance to the expert's
     /// feature expectations.
     Projection {
+        /// Whether the margin fell below ε.
         converged: bool,
+        /// The margin of each round.
         margins: Vec<f64>,
+        /// The weights of the mixture of policies found.
         mixture: Vec<f64>,
+        /// The mixture's distance to the expert's feature expectations.
         mixture_distance: f64,
+        /// The reward of each round.
         rewards: Vec<Vec<f64>>,
     },
     /// LEARCH: the objective is the last iteration's mean margin violation.
     Learch {
+        /// Tree depth.
         depth: usize,
+        /// Step η of η_t = η/√t.
         step: f64,
         /// Grid data: the multiplicative margin α.
         margin: Option<f64>,
+        /// Trees fitted.
         trees: usize,
     },
 }
