@@ -11,7 +11,9 @@ pub const POSITIVITY_EPSILON: f64 = 0.01;
 /// constraints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
+    /// Lower bound of each weight (−∞: none).
     pub lower: Vec<f64>,
+    /// Upper bound of each weight (+∞: none).
     pub upper: Vec<f64>,
 }
 

@@ -102,9 +102,13 @@ pub struct BundleFit {
     pub lower_bound: f64,
     /// objective − lower bound (≥ the true suboptimality of `weights`).
     pub gap: f64,
+    /// Rounds run.
     pub iterations: usize,
+    /// Loss-augmented planning calls made.
     pub oracle_calls: u64,
+    /// Why the method stopped.
     pub stop: StopReason,
+    /// The state to resume from.
     pub state: BundleState,
 }
 

@@ -18,27 +18,47 @@ use std::sync::Arc;
 #[non_exhaustive]
 pub enum GridMapError {
     #[error("map shape {rows}×{cols}×{dim} has an empty dimension")]
+    /// A map with no rows, columns or features.
     Empty {
+        /// Rows.
         rows: usize,
+        /// Columns.
         cols: usize,
+        /// Features per cell.
         dim: usize,
     },
     #[error("{found} feature values, expected {rows}×{cols}×{dim}")]
+    /// The feature array's length is not rows × columns × features.
     FeatureCount {
+        /// Values given.
         found: usize,
+        /// Rows.
         rows: usize,
+        /// Columns.
         cols: usize,
+        /// Features per cell.
         dim: usize,
     },
     #[error("feature {layer} at cell ({row}, {col}) is {value}: features must be finite and ≥ 0 so that learned costs stay positive")]
+    /// A feature value that is not finite or is negative.
     Feature {
+        /// The feature (layer).
         layer: usize,
+        /// The cell's row.
         row: usize,
+        /// The cell's column.
         col: usize,
+        /// The value.
         value: f32,
     },
     #[error("blocked mask has {found} cells, expected {expected}")]
-    Blocked { found: usize, expected: usize },
+    /// The blocked mask has another number of cells than the map.
+    Blocked {
+        /// Cells in the mask.
+        found: usize,
+        /// Cells of the map.
+        expected: usize,
+    },
 }
 
 /// A feature map: H×W cells with d nonnegative layers, stored cell-major (`(r·W + c)·d + j`)
@@ -185,7 +205,10 @@ pub enum GridLoss {
     State,
     /// m(x) = 1 − exp(−d(x)²/(2σ²)), d = octile distance in cells to the nearest path cell:
     /// the loss grows with the distance from the expert's path.
-    Smoothed { sigma: f64 },
+    Smoothed {
+        /// σ, in cells (> 0).
+        sigma: f64,
+    },
 }
 
 /// A problem with an expert path or example settings; `cell` is the index into the path of
@@ -193,7 +216,9 @@ pub enum GridLoss {
 #[non_exhaustive]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathError {
+    /// The index into the path of the offending cell, when one is at fault.
     pub cell: Option<usize>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -227,6 +252,8 @@ pub(crate) fn check_cell(map: &GridMap, (r, c): (usize, usize)) -> Result<(), St
     Ok(())
 }
 
+/// Checks that `path` is a demonstration on `map`: at least 2 cells, each inside the map and
+/// free, consecutive cells one move apart under `planner`'s connectivity.
 pub fn check_path(
     map: &GridMap,
     path: &[(usize, usize)],

@@ -27,6 +27,7 @@ use serde::{Deserialize, Serialize};
 pub struct LearchModel {
     /// θ of the log-linear part, (bias, w_1..w_d).
     pub theta: Vec<f64>,
+    /// The regression trees, in fitting order.
     pub trees: Vec<Tree>,
     /// η_k per tree.
     pub steps: Vec<f64>,
@@ -106,11 +107,13 @@ type Planned = (Vec<(usize, f64)>, f64);
 /// Parameters of LEARCH.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearchParams {
+    /// Trees to fit (iterations).
     pub iterations: usize,
     /// η of η_t = η/√t.
     pub step: f64,
     /// Tree depth (0: the log-linear variant, no trees).
     pub depth: usize,
+    /// The fewest samples a tree leaf may hold.
     pub min_leaf: usize,
     /// Multiplicative margin α ∈ [0, 1): loss-augmented cost c·(1 − α m).
     pub margin: f64,
@@ -131,7 +134,9 @@ impl Default for LearchParams {
 /// The fit and its history (Σ_i [cost(expert) − cost_aug(plan)] / n per iteration).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearchFit {
+    /// The fitted model.
     pub model: LearchModel,
+    /// Σ_i [cost(expert) − cost_aug(plan)] / n at each iteration.
     pub history: Vec<f64>,
 }
 

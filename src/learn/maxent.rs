@@ -26,7 +26,10 @@ use rayon::prelude::*;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Horizon {
     /// Infinite horizon with the MDP's discount (< 1), solved to this sup-norm tolerance.
-    Discounted { tolerance: f64 },
+    Discounted {
+        /// The sup-norm tolerance of the soft value iteration.
+        tolerance: f64,
+    },
     /// H steps (any discount, including 1).
     Finite(usize),
 }
@@ -177,8 +180,11 @@ pub fn soft_plan(mdp: &Mdp, reward: &[f64], horizon: Horizon) -> Result<SoftPlan
 /// Hyper-parameters of the MaxEnt learner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaxEntParams {
+    /// λ of λ/2‖θ‖² (≥ 0).
     pub lambda: f64,
+    /// L-BFGS iterations.
     pub iterations: usize,
+    /// The soft backups' horizon.
     pub horizon: Horizon,
     /// Stop when ‖∇J‖ falls below this.
     pub gradient_tolerance: f64,
@@ -201,10 +207,15 @@ impl Default for MaxEntParams {
 /// The outcome of a MaxEnt fit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MaxEntFit {
+    /// The learned reward weights θ.
     pub weights: Vec<f64>,
+    /// The objective at θ: mean negative log-likelihood + λ/2‖θ‖².
     pub objective: f64,
+    /// ‖∇‖ at θ.
     pub gradient_norm: f64,
+    /// L-BFGS iterations run.
     pub iterations: usize,
+    /// Why L-BFGS stopped.
     pub stop: super::StopReason,
 }
 

@@ -55,9 +55,11 @@ pub enum GridHorizon {
 /// Hyper-parameters of grid MaxEnt.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridMaxEntParams {
+    /// λ of λ/2‖θ‖² (≥ 0).
     pub lambda: f64,
     /// Projected L-BFGS iterations.
     pub iterations: usize,
+    /// The most moves a path may take.
     pub horizon: GridHorizon,
     /// Stop when the projected gradient's sup-norm falls below this.
     pub gradient_tolerance: f64,
@@ -83,11 +85,13 @@ impl Default for GridMaxEntParams {
 /// The outcome of a grid MaxEnt fit (θ = (bias, w)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridMaxEntFit {
+    /// The learned cost weights θ (bias first).
     pub weights: Vec<f64>,
     /// J(θ): mean negative log-likelihood of the expert paths plus λ/2‖θ‖².
     pub objective: f64,
     /// ‖P(θ − ∇J) − θ‖∞ at the result.
     pub projected_gradient: f64,
+    /// Iterations run.
     pub iterations: usize,
     /// J per iteration (the start first).
     pub history: Vec<f64>,

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Maximum Margin Planning learners (DESIGN §1).
 //!
 //! The objective over reward weights w ∈ W (a box, see [`Bounds`]) is
@@ -108,11 +109,14 @@ pub trait MarginExample: Sync {
 #[error("{field}: {message}")]
 #[non_exhaustive]
 pub struct FieldError {
+    /// The field at fault, as a path into the input (`demos[2][5]`).
     pub field: String,
+    /// What is wrong with it.
     pub message: String,
 }
 
 impl FieldError {
+    /// An error of `field`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         FieldError {
             field: field.into(),
@@ -141,22 +145,66 @@ impl FieldError {
 #[non_exhaustive]
 pub enum LearnError {
     #[error("invalid parameter {name}: {message}")]
-    Param { name: &'static str, message: String },
+    /// A parameter out of range.
+    Param {
+        /// The parameter, by field name.
+        name: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     #[error("the dataset has no examples")]
+    /// No examples to learn from.
     NoExamples,
     #[error("example {example}: {message}")]
-    Example { example: usize, message: String },
+    /// One example cannot be learned from.
+    Example {
+        /// The example, in input order.
+        example: usize,
+        /// What is wrong with it.
+        message: String,
+    },
     #[error("example {example}: planning failed: {source}")]
-    Plan { example: usize, source: PlanError },
+    /// Planning an example failed.
+    Plan {
+        /// The example, in input order.
+        example: usize,
+        /// The planner's error.
+        source: PlanError,
+    },
     #[error("example {example}: {source}")]
-    Mdp { example: usize, source: MdpError },
+    /// An example's MDP is not valid.
+    Mdp {
+        /// The example, in input order.
+        example: usize,
+        /// The MDP's error.
+        source: MdpError,
+    },
     #[error("weights diverged at iteration {iteration} (‖w‖ = {norm:e}); lower the step size")]
-    Diverged { iteration: usize, norm: f64 },
+    /// The iterates grew without bound (a step too large).
+    Diverged {
+        /// The iteration at which it was detected.
+        iteration: usize,
+        /// ‖w‖ then.
+        norm: f64,
+    },
     #[error("QP solver: {status}; {advice}")]
-    Qp { status: String, advice: String },
+    /// The QP solver did not solve the problem.
+    Qp {
+        /// Clarabel's status.
+        status: String,
+        /// What to do about it.
+        advice: String,
+    },
     #[error("{message}")]
-    Unbounded { example: usize, message: String },
+    /// The objective is unbounded below on an example (e.g. a cost that can be driven to −∞).
+    Unbounded {
+        /// The example, in input order.
+        example: usize,
+        /// Why.
+        message: String,
+    },
     #[error("stopped by the caller after iteration {0}")]
+    /// The observer stopped the run after this many iterations.
     Interrupted(usize),
 }
 

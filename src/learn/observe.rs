@@ -9,15 +9,21 @@ use serde::{Deserialize, Serialize};
 /// What an observer sees after every iteration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IterationRecord<'a> {
+    /// Iteration t (from 1).
     pub iteration: usize,
     /// c(w_t) at the current iterate.
     pub objective: f64,
+    /// The best objective so far.
     pub best_objective: f64,
+    /// The certified lower bound so far (−∞ before one).
     pub lower_bound: f64,
+    /// objective − lower bound (+∞ before a bound).
     pub gap: f64,
     /// Mean loss l_i·μ*_i of the loss-augmented solutions at w_t.
     pub mean_loss: f64,
+    /// The step α_t taken (subgradient; 0 for the others).
     pub step_size: f64,
+    /// ‖g_t‖ of the subgradient (0 where there is none).
     pub subgradient_norm: f64,
     /// Loss-augmented planning calls so far (the expensive "max oracle").
     pub oracle_calls: u64,
@@ -32,14 +38,23 @@ pub struct IterationRecord<'a> {
 /// yet, no gap, no mean loss — becomes `null`, `None` in Python).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct IterationLine {
+    /// Iteration t (from 1).
     pub iteration: usize,
+    /// c(w_t).
     pub objective: f64,
+    /// The best objective so far.
     pub best_objective: f64,
+    /// The certified lower bound (non-finite: none yet).
     pub lower_bound: f64,
+    /// objective − lower bound.
     pub gap: f64,
+    /// Mean loss of the loss-augmented plans at w_t.
     pub mean_loss: f64,
+    /// The step α_t.
     pub step_size: f64,
+    /// ‖g_t‖.
     pub subgradient_norm: f64,
+    /// Loss-augmented planning calls so far.
     pub oracle_calls: u64,
 }
 
@@ -63,7 +78,9 @@ impl IterationRecord<'_> {
 /// A learner's resumable state, as an observer sees it (for checkpoints).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Snapshot<'a> {
+    /// The subgradient method's state.
     Subgradient(&'a LearnerState),
+    /// The bundle method's state.
     Bundle(&'a BundleState),
     /// Learners that cannot resume (MaxEnt, LEARCH, projection).
     None,
@@ -98,7 +115,9 @@ impl<'a> IterationRecord<'a> {
 /// Whether to go on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Control {
+    /// Go on.
     Continue,
+    /// Stop after this iteration (the result so far is kept).
     Stop,
 }
 
@@ -108,6 +127,7 @@ pub enum Control {
 /// return [`Control::Stop`]: the learner then stops and returns what it has. Observers are
 /// `Send`: a run with its own thread pool (`TrainConfig::threads`) calls them from that pool.
 pub trait Observer: Send {
+    /// Called after every iteration; `Stop` ends the run.
     fn observe(&mut self, record: &IterationRecord) -> Control;
     /// Asked periodically during long solves that have no iterations to report.
     fn poll(&mut self) -> Control {
@@ -133,7 +153,10 @@ impl<F: FnMut(&IterationRecord) -> Control + Send> Observer for F {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StopReason {
+    /// The iteration budget ran out.
     Iterations,
+    /// The certified relative gap fell below the tolerance (or the learner's own criterion held).
     Converged,
+    /// The observer asked to stop.
     Interrupted,
 }

@@ -24,6 +24,7 @@ use rayon::prelude::*;
 pub struct ProjectionParams {
     /// Stop when t = ‖μ_E − μ̄‖ ≤ epsilon.
     pub epsilon: f64,
+    /// Rounds at most.
     pub max_iterations: usize,
 }
 
@@ -51,7 +52,9 @@ pub struct ProjectionFit {
     pub mixture_distance: f64,
     /// The best single reward and its distance ‖μ_E − μ(π)‖.
     pub best_reward: Vec<f64>,
+    /// The best single reward's distance to the expert's feature expectations.
     pub best_distance: f64,
+    /// Whether the margin fell below ε.
     pub converged: bool,
 }
 

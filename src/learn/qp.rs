@@ -21,6 +21,7 @@ use clarabel::solver::{
 /// Parameters of the QP learner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpParams {
+    /// λ of λ/2‖w‖² (> 0).
     pub lambda: f64,
     /// Interior-point iteration limit.
     pub max_iterations: u32,
@@ -41,6 +42,7 @@ impl Default for QpParams {
 /// The solved QP.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpFit {
+    /// The optimal weights.
     pub weights: Vec<f64>,
     /// The optimal value of the QP (= c(w) at the optimum).
     pub objective: f64,
@@ -48,16 +50,22 @@ pub struct QpFit {
     pub slacks: Vec<f64>,
     /// How well Clarabel solved it (other statuses are errors).
     pub status: QpStatus,
+    /// Interior-point iterations.
     pub iterations: u32,
+    /// Seconds in the solver.
     pub solve_seconds: f64,
+    /// Variables of the compact QP.
     pub n_variables: usize,
+    /// Its constraints.
     pub n_constraints: usize,
 }
 
 /// The status of a solved QP: solved to the tolerance, or at reduced accuracy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum QpStatus {
+    /// Solved to the tolerance.
     Solved,
+    /// Solved at reduced accuracy.
     AlmostSolved,
 }
 
@@ -73,10 +81,15 @@ impl QpStatus {
 
 /// The assembled problem, for inspection and benchmarks.
 pub struct QpProblem {
+    /// P of ½xᵀPx + qᵀx (upper triangle, CSC).
     pub p: CscMatrix<f64>,
+    /// q.
     pub q: Vec<f64>,
+    /// A of Ax + s = b, s in the cones.
     pub a: CscMatrix<f64>,
+    /// b.
     pub b: Vec<f64>,
+    /// Variables.
     pub n_vars: usize,
 }
 

@@ -14,13 +14,16 @@ pub struct LearnerState {
     pub iteration: usize,
     /// Completed individual steps (t of the step rule).
     pub steps: u64,
+    /// The current iterate w_t.
     pub weights: Vec<f64>,
     /// The best point so far and the certified lower bound (stored flat in checkpoints).
     #[serde(flatten)]
     pub incumbent: Incumbent,
     /// Σ_t t·w_t and Σ_t t (the t-weighted average of Lacoste-Julien et al. 2012).
     pub weighted_sum: Vec<f64>,
+    /// Σ_t t.
     pub weight_total: f64,
+    /// The online order's generator state.
     pub rng: u64,
     /// R = √(2 c(w_0)/λ), set at the first evaluation (∞ before).
     #[serde(with = "extended_f64")]
@@ -31,6 +34,7 @@ pub struct LearnerState {
 /// by the bundle and the subgradient learner alike.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Incumbent {
+    /// The best weights so far.
     pub best_weights: Vec<f64>,
     /// c(best_weights); +∞ before the first evaluation.
     #[serde(with = "extended_f64")]

@@ -80,7 +80,9 @@ impl std::fmt::Display for StepRule {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mode {
+    /// Every example each step.
     Batch,
+    /// One example each step, in an order shuffled every epoch.
     Online,
 }
 
@@ -93,7 +95,9 @@ pub struct SubgradientParams {
     pub lambda: f64,
     /// Iteration budget (epochs in online mode).
     pub iterations: usize,
+    /// The step rule α_t.
     pub step: StepRule,
+    /// Batch or online.
     pub mode: Mode,
     /// Seed of the online shuffling.
     pub seed: u64,
@@ -186,16 +190,25 @@ impl LearnerState {
 pub struct SubgradientFit {
     /// The better of the best and the averaged iterate.
     pub weights: Vec<f64>,
+    /// c(w) at the last iterate.
     pub objective: f64,
+    /// The iterate with the lowest objective.
     pub best_weights: Vec<f64>,
+    /// Its objective.
     pub best_objective: f64,
+    /// The t-weighted average iterate.
     pub averaged_weights: Vec<f64>,
+    /// Its objective.
     pub averaged_objective: f64,
+    /// The certified lower bound.
     pub lower_bound: f64,
     /// objective − lower bound (≥ the true suboptimality of `weights`).
     pub gap: f64,
+    /// Iterations run.
     pub iterations: usize,
+    /// Why the method stopped.
     pub stop: StopReason,
+    /// The state to resume from.
     pub state: LearnerState,
 }
 

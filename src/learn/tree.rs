@@ -6,22 +6,32 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Node {
+    /// An inner node.
     Split(Split),
-    Leaf { value: f64 },
+    /// A leaf.
+    Leaf {
+        /// The leaf's value.
+        value: f64,
+    },
 }
 
 /// An inner node: `x[feature] < threshold` goes to node `left`, otherwise to `right`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Split {
+    /// The feature compared.
     pub feature: usize,
+    /// The threshold t.
     pub threshold: f64,
+    /// Node index when x < t.
     pub left: usize,
+    /// Node index otherwise.
     pub right: usize,
 }
 
 /// A regression tree; node 0 is the root.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tree {
+    /// The nodes; node 0 is the root.
     pub nodes: Vec<Node>,
 }
 
