@@ -14,9 +14,13 @@ pub const ACTIONS: [Move; 4] = [Move::Up, Move::Down, Move::Left, Move::Right];
 /// A grid move.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Move {
+    /// Row − 1.
     Up,
+    /// Row + 1.
     Down,
+    /// Column − 1.
     Left,
+    /// Column + 1.
     Right,
 }
 
@@ -53,13 +57,17 @@ impl Move {
 /// A grid world specification (the `mmp solve` input).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridWorld {
+    /// Rows.
     pub rows: usize,
+    /// Columns.
     pub cols: usize,
     /// Reward on entering each cell, row-major.
     pub rewards: Vec<f64>,
     /// Terminal (absorbing) cells, row-major flags.
     pub terminal: Vec<bool>,
+    /// Discount γ ∈ (0, 1].
     pub discount: f64,
+    /// Probability that a move goes to a random other direction.
     pub slip: f64,
 }
 

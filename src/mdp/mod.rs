@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! The Markov decision process model: finite states, per-state action sets, sparse
 //! transitions, discount, absorbing terminals and a start distribution.
 //!
@@ -121,56 +122,129 @@ impl Mdp {
 #[non_exhaustive]
 pub enum MdpError {
     #[error("the MDP has no states")]
+    /// No states.
     NoStates,
     #[error("discount {0} is outside (0, 1]")]
+    /// A discount outside (0, 1].
     Discount(f64),
     #[error("discount 1 needs at least one terminal state")]
+    /// Discount 1 without a terminal state.
     UndiscountedWithoutTerminals,
     #[error("discount 1: no terminal state is reachable from state {state}")]
-    TerminalUnreachable { state: usize },
-    #[error("state {state} is out of range (the MDP has {n_states} states)")]
-    StateOutOfRange { state: usize, n_states: usize },
-    #[error("transition from state {state}, action {action} to state {next}: next state out of range (the MDP has {n_states} states)")]
-    NextStateOutOfRange {
+    /// Discount 1 and no terminal reachable from a state.
+    TerminalUnreachable {
+        /// The state.
         state: usize,
+    },
+    #[error("state {state} is out of range (the MDP has {n_states} states)")]
+    /// A state index out of range.
+    StateOutOfRange {
+        /// The state.
+        state: usize,
+        /// States of the MDP.
+        n_states: usize,
+    },
+    #[error("transition from state {state}, action {action} to state {next}: next state out of range (the MDP has {n_states} states)")]
+    /// A transition to a state out of range.
+    NextStateOutOfRange {
+        /// The state.
+        state: usize,
+        /// The action.
         action: u32,
+        /// The next state given.
         next: usize,
+        /// States of the MDP.
         n_states: usize,
     },
     #[error("action {action} of state {state} is out of range (the MDP has {n_actions} actions)")]
+    /// An action index out of range.
     ActionOutOfRange {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// Actions of the MDP.
         n_actions: usize,
     },
     #[error("transition from state {state}, action {action} to state {next}: probability {p} is negative or not finite")]
+    /// A transition probability that is negative or not finite.
     BadProbability {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// The next state.
         next: usize,
+        /// The probability.
         p: f64,
     },
     #[error("state {state}, action {action}: probabilities sum to {sum}, not 1 (tolerance {tol})")]
+    /// A state-action's probabilities do not sum to 1.
     RowSum {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// Their sum.
         sum: f64,
+        /// The tolerance.
         tol: f64,
     },
     #[error("non-terminal state {state} has no actions")]
-    NoActions { state: usize },
+    /// A non-terminal state without actions.
+    NoActions {
+        /// The state.
+        state: usize,
+    },
     #[error("terminal state {state} has transitions (action {action}); terminals are absorbing and take no actions")]
-    TerminalWithActions { state: usize, action: u32 },
+    /// A terminal state with transitions.
+    TerminalWithActions {
+        /// The state.
+        state: usize,
+        /// The action it has.
+        action: u32,
+    },
     #[error("start distribution has length {len}, expected {n_states}")]
-    StartLength { len: usize, n_states: usize },
+    /// A start distribution of the wrong length.
+    StartLength {
+        /// Its length.
+        len: usize,
+        /// States of the MDP.
+        n_states: usize,
+    },
     #[error("start distribution entry {state} is {p}: negative or not finite")]
-    StartEntry { state: usize, p: f64 },
+    /// A start probability that is negative or not finite.
+    StartEntry {
+        /// The state.
+        state: usize,
+        /// The probability.
+        p: f64,
+    },
     #[error("start distribution sums to {sum}, not 1")]
-    StartSum { sum: f64 },
+    /// A start distribution that does not sum to 1.
+    StartSum {
+        /// Its sum.
+        sum: f64,
+    },
     #[error("features have {rows} rows, expected {expected}")]
-    FeatureRows { rows: usize, expected: usize },
+    /// A feature matrix with the wrong number of rows.
+    FeatureRows {
+        /// Rows given.
+        rows: usize,
+        /// Rows expected (state-action rows, or states).
+        expected: usize,
+    },
     #[error("feature row {row}, column {col} is {value}: not finite")]
-    FeatureNotFinite { row: usize, col: usize, value: f64 },
+    /// A feature that is not finite.
+    FeatureNotFinite {
+        /// The row.
+        row: usize,
+        /// The column (feature).
+        col: usize,
+        /// The value.
+        value: f64,
+    },
     #[error("grid world: {0}")]
+    /// A grid world specification that does not make an MDP.
     Grid(String),
 }

@@ -11,7 +11,9 @@ use super::PlanError;
 /// Neighbourhood of a cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Connectivity {
+    /// The four axis moves (cost: the mean of the two cells' costs).
     Four,
+    /// Also the diagonals (cost × √2).
     Eight,
 }
 
@@ -64,8 +66,11 @@ pub fn move_index(dr: isize, dc: isize) -> Option<usize> {
 /// A grid shape and move rules. Cheap to copy; holds no buffers (see [`GridSearch`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GridPlanner {
+    /// Rows.
     pub rows: usize,
+    /// Columns.
     pub cols: usize,
+    /// The moves allowed.
     pub connectivity: Connectivity,
     /// Allow diagonal moves that pass beside a blocked cell.
     pub corner_cutting: bool,
@@ -74,7 +79,9 @@ pub struct GridPlanner {
 /// A path of cells `(row, col)` from start to goal and its cost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridPath {
+    /// The cells, start first and goal last.
     pub cells: Vec<(usize, usize)>,
+    /// The path's cost: the sum of its moves' costs.
     pub cost: f64,
 }
 

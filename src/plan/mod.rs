@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! The planning oracle: given a reward per state-action row, return the optimal value, a
 //! greedy policy and the visitation frequencies μ of that policy from the start distribution,
 //! i.e. a maximiser of r·μ over the flow polytope G (DESIGN §1). No I/O happens here.
@@ -45,53 +46,116 @@ pub trait Planner: Send + Sync {
 #[non_exhaustive]
 pub enum PlanError {
     #[error("reward has {got} entries, the MDP has {expected} state-action rows")]
-    RewardLength { got: usize, expected: usize },
+    /// A reward vector of the wrong length.
+    RewardLength {
+        /// Entries given.
+        got: usize,
+        /// State-action rows of the MDP.
+        expected: usize,
+    },
     #[error("reward of state {state}, action {action} is {value}: not finite")]
+    /// A reward that is not finite.
     RewardNotFinite {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// The reward.
         value: f64,
     },
     #[error("cost of state {state}, action {action} is {cost}: shortest-path planners need every cost > 0")]
+    /// A cost ≤ 0 for a shortest-path planner.
     NonPositiveCost {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// The cost (−reward).
         cost: f64,
     },
     #[error(
         "cell ({row}, {col}) has cost {cost}: grid costs must be > 0 (use +inf for blocked cells)"
     )]
-    NonPositiveCellCost { row: usize, col: usize, cost: f64 },
+    /// A cell cost ≤ 0 (or not finite) for the grid planner.
+    NonPositiveCellCost {
+        /// The row.
+        row: usize,
+        /// The column.
+        col: usize,
+        /// The cost.
+        cost: f64,
+    },
     #[error("state {state}, action {action} has {successors} successors: this planner needs deterministic dynamics")]
+    /// A stochastic transition for a planner that needs deterministic dynamics.
     NotDeterministic {
+        /// The state.
         state: usize,
+        /// The action.
         action: u32,
+        /// Its successors.
         successors: usize,
     },
     #[error("this planner needs discount 1 (shortest paths to terminals), the MDP has {0}")]
+    /// A discount < 1 for a planner that needs shortest paths (discount 1).
     Discounted(f64),
     #[error("value iteration did not converge in {sweeps} sweeps (last change {residual:e})")]
-    NotConverged { sweeps: usize, residual: f64 },
+    /// Value iteration did not converge.
+    NotConverged {
+        /// Sweeps run.
+        sweeps: usize,
+        /// The last sup-norm change.
+        residual: f64,
+    },
     #[error("visitation frequencies did not converge in {iterations} iterations (last change {residual:e}); the policy may never reach a terminal")]
-    VisitationNotConverged { iterations: usize, residual: f64 },
+    /// Visitation frequencies did not converge.
+    VisitationNotConverged {
+        /// Iterations run.
+        iterations: usize,
+        /// The last change.
+        residual: f64,
+    },
     #[error("state {state} has no path to a terminal under this policy or reward")]
-    Unreachable { state: usize },
+    /// A state with no path to a terminal.
+    Unreachable {
+        /// The state.
+        state: usize,
+    },
     #[error("cell ({row}, {col}) is outside the {rows}×{cols} map")]
+    /// A cell outside the map.
     CellOutOfMap {
+        /// The row.
         row: usize,
+        /// The column.
         col: usize,
+        /// Rows of the map.
         rows: usize,
+        /// Columns of the map.
         cols: usize,
     },
     #[error("cell ({row}, {col}) is blocked")]
-    CellBlocked { row: usize, col: usize },
+    /// A blocked start, goal or path cell.
+    CellBlocked {
+        /// The row.
+        row: usize,
+        /// The column.
+        col: usize,
+    },
     #[error("no path from ({}, {}) to ({}, {})", from.0, from.1, to.0, to.1)]
+    /// No path between two cells.
     NoPath {
+        /// The start cell.
         from: (usize, usize),
+        /// The goal cell.
         to: (usize, usize),
     },
     #[error("cost map has {got} cells, the map has {expected}")]
-    CostLength { got: usize, expected: usize },
+    /// A cost map of the wrong size.
+    CostLength {
+        /// Cells given.
+        got: usize,
+        /// Cells of the map.
+        expected: usize,
+    },
 }
 
 pub(crate) fn check_reward(mdp: &Mdp, reward: &[f64]) -> Result<(), PlanError> {
