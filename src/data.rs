@@ -14,21 +14,28 @@ pub use crate::learn::Demo;
 /// One tabular example as stored: dynamics, features per state-action row, demos.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabularRecord {
+    /// The dynamics.
     pub mdp: Mdp,
     /// Number of actions A of the file's `s·A + a` feature indexing.
     pub n_actions: usize,
     /// One row per state-action row of `mdp`.
     pub features: Features,
+    /// The demonstrations.
     pub demos: Vec<Demo>,
+    /// The start distribution (`None`: the demonstrations' first states).
     pub start: Option<Vec<f64>>,
+    /// The example's weight β_i in the objective.
     pub weight: f64,
 }
 
 /// A tabular dataset (`mmp-tabular/1`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabularDataset {
+    /// The dataset's loss.
     pub loss: LossKind,
+    /// The dataset's loss scale ℓ.
     pub loss_scale: f64,
+    /// The examples, in file order.
     pub examples: Vec<TabularRecord>,
 }
 
@@ -175,12 +182,15 @@ impl TabularDataset {
 /// One map of a grid dataset.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridRecord {
+    /// The map: features, blocked cells.
     pub map: Arc<GridMap>,
+    /// The demonstrated paths, each from start to goal.
     pub paths: Vec<Vec<(usize, usize)>>,
     /// Sparse demonstrations: ordered cells, start first and goal last, consecutive ones
     /// not necessarily adjacent; training completes each into the cheapest path through
     /// them under the current cost ([`crate::train`], latent completion).
     pub waypoints: Vec<Vec<(usize, usize)>>,
+    /// The map's weight β in the objective (each of its paths counts this much).
     pub weight: f64,
     /// Hidden true cost per cell, when the dataset provides one (for evaluation).
     pub true_cost: Option<Vec<f64>>,
@@ -208,8 +218,11 @@ impl GridRecord {
 /// A grid dataset (`mmp-grid/1`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridDataset {
+    /// Names of the feature layers, in order.
     pub feature_names: Vec<String>,
+    /// The moves planners may make.
     pub connectivity: Connectivity,
+    /// The maps, in manifest order.
     pub maps: Vec<GridRecord>,
 }
 
@@ -218,7 +231,9 @@ pub struct GridDataset {
 #[error("{field}: {message}")]
 #[non_exhaustive]
 pub struct DatasetError {
+    /// The field at fault, as a path.
     pub field: String,
+    /// What is wrong with it.
     pub message: String,
 }
 
@@ -425,6 +440,7 @@ impl GridDataset {
 /// part (grid map, tabular example) holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetHeader {
+    /// Grid or tabular.
     pub kind: ModelKind,
     /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
     pub feature_names: Vec<String>,
@@ -497,7 +513,9 @@ crate::names::named_enum!(ModelKind, "model kind", {
 /// A dataset of either kind, as read by [`crate::train::read_dataset`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dataset {
+    /// A grid dataset.
     Grid(GridDataset),
+    /// A tabular dataset.
     Tabular(TabularDataset),
 }
 

@@ -13,16 +13,21 @@ use rayon::prelude::*;
 #[error("maps[{map}].paths[{path}]: {source}")]
 #[non_exhaustive]
 pub struct EvalError {
+    /// The map, in dataset order.
     pub map: usize,
+    /// The path of that map.
     pub path: usize,
     #[source]
+    /// The planner's error.
     pub source: PlanError,
 }
 
 /// Metrics of one planned path against the expert's.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PathEval {
+    /// The map, in dataset order.
     pub map: usize,
+    /// The path of that map.
     pub path: usize,
     /// True cost of the planned path / true cost of the expert's path (1 is perfect;
     /// below 1 when a noisy expert was itself suboptimal). `None` without a true cost.
@@ -31,16 +36,22 @@ pub struct PathEval {
     pub loss: f64,
     /// |planned ∩ expert| / |planned ∪ expert| over cells (Jaccard overlap).
     pub overlap: f64,
+    /// Cells of the planned path.
     pub planned_cells: usize,
+    /// Cells of the expert's path.
     pub expert_cells: usize,
 }
 
 /// Mean metrics over paths.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EvalSummary {
+    /// Paths evaluated.
     pub paths: usize,
+    /// Mean cost ratio (`None` without true costs).
     pub mean_cost_ratio: Option<f64>,
+    /// Mean loss.
     pub mean_loss: f64,
+    /// Mean overlap.
     pub mean_overlap: f64,
 }
 

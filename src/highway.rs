@@ -31,10 +31,13 @@ pub const FEATURES: [&str; 8] = [
 /// The road and its traffic.
 #[derive(Debug, Clone)]
 pub struct Highway {
+    /// Rows of the traffic pattern before it repeats.
     pub period: usize,
     /// traffic[row][position]: a slower car there.
     pub traffic: Vec<[bool; POSITIONS]>,
+    /// The driving MDP.
     pub mdp: Mdp,
+    /// Its features ([`FEATURES`]) per state-action row.
     pub features: Features,
 }
 
@@ -55,6 +58,7 @@ impl Driver {
             Driver::Bad => vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 5.0, 0.0],
         }
     }
+    /// `good` or `bad`.
     pub fn name(self) -> &'static str {
         match self {
             Driver::Good => "good",
@@ -68,10 +72,13 @@ impl Driver {
 #[non_exhaustive]
 pub enum HighwayError {
     #[error("period {0}: the traffic pattern needs at least 2 rows")]
+    /// A traffic period below 2 rows.
     Period(usize),
     #[error("period {0}: more than 1000000 rows of traffic would not fit in memory")]
+    /// A traffic period too large for memory.
     PeriodTooLarge(usize),
     #[error("slip {0}: must be in [0, 1)")]
+    /// A slip probability outside [0, 1).
     Slip(f64),
 }
 

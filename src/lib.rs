@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # mmp — Maximum Margin Planning
 //!
 //! Learn the cost (reward) function of a planner from expert demonstrations by Maximum Margin

@@ -22,7 +22,12 @@ pub use crate::report::TrainingReport;
 pub enum CostModel {
     /// Grid: cell cost c(x) = bias + Σ_j weights[j]·φ_j(x). Tabular: reward r(s,a) =
     /// Σ_j weights[j]·f_j(s,a) (bias 0).
-    Linear { bias: f64, weights: Vec<f64> },
+    Linear {
+        /// The bias b (grid; 0 for tabular models).
+        bias: f64,
+        /// The weights, one per feature.
+        weights: Vec<f64>,
+    },
     /// LEARCH: log c(x) = θ₀ + Σ_j θ_j·φ_j(x) + Σ_k η_k·tree_k(φ(x)); tabular reward −c per
     /// state-action row.
     Learch(LearchModel),
@@ -50,9 +55,11 @@ impl CostModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ModelFile", into = "ModelFile")]
 pub struct Model {
+    /// `mmp-model/1`.
     pub format: String,
     /// Optional in files (DESIGN §3 lists the minimum): default `grid`.
     pub kind: ModelKind,
+    /// The feature names, in the order of `weights`.
     pub feature_names: Vec<String>,
     /// The cost (grid) or reward (tabular) as a function of the features.
     pub cost: CostModel,
@@ -82,11 +89,16 @@ pub const UNTRAINED: &str = "untrained";
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub enum Origin {
+    /// A learner of [`crate::train`].
     Learner(Algorithm),
+    /// DAgger retraining this learner.
     Dagger(Algorithm),
+    /// Coactive learning.
     Coactive,
     #[default]
+    /// Nothing: a hand-written model.
     Untrained,
+    /// A name this version does not know, kept as it is.
     Other(String),
 }
 
@@ -236,24 +248,37 @@ impl From<Model> for ModelFile {
 #[non_exhaustive]
 pub enum ModelError {
     #[error("kind: a tabular model cannot plan on a grid map")]
+    /// A tabular model asked to plan on a grid map.
     Kind,
     #[error("the map has {map} feature layers, the model {model} ({names:?})")]
+    /// A map with another number of feature layers than the model.
     Dimension {
+        /// Feature layers of the map.
         map: usize,
+        /// Features of the model.
         model: usize,
+        /// The model's feature names.
         names: Vec<String>,
     },
     #[error(transparent)]
+    /// Planning failed.
     Plan(#[from] crate::plan::PlanError),
     #[error("kind: this is a {model} model, the dataset is {data} data")]
+    /// A model of one kind of data applied to the other.
     DataKind {
+        /// The model's kind.
         model: &'static str,
+        /// The data's kind.
         data: &'static str,
     },
     #[error("the dataset has {data} features, the model {model} ({names:?})")]
+    /// A dataset with another number of features than the model.
     Features {
+        /// Features of the dataset.
         data: usize,
+        /// Features of the model.
         model: usize,
+        /// The model's feature names.
         names: Vec<String>,
     },
 }
@@ -263,6 +288,7 @@ pub enum ModelError {
 pub struct RewardArray {
     /// `[n_states·n_actions]` for a tabular example, `[H, W]` for a grid map.
     pub shape: Vec<usize>,
+    /// The values, row-major.
     pub values: Vec<f64>,
 }
 
@@ -273,6 +299,7 @@ pub struct RewardArray {
 pub struct LossSpec {
     /// `None`: trained without a loss (grid MaxEnt, coactive learning).
     pub loss: Option<crate::learn::Loss>,
+    /// The loss scale ℓ.
     pub scale: f64,
 }
 
@@ -386,6 +413,23 @@ impl Model {
     /// to a plan. Errors: a tabular model, a map with another number of feature layers, and
     /// every [`PlanError`](crate::plan::PlanError) (blocked or out-of-map endpoints, an
     /// unreachable goal, non-positive costs).
+    ///
+    /// ```
+    /// use mmp::learn::GridMap;
+    /// use mmp::model::Model;
+    ///
+    /// // a hand-written model: cost 1 + 10 · φ₀; the middle column is costly, but for its
+    /// // bottom cell
+    /// let model = Model::parse(
+    ///     br#"{"format": "mmp-model/1", "feature_names": ["rough"], "weights": [10], "bias": 1}"#,
+    ///     "model.json".as_ref(),
+    /// )?;
+    /// let rough = vec![0., 1., 0., 0., 1., 0., 0., 0., 0.]; // 3 × 3, one feature per cell
+    /// let map = GridMap::new(3, 3, 1, rough, None)?;
+    /// let path = model.plan(&map, (0, 0), (0, 2))?;
+    /// assert!(path.cells.contains(&(2, 1))); // around, through the smooth cell
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn plan(
         &self,
         map: &crate::learn::GridMap,

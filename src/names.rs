@@ -5,8 +5,11 @@
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown {what} {found:?} (expected {})", list(expected))]
 pub struct UnknownName {
+    /// What was being named (`learner`, `loss`).
     pub what: &'static str,
+    /// The name given.
     pub found: String,
+    /// The names known.
     pub expected: Vec<&'static str>,
 }
 

@@ -45,6 +45,7 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Why the learner stopped.
     pub stop: Option<StopReason>,
     /// A proven lower bound on the optimum of the objective.
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
@@ -75,6 +76,7 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
     pub best_objective: Option<f64>,
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
+    /// Subgradient: c(averaged iterate).
     pub averaged_objective: Option<f64>,
 
     // ---- other learners ----
@@ -82,16 +84,20 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub status: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// QP: its variables.
     pub variables: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// QP: its constraints.
     pub constraints: Option<usize>,
     /// MaxEnt: ‖∇‖ at the end (tabular), the projected gradient's norm and the objective
     /// of every iteration (grid).
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
     pub gradient_norm: Option<f64>,
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
+    /// Grid MaxEnt: the projected gradient's norm at the end.
     pub projected_gradient: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Grid MaxEnt: the objective of every iteration.
     pub history: Option<Vec<f64>>,
     /// Projection and LEARCH: what the model's `objective` measures.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -101,19 +107,25 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub converged: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Projection: the margin of each round.
     pub margins: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Projection: the mixture weights over `rewards`.
     pub mixture: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "absent", with = "finite")]
+    /// Projection: the mixture's distance to the expert's feature expectations.
     pub mixture_distance: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Projection: the reward of each round.
     pub rewards: Option<Vec<Vec<f64>>>,
     /// LEARCH: tree depth, multiplicative margin (grid) and number of trees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// LEARCH on grids: the multiplicative margin α.
     pub margin: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// LEARCH: trees fitted.
     pub trees: Option<usize>,
     /// Waypoint demonstrations: the CCCP rounds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -123,12 +135,16 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Coactive: whether each update is normalised by ‖Δ‖.
     pub normalized: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Coactive: whether the model is the averaged iterate.
     pub averaged: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Coactive: which iterate the model is (`averaged` or `last`).
     pub iterate: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Coactive: the regret of each round.
     pub regret: Option<Vec<f64>>,
     /// `mmp interactive --mode dagger`: its rounds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -143,7 +159,9 @@ pub struct TrainingReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum HorizonReport {
+    /// A number of steps.
     Steps(usize),
+    /// A rule, such as `2 × expert moves`.
     Rule(String),
 }
 
@@ -151,7 +169,9 @@ pub enum HorizonReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Step {
+    /// A step rule, as text (`1/t`, `const:A`, `sqrt:C`).
     Rule(String),
+    /// A step size.
     Size(f64),
 }
 
@@ -161,6 +181,7 @@ pub enum Step {
 #[serde(default)]
 #[non_exhaustive]
 pub struct LatentReport {
+    /// Waypoint demonstrations completed.
     pub waypoint_demos: usize,
     /// Every round of the kept run: its objective and how many completed paths changed.
     pub rounds: Vec<LatentRound>,
@@ -170,20 +191,25 @@ pub struct LatentReport {
     #[serde(skip_serializing_if = "String::is_empty")]
     pub stopped: String,
     #[serde(skip_serializing_if = "is_zero")]
+    /// The round kept (the lowest objective).
     pub best_round: usize,
     /// Which of the `starts` starting costs gave the kept run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Starting costs tried.
     pub starts: Option<usize>,
 }
 
 /// One CCCP round.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LatentRound {
+    /// Round k (from 1).
     pub round: usize,
     #[serde(with = "finite_plain")]
+    /// The objective of the round's model.
     pub objective: f64,
+    /// Completed paths that changed after it.
     pub changed: usize,
 }
 

@@ -23,12 +23,16 @@ pub fn human_bytes(bytes: u64) -> String {
 #[error("{option} {value}: {message}")]
 #[non_exhaustive]
 pub struct RequestError {
+    /// The option, by field name.
     pub option: &'static str,
+    /// Its value.
     pub value: String,
+    /// Why it is refused.
     pub message: String,
 }
 
 impl RequestError {
+    /// A refusal of `option` at `value`.
     pub fn new(option: &'static str, value: impl std::fmt::Display, message: &str) -> Self {
         RequestError {
             option,

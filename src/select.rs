@@ -56,10 +56,13 @@ impl Default for SelectParams {
 /// One candidate setting and its validation scores.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Trial {
+    /// λ.
     pub lambda: f64,
+    /// The loss scale ℓ.
     pub loss_scale: f64,
     /// Mean over folds of the held-out score (lower is better).
     pub score: f64,
+    /// The held-out score of each fold.
     pub fold_scores: Vec<f64>,
 }
 
@@ -67,17 +70,22 @@ pub struct Trial {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum HeldOut {
+    /// Whole examples (paths, tabular examples).
     Examples,
+    /// Demonstrations of a single tabular example.
     Demonstrations,
 }
 
 /// The validation table and the chosen setting.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Selection {
+    /// Every candidate, in order.
     pub trials: Vec<Trial>,
     /// Index of the selected trial.
     pub best: usize,
+    /// Folds.
     pub folds: usize,
+    /// What was held out.
     pub held_out: HeldOut,
     /// What the score measures.
     pub metric: &'static str,

@@ -45,13 +45,21 @@ pub fn rollout(
 /// Settings of [`tabular_gridworlds`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabularSynth {
+    /// Grid side in cells.
     pub size: usize,
+    /// Worlds (examples).
     pub examples: usize,
+    /// Features per state.
     pub dim: usize,
+    /// Probability that a move slips to a random direction.
     pub slip: f64,
+    /// Discount γ.
     pub discount: f64,
+    /// Demonstrations per world.
     pub demos_per_example: usize,
+    /// Steps per demonstration.
     pub demo_len: usize,
+    /// Seed.
     pub seed: u64,
 }
 
@@ -77,12 +85,17 @@ impl Default for TabularSynth {
 #[non_exhaustive]
 pub enum SynthError {
     #[error("{option} {value}: {message}")]
+    /// A setting out of range.
     Setting {
+        /// The setting, by field name.
         option: &'static str,
+        /// Its value.
         value: String,
+        /// What is wrong with it.
         message: &'static str,
     },
     #[error(transparent)]
+    /// A request too large for this machine.
     Request(#[from] crate::resources::RequestError),
 }
 

@@ -7,8 +7,11 @@ use std::path::Path;
 
 /// A JSON value and its path inside a file.
 pub struct Located<'a> {
+    /// The value.
     pub value: &'a Value,
+    /// The file it was read from.
     pub file: &'a Path,
+    /// Its path inside the file (`examples[2].demos[0]`).
     pub path: String,
 }
 

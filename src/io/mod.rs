@@ -18,25 +18,37 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum IoError {
     #[error("{}: cannot read: {cause}", path.display())]
+    /// A file could not be read.
     Read {
+        /// The file.
         path: PathBuf,
         /// (Not a `source`: the message already says it, and chains would say it twice.)
         cause: std::io::Error,
     },
     #[error("{}: cannot write: {cause}", path.display())]
+    /// A file could not be written.
     Write {
+        /// The file.
         path: PathBuf,
+        /// Why.
         cause: std::io::Error,
     },
     #[error("{}: not valid JSON for this format: {cause}", path.display())]
+    /// A file is not JSON of the expected shape.
     Json {
+        /// The file.
         path: PathBuf,
+        /// The parser's error.
         cause: serde_json::Error,
     },
     #[error("{}: {field}: {message}", path.display())]
+    /// A field of a file holds a value that is not allowed.
     Invalid {
+        /// The file.
         path: PathBuf,
+        /// The field, as a path inside the file.
         field: String,
+        /// What is wrong with it.
         message: String,
     },
 }

@@ -6,7 +6,9 @@ use std::path::Path;
 
 /// A float array read from `.npy`, converted to `f32` (features) with its shape.
 pub struct NpyArray<T> {
+    /// The array's shape (C order).
     pub shape: Vec<usize>,
+    /// The values, row-major.
     pub data: Vec<T>,
 }
 

@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! Maximum Margin Planning learners (DESIGN §1).
 //!
 //! The objective over reward weights w ∈ W (a box, see [`Bounds`]) is

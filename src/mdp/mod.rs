@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! The Markov decision process model: finite states, per-state action sets, sparse
 //! transitions, discount, absorbing terminals and a start distribution.
 //!

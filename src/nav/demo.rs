@@ -30,6 +30,7 @@ use std::time::Instant;
 pub struct DemoConfig {
     /// Map side in cells.
     pub size: usize,
+    /// Seed of the generated terrain and paths.
     pub seed: u64,
 }
 
@@ -42,11 +43,13 @@ impl Default for DemoConfig {
 /// What the demo found and wrote.
 #[derive(Debug, Clone)]
 pub struct DemoOutcome {
+    /// Held-out metrics of the main model.
     pub heldout: EvalSummary,
     /// Every file written (besides the datasets).
     pub files: Vec<PathBuf>,
     /// The folder of the generated datasets (`train/`, `test/`).
     pub data: PathBuf,
+    /// Wall-clock seconds of the demo.
     pub seconds: f64,
 }
 
@@ -55,23 +58,33 @@ pub struct DemoOutcome {
 #[non_exhaustive]
 pub enum DemoError {
     #[error(transparent)]
+    /// Generating the terrain failed.
     Generate(#[from] GenerateError),
     #[error(transparent)]
+    /// Training failed.
     Train(#[from] TrainError),
     #[error(transparent)]
+    /// An experiment failed.
     Experiment(#[from] ExperimentError),
     #[error(transparent)]
+    /// Reading or writing a file failed.
     Io(#[from] IoError),
     #[error(transparent)]
+    /// Drawing a picture failed.
     Render(#[from] RenderError),
     #[error(transparent)]
+    /// Planning failed.
     Plan(#[from] PlanError),
     #[error("{path}: cannot create: {source}")]
+    /// A folder could not be created.
     Create {
+        /// The folder.
         path: PathBuf,
+        /// Why.
         source: std::io::Error,
     },
     #[error("{0}")]
+    /// A step of the demo failed.
     Example(String),
 }
 

@@ -16,13 +16,19 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum ExperimentError {
     #[error(transparent)]
+    /// A learner failed.
     Learn(#[from] LearnError),
     #[error(transparent)]
+    /// Planning failed.
     Plan(#[from] PlanError),
     #[error("held-out maps[{map}].paths[{path}]: {source}")]
+    /// A held-out path could not be planned.
     Evaluate {
+        /// The map.
         map: usize,
+        /// The path of that map.
         path: usize,
+        /// The planner's error.
         source: PlanError,
     },
 }
@@ -53,10 +59,13 @@ pub fn nearest_free_cell(map: &GridMap, cell: (usize, usize)) -> Option<(usize, 
 /// One point of the learning curve.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CurvePoint {
+    /// Training paths used.
     pub demonstrations: usize,
     /// The λ used: chosen by cross-validation from two demonstrations on.
     pub lambda: f64,
+    /// Held-out mean cost ratio.
     pub mean_cost_ratio: Option<f64>,
+    /// Held-out mean loss.
     pub mean_loss: f64,
 }
 
@@ -113,6 +122,7 @@ pub fn learning_curve(
 /// One behaviour learned from one demonstration and tried on a new map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BehaviourRun {
+    /// Which expert.
     pub behaviour: Behaviour,
     /// The expert's demonstration on the training map.
     pub demonstration: Vec<(usize, usize)>,
@@ -120,11 +130,13 @@ pub struct BehaviourRun {
     pub theta: Vec<f64>,
     /// The expert's path and the learned planner's path on the new map.
     pub heldout_expert: Vec<(usize, usize)>,
+    /// The learned planner's path on the new map.
     pub heldout_planned: Vec<(usize, usize)>,
     /// True cost of the planned path / the expert's, on the new map.
     pub heldout_cost_ratio: f64,
     /// Fraction of the planned cells on road and in trees.
     pub heldout_on_road: f64,
+    /// Fraction of the planned cells in trees.
     pub heldout_in_trees: f64,
 }
 
@@ -132,10 +144,15 @@ pub struct BehaviourRun {
 /// and one who hides in the trees each demonstrate one path (corner to corner); a model is
 /// learned from each (bundle learner at `lambda`) and plans on a second map.
 pub struct TwoBehaviours {
+    /// The training map's terrain.
     pub train: Terrain,
+    /// The training map.
     pub train_map: Arc<GridMap>,
+    /// The new map's terrain.
     pub heldout: Terrain,
+    /// The new map.
     pub heldout_map: Arc<GridMap>,
+    /// One run per behaviour.
     pub runs: Vec<BehaviourRun>,
 }
 

@@ -52,10 +52,15 @@ impl Behaviour {
 /// Settings of [`generate_dataset`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct NavSynth {
+    /// Map side in cells.
     pub size: usize,
+    /// Maps.
     pub maps: usize,
+    /// Expert paths per map.
     pub paths: usize,
+    /// Seed of the terrain and the queries.
     pub seed: u64,
+    /// The expert's behaviour.
     pub behaviour: Behaviour,
     /// σ of the expert's multiplicative log-normal cost noise (0: a perfect expert).
     pub noise: f64,
@@ -255,8 +260,10 @@ pub fn generate_split(
 #[non_exhaustive]
 pub enum GenerateError {
     #[error(transparent)]
+    /// A request too large for this machine.
     Request(#[from] crate::resources::RequestError),
     #[error(transparent)]
+    /// Planning an expert path failed.
     Plan(#[from] PlanError),
 }
 

@@ -4,6 +4,7 @@ fn f(v: &serde_json::Value) -> String {
     v.as_f64().map_or("-".into(), |x| format!("{x:.4}"))
 }
 
+/// The demo's report in Markdown, from its `metrics.json` value.
 pub fn report_md(m: &serde_json::Value) -> String {
     let d = &m["dataset"];
     let mut s = String::new();

@@ -20,21 +20,32 @@ pub const FEATURE_NAMES: [&str; 8] = [
 
 /// Layer indices.
 pub mod layer {
+    /// Road (1 on road cells).
     pub const ROAD: usize = 0;
+    /// Trees.
     pub const TREES: usize = 1;
+    /// Water.
     pub const WATER: usize = 2;
+    /// Grass.
     pub const GRASS: usize = 3;
+    /// Slope.
     pub const SLOPE: usize = 4;
+    /// Nearness to a road.
     pub const NEAR_ROAD: usize = 5;
+    /// Nearness to trees.
     pub const NEAR_TREES: usize = 6;
+    /// Nearness to water.
     pub const NEAR_WATER: usize = 7;
 }
 
 /// A generated map: features (H×W×8, cell-major) and the blocked mask (buildings).
 #[derive(Debug, Clone)]
 pub struct Terrain {
+    /// Map side in cells.
     pub size: usize,
+    /// Feature values, cell-major: cell x's layer j at `x·8 + j`.
     pub features: Vec<f32>,
+    /// Blocked cells (buildings), row-major.
     pub blocked: Vec<bool>,
 }
 

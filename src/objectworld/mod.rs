@@ -24,16 +24,20 @@ use crate::train::{Examples, FittedCost, LearnerParams, Problem, TrainError};
 /// Which feature set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FeatureKind {
+    /// Distances to the nearest object of each colour.
     Continuous,
+    /// Indicators of an object of each colour within each distance.
     Discrete,
 }
 
 /// One generated world.
 #[derive(Debug, Clone)]
 pub struct ObjectWorld {
+    /// World side in cells.
     pub size: usize,
     /// (cell, outer colour, inner colour).
     pub objects: Vec<(usize, usize, usize)>,
+    /// The gridworld MDP.
     pub mdp: Mdp,
     /// State features repeated for every action row.
     pub features: Features,
@@ -41,7 +45,9 @@ pub struct ObjectWorld {
     pub reward: Vec<f64>,
     /// True optimal values and policy.
     pub values: Vec<f64>,
+    /// True optimal Q-values per state-action row.
     pub q: Vec<f64>,
+    /// The true optimal policy (`None` at terminals).
     pub policy: Vec<Option<usize>>,
 }
 
@@ -298,7 +304,9 @@ crate::names::named_enum!(BenchLearner, "learner", {
 /// A learned reward: linear weights, or a LEARCH model.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LearnedReward {
+    /// Linear reward weights.
     Linear(Vec<f64>),
+    /// A LEARCH model (reward −c).
     Learch(crate::learn::learch::LearchModel),
 }
 
@@ -378,10 +386,15 @@ crate::names::named_enum!(FeatureKind, "feature set", {
 /// demonstrations of `demo_len` steps of its optimal policy from random starts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetSynth {
+    /// World side in cells.
     pub size: usize,
+    /// Demonstrations.
     pub demos: usize,
+    /// Steps per demonstration.
     pub demo_len: usize,
+    /// The feature set.
     pub features: FeatureKind,
+    /// Seed of the world and the demonstrations.
     pub seed: u64,
 }
 
@@ -421,15 +434,25 @@ impl DatasetSynth {
 /// worlds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchConfig {
+    /// Numbers of demonstrations to try.
     pub demos: Vec<usize>,
+    /// Worlds per number of demonstrations.
     pub restarts: usize,
+    /// World side in cells.
     pub size: usize,
+    /// The feature set.
     pub features: FeatureKind,
+    /// The learners compared.
     pub learners: Vec<BenchLearner>,
+    /// The loss.
     pub loss: LossKind,
+    /// The loss scale ℓ.
     pub loss_scale: f64,
+    /// λ of the learners that have one.
     pub lambda: f64,
+    /// Iterations of the iterative learners.
     pub iterations: usize,
+    /// Seed of the worlds and demonstrations.
     pub seed: u64,
 }
 
@@ -451,18 +474,26 @@ pub struct BenchScore {
 #[non_exhaustive]
 pub enum BenchError {
     #[error("{option} {value}: {message}")]
+    /// A setting out of range.
     Config {
+        /// The setting, by field name.
         option: &'static str,
+        /// Its value.
         value: String,
+        /// What is wrong with it.
         message: &'static str,
     },
     #[error(transparent)]
+    /// A request too large for this machine.
     Request(#[from] crate::resources::RequestError),
     #[error(transparent)]
+    /// A learner failed.
     Learn(#[from] LearnError),
     #[error(transparent)]
+    /// Training failed.
     Train(#[from] TrainError),
     #[error("interrupted")]
+    /// The caller stopped the run.
     Interrupted,
 }
 

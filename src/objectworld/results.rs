@@ -9,7 +9,9 @@ use std::fmt::Write as _;
 /// produced them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchResults {
+    /// The configuration of the run.
     pub config: BenchConfig,
+    /// `scores[learner][count][restart]`.
     pub scores: Vec<Vec<Vec<BenchScore>>>,
 }
 
@@ -18,6 +20,7 @@ pub struct BenchResults {
 pub struct BenchCell {
     /// Mean and (population) standard deviation of the EVD on the training worlds.
     pub evd: f64,
+    /// Its standard deviation.
     pub evd_std: f64,
     /// Mean EVD on the transfer worlds.
     pub transfer_evd: f64,

@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! The planning oracle: given a reward per state-action row, return the optimal value, a
 //! greedy policy and the visitation frequencies μ of that policy from the start distribution,
 //! i.e. a maximiser of r·μ over the flow polytope G (DESIGN §1). No I/O happens here.
@@ -36,6 +35,28 @@ pub struct Plan {
 }
 
 /// Anything that maximises r·μ over the flow polytope of an MDP.
+///
+/// ```
+/// use mmp::mdp::MdpBuilder;
+/// use mmp::plan::{Planner, ValueIteration};
+///
+/// // a chain 0 → 1 → 2 (terminal); in state 0, action 1 stays put
+/// let mdp = MdpBuilder::new(3)
+///     .n_actions(2)
+///     .discount(0.9)
+///     .terminal(2)
+///     .start(vec![1.0, 0.0, 0.0])
+///     .transition(0, 0, 1, 1.0)
+///     .transition(0, 1, 0, 1.0)
+///     .transition(1, 0, 2, 1.0)
+///     .build()?;
+/// // one reward per state-action row: moving on pays 1, staying costs 1
+/// let reward = vec![1.0, -1.0, 1.0];
+/// let plan = ValueIteration::default().plan(&mdp, &reward)?;
+/// assert_eq!(plan.policy[0], Some(0)); // move on
+/// assert!((plan.values[0] - 1.9).abs() < 1e-6); // 1 + 0.9 · 1
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub trait Planner: Send + Sync {
     /// Plans with `reward` (one entry per state-action row of `mdp`).
     fn plan(&self, mdp: &Mdp, reward: &[f64]) -> Result<Plan, PlanError>;

@@ -12,10 +12,15 @@ use std::sync::OnceLock;
 /// Where a line chart puts its legend (inside the plot area).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LegendPosition {
+    /// Top left.
     UpperLeft,
+    /// Top right.
     UpperRight,
+    /// Right, halfway up.
     MiddleRight,
+    /// Bottom left.
     LowerLeft,
+    /// Bottom right.
     LowerRight,
 }
 
@@ -68,7 +73,9 @@ const WHITE_RGB: RGBColor = RGBColor(WHITE[0], WHITE[1], WHITE[2]);
 /// (with units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColourBar {
+    /// The scale the raster was drawn with.
     pub scale: ColourScale,
+    /// What the values are, with units.
     pub label: String,
 }
 
@@ -88,18 +95,24 @@ pub enum Key {
 /// A raster with a title above it and an optional colour bar below.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
+    /// The title above the raster.
     pub title: String,
+    /// The raster.
     pub image: Canvas,
+    /// The colour bar below, if any.
     pub colour_bar: Option<ColourBar>,
 }
 
 /// Panels on a grid of `columns`, under a title, above a legend and notes.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Figure {
+    /// The figure's title.
     pub title: String,
+    /// The panels, row by row.
     pub panels: Vec<Panel>,
     /// Panels per row (0 = all in one row).
     pub columns: usize,
+    /// Entries of the legend.
     pub legend: Vec<Key>,
     /// Lines of explanation under the legend.
     pub notes: Vec<String>,
@@ -432,8 +445,11 @@ pub fn value_panel(
 /// One line of a [`LineChart`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series<'a> {
+    /// The legend's label.
     pub label: &'a str,
+    /// The line's colour.
     pub color: Rgb,
+    /// The (x, y) points, in order.
     pub points: &'a [(f64, f64)],
     /// Dashed (bounds, references) instead of solid.
     pub dashed: bool,
@@ -485,16 +501,23 @@ fn power_label(v: f64, base: f64) -> String {
 /// A line chart with labelled axes, ticks, a legend and notes underneath.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineChart<'a> {
+    /// The chart's title.
     pub title: &'a str,
+    /// The x axis label, with units.
     pub x_label: &'a str,
+    /// The y axis label, with units.
     pub y_label: &'a str,
+    /// The lines.
     pub series: Vec<Series<'a>>,
     /// Lines of explanation under the chart.
     pub notes: Vec<String>,
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
     /// Where the legend goes (where it hides no data).
     pub legend_at: LegendPosition,
+    /// How x ticks are labelled.
     pub x_ticks: TickLabels,
 }
 

@@ -9,19 +9,29 @@ pub mod figure;
 /// An RGB colour.
 pub type Rgb = [u8; 3];
 
+/// White.
 pub const WHITE: Rgb = [255, 255, 255];
+/// Black.
 pub const BLACK: Rgb = [0, 0, 0];
+/// The expert's path.
 pub const EXPERT: Rgb = [255, 255, 255];
+/// The learned planner's path.
 pub const PLANNED: Rgb = [255, 40, 160];
+/// The loss-augmented plan.
 pub const AUGMENTED: Rgb = [255, 170, 0];
+/// The start marker.
 pub const START: Rgb = [40, 220, 60];
+/// The goal marker.
 pub const GOAL: Rgb = [230, 30, 30];
 
 /// An RGB image, row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Canvas {
+    /// Width in pixels.
     pub width: usize,
+    /// Height in pixels.
     pub height: usize,
+    /// RGB bytes, row-major (3 per pixel).
     pub pixels: Vec<u8>,
 }
 
@@ -133,8 +143,11 @@ pub fn cell_scale(n: usize, target: usize) -> usize {
 /// How values map to colours: viridis over [low, high], of ln(value) when `log`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColourScale {
+    /// The value at the scale's first colour.
     pub low: f64,
+    /// The value at its last colour.
     pub high: f64,
+    /// Whether colours follow ln(value) (values > 0).
     pub log: bool,
 }
 

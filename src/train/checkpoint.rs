@@ -323,6 +323,31 @@ impl Checkpointing {
 
 /// A training run with its options apart from the data and the configuration (argmin's
 /// executor): `Training::new(&data, &config).checkpoints(c).label("file").run(&mut obs)`.
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, Checkpoint, Checkpointing, LearnerParams, SubgradientOptions};
+/// use mmp::train::{TrainConfig, Training};
+///
+/// let data = read_dataset("examples/tabular.json".as_ref())?;
+/// let config = |iterations| TrainConfig::from(LearnerParams::Subgradient(SubgradientOptions {
+///     lambda: Some(0.1),
+///     iterations,
+///     ..Default::default()
+/// }));
+/// let ck = std::env::temp_dir().join("mmp-doc-training.ckpt");
+/// // 20 iterations, a checkpoint every 10 …
+/// Training::new(&data, &config(20))
+///     .checkpoints(Checkpointing::new(Some(&ck), 10, None)?)
+///     .run(&mut Silent)?;
+/// // … continued to 40: the model of an uninterrupted 40-iteration run
+/// let resumed = Training::new(&data, &config(40))
+///     .checkpoints(Checkpointing::new(None, 10, Some(Checkpoint::read(&ck)?))?)
+///     .run(&mut Silent)?;
+/// let whole = Training::new(&data, &config(40)).run(&mut Silent)?;
+/// assert_eq!(resumed.model.theta(), whole.model.theta());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Training<'a> {
     data: &'a super::Dataset,
     config: &'a TrainConfig,

@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! Training as one library call: dataset → examples → learner → [`Model`].
 //!
 //! ```no_run

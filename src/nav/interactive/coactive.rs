@@ -31,6 +31,7 @@ impl CoactiveOutcome {
 /// Settings of [`coactive`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoactiveConfig {
+    /// Rounds (one query each).
     pub rounds: usize,
     /// The user improves `window` moves of the proposal (`usize::MAX`: the whole path, an
     /// always-optimal user). (The feature difference of the two paths is the window's alone:
@@ -48,6 +49,7 @@ pub struct CoactiveConfig {
     /// With a test set, score the returned model's iterate (averaged or last) every this many
     /// rounds (and at the last).
     pub eval_every: usize,
+    /// Seed of the query order.
     pub seed: u64,
 }
 
@@ -68,6 +70,7 @@ impl Default for CoactiveConfig {
 /// One round of [`coactive`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CoactiveRound {
+    /// Round t (from 1).
     pub round: usize,
     /// True cost of the proposal / true cost of the optimal path − 1.
     pub regret: f64,

@@ -42,21 +42,36 @@ pub enum InteractiveError {
     #[error(
         "maps[{0}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav`)"
     )]
+    /// A map without a true cost: no simulated expert to ask.
     NoTrueCost(usize),
     #[error("{option} {value}: {message}")]
+    /// A setting out of range.
     Setting {
+        /// The setting, by field name.
         option: &'static str,
+        /// Its value.
         value: String,
+        /// What is wrong with it.
         message: &'static str,
     },
     #[error("maps[{map}]: planning failed: {source}")]
-    Plan { map: usize, source: PlanError },
-    #[error("maps[{map}]: {source}")]
-    Model {
+    /// Planning on a map failed.
+    Plan {
+        /// The map.
         map: usize,
+        /// The planner's error.
+        source: PlanError,
+    },
+    #[error("maps[{map}]: {source}")]
+    /// A model could not be applied to a map.
+    Model {
+        /// The map.
+        map: usize,
+        /// The model's error.
         source: crate::model::ModelError,
     },
     #[error(transparent)]
+    /// Training failed.
     Train(#[from] TrainError),
 }
 
@@ -77,8 +92,11 @@ crate::names::named_enum!(InteractiveMode, "mode", {
 /// One planning problem: a start and a goal on one map of the dataset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Query {
+    /// The map, in dataset order.
     pub map: usize,
+    /// The start cell.
     pub start: (usize, usize),
+    /// The goal cell.
     pub goal: (usize, usize),
 }
 
@@ -197,7 +215,9 @@ fn mean_ratio(
 /// The outcome of an interactive run: the last model and every round.
 #[derive(Debug, Clone)]
 pub struct Outcome<R> {
+    /// The last model.
     pub model: Model,
+    /// Every round, in order.
     pub rounds: Vec<R>,
     /// Stopped by the caller before the last round.
     pub interrupted: bool,

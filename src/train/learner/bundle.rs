@@ -10,6 +10,17 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// The bundle method's options.
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, train, BundleOptions, LearnerParams, TrainConfig};
+///
+/// let data = read_dataset("examples/tabular.json".as_ref())?;
+/// let params = LearnerParams::Bundle(BundleOptions { lambda: Some(0.1), ..Default::default() });
+/// let t = train(&data, &TrainConfig::from(params), &mut Silent)?;
+/// assert!(t.model.training.relative_gap.unwrap() <= 1e-6); // certified
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct BundleOptions {

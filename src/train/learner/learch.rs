@@ -11,6 +11,17 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// LEARCH's options.
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, train, LearchOptions, LearnerParams, TrainConfig};
+///
+/// let data = read_dataset("examples/nav/train/manifest.json".as_ref())?;
+/// let params = LearnerParams::Learch(LearchOptions { iterations: 10, depth: 2, ..Default::default() });
+/// let t = train(&data, &TrainConfig::from(params), &mut Silent)?;
+/// assert_eq!(t.model.training.trees, Some(10));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct LearchOptions {

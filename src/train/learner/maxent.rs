@@ -13,6 +13,17 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// MaxEnt's options (the horizon is the run's, [`crate::train::TrainConfig::horizon`]).
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, train, LearnerParams, MaxEntOptions, TrainConfig};
+///
+/// let data = read_dataset("examples/tabular.json".as_ref())?;
+/// let params = LearnerParams::MaxEnt(MaxEntOptions { lambda: Some(0.0), iterations: 50 });
+/// let t = train(&data, &TrainConfig::from(params), &mut Silent)?;
+/// assert!(t.model.objective.is_finite()); // mean negative log-likelihood
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct MaxEntOptions {

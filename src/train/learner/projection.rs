@@ -10,6 +10,18 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// The projection method's options.
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, train, LearnerParams, ProjectionOptions, TrainConfig};
+///
+/// let data = read_dataset("examples/tabular.json".as_ref())?;
+/// let params = LearnerParams::Projection(ProjectionOptions { iterations: 20, tolerance: 1e-3 });
+/// let t = train(&data, &TrainConfig::from(params), &mut Silent)?;
+/// let mixture = t.model.training.mixture.unwrap();
+/// assert!((mixture.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ProjectionOptions {

@@ -10,6 +10,19 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// The QP's options.
+///
+/// ```
+/// use mmp::learn::Silent;
+/// use mmp::train::{read_dataset, train, BundleOptions, LearnerParams, QpOptions, TrainConfig};
+///
+/// let data = read_dataset("examples/tabular.json".as_ref())?;
+/// let qp = LearnerParams::Qp(QpOptions { lambda: Some(0.1), ..Default::default() });
+/// let bundle = LearnerParams::Bundle(BundleOptions { lambda: Some(0.1), ..Default::default() });
+/// let exact = train(&data, &TrainConfig::from(qp), &mut Silent)?.model.objective;
+/// let certified = train(&data, &TrainConfig::from(bundle), &mut Silent)?.model.objective;
+/// assert!((exact - certified).abs() <= 1e-4 * exact.abs()); // the same optimum
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct QpOptions {

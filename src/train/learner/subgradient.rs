@@ -11,6 +11,28 @@ use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
 /// The subgradient method's options.
+///
+/// ```
+/// use mmp::learn::subgradient::{Mode, StepRule};
+/// use mmp::train::{LearnerParams, SubgradientOptions};
+///
+/// let params = LearnerParams::Subgradient(SubgradientOptions {
+///     lambda: Some(0.1),
+///     step: StepRule::Constant(1.0),
+///     mode: Mode::Online,
+///     seed: 7,
+///     ..Default::default()
+/// });
+/// params.validate()?; // α = 1 ≤ 1/λ = 10
+/// // a constant step above 1/λ is refused before any work
+/// let too_long = LearnerParams::Subgradient(SubgradientOptions {
+///     lambda: Some(0.1),
+///     step: StepRule::Constant(20.0),
+///     ..Default::default()
+/// });
+/// assert!(too_long.validate().is_err());
+/// # Ok::<(), mmp::train::TrainError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SubgradientOptions {
