@@ -1,18 +1,25 @@
 //! The demo's report: Markdown from its metrics, and the same as a standalone HTML page.
 
-fn f(v: &serde_json::Value) -> String {
-    v.as_f64().map_or("-".into(), |x| format!("{x:.4}"))
+use super::demo::DemoMetrics;
+
+/// A number with 4 decimals, `-` when there is none.
+fn f(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("-".into(), |x| format!("{x:.4}"))
 }
 
-/// The demo's report in Markdown, from its `metrics.json` value.
-pub fn report_md(m: &serde_json::Value) -> String {
-    let d = &m["dataset"];
+/// A count, `-` when there is none.
+fn n(v: Option<u64>) -> String {
+    v.map_or("-".into(), |x| x.to_string())
+}
+
+/// The demo's report in Markdown, from its metrics.
+pub fn report_md(m: &DemoMetrics) -> String {
+    let d = &m.dataset;
+    let t = &m.training;
     let mut s = String::new();
     s.push_str("# mmp demo: learning a cost map from demonstrations\n\n");
-    let gap = format!(
-        "{:.1e}",
-        m["training"]["certified_gap"].as_f64().unwrap_or(f64::NAN)
-    );
+    let gap = format!("{:.1e}", t.main.certified_gap.unwrap_or(f64::NAN));
     s.push_str(&format!(
         "An expert who keeps to roads drove {} paths on {} generated {}×{} maps. Maximum Margin \
          Planning (the bundle learner of `mmp train --select`: λ = {} chosen by cross-validation, \
@@ -20,25 +27,25 @@ pub fn report_md(m: &serde_json::Value) -> String {
          features; the learned planner was then run on {} paths of {} held-out maps.\n\n\
          Files: [report.md](report.md), [metrics.json](metrics.json), [model.json](model.json) \
          (the learned model), and the datasets in `data/`.\n\n",
-        d["train_paths"],
-        d["train_maps"],
-        d["map_size"],
-        d["map_size"],
-        m["training"]["lambda"],
-        m["training"]["iterations"],
+        d.train_paths,
+        d.train_maps,
+        d.map_size,
+        d.map_size,
+        t.lambda,
+        t.main.iterations,
         gap,
-        m["training"]["seconds"].as_f64().unwrap_or(0.0),
-        d["features"].as_array().map_or(0, |a| a.len()),
-        d["test_paths"],
-        d["test_maps"]
+        t.main.seconds,
+        d.features.len(),
+        d.test_paths,
+        d.test_maps
     ));
     s.push_str("| set | mean cost ratio | mean loss | mean overlap |\n|---|---|---|---|\n");
-    for (name, k) in [("training", "train"), ("held-out", "heldout")] {
+    for (name, e) in [("training", &m.train), ("held-out", &m.heldout)] {
         s.push_str(&format!(
             "| {name} | {} | {} | {} |\n",
-            f(&m[k]["mean_cost_ratio"]),
-            f(&m[k]["mean_loss"]),
-            f(&m[k]["mean_overlap"])
+            f(e.mean_cost_ratio),
+            f(Some(e.mean_loss)),
+            f(Some(e.mean_overlap))
         ));
     }
     s.push_str(
@@ -59,33 +66,32 @@ pub fn report_md(m: &serde_json::Value) -> String {
     s.push_str("## Two behaviours from one map\n\nOne demonstration each, same start and goal: an expert who \
                 keeps to roads and one who hides in the trees.\n\n![behaviours](behaviours.png)\n\n");
     s.push_str("| expert | held-out cost ratio | planned path on road | planned path in trees |\n|---|---|---|---|\n");
-    for b in m["behaviours"].as_array().into_iter().flatten() {
+    for b in &m.behaviours {
         s.push_str(&format!(
             "| {} | {} | {:.0}% | {:.0}% |\n",
-            b["expert"].as_str().unwrap_or(""),
-            f(&b["heldout_cost_ratio"]),
-            100.0 * b["heldout_fraction_on_road"].as_f64().unwrap_or(0.0),
-            100.0 * b["heldout_fraction_in_trees"].as_f64().unwrap_or(0.0)
+            b.expert,
+            f(Some(b.heldout_cost_ratio)),
+            100.0 * b.heldout_fraction_on_road,
+            100.0 * b.heldout_fraction_in_trees
         ));
     }
     s.push_str("\n## More demonstrations\n\n| demonstrations | held-out mean cost ratio | held-out mean loss |\n|---|---|---|\n");
-    for c in m["learning_curve"].as_array().into_iter().flatten() {
+    for c in &m.learning_curve {
         s.push_str(&format!(
             "| {} | {} | {} |\n",
-            c["demonstrations"],
-            f(&c["mean_cost_ratio"]),
-            f(&c["mean_loss"])
+            c.demonstrations,
+            f(c.mean_cost_ratio),
+            f(Some(c.mean_loss))
         ));
     }
-    let t = &m["training"];
     s.push_str(&format!(
         "\n## Convergence\n\nThe default learner (bundle method) reached objective {} with a certified gap of {} after {} loss-augmented planning calls; the paper's subgradient method reached {} (certified gap {}) after {} calls. Each curve is the best objective found (an upper bound on the optimum) and the learner's certified lower bound; the optimum lies between them.\n\n![convergence](convergence.png)\n",
-        f(&t["objective"]),
-        f(&t["certified_gap"]),
-        t["oracle_calls"],
-        f(&t["subgradient"]["objective"]),
-        f(&t["subgradient"]["certified_gap"]),
-        t["subgradient"]["oracle_calls"],
+        f(Some(t.main.objective)),
+        f(t.main.certified_gap),
+        n(t.main.oracle_calls),
+        f(Some(t.subgradient.objective)),
+        f(t.subgradient.certified_gap),
+        n(t.subgradient.oracle_calls),
     ));
     s
 }

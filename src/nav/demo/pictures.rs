@@ -1,120 +1,21 @@
-//! The paper's 2-D navigation experiment end to end (what `mmp demo` runs): generate terrain
-//! and a road-loving expert's paths, train with `mmp train --select`'s defaults, evaluate on
-//! held-out maps, learn two behaviours from one map, compare the bundle learner with the
-//! subgradient method, and write pictures, `metrics.json`, `report.md`, `index.html`, the
-//! model and the datasets into one folder.
+//! The demo's pictures: the terrain features, the main experiment (demonstrations, learned
+//! cost, loss-augmented plan, held-out triptych), the two behaviours and convergence.
 
-use super::experiments::{learning_curve, two_behaviours, CurvePoint, ExperimentError};
-use super::{evaluate, feature_image, generate_split, summarise, Behaviour, EvalSummary};
-use super::{GenerateError, NavSynth};
+use super::metrics::BehaviourMetrics;
+use super::{DemoConfig, DemoError};
 use crate::data::GridDataset;
 use crate::io::IoError;
-use crate::learn::{Control, IterationRecord, Observer};
 use crate::learn::{GridExample, GridLoss, GridMap};
-use crate::plan::{GridSearch, PlanError};
+use crate::nav::experiments::two_behaviours;
+use crate::nav::feature_image;
+use crate::plan::GridSearch;
 use crate::render::figure::{
     cost_panel, value_panel, Figure, Key, LegendPosition, LineChart, Panel, RenderError, Series,
     TickLabels,
 };
 use crate::render::{cell_scale, draw_path, Canvas, AUGMENTED, EXPERT, PLANNED};
-use crate::train::{
-    train, Dataset, LearnerParams, SelectConfig, SubgradientOptions, TrainConfig, TrainError,
-    Trained,
-};
-use serde_json::json;
+use crate::train::Trained;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-/// What the demo is run on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DemoConfig {
-    /// Map side in cells.
-    pub size: usize,
-    /// Seed of the generated terrain and paths.
-    pub seed: u64,
-}
-
-impl Default for DemoConfig {
-    fn default() -> Self {
-        DemoConfig { size: 128, seed: 1 }
-    }
-}
-
-/// What the demo found and wrote.
-#[derive(Debug, Clone)]
-pub struct DemoOutcome {
-    /// Held-out metrics of the main model.
-    pub heldout: EvalSummary,
-    /// Every file written (besides the datasets).
-    pub files: Vec<PathBuf>,
-    /// The folder of the generated datasets (`train/`, `test/`).
-    pub data: PathBuf,
-    /// Wall-clock seconds of the demo.
-    pub seconds: f64,
-}
-
-/// Why the demo failed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum DemoError {
-    #[error(transparent)]
-    /// Generating the terrain failed.
-    Generate(#[from] GenerateError),
-    #[error(transparent)]
-    /// Training failed.
-    Train(#[from] TrainError),
-    #[error(transparent)]
-    /// An experiment failed.
-    Experiment(#[from] ExperimentError),
-    #[error(transparent)]
-    /// Reading or writing a file failed.
-    Io(#[from] IoError),
-    #[error(transparent)]
-    /// Drawing a picture failed.
-    Render(#[from] RenderError),
-    #[error(transparent)]
-    /// Planning failed.
-    Plan(#[from] PlanError),
-    #[error("{path}: cannot create: {source}")]
-    /// A folder could not be created.
-    Create {
-        /// The folder.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    #[error("{0}")]
-    /// A step of the demo failed.
-    Example(String),
-}
-
-/// Passes every record on and evaluates the iterate on the held-out maps every `every`
-/// iterations (mean loss and cost ratio), for the "held-out along the way" history.
-struct HeldOutTracker<'a> {
-    inner: &'a mut dyn Observer,
-    test: &'a GridDataset,
-    every: usize,
-    history: Vec<(usize, f64, f64)>,
-}
-
-impl Observer for HeldOutTracker<'_> {
-    fn observe(&mut self, r: &IterationRecord) -> Control {
-        if r.iteration == 1 || r.iteration % self.every == 0 {
-            if let Ok(e) = evaluate(self.test, r.weights) {
-                let s = summarise(&e);
-                self.history.push((
-                    r.iteration,
-                    s.mean_loss,
-                    s.mean_cost_ratio.unwrap_or(f64::NAN),
-                ));
-            }
-        }
-        self.inner.observe(r)
-    }
-    fn poll(&mut self) -> Control {
-        self.inner.poll()
-    }
-}
 
 /// The terrain classes of [`feature_image`] as legend keys.
 pub fn terrain_keys() -> Vec<Key> {
@@ -135,7 +36,7 @@ const COST_NOTE: &str = "Learned costs are relative (a cost function is only def
     factor); the colour scale is logarithmic between the 2nd and 98th percentile of the cells, \
     blocked cells black.";
 
-fn terrain_panel(title: &str, image: Canvas) -> Panel {
+pub(super) fn terrain_panel(title: &str, image: Canvas) -> Panel {
     Panel {
         title: title.into(),
         image,
@@ -182,14 +83,19 @@ pub fn features_figure(map: &GridMap, names: &[String], scale: usize) -> Figure 
     }
 }
 
-fn png(out: &Path, name: &str, img: &Canvas, written: &mut Vec<PathBuf>) -> Result<(), IoError> {
+pub(super) fn png(
+    out: &Path,
+    name: &str,
+    img: &Canvas,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), IoError> {
     let p = out.join(name);
     crate::io::png::write_png(&p, img)?;
     written.push(p);
     Ok(())
 }
 
-fn path_keys(planned: bool) -> Vec<Key> {
+pub(super) fn path_keys(planned: bool) -> Vec<Key> {
     let mut k = vec![Key::Line(EXPERT, "expert's path".into())];
     if planned {
         k.push(Key::Line(PLANNED, "planned with the learned cost".into()));
@@ -199,186 +105,8 @@ fn path_keys(planned: bool) -> Vec<Key> {
     k
 }
 
-/// Runs the demo into `out` (created), reporting progress lines to `progress`; `observer`
-/// sees every training iteration (and may stop training).
-pub fn run_demo(
-    config: &DemoConfig,
-    out: &Path,
-    observer: &mut dyn Observer,
-    progress: &mut dyn FnMut(&str),
-) -> Result<DemoOutcome, DemoError> {
-    let t0 = Instant::now();
-    let synth = NavSynth {
-        size: config.size,
-        maps: 2,
-        paths: 4,
-        seed: config.seed,
-        behaviour: Behaviour::Roads,
-        noise: 0.0,
-    };
-    // 1. data: a road-loving expert, 2 training maps × 4 paths, 4 held-out maps × 4 paths,
-    // generated in memory (refused before anything is created when it cannot fit)
-    let (train_ds, test) = generate_split(&synth, 4)?;
-    let data_dir = out.join("data");
-    let mut manifests = Vec::new();
-    for (name, ds) in [("train", &train_ds), ("test", &test)] {
-        let dir = data_dir.join(name);
-        std::fs::create_dir_all(&dir).map_err(|source| DemoError::Create {
-            path: dir.clone(),
-            source,
-        })?;
-        let m = dir.join("manifest.json");
-        crate::io::grid::write_grid(&m, ds)?;
-        manifests.push(m);
-    }
-    let mut say = |s: &str| progress(&format!("[{:5.1} s] {s}", t0.elapsed().as_secs_f64()));
-    say(&format!(
-        "generated {} and {}",
-        manifests[0].display(),
-        manifests[1].display()
-    ));
-    let mut written: Vec<PathBuf> = Vec::new();
-
-    // 2. train with mmp train --select's defaults, tracking held-out quality along the way
-    let train_config = TrainConfig {
-        select: Some(SelectConfig::default()),
-        ..Default::default()
-    };
-    let data = Dataset::Grid(train_ds.clone());
-    let mut tracker = HeldOutTracker {
-        inner: observer,
-        test: &test,
-        every: (train_config.learner.iterations() / 50).max(1),
-        history: Vec::new(),
-    };
-    let trained = train(&data, &train_config, &mut tracker)?;
-    let heldout_history = std::mem::take(&mut tracker.history);
-    let observer = tracker.inner;
-    let model_path = out.join("model.json");
-    trained.model.write(&model_path)?;
-    written.push(model_path);
-    say(&format!(
-        "trained in {:.1} s ({} iterations)",
-        trained.seconds, trained.model.iterations
-    ));
-    let theta = trained.model.theta();
-
-    // 3. held-out evaluation
-    let eval_err = |e: crate::eval::EvalError| DemoError::Example(e.to_string());
-    let evals = evaluate(&test, &theta).map_err(eval_err)?;
-    let summary = summarise(&evals);
-    let train_summary = summarise(&evaluate(&train_ds, &theta).map_err(eval_err)?);
-    say(&format!(
-        "held-out mean cost ratio {:.4}",
-        summary.mean_cost_ratio.unwrap_or(f64::NAN)
-    ));
-
-    // 4. more demonstrations: 1, 2, 4, 8 training paths (the 8-path point is the main model)
-    let mut curve = learning_curve(&train_ds, &test, &[1, 2, 4], train_config.lambda_value())?;
-    curve.push(CurvePoint {
-        demonstrations: train_ds.maps.iter().map(|m| m.paths.len()).sum(),
-        lambda: trained.model.lambda,
-        mean_cost_ratio: summary.mean_cost_ratio,
-        mean_loss: summary.mean_loss,
-    });
-    say("learning curve done");
-
-    // 5. pictures of the main experiment
-    main_pictures(out, &train_ds, &test, &theta, &mut written)?;
-    say("pictures of the main experiment written");
-
-    // 6. two behaviours from one map: roads vs trees, one demonstration each
-    let behaviours = behaviour_pictures(
-        out,
-        config,
-        &train_ds.feature_names,
-        train_config.lambda_value(),
-        &mut written,
-    )?;
-    say("two behaviours done");
-
-    // 7. convergence: the bundle learner against the paper's subgradient method
-    let sg_config = TrainConfig {
-        learner: LearnerParams::Subgradient(SubgradientOptions {
-            lambda: Some(trained.model.lambda),
-            ..Default::default()
-        }),
-        select: None,
-        loss_scale: Some(trained.model.loss.scale),
-        ..train_config.clone()
-    };
-    let sg = train(&data, &sg_config, observer)?;
-    say(&format!(
-        "subgradient comparison: objective {:.4} after {} iterations ({:.1} s)",
-        sg.model.objective, sg.model.iterations, sg.seconds
-    ));
-    png(
-        out,
-        "convergence.png",
-        &convergence_chart(&trained, &sg)?,
-        &mut written,
-    )?;
-
-    // 8. metrics and report
-    let names = &train_ds.feature_names;
-    let metrics = json!({
-        "dataset": {
-            "map_size": config.size,
-            "train_maps": train_ds.maps.len(),
-            "train_paths": train_ds.maps.iter().map(|m| m.paths.len()).sum::<usize>(),
-            "test_maps": test.maps.len(),
-            "test_paths": summary.paths,
-            "expert": "roads",
-            "features": names,
-        },
-        "training": {
-            "algorithm": trained.model.algorithm.name(),
-            "lambda": trained.model.lambda,
-            "iterations": trained.model.iterations,
-            "objective": trained.model.objective,
-            "certified_gap": trained.model.training.gap,
-            "oracle_calls": trained.model.training.oracle_calls,
-            "seconds": trained.seconds,
-            "subgradient": {
-                "objective": sg.model.objective,
-                "iterations": sg.model.iterations,
-                "certified_gap": sg.model.training.gap,
-                "oracle_calls": sg.model.training.oracle_calls,
-                "seconds": sg.seconds,
-            },
-        },
-        "train": summary_json(&train_summary),
-        "heldout": summary_json(&summary),
-        "heldout_paths": evals,
-        "learning_curve": curve,
-        "behaviours": behaviours,
-        "heldout_history": heldout_history.iter().map(|h| json!({"iteration": h.0, "mean_loss": h.1, "mean_cost_ratio": h.2})).collect::<Vec<_>>(),
-        "seconds": t0.elapsed().as_secs_f64(),
-    });
-    let mp = out.join("metrics.json");
-    crate::io::write_json(&mp, &metrics)?;
-    written.push(mp);
-    let report = super::report::report_md(&metrics);
-    let rp = out.join("report.md");
-    crate::io::write_atomic(&rp, report.as_bytes())?;
-    written.push(rp);
-    let hp = out.join("index.html");
-    crate::io::write_atomic(&hp, super::report::report_html(&report).as_bytes())?;
-    written.push(hp);
-    Ok(DemoOutcome {
-        heldout: summary,
-        files: written,
-        data: data_dir,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
-}
-
-fn summary_json(s: &EvalSummary) -> serde_json::Value {
-    json!({"paths": s.paths, "mean_cost_ratio": s.mean_cost_ratio, "mean_loss": s.mean_loss, "mean_overlap": s.mean_overlap})
-}
-
 /// features, expert_demo, learned_cost, loss_augmented and triptych.
-fn main_pictures(
+pub(super) fn main_pictures(
     out: &Path,
     train_ds: &GridDataset,
     test: &GridDataset,
@@ -515,13 +243,13 @@ fn main_pictures(
 }
 
 /// behaviours.png and the behaviours' metrics.
-fn behaviour_pictures(
+pub(super) fn behaviour_pictures(
     out: &Path,
     config: &DemoConfig,
     names: &[String],
     lambda: f64,
     written: &mut Vec<PathBuf>,
-) -> Result<Vec<serde_json::Value>, DemoError> {
+) -> Result<Vec<BehaviourMetrics>, DemoError> {
     let two = two_behaviours(config.size, config.seed, lambda)?;
     let (bmap, hmap) = (&two.train_map, &two.heldout_map);
     let s = cell_scale(bmap.rows().max(bmap.cols()), 384);
@@ -552,14 +280,14 @@ fn behaviour_pictures(
             &format!("new map: cost ratio {:.3}", run.heldout_cost_ratio),
             h,
         ));
-        behaviours.push(json!({
-            "expert": run.behaviour.name(),
-            "learned_bias": w[0],
-            "learned_weights": names.iter().zip(&w[1..]).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "heldout_cost_ratio": run.heldout_cost_ratio,
-            "heldout_fraction_on_road": run.heldout_on_road,
-            "heldout_fraction_in_trees": run.heldout_in_trees,
-        }));
+        behaviours.push(BehaviourMetrics {
+            expert: run.behaviour.name(),
+            learned_bias: w[0],
+            learned_weights: names.iter().cloned().zip(w[1..].iter().copied()).collect(),
+            heldout_cost_ratio: run.heldout_cost_ratio,
+            heldout_fraction_on_road: run.heldout_on_road,
+            heldout_fraction_in_trees: run.heldout_in_trees,
+        });
     }
     let mut legend = path_keys(true);
     legend.extend(terrain_keys());
@@ -584,7 +312,7 @@ const BUNDLE: [u8; 3] = crate::render::SERIES_COLOURS[0];
 const SUBGRADIENT: [u8; 3] = crate::render::SERIES_COLOURS[2];
 
 /// Best objective and certified lower bound of both learners against planning calls.
-fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderError> {
+pub(super) fn convergence_chart(bundle: &Trained, sg: &Trained) -> Result<Canvas, RenderError> {
     let curve = |t: &Trained, lower: bool| -> Vec<(f64, f64)> {
         t.history
             .iter()
