@@ -1,6 +1,9 @@
 #![allow(dead_code)]
 #![allow(clippy::needless_range_loop)]
-//! Shared helpers for integration tests: small random MDPs, brute force, a seeded RNG.
+//! Shared helpers for integration tests: small random MDPs, brute force, a seeded RNG, and
+//! running the binary ([`cli`]).
+
+pub mod cli;
 
 use mmp::mdp::{Mdp, MdpBuilder};
 
