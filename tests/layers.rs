@@ -1,6 +1,6 @@
 //! The library's import graph points downwards: every module of `src/` (packages: a file
 //! or a directory under `src/`) uses only modules of lower layers, and the graph has no
-//! cycle. An edge is any `crate::module` path in code (comments, doc links and
+//! cycle, neither between packages nor between files (`no_file_imports_in_a_circle`). An edge is any `crate::module` path in code (comments, doc links and
 //! `#[cfg(test)]` sections are not code); `pub use` re-exports of a package's own children
 //! are its façade, not an edge. The binary (`main.rs`, `cli/`) sits on top and uses the
 //! library as `mmp::`, so it is not part of this graph.
@@ -225,5 +225,185 @@ fn library_text_speaks_of_options_not_flags() {
         found.is_empty(),
         "flags in library text:\n{}",
         found.join("\n")
+    );
+}
+
+/// The module of a file: `train/learner/bundle.rs` → `train::learner::bundle`,
+/// `train/mod.rs` → `train`.
+fn module_of(src: &Path, file: &Path) -> String {
+    let rel = file.strip_prefix(src).unwrap().with_extension("");
+    let parts: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .filter(|c| c != "mod")
+        .collect();
+    parts.join("::")
+}
+
+/// Every path a file's code starts with `crate::` or `super::`, made absolute (from the
+/// crate root) and with `use` groups expanded: `use super::{a::X, b}` in `train::run` gives
+/// `train::a::X` and `train::b`.
+fn paths_used(code: &str, module: &str) -> Vec<Vec<String>> {
+    fn ident(s: &str) -> &str {
+        let n = s
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(s.len());
+        &s[..n]
+    }
+    /// Parses `a::b::{c, d::e}` at `s` into the paths it names, prefixed by `prefix`.
+    fn tree(s: &str, prefix: Vec<String>, out: &mut Vec<Vec<String>>) -> usize {
+        let mut path = prefix;
+        let mut i = 0;
+        loop {
+            let rest = &s[i..];
+            if let Some(group) = rest.strip_prefix('{') {
+                i += 1;
+                let mut consumed = 0;
+                loop {
+                    let g = &group[consumed..];
+                    let skip = g.len() - g.trim_start().len();
+                    consumed += skip;
+                    let g = &group[consumed..];
+                    if g.starts_with('}') || g.is_empty() {
+                        return i + consumed + 1;
+                    }
+                    consumed += tree(g, path.clone(), out);
+                    let g = &group[consumed..];
+                    let skip = g.len() - g.trim_start().len();
+                    consumed += skip;
+                    if group[consumed..].starts_with(',') {
+                        consumed += 1;
+                    }
+                }
+            }
+            let name = ident(rest);
+            if name.is_empty() {
+                out.push(path);
+                return i + rest.len().min(1);
+            }
+            path.push(name.to_string());
+            i += name.len();
+            if s[i..].starts_with("::") {
+                i += 2;
+            } else {
+                out.push(path);
+                return i;
+            }
+        }
+    }
+    // what `super` means here: the parent of this module
+    let mut parent: Vec<String> = module.split("::").map(str::to_string).collect();
+    parent.pop();
+    let mut out = Vec::new();
+    for (head, base) in [("crate::", Vec::new()), ("super::", parent)] {
+        let mut at = 0;
+        while let Some(k) = code[at..].find(head) {
+            let start = at + k;
+            let before = code[..start].chars().last();
+            at = start + head.len();
+            if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':') {
+                continue; // `mmp::crate…`, `self::super…`: not ours
+            }
+            tree(&code[at..], base.clone(), &mut out);
+        }
+    }
+    out
+}
+
+/// The file-level import graph: module → modules its code names (a path's longest prefix
+/// that is a module of `src/`). A `mod.rs` re-exporting its children is their façade: a
+/// child naming `super::X` depends on the façade, not on the sibling behind it.
+fn file_graph() -> BTreeMap<String, BTreeSet<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let modules: BTreeMap<String, std::path::PathBuf> = files
+        .iter()
+        .map(|f| (module_of(&src, f), f.clone()))
+        .filter(|(m, _)| !["lib", "main"].contains(&m.as_str()) && !m.starts_with("cli"))
+        .collect();
+    let mut graph = BTreeMap::new();
+    for (module, file) in &modules {
+        let code = code_of(&fs::read_to_string(file).unwrap());
+        let mut uses = BTreeSet::new();
+        for path in paths_used(&code, module) {
+            let target = (1..=path.len())
+                .rev()
+                .map(|k| path[..k].join("::"))
+                .find(|m| modules.contains_key(m));
+            if let Some(t) = target {
+                if &t != module {
+                    uses.insert(t);
+                }
+            }
+        }
+        graph.insert(module.clone(), uses);
+    }
+    graph
+}
+
+#[test]
+fn no_file_imports_in_a_circle() {
+    let graph = file_graph();
+    assert!(graph.len() > 60, "{} modules", graph.len());
+    // a known edge and a known façade edge, so that the reader is seen to work
+    assert!(graph["train::learner::bundle"].contains("learn::bundle"));
+    assert!(
+        graph["train::latent"].contains("train"),
+        "{:?}",
+        graph["train::latent"]
+    );
+    let mut state: BTreeMap<&str, u8> = BTreeMap::new();
+    let mut cycles = Vec::new();
+    fn visit<'a>(
+        v: &'a str,
+        g: &'a BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<&'a str, u8>,
+        stack: &mut Vec<&'a str>,
+        cycles: &mut Vec<String>,
+    ) {
+        match state.get(v) {
+            Some(1) => {
+                let from = stack.iter().position(|s| *s == v).unwrap_or(0);
+                cycles.push(format!("{} → {v}", stack[from..].join(" → ")));
+                return;
+            }
+            Some(_) => return,
+            None => {}
+        }
+        state.insert(v, 1);
+        stack.push(v);
+        for w in g.get(v).into_iter().flatten() {
+            visit(w, g, state, stack, cycles);
+        }
+        stack.pop();
+        state.insert(v, 2);
+    }
+    for v in graph.keys() {
+        visit(v, &graph, &mut state, &mut Vec::new(), &mut cycles);
+    }
+    assert!(
+        cycles.is_empty(),
+        "file-level import cycles:\n{}",
+        cycles.join("\n")
+    );
+}
+
+#[test]
+fn the_path_reader_expands_groups_and_super() {
+    let code = "use super::{a::X, b::{c, d::E}};\nuse crate::learn::Fit;\nfn f() { super::g::h(); mmp::crate_x(); }";
+    let got: Vec<String> = paths_used(code, "train::run")
+        .into_iter()
+        .map(|p| p.join("::"))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            "learn::Fit",
+            "train::a::X",
+            "train::b::c",
+            "train::b::d::E",
+            "train::g::h"
+        ]
     );
 }

@@ -5,8 +5,6 @@
 pub mod demo;
 pub mod experiments;
 pub mod interactive;
-#[cfg(feature = "plots")]
-pub mod report;
 pub mod terrain;
 
 use crate::data::{GridDataset, GridRecord};

@@ -6,6 +6,7 @@
 
 mod metrics;
 mod pictures;
+pub mod report;
 
 pub use metrics::{
     BehaviourMetrics, DatasetMetrics, DemoMetrics, HeldOutPoint, LearnerMetrics, TrainingMetrics,
@@ -239,12 +240,12 @@ fn write_report(
     let mp = out.join("metrics.json");
     crate::io::write_json(&mp, metrics)?;
     written.push(mp);
-    let report = super::report::report_md(metrics);
+    let report = report::report_md(metrics);
     let rp = out.join("report.md");
     crate::io::write_atomic(&rp, report.as_bytes())?;
     written.push(rp);
     let hp = out.join("index.html");
-    crate::io::write_atomic(&hp, super::report::report_html(&report).as_bytes())?;
+    crate::io::write_atomic(&hp, report::report_html(&report).as_bytes())?;
     written.push(hp);
     Ok(())
 }

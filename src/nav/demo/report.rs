@@ -1,6 +1,6 @@
 //! The demo's report: Markdown from its metrics, and the same as a standalone HTML page.
 
-use super::demo::DemoMetrics;
+use super::metrics::DemoMetrics;
 
 /// A number with 4 decimals, `-` when there is none.
 fn f(v: Option<f64>) -> String {
