@@ -96,7 +96,7 @@ fn every_learner_reports_and_stops_on_request() {
         for (kind, pr) in runs {
             let what = format!("{} ({kind})", a.name());
             let mut o = StopAtFirst::default();
-            let fit = p.as_fit().fit(pr, None, &mut o);
+            let fit = p.as_fit().fit(pr, &mut o);
             if a == Algorithm::Qp {
                 // the QP has no iterations of ours: it asks poll() before the solve and every
                 // 50 ms during it, and stops with Interrupted (`tests/reliability.rs` stops a
@@ -131,7 +131,7 @@ fn learners_without_a_box_refuse_one_and_only_resumable_ones_take_a_state() {
         let mut o = StopAtFirst::default();
         let e = learner(a)
             .as_fit()
-            .fit(problem(Examples::Tabular(&ex), &boxed), None, &mut o)
+            .fit(problem(Examples::Tabular(&ex), &boxed), &mut o)
             .expect_err("a box must be refused")
             .to_string();
         assert!(e.contains("Bounds::free"), "{e}");
@@ -141,16 +141,23 @@ fn learners_without_a_box_refuse_one_and_only_resumable_ones_take_a_state() {
     let state = LearnerSnapshot::Subgradient(LearnerState::new(vec![0.0; d], 0));
     for a in ALL {
         let p = learner(a);
-        let got = p.as_fit().fit(
+        let got = p.as_fit().resume(
             problem(Examples::Tabular(&ex), &free),
-            Some(state.clone()),
+            state.clone(),
             &mut mmp::learn::Silent,
         );
         match a {
             // a subgradient state continues the subgradient method; the bundle method
             // refuses another learner's state
             Algorithm::Subgradient => assert!(got.is_ok(), "{got:?}"),
-            _ => assert!(got.is_err(), "{}: took a state it cannot use", a.name()),
+            _ => {
+                let e = got.expect_err("a state it cannot use").to_string();
+                assert!(
+                    e.contains("checkpoint") || e.contains("state"),
+                    "{}: {e}",
+                    a.name()
+                );
+            }
         }
     }
 }

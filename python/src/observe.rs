@@ -74,7 +74,7 @@ impl Observer for PyObserver {
             let d = PyDict::new(py);
             d.set_item("phase", "iteration")?;
             // the fields of the CLI's --log line, serialised once (null → None)
-            if let Ok(serde_json::Value::Object(line)) = serde_json::to_value(r.line()) {
+            if let Ok(serde_json::Value::Object(line)) = serde_json::to_value(r) {
                 for (k, v) in line {
                     match v {
                         serde_json::Value::Number(n) if n.is_u64() => d.set_item(k, n.as_u64())?,

@@ -214,7 +214,7 @@ impl Observer for TrainObserver {
             r.best_objective, r.gap
         ));
         if let Some(log) = &mut self.log {
-            let mut line = serde_json::to_value(r.line()).unwrap_or_default();
+            let mut line = serde_json::to_value(r).unwrap_or_default();
             line["elapsed_s"] = json!(self.start.elapsed().as_secs_f64());
             if !log.write(&line) {
                 return Control::Stop;

@@ -70,9 +70,7 @@ pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use loss::{Loss, DEFAULT_LOSS_SIGMA, LOSS_NAMES};
 pub use objective::{evaluate, Evaluation, MaxOracle};
-pub use observe::{
-    Control, IterationLine, IterationRecord, Observer, Silent, Snapshot, StopReason,
-};
+pub use observe::{Control, IterationRecord, Observer, Silent, Snapshot, StopReason};
 pub use state::{BundleState, Incumbent, LearnerState, Plane};
 
 use crate::mdp::MdpError;

@@ -6,8 +6,11 @@
 use super::state::{BundleState, LearnerState};
 use serde::{Deserialize, Serialize};
 
-/// What an observer sees after every iteration.
-#[derive(Debug, Clone, PartialEq)]
+/// What an observer sees after every iteration. Serialised (without the weights and the
+/// state) it is what every front end shows of an iteration: the CLI's `--log` line and the
+/// Python callback's dict (a non-finite number — no lower bound yet, no gap, no mean loss —
+/// becomes `null`, `None` in Python).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IterationRecord<'a> {
     /// Iteration t (from 1).
     pub iteration: usize,
@@ -28,51 +31,11 @@ pub struct IterationRecord<'a> {
     /// Loss-augmented planning calls so far (the expensive "max oracle").
     pub oracle_calls: u64,
     /// The point w_t the objective was evaluated at.
+    #[serde(skip)]
     pub weights: &'a [f64],
     /// The learner's resumable state after this iteration.
+    #[serde(skip)]
     pub state: Snapshot<'a>,
-}
-
-/// The numbers of an iteration as every front end shows them: the CLI's `--log` line and
-/// the Python callback's dict are this, serialised (a non-finite number — no lower bound
-/// yet, no gap, no mean loss — becomes `null`, `None` in Python).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct IterationLine {
-    /// Iteration t (from 1).
-    pub iteration: usize,
-    /// c(w_t).
-    pub objective: f64,
-    /// The best objective so far.
-    pub best_objective: f64,
-    /// The certified lower bound (non-finite: none yet).
-    pub lower_bound: f64,
-    /// objective − lower bound.
-    pub gap: f64,
-    /// Mean loss of the loss-augmented plans at w_t.
-    pub mean_loss: f64,
-    /// The step α_t.
-    pub step_size: f64,
-    /// ‖g_t‖.
-    pub subgradient_norm: f64,
-    /// Loss-augmented planning calls so far.
-    pub oracle_calls: u64,
-}
-
-impl IterationRecord<'_> {
-    /// The record's numbers (without the weights and the state).
-    pub fn line(&self) -> IterationLine {
-        IterationLine {
-            iteration: self.iteration,
-            objective: self.objective,
-            best_objective: self.best_objective,
-            lower_bound: self.lower_bound,
-            gap: self.gap,
-            mean_loss: self.mean_loss,
-            step_size: self.step_size,
-            subgradient_norm: self.subgradient_norm,
-            oracle_calls: self.oracle_calls,
-        }
-    }
 }
 
 /// A learner's resumable state, as an observer sees it (for checkpoints).

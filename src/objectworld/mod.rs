@@ -368,9 +368,7 @@ pub fn fit_learner(
         bounds: &crate::learn::Bounds::free(ex.features().dim()),
         horizon: None,
     };
-    let fitted = params
-        .as_fit()
-        .fit(problem, None, &mut crate::learn::Silent)?;
+    let fitted = params.as_fit().fit(problem, &mut crate::learn::Silent)?;
     Ok(match fitted.cost {
         FittedCost::Linear(w) => LearnedReward::Linear(w),
         FittedCost::Learch(m) => LearnedReward::Learch(m),

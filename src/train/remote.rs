@@ -478,7 +478,7 @@ pub fn train_remote(
         horizon: config.horizon,
     };
     let fit = resume_state(checkpoint, bounds.dim(), n)
-        .and_then(|resume| config.learner.as_fit().fit(problem, resume, &mut rec));
+        .and_then(|resume| config.learner.as_fit().fit_from(problem, resume, &mut rec));
     if let Some(e) = remote.error.into_inner() {
         return Err(e);
     }

@@ -204,7 +204,7 @@ pub(crate) fn train_checked(
             };
             let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
             let fitted = learner
-                .fit(problem, resume, &mut rec)
+                .fit_from(problem, resume, &mut rec)
                 .map_err(|e| match e {
                     TrainError::Learn(l) => locate(ds, l),
                     e => e,
@@ -247,7 +247,7 @@ pub(crate) fn train_checked(
                 horizon: c.horizon,
             };
             let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
-            let fitted = learner.fit(problem, resume, &mut rec)?;
+            let fitted = learner.fit_from(problem, resume, &mut rec)?;
             let stop = fitted.report.stop;
             let spec = tabular_spec(c, ds.loss, ds.loss_scale);
             let names = tabular_feature_names(bounds.dim());

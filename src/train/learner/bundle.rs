@@ -90,7 +90,23 @@ impl Fit for BundleOptions {
         Ok(())
     }
 
-    fn fit(
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
+        self.run(problem, None, observer)
+    }
+
+    fn resume(
+        &self,
+        problem: Problem<'_>,
+        state: LearnerSnapshot,
+        observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        self.run(problem, Some(state), observer)
+    }
+}
+
+impl BundleOptions {
+    /// Fits from `resume`, else from the start.
+    fn run(
         &self,
         problem: Problem<'_>,
         resume: Option<LearnerSnapshot>,

@@ -66,10 +66,10 @@ pub(crate) fn require_free(bounds: &Bounds, learner: &str) -> Result<(), TrainEr
 }
 
 /// The refusal of a checkpoint by a learner that cannot resume.
-pub(crate) fn not_resumable(name: &str) -> TrainError {
+pub(crate) fn not_resumable() -> TrainError {
     crate::train::config_error(
         "resume",
-        format!("algorithm {name} cannot continue from a checkpoint"),
+        "this learner cannot continue from a checkpoint (algorithm bundle and subgradient can)",
     )
 }
 

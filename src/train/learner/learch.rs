@@ -2,8 +2,8 @@
 //! ([`crate::learn::learch`]).
 
 use super::{
-    check, check_iterations, not_planned, not_resumable, require_free, Examples, Fit, FitDetail,
-    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+    check, check_iterations, not_planned, require_free, Examples, Fit, FitDetail, FitReport,
+    Fitted, FittedCost, Problem,
 };
 use crate::learn::learch::LearchParams;
 use crate::learn::{Observer, StopReason};
@@ -62,15 +62,7 @@ impl Fit for LearchOptions {
         )
     }
 
-    fn fit(
-        &self,
-        problem: Problem<'_>,
-        resume: Option<LearnerSnapshot>,
-        observer: &mut dyn Observer,
-    ) -> Result<Fitted, TrainError> {
-        if resume.is_some() {
-            return Err(not_resumable("learch"));
-        }
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
         let params = |margin| LearchParams {
             iterations: self.iterations,
             step: self.step,
@@ -94,19 +86,17 @@ impl Fit for LearchOptions {
             Examples::Planned(_) => return Err(not_planned("learch")),
         };
         Ok(Fitted {
-            report: FitReport {
-                objective: fit.history.last().copied().unwrap_or(f64::NAN),
-                iterations: fit.history.len(),
-                stop: StopReason::Iterations,
-                oracle_calls: None,
-                certificate: None,
-                detail: FitDetail::Learch {
+            report: FitReport::plain(
+                fit.history.last().copied().unwrap_or(f64::NAN),
+                fit.history.len(),
+                StopReason::Iterations,
+                FitDetail::Learch {
                     depth: self.depth,
                     step: self.step,
                     margin,
                     trees: fit.model.trees.len(),
                 },
-            },
+            ),
             cost: FittedCost::Learch(fit.model),
         })
     }

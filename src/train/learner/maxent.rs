@@ -3,8 +3,8 @@
 //! grid data ([`crate::learn::maxent_grid`]).
 
 use super::{
-    check, check_iterations, not_planned, not_resumable, require_free, Examples, Fit, FitDetail,
-    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+    check, check_iterations, not_planned, require_free, Examples, Fit, FitDetail, FitReport,
+    Fitted, FittedCost, Problem,
 };
 use crate::learn::maxent::{Horizon, MaxEntParams};
 use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
@@ -60,15 +60,7 @@ impl Fit for MaxEntOptions {
         check_iterations(self.iterations)
     }
 
-    fn fit(
-        &self,
-        problem: Problem<'_>,
-        resume: Option<LearnerSnapshot>,
-        observer: &mut dyn Observer,
-    ) -> Result<Fitted, TrainError> {
-        if resume.is_some() {
-            return Err(not_resumable("maxent"));
-        }
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
         match problem.examples {
             Examples::Tabular(examples) => {
                 require_free(problem.bounds, "tabular MaxEnt")?;
@@ -84,16 +76,14 @@ impl Fit for MaxEntOptions {
                 }
                 .fit_observed(examples, observer)?;
                 Ok(Fitted {
-                    report: FitReport {
-                        objective: fit.objective,
-                        iterations: fit.iterations,
-                        stop: fit.stop,
-                        oracle_calls: None,
-                        certificate: None,
-                        detail: FitDetail::MaxEnt {
+                    report: FitReport::plain(
+                        fit.objective,
+                        fit.iterations,
+                        fit.stop,
+                        FitDetail::MaxEnt {
                             gradient_norm: fit.gradient_norm,
                         },
-                    },
+                    ),
                     cost: FittedCost::Linear(fit.weights),
                 })
             }
@@ -112,18 +102,16 @@ impl Fit for MaxEntOptions {
                 }
                 .fit_observed(examples, &bounds, observer)?;
                 Ok(Fitted {
-                    report: FitReport {
-                        objective: fit.objective,
-                        iterations: fit.iterations,
-                        stop: StopReason::Iterations,
-                        oracle_calls: None,
-                        certificate: None,
-                        detail: FitDetail::GridMaxEnt {
+                    report: FitReport::plain(
+                        fit.objective,
+                        fit.iterations,
+                        StopReason::Iterations,
+                        FitDetail::GridMaxEnt {
                             projected_gradient: fit.projected_gradient,
                             history: fit.history,
                             horizon,
                         },
-                    },
+                    ),
                     cost: FittedCost::Linear(fit.weights),
                 })
             }

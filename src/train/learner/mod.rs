@@ -296,15 +296,33 @@ pub trait Fit: Send + Sync {
     /// Checks the options against their ranges (errors name the field).
     fn validate(&self) -> Result<(), TrainError>;
 
-    /// Fits the problem's examples over its box, continuing from `resume` when given
-    /// (resumable learners only), reporting every iteration to `observer`, which may stop
-    /// the fit.
-    fn fit(
+    /// Fits the problem's examples over its box from the learner's start, reporting every
+    /// iteration to `observer`, which may stop the fit.
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError>;
+
+    /// Continues a fit from `state` (a checkpoint's); the result equals an uninterrupted
+    /// fit's. Learners that cannot resume (all but bundle and subgradient) refuse.
+    fn resume(
+        &self,
+        _problem: Problem<'_>,
+        _state: LearnerSnapshot,
+        _observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        Err(not_resumable())
+    }
+
+    /// [`Fit::resume`] from `state` when given, else [`Fit::fit`].
+    fn fit_from(
         &self,
         problem: Problem<'_>,
-        resume: Option<LearnerSnapshot>,
+        state: Option<LearnerSnapshot>,
         observer: &mut dyn Observer,
-    ) -> Result<Fitted, TrainError>;
+    ) -> Result<Fitted, TrainError> {
+        match state {
+            Some(s) => self.resume(problem, s, observer),
+            None => self.fit(problem, observer),
+        }
+    }
 
     /// Whether the learner plans over the run's horizon itself (MaxEnt's finite-horizon
     /// soft backups); for every other learner the pipeline time-unrolls tabular MDPs to it.

@@ -1,8 +1,8 @@
 //! Abbeel & Ng's projection method, tabular data ([`crate::learn::projection`]).
 
 use super::{
-    check_iterations, check_tolerance, not_planned, not_resumable, require_free, Examples, Fit,
-    FitDetail, FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+    check_iterations, check_tolerance, not_planned, require_free, Examples, Fit, FitDetail,
+    FitReport, Fitted, FittedCost, Problem,
 };
 use crate::learn::projection::ProjectionParams;
 use crate::learn::{Observer, StopReason};
@@ -46,15 +46,7 @@ impl Fit for ProjectionOptions {
         check_tolerance(self.tolerance)
     }
 
-    fn fit(
-        &self,
-        problem: Problem<'_>,
-        resume: Option<LearnerSnapshot>,
-        observer: &mut dyn Observer,
-    ) -> Result<Fitted, TrainError> {
-        if resume.is_some() {
-            return Err(not_resumable("projection"));
-        }
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
         let examples = match problem.examples {
             Examples::Tabular(e) => e,
             Examples::Grid(_) => return Err(crate::train::config_error(
@@ -70,20 +62,18 @@ impl Fit for ProjectionOptions {
         }
         .fit_observed(examples, observer)?;
         Ok(Fitted {
-            report: FitReport {
-                objective: fit.best_distance,
-                iterations: fit.margins.len(),
-                stop: StopReason::Iterations,
-                oracle_calls: None,
-                certificate: None,
-                detail: FitDetail::Projection {
+            report: FitReport::plain(
+                fit.best_distance,
+                fit.margins.len(),
+                StopReason::Iterations,
+                FitDetail::Projection {
                     converged: fit.converged,
                     margins: fit.margins,
                     mixture: fit.mixture,
                     mixture_distance: fit.mixture_distance,
                     rewards: fit.rewards,
                 },
-            },
+            ),
             cost: FittedCost::Linear(fit.best_reward),
         })
     }

@@ -1,8 +1,8 @@
 //! The MMP problem-specific QP, solved exactly by Clarabel ([`crate::learn::qp`]).
 
 use super::{
-    check_iterations, check_positive_lambda, not_planned, not_resumable, Examples, Fit, FitDetail,
-    FitReport, Fitted, FittedCost, LearnerSnapshot, Problem,
+    check_iterations, check_positive_lambda, not_planned, Examples, Fit, FitDetail, FitReport,
+    Fitted, FittedCost, Problem,
 };
 use crate::learn::qp::QpParams;
 use crate::learn::{Observer, StopReason, TabularExample};
@@ -58,15 +58,7 @@ impl Fit for QpOptions {
         check_iterations(self.iterations)
     }
 
-    fn fit(
-        &self,
-        problem: Problem<'_>,
-        resume: Option<LearnerSnapshot>,
-        observer: &mut dyn Observer,
-    ) -> Result<Fitted, TrainError> {
-        if resume.is_some() {
-            return Err(not_resumable("qp"));
-        }
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
         // grid paths become the equivalent tabular examples (one state per cell)
         let converted: Vec<TabularExample>;
         let examples = match problem.examples {
@@ -85,18 +77,16 @@ impl Fit for QpOptions {
             .params()
             .fit_observed(examples, problem.bounds, observer)?;
         Ok(Fitted {
-            report: FitReport {
-                objective: fit.objective,
-                iterations: fit.iterations as usize,
-                stop: StopReason::Iterations,
-                oracle_calls: None,
-                certificate: None,
-                detail: FitDetail::Qp {
+            report: FitReport::plain(
+                fit.objective,
+                fit.iterations as usize,
+                StopReason::Iterations,
+                FitDetail::Qp {
                     status: fit.status,
                     variables: fit.n_variables,
                     constraints: fit.n_constraints,
                 },
-            },
+            ),
             cost: FittedCost::Linear(fit.weights),
         })
     }

@@ -108,6 +108,18 @@ pub enum FitDetail {
 }
 
 impl FitReport {
+    /// The report of a learner without a certificate or planning-call count.
+    pub fn plain(objective: f64, iterations: usize, stop: StopReason, detail: FitDetail) -> Self {
+        FitReport {
+            objective,
+            iterations,
+            stop,
+            oracle_calls: None,
+            certificate: None,
+            detail,
+        }
+    }
+
     /// The model file's `training` fields of this fit (DESIGN §3).
     pub fn training_report(&self) -> TrainingReport {
         let mut r = TrainingReport {

@@ -91,7 +91,23 @@ impl Fit for SubgradientOptions {
         Ok(())
     }
 
-    fn fit(
+    fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
+        self.run(problem, None, observer)
+    }
+
+    fn resume(
+        &self,
+        problem: Problem<'_>,
+        state: LearnerSnapshot,
+        observer: &mut dyn Observer,
+    ) -> Result<Fitted, TrainError> {
+        self.run(problem, Some(state), observer)
+    }
+}
+
+impl SubgradientOptions {
+    /// Fits from `resume`, else from the start.
+    fn run(
         &self,
         problem: Problem<'_>,
         resume: Option<LearnerSnapshot>,
