@@ -261,6 +261,15 @@ fn dagger_is_deterministic_and_grows_the_aggregate() {
     // stopping after the first round returns that model
     let stopped = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
     assert!(stopped.interrupted && stopped.rounds.len() == 1);
+    // every round has one λ: the learner's, or the default when it gives none (from the
+    // library, as from the CLI and Python)
+    assert_eq!(stopped.model.lambda, mmp::train::DEFAULT_LAMBDA);
+    let given = DaggerConfig {
+        train: mmp::train::TrainConfig::from(mmp::train::LearnerParams::default().with_lambda(0.5)),
+        ..c.clone()
+    };
+    let stopped = dagger(&train_ds, None, &given, &mut |_| Control::Stop).unwrap();
+    assert_eq!(stopped.model.lambda, 0.5);
 }
 
 #[test]

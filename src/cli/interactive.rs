@@ -132,7 +132,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         }
         let defaults = DaggerConfig::default();
         let train = defaults.train.clone();
-        // one λ for every round (the default's unless given)
         let learner = FlatOptions {
             algorithm: a.algo.unwrap_or(train.algorithm()),
             lambda: a.lambda,
@@ -140,10 +139,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         }
         .learner()
         .with_context(|| file.clone())?;
-        let learner = match learner.lambda() {
-            None if learner.has_lambda() => learner.with_lambda(train.lambda_value()),
-            _ => learner,
-        };
         let config = DaggerConfig {
             rounds: a.rounds,
             every: a.every.unwrap_or(defaults.every),

@@ -15,7 +15,9 @@ pub struct DaggerConfig {
     pub rounds: usize,
     /// Ask the expert from every `every`-th cell of the learner's plan.
     pub every: usize,
-    /// The learner retrained each round (bundle by default).
+    /// The learner retrained each round (bundle by default). Every round uses one λ: the
+    /// learner's, or [`crate::train::DEFAULT_LAMBDA`] when it gives none (an automatic
+    /// choice would not apply to the warm-started rounds).
     pub train: TrainConfig,
     /// Compute the batch baseline: the same learner on as many expert paths for random
     /// queries (the original queries first), one fit per round.
@@ -29,11 +31,7 @@ impl Default for DaggerConfig {
         DaggerConfig {
             rounds: 5,
             every: 8,
-            // one λ for every round: the automatic choice would not apply to the
-            // warm-started rounds
-            train: TrainConfig::from(
-                crate::train::LearnerParams::default().with_lambda(crate::train::DEFAULT_LAMBDA),
-            ),
+            train: TrainConfig::default(),
             baseline: true,
             seed: 1,
         }
@@ -95,6 +93,19 @@ pub fn dagger(
             "does not apply to interactive learning",
         ));
     }
+    // one λ for every round
+    let learner = &c.train.learner;
+    let fixed = match learner.lambda() {
+        None if learner.has_lambda() => TrainConfig {
+            learner: learner.with_lambda(crate::train::DEFAULT_LAMBDA),
+            ..c.train.clone()
+        },
+        _ => c.train.clone(),
+    };
+    let c = &DaggerConfig {
+        train: fixed,
+        ..c.clone()
+    };
     let expert = Expert::new(ds)?;
     if let Some(t) = test {
         Expert::new(t)?;
