@@ -1,11 +1,13 @@
-//! Kernel benchmarks: single-query grid shortest path (8-connected, random positive costs)
-//! and one value-iteration sweep / full solve on a stochastic grid world.
+//! Kernel benchmarks: single-query grid shortest path (8-connected, random positive costs),
+//! one-to-all on a graph (the 1024² grid written as one) beside the grid planner, and one
+//! value-iteration sweep / full solve on a stochastic grid world.
 //! Run: `cargo bench --bench planners`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use mmp::mdp::gridworld::GridWorld;
 use mmp::plan::{
-    visitation, GridPlanner, GridSearch, Planner, Policy, ValueIteration, VisitationOptions,
+    visitation, Graph, GraphPlanner, GraphSearch, GridPlanner, GridSearch, Planner, Policy,
+    ValueIteration, VisitationOptions,
 };
 use std::hint::black_box;
 
@@ -39,6 +41,62 @@ fn grid_shortest_path(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+}
+
+/// A `n`² 8-connected grid of cell costs written as a directed graph: edge costs
+/// len·(c(x)+c(x'))/2, as the grid planner moves.
+fn grid_as_graph(n: usize, cell: &[f64]) -> (Graph, Vec<f64>) {
+    let mut edges = Vec::new();
+    let mut costs = Vec::new();
+    for r in 0..n as isize {
+        for c in 0..n as isize {
+            for (dr, dc) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
+                let (r2, c2) = (r + dr, c + dc);
+                if r2 < 0 || c2 < 0 || r2 >= n as isize || c2 >= n as isize {
+                    continue;
+                }
+                let (x, y) = (
+                    (r * n as isize + c) as usize,
+                    (r2 * n as isize + c2) as usize,
+                );
+                let len = if dr != 0 && dc != 0 { 2f64.sqrt() } else { 1.0 };
+                edges.push((x, y));
+                costs.push(len * (cell[x] + cell[y]) / 2.0);
+            }
+        }
+    }
+    (Graph::new(n * n, &edges).unwrap(), costs)
+}
+
+/// One-to-all on a road-network-like graph: the 1024² grid as an explicit graph (8.4 M
+/// edges) against the grid planner's implicit search of the same problem.
+fn graph_one_to_all(c: &mut Criterion) {
+    let mut g = c.benchmark_group("graph_one_to_all");
+    g.sample_size(10);
+    let n = 1024;
+    let cell = random_costs(n, 42);
+    let (graph, costs) = grid_as_graph(n, &cell);
+    let planner = GraphPlanner::new(&graph);
+    let mut ws = GraphSearch::new(n * n);
+    g.throughput(Throughput::Elements(graph.n_edges() as u64));
+    g.bench_function("graph_1024x1024_8conn", |b| {
+        b.iter(|| black_box(planner.distances(&costs, 0, &mut ws).unwrap()[n * n - 1]))
+    });
+    let gp = GridPlanner::new(n, n);
+    let mut gws = GridSearch::new(n * n);
+    g.bench_function("grid_1024x1024_8conn", |b| {
+        b.iter(|| black_box(gp.cost_to_go(&cell, (0, 0), &mut gws).unwrap()[n * n - 1]))
+    });
     g.finish();
 }
 
@@ -94,5 +152,11 @@ fn memcpy(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, grid_shortest_path, value_iteration, memcpy);
+criterion_group!(
+    benches,
+    grid_shortest_path,
+    graph_one_to_all,
+    value_iteration,
+    memcpy
+);
 criterion_main!(benches);

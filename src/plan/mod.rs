@@ -3,12 +3,14 @@
 //! i.e. a maximiser of r·μ over the flow polytope G (DESIGN §1). No I/O happens here.
 
 mod dijkstra;
+pub mod graph;
 pub mod grid;
 mod radix_heap;
 mod value_iteration;
 mod visitation;
 
 pub use dijkstra::{astar, DeterministicPlanner};
+pub use graph::{Graph, GraphError, GraphPath, GraphPlanner, GraphSearch};
 pub use grid::{Connectivity, GridPath, GridPlanner, GridSearch};
 pub use radix_heap::RadixHeap;
 pub use value_iteration::ValueIteration;
@@ -176,6 +178,38 @@ pub enum PlanError {
         got: usize,
         /// Cells of the map.
         expected: usize,
+    },
+    #[error("edge costs: {got} given, the graph has {expected} edges")]
+    /// Edge costs of the wrong length.
+    EdgeCostLength {
+        /// Costs given.
+        got: usize,
+        /// Edges of the graph.
+        expected: usize,
+    },
+    #[error("cost of edge {edge} is {cost}: route planners need every cost > 0 (or +∞ for an edge not to use)")]
+    /// An edge cost ≤ 0 or NaN.
+    NonPositiveEdgeCost {
+        /// The edge.
+        edge: usize,
+        /// Its cost.
+        cost: f64,
+    },
+    #[error("node {node} is out of range (the graph has {n_nodes} nodes)")]
+    /// A start or goal node that does not exist.
+    NodeOutOfRange {
+        /// The node given.
+        node: usize,
+        /// Nodes of the graph.
+        n_nodes: usize,
+    },
+    #[error("no route from node {from} to node {to}")]
+    /// No route between two nodes.
+    NoRoute {
+        /// The start node.
+        from: usize,
+        /// The goal node.
+        to: usize,
     },
 }
 
