@@ -45,6 +45,7 @@ mod algorithm;
 mod bounds;
 pub mod bundle;
 mod example;
+mod graph;
 mod grid;
 mod lbfgs;
 pub mod learch;
@@ -66,6 +67,7 @@ pub use example::{
     TabularExample,
 };
 
+pub use graph::{GraphExample, GraphMap};
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use loss::{Loss, DEFAULT_LOSS_SIGMA, LOSS_NAMES};

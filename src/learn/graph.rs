@@ -1,0 +1,306 @@
+//! Route examples on directed graphs (DESIGN §2b): a [`GraphMap`] (a [`Graph`] with
+//! nonnegative edge features) and a [`GraphExample`] (one demonstrated route) that the MMP
+//! learners fit like grid paths. Edge cost c(e) = θ₀ + Σ_j θ_j·φ_j(e) (the bias counts
+//! edges); the loss is Hamming over edges, l(e) = ℓ off the expert's route; loss-augmented
+//! planning is the cheapest route under c − ℓ·m. Positivity as for grids: θ₀ ≥ ℓ + ε, θ ≥ 0
+//! (`Bounds::positive_costs`), so every augmented cost is ≥ ε.
+
+use super::{dot, Augmented, FieldError, LearnError, MarginExample, TabularExample};
+use crate::mdp::{Features, MdpBuilder};
+use crate::plan::{Graph, GraphPlanner, GraphSearch};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// A graph with `dim` nonnegative features per edge (row-major `E × dim`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphMap {
+    graph: Graph,
+    dim: usize,
+    features: Vec<f64>,
+}
+
+impl GraphMap {
+    /// Checks that there are `dim` features per edge, each finite and ≥ 0 (so that learned
+    /// costs stay positive); errors name `features[e][j]`.
+    pub fn new(graph: Graph, dim: usize, features: Vec<f64>) -> Result<Self, FieldError> {
+        if features.len() != graph.n_edges() * dim {
+            return Err(FieldError::new(
+                "features",
+                format!(
+                    "{} values, expected {} edges × {dim} features",
+                    features.len(),
+                    graph.n_edges()
+                ),
+            ));
+        }
+        if let Some(i) = features.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(FieldError::new(
+                format!("features[{}][{}]", i / dim.max(1), i % dim.max(1)),
+                format!(
+                    "{}: edge features must be finite and ≥ 0 so that learned costs stay positive",
+                    features[i]
+                ),
+            ));
+        }
+        Ok(GraphMap {
+            graph,
+            dim,
+            features,
+        })
+    }
+
+    /// The graph.
+    pub fn graph(&self) -> &Graph {
+        &self.graph
+    }
+
+    /// Features per edge.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Edge `e`'s features.
+    pub fn edge_features(&self, e: usize) -> &[f64] {
+        &self.features[e * self.dim..(e + 1) * self.dim]
+    }
+
+    /// c(e) = θ₀ + Σ_j θ_j·φ_j(e) for every edge, into `out`.
+    pub fn edge_costs_into(&self, theta: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(
+            (0..self.graph.n_edges()).map(|e| theta[0] + dot(&theta[1..], self.edge_features(e))),
+        );
+    }
+
+    /// Φ(route) = Σ_e (1, φ(e)): the bias counts edges.
+    pub fn route_features(&self, edges: &[usize]) -> Vec<f64> {
+        let mut f = vec![0.0; self.dim + 1];
+        for &e in edges {
+            f[0] += 1.0;
+            for (a, b) in f[1..].iter_mut().zip(self.edge_features(e)) {
+                *a += b;
+            }
+        }
+        f
+    }
+}
+
+/// One demonstrated route on a graph, ready for the learners.
+#[derive(Debug, Clone)]
+pub struct GraphExample {
+    map: Arc<GraphMap>,
+    route: Vec<usize>,
+    start: usize,
+    goal: usize,
+    /// m(e) = 1 off the route, 0 on it.
+    off_route: Vec<bool>,
+    loss_scale: f64,
+    weight: f64,
+    expert_counts: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<(Vec<f64>, GraphSearch)> = RefCell::new((Vec::new(), GraphSearch::default()));
+}
+
+impl GraphExample {
+    /// The route given by its edges (each starting where the previous one ends; at least
+    /// one; the goal only at the end), with loss scale ℓ ≥ 0 and weight β ≥ 0. Errors name
+    /// the offending `route[k]`.
+    pub fn new(
+        map: Arc<GraphMap>,
+        route: Vec<usize>,
+        loss_scale: f64,
+        weight: f64,
+    ) -> Result<Self, FieldError> {
+        let g = &map.graph;
+        if route.is_empty() {
+            return Err(FieldError::new("route", "a route needs at least one edge"));
+        }
+        for (k, &e) in route.iter().enumerate() {
+            if e >= g.n_edges() {
+                return Err(FieldError::new(
+                    format!("route[{k}]"),
+                    format!(
+                        "edge {e} is out of range (the graph has {} edges)",
+                        g.n_edges()
+                    ),
+                ));
+            }
+            if k > 0 {
+                let (prev_head, tail) = (g.edge(route[k - 1]).1, g.edge(e).0);
+                if prev_head != tail {
+                    return Err(FieldError::new(
+                        format!("route[{k}]"),
+                        format!("edge {e} starts at node {tail}, the route is at node {prev_head}"),
+                    ));
+                }
+            }
+        }
+        let (start, goal) = (g.edge(route[0]).0, g.edge(route[route.len() - 1]).1);
+        if let Some(k) = route[..route.len() - 1]
+            .iter()
+            .position(|&e| g.edge(e).1 == goal)
+        {
+            return Err(FieldError::new(
+                format!("route[{k}]"),
+                format!("reaches the goal {goal} before the route ends (the goal is absorbing)"),
+            ));
+        }
+        for (what, x) in [("loss_scale", loss_scale), ("weight", weight)] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(FieldError::new(what, format!("{x} must be finite and ≥ 0")));
+            }
+        }
+        let mut off_route = vec![true; g.n_edges()];
+        for &e in &route {
+            off_route[e] = false;
+        }
+        let expert_counts = map.route_features(&route).iter().map(|x| -x).collect();
+        Ok(GraphExample {
+            map,
+            route,
+            start,
+            goal,
+            off_route,
+            loss_scale,
+            weight,
+            expert_counts,
+        })
+    }
+
+    /// The demonstrated route's edges.
+    pub fn route(&self) -> &[usize] {
+        &self.route
+    }
+
+    /// The graph and its features.
+    pub fn map(&self) -> &GraphMap {
+        &self.map
+    }
+
+    /// Loss of a route: ℓ per edge off the expert's.
+    pub fn route_loss(&self, edges: &[usize]) -> f64 {
+        self.loss_scale * edges.iter().filter(|&&e| self.off_route[e]).count() as f64
+    }
+
+    /// The planned route (loss-augmented or not) at weights θ, as edges.
+    pub fn plan_route(&self, theta: &[f64], with_loss: bool) -> Result<Vec<usize>, LearnError> {
+        SCRATCH.with(|s| {
+            let (cost, ws) = &mut *s.borrow_mut();
+            self.map.edge_costs_into(theta, cost);
+            if with_loss && self.loss_scale > 0.0 {
+                for (c, &off) in cost.iter_mut().zip(&self.off_route) {
+                    if off {
+                        *c -= self.loss_scale;
+                    }
+                }
+            }
+            GraphPlanner::new(&self.map.graph)
+                .shortest_path(cost, self.start, self.goal, ws)
+                .map(|p| p.edges)
+                .map_err(|source| LearnError::Plan { example: 0, source })
+        })
+    }
+
+    /// The same example as an explicit tabular MDP: one state per node that can reach the
+    /// goal, one action per out-edge into such a node, the goal terminal, discount 1; for
+    /// the QP learner on small graphs.
+    pub fn to_tabular(&self) -> Result<TabularExample, FieldError> {
+        let g = &self.map.graph;
+        let n = g.n_nodes();
+        // nodes that can reach the goal (backward search over the edges)
+        let mut incoming: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for e in 0..g.n_edges() {
+            incoming[g.edge(e).1].push(e);
+        }
+        let mut reaches = vec![false; n];
+        reaches[self.goal] = true;
+        let mut stack = vec![self.goal];
+        while let Some(v) = stack.pop() {
+            for &e in &incoming[v] {
+                let u = g.edge(e).0;
+                if !reaches[u] {
+                    reaches[u] = true;
+                    stack.push(u);
+                }
+            }
+        }
+        let mut state = vec![usize::MAX; n];
+        let nodes: Vec<usize> = (0..n).filter(|&v| reaches[v]).collect();
+        for (s, &v) in nodes.iter().enumerate() {
+            state[v] = s;
+        }
+        let mut b = MdpBuilder::new(nodes.len())
+            .discount(1.0)
+            .terminal(state[self.goal]);
+        let mut start = vec![0.0; nodes.len()];
+        start[state[self.start]] = 1.0;
+        let mut actions = Vec::new(); // (state, action, edge)
+        for (s, &v) in nodes.iter().enumerate() {
+            if v == self.goal {
+                continue;
+            }
+            let mut a = 0u32;
+            for &e in g.out_edges(v) {
+                let head = g.edge(e as usize).1;
+                if reaches[head] {
+                    b.push_transition(s, a, state[head], 1.0);
+                    actions.push((s, a, e as usize));
+                    a += 1;
+                }
+            }
+        }
+        let mdp = b
+            .start(start)
+            .build()
+            .map_err(|e| FieldError::new("graph", e.to_string()))?;
+        let d = self.map.dim + 1;
+        let n_rows = mdp.n_rows();
+        let mut data = vec![0.0; n_rows * d];
+        let mut loss = vec![0.0; n_rows];
+        let mut mu = vec![0.0; n_rows];
+        for &(s, a, e) in &actions {
+            let row = mdp
+                .row_of(s, a)
+                .ok_or_else(|| FieldError::new("graph", "an edge without its row"))?;
+            for (x, f) in data[row * d..(row + 1) * d]
+                .iter_mut()
+                .zip(self.map.route_features(&[e]))
+            {
+                *x = -f;
+            }
+            loss[row] = self.route_loss(&[e]);
+            mu[row] = self.route.iter().filter(|&&r| r == e).count() as f64;
+        }
+        let features = Features::new(n_rows, d, data)
+            .map_err(|e| FieldError::new("features", e.to_string()))?;
+        TabularExample::new(mdp, features, mu, loss, self.weight)
+    }
+}
+
+impl MarginExample for GraphExample {
+    fn dim(&self) -> usize {
+        self.map.dim + 1
+    }
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+    fn expert_feature_counts(&self) -> &[f64] {
+        &self.expert_counts
+    }
+    fn plan(&self, theta: &[f64], with_loss: bool) -> Result<Augmented, LearnError> {
+        let route = self.plan_route(theta, with_loss)?;
+        let feature_counts: Vec<f64> = self.map.route_features(&route).iter().map(|x| -x).collect();
+        let loss = if with_loss {
+            self.route_loss(&route)
+        } else {
+            0.0
+        };
+        Ok(Augmented {
+            value: dot(theta, &feature_counts) + loss,
+            feature_counts,
+            loss,
+        })
+    }
+}
