@@ -546,3 +546,136 @@ impl Dataset {
         }
     }
 }
+
+/// One graph of a graph dataset (`mmp-graph/1`, DESIGN §2b): the graph with its edge
+/// features, the demonstrated routes (as edges), sparse waypoint routes (as nodes), the
+/// graph's weight β and its hidden true edge costs when given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphRecord {
+    /// The graph and its edge features.
+    pub map: Arc<crate::learn::GraphMap>,
+    /// Demonstrated routes, each as its edges in order.
+    pub routes: Vec<Vec<usize>>,
+    /// Sparse demonstrations: ordered nodes, start first and goal last, consecutive ones
+    /// not necessarily joined by an edge.
+    pub waypoints: Vec<Vec<usize>>,
+    /// The graph's weight β in the objective (each of its routes counts this much).
+    pub weight: f64,
+    /// True cost per edge (> 0), for evaluation and simulated experts.
+    pub true_cost: Option<Vec<f64>>,
+}
+
+/// A graph dataset (`mmp-graph/1`): graphs sharing one list of edge features.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphDataset {
+    /// Names of the edge features, in order.
+    pub feature_names: Vec<String>,
+    /// The graphs, in manifest order.
+    pub graphs: Vec<GraphRecord>,
+}
+
+impl GraphDataset {
+    /// Checks every graph against the feature names, every weight, true cost, route and
+    /// waypoint list; errors name `graphs[k].…`.
+    pub fn new(feature_names: Vec<String>, graphs: Vec<GraphRecord>) -> Result<Self, DatasetError> {
+        let err = |field: String, message: String| DatasetError { field, message };
+        for (k, g) in graphs.iter().enumerate() {
+            let at = |f: &str| format!("graphs[{k}].{f}");
+            if g.map.dim() != feature_names.len() {
+                return Err(err(
+                    at("features"),
+                    format!(
+                        "{} features per edge, feature_names lists {}",
+                        g.map.dim(),
+                        feature_names.len()
+                    ),
+                ));
+            }
+            if !(g.weight.is_finite() && g.weight >= 0.0) {
+                return Err(err(
+                    at("weight"),
+                    format!("{} must be finite and ≥ 0", g.weight),
+                ));
+            }
+            if let Some(tc) = &g.true_cost {
+                if tc.len() != g.map.graph().n_edges() {
+                    return Err(err(
+                        at("true_cost"),
+                        format!("{} costs for {} edges", tc.len(), g.map.graph().n_edges()),
+                    ));
+                }
+                if let Some(e) = tc.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+                    return Err(err(
+                        format!("graphs[{k}].true_cost[{e}]"),
+                        format!("{} must be finite and > 0", tc[e]),
+                    ));
+                }
+            }
+            for (p, route) in g.routes.iter().enumerate() {
+                crate::learn::GraphExample::new(g.map.clone(), route.clone(), 1.0, 1.0).map_err(
+                    |e| {
+                        err(
+                            format!("graphs[{k}].routes[{p}]{}", field_suffix(&e.field)),
+                            e.message,
+                        )
+                    },
+                )?;
+            }
+            let n = g.map.graph().n_nodes();
+            for (p, w) in g.waypoints.iter().enumerate() {
+                if w.len() < 2 {
+                    return Err(err(
+                        format!("graphs[{k}].waypoints[{p}]"),
+                        format!("{} nodes: give the start and the goal at least", w.len()),
+                    ));
+                }
+                if let Some(i) = w.iter().position(|&v| v >= n) {
+                    return Err(err(
+                        format!("graphs[{k}].waypoints[{p}][{i}]"),
+                        format!("node {} is out of range (the graph has {n} nodes)", w[i]),
+                    ));
+                }
+            }
+        }
+        Ok(GraphDataset {
+            feature_names,
+            graphs,
+        })
+    }
+
+    /// Features per edge, d (the model has d + 1 weights: the bias first).
+    pub fn dim(&self) -> usize {
+        self.feature_names.len()
+    }
+
+    /// One example per route, in dataset order, with loss scale ℓ; each has its graph's
+    /// weight.
+    pub fn examples(&self, loss_scale: f64) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
+        let mut out = Vec::new();
+        for g in &self.graphs {
+            for route in &g.routes {
+                let i = out.len();
+                out.push(
+                    crate::learn::GraphExample::new(
+                        g.map.clone(),
+                        route.clone(),
+                        loss_scale,
+                        g.weight,
+                    )
+                    .map_err(|e| e.at(i))?,
+                );
+            }
+        }
+        Ok(out)
+    }
+
+    /// The positive-cost box for loss scale ℓ: bias ≥ ℓ + ε, weights ≥ 0.
+    pub fn bounds(&self, loss_scale: f64, epsilon: f64) -> Bounds {
+        Bounds::positive_costs(self.dim() + 1, loss_scale, epsilon)
+    }
+}
+
+/// A route's error field (`route[3]`) as the suffix of its dataset field (`[3]`).
+fn field_suffix(field: &str) -> &str {
+    field.strip_prefix("route").unwrap_or("")
+}

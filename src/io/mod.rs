@@ -2,6 +2,7 @@
 //! Every reader validates what it reads and reports the file, the field and the index.
 //! Every writer writes atomically (temporary file in the same folder, then rename).
 
+pub mod graph;
 pub mod grid;
 pub mod gridworld;
 pub mod json;

@@ -199,6 +199,101 @@ pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>
     Ok(NpyArray { shape, data })
 }
 
+/// Reads a float32 or float64 array as `f64`, with `ndim` dimensions (edge features,
+/// coordinates and true costs of graphs keep their precision).
+pub fn read_f64(path: &Path, ndim: usize) -> Result<NpyArray<f64>, IoError> {
+    let bytes = read_bytes(path)?;
+    let (dtype, shape, npy) = open(&bytes, path, ndim)?;
+    let read_err = read_err(path);
+    let data: Vec<f64> = match dtype.as_str() {
+        "<f8" | ">f8" => npy.into_vec::<f64>().map_err(read_err)?,
+        "<f4" | ">f4" => npy
+            .into_vec::<f32>()
+            .map_err(read_err)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        other => {
+            return Err(IoError::invalid(
+                path,
+                "(npy dtype)",
+                format!("dtype {other} is not supported: use float32 or float64"),
+            ))
+        }
+    };
+    if data.len() != shape.iter().product::<usize>() {
+        return Err(IoError::invalid(
+            path,
+            "(npy data)",
+            "data length disagrees with the shape",
+        ));
+    }
+    Ok(NpyArray { shape, data })
+}
+
+/// Reads an integer array (int32, int64, uint32 or uint64) of `ndim` dimensions as
+/// indices: a negative entry is an error naming its position.
+pub fn read_indices(path: &Path, ndim: usize) -> Result<NpyArray<usize>, IoError> {
+    let bytes = read_bytes(path)?;
+    let (dtype, shape, npy) = open(&bytes, path, ndim)?;
+    let read_err = read_err(path);
+    let signed: Vec<i64> = match dtype.as_str() {
+        "<i8" | ">i8" => npy.into_vec::<i64>().map_err(read_err)?,
+        "<i4" | ">i4" => npy
+            .into_vec::<i32>()
+            .map_err(read_err)?
+            .into_iter()
+            .map(i64::from)
+            .collect(),
+        "<u4" | ">u4" => npy
+            .into_vec::<u32>()
+            .map_err(read_err)?
+            .into_iter()
+            .map(i64::from)
+            .collect(),
+        "<u8" | ">u8" => npy
+            .into_vec::<u64>()
+            .map_err(read_err)?
+            .into_iter()
+            .map(|x| i64::try_from(x).unwrap_or(-1))
+            .collect(),
+        other => {
+            return Err(IoError::invalid(
+                path,
+                "(npy dtype)",
+                format!("dtype {other} is not supported: use int32 or int64"),
+            ))
+        }
+    };
+    if signed.len() != shape.iter().product::<usize>() {
+        return Err(IoError::invalid(
+            path,
+            "(npy data)",
+            "data length disagrees with the shape",
+        ));
+    }
+    let data = signed
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            usize::try_from(x).map_err(|_| {
+                IoError::invalid(
+                    path,
+                    "(npy data)",
+                    format!("entry {i} is {x}: indices must be ≥ 0"),
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(NpyArray { shape, data })
+}
+
+/// Writes an int64 array of indices.
+pub fn write_indices(path: &Path, shape: &[usize], data: &[usize]) -> Result<(), IoError> {
+    let data: Vec<i64> = data.iter().map(|&x| x as i64).collect();
+    write(path, shape, &data)
+}
+
 /// Reads a 2-D float array as `f64` (true costs).
 pub fn read_f64_2d(path: &Path) -> Result<NpyArray<f64>, IoError> {
     let a = read_f32(path, 2)?;
