@@ -46,6 +46,14 @@ fn grid_manifest_corpus() {
 }
 
 #[test]
+fn graph_manifest_corpus() {
+    let at = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/graph/fuzz.json");
+    replay("graph_manifest", |b| {
+        mmp::io::graph::parse_graph_dataset(b, &at).is_ok()
+    });
+}
+
+#[test]
 fn model_corpus() {
     replay("model", |b| {
         match mmp::model::Model::parse(b, "fuzz.json".as_ref()) {
