@@ -171,15 +171,54 @@ pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
 
 /// [`read_f32`] on bytes already in memory (`path` is only named in errors).
 pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
+    parse_floats(bytes, path, ndim)
+}
+
+/// A float element type arrays are read as (float32 and float64 files convert into it).
+trait Float: npyz::Deserialize + Sized {
+    fn of_f32(x: f32) -> Self;
+    fn of_f64(x: f64) -> Self;
+}
+
+impl Float for f32 {
+    fn of_f32(x: f32) -> Self {
+        x
+    }
+    fn of_f64(x: f64) -> Self {
+        x as f32
+    }
+}
+
+impl Float for f64 {
+    fn of_f32(x: f32) -> Self {
+        f64::from(x)
+    }
+    fn of_f64(x: f64) -> Self {
+        x
+    }
+}
+
+/// A float32 or float64 array of `ndim` dimensions as `T`, its length checked.
+fn parse_floats<T: Float>(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<T>, IoError> {
     let (dtype, shape, npy) = open(bytes, path, ndim)?;
     let read_err = read_err(path);
-    let data: Vec<f32> = match dtype.as_str() {
-        "<f4" | ">f4" => npy.into_vec::<f32>().map_err(read_err)?,
+    let width = std::mem::size_of::<T>();
+    let data: Vec<T> = match dtype.as_str() {
+        // the file's own width: read in bulk
+        "<f4" | ">f4" if width == 4 => npy.into_vec::<T>().map_err(read_err)?,
+        "<f8" | ">f8" if width == 8 => npy.into_vec::<T>().map_err(read_err)?,
+        // the other width: read in bulk, then converted
+        "<f4" | ">f4" => npy
+            .into_vec::<f32>()
+            .map_err(read_err)?
+            .into_iter()
+            .map(T::of_f32)
+            .collect(),
         "<f8" | ">f8" => npy
             .into_vec::<f64>()
             .map_err(read_err)?
             .into_iter()
-            .map(|x| x as f32)
+            .map(T::of_f64)
             .collect(),
         other => {
             return Err(IoError::invalid(
@@ -202,33 +241,7 @@ pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>
 /// Reads a float32 or float64 array as `f64`, with `ndim` dimensions (edge features,
 /// coordinates and true costs of graphs keep their precision).
 pub fn read_f64(path: &Path, ndim: usize) -> Result<NpyArray<f64>, IoError> {
-    let bytes = read_bytes(path)?;
-    let (dtype, shape, npy) = open(&bytes, path, ndim)?;
-    let read_err = read_err(path);
-    let data: Vec<f64> = match dtype.as_str() {
-        "<f8" | ">f8" => npy.into_vec::<f64>().map_err(read_err)?,
-        "<f4" | ">f4" => npy
-            .into_vec::<f32>()
-            .map_err(read_err)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        other => {
-            return Err(IoError::invalid(
-                path,
-                "(npy dtype)",
-                format!("dtype {other} is not supported: use float32 or float64"),
-            ))
-        }
-    };
-    if data.len() != shape.iter().product::<usize>() {
-        return Err(IoError::invalid(
-            path,
-            "(npy data)",
-            "data length disagrees with the shape",
-        ));
-    }
-    Ok(NpyArray { shape, data })
+    parse_floats(&read_bytes(path)?, path, ndim)
 }
 
 /// Reads an integer array (int32, int64, uint32 or uint64) of `ndim` dimensions as
