@@ -17,6 +17,7 @@
 //! file and the field (`graphs[0].routes[2][4]`); sizes are checked before anything is
 //! allocated from them; unknown keys are refused.
 
+use super::feature_names;
 use super::json::Located;
 use super::npy::{read_f64, read_indices, write_f64, write_indices};
 use super::tabular::check_format;
@@ -58,15 +59,7 @@ pub fn parse_graph_dataset(bytes: &[u8], path: &Path) -> Result<GraphDataset, Io
     let value: Value = super::parse_json(bytes, path)?;
     let root = Located::root(&value, path);
     check_format(&root, GRAPH_FORMAT)?;
-    let names_node = root.get("feature_names")?;
-    let feature_names: Vec<String> = names_node
-        .items()?
-        .iter()
-        .map(|n| n.str().map(str::to_string))
-        .collect::<Result<_, _>>()?;
-    if feature_names.is_empty() {
-        return Err(names_node.err("at least one feature is needed"));
-    }
+    let feature_names = feature_names(&root)?;
     let graphs_node = root.get("graphs")?;
     let items = graphs_node.items()?;
     if items.is_empty() {

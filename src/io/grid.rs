@@ -6,6 +6,7 @@
 //!            "blocked": "map0_blocked.npy", "true_cost": "map0_cost.npy"}]}
 //! ```
 
+use super::feature_names;
 use super::json::Located;
 use super::npy::{read_f32, read_f64_2d, read_mask, write_f32, write_f64, write_mask};
 use super::tabular::check_format;
@@ -101,15 +102,7 @@ fn manifest_fields<'a>(
     root: &Located<'a>,
 ) -> Result<(Vec<String>, Connectivity, Vec<Located<'a>>), IoError> {
     check_format(root, GRID_FORMAT)?;
-    let names_node = root.get("feature_names")?;
-    let feature_names: Vec<String> = names_node
-        .items()?
-        .iter()
-        .map(|n| n.str().map(str::to_string))
-        .collect::<Result<_, _>>()?;
-    if feature_names.is_empty() {
-        return Err(names_node.err("at least one feature is needed"));
-    }
+    let feature_names = feature_names(root)?;
     let connectivity = match root.opt("connectivity")? {
         Some(c) => {
             let k = c.usize()?;

@@ -14,6 +14,20 @@ pub mod tabular;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
+/// A manifest's `feature_names`: a non-empty list of strings (grid and graph datasets).
+pub(crate) fn feature_names(root: &json::Located<'_>) -> Result<Vec<String>, IoError> {
+    let node = root.get("feature_names")?;
+    let names: Vec<String> = node
+        .items()?
+        .iter()
+        .map(|n| n.str().map(str::to_string))
+        .collect::<Result<_, _>>()?;
+    if names.is_empty() {
+        return Err(node.err("at least one feature is needed"));
+    }
+    Ok(names)
+}
+
 /// An input or output problem, always naming the file.
 #[derive(Debug, Error)]
 #[non_exhaustive]

@@ -64,12 +64,15 @@ impl GraphMap {
         &self.features[e * self.dim..(e + 1) * self.dim]
     }
 
-    /// c(e) = θ₀ + Σ_j θ_j·φ_j(e) for every edge, into `out`.
+    /// c(e) = θ₀ + Σ_j θ_j·φ_j(e).
+    pub fn edge_cost(&self, theta: &[f64], e: usize) -> f64 {
+        theta[0] + dot(&theta[1..], self.edge_features(e))
+    }
+
+    /// [`GraphMap::edge_cost`] of every edge, into `out`.
     pub fn edge_costs_into(&self, theta: &[f64], out: &mut Vec<f64>) {
         out.clear();
-        out.extend(
-            (0..self.graph.n_edges()).map(|e| theta[0] + dot(&theta[1..], self.edge_features(e))),
-        );
+        out.extend((0..self.graph.n_edges()).map(|e| self.edge_cost(theta, e)));
     }
 
     /// Φ(route) = Σ_e (1, φ(e)): the bias counts edges.
@@ -92,8 +95,10 @@ pub struct GraphExample {
     route: Vec<usize>,
     start: usize,
     goal: usize,
-    /// m(e) = 1 off the route, 0 on it.
-    off_route: Vec<bool>,
+    /// The route's distinct edges, sorted: m(e) = 0 on them, 1 elsewhere (a set of the
+    /// route's size rather than a mask of the graph's, which every route of a large network
+    /// would hold).
+    on_route: Vec<usize>,
     loss_scale: f64,
     weight: f64,
     expert_counts: Vec<f64>,
@@ -152,17 +157,16 @@ impl GraphExample {
                 return Err(FieldError::new(what, format!("{x} must be finite and ≥ 0")));
             }
         }
-        let mut off_route = vec![true; g.n_edges()];
-        for &e in &route {
-            off_route[e] = false;
-        }
+        let mut on_route = route.clone();
+        on_route.sort_unstable();
+        on_route.dedup();
         let expert_counts = map.route_features(&route).iter().map(|x| -x).collect();
         Ok(GraphExample {
             map,
             route,
             start,
             goal,
-            off_route,
+            on_route,
             loss_scale,
             weight,
             expert_counts,
@@ -181,7 +185,11 @@ impl GraphExample {
 
     /// Loss of a route: ℓ per edge off the expert's.
     pub fn route_loss(&self, edges: &[usize]) -> f64 {
-        self.loss_scale * edges.iter().filter(|&&e| self.off_route[e]).count() as f64
+        let off = edges
+            .iter()
+            .filter(|e| self.on_route.binary_search(e).is_err())
+            .count();
+        self.loss_scale * off as f64
     }
 
     /// The planned route (loss-augmented or not) at weights θ, as edges.
@@ -190,10 +198,10 @@ impl GraphExample {
             let (cost, ws) = &mut *s.borrow_mut();
             self.map.edge_costs_into(theta, cost);
             if with_loss && self.loss_scale > 0.0 {
-                for (c, &off) in cost.iter_mut().zip(&self.off_route) {
-                    if off {
-                        *c -= self.loss_scale;
-                    }
+                // c − ℓ off the route: every edge, then the route's own edges back to c
+                cost.iter_mut().for_each(|c| *c -= self.loss_scale);
+                for &e in &self.on_route {
+                    cost[e] = self.map.edge_cost(theta, e);
                 }
             }
             GraphPlanner::new(&self.map.graph)

@@ -38,8 +38,10 @@ pub struct IterationRecord<'a> {
     pub state: Snapshot<'a>,
 }
 
-/// A learner's resumable state, as an observer sees it (for checkpoints).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A learner's resumable state, as an observer sees it (for checkpoints; serialised as the
+/// state itself, `null` for none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
 pub enum Snapshot<'a> {
     /// The subgradient method's state.
     Subgradient(&'a LearnerState),

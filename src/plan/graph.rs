@@ -187,7 +187,8 @@ impl GraphSearch {
         s
     }
 
-    /// Starts a new search over `n` nodes: every distance +∞ (lazily, by generation stamp).
+    /// Starts a new search over `n` nodes: every distance +∞ (lazily, by generation stamp;
+    /// the queue is the caller's to empty).
     fn reset(&mut self, n: usize) {
         if self.labels.len() < n {
             self.labels.resize(
@@ -204,7 +205,6 @@ impl GraphSearch {
             self.labels.iter_mut().for_each(|l| l.stamp = 0);
             self.generation = 2;
         }
-        self.heap.clear();
     }
 
     #[inline]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 /// The checkpoint file's format tag.
 pub const CHECKPOINT_FORMAT: &str = "mmp-checkpoint/1";
 
-/// A learner's resumable state with what it was computed from. The file (DESIGN §6) keeps
+/// A learner's resumable state with what it was computed from. The file (DESIGN §3) keeps
 /// the format of the first checkpoints: `learner` (default `subgradient`, the only learner
 /// of the first ones) and `params` are the adjacently tagged [`LearnerParams`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -26,9 +26,11 @@ pub struct Checkpoint {
     pub state: Option<LearnerSnapshot>,
 }
 
-/// The checkpoint file as written.
+/// The checkpoint file as written; `S` the state (read as JSON, then typed by the learner;
+/// written from a typed state or, by [`CheckpointWriter`], from the learner's own by
+/// reference).
 #[derive(serde::Serialize, serde::Deserialize)]
-struct CheckpointFile {
+struct CheckpointFile<S = serde_json::Value> {
     format: String,
     dataset: String,
     #[serde(default = "subgradient_name")]
@@ -39,7 +41,7 @@ struct CheckpointFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     loss_sigma: Option<f64>,
     loss_scale: Option<f64>,
-    state: serde_json::Value,
+    state: S,
 }
 
 fn subgradient_name() -> String {
@@ -92,20 +94,12 @@ impl TryFrom<CheckpointFile> for Checkpoint {
 
 impl From<Checkpoint> for CheckpointFile {
     fn from(c: Checkpoint) -> Self {
-        let tagged = serde_json::to_value(&c.learner).unwrap_or_default();
-        CheckpointFile {
-            format: CHECKPOINT_FORMAT.into(),
-            dataset: c.dataset,
-            learner: c.learner.algorithm().name().into(),
-            params: tagged.get("params").cloned().unwrap_or_default(),
-            loss: c.loss.map(|l| l.name().to_string()),
-            loss_sigma: c.loss.and_then(|l| l.sigma()),
-            loss_scale: c.loss_scale,
-            state: c
-                .state
-                .map(|s| serde_json::to_value(s).unwrap_or_default())
-                .unwrap_or_default(),
-        }
+        let state = c
+            .state
+            .as_ref()
+            .map(|s| serde_json::to_value(s).unwrap_or_default())
+            .unwrap_or_default();
+        c.file_with(state)
     }
 }
 
@@ -134,6 +128,21 @@ impl Checkpoint {
             loss_scale: config.loss_scale,
             state: None,
         })
+    }
+
+    /// The file of this checkpoint with `state` as its state.
+    fn file_with<S>(&self, state: S) -> CheckpointFile<S> {
+        let tagged = serde_json::to_value(&self.learner).unwrap_or_default();
+        CheckpointFile {
+            format: CHECKPOINT_FORMAT.into(),
+            dataset: self.dataset.clone(),
+            learner: self.learner.algorithm().name().into(),
+            params: tagged.get("params").cloned().unwrap_or_default(),
+            loss: self.loss.map(|l| l.name().to_string()),
+            loss_sigma: self.loss.and_then(|l| l.sigma()),
+            loss_scale: self.loss_scale,
+            state,
+        }
     }
 
     /// Reads a checkpoint file.
@@ -240,13 +249,10 @@ impl<'a> CheckpointWriter<'a> {
 
 impl Observer for CheckpointWriter<'_> {
     fn observe(&mut self, r: &IterationRecord) -> Control {
-        if r.iteration % self.every == 0 {
-            self.checkpoint.state = Some(match r.state {
-                Snapshot::Subgradient(s) => LearnerSnapshot::Subgradient(s.clone()),
-                Snapshot::Bundle(s) => LearnerSnapshot::Bundle(s.clone()),
-                Snapshot::None => return self.inner.observe(r),
-            });
-            if let Err(e) = crate::io::write_json(&self.path, &self.checkpoint) {
+        if r.iteration % self.every == 0 && r.state != Snapshot::None {
+            // the learner's state serialised where it is: no copy of it
+            let file = self.checkpoint.file_with(r.state);
+            if let Err(e) = crate::io::write_json(&self.path, &file) {
                 self.error = Some(e);
                 return Control::Stop;
             }

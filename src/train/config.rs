@@ -112,7 +112,7 @@ impl TrainConfig {
     }
 
     /// The bundle learner that cross-validation fits (at each candidate λ): the run's
-    /// iteration budget, its tolerance (at most 1e-6).
+    /// iteration budget and tolerance, the tolerance no tighter than 1e-6.
     pub(crate) fn selection_learner(&self) -> BundleParams {
         let tolerance = match &self.learner {
             LearnerParams::Bundle(o) => o.tolerance,

@@ -34,7 +34,6 @@ pub use dataset::read_dataset;
 pub(crate) use dataset::read_tagged;
 pub(crate) use error::config_error;
 pub use error::TrainError;
-pub use model_of::finite_or_null;
 pub(crate) use model_of::{fitted_model, grid_loss, tabular_loss};
 pub use run::{train, train_from, HistoryPoint, Trained};
 pub(crate) use run::{train_checked, Recording};

@@ -5,7 +5,6 @@ use super::{Checkpoint, Fitted, FittedCost, LearnerSnapshot, TrainConfig, TrainE
 use crate::data::GridDataset;
 use crate::learn::{Demo, GridLoss, LearnError, Loss, LossKind, PolicyGap, TabularExample};
 use crate::model::{CostModel, LossSpec, Model, ModelKind, Origin};
-use serde_json::json;
 
 pub(crate) fn grid_loss(c: &TrainConfig) -> GridLoss {
     c.loss.and_then(|l| l.grid()).unwrap_or(GridLoss::State)
@@ -104,15 +103,6 @@ pub(crate) fn fitted_model(
         model.cost = CostModel::Learch(m);
     }
     model
-}
-
-/// `x` as JSON, or `null` when it is not finite (JSON has no infinities).
-pub fn finite_or_null(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        serde_json::Value::Null
-    }
 }
 
 /// The learner state to continue from: the checkpoint's, checked against data with `dim`

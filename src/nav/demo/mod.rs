@@ -165,6 +165,7 @@ fn generate_data(config: &DemoConfig, out: &Path) -> Result<Data, DemoError> {
 /// held-out maps along the way.
 fn train_main(
     data: &Data,
+    train_data: &Dataset,
     config: &TrainConfig,
     observer: &mut dyn Observer,
 ) -> Result<(Trained, Vec<HeldOutPoint>), DemoError> {
@@ -174,7 +175,7 @@ fn train_main(
         every: (config.learner.iterations() / 50).max(1),
         history: Vec::new(),
     };
-    let trained = train(&Dataset::Grid(data.train.clone()), config, &mut tracker)?;
+    let trained = train(train_data, config, &mut tracker)?;
     Ok((trained, tracker.history))
 }
 
@@ -210,7 +211,7 @@ fn more_demonstrations(
 /// Step 7: the paper's subgradient method on the main model's λ and loss scale, for the
 /// convergence comparison.
 fn subgradient_comparison(
-    data: &Data,
+    train_data: &Dataset,
     main_config: &TrainConfig,
     main: &Trained,
     observer: &mut dyn Observer,
@@ -224,11 +225,7 @@ fn subgradient_comparison(
         loss_scale: Some(main.model.loss.scale),
         ..main_config.clone()
     };
-    Ok(train(
-        &Dataset::Grid(data.train.clone()),
-        &config,
-        observer,
-    )?)
+    Ok(train(train_data, &config, observer)?)
 }
 
 /// Step 8: `metrics.json`, `report.md` and `index.html`.
@@ -272,7 +269,9 @@ pub fn run_demo(
         select: Some(SelectConfig::default()),
         ..Default::default()
     };
-    let (trained, heldout_history) = train_main(&data, &main_config, observer)?;
+    // the training data as the pipeline takes it, once for both runs
+    let train_data = Dataset::Grid(data.train.clone());
+    let (trained, heldout_history) = train_main(&data, &train_data, &main_config, observer)?;
     let model_path = out.join("model.json");
     trained.model.write(&model_path)?;
     written.push(model_path);
@@ -301,7 +300,7 @@ pub fn run_demo(
         pictures::behaviour_pictures(out, config, &data.train.feature_names, lambda, &mut written)?;
     say("two behaviours done");
 
-    let sg = subgradient_comparison(&data, &main_config, &trained, observer)?;
+    let sg = subgradient_comparison(&train_data, &main_config, &trained, observer)?;
     say(&format!(
         "subgradient comparison: objective {:.4} after {} iterations ({:.1} s)",
         sg.model.objective, sg.model.iterations, sg.seconds

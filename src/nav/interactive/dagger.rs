@@ -93,19 +93,12 @@ pub fn dagger(
             "does not apply to interactive learning",
         ));
     }
-    // one λ for every round
-    let learner = &c.train.learner;
-    let fixed = match learner.lambda() {
-        None if learner.has_lambda() => TrainConfig {
-            learner: learner.with_lambda(crate::train::DEFAULT_LAMBDA),
-            ..c.train.clone()
-        },
-        _ => c.train.clone(),
-    };
-    let c = &DaggerConfig {
-        train: fixed,
-        ..c.clone()
-    };
+    // one λ for every round (`with_lambda` leaves a learner without λ as it is)
+    let mut c = c.clone();
+    if c.train.learner.lambda().is_none() {
+        c.train.learner = c.train.learner.with_lambda(crate::train::DEFAULT_LAMBDA);
+    }
+    let c = &c;
     let expert = Expert::new(ds)?;
     if let Some(t) = test {
         Expert::new(t)?;

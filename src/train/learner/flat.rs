@@ -35,32 +35,20 @@ pub struct FlatOptions {
     pub learch_margin: Option<f64>,
 }
 
-/// The learners that read each option (`iterations` every one).
-const READERS: &[(&str, &[Algorithm])] = &[
-    (
-        "lambda",
-        &[
-            Algorithm::Bundle,
-            Algorithm::Subgradient,
-            Algorithm::Qp,
-            Algorithm::MaxEnt,
-        ],
-    ),
-    (
-        "tolerance",
-        &[
-            Algorithm::Bundle,
-            Algorithm::Subgradient,
-            Algorithm::Projection,
-        ],
-    ),
-    ("step", &[Algorithm::Subgradient]),
-    ("mode", &[Algorithm::Subgradient]),
-    ("seed", &[Algorithm::Subgradient]),
-    ("learch_depth", &[Algorithm::Learch]),
-    ("learch_step", &[Algorithm::Learch]),
-    ("learch_margin", &[Algorithm::Learch]),
+/// Which learners read each option (`iterations`: every one).
+const LAMBDA_READERS: &[Algorithm] = &[
+    Algorithm::Bundle,
+    Algorithm::Subgradient,
+    Algorithm::Qp,
+    Algorithm::MaxEnt,
 ];
+const TOLERANCE_READERS: &[Algorithm] = &[
+    Algorithm::Bundle,
+    Algorithm::Subgradient,
+    Algorithm::Projection,
+];
+const SUBGRADIENT: &[Algorithm] = &[Algorithm::Subgradient];
+const LEARCH: &[Algorithm] = &[Algorithm::Learch];
 
 /// "a, b and c".
 fn names(learners: &[Algorithm]) -> String {
@@ -76,21 +64,17 @@ impl FlatOptions {
     /// option (ranges are checked by [`LearnerParams::validate`]).
     pub fn learner(&self) -> Result<LearnerParams, TrainError> {
         let a = self.algorithm;
-        let given = [
-            ("lambda", self.lambda.is_some()),
-            ("tolerance", self.tolerance.is_some()),
-            ("step", self.step.is_some()),
-            ("mode", self.mode.is_some()),
-            ("seed", self.seed.is_some()),
-            ("learch_depth", self.learch_depth.is_some()),
-            ("learch_step", self.learch_step.is_some()),
-            ("learch_margin", self.learch_margin.is_some()),
+        let given: [(&str, bool, &[Algorithm]); 8] = [
+            ("lambda", self.lambda.is_some(), LAMBDA_READERS),
+            ("tolerance", self.tolerance.is_some(), TOLERANCE_READERS),
+            ("step", self.step.is_some(), SUBGRADIENT),
+            ("mode", self.mode.is_some(), SUBGRADIENT),
+            ("seed", self.seed.is_some(), SUBGRADIENT),
+            ("learch_depth", self.learch_depth.is_some(), LEARCH),
+            ("learch_step", self.learch_step.is_some(), LEARCH),
+            ("learch_margin", self.learch_margin.is_some(), LEARCH),
         ];
-        for (option, is_given) in given {
-            let readers = READERS
-                .iter()
-                .find(|(o, _)| *o == option)
-                .map_or(&[][..], |(_, r)| *r);
+        for (option, is_given, readers) in given {
             if is_given && !readers.contains(&a) {
                 return Err(crate::train::config_error(
                     option,

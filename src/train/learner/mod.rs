@@ -4,8 +4,8 @@
 //! distributed trainer ([`super::remote`]), DAgger and the objectworld benchmark.
 //!
 //! **Adding a learner**: a file here with its options (`Default`, `validate`) and its
-//! `impl Fit`, one arm of [`LearnerParams`] (and of [`Algorithm`]), and its detail in
-//! [`FitDetail`]. The pipeline prepares the examples ([`Examples`]) and builds the model from
+//! `impl Fit`, one arm of [`LearnerParams`] (and of [`Algorithm`]), its detail in
+//! [`FitDetail`], and its rows in [`FlatOptions`]' table of which learner reads which option. The pipeline prepares the examples ([`Examples`]) and builds the model from
 //! the [`Fitted`] result; nothing else changes.
 
 mod bundle;
@@ -119,14 +119,6 @@ impl LearnerParams {
     /// The λ a fixed-λ run uses: the given one, else [`super::DEFAULT_LAMBDA`].
     pub fn lambda_value(&self) -> f64 {
         self.lambda().unwrap_or(super::DEFAULT_LAMBDA)
-    }
-
-    /// Whether the learner has a λ (the MMP learners and MaxEnt).
-    pub fn has_lambda(&self) -> bool {
-        !matches!(
-            self,
-            LearnerParams::Projection(_) | LearnerParams::Learch(_)
-        )
     }
 
     /// These options with λ fixed to `lambda` (unchanged for a learner without λ).
@@ -264,8 +256,9 @@ pub struct Problem<'a> {
     pub horizon: Option<usize>,
 }
 
-/// A resumable learner's state, as a checkpoint holds it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A resumable learner's state, as a checkpoint holds it (serialised as the state itself;
+/// read back by the checkpoint's learner, [`super::Checkpoint`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum LearnerSnapshot {
     /// The bundle method's state.
