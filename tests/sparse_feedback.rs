@@ -261,15 +261,166 @@ fn dagger_is_deterministic_and_grows_the_aggregate() {
     // stopping after the first round returns that model
     let stopped = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
     assert!(stopped.interrupted && stopped.rounds.len() == 1);
-    // every round has one λ: the learner's, or the default when it gives none (from the
-    // library, as from the CLI and Python)
+    // round 0 fits as `train` would: with 4 paths there are too few to cross-validate λ,
+    // so the default; a given λ is used as it is
     assert_eq!(stopped.model.lambda, mmp::train::DEFAULT_LAMBDA);
+    assert_eq!(stopped.rounds[0].lambda, Some(mmp::train::DEFAULT_LAMBDA));
+    // later rounds keep λ per original path: λ_r = λ₀·n₀/n_r
+    for r in &a.rounds {
+        let expected = mmp::train::DEFAULT_LAMBDA * 4.0 / r.aggregate as f64;
+        assert!((r.lambda.unwrap() - expected).abs() <= 1e-15, "{r:?}");
+    }
     let given = DaggerConfig {
         train: mmp::train::TrainConfig::from(mmp::train::LearnerParams::default().with_lambda(0.5)),
         ..c.clone()
     };
     let stopped = dagger(&train_ds, None, &given, &mut |_| Control::Stop).unwrap();
     assert_eq!(stopped.model.lambda, 0.5);
+}
+
+/// The simulated expert's labels for one DAgger round on the original queries, as the docs
+/// of `dagger` describe them (an independent re-implementation): from the start and every
+/// `every`-th cell of `model`'s plan, without the ones already in the aggregate.
+fn original_query_labels(
+    ds: &GridDataset,
+    model: &mmp::model::Model,
+    every: usize,
+) -> Vec<(usize, Vec<(usize, usize)>)> {
+    let expert = mmp::nav::interactive::Expert::new(ds).unwrap();
+    let mut ws = mmp::plan::GridSearch::default();
+    let mut seen: Vec<(usize, Vec<(usize, usize)>)> = Vec::new();
+    let mut labels = Vec::new();
+    for q in mmp::nav::interactive::queries(ds) {
+        seen.push((
+            q.map,
+            expert.path(q.map, q.start, q.goal, &mut ws).unwrap().cells,
+        ));
+    }
+    for q in mmp::nav::interactive::queries(ds) {
+        let plan = model.plan(&ds.maps[q.map].map, q.start, q.goal).unwrap();
+        for &cell in plan.cells.iter().step_by(every) {
+            if cell != q.goal {
+                let l = (
+                    q.map,
+                    expert.path(q.map, cell, q.goal, &mut ws).unwrap().cells,
+                );
+                if !seen.contains(&l) {
+                    seen.push(l.clone());
+                    labels.push(l);
+                }
+            }
+        }
+    }
+    labels
+}
+
+/// (1/n₀) Σ β_i max(0, r_i(w)) + λ/2‖w‖² over the paths of `paths` (the state loss the
+/// default learner trains with), by the public objective evaluator.
+fn objective(
+    ds: &GridDataset,
+    paths: &[(usize, Vec<(usize, usize)>)],
+    w: &[f64],
+    lambda: f64,
+    n0: f64,
+) -> f64 {
+    if paths.is_empty() {
+        return lambda / 2.0 * w.iter().map(|v| v * v).sum::<f64>();
+    }
+    let examples = mmp::nav::interactive::with_paths(ds, paths)
+        .examples(mmp::learn::GridLoss::State, 1.0)
+        .unwrap();
+    let hinge = mmp::learn::evaluate(&examples, w, 0.0).unwrap().objective;
+    lambda / 2.0 * w.iter().map(|v| v * v).sum::<f64>() + hinge * paths.len() as f64 / n0
+}
+
+#[test]
+fn dagger_labels_equal_to_the_demonstrations_leave_the_model_unchanged() {
+    // the original queries, labelled from the start only (`every` beyond every path): each
+    // label is the expert's path for a demonstrated query — the demonstration itself (were
+    // it added again, λ_r = λ₀·n₀/n_r would count the demonstrations twice and move w)
+    let (train_ds, test) = nav(32, 2, 3, 5);
+    let c = DaggerConfig {
+        rounds: 3,
+        every: 10_000,
+        queries: mmp::nav::interactive::DaggerQueries::Original,
+        train: mmp::train::TrainConfig::from(
+            mmp::train::LearnerParams::default().with_lambda(0.01),
+        ),
+        ..Default::default()
+    };
+    let out = dagger(&train_ds, Some(&test), &c, &mut |_| Control::Continue).unwrap();
+    let first = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
+    let n0 = out.rounds[0].aggregate;
+    assert_eq!(n0, 6);
+    for r in &out.rounds {
+        // the expert was asked, but nothing new entered the aggregate, and λ stayed
+        assert_eq!(r.aggregate, n0, "{r:?}");
+        assert_eq!(r.lambda, Some(0.01));
+    }
+    // the expert was asked once per query and round
+    assert_eq!(out.rounds.last().unwrap().expert_paths, n0 * 4);
+    let (w0, w) = (first.model.theta(), out.model.theta());
+    let scale = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        w0.iter()
+            .zip(&w)
+            .all(|(a, b)| (a - b).abs() <= 1e-6 * scale),
+        "{w0:?} → {w:?}"
+    );
+    assert_eq!(out.rounds[0].held_out, out.rounds.last().unwrap().held_out);
+}
+
+#[test]
+fn a_dagger_round_raises_the_previous_objective_by_at_most_its_labels_violation() {
+    // C₀(w₁) − C₀(w₀) ≤ H₁(w₀): w₁ minimises C₁ = C₀ + H₁ (λ₁ = λ₀·n₀/n₁ has that minimiser)
+    for seed in [3u64, 9, 21] {
+        let (train_ds, _) = nav(32, 2, 3, seed);
+        let lambda0 = 0.01;
+        let c = DaggerConfig {
+            rounds: 1,
+            every: 5,
+            queries: mmp::nav::interactive::DaggerQueries::Original,
+            baseline: false,
+            train: mmp::train::TrainConfig::from(
+                mmp::train::LearnerParams::default().with_lambda(lambda0),
+            ),
+            ..Default::default()
+        };
+        let w0 = dagger(&train_ds, None, &c, &mut |_| Control::Stop)
+            .unwrap()
+            .model;
+        let out = dagger(&train_ds, None, &c, &mut |_| Control::Continue).unwrap();
+        let labels = original_query_labels(&train_ds, &w0, c.every);
+        let originals: Vec<_> = {
+            let expert = mmp::nav::interactive::Expert::new(&train_ds).unwrap();
+            let mut ws = mmp::plan::GridSearch::default();
+            mmp::nav::interactive::queries(&train_ds)
+                .iter()
+                .map(|q| {
+                    (
+                        q.map,
+                        expert.path(q.map, q.start, q.goal, &mut ws).unwrap().cells,
+                    )
+                })
+                .collect()
+        };
+        let n0 = originals.len() as f64;
+        assert_eq!(out.rounds[1].aggregate, originals.len() + labels.len());
+        assert!(!labels.is_empty());
+        let (t0, t1) = (w0.theta(), out.model.theta());
+        let c0 = |w: &[f64]| objective(&train_ds, &originals, w, lambda0, n0);
+        let h1 = |w: &[f64]| objective(&train_ds, &labels, w, 0.0, n0);
+        let rise = c0(&t1) - c0(&t0);
+        let bound = h1(&t0);
+        // the solver's tolerance: a relative gap of 1e-6 on C₁ (both fits certify it)
+        let tol = 1e-5 * (c0(&t0) + bound);
+        assert!(
+            rise <= bound + tol,
+            "seed {seed}: rise {rise} > bound {bound}"
+        );
+        // and the new model is at least as good on the aggregate as the old one
+        assert!(c0(&t1) + h1(&t1) <= c0(&t0) + h1(&t0) + tol);
+    }
 }
 
 #[test]

@@ -502,20 +502,26 @@ def dagger(
     baseline: bool = True,
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
+    queries: str = "fresh",
 ) -> Tuple[Model, list]:
     """DAgger with a simulated expert (the optimal planner under each map's ``true_cost``):
-    ``mmp interactive --mode dagger``. The dataset's paths give the queries; each round plans
-    them with the current model, asks the expert for the optimal path to the goal from every
-    ``every``-th cell of the learner's plan, adds those paths and retrains (warm-started).
-    With ``test``, each round is scored on it beside a batch baseline with as many expert
-    paths for random queries. Returns ``(model, rounds)``, ``rounds`` a list of dicts
-    (round, expert_paths, held_out, batch_held_out); ``callback(round)`` returning ``False``
-    stops after that round."""
+    ``mmp interactive --mode dagger``. Round 0 fits the dataset's paths (λ chosen by
+    cross-validation unless ``lam`` is given); each later round plans queries with the
+    current model (``queries="fresh"``: as many new random ones as there are paths, labelled
+    from the start on; ``"original"``: the dataset's own, labelled after the start), asks
+    the expert for the optimal path to the goal from every ``every``-th cell of the
+    learner's plan, adds the new paths and retrains (warm-started) with round 0's λ kept per
+    original path (λ_r = λ₀·n₀/n_r). With ``test``, each round is scored on it beside a
+    batch baseline with as many expert paths for random queries. Returns
+    ``(model, rounds)``, ``rounds`` a list of dicts (round, expert_paths, aggregate,
+    held_out, batch_held_out, lambda); ``callback(round)`` returning ``False`` stops after
+    that round."""
     config = _mmp.Config(_c.text(algo, "algo", allow_none=False), _c.number(lam, "lam", allow_none=True))
     return _mmp.dagger_py(
         _inner_of(dataset), None if test is None else _inner_of(test),
         _c.integer(rounds, "rounds", minimum=1), _c.integer(every, "every", minimum=1),
         config, bool(baseline), _c.integer(seed, "seed"), callback,
+        _c.text(queries, "queries", allow_none=False),
     )
 
 

@@ -5,7 +5,9 @@
 use crate::{dataset_of, value_error, PyConfig, PyGridData, PyModel};
 use mmp::data::GridDataset;
 use mmp::learn::Control;
-use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig, InteractiveError};
+use mmp::nav::interactive::{
+    coactive, dagger, CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveError,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -63,7 +65,7 @@ fn rounds_list<T: serde::Serialize>(py: Python<'_>, rounds: &[T]) -> PyResult<Py
 
 /// DAgger (see `mmp.dagger`): returns (model, rounds).
 #[pyfunction]
-#[pyo3(signature = (dataset, test=None, rounds=5, every=8, config=None, baseline=true, seed=1, callback=None))]
+#[pyo3(signature = (dataset, test=None, rounds=5, every=8, config=None, baseline=true, seed=1, callback=None, queries="fresh"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dagger_py(
     py: Python<'_>,
@@ -75,7 +77,11 @@ pub(crate) fn dagger_py(
     baseline: bool,
     seed: u64,
     callback: Option<Py<PyAny>>,
+    queries: &str,
 ) -> PyResult<(PyModel, Py<PyAny>)> {
+    let queries: DaggerQueries = queries.parse().map_err(|e: mmp::names::UnknownName| {
+        pyo3::exceptions::PyValueError::new_err(e.to_string())
+    })?;
     let train = grid(dataset, "dataset")?;
     let test = test.map(|t| grid(t, "test")).transpose()?;
     let c = DaggerConfig {
@@ -84,6 +90,7 @@ pub(crate) fn dagger_py(
         train: config.map(|c| c.inner.clone()).unwrap_or_default(),
         baseline,
         seed,
+        queries,
     };
     c.train
         .validate_for_kind(true)

@@ -222,6 +222,10 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     assert [r["round"] for r in rounds] == [0, 1, 2] and len(seen) == 3
     assert rounds[0]["expert_paths"] == 4 and rounds[2]["expert_paths"] > rounds[1]["expert_paths"]
     assert all(r["held_out"] >= 1.0 - 1e-9 for r in rounds)
+    # later rounds keep λ per original path: λ_r = λ₀·n₀/n_r
+    assert all(abs(r["lambda"] - rounds[0]["lambda"] * 4 / r["aggregate"]) < 1e-12 for r in rounds)
+    with pytest.raises(ValueError, match="queries"):
+        mmp.dagger(train, rounds=1, queries="sideways")
     # the same loop as the command line, on the same files
     for name, ds in [("train", train), ("test", test)]:
         (tmp_path / name).mkdir()

@@ -5,7 +5,9 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mmp::learn::Control;
 use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
-use mmp::nav::interactive::{CoactiveConfig, DaggerConfig, InteractiveMode, Outcome};
+use mmp::nav::interactive::{
+    CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveMode, Outcome,
+};
 use mmp::train::{read_dataset, Algorithm, Dataset, FlatOptions, TrainConfig};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -39,13 +41,19 @@ pub struct InteractiveArgs {
     /// DAgger: ask the expert from every K-th cell of the learner's plan [default: 8].
     #[arg(long)]
     pub every: Option<usize>,
+    /// DAgger: the queries the learner plans in rounds ≥ 1: fresh random ones (as many as
+    /// the demonstrations, labelled from the start on) or the original ones (labelled after
+    /// the start) [default: fresh].
+    #[arg(long, value_enum)]
+    pub queries: Option<DaggerQueries>,
     /// DAgger: skip the batch baseline (as many expert paths for random queries).
     #[arg(long)]
     pub no_baseline: bool,
     /// DAgger: the learner retrained each round [default: bundle].
     #[arg(long, value_enum)]
     pub algo: Option<Algorithm>,
-    /// DAgger: regularisation λ [default: 0.01].
+    /// DAgger: regularisation λ₀ of the first fit, kept per original demonstration in later
+    /// rounds (λ_r = λ₀·n₀/n_r) [default: chosen by cross-validation, as `mmp train`].
     #[arg(long, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
     /// Coactive: moves of the proposal the user improves [default: 16].
@@ -62,7 +70,7 @@ pub struct InteractiveArgs {
     /// Coactive: return the last iterate θ_T instead of the averaged θ̄_T.
     #[arg(long)]
     pub last_iterate: bool,
-    /// Seed (coactive query order and windows; DAgger's baseline queries).
+    /// Seed (coactive query order and windows; DAgger's fresh and baseline queries).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Print nothing but errors.
@@ -145,6 +153,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             train: TrainConfig { learner, ..train },
             baseline: !a.no_baseline,
             seed: a.seed,
+            queries: a.queries.unwrap_or_default(),
         };
         // the learner trains on full expert paths of grid maps
         config
@@ -166,6 +175,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     } else {
         for (given, option) in [
             (a.every.is_some(), "--every"),
+            (a.queries.is_some(), "--queries"),
             (a.no_baseline, "--no-baseline"),
             (a.algo.is_some(), "--algo"),
             (a.lambda.is_some(), "--lambda"),

@@ -13,18 +13,40 @@ use serde_json::json;
 pub struct DaggerConfig {
     /// Rounds after the first fit on the expert's paths for the original queries.
     pub rounds: usize,
-    /// Ask the expert from every `every`-th cell of the learner's plan.
+    /// Ask the expert from the start and every `every`-th cell of the learner's plan.
     pub every: usize,
-    /// The learner retrained each round (bundle by default). Every round uses one λ: the
-    /// learner's, or [`crate::train::DEFAULT_LAMBDA`] when it gives none (an automatic
-    /// choice would not apply to the warm-started rounds).
+    /// The learner retrained each round (bundle by default). Round 0 fits the original
+    /// demonstrations as [`crate::train::train`] would (λ chosen by cross-validation when
+    /// the learner gives none); every later round keeps round 0's regularisation per
+    /// original demonstration, λ_r = λ₀·n₀/n_r (see [`dagger`]).
     pub train: TrainConfig,
-    /// Compute the batch baseline: the same learner on as many expert paths for random
-    /// queries (the original queries first), one fit per round.
+    /// Compute the batch baseline: the same learner, with the same λ rule, on as many expert
+    /// paths for random queries (the original queries first), one fit per round.
     pub baseline: bool,
-    /// Seed of the baseline's random queries.
+    /// Seed of the baseline's and of the rounds' random queries.
     pub seed: u64,
+    /// Which queries the learner plans in rounds ≥ 1 — fresh random ones (as many as the
+    /// demonstrations, as Ross et al.'s DAgger samples new trajectories each iteration) or
+    /// the original ones again; the expert labels each plan from its start and every
+    /// `every`-th cell.
+    pub queries: DaggerQueries,
 }
+
+/// The queries a DAgger round asks the learner to plan (see [`DaggerConfig::queries`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DaggerQueries {
+    /// As many seeded random queries as there are demonstrations, new each round.
+    #[default]
+    Fresh,
+    /// The demonstrations' own queries again (the label from each start is then the
+    /// demonstration itself: asked, but not added again).
+    Original,
+}
+
+crate::names::named_enum!(DaggerQueries, "queries", {
+    Fresh => "fresh",
+    Original => "original",
+});
 
 impl Default for DaggerConfig {
     fn default() -> Self {
@@ -34,6 +56,7 @@ impl Default for DaggerConfig {
             train: TrainConfig::default(),
             baseline: true,
             seed: 1,
+            queries: DaggerQueries::Fresh,
         }
     }
 }
@@ -43,12 +66,17 @@ impl Default for DaggerConfig {
 pub struct DaggerRound {
     /// 0: the first fit, on the original queries.
     pub round: usize,
-    /// Expert-labelled paths in the aggregate so far.
+    /// Paths the expert has labelled so far (the expert's effort, repeats included).
     pub expert_paths: usize,
+    /// Distinct paths in the aggregate this round's model was fitted to (a label equal to
+    /// a path already there adds nothing and is not added again).
+    pub aggregate: usize,
     /// Held-out mean cost ratio of this round's model (with a test set).
     pub held_out: Option<f64>,
     /// The batch baseline's held-out ratio with as many expert paths.
     pub batch_held_out: Option<f64>,
+    /// The λ this round's fit used: λ₀·n₀/n_r (`None` for a learner without λ).
+    pub lambda: Option<f64>,
 }
 
 /// The outcome of [`dagger`].
@@ -77,6 +105,23 @@ fn fit(ds: GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
 
 /// DAgger with the simulated expert on the training queries of `ds`, scored on `test`
 /// when given; `progress` sees every round and stops the run by returning `Stop`.
+///
+/// **The aggregate's objective.** The learners minimise λ/2‖w‖² + (1/n) Σ β_i r_i(w), an
+/// *average* over the n examples. Refitting the growing aggregate at a fixed λ would make
+/// the regulariser count n_r/n₀ times more against each original demonstration: the
+/// expert's labels start on the learner's own, already good plans, so most of them are met
+/// with margin (r_i ≤ 0, no pull), and every such label only dilutes the few examples that
+/// carry the information — on terrain the defaults were not tuned on, the weight of the
+/// costliest terrain fell by a third in five rounds and the held-out ratio rose from
+/// 1.041 to 1.060. Round r therefore fits with λ_r = λ₀·n₀/n_r, which has the minimiser of
+///
+/// C_r(w) = λ₀/2‖w‖² + (1/n₀) Σ_{i ∈ aggregate_r} β_i max(0, r_i(w)) = C_{r−1}(w) + H_r(w),
+///
+/// with H_r the new labels' term. Two guarantees follow (w_r the minimiser of C_r): a round
+/// raises the previous aggregate's objective by at most its labels' violation under the
+/// previous model, C_{r−1}(w_r) − C_{r−1}(w_{r−1}) ≤ H_r(w_{r−1}) (up to the solver's
+/// tolerance); and labels the model already explains (H_r(w_{r−1}) = 0 — e.g. the expert's
+/// continuations of demonstrations the model reproduces with margin) leave it unchanged.
 pub fn dagger(
     ds: &GridDataset,
     test: Option<&GridDataset>,
@@ -93,12 +138,6 @@ pub fn dagger(
             "does not apply to interactive learning",
         ));
     }
-    // one λ for every round (`with_lambda` leaves a learner without λ as it is)
-    let mut c = c.clone();
-    if c.train.learner.lambda().is_none() {
-        c.train.learner = c.train.learner.with_lambda(crate::train::DEFAULT_LAMBDA);
-    }
-    let c = &c;
     let expert = Expert::new(ds)?;
     if let Some(t) = test {
         Expert::new(t)?;
@@ -112,6 +151,9 @@ pub fn dagger(
     for q in &qs {
         aggregate.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
     }
+    let mut seen: std::collections::HashSet<(usize, Vec<(usize, usize)>)> =
+        aggregate.iter().cloned().collect();
+    let mut labelled = aggregate.len();
     // the batch baseline's expert paths: the original queries', then random queries'
     let mut batch = aggregate.clone();
     let mut rounds = Vec::new();
@@ -119,32 +161,57 @@ pub fn dagger(
     let mut round = 0;
     let warm = c.train.learner.resumable();
     let mut start: Option<Vec<f64>> = None;
+    // λ₀: round 0's, given or chosen on the original demonstrations
+    let mut lambda0: Option<f64> = None;
+    let n0 = qs.len() as f64;
     loop {
-        // retrain on the aggregate, warm-started at the previous round's weights
+        // retrain on the aggregate, warm-started at the previous round's weights, with the
+        // regularisation per original demonstration of round 0
+        let lambda = lambda0.map(|l| l * n0 / aggregate.len() as f64);
+        let mut learner = c.train.learner.with_start(start.clone());
+        if let Some(l) = lambda {
+            learner = learner.with_lambda(l);
+        }
         let config = TrainConfig {
-            learner: c.train.learner.with_start(start.clone()),
+            learner,
             ..c.train.clone()
         };
         model = fit(with_paths(ds, &aggregate), &config)?;
+        if round == 0 && c.train.learner.has_lambda() {
+            lambda0 = Some(model.lambda);
+        }
         if warm {
             start = Some(model.theta());
         }
         let score = |m: &Model| test.map(|t| held_out_ratio(m, t)).transpose();
-        let batch_held_out = if c.baseline && test.is_some() {
+        let batch_held_out = if c.baseline && test.is_some() && round == 0 {
+            // the batch baseline's round 0 is DAgger's (the same fit)
+            score(&model)?
+        } else if c.baseline && test.is_some() {
             // random_queries(n) is a prefix of random_queries(m) for n < m
-            let extra = random_queries(ds, aggregate.len() - qs.len(), c.seed);
+            let extra = random_queries(ds, labelled - qs.len(), c.seed);
             for q in &extra[batch.len() - qs.len()..] {
                 batch.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
             }
-            score(&fit(with_paths(ds, &batch), &c.train)?)?
+            let mut learner = c.train.learner.clone();
+            if let Some(l) = lambda0 {
+                learner = learner.with_lambda(l * n0 / batch.len() as f64);
+            }
+            let config = TrainConfig {
+                learner,
+                ..c.train.clone()
+            };
+            score(&fit(with_paths(ds, &batch), &config)?)?
         } else {
             None
         };
         let r = DaggerRound {
             round,
-            expert_paths: aggregate.len(),
+            expert_paths: labelled,
+            aggregate: aggregate.len(),
             held_out: score(&model)?,
             batch_held_out,
+            lambda: lambda.or(lambda0),
         };
         let stop = progress(&r) == Control::Stop;
         rounds.push(r);
@@ -157,17 +224,31 @@ pub fn dagger(
                 rounds,
             });
         }
-        // the learner's own plans, labelled by the expert from every k-th state
         round += 1;
-        for q in &qs {
+        // the learner's plans for this round's queries, labelled by the expert from the
+        // start and every k-th cell
+        let round_queries = match c.queries {
+            DaggerQueries::Fresh => random_queries(ds, qs.len(), round_seed(c.seed, round)),
+            DaggerQueries::Original => qs.clone(),
+        };
+        for q in &round_queries {
             let plan = model
                 .plan(&ds.maps[q.map].map, q.start, q.goal)
                 .map_err(|source| InteractiveError::Model { map: q.map, source })?;
-            for &cell in plan.cells.iter().step_by(c.every).skip(1) {
+            for &cell in plan.cells.iter().step_by(c.every) {
                 if cell != q.goal {
-                    aggregate.push((q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells));
+                    let label = (q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells);
+                    labelled += 1;
+                    if seen.insert(label.clone()) {
+                        aggregate.push(label);
+                    }
                 }
             }
         }
     }
+}
+
+/// The seed of round `round`'s fresh queries (apart from the batch baseline's, `seed`).
+fn round_seed(seed: u64, round: usize) -> u64 {
+    seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }

@@ -1,12 +1,14 @@
 //! Learning from feedback cheaper than full demonstrations, with a simulated expert that
 //! plans optimally under each map's hidden true cost (grid datasets with `true_cost`).
 //!
-//! * **DAgger** (Ross, Gordon & Bagnell, AISTATS 2011): each round plans every training
-//!   query with the current model, asks the expert for the optimal path to the goal from
-//!   states on the learner's own plan (every k cells), adds those paths to the aggregate
-//!   dataset and retrains on all of it, warm-started at the previous round's weights (bundle
-//!   and subgradient). Retraining the λ-regularised MMP objective on the aggregate is
-//!   follow-the-leader on strongly convex losses, a no-regret online learner.
+//! * **DAgger** (Ross, Gordon & Bagnell, AISTATS 2011): each round plans fresh queries (or
+//!   the training queries again) with the current model, asks the expert for the optimal
+//!   path to the goal from states on the learner's own plan (its start and every k cells),
+//!   adds those paths to the aggregate dataset and retrains on all of it, warm-started at the
+//!   previous round's weights (bundle and subgradient), with the regularisation per original
+//!   demonstration kept (λ_r = λ₀·n₀/n_r; see [`dagger`] for why). Retraining the
+//!   λ-regularised MMP objective on the aggregate is follow-the-leader on strongly convex
+//!   losses, a no-regret online learner.
 //! * **Coactive learning** (Shivaswamy & Joachims 2012; Jain, Wojcik, Joachims & Saxena,
 //!   NIPS 2013): each round proposes the plan y_t = argmin θ_t·Φ(y) for one query; the user
 //!   improves a window of it (the true-cost optimal sub-path between two of its cells), ȳ_t;
@@ -33,7 +35,7 @@ mod dagger;
 #[cfg(feature = "plots")]
 pub use charts::{coactive_chart, dagger_chart};
 pub use coactive::{coactive, CoactiveConfig, CoactiveOutcome, CoactiveRound};
-pub use dagger::{dagger, DaggerConfig, DaggerOutcome, DaggerRound};
+pub use dagger::{dagger, DaggerConfig, DaggerOutcome, DaggerQueries, DaggerRound};
 
 /// Why an interactive run failed.
 #[derive(Debug, thiserror::Error)]

@@ -116,6 +116,15 @@ impl LearnerParams {
         }
     }
 
+    /// Whether the learner has a regularisation weight λ (every learner but projection and
+    /// LEARCH).
+    pub fn has_lambda(&self) -> bool {
+        !matches!(
+            self,
+            LearnerParams::Projection(_) | LearnerParams::Learch(_)
+        )
+    }
+
     /// The λ a fixed-λ run uses: the given one, else [`super::DEFAULT_LAMBDA`].
     pub fn lambda_value(&self) -> f64 {
         self.lambda().unwrap_or(super::DEFAULT_LAMBDA)
