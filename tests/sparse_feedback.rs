@@ -280,7 +280,8 @@ fn dagger_is_deterministic_and_grows_the_aggregate() {
 
 /// The simulated expert's labels for one DAgger round on the original queries, as the docs
 /// of `dagger` describe them (an independent re-implementation): from the start and every
-/// `every`-th cell of `model`'s plan, without the ones already in the aggregate.
+/// `every`-th cell of `model`'s plan that is not on a path to the goal already labelled,
+/// without the ones already in the aggregate.
 fn original_query_labels(
     ds: &GridDataset,
     model: &mmp::model::Model,
@@ -298,12 +299,14 @@ fn original_query_labels(
     }
     for q in mmp::nav::interactive::queries(ds) {
         let plan = model.plan(&ds.maps[q.map].map, q.start, q.goal).unwrap();
+        let mut known: Vec<(usize, usize)> = Vec::new();
         for &cell in plan.cells.iter().step_by(every) {
-            if cell != q.goal {
+            if cell != q.goal && !known.contains(&cell) {
                 let l = (
                     q.map,
                     expert.path(q.map, cell, q.goal, &mut ws).unwrap().cells,
                 );
+                known.extend(&l.1);
                 if !seen.contains(&l) {
                     seen.push(l.clone());
                     labels.push(l);
@@ -375,10 +378,12 @@ fn a_dagger_round_raises_the_previous_objective_by_at_most_its_labels_violation(
     // C₀(w₁) − C₀(w₀) ≤ H₁(w₀): w₁ minimises C₁ = C₀ + H₁ (λ₁ = λ₀·n₀/n₁ has that minimiser)
     for seed in [3u64, 9, 21] {
         let (train_ds, _) = nav(32, 2, 3, seed);
-        let lambda0 = 0.01;
+        // a strong λ, so that the round-0 model's plans leave the demonstrations and the
+        // expert has something to correct
+        let lambda0 = 1.0;
         let c = DaggerConfig {
             rounds: 1,
-            every: 5,
+            every: 3,
             queries: mmp::nav::interactive::DaggerQueries::Original,
             baseline: false,
             train: mmp::train::TrainConfig::from(
@@ -421,6 +426,56 @@ fn a_dagger_round_raises_the_previous_objective_by_at_most_its_labels_violation(
         // and the new model is at least as good on the aggregate as the old one
         assert!(c0(&t1) + h1(&t1) <= c0(&t0) + h1(&t0) + tol);
     }
+}
+
+#[test]
+fn random_queries_join_their_start_and_goal() {
+    // a 24×24 map cut in two by a wall (columns 12–13) with a gap, (5, 12) → (6, 13), that
+    // only corner cutting would pass (not allowed): every query's start and goal must lie on
+    // one side
+    let n = 24;
+    let blocked: Vec<bool> = (0..n * n)
+        .map(|x| {
+            let (r, c) = (x / n, x % n);
+            (c == 12 && r != 5) || (c == 13 && r != 6)
+        })
+        .collect();
+    let map = mmp::learn::GridMap::new(n, n, 1, vec![1.0; n * n], Some(blocked)).unwrap();
+    let ds = GridDataset {
+        feature_names: vec!["one".into()],
+        connectivity: mmp::plan::Connectivity::Eight,
+        maps: vec![mmp::data::GridRecord {
+            map: std::sync::Arc::new(map),
+            paths: vec![],
+            waypoints: vec![],
+            weight: 1.0,
+            true_cost: Some(vec![1.0; n * n]),
+        }],
+    };
+    let planner = ds.planner(0);
+    let mut ws = mmp::plan::GridSearch::default();
+    let cost: Vec<f64> = (0..n * n)
+        .map(|x| {
+            if ds.maps[0].map.is_blocked(x) {
+                f64::INFINITY
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let queries = mmp::nav::interactive::random_queries(&ds, 60, 4);
+    let mut sides = [0, 0];
+    for q in &queries {
+        assert!(
+            planner
+                .shortest_path(&cost, q.start, q.goal, &mut ws)
+                .is_ok(),
+            "{q:?} is not joined"
+        );
+        sides[usize::from(q.start.1 > 12)] += 1;
+    }
+    // both sides are drawn
+    assert!(sides[0] > 0 && sides[1] > 0, "{sides:?}");
 }
 
 #[test]

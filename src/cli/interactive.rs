@@ -31,7 +31,8 @@ pub struct InteractiveArgs {
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Write one JSON line per round to this file as it ends (DAgger: round, expert paths,
-    /// held-out ratios; coactive: round, regret, average regret, improved, weights).
+    /// aggregate, held-out ratios, λ; coactive: round, regret, average regret, improved,
+    /// weights).
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// A held-out grid dataset with true costs to score on (DAgger: each round; coactive:

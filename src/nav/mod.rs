@@ -163,16 +163,19 @@ fn noise_field(n: usize, rng: &mut Rng) -> Vec<f32> {
 /// Start/goal pairs at least `size/2` apart (Euclidean), on free cells.
 fn endpoints(t: &Terrain, count: usize, rng: &mut Rng) -> Vec<((usize, usize), (usize, usize))> {
     (0..count)
-        .map(|_| far_pair(t.size, t.size, &|x| t.blocked[x], rng))
+        .map(|_| far_pair(t.size, t.size, &|x| t.blocked[x], &|_, _| true, rng))
         .collect()
 }
 
 /// A random pair of free cells of a `rows × cols` map at least half its shorter side apart
-/// (Euclidean), or the last pair drawn when 200 tries find none.
+/// (Euclidean) with `joined(a, b)` (cell indices; e.g. in one connected component), or the
+/// last joined pair drawn when 200 tries find none far enough (the first pair when none is
+/// joined). With `joined` always true the draws do not depend on it.
 pub(crate) fn far_pair(
     rows: usize,
     cols: usize,
     blocked: &dyn Fn(usize) -> bool,
+    joined: &dyn Fn(usize, usize) -> bool,
     rng: &mut Rng,
 ) -> ((usize, usize), (usize, usize)) {
     let free = |rng: &mut Rng| loop {
@@ -181,13 +184,17 @@ pub(crate) fn far_pair(
             return (x / cols, x % cols);
         }
     };
+    let index = |c: (usize, usize)| c.0 * cols + c.1;
     let far = 0.5 * rows.min(cols) as f64;
     let mut best = (free(rng), free(rng));
     for _ in 0..200 {
         let (a, b) = (free(rng), free(rng));
+        if !joined(index(a), index(b)) {
+            continue;
+        }
         let d = ((a.0 as f64 - b.0 as f64).powi(2) + (a.1 as f64 - b.1 as f64).powi(2)).sqrt();
+        best = (a, b);
         if d >= far {
-            best = (a, b);
             break;
         }
     }

@@ -13,7 +13,9 @@ use serde_json::json;
 pub struct DaggerConfig {
     /// Rounds after the first fit on the expert's paths for the original queries.
     pub rounds: usize,
-    /// Ask the expert from the start and every `every`-th cell of the learner's plan.
+    /// Ask the expert from the start and every `every`-th cell of the learner's plan (not
+    /// from cells on an expert path to the same goal already given this round: their
+    /// answer is that path's suffix).
     pub every: usize,
     /// The learner retrained each round (bundle by default). Round 0 fits the original
     /// demonstrations as [`crate::train::train`] would (λ chosen by cross-validation when
@@ -226,7 +228,7 @@ pub fn dagger(
         }
         round += 1;
         // the learner's plans for this round's queries, labelled by the expert from the
-        // start and every k-th cell
+        // start and every k-th cell off the expert paths already known
         let round_queries = match c.queries {
             DaggerQueries::Fresh => random_queries(ds, qs.len(), round_seed(c.seed, round)),
             DaggerQueries::Original => qs.clone(),
@@ -235,10 +237,15 @@ pub fn dagger(
             let plan = model
                 .plan(&ds.maps[q.map].map, q.start, q.goal)
                 .map_err(|source| InteractiveError::Model { map: q.map, source })?;
+            // cells on an expert path to this goal already labelled this round: their
+            // optimal continuation is known (that path's suffix) and its margin constraints
+            // are implied by the whole path's, so the expert is not asked
+            let mut known: std::collections::HashSet<(usize, usize)> = Default::default();
             for &cell in plan.cells.iter().step_by(c.every) {
-                if cell != q.goal {
+                if cell != q.goal && !known.contains(&cell) {
                     let label = (q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells);
                     labelled += 1;
+                    known.extend(label.1.iter().copied());
                     if seen.insert(label.clone()) {
                         aggregate.push(label);
                     }

@@ -157,14 +157,19 @@ pub fn queries(ds: &GridDataset) -> Vec<Query> {
 }
 
 /// `count` seeded random queries on the maps of `ds` (cycling through the maps), between
-/// free cells at least half the map's side apart when such pairs are found.
+/// free cells joined by legal moves (one connected component under the dataset's move
+/// rules) and at least half the map's side apart when such pairs are found.
 pub fn random_queries(ds: &GridDataset, count: usize, seed: u64) -> Vec<Query> {
+    let maps_used = count.min(ds.maps.len());
+    let components: Vec<Vec<u32>> = (0..maps_used).map(|k| components(ds, k)).collect();
     let mut rng = Rng(seed ^ 0xD1B5_4A32_D192_ED03);
     (0..count)
         .map(|i| {
             let k = i % ds.maps.len();
             let m = &ds.maps[k].map;
-            let best = super::far_pair(m.rows(), m.cols(), &|x| m.is_blocked(x), &mut rng);
+            let component = &components[k];
+            let joined = |a: usize, b: usize| component[a] == component[b];
+            let best = super::far_pair(m.rows(), m.cols(), &|x| m.is_blocked(x), &joined, &mut rng);
             Query {
                 map: k,
                 start: best.0,
@@ -172,6 +177,43 @@ pub fn random_queries(ds: &GridDataset, count: usize, seed: u64) -> Vec<Query> {
             }
         })
         .collect()
+}
+
+/// Connected components of map `k`'s free cells under the dataset's move rules (a label
+/// per cell, `u32::MAX` on blocked cells), by breadth-first search.
+fn components(ds: &GridDataset, k: usize) -> Vec<u32> {
+    let map = &ds.maps[k].map;
+    let planner = ds.planner(k);
+    let (rows, cols) = (map.rows(), map.cols());
+    let mut label = vec![u32::MAX; rows * cols];
+    let mut queue = std::collections::VecDeque::new();
+    let mut next = 0u32;
+    for s in 0..rows * cols {
+        if map.is_blocked(s) || label[s] != u32::MAX {
+            continue;
+        }
+        label[s] = next;
+        queue.push_back(s);
+        while let Some(x) = queue.pop_front() {
+            let (r, c) = (x / cols, x % cols);
+            for (dr, dc, _) in crate::plan::grid::MOVES {
+                let (r2, c2) = (r as isize + dr, c as isize + dc);
+                if r2 < 0 || c2 < 0 {
+                    continue;
+                }
+                let b = (r2 as usize, c2 as usize);
+                if planner.is_legal_move(|i| map.is_blocked(i), (r, c), b) {
+                    let y = b.0 * cols + b.1;
+                    if label[y] == u32::MAX {
+                        label[y] = next;
+                        queue.push_back(y);
+                    }
+                }
+            }
+        }
+        next += 1;
+    }
+    label
 }
 
 /// The dataset's maps with `paths` as their expert paths (maps are shared, not copied).
