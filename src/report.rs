@@ -35,6 +35,14 @@ pub struct TrainingReport {
     /// The cross-validation table ([`crate::select::Selection`], serialised).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selection: Option<serde_json::Value>,
+    /// LEARCH: where the number of trees came from: `given`, `automatic cross-validation`
+    /// or `default`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trees_choice: Option<String>,
+    /// LEARCH: the cross-validation table of the number of trees
+    /// ([`crate::train::trees::TreeSelection`], serialised).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tree_selection: Option<serde_json::Value>,
     /// Tabular: per example, how far the demonstrated actions are from optimal under the
     /// learned reward.
     #[serde(default, skip_serializing_if = "Option::is_none")]

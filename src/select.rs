@@ -25,7 +25,7 @@
 use crate::data::{Demo, GridDataset, TabularDataset};
 use crate::learn::bundle::BundleParams;
 use crate::learn::{Control, IterationRecord, Observer, Silent, StopReason};
-use crate::learn::{GridLoss, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
+use crate::learn::{GridLoss, GridMap, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
 use crate::plan::Planner;
 
 /// The settings to try and how to split the data.
@@ -100,7 +100,7 @@ impl Selection {
 
 /// Passes the caller's stop requests (`poll`) to every fold's fit, and nothing else: the
 /// folds' iterations are not the caller's training run.
-struct PollOnly<'a>(&'a mut dyn Observer);
+pub(crate) struct PollOnly<'a>(pub(crate) &'a mut dyn Observer);
 
 impl Observer for PollOnly<'_> {
     fn observe(&mut self, _: &IterationRecord) -> Control {
@@ -112,7 +112,7 @@ impl Observer for PollOnly<'_> {
 }
 
 /// A fold's fit stopped by the caller ends the selection.
-fn check_stopped(stop: StopReason, iterations: usize) -> Result<(), LearnError> {
+pub(crate) fn check_stopped(stop: StopReason, iterations: usize) -> Result<(), LearnError> {
     match stop {
         StopReason::Interrupted => Err(LearnError::Interrupted(iterations)),
         _ => Ok(()),
@@ -234,34 +234,12 @@ impl SelectParams {
     ) -> Result<Selection, LearnError> {
         let mut poll = PollOnly(observer);
         let scales = self.check(1.0)?;
-        let units: Vec<(usize, usize)> = ds
-            .maps
-            .iter()
-            .enumerate()
-            .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
-            .collect();
-        let subset = |mask: &[bool], keep: bool| {
-            let mut sub = ds.clone();
-            let mut u = 0;
-            for m in &mut sub.maps {
-                let mut paths = Vec::new();
-                for p in m.paths.drain(..) {
-                    if mask[u] == keep {
-                        paths.push(p);
-                    }
-                    u += 1;
-                }
-                m.paths = paths;
-            }
-            sub.maps.retain(|m| !m.paths.is_empty());
-            sub
-        };
         self.run(
-            units.len(),
+            grid_units(ds),
             &scales,
             HeldOut::Examples,
-            "1 − cell overlap of the planned path with the held-out expert path",
-            |mask| Ok((subset(mask, false), subset(mask, true))),
+            GRID_METRIC,
+            |mask| Ok(grid_fold(ds, mask)),
             |(train, test), lambda, scale| {
                 let ex = train.examples(loss, scale)?;
                 let fit = BundleParams {
@@ -271,12 +249,7 @@ impl SelectParams {
                 .validate()?
                 .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
                 check_stopped(fit.stop, fit.iterations)?;
-                let evals =
-                    crate::eval::evaluate(test, &fit.weights).map_err(|e| LearnError::Example {
-                        example: 0,
-                        message: format!("held-out {e}"),
-                    })?;
-                Ok(evals.iter().map(|e| 1.0 - e.overlap).sum::<f64>() / evals.len() as f64)
+                grid_score(test, &|m: &GridMap| m.cost_map(&fit.weights))
             },
         )
     }
@@ -304,69 +277,13 @@ impl SelectParams {
         let mut poll = PollOnly(observer);
         let scales = self.check(ds.loss_scale)?;
         let kind = loss.unwrap_or(ds.loss);
-        let by_examples = ds.examples.len() >= 2;
-        let units = if by_examples {
-            ds.examples.len()
-        } else {
-            ds.examples.first().map_or(0, |r| r.demos.len())
-        };
-        // training data and held-out (record, demos) pairs of a fold
-        let split = |mask: &[bool]| -> (TabularDataset, Vec<(usize, Vec<Demo>)>) {
-            let mut train = ds.clone();
-            let mut test = Vec::new();
-            if by_examples {
-                train.examples = ds
-                    .examples
-                    .iter()
-                    .zip(mask)
-                    .filter(|(_, &h)| !h)
-                    .map(|(r, _)| r.clone())
-                    .collect();
-                for (i, r) in ds.examples.iter().enumerate() {
-                    if mask[i] {
-                        test.push((i, r.demos.clone()));
-                    }
-                }
-            } else {
-                let r = &ds.examples[0];
-                let (held, kept): (Vec<_>, Vec<_>) =
-                    r.demos.iter().cloned().zip(mask).partition(|(_, &h)| h);
-                train.examples[0].demos = kept.into_iter().map(|(d, _)| d).collect();
-                test.push((0, held.into_iter().map(|(d, _)| d).collect()));
-            }
-            (train, test)
-        };
+        let (units, held_out) = tabular_units(ds);
         self.run(
             units,
             &scales,
-            if by_examples {
-                HeldOut::Examples
-            } else {
-                HeldOut::Demonstrations
-            },
-            "action loss per step of the learned greedy policy against the held-out demonstrations",
-            |mask| {
-                // the held-out examples, with the action loss of their demonstrations
-                let (train, test) = split(mask);
-                let held = test
-                    .iter()
-                    .map(|(i, demos)| {
-                        let r = &ds.examples[*i];
-                        TabularExample::from_demos(
-                            r.mdp.clone(),
-                            r.features.clone(),
-                            demos,
-                            r.start.clone(),
-                            LossKind::Action,
-                            1.0,
-                            1.0,
-                        )
-                        .map(|e| (*i, e))
-                        .map_err(|e| e.at(*i))
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                Ok((train, held))
-            },
+            held_out,
+            TABULAR_METRIC,
+            |mask| tabular_fold(ds, mask),
             |(train, held), lambda, scale| {
                 let ex = match horizon {
                     Some(h) => train.unrolled_examples(Some(kind), Some(scale), h)?,
@@ -379,26 +296,147 @@ impl SelectParams {
                 .validate()?
                 .fit(&ex, &train.bounds(), &mut poll)?;
                 check_stopped(fit.stop, fit.iterations)?;
-                let mut total = 0.0;
-                for (i, e) in held {
-                    let plan = e
-                        .planner()
-                        .plan(e.mdp(), &e.reward(&fit.weights, false))
-                        .map_err(|source| LearnError::Plan {
-                            example: *i,
-                            source,
-                        })?;
-                    let mass: f64 = plan.visitation.iter().sum();
-                    let wrong: f64 = plan
-                        .visitation
-                        .iter()
-                        .zip(e.loss())
-                        .map(|(m, l)| m * l)
-                        .sum();
-                    total += wrong / mass.max(1e-300);
-                }
-                Ok(total / held.len() as f64)
+                tabular_score(held, &|e: &TabularExample| e.reward(&fit.weights, false))
             },
         )
     }
+}
+
+/// What the grid score measures.
+pub(crate) const GRID_METRIC: &str =
+    "1 − cell overlap of the planned path with the held-out expert path";
+
+/// What the tabular score measures.
+pub(crate) const TABULAR_METRIC: &str =
+    "action loss per step of the learned greedy policy against the held-out demonstrations";
+
+/// The held-out units of a grid dataset: its paths.
+pub(crate) fn grid_units(ds: &GridDataset) -> usize {
+    ds.maps.iter().map(|m| m.paths.len()).sum()
+}
+
+/// A grid fold: (training part, held-out part) for `mask[u]` = path u is held out (paths
+/// numbered map by map); maps left without paths are dropped.
+pub(crate) fn grid_fold(ds: &GridDataset, mask: &[bool]) -> (GridDataset, GridDataset) {
+    let subset = |keep: bool| {
+        let mut sub = ds.clone();
+        let mut u = 0;
+        for m in &mut sub.maps {
+            let mut paths = Vec::new();
+            for p in m.paths.drain(..) {
+                if mask[u] == keep {
+                    paths.push(p);
+                }
+                u += 1;
+            }
+            m.paths = paths;
+        }
+        sub.maps.retain(|m| !m.paths.is_empty());
+        sub
+    };
+    (subset(false), subset(true))
+}
+
+/// The grid score of a cost model on held-out paths: mean of 1 − cell overlap.
+pub(crate) fn grid_score(
+    test: &GridDataset,
+    cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
+) -> Result<f64, LearnError> {
+    let evals = crate::eval::evaluate_with(test, cost_of).map_err(|e| LearnError::Example {
+        example: 0,
+        message: format!("held-out {e}"),
+    })?;
+    Ok(evals.iter().map(|e| 1.0 - e.overlap).sum::<f64>() / evals.len() as f64)
+}
+
+/// The held-out units of a tabular dataset: its examples when there are two or more, else
+/// the demonstrations of its one example.
+pub(crate) fn tabular_units(ds: &TabularDataset) -> (usize, HeldOut) {
+    if ds.examples.len() >= 2 {
+        (ds.examples.len(), HeldOut::Examples)
+    } else {
+        (
+            ds.examples.first().map_or(0, |r| r.demos.len()),
+            HeldOut::Demonstrations,
+        )
+    }
+}
+
+/// A held-out tabular example: its index in the dataset, the example (action loss) on its
+/// original MDP, and its held-out demonstrations.
+pub(crate) type HeldOutExample = (usize, TabularExample, Vec<Demo>);
+
+/// A tabular fold: the training part and the held-out examples (with the action loss of
+/// their demonstrations, on the original MDPs) for `mask[u]` = unit u is held out.
+pub(crate) fn tabular_fold(
+    ds: &TabularDataset,
+    mask: &[bool],
+) -> Result<(TabularDataset, Vec<HeldOutExample>), LearnError> {
+    let mut train = ds.clone();
+    let mut test: Vec<(usize, Vec<Demo>)> = Vec::new();
+    if ds.examples.len() >= 2 {
+        train.examples = ds
+            .examples
+            .iter()
+            .zip(mask)
+            .filter(|(_, &h)| !h)
+            .map(|(r, _)| r.clone())
+            .collect();
+        for (i, r) in ds.examples.iter().enumerate() {
+            if mask[i] {
+                test.push((i, r.demos.clone()));
+            }
+        }
+    } else {
+        let r = &ds.examples[0];
+        let (held, kept): (Vec<_>, Vec<_>) =
+            r.demos.iter().cloned().zip(mask).partition(|(_, &h)| h);
+        train.examples[0].demos = kept.into_iter().map(|(d, _)| d).collect();
+        test.push((0, held.into_iter().map(|(d, _)| d).collect()));
+    }
+    let held = test
+        .iter()
+        .map(|(i, demos)| {
+            let r = &ds.examples[*i];
+            TabularExample::from_demos(
+                r.mdp.clone(),
+                r.features.clone(),
+                demos,
+                r.start.clone(),
+                LossKind::Action,
+                1.0,
+                1.0,
+            )
+            .map(|e| (*i, e, demos.clone()))
+            .map_err(|e| e.at(*i))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((train, held))
+}
+
+/// The tabular score of a reward model (`reward_of` a held-out example: its reward per
+/// state-action row) on held-out examples: the action loss per step of its greedy policy.
+pub(crate) fn tabular_score(
+    held: &[HeldOutExample],
+    reward_of: &dyn Fn(&TabularExample) -> Vec<f64>,
+) -> Result<f64, LearnError> {
+    let mut total = 0.0;
+    for (i, e, _) in held {
+        let plan = e
+            .planner()
+            .plan(e.mdp(), &reward_of(e))
+            .map_err(|source| LearnError::Plan {
+                example: *i,
+                source,
+            })?;
+        let mass: f64 = plan.visitation.iter().sum();
+        let wrong: f64 = plan
+            .visitation
+            .iter()
+            .zip(e.loss())
+            .map(|(m, l)| m * l)
+            .sum();
+        total += wrong / mass.max(1e-300);
+    }
+    Ok(total / held.len() as f64)
 }

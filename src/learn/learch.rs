@@ -277,8 +277,14 @@ impl LearchParams {
         };
         let n = examples.len() as f64;
         let mut history = Vec::with_capacity(self.iterations);
+        // s per feature point, kept up to date tree by tree as the grid fit does
+        let incremental = self.depth > 0;
+        let mut point_log: Vec<f64> = points.iter().map(|p| model.log_cost(p)).collect();
         for t in 1..=self.iterations {
-            let point_cost: Vec<f64> = points.iter().map(|p| model.log_cost(p).exp()).collect();
+            if !incremental {
+                point_log = points.iter().map(|p| model.log_cost(p)).collect();
+            }
+            let point_cost: Vec<f64> = point_log.iter().map(|s| s.exp()).collect();
             let per: Vec<Result<Planned, LearnError>> = examples
                 .par_iter()
                 .zip(&row_point)
@@ -321,7 +327,14 @@ impl LearchParams {
             if samples.is_empty() {
                 break;
             }
-            if self.boost(&mut model, &samples, t, &history, examples.len(), observer) {
+            let stop = self.boost(&mut model, &samples, t, &history, examples.len(), observer);
+            if incremental {
+                let (tree, eta) = (model.trees.last().expect("a tree"), model.steps[t - 1]);
+                for (v, p) in point_log.iter_mut().zip(&points) {
+                    *v += eta * tree.predict(p);
+                }
+            }
+            if stop {
                 break;
             }
         }
@@ -343,6 +356,30 @@ impl LearchParams {
             steps: Vec::new(),
         };
         let mut history = Vec::with_capacity(self.iterations);
+        // s(x) per distinct map, kept up to date tree by tree (O(cells) per round instead of
+        // every tree at every cell); the same additions in the same order as
+        // `LearchModel::log_cost`, so the same costs bit for bit
+        let mut maps: Vec<&std::sync::Arc<GridMap>> = Vec::new();
+        let map_of: Vec<usize> = examples
+            .iter()
+            .map(
+                |e| match maps.iter().position(|m| std::sync::Arc::ptr_eq(m, e.map())) {
+                    Some(k) => k,
+                    None => {
+                        maps.push(e.map());
+                        maps.len() - 1
+                    }
+                },
+            )
+            .collect();
+        let incremental = self.depth > 0;
+        let mut log_cost: Vec<Vec<f64>> = if incremental {
+            maps.iter()
+                .map(|m| (0..m.cells()).map(|x| model.log_cost(m.cell(x))).collect())
+                .collect()
+        } else {
+            Vec::new()
+        };
         for t in 1..=self.iterations {
             // plan every example on its loss-augmented map
             let per: Vec<Result<Planned, LearnError>> = examples
@@ -350,7 +387,20 @@ impl LearchParams {
                 .enumerate()
                 .map_init(crate::plan::GridSearch::default, |ws, (i, e)| {
                     let map = &e.map();
-                    let c = model.cost_map(map);
+                    let c = if incremental {
+                        let s = &log_cost[map_of[i]];
+                        (0..map.cells())
+                            .map(|x| {
+                                if map.is_blocked(x) {
+                                    f64::INFINITY
+                                } else {
+                                    s[x].exp()
+                                }
+                            })
+                            .collect()
+                    } else {
+                        model.cost_map(map)
+                    };
                     let margin = e.margin_map();
                     let aug: Vec<f64> = c
                         .iter()
@@ -383,7 +433,16 @@ impl LearchParams {
             if samples.is_empty() {
                 break; // every plan follows its expert exactly
             }
-            if self.boost(&mut model, &samples, t, &history, examples.len(), observer) {
+            let stop = self.boost(&mut model, &samples, t, &history, examples.len(), observer);
+            if incremental {
+                let (tree, eta) = (model.trees.last().expect("a tree"), model.steps[t - 1]);
+                for (m, s) in maps.iter().zip(&mut log_cost) {
+                    s.par_iter_mut()
+                        .enumerate()
+                        .for_each(|(x, v)| *v += eta * tree.predict(m.cell(x)));
+                }
+            }
+            if stop {
                 break;
             }
         }

@@ -343,7 +343,7 @@ impl BenchLearner {
                 iterations,
             }),
             BenchLearner::Learch => LearnerParams::Learch(LearchOptions {
-                iterations,
+                iterations: Some(iterations),
                 ..Default::default()
             }),
             BenchLearner::Projection => LearnerParams::Projection(ProjectionOptions {

@@ -30,7 +30,7 @@ pub const AUTO_BUDGET_SECONDS: f64 = 60.0;
 
 /// Bundle iterations assumed per fold and candidate by [`selection_seconds`] (typical to the
 /// default tolerance on the project's and gymnasium's data: 6–40).
-const ITERATIONS_PER_FIT: f64 = 30.0;
+pub(crate) const ITERATIONS_PER_FIT: f64 = 30.0;
 
 /// One-core seconds per grid cell of one loss-augmented plan (the grid planner searches
 /// 1024² cells one-to-all in about 0.08 s).

@@ -28,6 +28,7 @@ mod model_of;
 pub mod remote;
 mod run;
 pub mod summary;
+pub mod trees;
 
 pub use advice::{Advice, POLICY_AGREEMENT_WARNING};
 pub use dataset::read_dataset;
@@ -51,5 +52,6 @@ pub use learner::{
     FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
     ProjectionOptions, QpOptions, SubgradientOptions,
 };
+pub use trees::{TreesChoice, DEFAULT_LEARCH_TREES};
 
 pub use crate::data::Dataset;

@@ -512,6 +512,7 @@ pub fn train_remote(
         },
         selection: None,
         lambda_choice: super::LambdaChoice::Given,
+        trees_choice: None,
         seconds,
     };
     t.set_lambda_choice(match config.learner.lambda() {

@@ -44,6 +44,8 @@ pub struct Trained {
     pub selection: Option<crate::select::Selection>,
     /// Where the model's λ came from.
     pub lambda_choice: LambdaChoice,
+    /// LEARCH: where the number of trees came from (`None` for the other learners).
+    pub trees_choice: Option<super::TreesChoice>,
     /// Wall-clock seconds of the run.
     pub seconds: f64,
 }
@@ -116,6 +118,36 @@ pub fn train_from(
                 });
                 return Ok(t);
             }
+        }
+        if let crate::train::LearnerParams::Learch(o) = &config.learner {
+            let started = std::time::Instant::now();
+            let (trees, step, choice) =
+                match o.iterations {
+                    Some(n) => (n, o.step, super::TreesChoice::Given),
+                    None => super::trees::choose(dataset, config, o, observer).map_err(|e| {
+                        match dataset {
+                            Dataset::Grid(ds) => locate(ds, e),
+                            Dataset::Tabular(_) => e.into(),
+                        }
+                    })?,
+                };
+            let mut chosen = o.clone();
+            chosen.iterations = Some(trees);
+            chosen.step = step;
+            let fixed = TrainConfig {
+                learner: crate::train::LearnerParams::Learch(chosen),
+                ..config.clone()
+            };
+            let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
+            // the choice's time included
+            t.seconds = started.elapsed().as_secs_f64();
+            t.set_lambda_choice(LambdaChoice::Default(AutoSkip::Learner(config.algorithm())));
+            t.model.training.trees_choice = Some(choice.tag().to_string());
+            if let super::TreesChoice::Selected(s) = &choice {
+                t.model.training.tree_selection = serde_json::to_value(s).ok();
+            }
+            t.trees_choice = Some(choice);
+            return Ok(t);
         }
         let (select, choice) = match auto::plan(dataset, config) {
             auto::LambdaPlan::Fixed(lambda, choice) => {
@@ -276,6 +308,7 @@ pub(crate) fn train_checked(
         stop,
         selection: None,
         lambda_choice: LambdaChoice::Given,
+        trees_choice: None,
         seconds,
     })
 }

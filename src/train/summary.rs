@@ -48,7 +48,16 @@ impl Trained {
             "trained {} ({kind}) on {dataset}: objective {:.6} after {} iterations in {:.2} s\n",
             m.algorithm, m.objective, m.iterations, self.seconds
         );
-        out += &format!("λ = {} {}\n", m.lambda, self.lambda_choice);
+        match &self.trees_choice {
+            Some(choice) => {
+                let trees = m.training.trees.unwrap_or(m.iterations);
+                out += &format!("trees = {trees} {choice}\n");
+                if let crate::train::TreesChoice::Selected(s) = choice {
+                    out += &format!("{s}");
+                }
+            }
+            None => out += &format!("λ = {} {}\n", m.lambda, self.lambda_choice),
+        }
         if let Some(g) = m.training.gap {
             let rel = m.training.relative_gap.unwrap_or(f64::NAN);
             out += &format!(

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 /// use mmp::train::{read_dataset, train, LearchOptions, LearnerParams, TrainConfig};
 ///
 /// let data = read_dataset("examples/nav/train/manifest.json".as_ref())?;
-/// let params = LearnerParams::Learch(LearchOptions { iterations: 10, depth: 2, ..Default::default() });
+/// let params = LearnerParams::Learch(LearchOptions { iterations: Some(10), depth: 2, ..Default::default() });
 /// let t = train(&data, &TrainConfig::from(params), &mut Silent)?;
 /// assert_eq!(t.model.training.trees, Some(10));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -25,8 +25,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct LearchOptions {
-    /// Trees (iterations).
-    pub iterations: usize,
+    /// Trees (iterations); `None`: chosen by cross-validation when the data allow it, else
+    /// [`crate::train::DEFAULT_LEARCH_TREES`] ([`crate::train::trees`]).
+    pub iterations: Option<usize>,
     /// Regression-tree depth (0: the log-linear variant).
     pub depth: usize,
     /// η of the step η_t = η/√t (> 0).
@@ -39,7 +40,7 @@ pub struct LearchOptions {
 impl Default for LearchOptions {
     fn default() -> Self {
         LearchOptions {
-            iterations: 500,
+            iterations: None,
             depth: 3,
             step: 0.5,
             margin: 0.5,
@@ -49,7 +50,9 @@ impl Default for LearchOptions {
 
 impl Fit for LearchOptions {
     fn validate(&self) -> Result<(), TrainError> {
-        check_iterations(self.iterations)?;
+        if let Some(n) = self.iterations {
+            check_iterations(n)?;
+        }
         check(
             self.step.is_finite() && self.step > 0.0,
             "learch_step",
@@ -64,7 +67,9 @@ impl Fit for LearchOptions {
 
     fn fit(&self, problem: Problem<'_>, observer: &mut dyn Observer) -> Result<Fitted, TrainError> {
         let params = |margin| LearchParams {
-            iterations: self.iterations,
+            iterations: self
+                .iterations
+                .unwrap_or(crate::train::DEFAULT_LEARCH_TREES),
             step: self.step,
             depth: self.depth,
             min_leaf: 5,

@@ -153,7 +153,7 @@ impl LearnerParams {
             LearnerParams::Qp(o) => o.iterations,
             LearnerParams::MaxEnt(o) => o.iterations,
             LearnerParams::Projection(o) => o.iterations,
-            LearnerParams::Learch(o) => o.iterations,
+            LearnerParams::Learch(o) => o.iterations.unwrap_or(crate::train::DEFAULT_LEARCH_TREES),
         }
     }
 
@@ -166,7 +166,7 @@ impl LearnerParams {
             LearnerParams::Qp(o) => o.iterations = iterations,
             LearnerParams::MaxEnt(o) => o.iterations = iterations,
             LearnerParams::Projection(o) => o.iterations = iterations,
-            LearnerParams::Learch(o) => o.iterations = iterations,
+            LearnerParams::Learch(o) => o.iterations = Some(iterations),
         }
         p
     }

@@ -1,0 +1,332 @@
+//! How LEARCH's number of trees is decided when the configuration does not fix it.
+//!
+//! Boosting regularises by stopping: every tree fits the functional gradient of the training
+//! demonstrations, so given enough trees LEARCH reproduces them and generalises worse (on
+//! Levine's objectworld with 16 demonstrations, BENCHMARKS.md: mean EVD 11.3 after 25
+//! trees, 13.9 after 200, above 20 after 500). So a LEARCH learner with no iteration count
+//! ([`LearchOptions::iterations`] `None`) chooses it by k-fold cross-validation on held-out
+//! demonstrations, among [`TREE_CANDIDATES`], under the same conditions as λ for the MMP
+//! learners ([`crate::train::MIN_HELD_OUT_UNITS`] units to hold out, an estimated
+//! [`crate::train::AUTO_BUDGET_SECONDS`] on one core), and otherwise uses
+//! [`DEFAULT_LEARCH_TREES`] and says why.
+//!
+//! The step η is searched too, at the options' η and η/5 (boosting's regularisation is
+//! step × trees: a smaller step needs more trees and overfits less abruptly). One fit per
+//! fold and step scores every number of trees: with trees (depth ≥ 1) the log-linear part stays
+//! at 0 and η_t = η/√t does not depend on the total, so the first t trees of a fit *are* the
+//! fit of t iterations. The folds and the held-out score are those of λ's selection
+//! ([`crate::select`]: 1 − cell overlap on grids, the action loss per step on tabular data);
+//! the lowest mean score wins, ties going to fewer trees.
+
+use super::{AutoSkip, Dataset, LearchOptions, TrainConfig, MIN_HELD_OUT_UNITS};
+use crate::learn::learch::{LearchModel, LearchParams};
+use crate::learn::{GridMap, LearnError, Observer, TabularExample};
+use crate::select::{self, HeldOut, PollOnly};
+use std::fmt;
+
+/// The numbers of trees cross-validation chooses from.
+pub const TREE_CANDIDATES: [usize; 6] = [10, 25, 50, 100, 200, 500];
+
+/// LEARCH's trees when none are given and the automatic choice does not apply.
+pub const DEFAULT_LEARCH_TREES: usize = 500;
+
+/// A LEARCH iteration in units of one planning pass (the plans, the cost maps' exponentials,
+/// the new tree at every cell and its fit; measured on 128² nav maps: about 4).
+const SECONDS_PER_ITERATION_PER_PLAN: f64 = 4.0;
+
+/// Folds of the automatic choice.
+const FOLDS: usize = 5;
+
+/// The shrinkage factors of the step cross-validation tries: η and η/5 for the options' η.
+pub const STEP_FACTORS: [f64; 2] = [1.0, 0.2];
+
+/// One candidate (step, number of trees) and its validation scores.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TreeTrial {
+    /// η of η_t = η/√t.
+    pub step: f64,
+    /// Trees.
+    pub trees: usize,
+    /// Mean over folds of the held-out score (lower is better).
+    pub score: f64,
+    /// The held-out score of each fold.
+    pub fold_scores: Vec<f64>,
+}
+
+/// The validation table of the number of trees and the choice.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TreeSelection {
+    /// Every candidate, in increasing order.
+    pub trials: Vec<TreeTrial>,
+    /// Index of the chosen trial.
+    pub best: usize,
+    /// Folds.
+    pub folds: usize,
+    /// What was held out.
+    pub held_out: HeldOut,
+    /// What the score measures.
+    pub metric: &'static str,
+}
+
+impl fmt::Display for TreeSelection {
+    /// The validation table, one line per candidate, the chosen one marked.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "      step      trees      score   (held-out {:?}: {})",
+            self.held_out, self.metric
+        )?;
+        for (i, t) in self.trials.iter().enumerate() {
+            let mark = if i == self.best { "  ← chosen" } else { "" };
+            writeln!(f, "{:>10} {:>10} {:>10.4}{mark}", t.step, t.trees, t.score)?;
+        }
+        Ok(())
+    }
+}
+
+impl TreeSelection {
+    /// The chosen number of trees.
+    pub fn chosen(&self) -> usize {
+        self.trials[self.best].trees
+    }
+    /// The chosen step η.
+    pub fn chosen_step(&self) -> f64 {
+        self.trials[self.best].step
+    }
+}
+
+/// Where a LEARCH model's number of trees came from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TreesChoice {
+    /// The configuration fixed it.
+    Given,
+    /// Cross-validation chose it.
+    Selected(TreeSelection),
+    /// [`DEFAULT_LEARCH_TREES`], since the automatic choice did not apply.
+    Default(AutoSkip),
+}
+
+impl TreesChoice {
+    /// A short tag for model files: `given`, `automatic cross-validation` or `default`.
+    pub fn tag(&self) -> &'static str {
+        match self {
+            TreesChoice::Given => "given",
+            TreesChoice::Selected(_) => "automatic cross-validation",
+            TreesChoice::Default(_) => "default",
+        }
+    }
+}
+
+impl fmt::Display for TreesChoice {
+    /// A phrase that follows "trees = t ".
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TreesChoice::Given => write!(f, "(given)"),
+            TreesChoice::Selected(s) => write!(
+                f,
+                "at step η = {} (chosen by {}-fold cross-validation among {:?} trees at η and η/5 since none was given; a given iteration count is used as it is, with the given η)",
+                s.chosen_step(), s.folds, TREE_CANDIDATES
+            ),
+            TreesChoice::Default(why) => write!(
+                f,
+                "(the default: not chosen automatically because {why}; give the iteration count)"
+            ),
+        }
+    }
+}
+
+/// Why the automatic choice does not apply, if it does not.
+fn skip(dataset: &Dataset, config: &TrainConfig, o: &LearchOptions) -> Option<AutoSkip> {
+    if o.depth == 0 {
+        // the log-linear variant moves θ every iteration: its prefixes are not its fits
+        return Some(AutoSkip::Learner(crate::train::Algorithm::Learch));
+    }
+    if matches!(dataset, Dataset::Grid(g) if g.has_waypoints()) {
+        return Some(AutoSkip::Waypoints);
+    }
+    let (units, what) = super::held_out_units(dataset);
+    if units < MIN_HELD_OUT_UNITS {
+        return Some(AutoSkip::FewUnits { units, what });
+    }
+    let seconds = selection_seconds(dataset, config.horizon);
+    if seconds > super::AUTO_BUDGET_SECONDS {
+        return Some(AutoSkip::Budget { seconds });
+    }
+    None
+}
+
+/// Estimated one-core seconds of the choice: [`FOLDS`] × [`STEP_FACTORS`] fits of the
+/// largest candidate, each
+/// iteration planning (k−1)/k of the data once (the per-plan costs of
+/// [`super::selection_seconds`]).
+pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
+    let one = super::SelectConfig {
+        lambdas: vec![1.0],
+        loss_scales: None,
+        folds: FOLDS,
+    };
+    // selection_seconds = folds × candidates × its iterations per fit × one pass × (k−1)/k
+    let per_pass = super::selection_seconds(dataset, &one, horizon)
+        / (FOLDS as f64 * super::auto::ITERATIONS_PER_FIT);
+    let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1] as f64;
+    FOLDS as f64 * STEP_FACTORS.len() as f64 * max * per_pass * SECONDS_PER_ITERATION_PER_PLAN
+}
+
+/// The number of trees and the step η of a LEARCH run with options `o` whose iteration
+/// count is not given, and where they came from; `observer` may stop the choice (its
+/// `poll` is asked every iteration of every fold).
+pub(crate) fn choose(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    o: &LearchOptions,
+    observer: &mut dyn Observer,
+) -> Result<(usize, f64, TreesChoice), LearnError> {
+    if let Some(why) = skip(dataset, config, o) {
+        return Ok((DEFAULT_LEARCH_TREES, o.step, TreesChoice::Default(why)));
+    }
+    let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1];
+    let settings: Vec<(f64, usize)> = STEP_FACTORS
+        .iter()
+        .flat_map(|f| TREE_CANDIDATES.iter().map(move |&t| (o.step * f, t)))
+        .collect();
+    let params = |margin, step| LearchParams {
+        iterations: max,
+        step,
+        depth: o.depth,
+        min_leaf: 5,
+        margin,
+    };
+    let mut poll = PollOnly(observer);
+    let (units, held_out, metric) = match dataset {
+        Dataset::Grid(g) => (
+            select::grid_units(g),
+            HeldOut::Examples,
+            select::GRID_METRIC,
+        ),
+        Dataset::Tabular(t) => {
+            let (u, h) = select::tabular_units(t);
+            (u, h, TABULAR_TREES_METRIC)
+        }
+    };
+    let folds = FOLDS.min(units);
+    let mut fold_scores = vec![Vec::with_capacity(folds); settings.len()];
+    for f in 0..folds {
+        let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
+        let mut scores: Vec<f64> = Vec::with_capacity(settings.len());
+        for factor in STEP_FACTORS {
+            let step = o.step * factor;
+            let part: Vec<f64> = match dataset {
+                Dataset::Grid(g) => {
+                    let (train, test) = select::grid_fold(g, &mask);
+                    let loss = super::model_of::grid_loss(config);
+                    let ex = train.examples(loss, config.loss_scale.unwrap_or(1.0))?;
+                    let fit = params(o.margin, step).fit_observed(&ex, &mut poll)?;
+                    stopped(&fit.history, max, &mut poll)?;
+                    TREE_CANDIDATES
+                        .iter()
+                        .map(|&t| {
+                            let m = prefix(&fit.model, t);
+                            select::grid_score(&test, &|map: &GridMap| m.cost_map(map))
+                        })
+                        .collect::<Result<_, _>>()?
+                }
+                Dataset::Tabular(t) => {
+                    let (train, held) = select::tabular_fold(t, &mask)?;
+                    let kind = super::model_of::tabular_loss(config);
+                    let ex = match config.horizon {
+                        Some(h) => train.unrolled_examples(kind, config.loss_scale, h)?,
+                        None => train.examples(kind, config.loss_scale)?,
+                    };
+                    let fit = params(0.0, step).fit_tabular_observed(&ex, &mut poll)?;
+                    stopped(&fit.history, max, &mut poll)?;
+                    TREE_CANDIDATES
+                        .iter()
+                        .map(|&t| {
+                            let m = prefix(&fit.model, t);
+                            disagreement(&held, &|e: &TabularExample| {
+                                m.tabular_reward(e.features())
+                            })
+                        })
+                        .collect::<Result<_, _>>()?
+                }
+            };
+            scores.extend(part);
+        }
+        for (all, s) in fold_scores.iter_mut().zip(scores) {
+            all.push(s);
+        }
+    }
+    let trials: Vec<TreeTrial> = settings
+        .iter()
+        .zip(fold_scores)
+        .map(|(&(step, trees), fold_scores)| TreeTrial {
+            step,
+            trees,
+            score: fold_scores.iter().sum::<f64>() / folds as f64,
+            fold_scores,
+        })
+        .collect();
+    // the lowest score; ties to the larger step and fewer trees (the first)
+    let best = (0..trials.len()).fold(0, |b, i| {
+        if trials[i].score < trials[b].score {
+            i
+        } else {
+            b
+        }
+    });
+    let selection = TreeSelection {
+        trials,
+        best,
+        folds,
+        held_out,
+        metric,
+    };
+    Ok((
+        selection.chosen(),
+        selection.chosen_step(),
+        TreesChoice::Selected(selection),
+    ))
+}
+
+/// What the tabular score of the number of trees measures.
+const TABULAR_TREES_METRIC: &str =
+    "share of held-out demonstrated actions that are not optimal under the learned reward";
+
+/// The share of held-out demonstrated (state, action) steps whose action is not optimal
+/// under the reward `reward_of` gives each held-out example (on its original MDP), over all
+/// held-out steps. Unlike the greedy policy's action loss it asks only about the states the
+/// demonstrations visit, so it does not depend on where a wrong policy wanders.
+fn disagreement(
+    held: &[select::HeldOutExample],
+    reward_of: &dyn Fn(&TabularExample) -> Vec<f64>,
+) -> Result<f64, LearnError> {
+    let (mut wrong, mut steps) = (0.0, 0.0);
+    for (i, e, demos) in held {
+        let n: f64 = demos.iter().map(|d| d.len() as f64).sum();
+        let gap = e
+            .policy_gap_for(&reward_of(e), demos)
+            .map_err(|err| err.at(*i))?;
+        wrong += (1.0 - gap.agreement) * n;
+        steps += n;
+    }
+    Ok(wrong / steps.max(1.0))
+}
+
+/// The first `trees` trees of `model` (all of them when it has fewer: a fit that stopped
+/// early because its gradient vanished is its own continuation).
+fn prefix(model: &LearchModel, trees: usize) -> LearchModel {
+    let t = trees.min(model.trees.len());
+    LearchModel {
+        theta: model.theta.clone(),
+        trees: model.trees[..t].to_vec(),
+        steps: model.steps[..t].to_vec(),
+    }
+}
+
+/// A fold's fit that ended before its budget because the caller asked ends the choice.
+fn stopped(history: &[f64], max: usize, poll: &mut PollOnly<'_>) -> Result<(), LearnError> {
+    if history.len() < max && poll.0.poll() == crate::learn::Control::Stop {
+        return Err(LearnError::Interrupted(history.len()));
+    }
+    Ok(())
+}
