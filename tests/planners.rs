@@ -508,3 +508,70 @@ fn modified_policy_iteration_agrees_with_value_iteration_and_ignores_threads() {
     let p = pool.install(|| par.plan(&mdp, &reward)).unwrap();
     assert_eq!(s, p);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The grid planner's searches (the grid-specialised bucketed Dijkstra for narrow cost
+    /// ranges, the radix heap for wide ones, A* one-to-one) equal a plain graph Dijkstra on
+    /// the same moves: distances bit for bit, path costs exactly, on maps large enough to
+    /// have interior cells, with blocked cells, both connectivities and corner cutting on
+    /// and off.
+    #[test]
+    fn grid_searches_equal_graph_dijkstra_bit_for_bit(seed in any::<u64>(), rows in 3usize..40,
+                                                      cols in 3usize..40, eight in any::<bool>(),
+                                                      cut in any::<bool>(), range in 0usize..3) {
+        use mmp::plan::{Graph, GraphPlanner, GraphSearch};
+        let mut rng = Rng(seed);
+        let draw = |rng: &mut mmp::rng::Rng| match range {
+            0 => 1.0 + 9.0 * rng.uniform(),
+            1 => 0.5 + 0.6 * rng.uniform(),
+            _ => 10f64.powf(6.0 * rng.uniform()),
+        };
+        let cost: Vec<f64> = (0..rows * cols)
+            .map(|_| if rng.uniform() < 0.15 { f64::INFINITY } else { draw(&mut rng) })
+            .collect();
+        let mut gp = GridPlanner::new(rows, cols);
+        gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
+        gp.corner_cutting = cut;
+        let open: Vec<usize> = (0..rows * cols).filter(|&i| cost[i].is_finite()).collect();
+        prop_assume!(open.len() >= 2);
+        // the moves as a graph: an edge wherever `move_cost` is finite, at that cost
+        let (mut edges, mut costs) = (Vec::new(), Vec::new());
+        for &a in &open {
+            let (r, c) = (a / cols, a % cols);
+            for (dr, dc) in [(-1isize, -1isize), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+                let (br, bc) = (r as isize + dr, c as isize + dc);
+                if br < 0 || bc < 0 || br as usize >= rows || bc as usize >= cols {
+                    continue;
+                }
+                let m = gp.move_cost(&cost, (r, c), (br as usize, bc as usize));
+                if m.is_finite() {
+                    edges.push((a, br as usize * cols + bc as usize));
+                    costs.push(m);
+                }
+            }
+        }
+        let graph = Graph::new(rows * cols, &edges).unwrap();
+        let (mut ws, mut gws) = (GridSearch::default(), GraphSearch::default());
+        for _ in 0..3 {
+            let t = open[rng.below(open.len())];
+            let s = open[rng.below(open.len())];
+            let to_go = gp.cost_to_go(&cost, (t / cols, t % cols), &mut ws).unwrap();
+            let reference = GraphPlanner::new(&graph).distances(&costs, t, &mut gws).unwrap();
+            for x in 0..rows * cols {
+                let want = if cost[x].is_finite() { reference[x] } else { f64::INFINITY };
+                prop_assert_eq!(to_go[x].to_bits(), want.to_bits(), "cell {}", x);
+            }
+            // one-to-one (early exit, and A* on the narrow range): the optimal cost exactly
+            match gp.shortest_path(&cost, (s / cols, s % cols), (t / cols, t % cols), &mut ws) {
+                Ok(p) => {
+                    prop_assert!((p.cost - reference[s]).abs() <= 1e-12 * reference[s].max(1.0));
+                    prop_assert!((gp.path_cost(&cost, &p.cells) - p.cost).abs() <= 1e-9 * p.cost.max(1.0));
+                }
+                Err(PlanError::NoPath { .. }) => prop_assert!(!reference[s].is_finite()),
+                Err(e) => prop_assert!(false, "unexpected {}", e),
+            }
+        }
+    }
+}

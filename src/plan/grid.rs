@@ -5,7 +5,7 @@
 //! Without corner cutting (the default, as in the MovingAI benchmarks) a diagonal move is
 //! allowed only when both cells it passes beside are passable.
 
-use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
+use super::radix_heap::{MonotoneQueue, RadixHeap};
 use super::PlanError;
 
 /// Neighbourhood of a cell.
@@ -101,7 +101,10 @@ pub struct GridSearch {
     nodes: Vec<Node>,
     generation: u32,
     heap: RadixHeap,
-    buckets: BucketQueue,
+    /// The bucketed search's buffers ([`super::grid_dial`]).
+    dial: super::grid_dial::Dial,
+    /// The last search was the bucketed one: its answers are in `dial`.
+    via_dial: bool,
 }
 
 impl GridSearch {
@@ -118,7 +121,8 @@ impl GridSearch {
             ],
             generation: 0,
             heap: RadixHeap::default(),
-            buckets: BucketQueue::default(),
+            dial: Default::default(),
+            via_dial: false,
         }
     }
 
@@ -134,8 +138,12 @@ impl GridSearch {
         self.generation += 1;
     }
 
+    /// The last search's distance of cell `x` (+∞ unreached).
     #[inline]
     fn g(&self, x: usize) -> f64 {
+        if self.via_dial {
+            return self.dial.dist(x);
+        }
         let n = &self.nodes[x];
         if n.stamp >> 1 == self.generation {
             n.dist
@@ -300,16 +308,25 @@ impl GridPlanner {
                 to: goal,
             });
         }
-        let mut cells = vec![goal];
-        let mut c = t;
-        while c != s {
-            c = ws.nodes[c].parent as usize;
-            cells.push((c / self.cols, c % self.cols));
-        }
-        cells.reverse();
+        let cells = if ws.via_dial {
+            ws.dial
+                .path_to(self, cost, t)
+                .into_iter()
+                .map(|c| (c / self.cols, c % self.cols))
+                .collect()
+        } else {
+            let mut cells = vec![goal];
+            let mut c = t;
+            while c != s {
+                c = ws.nodes[c].parent as usize;
+                cells.push((c / self.cols, c % self.cols));
+            }
+            cells.reverse();
+            cells
+        };
         Ok(GridPath {
             cells,
-            cost: ws.nodes[t].dist,
+            cost: ws.g(t),
         })
     }
 
@@ -354,10 +371,11 @@ impl GridPlanner {
         Ok((0..self.cells()).map(|x| ws.g(x)).collect())
     }
 
-    /// The core search: A* with heuristic weight `floor` (the cheapest cell) when
-    /// `heuristic`, else Dijkstra with integer keys, on Dial's bucket ring when the cost range
-    /// keeps it short and on the radix heap otherwise. Stops at `target` if given. Returns
-    /// whether the target was reached.
+    /// The core search: A* with heuristic weight `floor` (the cheapest cell) on the radix
+    /// heap when `heuristic`, else Dijkstra — the grid-specialised bucketed search of
+    /// [`super::grid_dial`] when the cost range keeps its bucket ring short, the radix heap
+    /// with integer keys otherwise. Stops at `target` if given. Returns whether the target
+    /// was reached.
     fn search(
         &self,
         cost: &[f64],
@@ -368,7 +386,6 @@ impl GridPlanner {
         ws: &mut GridSearch,
     ) -> bool {
         let n = self.cells();
-        ws.reset(n);
         let use_h = heuristic && target.is_some() && floor.is_finite();
         // the largest move in key units (keys = distance / (0.999 · floor))
         let span = if floor.is_finite() && floor > 0.0 {
@@ -376,19 +393,18 @@ impl GridPlanner {
         } else {
             f64::INFINITY
         };
-        if !use_h && span <= (1 << 16) as f64 {
-            let mut q = std::mem::take(&mut ws.buckets);
-            q.reset(span as usize);
-            let r = self.search_with(cost, s, target, floor, false, ws, &mut q);
-            ws.buckets = q;
-            r
-        } else {
-            let mut q = std::mem::take(&mut ws.heap);
-            q.clear();
-            let r = self.search_with(cost, s, target, floor, use_h, ws, &mut q);
-            ws.heap = q;
-            r
+        if !use_h && span <= (1 << 16) as f64 && n < u32::MAX as usize {
+            // the grid-specialised bucketed Dijkstra (no heuristic, a short bucket ring)
+            ws.via_dial = true;
+            return ws.dial.search(self, cost, s, target, floor, ceiling);
         }
+        ws.via_dial = false;
+        ws.reset(n);
+        let mut q = std::mem::take(&mut ws.heap);
+        q.clear();
+        let r = self.search_with(cost, s, target, floor, use_h, ws, &mut q);
+        ws.heap = q;
+        r
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -5,6 +5,7 @@
 mod dijkstra;
 pub mod graph;
 pub mod grid;
+mod grid_dial;
 mod radix_heap;
 mod value_iteration;
 mod visitation;
