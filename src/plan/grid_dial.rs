@@ -52,51 +52,18 @@ impl Dial {
     /// strictly along the way (every move costs ≥ the cheapest cell, far above the rounding
     /// of distances of at most 2³² cells × 2¹⁶ × that), so the walk ends at the source.
     pub(super) fn path_to(&self, p: &GridPlanner, cost: &[f64], t: usize) -> Vec<usize> {
-        let (rows, cols) = (p.rows, p.cols);
-        let eight = p.connectivity == Connectivity::Eight;
-        let moves: &[(isize, isize)] = if eight {
-            &[
-                (-1, 0),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ]
-        } else {
-            &[(-1, 0), (1, 0), (0, -1), (0, 1)]
-        };
         let mut path = vec![t];
         let mut x = t;
         while self.dist[x] != 0.0 {
             let gx = -self.dist[x];
-            let (r, c) = (x / cols, x % cols);
-            let mut next = None;
-            for &(dr, dc) in moves {
-                let (r2, c2) = (r as isize + dr, c as isize + dc);
-                if r2 < 0 || c2 < 0 || r2 as usize >= rows || c2 as usize >= cols {
-                    continue;
-                }
-                let y = r2 as usize * cols + c2 as usize;
-                let diag = dr != 0 && dc != 0;
-                if !self.dist[y].is_sign_negative()
-                    || (diag
-                        && !p.corner_cutting
-                        && (cost[r2 as usize * cols + c] == INF
-                            || cost[r * cols + c2 as usize] == INF))
-                {
-                    continue;
-                }
-                let half = if diag { SQRT2 * 0.5 } else { 0.5 };
-                let gy = -self.dist[y];
-                if gy < gx && gy + half * (cost[y] + cost[x]) == gx {
-                    next = Some(y);
-                    break;
-                }
-            }
-            x = next.expect("a settled cell has a settled predecessor");
+            let cx = cost[x];
+            x = legal_moves(p, cost, x)
+                .find(|&(y, half)| {
+                    let gy = -self.dist[y];
+                    self.dist[y].is_sign_negative() && gy < gx && gy + half * (cost[y] + cx) == gx
+                })
+                .expect("a settled cell has a settled predecessor")
+                .0;
             path.push(x);
         }
         path.reverse();
@@ -245,36 +212,7 @@ impl Dial {
                         improve!(at[i], cand[i]);
                     }
                 } else {
-                    let r = x / cols;
-                    let moves: &[(isize, isize)] = if eight {
-                        &[
-                            (-1, 0),
-                            (1, 0),
-                            (0, -1),
-                            (0, 1),
-                            (-1, -1),
-                            (-1, 1),
-                            (1, -1),
-                            (1, 1),
-                        ]
-                    } else {
-                        &[(-1, 0), (1, 0), (0, -1), (0, 1)]
-                    };
-                    for &(dr, dc) in moves {
-                        let (r2, c2) = (r as isize + dr, c as isize + dc);
-                        if r2 < 0 || c2 < 0 || r2 as usize >= rows || c2 as usize >= cols {
-                            continue;
-                        }
-                        let y = r2 as usize * cols + c2 as usize;
-                        let diag = dr != 0 && dc != 0;
-                        if diag
-                            && !cut
-                            && (cost[r2 as usize * cols + c] == INF
-                                || cost[r * cols + c2 as usize] == INF)
-                        {
-                            continue;
-                        }
-                        let half = if diag { SQRT2 * 0.5 } else { 0.5 };
+                    for (y, half) in legal_moves(p, cost, x) {
                         let d = gx + half * (cx + cost[y]);
                         if d < dist[y] {
                             improve!(y, d);
@@ -289,4 +227,43 @@ impl Dial {
         *touched_all = !track;
         target.is_none()
     }
+}
+
+/// The moves from cell `x` as (neighbour, len·½): inside the grid, under the connectivity,
+/// and (without corner cutting) diagonals only past two free cells. Blocked neighbours are
+/// included: their cost +∞ makes every relaxation of them fail.
+fn legal_moves<'a>(
+    p: &'a GridPlanner,
+    cost: &'a [f64],
+    x: usize,
+) -> impl Iterator<Item = (usize, f64)> + 'a {
+    const EIGHT: [(isize, isize); 8] = [
+        (-1, 0),
+        (1, 0),
+        (0, -1),
+        (0, 1),
+        (-1, -1),
+        (-1, 1),
+        (1, -1),
+        (1, 1),
+    ];
+    let (rows, cols) = (p.rows, p.cols);
+    let k = if p.connectivity == Connectivity::Eight {
+        8
+    } else {
+        4
+    };
+    let (r, c) = (x / cols, x % cols);
+    EIGHT[..k].iter().filter_map(move |&(dr, dc)| {
+        let (r2, c2) = (r as isize + dr, c as isize + dc);
+        if r2 < 0 || c2 < 0 || r2 as usize >= rows || c2 as usize >= cols {
+            return None;
+        }
+        let (r2, c2) = (r2 as usize, c2 as usize);
+        let diag = dr != 0 && dc != 0;
+        if diag && !p.corner_cutting && (cost[r2 * cols + c] == INF || cost[r * cols + c2] == INF) {
+            return None;
+        }
+        Some((r2 * cols + c2, if diag { SQRT2 * 0.5 } else { 0.5 }))
+    })
 }
