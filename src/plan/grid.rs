@@ -163,6 +163,16 @@ impl GridPlanner {
             corner_cutting: false,
         }
     }
+    /// The shape and move rules for the bucketed search.
+    fn shape(&self) -> super::grid_dial::Shape {
+        super::grid_dial::Shape {
+            rows: self.rows,
+            cols: self.cols,
+            eight: self.connectivity == Connectivity::Eight,
+            corner_cutting: self.corner_cutting,
+        }
+    }
+
     /// Number of cells.
     pub fn cells(&self) -> usize {
         self.rows * self.cols
@@ -310,7 +320,7 @@ impl GridPlanner {
         }
         let cells = if ws.via_dial {
             ws.dial
-                .path_to(self, cost, t)
+                .path_to(&self.shape(), cost, t)
                 .into_iter()
                 .map(|c| (c / self.cols, c % self.cols))
                 .collect()
@@ -396,7 +406,9 @@ impl GridPlanner {
         if !use_h && span <= (1 << 16) as f64 && n < u32::MAX as usize {
             // the grid-specialised bucketed Dijkstra (no heuristic, a short bucket ring)
             ws.via_dial = true;
-            return ws.dial.search(self, cost, s, target, floor, ceiling);
+            return ws
+                .dial
+                .search(&self.shape(), cost, s, target, floor, ceiling);
         }
         ws.via_dial = false;
         ws.reset(n);

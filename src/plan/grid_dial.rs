@@ -1,5 +1,5 @@
 //! The grid planner's Dijkstra on Dial's buckets, specialised to the grid: the search
-//! [`super::GridPlanner`] runs when no heuristic helps and the cost range keeps the bucket
+//! the grid planner runs when no heuristic helps and the cost range keeps the bucket
 //! ring short (passable cell costs within a factor 2¹⁶/√2 of each other).
 //!
 //! Keys are distances in units of q = 0.999·(cheapest cell): every move costs at least
@@ -20,7 +20,18 @@
 //! Distances are the generic search's bit for bit: each is the minimum over its settled
 //! neighbours of fl(g + len·½·(c + c′)), whatever the order they settle in.
 
-use super::grid::{Connectivity, GridPlanner};
+/// The grid's shape and move rules, as the search needs them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Shape {
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// 8-connected (else 4-connected).
+    pub eight: bool,
+    /// Diagonal moves may pass beside a blocked cell.
+    pub corner_cutting: bool,
+}
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 const INF: f64 = f64::INFINITY;
@@ -51,7 +62,7 @@ impl Dial {
     /// fl(g_y + len·½·(c_y + c_x)) = g_x. One exists (the cell's parent); distances fall
     /// strictly along the way (every move costs ≥ the cheapest cell, far above the rounding
     /// of distances of at most 2³² cells × 2¹⁶ × that), so the walk ends at the source.
-    pub(super) fn path_to(&self, p: &GridPlanner, cost: &[f64], t: usize) -> Vec<usize> {
+    pub(super) fn path_to(&self, p: &Shape, cost: &[f64], t: usize) -> Vec<usize> {
         let mut path = vec![t];
         let mut x = t;
         while self.dist[x] != 0.0 {
@@ -89,7 +100,7 @@ impl Dial {
     /// Needs `floor > 0` finite and √2·ceiling/(0.999·floor) + 2 ≤ 2¹⁶ (the caller checks).
     pub(super) fn search(
         &mut self,
-        p: &GridPlanner,
+        p: &Shape,
         cost: &[f64],
         s: usize,
         target: Option<usize>,
@@ -111,8 +122,7 @@ impl Dial {
         }
         self.ring.iter_mut().for_each(Vec::clear);
         let inv_q = 1.0 / (0.999 * floor);
-        let eight = p.connectivity == Connectivity::Eight;
-        let cut = p.corner_cutting;
+        let (eight, cut) = (p.eight, p.corner_cutting);
         let w = cols;
         // Lemire's fastmod: x mod cols = ((m·x mod 2⁶⁴)·cols) >> 64 for x < 2³²
         let fm = u64::MAX / cols as u64 + 1;
@@ -233,7 +243,7 @@ impl Dial {
 /// and (without corner cutting) diagonals only past two free cells. Blocked neighbours are
 /// included: their cost +∞ makes every relaxation of them fail.
 fn legal_moves<'a>(
-    p: &'a GridPlanner,
+    p: &'a Shape,
     cost: &'a [f64],
     x: usize,
 ) -> impl Iterator<Item = (usize, f64)> + 'a {
@@ -248,11 +258,7 @@ fn legal_moves<'a>(
         (1, 1),
     ];
     let (rows, cols) = (p.rows, p.cols);
-    let k = if p.connectivity == Connectivity::Eight {
-        8
-    } else {
-        4
-    };
+    let k = if p.eight { 8 } else { 4 };
     let (r, c) = (x / cols, x % cols);
     EIGHT[..k].iter().filter_map(move |&(dr, dc)| {
         let (r2, c2) = (r as isize + dr, c as isize + dc);
