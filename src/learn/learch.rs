@@ -381,26 +381,32 @@ impl LearchParams {
             Vec::new()
         };
         for t in 1..=self.iterations {
-            // plan every example on its loss-augmented map
-            let per: Vec<Result<Planned, LearnError>> = examples
-                .par_iter()
-                .enumerate()
-                .map_init(crate::plan::GridSearch::default, |ws, (i, e)| {
-                    let map = &e.map();
-                    let c = if incremental {
-                        let s = &log_cost[map_of[i]];
-                        (0..map.cells())
+            // this round's cost map of every distinct map, once
+            let costs: Vec<Vec<f64>> = if incremental {
+                maps.iter()
+                    .zip(&log_cost)
+                    .map(|(m, s)| {
+                        (0..m.cells())
                             .map(|x| {
-                                if map.is_blocked(x) {
+                                if m.is_blocked(x) {
                                     f64::INFINITY
                                 } else {
                                     s[x].exp()
                                 }
                             })
                             .collect()
-                    } else {
-                        model.cost_map(map)
-                    };
+                    })
+                    .collect()
+            } else {
+                maps.iter().map(|m| model.cost_map(m)).collect()
+            };
+            // plan every example on its loss-augmented map
+            let per: Vec<Result<Planned, LearnError>> = examples
+                .par_iter()
+                .enumerate()
+                .map_init(crate::plan::GridSearch::default, |ws, (i, e)| {
+                    let map = &e.map();
+                    let c = &costs[map_of[i]];
                     let margin = e.margin_map();
                     let aug: Vec<f64> = c
                         .iter()
@@ -411,7 +417,7 @@ impl LearchParams {
                         .planner()
                         .shortest_path(&aug, e.start(), e.goal(), ws)
                         .map_err(|source| LearnError::Plan { example: i, source })?;
-                    let hinge = e.planner().path_cost(&c, e.path()) - plan.cost;
+                    let hinge = e.planner().path_cost(c, e.path()) - plan.cost;
                     let mut g = std::collections::HashMap::new();
                     visits(e.path(), map.cols(), &|_| 1.0, &mut g, 1.0);
                     let scale = |x: usize| 1.0 - self.margin * margin[x] as f64;

@@ -30,7 +30,7 @@ pub const AUTO_BUDGET_SECONDS: f64 = 60.0;
 
 /// Bundle iterations assumed per fold and candidate by [`selection_seconds`] (typical to the
 /// default tolerance on the project's and gymnasium's data: 6–40).
-pub(crate) const ITERATIONS_PER_FIT: f64 = 30.0;
+const ITERATIONS_PER_FIT: f64 = 30.0;
 
 /// One-core seconds per grid cell of one loss-augmented plan (the grid planner searches
 /// 1024² cells one-to-all in about 0.08 s).
@@ -161,7 +161,16 @@ pub fn held_out_units(dataset: &Dataset) -> (usize, &'static str) {
 /// its map, a tabular plan [`SECONDS_PER_TRANSITION_SWEEP`] per transition and sweep, with
 /// T sweeps on the T-step unrolled MDP and min(1/(1−γ), 1000) otherwise.
 pub fn selection_seconds(dataset: &Dataset, select: &SelectConfig, horizon: Option<usize>) -> f64 {
-    let one_pass: f64 = match dataset {
+    let candidates = select.lambdas.len() * select.loss_scales.as_ref().map_or(1, Vec::len);
+    let folds = select.folds.max(2) as f64;
+    folds * candidates as f64 * ITERATIONS_PER_FIT * pass_seconds(dataset, horizon) * (folds - 1.0)
+        / folds
+}
+
+/// Estimated one-core seconds of planning every example of `dataset` once (see
+/// [`selection_seconds`] for the per-plan costs).
+pub(crate) fn pass_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
+    match dataset {
         Dataset::Grid(g) => g
             .maps
             .iter()
@@ -178,10 +187,7 @@ pub fn selection_seconds(dataset: &Dataset, select: &SelectConfig, horizon: Opti
                 r.mdp.n_transitions() as f64 * sweeps * SECONDS_PER_TRANSITION_SWEEP
             })
             .sum(),
-    };
-    let candidates = select.lambdas.len() * select.loss_scales.as_ref().map_or(1, Vec::len);
-    let folds = select.folds.max(2) as f64;
-    folds * candidates as f64 * ITERATIONS_PER_FIT * one_pass * (folds - 1.0) / folds
+    }
 }
 
 /// Decides how `config` gets its λ on `dataset` (the configuration is validated already).

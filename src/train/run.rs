@@ -120,34 +120,7 @@ pub fn train_from(
             }
         }
         if let crate::train::LearnerParams::Learch(o) = &config.learner {
-            let started = std::time::Instant::now();
-            let (trees, step, choice) =
-                match o.iterations {
-                    Some(n) => (n, o.step, super::TreesChoice::Given),
-                    None => super::trees::choose(dataset, config, o, observer).map_err(|e| {
-                        match dataset {
-                            Dataset::Grid(ds) => locate(ds, e),
-                            Dataset::Tabular(_) => e.into(),
-                        }
-                    })?,
-                };
-            let mut chosen = o.clone();
-            chosen.iterations = Some(trees);
-            chosen.step = step;
-            let fixed = TrainConfig {
-                learner: crate::train::LearnerParams::Learch(chosen),
-                ..config.clone()
-            };
-            let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
-            // the choice's time included
-            t.seconds = started.elapsed().as_secs_f64();
-            t.set_lambda_choice(LambdaChoice::Default(AutoSkip::Learner(config.algorithm())));
-            t.model.training.trees_choice = Some(choice.tag().to_string());
-            if let super::TreesChoice::Selected(s) = &choice {
-                t.model.training.tree_selection = serde_json::to_value(s).ok();
-            }
-            t.trees_choice = Some(choice);
-            return Ok(t);
+            return train_learch(dataset, config, o, checkpoint, observer);
         }
         let (select, choice) = match auto::plan(dataset, config) {
             auto::LambdaPlan::Fixed(lambda, choice) => {
@@ -205,6 +178,42 @@ pub fn train_from(
             .install(run),
         None => run(),
     }
+}
+
+/// LEARCH: its number of trees and step as given, or chosen first ([`super::trees`]); the
+/// choice's time is included in the run's.
+fn train_learch(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    o: &crate::train::LearchOptions,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
+    let started = std::time::Instant::now();
+    let (trees, step, choice) = match o.iterations {
+        Some(n) => (n, o.step, super::TreesChoice::Given),
+        None => super::trees::choose(dataset, config, o, observer).map_err(|e| match dataset {
+            Dataset::Grid(ds) => locate(ds, e),
+            Dataset::Tabular(_) => e.into(),
+        })?,
+    };
+    let mut chosen = o.clone();
+    chosen.iterations = Some(trees);
+    chosen.step = step;
+    let fixed = TrainConfig {
+        learner: crate::train::LearnerParams::Learch(chosen),
+        ..config.clone()
+    };
+    let mut t = train_checked(dataset, &fixed, checkpoint, observer)?;
+    // the choice's time included
+    t.seconds = started.elapsed().as_secs_f64();
+    t.set_lambda_choice(LambdaChoice::Default(AutoSkip::Learner(config.algorithm())));
+    t.model.training.trees_choice = Some(choice.tag().to_string());
+    if let super::TreesChoice::Selected(s) = &choice {
+        t.model.training.tree_selection = serde_json::to_value(s).ok();
+    }
+    t.trees_choice = Some(choice);
+    Ok(t)
 }
 
 /// Trains with a validated configuration and fixed λ and loss (no selection): prepares the

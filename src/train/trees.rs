@@ -156,20 +156,13 @@ fn skip(dataset: &Dataset, config: &TrainConfig, o: &LearchOptions) -> Option<Au
 }
 
 /// Estimated one-core seconds of the choice: [`FOLDS`] × [`STEP_FACTORS`] fits of the
-/// largest candidate, each
-/// iteration planning (k−1)/k of the data once (the per-plan costs of
-/// [`super::selection_seconds`]).
+/// largest candidate, each iteration costing [`SECONDS_PER_ITERATION_PER_PLAN`] plans of
+/// (k−1)/k of the data (the per-plan costs of [`super::selection_seconds`]).
 pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
-    let one = super::SelectConfig {
-        lambdas: vec![1.0],
-        loss_scales: None,
-        folds: FOLDS,
-    };
-    // selection_seconds = folds × candidates × its iterations per fit × one pass × (k−1)/k
-    let per_pass = super::selection_seconds(dataset, &one, horizon)
-        / (FOLDS as f64 * super::auto::ITERATIONS_PER_FIT);
     let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1] as f64;
-    FOLDS as f64 * STEP_FACTORS.len() as f64 * max * per_pass * SECONDS_PER_ITERATION_PER_PLAN
+    let k = FOLDS as f64;
+    let pass = super::auto::pass_seconds(dataset, horizon) * (k - 1.0) / k;
+    k * STEP_FACTORS.len() as f64 * max * pass * SECONDS_PER_ITERATION_PER_PLAN
 }
 
 /// The number of trees and the step η of a LEARCH run with options `o` whose iteration

@@ -105,6 +105,25 @@ fn fit(ds: GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
     Ok(crate::train::train(&Dataset::Grid(ds), c, &mut Silent)?.model)
 }
 
+/// `c` for a fit on `n` paths under the λ rule λ_n = λ₀·n₀/n (unchanged without λ₀),
+/// warm-started at `start`.
+fn per_demonstration(
+    c: &TrainConfig,
+    lambda0: Option<f64>,
+    n0: f64,
+    n: usize,
+    start: Option<Vec<f64>>,
+) -> TrainConfig {
+    let mut learner = c.learner.with_start(start);
+    if let Some(l) = lambda0 {
+        learner = learner.with_lambda(l * n0 / n as f64);
+    }
+    TrainConfig {
+        learner,
+        ..c.clone()
+    }
+}
+
 /// DAgger with the simulated expert on the training queries of `ds`, scored on `test`
 /// when given; `progress` sees every round and stops the run by returning `Stop`.
 ///
@@ -170,14 +189,7 @@ pub fn dagger(
         // retrain on the aggregate, warm-started at the previous round's weights, with the
         // regularisation per original demonstration of round 0
         let lambda = lambda0.map(|l| l * n0 / aggregate.len() as f64);
-        let mut learner = c.train.learner.with_start(start.clone());
-        if let Some(l) = lambda {
-            learner = learner.with_lambda(l);
-        }
-        let config = TrainConfig {
-            learner,
-            ..c.train.clone()
-        };
+        let config = per_demonstration(&c.train, lambda0, n0, aggregate.len(), start.clone());
         model = fit(with_paths(ds, &aggregate), &config)?;
         if round == 0 && c.train.learner.has_lambda() {
             lambda0 = Some(model.lambda);
@@ -195,14 +207,7 @@ pub fn dagger(
             for q in &extra[batch.len() - qs.len()..] {
                 batch.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
             }
-            let mut learner = c.train.learner.clone();
-            if let Some(l) = lambda0 {
-                learner = learner.with_lambda(l * n0 / batch.len() as f64);
-            }
-            let config = TrainConfig {
-                learner,
-                ..c.train.clone()
-            };
+            let config = per_demonstration(&c.train, lambda0, n0, batch.len(), None);
             score(&fit(with_paths(ds, &batch), &config)?)?
         } else {
             None
@@ -246,7 +251,8 @@ pub fn dagger(
                     let label = (q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells);
                     labelled += 1;
                     known.extend(label.1.iter().copied());
-                    if seen.insert(label.clone()) {
+                    if !seen.contains(&label) {
+                        seen.insert(label.clone());
                         aggregate.push(label);
                     }
                 }
