@@ -503,12 +503,23 @@ pub enum ModelKind {
     Grid,
     /// Reward `Σ_j weights[j]·f_j` of a tabular state-action.
     Tabular,
+    /// Edge cost `bias + Σ_j weights[j]·φ_j(e)` on directed graphs (DESIGN §2b).
+    Graph,
 }
 
 crate::names::named_enum!(ModelKind, "model kind", {
     Grid => "grid",
     Tabular => "tabular",
+    Graph => "graph",
 });
+
+impl ModelKind {
+    /// Whether the model is a positive cost with a bias (grid and graph), rather than a
+    /// free reward (tabular).
+    pub fn is_cost(self) -> bool {
+        !matches!(self, ModelKind::Tabular)
+    }
+}
 
 /// A dataset of either kind, as read by [`crate::train::read_dataset`].
 #[derive(Debug, Clone, PartialEq)]
@@ -517,6 +528,8 @@ pub enum Dataset {
     Grid(GridDataset),
     /// A tabular dataset.
     Tabular(TabularDataset),
+    /// A graph dataset (routes on road networks and other directed graphs).
+    Graph(GraphDataset),
 }
 
 impl Dataset {
@@ -531,6 +544,29 @@ impl Dataset {
                 .map(|m| m.map.rows() * m.map.cols() * (m.paths.len() + m.waypoints.len()))
                 .sum(),
             Dataset::Tabular(t) => t.examples.iter().map(|r| r.mdp.n_states()).sum(),
+            Dataset::Graph(g) => g
+                .graphs
+                .iter()
+                .map(|r| r.map.graph().n_nodes() * (r.routes.len() + r.waypoints.len()))
+                .sum(),
+        }
+    }
+
+    /// The kind of model this dataset trains.
+    pub fn kind(&self) -> ModelKind {
+        match self {
+            Dataset::Grid(_) => ModelKind::Grid,
+            Dataset::Tabular(_) => ModelKind::Tabular,
+            Dataset::Graph(_) => ModelKind::Graph,
+        }
+    }
+
+    /// Whether any demonstration is given as waypoints (completed during training).
+    pub fn has_waypoints(&self) -> bool {
+        match self {
+            Dataset::Grid(g) => g.has_waypoints(),
+            Dataset::Graph(g) => g.has_waypoints(),
+            Dataset::Tabular(_) => false,
         }
     }
 
@@ -543,6 +579,11 @@ impl Dataset {
                 .map(|m| m.paths.len() + m.waypoints.len())
                 .sum(),
             Dataset::Tabular(t) => t.examples.len(),
+            Dataset::Graph(g) => g
+                .graphs
+                .iter()
+                .map(|r| r.routes.len() + r.waypoints.len())
+                .sum(),
         }
     }
 }
@@ -648,23 +689,68 @@ impl GraphDataset {
         self.feature_names.len()
     }
 
-    /// One example per route, in dataset order, with loss scale ℓ; each has its graph's
-    /// weight.
-    pub fn examples(&self, loss_scale: f64) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
-        let mut out = Vec::new();
-        for g in &self.graphs {
-            for route in &g.routes {
-                let i = out.len();
-                out.push(
-                    crate::learn::GraphExample::new(
-                        g.map.clone(),
-                        route.clone(),
-                        loss_scale,
-                        g.weight,
-                    )
-                    .map_err(|e| e.at(i))?,
-                );
+    /// Whether any graph has waypoint routes.
+    pub fn has_waypoints(&self) -> bool {
+        self.graphs.iter().any(|g| !g.waypoints.is_empty())
+    }
+
+    /// The feature that measures an edge's length (DESIGN §2b): the one named `length` or
+    /// `length_<unit>` (`length_m`, `length_km`…), if any; the edge overlap of evaluation
+    /// weighs edges by it (by 1 each otherwise).
+    pub fn length_feature(&self) -> Option<usize> {
+        self.feature_names
+            .iter()
+            .position(|n| n == "length" || n.starts_with("length_"))
+    }
+
+    /// `(graph, route)` of learner example `i` (examples run over graphs, then their
+    /// routes).
+    pub fn example_origin(&self, mut i: usize) -> Option<(usize, usize)> {
+        for (k, rec) in self.graphs.iter().enumerate() {
+            if i < rec.routes.len() {
+                return Some((k, i));
             }
+            i -= rec.routes.len();
+        }
+        None
+    }
+
+    /// One example per route, in dataset order, with loss scale ℓ; each has its graph's
+    /// weight. Errors name `graphs[k].routes[p]`.
+    pub fn examples(&self, loss_scale: f64) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
+        self.examples_part(0, loss_scale)
+    }
+
+    /// [`GraphDataset::examples`] of a dataset that holds graphs `first_graph..` of a larger
+    /// one: messages name the graphs by their index there.
+    pub(crate) fn examples_part(
+        &self,
+        first_graph: usize,
+        loss_scale: f64,
+    ) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
+        let mut out = Vec::new();
+        for (k, g) in self.graphs.iter().enumerate() {
+            let k = first_graph + k;
+            for (p, route) in g.routes.iter().enumerate() {
+                let e = crate::learn::GraphExample::new(
+                    g.map.clone(),
+                    route.clone(),
+                    loss_scale,
+                    g.weight,
+                )
+                .map_err(|e| LearnError::Example {
+                    example: out.len(),
+                    message: format!(
+                        "graphs[{k}].routes[{p}]{}: {}",
+                        field_suffix(&e.field),
+                        e.message
+                    ),
+                })?;
+                out.push(e);
+            }
+        }
+        if out.is_empty() {
+            return Err(LearnError::NoExamples);
         }
         Ok(out)
     }

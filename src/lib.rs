@@ -12,7 +12,8 @@
 //! * [`data`] — in-memory datasets and their conversion into learner examples; [`model`] — the
 //!   model file.
 //! * [`nav`] — 2-D navigation: terrain generation, experts, evaluation; [`objectworld`] — the
-//!   objectworld benchmark; [`synth`] — seeded synthetic tabular problems.
+//!   objectworld benchmark; [`synth`] — seeded synthetic tabular problems; [`roads`] —
+//!   synthetic road networks with a hidden driver (routes on graphs, DESIGN §2b).
 //! * [`io`] — dataset, model and `.npy` files; PNG pictures; [`render`] — the pictures.
 //! * [`train`] — the training pipeline as one call (dataset → learner → model);
 //!   [`select`] — choosing λ by cross-validation.
@@ -58,6 +59,7 @@ pub mod render;
 pub mod report;
 pub mod resources;
 pub mod rng;
+pub mod roads;
 pub mod select;
 pub mod synth;
 pub mod train;

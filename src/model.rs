@@ -247,9 +247,15 @@ impl From<Model> for ModelFile {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModelError {
-    #[error("kind: a tabular model cannot plan on a grid map")]
-    /// A tabular model asked to plan on a grid map.
-    Kind,
+    #[error("kind: a {model} model cannot plan on a {asked}")]
+    /// A model asked to plan on another kind of world (a tabular model on a grid map, a
+    /// grid model on a graph…).
+    Kind {
+        /// The model's kind.
+        model: &'static str,
+        /// What it was asked to plan on (`grid map`, `graph`).
+        asked: &'static str,
+    },
     #[error("the map has {map} feature layers, the model {model} ({names:?})")]
     /// A map with another number of feature layers than the model.
     Dimension {
@@ -362,7 +368,7 @@ impl Model {
         loss: LossSpec,
     ) -> Model {
         let (bias, weights) = match kind {
-            ModelKind::Grid => (theta[0], theta[1..].to_vec()),
+            ModelKind::Grid | ModelKind::Graph => (theta[0], theta[1..].to_vec()),
             ModelKind::Tabular => (0.0, theta.to_vec()),
         };
         Model {
@@ -390,10 +396,10 @@ impl Model {
         self.cost.bias()
     }
 
-    /// θ = (bias, weights…) for grid models, the weights for tabular ones.
+    /// θ = (bias, weights…) for grid and graph models, the weights for tabular ones.
     pub fn theta(&self) -> Vec<f64> {
         match self.kind {
-            ModelKind::Grid => std::iter::once(self.bias())
+            ModelKind::Grid | ModelKind::Graph => std::iter::once(self.bias())
                 .chain(self.weights().iter().copied())
                 .collect(),
             ModelKind::Tabular => self.weights().to_vec(),
@@ -406,6 +412,55 @@ impl Model {
             CostModel::Learch(l) => l.cost_map(map),
             CostModel::Linear { .. } => map.cost_map(&self.theta()),
         }
+    }
+
+    /// The cost of every edge of `graph` under this graph model: bias + w·φ(e), or for
+    /// LEARCH models exp(log-linear part + Σ trees) of the edge's features.
+    pub fn graph_edge_costs(&self, graph: &crate::learn::GraphMap) -> Vec<f64> {
+        match &self.cost {
+            CostModel::Learch(l) => l.edge_costs(graph),
+            CostModel::Linear { .. } => {
+                let mut out = Vec::new();
+                graph.edge_costs_into(&self.theta(), &mut out);
+                out
+            }
+        }
+    }
+
+    /// Plans the cheapest route from node `start` to node `goal` of `graph` under this graph
+    /// model's edge costs: A* when the graph has coordinates (the heuristic k·‖v − goal‖,
+    /// k the least cost per unit of straight-line length over the edges, consistent by
+    /// construction, so the route is optimal), Dijkstra otherwise. Errors: a model of
+    /// another kind, a graph with another number of edge features, and every
+    /// [`PlanError`](crate::plan::PlanError) (a node out of range, no route, a cost ≤ 0).
+    pub fn plan_route(
+        &self,
+        graph: &crate::learn::GraphMap,
+        start: usize,
+        goal: usize,
+    ) -> Result<crate::plan::GraphPath, ModelError> {
+        if self.kind != ModelKind::Graph {
+            return Err(ModelError::Kind {
+                model: self.kind.name(),
+                asked: "graph",
+            });
+        }
+        if self.weights().len() != graph.dim() {
+            return Err(ModelError::Dimension {
+                map: graph.dim(),
+                model: self.weights().len(),
+                names: self.feature_names.clone(),
+            });
+        }
+        let cost = self.graph_edge_costs(graph);
+        Ok(
+            crate::plan::GraphPlanner::new(graph.graph()).shortest_path_guided(
+                &cost,
+                start,
+                goal,
+                &mut crate::plan::GraphSearch::default(),
+            )?,
+        )
     }
 
     /// Plans the cheapest path from `start` to `goal` (row, column) on `map` under this grid
@@ -438,7 +493,10 @@ impl Model {
     ) -> Result<crate::plan::GridPath, ModelError> {
         use crate::plan::{Connectivity, GridPlanner, GridSearch};
         if self.kind != ModelKind::Grid {
-            return Err(ModelError::Kind);
+            return Err(ModelError::Kind {
+                model: self.kind.name(),
+                asked: "grid map",
+            });
         }
         if self.weights().len() != map.dim() {
             return Err(ModelError::Dimension {
@@ -467,7 +525,9 @@ impl Model {
     ///   unrolled MDP (`horizon`) learns the same reward for every copy (x, t, a) of a row,
     ///   so this is also that model's reward;
     /// * grid: the cost of every cell, shape `[H, W]`: bias + w·φ(x) (LEARCH: exp(log-cost)),
-    ///   +∞ on blocked cells.
+    ///   +∞ on blocked cells;
+    /// * graph: the cost of every edge, shape `[E]`, in the order of the graph's `edges`:
+    ///   bias + w·φ(e) (LEARCH: exp(log-cost)).
     ///
     /// Errors: a model of the other kind, or of another number of features.
     pub fn reward_of(&self, data: &crate::data::Dataset) -> Result<Vec<RewardArray>, ModelError> {
@@ -478,6 +538,7 @@ impl Model {
                 ModelKind::Tabular,
                 t.examples.first().map_or(0, |r| r.features.dim()),
             ),
+            Dataset::Graph(g) => (ModelKind::Graph, g.dim()),
         };
         if self.kind != want {
             return Err(ModelError::DataKind {
@@ -516,6 +577,14 @@ impl Model {
                         shape: vec![values.len()],
                         values,
                     }
+                })
+                .collect(),
+            Dataset::Graph(g) => g
+                .graphs
+                .iter()
+                .map(|r| RewardArray {
+                    shape: vec![r.map.graph().n_edges()],
+                    values: self.graph_edge_costs(&r.map),
                 })
                 .collect(),
         })

@@ -16,12 +16,15 @@ pub struct TrainingReport {
     /// The dataset file trained on (set by the command line).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dataset: Option<String>,
-    /// Learner examples: grid paths, tabular examples.
+    /// Learner examples: grid paths, graph routes, tabular examples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub examples: Option<usize>,
     /// Grid maps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub maps: Option<usize>,
+    /// Graphs (of a graph dataset).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub graphs: Option<usize>,
     /// Tabular: the time-unrolled horizon trained on, in steps; grid MaxEnt: its horizon,
     /// in steps or as a multiple of the expert's moves.
     #[serde(default, skip_serializing_if = "Option::is_none")]

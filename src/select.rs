@@ -8,6 +8,8 @@
 //!
 //! * grid data: 1 − the Jaccard cell overlap of the path planned under the learned cost with
 //!   the held-out expert path, averaged over held-out paths;
+//! * graph data: 1 − the length-weighted edge overlap of the planned route with the held-out
+//!   route (DESIGN §2b), averaged over held-out routes;
 //! * tabular data: the expected action loss (DESIGN §1, scale 1, computed from the held-out
 //!   demonstrations) per step of the greedy policy of the learned reward from the held-out
 //!   demonstrations' start, l·μ_π / Σμ_π: the share of its steps that take an action the
@@ -22,10 +24,12 @@
 //! The selected setting has the lowest mean score; ties go to the larger λ, then the larger ℓ
 //! (the simpler model), so the choice is deterministic.
 
-use crate::data::{Demo, GridDataset, TabularDataset};
+use crate::data::{Demo, GraphDataset, GridDataset, TabularDataset};
 use crate::learn::bundle::BundleParams;
 use crate::learn::{Control, IterationRecord, Observer, Silent, StopReason};
-use crate::learn::{GridLoss, GridMap, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON};
+use crate::learn::{
+    GraphMap, GridLoss, GridMap, LearnError, LossKind, TabularExample, POSITIVITY_EPSILON,
+};
 use crate::plan::Planner;
 
 /// The settings to try and how to split the data.
@@ -254,6 +258,44 @@ impl SelectParams {
         )
     }
 
+    /// Cross-validates on a graph dataset (routes held out; the Hamming loss over edges).
+    pub fn select_graph(&self, ds: &GraphDataset) -> Result<Selection, LearnError> {
+        self.select_graph_observed(ds, &mut Silent)
+    }
+
+    /// [`SelectParams::select_graph`], stopped with [`LearnError::Interrupted`] when
+    /// `observer` asks (its `poll` is asked after every iteration of every fold's fit).
+    pub fn select_graph_observed(
+        &self,
+        ds: &GraphDataset,
+        observer: &mut dyn Observer,
+    ) -> Result<Selection, LearnError> {
+        let mut poll = PollOnly(observer);
+        let scales = self.check(1.0)?;
+        self.run(
+            graph_units(ds),
+            &scales,
+            HeldOut::Examples,
+            GRAPH_METRIC,
+            |mask| Ok(graph_fold(ds, mask)),
+            |(train, test), lambda, scale| {
+                let ex = train.examples(scale)?;
+                let fit = BundleParams {
+                    lambda,
+                    ..self.learner.clone()
+                }
+                .validate()?
+                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
+                check_stopped(fit.stop, fit.iterations)?;
+                graph_score(test, &|g: &GraphMap| {
+                    let mut c = Vec::new();
+                    g.edge_costs_into(&fit.weights, &mut c);
+                    c
+                })
+            },
+        )
+    }
+
     /// Cross-validates on a tabular dataset with the given loss kind (default: the
     /// dataset's), training on the `horizon`-step unrolled MDPs when given.
     pub fn select_tabular(
@@ -306,6 +348,10 @@ impl SelectParams {
 pub(crate) const GRID_METRIC: &str =
     "1 − cell overlap of the planned path with the held-out expert path";
 
+/// What the graph score measures.
+pub(crate) const GRAPH_METRIC: &str =
+    "1 − length-weighted edge overlap of the planned route with the held-out expert route";
+
 /// What the tabular score measures.
 pub(crate) const TABULAR_METRIC: &str =
     "action loss per step of the learned greedy policy against the held-out demonstrations";
@@ -343,6 +389,46 @@ pub(crate) fn grid_score(
     cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<f64, LearnError> {
     let evals = crate::eval::evaluate_with(test, cost_of).map_err(|e| LearnError::Example {
+        example: 0,
+        message: format!("held-out {e}"),
+    })?;
+    Ok(evals.iter().map(|e| 1.0 - e.overlap).sum::<f64>() / evals.len() as f64)
+}
+
+/// The held-out units of a graph dataset: its routes.
+pub(crate) fn graph_units(ds: &GraphDataset) -> usize {
+    ds.graphs.iter().map(|g| g.routes.len()).sum()
+}
+
+/// A graph fold: (training part, held-out part) for `mask[u]` = route u is held out
+/// (routes numbered graph by graph); graphs left without routes are dropped.
+pub(crate) fn graph_fold(ds: &GraphDataset, mask: &[bool]) -> (GraphDataset, GraphDataset) {
+    let subset = |keep: bool| {
+        let mut sub = ds.clone();
+        let mut u = 0;
+        for g in &mut sub.graphs {
+            let mut routes = Vec::new();
+            for r in g.routes.drain(..) {
+                if mask[u] == keep {
+                    routes.push(r);
+                }
+                u += 1;
+            }
+            g.routes = routes;
+            g.waypoints.clear();
+        }
+        sub.graphs.retain(|g| !g.routes.is_empty());
+        sub
+    };
+    (subset(false), subset(true))
+}
+
+/// The graph score of a cost model on held-out routes: mean of 1 − edge overlap.
+pub(crate) fn graph_score(
+    test: &GraphDataset,
+    cost_of: &(dyn Fn(&GraphMap) -> Vec<f64> + Sync),
+) -> Result<f64, LearnError> {
+    let evals = crate::eval::evaluate_routes(test, cost_of).map_err(|e| LearnError::Example {
         example: 0,
         message: format!("held-out {e}"),
     })?;

@@ -197,7 +197,7 @@ fn waypoints_and_interactive_learning_from_the_shell() {
     // the command's models are the library's (same defaults, same seed)
     let grid = |path: &Path| match read_dataset(path).unwrap() {
         Dataset::Grid(g) => g,
-        Dataset::Tabular(_) => unreachable!(),
+        _ => unreachable!(),
     };
     use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
     let lib = coactive(

@@ -18,7 +18,7 @@ const LAYERS: &[&[&str]] = &[
     &["data", "report"],
     &["io"],
     &["model", "eval"],
-    &["select", "synth"],
+    &["select", "synth", "roads"],
     &["train"],
     &["nav", "objectworld", "highway"],
 ];

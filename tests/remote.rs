@@ -3,11 +3,12 @@
 //! whatever the split; shards read from a manifest equal shards cut in memory; errors name
 //! the map.
 
-use mmp::data::GridDataset;
+use mmp::data::{GraphDataset, GridDataset};
 use mmp::learn::Silent;
 use mmp::learn::{Augmented, PolicyGap};
 use mmp::model::Model;
 use mmp::nav::{generate_split, NavSynth};
+use mmp::roads::RoadSynth;
 use mmp::train::remote::{
     tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
 };
@@ -46,7 +47,30 @@ fn part(data: &Dataset, r: Range<usize>) -> Dataset {
             .unwrap(),
         ),
         Dataset::Tabular(t) => Dataset::Tabular(tabular_part(t.clone(), r).unwrap()),
+        Dataset::Graph(g) => Dataset::Graph(
+            GraphDataset::new(g.feature_names.clone(), g.graphs[r].to_vec()).unwrap(),
+        ),
     }
+}
+
+/// Three road networks of `mmp gen graph` in one graph dataset, 3–5 routes each.
+fn roads() -> Dataset {
+    let graphs = (0..3)
+        .map(|k| {
+            let s = RoadSynth {
+                nodes: 100,
+                routes: 3 + k,
+                test_routes: 1,
+                seed: 11 + k as u64,
+            };
+            s.generate().unwrap().0.graphs.remove(0)
+        })
+        .collect();
+    let names = mmp::roads::ROAD_FEATURES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    Dataset::Graph(GraphDataset::new(names, graphs).unwrap())
 }
 
 fn shards_of(data: &Dataset, n: usize, config: &TrainConfig) -> (DatasetHeader, InProcess) {
@@ -125,7 +149,7 @@ fn assert_same(local: &Model, remote: &Model, what: &str) {
 #[test]
 fn remote_training_equals_local_bit_for_bit() {
     let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
-    for (name, data) in [("grid", nav()), ("tabular", tabular)] {
+    for (name, data) in [("grid", nav()), ("tabular", tabular), ("graph", roads())] {
         for algorithm in [Algorithm::Bundle, Algorithm::Subgradient] {
             // a given λ: training whose planning runs elsewhere does not cross-validate
             let config = TrainConfig {

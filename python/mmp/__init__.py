@@ -13,7 +13,8 @@ From the repository's root:
 
 Datasets: :class:`GridDataset` (feature maps and expert paths), :class:`TabularDataset`
 (an MDP and demonstrations, also from a gymnasium toy-text environment; :mod:`mmp.gym`
-turns one into the arrays :func:`solve` takes). Arguments are converted as NumPy users
+turns one into the arrays :func:`solve` takes), :class:`GraphDataset` (road networks and
+other directed graphs with demonstrated routes, also from networkx). Arguments are converted as NumPy users
 expect (lists, ints, float32, bool masks); anything else raises ``TypeError`` or
 ``ValueError`` naming the argument. Errors from the library are ``ValueError`` for bad
 input and ``OSError`` for files, with the library's messages.
@@ -34,12 +35,14 @@ from ._mmp import Model
 __all__ = [
     "GridDataset",
     "TabularDataset",
+    "GraphDataset",
     "Model",
     "read_dataset",
     "train",
     "plan",
     "solve",
     "generate_nav",
+    "generate_graph",
     "dagger",
     "coactive",
     "gym",
@@ -82,12 +85,12 @@ class _Dataset:
 
     @property
     def n_examples(self) -> int:
-        """Number of learner examples (grid paths, tabular examples)."""
+        """Number of learner examples (grid paths, tabular examples, graph routes)."""
         return self._inner.n_examples
 
     def save(self, path: PathLike) -> None:
-        """Writes the dataset in its format (a grid manifest with ``.npy`` arrays beside it,
-        or one ``mmp-tabular/1`` file)."""
+        """Writes the dataset in its format (a grid or graph manifest with ``.npy`` arrays
+        beside it, or one ``mmp-tabular/1`` file)."""
         self._inner.save(str(path))
 
 
@@ -371,15 +374,241 @@ class TabularDataset(_Dataset):
         return f"mmp.TabularDataset({self.n_examples} examples; example 0: {s} states, {a} actions, {d} features)"
 
 
-Dataset = Union[GridDataset, TabularDataset]
+_GRAPH_KEYS = (
+    "edges", "features", "n_nodes", "coords", "routes", "route_edges", "weight", "true_cost",
+)
 
 
-def read_dataset(path: PathLike) -> Union[GridDataset, TabularDataset]:
-    """Reads a grid manifest (``mmp-grid/1``) as a :class:`GridDataset` or a tabular dataset
-    (``mmp-tabular/1``) as a :class:`TabularDataset` (check with ``isinstance``)."""
+def _index_lists(value: Any, what: str) -> list:
+    """A list of routes, each a list of nonnegative ints (nodes or edges)."""
+    if isinstance(value, np.ndarray) and value.ndim == 2:
+        value = list(value)
+    out = []
+    for i, r in enumerate(value):
+        a = _c.array(r, f"{what}[{i}]", "int64", (1,), "a list of ids")
+        if a.size and a.min() < 0:
+            j = int(np.argmax(a < 0))
+            raise ValueError(f"{what}[{i}][{j}]: {int(a[j])} is negative (ids are ≥ 0)")
+        out.append([int(x) for x in a])
+    return out
+
+
+class GraphDataset(_Dataset):
+    """Directed graphs with edge features and demonstrated routes (the ``mmp-graph/1``
+    format in memory, DESIGN §2b): road networks and trips, or any graph a planner routes on.
+
+    ``graphs`` is a list of dicts (or objects with these attributes):
+
+    * ``edges``: ``(E, 2)`` integer array of (from-node, to-node) ids (a two-way road is two
+      edges; parallel edges allowed);
+    * ``features``: ``(E, d)`` float array, finite and ≥ 0, one row per edge (put the length
+      among them, named ``length`` or ``length_<unit>``, for length-weighted overlaps);
+    * ``routes``: demonstrations as node lists (consecutive nodes joined by exactly one edge)
+      and/or ``route_edges``: as edge-index lists (needed across parallel edges);
+    * ``n_nodes`` (optional, default the largest id + 1), ``coords`` (optional ``(N, 2)``
+      node positions: A* and pictures), ``weight`` (default 1), ``true_cost`` (optional
+      ``(E,)``, > 0: the cost ratio of evaluation).
+
+    The cost of an edge is ``bias + weights·φ(e)``; the loss Hamming over edges.
+    :meth:`from_networkx` builds one from a networkx graph. Errors (``ValueError``) name the
+    graph, field and index: ``graphs[0].routes[2][4]: no edge from node 7 to node 9``.
+    """
+
+    node_ids: Optional[list]
+
+    def __init__(self, graphs: Sequence[Any], feature_names: Sequence[str]) -> None:
+        feature_names = _c.names(feature_names, "feature_names")
+        if isinstance(graphs, Mapping) or isinstance(graphs, (str, bytes)):
+            raise TypeError("graphs: expected a list of graphs (dicts or objects), got one mapping")
+        cols: dict = {k: [] for k in _GRAPH_KEYS}
+        for k, g in enumerate(graphs):
+            what = f"graphs[{k}]"
+            if isinstance(g, Mapping):
+                _c.keys(g, what, _GRAPH_KEYS)
+            e = _field(g, "edges")
+            f = _field(g, "features")
+            if e is None or f is None:
+                raise ValueError(f"{what}: missing {'edges' if e is None else 'features'}")
+            cols["edges"].append(_c.array(e, f"{what}.edges", "int64", (2,), "(E, 2) node ids"))
+            fa = _c.array(f, f"{what}.features", "float64", (2,), "(E, d)")
+            _c.finite(fa, f"{what}.features")
+            cols["features"].append(fa)
+            n = _field(g, "n_nodes")
+            cols["n_nodes"].append(_c.integer(n, f"{what}.n_nodes", allow_none=True))
+            c = _field(g, "coords")
+            cols["coords"].append(None if c is None else _c.array(c, f"{what}.coords", "float64", (2,), "(N, 2)"))
+            cols["routes"].append(_index_lists(_field(g, "routes", []), f"{what}.routes"))
+            cols["route_edges"].append(_index_lists(_field(g, "route_edges", []), f"{what}.route_edges"))
+            cols["weight"].append(_c.number(_field(g, "weight", 1.0), f"{what}.weight"))
+            t = _field(g, "true_cost")
+            cols["true_cost"].append(None if t is None else _c.array(t, f"{what}.true_cost", "float64", (1,), "(E,)"))
+        self._inner = _mmp.GraphData(
+            feature_names, cols["edges"], cols["features"], cols["n_nodes"], cols["coords"],
+            cols["routes"], cols["route_edges"], cols["weight"], cols["true_cost"],
+        )
+        self.node_ids = None
+
+    @classmethod
+    def _wrap(cls, inner: Any) -> Any:
+        ds = super()._wrap(inner)
+        ds.node_ids = None
+        return ds
+
+    @classmethod
+    def from_networkx(
+        cls,
+        graph: Any,
+        features: Sequence[str],
+        routes: Sequence[Sequence[Any]] = (),
+        *,
+        coords: Optional[Tuple[str, str]] = ("x", "y"),
+        true_cost: Optional[str] = None,
+        weight: float = 1.0,
+    ) -> "GraphDataset":
+        """A one-graph dataset from a networkx ``DiGraph`` or ``MultiDiGraph`` (an undirected
+        graph becomes both directions of each edge).
+
+        ``features``: edge attribute names, each present on every edge with a number ≥ 0
+        (the model's feature names); ``routes``: node lists in the graph's own node ids, or,
+        across parallel edges of a MultiDiGraph, lists of ``(u, v, key)`` edges;
+        ``coords``: the node attributes of the position (osmnx's and pyrosm's ``x``/``y``;
+        ignored unless every node has both; ``None``: none); ``true_cost``: an edge
+        attribute with a hidden cost (> 0) for evaluation.
+
+        Nodes are numbered in ``graph.nodes`` order; ``dataset.node_ids[i]`` is node i's id
+        in ``graph``, :meth:`node_index` the reverse.
+        """
+        if not hasattr(graph, "is_directed"):
+            raise TypeError(f"graph: expected a networkx graph, got {type(graph).__name__}")
+        features = _c.names(features, "features")
+        if not graph.is_directed():
+            graph = graph.to_directed()
+        multi = graph.is_multigraph()
+        ids = list(graph.nodes)
+        index = {v: i for i, v in enumerate(ids)}
+        edge_list = list(graph.edges(keys=True, data=True)) if multi else [
+            (u, v, None, d) for u, v, d in graph.edges(data=True)
+        ]
+        edges = np.empty((len(edge_list), 2), dtype=np.int64)
+        feats = np.empty((len(edge_list), len(features)), dtype=np.float64)
+        truth = np.empty(len(edge_list)) if true_cost is not None else None
+        edge_of: dict = {}
+        for e, (u, v, key, data) in enumerate(edge_list):
+            edges[e] = (index[u], index[v])
+            edge_of[(u, v, key)] = e
+            for j, name in enumerate(features):
+                if name not in data:
+                    raise ValueError(f"edge ({u!r}, {v!r}{'' if key is None else f', {key!r}'}): no attribute {name!r}")
+                feats[e, j] = _c.number(data[name], f"edge ({u!r}, {v!r}).{name}")
+            if truth is not None:
+                if true_cost not in data:
+                    raise ValueError(f"edge ({u!r}, {v!r}): no attribute {true_cost!r} (true_cost)")
+                truth[e] = _c.number(data[true_cost], f"edge ({u!r}, {v!r}).{true_cost}")
+        route_edges = []
+        for p, r in enumerate(routes):
+            r = list(r)
+            if r and isinstance(r[0], tuple) and len(r[0]) == 3:
+                try:
+                    route_edges.append([edge_of[tuple(t)] for t in r])
+                except KeyError as err:
+                    raise ValueError(f"routes[{p}]: no edge {err.args[0]!r} in the graph") from None
+                continue
+            out = []
+            for i in range(1, len(r)):
+                u, v = r[i - 1], r[i]
+                if u not in index or v not in index:
+                    bad = u if u not in index else v
+                    raise ValueError(f"routes[{p}][{i}]: node {bad!r} is not in the graph")
+                if multi:
+                    keys = list(graph[u][v]) if graph.has_edge(u, v) else []
+                else:
+                    keys = [None] if graph.has_edge(u, v) else []
+                if not keys:
+                    raise ValueError(f"routes[{p}][{i}]: no edge from node {u!r} to node {v!r}")
+                if len(keys) > 1:
+                    raise ValueError(
+                        f"routes[{p}][{i}]: {len(keys)} parallel edges lead from node {u!r} to node {v!r}: "
+                        "give the route as (u, v, key) edges"
+                    )
+                out.append(edge_of[(u, v, keys[0])])
+            if len(r) < 2:
+                raise ValueError(f"routes[{p}]: {len(r)} nodes: a route needs the start and the goal at least")
+            route_edges.append(out)
+        xy = None
+        if coords is not None:
+            cx, cy = coords
+            attrs = graph.nodes
+            if all(cx in attrs[v] and cy in attrs[v] for v in ids):
+                xy = np.array([[float(attrs[v][cx]), float(attrs[v][cy])] for v in ids])
+        ds = cls(
+            [{"edges": edges, "features": feats, "n_nodes": len(ids), "coords": xy,
+              "route_edges": route_edges, "weight": weight, "true_cost": truth}],
+            features,
+        )
+        ds.node_ids = ids
+        return ds
+
+    def node_index(self, node: Any) -> int:
+        """The index of a networkx node id (datasets built by :meth:`from_networkx`)."""
+        if self.node_ids is None:
+            raise ValueError("node_index: this dataset was not built from a networkx graph; its nodes are 0..N-1")
+        try:
+            return self.node_ids.index(node)
+        except ValueError:
+            raise ValueError(f"node {node!r} is not in the graph") from None
+
+    @property
+    def feature_names(self) -> list:
+        return self._inner.feature_names
+
+    @property
+    def n_graphs(self) -> int:
+        return self._inner.n_graphs
+
+    def shape(self, k: int = 0) -> Tuple[int, int]:
+        """(nodes, edges) of graph ``k``."""
+        return self._inner.shape(_c.integer(k, "k"))
+
+    def edges(self, k: int = 0) -> np.ndarray:
+        """The ``(E, 2)`` int64 (from-node, to-node) edges of graph ``k``."""
+        return self._inner.edges(_c.integer(k, "k"))
+
+    def features(self, k: int = 0) -> np.ndarray:
+        """The ``(E, d)`` float64 edge features of graph ``k`` (a copy)."""
+        return self._inner.features(_c.integer(k, "k"))
+
+    def coords(self, k: int = 0) -> Optional[np.ndarray]:
+        """The ``(N, 2)`` node coordinates of graph ``k``, or None."""
+        return self._inner.coords(_c.integer(k, "k"))
+
+    def routes(self, k: int = 0) -> list:
+        """The demonstrated routes of graph ``k`` as node lists."""
+        return self._inner.routes(_c.integer(k, "k"))
+
+    def route_edges(self, k: int = 0) -> list:
+        """The demonstrated routes of graph ``k`` as edge lists."""
+        return self._inner.route_edges(_c.integer(k, "k"))
+
+    def __repr__(self) -> str:
+        n, e = self.shape(0)
+        return (
+            f"mmp.GraphDataset({self.n_graphs} graph(s), {self.n_examples} routes; graph 0: "
+            f"{n} nodes, {e} edges; features={self.feature_names})"
+        )
+
+
+Dataset = Union[GridDataset, TabularDataset, GraphDataset]
+
+
+def read_dataset(path: PathLike) -> Union[GridDataset, TabularDataset, GraphDataset]:
+    """Reads a grid manifest (``mmp-grid/1``) as a :class:`GridDataset`, a tabular dataset
+    (``mmp-tabular/1``) as a :class:`TabularDataset` or a graph manifest (``mmp-graph/1``)
+    as a :class:`GraphDataset` (check with ``isinstance``)."""
     inner = _mmp.read_dataset(str(path))
     if isinstance(inner, _mmp.GridData):
         return GridDataset._wrap(inner)
+    if isinstance(inner, _mmp.GraphData):
+        return GraphDataset._wrap(inner)
     return TabularDataset._wrap(inner)
 
 
@@ -455,7 +684,7 @@ def train(
         dataset = read_dataset(dataset)
     inner = getattr(dataset, "_inner", None)
     if inner is None:
-        raise ValueError("dataset: expected an mmp.GridDataset, mmp.TabularDataset or a file")
+        raise ValueError("dataset: expected an mmp.GridDataset, mmp.TabularDataset, mmp.GraphDataset or a file")
     return _mmp.train(inner, config, callback, ckpt, checkpoint_every, res)
 
 
@@ -581,6 +810,24 @@ def generate_nav(
         _c.number(noise, "noise"),
     )
     return GridDataset._wrap(train_), GridDataset._wrap(test_)
+
+
+def generate_graph(
+    nodes: int = 10_000,
+    routes: int = 100,
+    test_routes: int = 100,
+    seed: int = 1,
+) -> Tuple[GraphDataset, GraphDataset]:
+    """A synthetic road network with a hidden driver's routes, as ``mmp gen graph`` makes
+    it: ``(training, held_out)`` graph datasets on the same network (other trips), with
+    ``true_cost`` arrays. The driver's cost is not linear in the six edge features
+    (``length_km``, ``time_min``, ``primary``, ``secondary``, ``residential``, ``lanes``).
+    Requests that cannot fit in memory raise ``ValueError`` before allocating."""
+    train_, test_ = _mmp.generate_graph(
+        _c.integer(nodes, "nodes", minimum=1), _c.integer(routes, "routes", minimum=1),
+        _c.integer(test_routes, "test_routes"), _c.integer(seed, "seed"),
+    )
+    return GraphDataset._wrap(train_), GraphDataset._wrap(test_)
 
 
 def plan(

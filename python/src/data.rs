@@ -1,4 +1,5 @@
-//! Datasets between NumPy and the library: grid maps from arrays, `GridData`, `TabularData`, reading files.
+//! Datasets between NumPy and the library: grid maps from arrays, `GridData`, `TabularData`,
+//! `GraphData`, reading files.
 
 use crate::errors::io_error;
 use crate::errors::value_error;
@@ -289,7 +290,7 @@ impl PyGridData {
     pub(crate) fn grid(&self) -> &GridDataset {
         match &*self.inner {
             Dataset::Grid(g) => g,
-            Dataset::Tabular(_) => unreachable!("GridData is built from grid data only"),
+            _ => unreachable!("GridData is built from grid data only"),
         }
     }
 
@@ -305,7 +306,7 @@ impl PyTabularData {
     pub(crate) fn tabular(&self) -> &mmp::data::TabularDataset {
         match &*self.inner {
             Dataset::Tabular(t) => t,
-            Dataset::Grid(_) => unreachable!("TabularData is built from tabular data only"),
+            _ => unreachable!("TabularData is built from tabular data only"),
         }
     }
 }
@@ -366,7 +367,8 @@ impl PyTabularData {
     }
 }
 
-/// Reads a grid manifest or a tabular dataset; returns `GridData` or `TabularData`.
+/// Reads a grid manifest, a tabular dataset or a graph manifest; returns `GridData`,
+/// `TabularData` or `GraphData`.
 #[pyfunction]
 pub(crate) fn read_dataset(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
     let ds = py
@@ -387,6 +389,13 @@ pub(crate) fn read_dataset(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>>
             },
         )?
         .into_any(),
+        Dataset::Graph(_) => Py::new(
+            py,
+            PyGraphData {
+                inner: Arc::new(ds),
+            },
+        )?
+        .into_any(),
     })
 }
 
@@ -397,7 +406,294 @@ pub(crate) fn dataset_of(obj: &Bound<'_, PyAny>) -> PyResult<Arc<Dataset>> {
     if let Ok(t) = obj.cast::<PyTabularData>() {
         return Ok(t.get().inner.clone());
     }
+    if let Ok(t) = obj.cast::<PyGraphData>() {
+        return Ok(t.get().inner.clone());
+    }
     Err(value_error(
-        "dataset: expected an mmp.GridDataset or mmp.TabularDataset",
+        "dataset: expected an mmp.GridDataset, mmp.TabularDataset or mmp.GraphDataset",
     ))
+}
+
+/// A graph dataset (`mmp-graph/1`) in memory.
+#[pyclass(name = "GraphData", module = "mmp._mmp", frozen)]
+pub(crate) struct PyGraphData {
+    pub(crate) inner: Arc<Dataset>,
+}
+
+impl PyGraphData {
+    pub(crate) fn graphs(&self) -> &mmp::data::GraphDataset {
+        match &*self.inner {
+            Dataset::Graph(g) => g,
+            _ => unreachable!("GraphData is built from graph data only"),
+        }
+    }
+
+    pub(crate) fn record(&self, k: usize) -> PyResult<&mmp::data::GraphRecord> {
+        let g = self.graphs();
+        g.graphs
+            .get(k)
+            .ok_or_else(|| value_error(format!("graph {k}: the dataset has {}", g.graphs.len())))
+    }
+}
+
+/// One graph's map from its arrays: `edges` (E, 2) node ids, `features` (E, d), optional
+/// `n_nodes` and `coords` (N, 2); errors name `graphs[k].<field>`.
+pub(crate) fn graph_map(
+    what: &str,
+    edges: &PyReadonlyArray2<'_, i64>,
+    features: &PyReadonlyArray2<'_, f64>,
+    dim: usize,
+    n_nodes: Option<usize>,
+    coords: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<mmp::learn::GraphMap> {
+    let e = edges.as_array();
+    if e.ncols() != 2 {
+        return Err(value_error(format!(
+            "{what}.edges: expected shape (E, 2), from-node and to-node; got {:?}",
+            e.shape()
+        )));
+    }
+    let mut pairs = Vec::with_capacity(e.nrows());
+    for (i, row) in e.rows().into_iter().enumerate() {
+        if row[0] < 0 || row[1] < 0 {
+            return Err(value_error(format!(
+                "{what}.edges[{i}]: node ids must be ≥ 0, got ({}, {})",
+                row[0], row[1]
+            )));
+        }
+        pairs.push((row[0] as usize, row[1] as usize));
+    }
+    let n = n_nodes.unwrap_or_else(|| pairs.iter().map(|&(u, v)| u.max(v) + 1).max().unwrap_or(0));
+    let mut graph = mmp::plan::Graph::new(n, &pairs)
+        .map_err(|err| value_error(format!("{what}.edges: {err}")))?;
+    if let Some(c) = coords {
+        let c = c.as_array();
+        if c.shape() != [n, 2] {
+            return Err(value_error(format!(
+                "{what}.coords: shape {:?}, expected ({n}, 2): one (x, y) per node",
+                c.shape()
+            )));
+        }
+        let xy = c.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        graph = graph
+            .with_coordinates(xy)
+            .map_err(|err| value_error(format!("{what}.coords: {err}")))?;
+    }
+    let f = features.as_array();
+    if f.shape() != [pairs.len(), dim] {
+        return Err(value_error(format!(
+            "{what}.features: shape {:?}, expected ({}, {dim}): one row of the {dim} features per edge",
+            f.shape(),
+            pairs.len()
+        )));
+    }
+    mmp::learn::GraphMap::new(graph, dim, f.iter().copied().collect())
+        .map_err(|err| value_error(format!("{what}.{}: {}", err.field, err.message)))
+}
+
+#[pymethods]
+impl PyGraphData {
+    /// Builds a checked dataset from per-graph arrays (see `mmp.GraphDataset`).
+    #[new]
+    #[pyo3(signature = (feature_names, edges, features, n_nodes, coords, routes, route_edges, weights, true_costs))]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        py: Python<'_>,
+        feature_names: Vec<String>,
+        edges: Vec<PyReadonlyArray2<'_, i64>>,
+        features: Vec<PyReadonlyArray2<'_, f64>>,
+        n_nodes: Vec<Option<usize>>,
+        coords: Vec<Option<PyReadonlyArray2<'_, f64>>>,
+        routes: Vec<Vec<Vec<usize>>>,
+        route_edges: Vec<Vec<Vec<usize>>>,
+        weights: Vec<f64>,
+        true_costs: Vec<Option<numpy::PyReadonlyArray1<'_, f64>>>,
+    ) -> PyResult<Self> {
+        let n = edges.len();
+        let lens = [
+            features.len(),
+            n_nodes.len(),
+            coords.len(),
+            routes.len(),
+            route_edges.len(),
+            weights.len(),
+            true_costs.len(),
+        ];
+        if lens != [n; 7] {
+            return Err(value_error("one entry per graph is needed in every list"));
+        }
+        if n == 0 {
+            return Err(value_error("graphs: the dataset has no graphs"));
+        }
+        let dim = feature_names.len();
+        let mut graphs = Vec::with_capacity(n);
+        for k in 0..n {
+            let what = format!("graphs[{k}]");
+            let map = Arc::new(graph_map(
+                &what,
+                &edges[k],
+                &features[k],
+                dim,
+                n_nodes[k],
+                coords[k].as_ref(),
+            )?);
+            let mut rs = Vec::with_capacity(routes[k].len() + route_edges[k].len());
+            for (p, nodes) in routes[k].iter().enumerate() {
+                rs.push(
+                    map.edges_of_nodes(nodes)
+                        .map_err(|(i, m)| value_error(format!("{what}.routes[{p}][{i}]: {m}")))?,
+                );
+            }
+            rs.extend(route_edges[k].iter().cloned());
+            if rs.is_empty() {
+                return Err(value_error(format!(
+                    "{what}: no routes: give routes (node lists) or route_edges (edge lists)"
+                )));
+            }
+            graphs.push(mmp::data::GraphRecord {
+                map,
+                routes: rs,
+                waypoints: Vec::new(),
+                weight: weights[k],
+                true_cost: true_costs[k].as_ref().map(|t| t.as_array().to_vec()),
+            });
+        }
+        let ds = py
+            .detach(|| mmp::data::GraphDataset::new(feature_names, graphs))
+            .map_err(value_error)?;
+        Ok(PyGraphData {
+            inner: Arc::new(Dataset::Graph(ds)),
+        })
+    }
+
+    /// Reads an `mmp-graph/1` manifest (for pickling: a graph dataset pickles as the arrays
+    /// of its constructor).
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+        let g = self.graphs();
+        let (mut edges, mut feats, mut nodes, mut coords) = (vec![], vec![], vec![], vec![]);
+        let (mut routes, mut route_edges, mut weights, mut costs) =
+            (vec![], vec![], vec![], vec![]);
+        for k in 0..g.graphs.len() {
+            let rec = &g.graphs[k];
+            edges.push(self.edges(py, k)?);
+            feats.push(self.features(py, k)?);
+            nodes.push(Some(rec.map.graph().n_nodes()));
+            coords.push(self.coords(py, k)?);
+            routes.push(Vec::<Vec<usize>>::new());
+            route_edges.push(rec.routes.clone());
+            weights.push(rec.weight);
+            costs.push(rec.true_cost.clone().map(|c| c.into_pyarray(py).into_any()));
+        }
+        let args = (
+            g.feature_names.clone(),
+            edges,
+            feats,
+            nodes,
+            coords,
+            routes,
+            route_edges,
+            weights,
+            costs,
+        )
+            .into_pyobject(py)?;
+        Ok((py.get_type::<PyGraphData>().into_any(), args))
+    }
+
+    /// Writes `mmp-graph/1`: the manifest at `path` and the `.npy` arrays beside it.
+    pub(crate) fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| mmp::io::graph::write_graph_dataset(&path, self.graphs()))
+            .map_err(io_error)
+    }
+
+    #[getter]
+    pub(crate) fn feature_names(&self) -> Vec<String> {
+        self.graphs().feature_names.clone()
+    }
+
+    #[getter]
+    pub(crate) fn n_graphs(&self) -> usize {
+        self.graphs().graphs.len()
+    }
+
+    #[getter]
+    pub(crate) fn n_examples(&self) -> usize {
+        self.inner.n_examples()
+    }
+
+    /// (nodes, edges) of graph `k`.
+    pub(crate) fn shape(&self, k: usize) -> PyResult<(usize, usize)> {
+        let g = self.record(k)?.map.graph();
+        Ok((g.n_nodes(), g.n_edges()))
+    }
+
+    /// The edges of graph `k` as an (E, 2) int64 array of (from-node, to-node).
+    pub(crate) fn edges<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyAny>> {
+        let g = self.record(k)?.map.graph();
+        let flat: Vec<i64> = (0..g.n_edges())
+            .flat_map(|e| {
+                let (u, v) = g.edge(e);
+                [u as i64, v as i64]
+            })
+            .collect();
+        Ok(Array2::from_shape_vec((g.n_edges(), 2), flat)
+            .map_err(value_error)?
+            .into_pyarray(py)
+            .into_any())
+    }
+
+    /// The edge features of graph `k`, (E, d) float64 (a copy).
+    pub(crate) fn features<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyAny>> {
+        let m = &self.record(k)?.map;
+        let e = m.graph().n_edges();
+        let flat: Vec<f64> = (0..e).flat_map(|i| m.edge_features(i).to_vec()).collect();
+        Ok(Array2::from_shape_vec((e, m.dim()), flat)
+            .map_err(value_error)?
+            .into_pyarray(py)
+            .into_any())
+    }
+
+    /// The node coordinates of graph `k`, (N, 2) float64, or None.
+    pub(crate) fn coords<'py>(
+        &self,
+        py: Python<'py>,
+        k: usize,
+    ) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let g = self.record(k)?.map.graph();
+        match g.coordinates() {
+            Some(c) => {
+                let flat: Vec<f64> = c.iter().flat_map(|p| *p).collect();
+                Ok(Some(
+                    Array2::from_shape_vec((c.len(), 2), flat)
+                        .map_err(value_error)?
+                        .into_pyarray(py)
+                        .into_any(),
+                ))
+            }
+            None => Ok(None),
+        }
+    }
+
+    /// The demonstrated routes of graph `k`, each as its list of edges.
+    pub(crate) fn route_edges(&self, k: usize) -> PyResult<Vec<Vec<usize>>> {
+        Ok(self.record(k)?.routes.clone())
+    }
+
+    /// The demonstrated routes of graph `k`, each as its list of nodes.
+    pub(crate) fn routes(&self, k: usize) -> PyResult<Vec<Vec<usize>>> {
+        let rec = self.record(k)?;
+        let g = rec.map.graph();
+        Ok(rec
+            .routes
+            .iter()
+            .map(|r| {
+                std::iter::once(g.edge(r[0]).0)
+                    .chain(r.iter().map(|&e| g.edge(e).1))
+                    .collect()
+            })
+            .collect())
+    }
 }

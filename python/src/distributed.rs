@@ -98,6 +98,25 @@ pub(crate) fn dataset_part(
             .unbind());
         }
         Dataset::Tabular(t) => tabular_part(t.clone(), start..end).map_err(value_error)?,
+        Dataset::Graph(g) => {
+            if start >= end || end > g.graphs.len() {
+                return Err(value_error(format!(
+                    "part {start}..{end}: not a non-empty range of the {} graphs",
+                    g.graphs.len()
+                )));
+            }
+            let ds = mmp::data::GraphDataset::new(
+                g.feature_names.clone(),
+                g.graphs[start..end].to_vec(),
+            )
+            .map_err(value_error)?;
+            return Ok(crate::data::PyGraphData {
+                inner: Arc::new(Dataset::Graph(ds)),
+            }
+            .into_pyobject(py)?
+            .into_any()
+            .unbind());
+        }
     };
     Ok(PyTabularData {
         inner: Arc::new(Dataset::Tabular(part)),

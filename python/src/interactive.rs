@@ -93,7 +93,7 @@ pub(crate) fn dagger_py(
         queries,
     };
     c.train
-        .validate_for_kind(true)
+        .validate_for_kind(mmp::model::ModelKind::Grid)
         .map_err(crate::train_error)?;
     let mut error = None;
     let out = py.detach(|| dagger(train, test, &c, &mut |r| report(&callback, r, &mut error)));

@@ -19,12 +19,14 @@ use crate::{config::*, data::*, errors::*, model::*, observe::*, planning::*};
 fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGridData>()?;
     m.add_class::<PyTabularData>()?;
+    m.add_class::<data::PyGraphData>()?;
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(read_dataset, m)?)?;
     m.add_function(wrap_pyfunction!(train, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(generate_nav, m)?)?;
+    m.add_function(wrap_pyfunction!(generate_graph, m)?)?;
     m.add_class::<PyConfig>()?;
     m.add_class::<distributed::PyHeader>()?;
     m.add_class::<distributed::PyShard>()?;

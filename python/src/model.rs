@@ -24,9 +24,20 @@ pub(crate) struct PyModel {
 
 pub(crate) fn grid_only(m: &Model) -> PyResult<()> {
     if m.kind != ModelKind::Grid {
-        return Err(value_error("this is a tabular model: it has no cost map"));
+        return Err(value_error(format!(
+            "this is a {} model: it has no cost map of grid cells",
+            m.kind.name()
+        )));
     }
     Ok(())
+}
+
+/// `graph_index` through `mmp._convert.integer` (default 0).
+fn index_arg(py: Python<'_>, v: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    match v {
+        Some(v) if !v.is_none() => convert(py, "integer", (v, "graph_index", 0))?.extract(),
+        _ => Ok(0),
+    }
 }
 
 #[pymethods]
@@ -72,7 +83,7 @@ impl PyModel {
         self.inner.feature_names.clone()
     }
 
-    /// "grid" or "tabular".
+    /// "grid", "tabular" or "graph".
     #[getter]
     fn kind(&self) -> &'static str {
         self.inner.kind.name()
@@ -212,6 +223,72 @@ impl PyModel {
         Ok((cells_array(py, &path.cells), path.cost))
     }
 
+    /// The cost of every edge of graph `graph_index` of a graph dataset (an
+    /// `mmp.GraphDataset`): an (E,) float64 array in the order of the graph's edges.
+    #[pyo3(signature = (dataset, graph_index=None))]
+    fn edge_costs<'py>(
+        &self,
+        py: Python<'py>,
+        dataset: &Bound<'py, PyAny>,
+        graph_index: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let map = self.graph_of(dataset, index_arg(py, graph_index)?)?;
+        let cost = py.detach(|| self.inner.graph_edge_costs(&map));
+        Ok(cost.into_pyarray(py).into_any())
+    }
+
+    /// Plans the cheapest route from node `start` to node `goal` of graph `graph_index` of a
+    /// graph dataset under this graph model (A* from the graph's coordinates when it has
+    /// them, Dijkstra otherwise; optimal either way): `(nodes, edges, cost)`, the nodes and
+    /// edges as int64 arrays.
+    #[pyo3(signature = (dataset, start, goal, graph_index=None))]
+    fn plan_route<'py>(
+        &self,
+        py: Python<'py>,
+        dataset: &Bound<'py, PyAny>,
+        start: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+        graph_index: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, f64)> {
+        let node = |v: &Bound<'py, PyAny>, what: &str| -> PyResult<usize> {
+            convert(py, "integer", (v, what, 0))?.extract::<usize>()
+        };
+        let (start, goal) = (node(start, "start")?, node(goal, "goal")?);
+        let map = self.graph_of(dataset, index_arg(py, graph_index)?)?;
+        let route = py
+            .detach(|| self.inner.plan_route(&map, start, goal))
+            .map_err(value_error)?;
+        let as_i64 = |v: &[usize]| v.iter().map(|&x| x as i64).collect::<Vec<_>>();
+        Ok((
+            as_i64(&route.nodes).into_pyarray(py).into_any(),
+            as_i64(&route.edges).into_pyarray(py).into_any(),
+            route.cost,
+        ))
+    }
+
+    /// Plans every demonstrated route of a graph dataset under this model and compares it
+    /// with the demonstration (DESIGN §2b): a dict with `routes` (per route: graph, route,
+    /// cost_ratio — None without true costs —, loss, overlap, matched, planned_edges,
+    /// expert_edges) and `mean` (routes, mean_cost_ratio, mean_loss, mean_overlap,
+    /// match_rate).
+    fn evaluate_routes<'py>(
+        &self,
+        py: Python<'py>,
+        dataset: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let data = self.graph_dataset(dataset)?;
+        let mmp::train::Dataset::Graph(ds) = &*data else {
+            unreachable!("checked by graph_dataset")
+        };
+        let evals = py
+            .detach(|| mmp::eval::evaluate_routes(ds, &|g| self.inner.graph_edge_costs(g)))
+            .map_err(value_error)?;
+        let summary = mmp::eval::summarise_routes(&evals);
+        let text = serde_json::to_string(&serde_json::json!({"routes": evals, "mean": summary}))
+            .map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "mmp.Model(kind={:?}, algorithm={:?}, features={:?}, bias={:.4}, weights={:?})",
@@ -225,6 +302,52 @@ impl PyModel {
 }
 
 impl PyModel {
+    /// The graph dataset behind `dataset` (an `mmp.GraphDataset` or its `GraphData`),
+    /// checked against this graph model's features.
+    fn graph_dataset(
+        &self,
+        dataset: &Bound<'_, PyAny>,
+    ) -> PyResult<std::sync::Arc<mmp::train::Dataset>> {
+        if self.inner.kind != ModelKind::Graph {
+            return Err(value_error(format!(
+                "this is a {} model: routes need a graph model (trained on an mmp.GraphDataset)",
+                self.inner.kind.name()
+            )));
+        }
+        let inner = dataset
+            .getattr("_inner")
+            .unwrap_or_else(|_| dataset.clone());
+        let data = dataset_of(&inner)?;
+        let mmp::train::Dataset::Graph(g) = &*data else {
+            return Err(value_error("dataset: expected an mmp.GraphDataset"));
+        };
+        if g.feature_names != self.inner.feature_names {
+            return Err(value_error(format!(
+                "dataset: feature_names {:?}, the model was trained on {:?}",
+                g.feature_names, self.inner.feature_names
+            )));
+        }
+        Ok(data)
+    }
+
+    /// Graph `k` of a graph dataset (its map is shared, not copied).
+    fn graph_of(
+        &self,
+        dataset: &Bound<'_, PyAny>,
+        k: usize,
+    ) -> PyResult<std::sync::Arc<mmp::learn::GraphMap>> {
+        let data = self.graph_dataset(dataset)?;
+        let mmp::train::Dataset::Graph(g) = &*data else {
+            unreachable!("checked by graph_dataset")
+        };
+        g.graphs.get(k).map(|r| r.map.clone()).ok_or_else(|| {
+            value_error(format!(
+                "graph_index {k}: the dataset has {} graph(s)",
+                g.graphs.len()
+            ))
+        })
+    }
+
     fn checked_map(
         &self,
         py: Python<'_>,

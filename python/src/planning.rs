@@ -154,3 +154,28 @@ pub(crate) fn generate_nav(
     };
     Ok((wrap(train), wrap(test)))
 }
+
+/// A synthetic road network with a hidden driver's routes (`mmp gen graph`): (training,
+/// held-out) datasets on the same network.
+#[pyfunction]
+#[pyo3(signature = (nodes, routes, test_routes, seed))]
+pub(crate) fn generate_graph(
+    py: Python<'_>,
+    nodes: usize,
+    routes: usize,
+    test_routes: usize,
+    seed: u64,
+) -> PyResult<(crate::data::PyGraphData, crate::data::PyGraphData)> {
+    let synth = mmp::roads::RoadSynth {
+        nodes,
+        routes,
+        test_routes,
+        seed,
+    };
+    synth.check().map_err(value_error)?;
+    let (train, test) = abandonable(py, move || synth.generate())?.map_err(value_error)?;
+    let wrap = |d| crate::data::PyGraphData {
+        inner: Arc::new(Dataset::Graph(d)),
+    };
+    Ok((wrap(train), wrap(test)))
+}

@@ -1,4 +1,4 @@
-//! `mmp gen tabular|nav|objectworld`: synthetic datasets with known answers.
+//! `mmp gen tabular|nav|graph|objectworld`: synthetic datasets with known answers.
 
 use anyhow::{Context, Result};
 use mmp::nav::{Behaviour, NavSynth};
@@ -38,6 +38,26 @@ pub enum GenCommand {
         /// included) instead of full paths; the held-out maps keep their paths.
         #[arg(long, value_name = "K")]
         waypoints: Option<usize>,
+    },
+    /// A synthetic road network (a perturbed street grid with arterials, one-way streets and
+    /// road classes) with routes of a hidden driver whose cost is not linear in the edge
+    /// features: DIR/train and DIR/test graph datasets (mmp-graph/1, the same network, other
+    /// trips, true costs for scoring).
+    Graph {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// About how many nodes (rounded up to a square street grid).
+        #[arg(long, default_value_t = 10_000)]
+        nodes: usize,
+        /// Training routes.
+        #[arg(long, default_value_t = 100)]
+        routes: usize,
+        /// Held-out routes (default: as many as --routes).
+        #[arg(long)]
+        test_routes: Option<usize>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Stochastic grid worlds with demos of the optimal policy for a hidden linear reward
     /// (written as one mmp-tabular/1 file; the hidden weights go to FILE.truth.json).
@@ -140,6 +160,41 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             };
             let (a, b) = write_split(out, &train, &test)?;
             println!("wrote {} and {}", a.display(), b.display());
+            Ok(())
+        }
+        GenCommand::Graph {
+            out,
+            nodes,
+            routes,
+            test_routes,
+            seed,
+        } => {
+            let s = mmp::roads::RoadSynth {
+                nodes: *nodes,
+                routes: *routes,
+                test_routes: test_routes.unwrap_or(*routes),
+                seed: *seed,
+            };
+            s.check()?;
+            let (a, b) = (out.join("train"), out.join("test"));
+            for dir in [&a, &b] {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+            }
+            let (train, test) = s.generate()?;
+            let (a, b) = (a.join("manifest.json"), b.join("manifest.json"));
+            mmp::io::graph::write_graph_dataset(&a, &train)?;
+            mmp::io::graph::write_graph_dataset(&b, &test)?;
+            let g = train.graphs[0].map.graph();
+            println!(
+                "wrote {} ({} routes) and {} ({} routes): {} nodes, {} edges",
+                a.display(),
+                s.routes,
+                b.display(),
+                s.test_routes,
+                g.n_nodes(),
+                g.n_edges()
+            );
             Ok(())
         }
         GenCommand::Tabular {

@@ -82,7 +82,7 @@ pub struct InteractiveArgs {
 fn grid(path: &Path) -> Result<mmp::data::GridDataset> {
     match read_dataset(path)? {
         Dataset::Grid(g) => Ok(g),
-        Dataset::Tabular(_) => anyhow::bail!(
+        Dataset::Tabular(_) | Dataset::Graph(_) => anyhow::bail!(
             "{}: interactive learning takes grid datasets (mmp-grid/1)",
             path.display()
         ),
@@ -159,7 +159,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         // the learner trains on full expert paths of grid maps
         config
             .train
-            .validate_for_kind(true)
+            .validate_for_kind(mmp::model::ModelKind::Grid)
             .with_context(|| file.clone())?;
         let b = bar(a.rounds + 1, a.quiet);
         let mut log = round_log(a)?;

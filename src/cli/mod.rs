@@ -8,6 +8,7 @@ pub mod highway;
 pub mod interactive;
 pub mod log;
 pub mod plan;
+pub mod plan_graph;
 pub mod reward;
 pub mod solve;
 pub mod train;

@@ -1,4 +1,6 @@
-//! `mmp plan --model M.json --features MAP.npy --start R,C --goal R,C`.
+//! `mmp plan --model M.json --features MAP.npy --start R,C --goal R,C` on a grid map, or
+//! `mmp plan --model M.json --graph DATASET.json [--graph-index K] --start NODE --goal NODE`
+//! on a graph of a graph dataset.
 
 use anyhow::Result;
 use mmp::render::figure::{cost_panel, Figure, Key};
@@ -7,25 +9,40 @@ use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(group(clap::ArgGroup::new("world").required(true).args(["features", "graph"])))]
 pub struct PlanArgs {
-    /// Grid model JSON written by `mmp train`.
+    /// Model JSON written by `mmp train` (a grid model with --features, a graph model with
+    /// --graph).
     #[arg(long)]
     pub model: PathBuf,
     /// Feature map: .npy of shape (H, W, d), float32 or float64, d as in the model.
     #[arg(long)]
-    pub features: PathBuf,
-    /// Optional blocked mask: .npy bool of shape (H, W).
-    #[arg(long)]
+    pub features: Option<PathBuf>,
+    /// Optional blocked mask: .npy bool of shape (H, W) (with --features).
+    #[arg(long, requires = "features")]
     pub blocked: Option<PathBuf>,
-    /// Start cell "row,col".
-    #[arg(long, value_parser = parse_cell)]
-    pub start: (usize, usize),
-    /// Goal cell "row,col".
-    #[arg(long, value_parser = parse_cell)]
-    pub goal: (usize, usize),
-    /// Draw the path over the learned cost map into this PNG.
+    /// Graph dataset manifest (mmp-graph/1) whose graph to plan on.
+    #[arg(long)]
+    pub graph: Option<PathBuf>,
+    /// Which graph of the dataset (with --graph).
+    #[arg(long, requires = "graph", default_value_t = 0)]
+    pub graph_index: usize,
+    /// Start: cell "row,col" on a grid map, node id on a graph.
+    #[arg(long)]
+    pub start: String,
+    /// Goal: cell "row,col" on a grid map, node id on a graph.
+    #[arg(long)]
+    pub goal: String,
+    /// Draw the path over the learned cost map (the route over the graph's edges coloured
+    /// by learned cost; the graph needs coordinates) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
+}
+
+pub(crate) fn parse_node(option: &str, s: &str) -> Result<usize> {
+    s.trim().parse::<usize>().map_err(|e| {
+        anyhow::anyhow!("{option} {s:?}: expected a node id (a nonnegative integer): {e}")
+    })
 }
 
 fn parse_cell(s: &str) -> Result<(usize, usize), String> {
@@ -40,14 +57,26 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     if let Some(png) = &a.png {
         mmp::io::check_writable(png)?;
     }
-    let map = mmp::io::grid::read_map(&a.features, a.blocked.as_deref(), None)?;
+    match (&a.features, &a.graph) {
+        (Some(features), None) => run_grid(a, features),
+        (None, Some(graph)) => super::plan_graph::run(a, graph),
+        _ => anyhow::bail!("give --features (a grid map) or --graph (a graph dataset), not both"),
+    }
+}
+
+fn run_grid(a: &PlanArgs, features: &std::path::Path) -> Result<()> {
+    let cell = |option: &str, s: &str| {
+        parse_cell(s).map_err(|e| anyhow::anyhow!("{option} {e} (a cell ROW,COL on a grid map)"))
+    };
+    let (start, goal) = (cell("--start", &a.start)?, cell("--goal", &a.goal)?);
+    let map = mmp::io::grid::read_map(features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
-    let path = model.plan(&map, a.start, a.goal).map_err(|e| match e {
-        mmp::model::ModelError::Kind => anyhow::anyhow!("{}: {e}", a.model.display()),
+    let path = model.plan(&map, start, goal).map_err(|e| match e {
+        mmp::model::ModelError::Kind { .. } => anyhow::anyhow!("{}: {e}", a.model.display()),
         mmp::model::ModelError::Dimension { .. } => {
-            anyhow::anyhow!("{}: {e}", a.features.display())
+            anyhow::anyhow!("{}: {e}", features.display())
         }
-        e => anyhow::Error::new(e).context(format!("planning from {:?} to {:?}", a.start, a.goal)),
+        e => anyhow::Error::new(e).context(format!("planning from {start:?} to {goal:?}")),
     })?;
     let cost = model.grid_cost_map(&map);
     if let Some(png) = &a.png {
@@ -55,7 +84,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         let mut panel = cost_panel(
             &format!(
                 "{}: cost {:.4}, {} cells",
-                a.features.display(),
+                features.display(),
                 path.cost,
                 path.cells.len()
             ),
@@ -83,8 +112,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     println!(
         "{}",
         serde_json::to_string(&json!({
-            "start": [a.start.0, a.start.1],
-            "goal": [a.goal.0, a.goal.1],
+            "start": [start.0, start.1],
+            "goal": [goal.0, goal.1],
             "cost": path.cost,
             "cells": path.cells.len(),
             "path": path.cells.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>(),

@@ -9,11 +9,13 @@ pub struct RewardArgs {
     /// Model JSON written by `mmp train` (linear or LEARCH).
     #[arg(long)]
     pub model: PathBuf,
-    /// The dataset whose features the reward is evaluated on (mmp-tabular/1 or mmp-grid/1).
+    /// The dataset whose features the reward is evaluated on (mmp-tabular/1, mmp-grid/1 or
+    /// mmp-graph/1).
     pub dataset: PathBuf,
     /// Where to write: one float64 .npy for a dataset of one example or map (tabular: the
     /// reward of row s·A + a, shape (n_states·n_actions,), terminal rows 0; grid: the (H, W)
-    /// cell cost map, inf on blocked cells), else a folder of example{k}.npy / map{k}.npy.
+    /// cell cost map, inf on blocked cells; graph: the (E,) edge costs in the order of the
+    /// graph's edges), else a folder of example{k}.npy / map{k}.npy / graph{k}.npy.
     #[arg(short, long)]
     pub output: PathBuf,
 }
@@ -27,6 +29,7 @@ pub fn run(a: &RewardArgs) -> Result<()> {
     let prefix = match data {
         mmp::train::Dataset::Grid(_) => "map",
         mmp::train::Dataset::Tabular(_) => "example",
+        mmp::train::Dataset::Graph(_) => "graph",
     };
     if let [one] = arrays.as_slice() {
         mmp::io::check_writable(&a.output)?;

@@ -180,45 +180,18 @@ fn read_graph(path: &Path, g: &Located<'_>, dim: usize) -> Result<GraphRecord, I
     })
 }
 
-/// A route given as nodes, as its edges: each consecutive pair must be joined by exactly
-/// one edge (parallel edges make it ambiguous: give `route_edges`).
+/// A route given as nodes, as its edges ([`GraphMap::edges_of_nodes`]); errors name the
+/// step `routes[p][k]`.
 fn route_of_nodes(map: &GraphMap, r: &Located<'_>) -> Result<Vec<usize>, IoError> {
     let nodes = r.usizes()?;
-    let g = map.graph();
-    if nodes.len() < 2 {
-        return Err(r.err(format!(
-            "{} nodes: a route needs the start and the goal at least",
-            nodes.len()
-        )));
-    }
-    let mut edges = Vec::with_capacity(nodes.len() - 1);
-    for (k, w) in nodes.windows(2).enumerate() {
-        let (u, v) = (w[0], w[1]);
-        let at = |m: String| IoError::invalid(r.file, format!("{}[{}]", r.path(), k + 1), m);
-        if u >= g.n_nodes() || v >= g.n_nodes() {
-            return Err(at(format!(
-                "node {} is out of range (the graph has {} nodes)",
-                u.max(v),
-                g.n_nodes()
-            )));
+    map.edges_of_nodes(&nodes).map_err(|(k, m)| {
+        let m = m.replace("give the route as edges", "give the route as route_edges");
+        if nodes.len() < 2 {
+            r.err(m)
+        } else {
+            IoError::invalid(r.file, format!("{}[{k}]", r.path()), m)
         }
-        let joined: Vec<u32> = g
-            .out_edges(u)
-            .iter()
-            .copied()
-            .filter(|&e| g.edge(e as usize).1 == v)
-            .collect();
-        match joined.as_slice() {
-            [e] => edges.push(*e as usize),
-            [] => return Err(at(format!("no edge from node {u} to node {v}"))),
-            [a, b, ..] => {
-                return Err(at(format!(
-                    "edges {a} and {b} both lead from node {u} to node {v}: give the route as route_edges"
-                )))
-            }
-        }
-    }
-    Ok(edges)
+    })
 }
 
 /// Writes a graph dataset: `g{k}_edges.npy` (int64), `g{k}_features.npy` (float64) and the

@@ -75,6 +75,49 @@ impl GraphMap {
         out.extend((0..self.graph.n_edges()).map(|e| self.edge_cost(theta, e)));
     }
 
+    /// The edges of a route given as its nodes: each consecutive pair must be joined by
+    /// exactly one edge (parallel edges make a node sequence ambiguous: give the edges).
+    /// Errors: (index of the offending node in `nodes`, message).
+    pub fn edges_of_nodes(&self, nodes: &[usize]) -> Result<Vec<usize>, (usize, String)> {
+        let g = &self.graph;
+        if nodes.len() < 2 {
+            return Err((
+                0,
+                format!(
+                    "{} nodes: a route needs the start and the goal at least",
+                    nodes.len()
+                ),
+            ));
+        }
+        let mut edges = Vec::with_capacity(nodes.len() - 1);
+        for (k, w) in nodes.windows(2).enumerate() {
+            let (u, v) = (w[0], w[1]);
+            let at = |m: String| (k + 1, m);
+            if u >= g.n_nodes() || v >= g.n_nodes() {
+                return Err(at(format!(
+                    "node {} is out of range (the graph has {} nodes)",
+                    if u >= g.n_nodes() { u } else { v },
+                    g.n_nodes()
+                )));
+            }
+            let mut joined = g
+                .out_edges(u)
+                .iter()
+                .copied()
+                .filter(|&e| g.edge(e as usize).1 == v);
+            match (joined.next(), joined.next()) {
+                (Some(e), None) => edges.push(e as usize),
+                (None, _) => return Err(at(format!("no edge from node {u} to node {v}"))),
+                (Some(a), Some(b)) => {
+                    return Err(at(format!(
+                        "edges {a} and {b} both lead from node {u} to node {v}: give the route as edges"
+                    )))
+                }
+            }
+        }
+        Ok(edges)
+    }
+
     /// Φ(route) = Σ_e (1, φ(e)): the bias counts edges.
     pub fn route_features(&self, edges: &[usize]) -> Vec<f64> {
         let mut f = vec![0.0; self.dim + 1];
@@ -176,6 +219,26 @@ impl GraphExample {
     /// The demonstrated route's edges.
     pub fn route(&self) -> &[usize] {
         &self.route
+    }
+
+    /// The route's first node.
+    pub fn start(&self) -> usize {
+        self.start
+    }
+
+    /// The route's last node (absorbing).
+    pub fn goal(&self) -> usize {
+        self.goal
+    }
+
+    /// Whether edge `e` is on the demonstrated route (margin m(e) = 0 there, 1 elsewhere).
+    pub fn is_on_route(&self, e: usize) -> bool {
+        self.on_route.binary_search(&e).is_ok()
+    }
+
+    /// The graph and its features, shared.
+    pub fn shared_map(&self) -> &Arc<GraphMap> {
+        &self.map
     }
 
     /// The graph and its features.

@@ -57,6 +57,19 @@ impl LearchModel {
             })
             .collect()
     }
+    /// The cost exp(s(φ(e))) of every edge of a graph (its features as `f32`, as the trees
+    /// split them).
+    pub fn edge_costs(&self, graph: &super::GraphMap) -> Vec<f64> {
+        let mut phi = vec![0.0f32; graph.dim()];
+        (0..graph.graph().n_edges())
+            .map(|e| {
+                for (p, v) in phi.iter_mut().zip(graph.edge_features(e)) {
+                    *p = *v as f32;
+                }
+                self.log_cost(&phi).exp()
+            })
+            .collect()
+    }
     /// The reward −exp(s(f)) of every row of a tabular feature block.
     pub fn tabular_reward(&self, features: &crate::mdp::Features) -> Vec<f64> {
         let mut phi = vec![0.0f32; features.dim()];
@@ -446,6 +459,138 @@ impl LearchParams {
                     s.par_iter_mut()
                         .enumerate()
                         .for_each(|(x, v)| *v += eta * tree.predict(m.cell(x)));
+                }
+            }
+            if stop {
+                break;
+            }
+        }
+        Ok(LearchFit { model, history })
+    }
+
+    /// Fits on graph route examples (which must share one feature dimension): the cost of
+    /// an edge is c(e) = exp(s(φ(e))); each round plans every route on the loss-augmented
+    /// costs c(e)·(1 − α m(e)) (m = 1 off the demonstrated route) and the functional gradient
+    /// at an edge is (times the expert's route uses it) − (1 − α m(e))·(times the plan
+    /// does). Reports every boosting round to `observer` (which may stop the fit).
+    pub fn fit_graph_observed(
+        &self,
+        examples: &[super::GraphExample],
+        observer: &mut dyn crate::learn::Observer,
+    ) -> Result<LearchFit, LearnError> {
+        use std::sync::Arc;
+        self.check(examples.len())?;
+        let d = examples[0].map().dim();
+        let mut model = LearchModel {
+            theta: vec![0.0; d + 1],
+            trees: Vec::new(),
+            steps: Vec::new(),
+        };
+        let mut history = Vec::with_capacity(self.iterations);
+        // each distinct graph's features as f32 (what the trees split) and its s(e), kept
+        // up to date tree by tree, as on grids
+        let mut graphs: Vec<&Arc<super::GraphMap>> = Vec::new();
+        let graph_of: Vec<usize> = examples
+            .iter()
+            .map(
+                |e| match graphs.iter().position(|g| Arc::ptr_eq(g, e.shared_map())) {
+                    Some(k) => k,
+                    None => {
+                        graphs.push(e.shared_map());
+                        graphs.len() - 1
+                    }
+                },
+            )
+            .collect();
+        let phi: Vec<Vec<f32>> = graphs
+            .iter()
+            .map(|g| {
+                (0..g.graph().n_edges())
+                    .flat_map(|e| g.edge_features(e).iter().map(|&v| v as f32))
+                    .collect()
+            })
+            .collect();
+        let row = |k: usize, e: usize| &phi[k][e * d..(e + 1) * d];
+        let mut log_cost: Vec<Vec<f64>> = graphs
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                (0..g.graph().n_edges())
+                    .map(|e| model.log_cost(row(k, e)))
+                    .collect()
+            })
+            .collect();
+        for t in 1..=self.iterations {
+            let costs: Vec<Vec<f64>> = if self.depth > 0 {
+                log_cost
+                    .iter()
+                    .map(|s| s.iter().map(|v| v.exp()).collect())
+                    .collect()
+            } else {
+                (0..graphs.len())
+                    .map(|k| {
+                        (0..graphs[k].graph().n_edges())
+                            .map(|e| model.log_cost(row(k, e)).exp())
+                            .collect()
+                    })
+                    .collect()
+            };
+            let per: Vec<Result<Planned, LearnError>> = examples
+                .par_iter()
+                .enumerate()
+                .map_init(crate::plan::GraphSearch::default, |ws, (i, e)| {
+                    let c = &costs[graph_of[i]];
+                    let aug: Vec<f64> = c
+                        .iter()
+                        .enumerate()
+                        .map(|(x, c)| {
+                            if e.is_on_route(x) {
+                                *c
+                            } else {
+                                c * (1.0 - self.margin)
+                            }
+                        })
+                        .collect();
+                    let plan = crate::plan::GraphPlanner::new(e.map().graph())
+                        .shortest_path(&aug, e.start(), e.goal(), ws)
+                        .map_err(|source| LearnError::Plan { example: i, source })?;
+                    let hinge = e.route().iter().map(|&x| c[x]).sum::<f64>() - plan.cost;
+                    let mut g = std::collections::HashMap::new();
+                    for &x in e.route() {
+                        *g.entry(x).or_insert(0.0) += 1.0;
+                    }
+                    for &x in &plan.edges {
+                        let scale = if e.is_on_route(x) {
+                            1.0
+                        } else {
+                            1.0 - self.margin
+                        };
+                        *g.entry(x).or_insert(0.0) -= scale;
+                    }
+                    let mut g: Vec<(usize, f64)> =
+                        g.into_iter().filter(|(_, v)| v.abs() > 1e-12).collect();
+                    g.sort_by_key(|e| e.0);
+                    Ok((g, hinge))
+                })
+                .collect();
+            let mut samples: Vec<(&[f32], f64)> = Vec::new();
+            let mut obj = 0.0;
+            for (i, r) in per.into_iter().enumerate() {
+                let (g, h) = r?;
+                obj += h / examples.len() as f64;
+                samples.extend(g.into_iter().map(|(x, v)| (row(graph_of[i], x), v)));
+            }
+            history.push(obj);
+            if samples.is_empty() {
+                break;
+            }
+            let stop = self.boost(&mut model, &samples, t, &history, examples.len(), observer);
+            if self.depth > 0 {
+                let (tree, eta) = (model.trees.last().expect("a tree"), model.steps[t - 1]);
+                for (k, s) in log_cost.iter_mut().enumerate() {
+                    s.par_iter_mut()
+                        .enumerate()
+                        .for_each(|(e, v)| *v += eta * tree.predict(&phi[k][e * d..(e + 1) * d]));
                 }
             }
             if stop {

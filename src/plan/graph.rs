@@ -308,6 +308,42 @@ impl<'g> GraphPlanner<'g> {
         self.route(costs, start, goal, ws)
     }
 
+    /// The cheapest route from `start` to `goal`: by A* when the graph has coordinates, with
+    /// h(v) = k·‖x_v − x_goal‖ and k = min over edges u → v with x_u ≠ x_v of c(e)/‖x_u − x_v‖
+    /// (the least cost per unit of straight-line length; consistent by construction, since
+    /// h(u) ≤ k‖x_u − x_v‖ + h(v) ≤ c(u → v) + h(v), so the route is optimal whatever the
+    /// coordinates' units); by Dijkstra ([`GraphPlanner::shortest_path`]) otherwise. Same
+    /// errors.
+    pub fn shortest_path_guided(
+        &self,
+        costs: &[f64],
+        start: usize,
+        goal: usize,
+        ws: &mut GraphSearch,
+    ) -> Result<GraphPath, PlanError> {
+        let Some(xy) = self.graph.coordinates() else {
+            return self.shortest_path(costs, start, goal, ws);
+        };
+        self.check(costs, &[start, goal])?;
+        let dist = |a: usize, b: usize| {
+            let (p, q) = (xy[a], xy[b]);
+            (p[0] - q[0]).hypot(p[1] - q[1])
+        };
+        let mut k = f64::INFINITY;
+        for (e, &c) in costs.iter().enumerate() {
+            let d = dist(self.graph.tails[e] as usize, self.graph.heads[e] as usize);
+            if d > 0.0 && c.is_finite() {
+                k = k.min(c / d);
+            }
+        }
+        if !(k.is_finite() && k > 0.0) {
+            return self.shortest_path(costs, start, goal, ws);
+        }
+        // a hair under k: rounding in the distances must not make h inconsistent
+        let k = k * (1.0 - 1e-9);
+        self.shortest_path_with(costs, start, goal, &|v| k * dist(v, goal), ws)
+    }
+
     /// The route to `goal` the last search found.
     fn route(
         &self,

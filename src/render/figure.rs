@@ -417,6 +417,47 @@ pub fn cost_panel(title: &str, rows: usize, cols: usize, cost: &[f64], scale: us
     }
 }
 
+/// A graph panel `size` pixels wide: the graph drawn from `coords` with each edge
+/// `(tail, head)` coloured by `cost[e]` on the [`cost_scale`](super::cost_scale) of the
+/// costs (a colour bar labelled `cost_label` below), then every route of `routes` (node
+/// lists, with their colours) on top, start and goal marked on the first.
+pub fn graph_panel(
+    title: &str,
+    coords: &[[f64; 2]],
+    edges: &[(usize, usize)],
+    cost: &[f64],
+    cost_label: &str,
+    routes: &[(&[usize], super::Rgb)],
+    size: usize,
+) -> Panel {
+    use super::graph::{draw_edges, draw_route, GraphView};
+    let s = super::cost_scale(cost);
+    let view = GraphView::fit(coords, size, size, 12.0);
+    let mut image = super::Canvas::new(size, size, [250, 250, 250]);
+    // thin lines for large networks, thicker for small ones
+    let width = if edges.len() > 20_000 { 1.0 } else { 2.0 };
+    draw_edges(&mut image, &view, coords, edges, cost, &s, width);
+    for (k, (nodes, colour)) in routes.iter().enumerate().rev() {
+        draw_route(
+            &mut image,
+            &view,
+            coords,
+            nodes,
+            *colour,
+            3.0 + 2.0 * k as f64,
+            k == 0,
+        );
+    }
+    Panel {
+        title: title.into(),
+        image,
+        colour_bar: Some(ColourBar {
+            scale: s,
+            label: cost_label.into(),
+        }),
+    }
+}
+
 /// A panel of one feature layer (or any non-negative map) on a linear scale from 0 to `high`.
 pub fn value_panel(
     title: &str,

@@ -5,6 +5,7 @@
 
 #[cfg(feature = "plots")]
 pub mod figure;
+pub mod graph;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];

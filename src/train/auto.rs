@@ -36,6 +36,11 @@ const ITERATIONS_PER_FIT: f64 = 30.0;
 /// 1024² cells one-to-all in about 0.08 s).
 const SECONDS_PER_CELL: f64 = 1e-7;
 
+/// One-core seconds per edge of one loss-augmented route search (a one-to-all search of a
+/// road-like graph of 1 M nodes and 2.6 M edges takes about 0.1 s; a route search stops at
+/// its goal, so this is an upper estimate).
+const SECONDS_PER_EDGE: f64 = 4e-8;
+
 /// One-core seconds per transition and sweep of value iteration.
 const SECONDS_PER_TRANSITION_SWEEP: f64 = 4e-9;
 
@@ -147,6 +152,7 @@ pub(crate) enum LambdaPlan {
 pub fn held_out_units(dataset: &Dataset) -> (usize, &'static str) {
     match dataset {
         Dataset::Grid(g) => (g.maps.iter().map(|m| m.paths.len()).sum(), "paths"),
+        Dataset::Graph(g) => (g.graphs.iter().map(|r| r.routes.len()).sum(), "routes"),
         Dataset::Tabular(t) if t.examples.len() >= 2 => (t.examples.len(), "examples"),
         Dataset::Tabular(t) => (
             t.examples.first().map_or(0, |r| r.demos.len()),
@@ -158,7 +164,7 @@ pub fn held_out_units(dataset: &Dataset) -> (usize, &'static str) {
 /// Estimated one-core seconds of cross-validating `select` on `dataset`: folds × candidates
 /// × [`ITERATIONS_PER_FIT`] bundle iterations, each planning the training part of every
 /// fold (about (k−1)/k of the data) once; a grid plan costs [`SECONDS_PER_CELL`] per cell of
-/// its map, a tabular plan [`SECONDS_PER_TRANSITION_SWEEP`] per transition and sweep, with
+/// its map, a route [`SECONDS_PER_EDGE`] per edge of its graph, a tabular plan [`SECONDS_PER_TRANSITION_SWEEP`] per transition and sweep, with
 /// T sweeps on the T-step unrolled MDP and min(1/(1−γ), 1000) otherwise.
 pub fn selection_seconds(dataset: &Dataset, select: &SelectConfig, horizon: Option<usize>) -> f64 {
     let candidates = select.lambdas.len() * select.loss_scales.as_ref().map_or(1, Vec::len);
@@ -175,6 +181,11 @@ pub(crate) fn pass_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
             .maps
             .iter()
             .map(|m| (m.map.rows() * m.map.cols() * m.paths.len()) as f64 * SECONDS_PER_CELL)
+            .sum(),
+        Dataset::Graph(g) => g
+            .graphs
+            .iter()
+            .map(|r| (r.map.graph().n_edges() * r.routes.len()) as f64 * SECONDS_PER_EDGE)
             .sum(),
         Dataset::Tabular(t) => t
             .examples
@@ -212,7 +223,7 @@ fn auto_skip(dataset: &Dataset, config: &TrainConfig) -> Option<AutoSkip> {
     if !config.algorithm().is_mmp() {
         return Some(AutoSkip::Learner(config.algorithm()));
     }
-    if matches!(dataset, Dataset::Grid(g) if g.has_waypoints()) {
+    if dataset.has_waypoints() {
         return Some(AutoSkip::Waypoints);
     }
     if config.learner.start().is_some() {

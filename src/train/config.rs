@@ -3,6 +3,7 @@
 use super::{config_error, Dataset, LearnerParams, TrainError};
 use crate::learn::bundle::BundleParams;
 use crate::learn::Loss;
+use crate::model::ModelKind;
 
 pub use crate::learn::Algorithm;
 
@@ -130,8 +131,8 @@ impl TrainConfig {
     /// Checks every option against its range and against the learner and the data, before
     /// any work. An option that the chosen learner or data would ignore is an error.
     pub fn validate(&self, data: &Dataset) -> Result<(), TrainError> {
-        self.validate_for_kind(matches!(data, Dataset::Grid(_)))?;
-        let waypoints = matches!(data, Dataset::Grid(g) if g.has_waypoints());
+        self.validate_for_kind(data.kind())?;
+        let waypoints = data.has_waypoints();
         match (self.latent_rounds, waypoints) {
             (Some(0), _) => return Err(config_error("latent_rounds", "0: give at least 1")),
             (Some(_), false) => {
@@ -161,9 +162,11 @@ impl TrainConfig {
         Ok(())
     }
 
-    /// The checks of [`TrainConfig::validate`] that need only the kind of data (grid or
-    /// tabular), not the data itself.
-    pub fn validate_for_kind(&self, grid: bool) -> Result<(), TrainError> {
+    /// The checks of [`TrainConfig::validate`] that need only the kind of data (grid,
+    /// tabular or graph), not the data itself.
+    pub fn validate_for_kind(&self, kind: ModelKind) -> Result<(), TrainError> {
+        let grid = kind == ModelKind::Grid;
+        let graph = kind == ModelKind::Graph;
         self.learner.validate()?;
         let algo = self.algorithm();
         let name = algo.name();
@@ -195,6 +198,24 @@ impl TrainConfig {
                 "0: the horizon must be at least 1 step",
             ));
         }
+        if graph && self.horizon.is_some() {
+            return Err(config_error(
+                "horizon",
+                "applies to tabular and grid datasets, not to graphs (routes end at their goal)",
+            ));
+        }
+        if graph && matches!(algo, Algorithm::MaxEnt | Algorithm::Projection) {
+            return Err(config_error(
+                "algorithm",
+                format!("{name}: graph datasets train with bundle, subgradient, qp or learch"),
+            ));
+        }
+        if graph && matches!(self.loss, Some(Loss::Action | Loss::Smoothed { .. })) {
+            return Err(config_error(
+                "loss",
+                "graph datasets take the state loss (Hamming over edges, DESIGN §2b)",
+            ));
+        }
         if grid && self.horizon.is_some() && algo != Algorithm::MaxEnt {
             return Err(config_error(
                 "horizon",
@@ -205,6 +226,7 @@ impl TrainConfig {
             return Err(config_error("threads", "0: give at least 1 worker thread"));
         }
         match (grid, self.loss) {
+            _ if graph => {}
             (true, Some(Loss::Action)) => {
                 return Err(config_error(
                     "loss",

@@ -1,4 +1,4 @@
-//! Reading a dataset file of either kind, told apart by its `format` field.
+//! Reading a dataset file of any kind, told apart by its `format` field.
 
 use super::Dataset;
 use crate::io::IoError;
@@ -17,26 +17,34 @@ pub(crate) fn read_tagged(path: &Path) -> Result<(Vec<u8>, ModelKind), IoError> 
     let format = match v.get("format").and_then(|f| f.as_str()) {
         Some("mmp-grid/1") => ModelKind::Grid,
         Some("mmp-tabular/1") => ModelKind::Tabular,
+        Some("mmp-graph/1") => ModelKind::Graph,
         Some(other) => {
             return Err(invalid(format!(
-                "unknown format \"{other}\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")"
+                "unknown format \"{other}\" (expected \"mmp-grid/1\", \"mmp-tabular/1\" or \"mmp-graph/1\")"
             )))
         }
         None => {
             return Err(invalid(
-                "missing field \"format\" (expected \"mmp-grid/1\" or \"mmp-tabular/1\")".into(),
+                "missing field \"format\" (expected \"mmp-grid/1\", \"mmp-tabular/1\" or \"mmp-graph/1\")".into(),
             ))
         }
     };
     Ok((bytes, format))
 }
 
-/// Reads a grid manifest (`mmp-grid/1`) or a tabular dataset (`mmp-tabular/1`), told apart
-/// by their `format` field.
+/// The kind of dataset a file holds, by its `format` field (the file is read and parsed as
+/// JSON, its arrays are not): with its bytes.
+pub fn read_format(path: &Path) -> Result<(Vec<u8>, ModelKind), IoError> {
+    read_tagged(path)
+}
+
+/// Reads a grid manifest (`mmp-grid/1`), a tabular dataset (`mmp-tabular/1`) or a graph
+/// manifest (`mmp-graph/1`), told apart by their `format` field.
 pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {
     let (bytes, format) = read_tagged(path)?;
     Ok(match format {
         ModelKind::Grid => Dataset::Grid(crate::io::grid::parse_grid(&bytes, path)?),
         ModelKind::Tabular => Dataset::Tabular(crate::io::tabular::parse_tabular(&bytes, path)?),
+        ModelKind::Graph => Dataset::Graph(crate::io::graph::parse_graph_dataset(&bytes, path)?),
     })
 }

@@ -26,6 +26,16 @@ pub enum TrainError {
         /// What went wrong.
         message: String,
     },
+    /// A learner's failure on one route of a graph dataset.
+    #[error("graphs[{graph}].routes[{route}]: {message}")]
+    Route {
+        /// The graph, in manifest order.
+        graph: usize,
+        /// The route of that graph.
+        route: usize,
+        /// What went wrong.
+        message: String,
+    },
     #[error(transparent)]
     /// A learner's failure that no example of the dataset is to blame for.
     Learn(#[from] LearnError),

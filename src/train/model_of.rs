@@ -2,7 +2,7 @@
 //! (weights, loss, report) and errors located in the dataset.
 
 use super::{Checkpoint, Fitted, FittedCost, LearnerSnapshot, TrainConfig, TrainError};
-use crate::data::GridDataset;
+use crate::data::{Dataset, GraphDataset, GridDataset};
 use crate::learn::{Demo, GridLoss, LearnError, Loss, LossKind, PolicyGap, TabularExample};
 use crate::model::{CostModel, LossSpec, Model, ModelKind, Origin};
 
@@ -59,6 +59,34 @@ pub(crate) fn tabular_feature_names(d: usize) -> Vec<String> {
 /// A learner's per-example error on a grid dataset, located as `maps[k].paths[p]`.
 pub(crate) fn locate(ds: &GridDataset, e: LearnError) -> TrainError {
     locate_with(e, |i| ds.example_origin(i))
+}
+
+/// A learner's per-example error on a graph dataset, located as `graphs[k].routes[p]`.
+pub(crate) fn locate_route(ds: &GraphDataset, e: LearnError) -> TrainError {
+    let (example, message) = match &e {
+        LearnError::Example { example, message } => (*example, message.clone()),
+        LearnError::Plan { example, source } => (*example, format!("planning failed: {source}")),
+        _ => return e.into(),
+    };
+    match ds.example_origin(example) {
+        // construction errors already name their route
+        Some(_) if message.starts_with("graphs[") => e.into(),
+        Some((graph, route)) => TrainError::Route {
+            graph,
+            route,
+            message,
+        },
+        None => e.into(),
+    }
+}
+
+/// A learner's error located in `dataset` where it is to blame on one example.
+pub(crate) fn locate_in(dataset: &Dataset, e: LearnError) -> TrainError {
+    match dataset {
+        Dataset::Grid(ds) => locate(ds, e),
+        Dataset::Graph(ds) => locate_route(ds, e),
+        Dataset::Tabular(_) => e.into(),
+    }
 }
 
 /// A per-example learner error as `maps[k].paths[p]` where `origin(example)` knows the map

@@ -26,10 +26,11 @@ use crate::data::{GridDataset, TabularDataset};
 use crate::io::IoError;
 use crate::learn::subgradient::Mode;
 use crate::learn::{
-    Augmented, Bounds, Demo, GridExample, LearnError, LossKind, MarginExample, MaxOracle,
-    PolicyGap, TabularExample, POSITIVITY_EPSILON,
+    Augmented, Bounds, Demo, GraphExample, GridExample, LearnError, LossKind, MarginExample,
+    MaxOracle, PolicyGap, TabularExample, POSITIVITY_EPSILON,
 };
 use crate::learn::{Observer, StopReason};
+use crate::model::LossSpec;
 use crate::model::{Model, ModelKind};
 use std::cell::RefCell;
 use std::ops::Range;
@@ -56,16 +57,27 @@ impl DatasetHeader {
                 tabular_loss: Some((t.loss, t.loss_scale)),
                 waypoints: false,
             },
+            Dataset::Graph(g) => DatasetHeader {
+                kind: ModelKind::Graph,
+                feature_names: g.feature_names.clone(),
+                connectivity: None,
+                examples_per_part: g.graphs.iter().map(|r| r.routes.len()).collect(),
+                tabular_loss: None,
+                waypoints: g.has_waypoints(),
+            },
         }
     }
 
     /// The header of a dataset file: a grid manifest's JSON alone (its arrays are left to
-    /// the shards), or a whole tabular file.
+    /// the shards), or a whole tabular file or graph dataset (its arrays read and checked).
     pub fn read(path: &Path) -> Result<Self, IoError> {
         let (bytes, format) = read_tagged(path)?;
         Ok(match format {
             ModelKind::Grid => crate::io::grid::parse_grid_header(&bytes, path)?,
             ModelKind::Tabular => Self::of(&Dataset::Tabular(crate::io::tabular::parse_tabular(
+                &bytes, path,
+            )?)),
+            ModelKind::Graph => Self::of(&Dataset::Graph(crate::io::graph::parse_graph_dataset(
                 &bytes, path,
             )?)),
         })
@@ -93,6 +105,7 @@ fn waypoints_refused() -> TrainError {
 #[derive(Debug)]
 enum ShardExamples {
     Grid(Vec<GridExample>),
+    Graph(Vec<GraphExample>),
     Tabular {
         /// What the learner trains on (the unrolled MDPs when the config has a horizon).
         train: Vec<TabularExample>,
@@ -106,7 +119,8 @@ enum ShardExamples {
 /// for `config`: they plan to the same numbers.
 #[derive(Debug)]
 pub struct Shard {
-    /// Grid: (map, path) of each example, maps numbered in the whole dataset.
+    /// Grid: (map, path) of each example, maps numbered in the whole dataset; graph: (graph,
+    /// route).
     origins: Vec<(usize, usize)>,
     /// Index of the shard's first example in the whole dataset.
     first_example: usize,
@@ -125,6 +139,7 @@ impl Shard {
         let parts_held = match part {
             Dataset::Grid(g) => g.maps.len(),
             Dataset::Tabular(t) => t.examples.len(),
+            Dataset::Graph(g) => g.graphs.len(),
         };
         if parts.len() != parts_held {
             return Err(super::config_error(
@@ -137,13 +152,27 @@ impl Shard {
                 ),
             ));
         }
-        if matches!(part, Dataset::Grid(g) if g.has_waypoints()) {
+        if part.has_waypoints() {
             return Err(waypoints_refused());
         }
         let (origins, examples) = match part {
             Dataset::Grid(g) => (
                 grid_origins(g, parts.start),
                 ShardExamples::Grid(grid_examples(g, parts.start, config)?),
+            ),
+            Dataset::Graph(g) => (
+                g.graphs
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(k, r)| (0..r.routes.len()).map(move |p| (parts.start + k, p)))
+                    .collect(),
+                ShardExamples::Graph(
+                    match g.examples_part(parts.start, config.loss_scale.unwrap_or(1.0)) {
+                        Ok(e) => e,
+                        Err(LearnError::NoExamples) => Vec::new(),
+                        Err(e) => return Err(shift_example(e, first_example).into()),
+                    },
+                ),
             ),
             Dataset::Tabular(t) => {
                 let shift = |e: LearnError| shift_example(e, first_example);
@@ -196,6 +225,23 @@ impl Shard {
                         .map_err(|e| IoError::invalid(path, "examples", e.to_string()))?,
                 )
             }
+            ModelKind::Graph => {
+                let mut g = crate::io::graph::parse_graph_dataset(&bytes, path)?;
+                if parts.start >= parts.end || parts.end > g.graphs.len() {
+                    return Err(super::config_error(
+                        "parts",
+                        format!(
+                            "{}..{} is not a non-empty range of the {} graphs",
+                            parts.start,
+                            parts.end,
+                            g.graphs.len()
+                        ),
+                    ));
+                }
+                g.graphs.truncate(parts.end);
+                g.graphs.drain(..parts.start);
+                Dataset::Graph(g)
+            }
         };
         Self::new(&part, parts, first_example, config)
     }
@@ -204,6 +250,7 @@ impl Shard {
     pub fn n_examples(&self) -> usize {
         match &self.examples {
             ShardExamples::Grid(e) => e.len(),
+            ShardExamples::Graph(e) => e.len(),
             ShardExamples::Tabular { train, .. } => train.len(),
         }
     }
@@ -221,6 +268,7 @@ impl Shard {
     fn map_examples<T>(&self, f: impl Fn(&dyn MarginExample) -> T) -> Vec<T> {
         match &self.examples {
             ShardExamples::Grid(e) => e.iter().map(|x| f(x)).collect(),
+            ShardExamples::Graph(e) => e.iter().map(|x| f(x)).collect(),
             ShardExamples::Tabular { train, .. } => train.iter().map(|x| f(x)).collect(),
         }
     }
@@ -231,6 +279,7 @@ impl Shard {
     pub fn plan(&self, w: &[f64]) -> Result<Vec<Augmented>, TrainError> {
         let result = match &self.examples {
             ShardExamples::Grid(e) => e.as_slice().plan_all(w, true),
+            ShardExamples::Graph(e) => e.as_slice().plan_all(w, true),
             ShardExamples::Tabular { train, .. } => train.as_slice().plan_all(w, true),
         };
         result.map_err(|e| self.locate(e))
@@ -240,7 +289,7 @@ impl Shard {
     /// under `model` (an empty list for grid shards).
     pub fn policy_gaps(&self, model: &Model) -> Result<Vec<PolicyGap>, TrainError> {
         match &self.examples {
-            ShardExamples::Grid(_) => Ok(Vec::new()),
+            ShardExamples::Grid(_) | ShardExamples::Graph(_) => Ok(Vec::new()),
             ShardExamples::Tabular {
                 original, demos, ..
             } => {
@@ -258,6 +307,15 @@ impl Shard {
         }
         match locate_with(e, |i| self.origins.get(i).copied()) {
             TrainError::Learn(e) => shift_example(e, self.first_example).into(),
+            TrainError::Path { map, path, message }
+                if matches!(self.examples, ShardExamples::Graph(_)) =>
+            {
+                TrainError::Route {
+                    graph: map,
+                    route: path,
+                    message,
+                }
+            }
             located => located,
         }
     }
@@ -394,7 +452,7 @@ impl TrainConfig {
     /// The checks of [`TrainConfig::validate`] for data of `kind`, and the learners a remote
     /// run supports: bundle, or subgradient in batch mode; no selection.
     pub fn validate_remote(&self, kind: ModelKind) -> Result<(), TrainError> {
-        self.validate_for_kind(kind == ModelKind::Grid)?;
+        self.validate_for_kind(kind)?;
         let bad = |option, message: String| Err(super::config_error(option, message));
         if !self.learner.resumable() {
             return Err(super::learner::not_planned(self.algorithm().name()));
@@ -443,6 +501,17 @@ pub fn train_remote(
     }
     let start = Instant::now();
     let (bounds, spec) = match header.kind {
+        ModelKind::Graph => (
+            Bounds::positive_costs(
+                header.feature_names.len() + 1,
+                config.loss_scale.unwrap_or(1.0),
+                POSITIVITY_EPSILON,
+            ),
+            LossSpec {
+                loss: Some(crate::learn::Loss::State),
+                scale: config.loss_scale.unwrap_or(1.0),
+            },
+        ),
         ModelKind::Grid => (
             Bounds::positive_costs(
                 header.feature_names.len() + 1,
@@ -495,6 +564,7 @@ pub fn train_remote(
     model.training.examples = Some(n);
     match header.kind {
         ModelKind::Grid => model.training.maps = Some(header.n_parts()),
+        ModelKind::Graph => model.training.graphs = Some(header.n_parts()),
         ModelKind::Tabular => {
             model.training.horizon = config.horizon.map(crate::report::HorizonReport::Steps);
             model.training.expert_policy_gap = Some(oracle.policy_gaps(&model)?);

@@ -103,6 +103,14 @@ pub fn train_from(
         ck.check_config(config)?;
     }
     let run = move || -> Result<Trained, TrainError> {
+        if let Dataset::Graph(g) = dataset {
+            if g.has_waypoints() {
+                return Err(config_error(
+                    "algorithm",
+                    "waypoint routes on graphs are not trained yet: give the routes as node or edge sequences",
+                ));
+            }
+        }
         if let Dataset::Grid(g) = dataset {
             if g.has_waypoints() {
                 if checkpoint.is_some() {
@@ -154,6 +162,9 @@ pub fn train_from(
                 config.horizon,
                 observer,
             )?,
+            Dataset::Graph(ds) => params
+                .select_graph_observed(ds, observer)
+                .map_err(|e| locate_route(ds, e))?,
         };
         let chosen = selection.chosen();
         let final_config = TrainConfig {
@@ -192,10 +203,9 @@ fn train_learch(
     let started = std::time::Instant::now();
     let (trees, step, choice) = match o.iterations {
         Some(n) => (n, o.step, super::TreesChoice::Given),
-        None => super::trees::choose(dataset, config, o, observer).map_err(|e| match dataset {
-            Dataset::Grid(ds) => locate(ds, e),
-            Dataset::Tabular(_) => e.into(),
-        })?,
+        None => {
+            super::trees::choose(dataset, config, o, observer).map_err(|e| locate_in(dataset, e))?
+        }
     };
     let mut chosen = o.clone();
     chosen.iterations = Some(trees);
@@ -267,6 +277,39 @@ pub(crate) fn train_checked(
             );
             model.training.examples = Some(examples.len());
             model.training.maps = Some(ds.maps.len());
+            (model, stop)
+        }
+        Dataset::Graph(ds) => {
+            let scale = c.loss_scale.unwrap_or(1.0);
+            let examples = ds.examples(scale).map_err(|e| locate_route(ds, e))?;
+            let bounds = ds.bounds(scale, POSITIVITY_EPSILON);
+            let problem = Problem {
+                examples: Examples::Graph(&examples),
+                bounds: &bounds,
+                horizon: c.horizon,
+            };
+            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
+            let fitted = learner
+                .fit_from(problem, resume, &mut rec)
+                .map_err(|e| match e {
+                    TrainError::Learn(l) => locate_route(ds, l),
+                    e => e,
+                })?;
+            let spec = LossSpec {
+                loss: Some(crate::learn::Loss::State),
+                scale,
+            };
+            let stop = fitted.report.stop;
+            let mut model = fitted_model(
+                c,
+                ModelKind::Graph,
+                ds.feature_names.clone(),
+                fitted,
+                spec,
+                None,
+            );
+            model.training.examples = Some(examples.len());
+            model.training.graphs = Some(ds.graphs.len());
             (model, stop)
         }
         Dataset::Tabular(ds) => {

@@ -141,7 +141,7 @@ fn skip(dataset: &Dataset, config: &TrainConfig, o: &LearchOptions) -> Option<Au
         // the log-linear variant moves θ every iteration: its prefixes are not its fits
         return Some(AutoSkip::Learner(crate::train::Algorithm::Learch));
     }
-    if matches!(dataset, Dataset::Grid(g) if g.has_waypoints()) {
+    if dataset.has_waypoints() {
         return Some(AutoSkip::Waypoints);
     }
     let (units, what) = super::held_out_units(dataset);
@@ -200,6 +200,11 @@ pub(crate) fn choose(
             let (u, h) = select::tabular_units(t);
             (u, h, TABULAR_TREES_METRIC)
         }
+        Dataset::Graph(g) => (
+            select::graph_units(g),
+            HeldOut::Examples,
+            select::GRAPH_METRIC,
+        ),
     };
     let folds = FOLDS.min(units);
     let mut fold_scores = vec![Vec::with_capacity(folds); settings.len()];
@@ -220,6 +225,21 @@ pub(crate) fn choose(
                         .map(|&t| {
                             let m = prefix(&fit.model, t);
                             select::grid_score(&test, &|map: &GridMap| m.cost_map(map))
+                        })
+                        .collect::<Result<_, _>>()?
+                }
+                Dataset::Graph(g) => {
+                    let (train, test) = select::graph_fold(g, &mask);
+                    let ex = train.examples(config.loss_scale.unwrap_or(1.0))?;
+                    let fit = params(o.margin, step).fit_graph_observed(&ex, &mut poll)?;
+                    stopped(&fit.history, max, &mut poll)?;
+                    TREE_CANDIDATES
+                        .iter()
+                        .map(|&t| {
+                            let m = prefix(&fit.model, t);
+                            select::graph_score(&test, &|g: &crate::learn::GraphMap| {
+                                m.edge_costs(g)
+                            })
                         })
                         .collect::<Result<_, _>>()?
                 }

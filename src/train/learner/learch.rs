@@ -88,6 +88,10 @@ impl Fit for LearchOptions {
                 )?;
                 (params(0.0).fit_tabular_observed(e, observer)?, None)
             }
+            Examples::Graph(e) => (
+                params(self.margin).fit_graph_observed(e, observer)?,
+                Some(self.margin),
+            ),
             Examples::Planned(_) => return Err(not_planned("learch")),
         };
         Ok(Fitted {

@@ -115,6 +115,10 @@ impl Fit for MaxEntOptions {
                     cost: FittedCost::Linear(fit.weights),
                 })
             }
+            Examples::Graph(_) => Err(crate::train::config_error(
+                "algorithm",
+                "maxent: graph datasets train with bundle, subgradient, qp or learch (MaxEnt on graphs is not built yet)",
+            )),
             Examples::Planned(_) => Err(not_planned("maxent")),
         }
     }

@@ -33,7 +33,7 @@ use super::TrainError;
 use crate::learn::bundle::BundleState;
 use crate::learn::learch::LearchModel;
 use crate::learn::{
-    Algorithm, Bounds, GridExample, LearnerState, MaxOracle, Observer, TabularExample,
+    Algorithm, Bounds, GraphExample, GridExample, LearnerState, MaxOracle, Observer, TabularExample,
 };
 use serde::{Deserialize, Serialize};
 
@@ -226,6 +226,8 @@ pub enum Examples<'a> {
     Grid(&'a [GridExample]),
     /// Tabular examples (weights: the reward's), over all weights.
     Tabular(&'a [TabularExample]),
+    /// Routes on graphs (weights: bias first), over the positive-cost box.
+    Graph(&'a [GraphExample]),
     /// Examples planned elsewhere (the distributed trainer's shards): the learners whose
     /// data enter only through loss-augmented planning (bundle, batch subgradient).
     Planned(&'a dyn MaxOracle),
@@ -237,6 +239,7 @@ impl<'a> Examples<'a> {
         match self {
             Examples::Grid(e) => e,
             Examples::Tabular(e) => e,
+            Examples::Graph(e) => e,
             Examples::Planned(o) => *o,
         }
     }

@@ -53,6 +53,10 @@ impl Fit for ProjectionOptions {
                 "algorithm",
                 "projection: grid datasets train with bundle, subgradient, qp, maxent or learch (the projection method takes tabular datasets)",
             )),
+            Examples::Graph(_) => return Err(crate::train::config_error(
+                "algorithm",
+                "projection: graph datasets train with bundle, subgradient, qp or learch (the projection method takes tabular datasets)",
+            )),
             Examples::Planned(_) => return Err(not_planned("projection")),
         };
         require_free(problem.bounds, "the projection method")?;

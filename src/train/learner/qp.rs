@@ -71,6 +71,14 @@ impl Fit for QpOptions {
                     .collect::<Result<_, _>>()?;
                 &converted
             }
+            Examples::Graph(g) => {
+                converted = g
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| e.to_tabular().map_err(|e| e.at(i)))
+                    .collect::<Result<_, _>>()?;
+                &converted
+            }
             Examples::Planned(_) => return Err(not_planned("qp")),
         };
         let fit = self

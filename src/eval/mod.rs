@@ -1,7 +1,14 @@
-//! How well a cost model reproduces demonstrations on grid maps (DESIGN §4): each
+//! How well a cost model reproduces demonstrations on grid maps (DESIGN §4; routes on graphs:
+//! [`evaluate_routes`]): each
 //! expert path's start → goal is planned under the model's cost map and compared with the
 //! expert's path — the true-cost ratio (1 is perfect), the fraction of expert cells missed,
 //! the cell overlap. Below model selection ([`crate::select`]) and every application.
+
+mod graph;
+
+pub use graph::{
+    evaluate_routes, summarise_routes, RouteEval, RouteEvalError, RouteSummary, MATCH_OVERLAP,
+};
 
 use crate::data::GridDataset;
 use crate::learn::GridMap;
