@@ -40,6 +40,7 @@ __all__ = [
     "read_dataset",
     "train",
     "plan",
+    "shortest_route",
     "solve",
     "generate_nav",
     "generate_graph",
@@ -828,6 +829,26 @@ def generate_graph(
         _c.integer(test_routes, "test_routes"), _c.integer(seed, "seed"),
     )
     return GraphDataset._wrap(train_), GraphDataset._wrap(test_)
+
+
+def shortest_route(
+    edges: Any,
+    costs: Any,
+    start: int,
+    goal: int,
+    n_nodes: Optional[int] = None,
+) -> Tuple[np.ndarray, np.ndarray, float]:
+    """The cheapest route on a directed graph (``edges``: ``(E, 2)`` from-node, to-node ids;
+    ``costs``: ``(E,)``, > 0, +inf impassable; ``n_nodes`` default the largest id + 1) from
+    node ``start`` to node ``goal`` by Dijkstra: ``(nodes, edges, cost)``, the route's
+    nodes and edge indices as int64 arrays. No route raises ``ValueError``."""
+    return _mmp.shortest_route(
+        _c.array(edges, "edges", "int64", (2,), "(E, 2) node ids"),
+        _c.array(costs, "costs", "float64", (1,), "(E,) costs"),
+        _c.integer(start, "start"),
+        _c.integer(goal, "goal"),
+        _c.integer(n_nodes, "n_nodes", allow_none=True),
+    )
 
 
 def plan(

@@ -449,8 +449,9 @@ pub(crate) fn graph_map(
     let e = edges.as_array();
     if e.ncols() != 2 {
         return Err(value_error(format!(
-            "{what}.edges: expected shape (E, 2), from-node and to-node; got {:?}",
-            e.shape()
+            "{what}.edges: expected shape (E, 2), from-node and to-node; got ({}, {})",
+            e.nrows(),
+            e.ncols()
         )));
     }
     let mut pairs = Vec::with_capacity(e.nrows());
@@ -470,8 +471,9 @@ pub(crate) fn graph_map(
         let c = c.as_array();
         if c.shape() != [n, 2] {
             return Err(value_error(format!(
-                "{what}.coords: shape {:?}, expected ({n}, 2): one (x, y) per node",
-                c.shape()
+                "{what}.coords: shape ({}, {}), expected ({n}, 2): one (x, y) per node",
+                c.nrows(),
+                c.ncols()
             )));
         }
         let xy = c.rows().into_iter().map(|r| [r[0], r[1]]).collect();
@@ -482,8 +484,9 @@ pub(crate) fn graph_map(
     let f = features.as_array();
     if f.shape() != [pairs.len(), dim] {
         return Err(value_error(format!(
-            "{what}.features: shape {:?}, expected ({}, {dim}): one row of the {dim} features per edge",
-            f.shape(),
+            "{what}.features: shape ({}, {}), expected ({}, {dim}): one row of the {dim} features per edge",
+            f.nrows(),
+            f.ncols(),
             pairs.len()
         )));
     }

@@ -49,6 +49,54 @@ impl PyModel {
         Ok(PyModel { inner: m })
     }
 
+    /// A hand-written linear model (DESIGN §3's minimum): `kind` "grid" or "graph" (cost
+    /// bias + weights·φ) or "tabular" (reward weights·f, bias 0), one weight per name.
+    #[staticmethod]
+    #[pyo3(signature = (kind, feature_names, weights, bias=0.0))]
+    fn linear(
+        kind: &str,
+        feature_names: Vec<String>,
+        weights: Vec<f64>,
+        bias: f64,
+    ) -> PyResult<Self> {
+        let kind: ModelKind = kind
+            .parse()
+            .map_err(|e| value_error(format!("kind: {e}")))?;
+        if weights.len() != feature_names.len() {
+            return Err(value_error(format!(
+                "weights: {} weights for {} feature names",
+                weights.len(),
+                feature_names.len()
+            )));
+        }
+        if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
+            return Err(value_error(format!(
+                "weights[{i}]: {} is not finite",
+                weights[i]
+            )));
+        }
+        if !bias.is_finite() || (kind == ModelKind::Tabular && bias != 0.0) {
+            return Err(value_error(format!(
+                "bias: {bias}: must be finite (and 0 for a tabular model)"
+            )));
+        }
+        let theta: Vec<f64> = match kind {
+            ModelKind::Tabular => weights,
+            _ => std::iter::once(bias).chain(weights).collect(),
+        };
+        Ok(PyModel {
+            inner: Model::linear(
+                kind,
+                feature_names,
+                &theta,
+                mmp::model::Origin::Untrained,
+                f64::NAN,
+                None,
+                Default::default(),
+            ),
+        })
+    }
+
     /// Pickles as its JSON text (numbers round-trip exactly).
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
         let json = serde_json::to_string(&self.inner).map_err(value_error)?;

@@ -53,6 +53,57 @@ pub(crate) fn plan<'py>(
     Ok((cells_array(py, &path.cells), path.cost))
 }
 
+/// The cheapest route on a directed graph of `n_nodes` nodes (default: the largest id + 1)
+/// with (E, 2) `edges` and their `costs` (> 0, +inf impassable), from node `start` to node
+/// `goal`: (nodes, edges, cost), Dijkstra.
+#[pyfunction]
+#[pyo3(signature = (edges, costs, start, goal, n_nodes=None))]
+pub(crate) fn shortest_route<'py>(
+    py: Python<'py>,
+    edges: PyReadonlyArray2<'py, i64>,
+    costs: PyReadonlyArray1<'py, f64>,
+    start: usize,
+    goal: usize,
+    n_nodes: Option<usize>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, f64)> {
+    let e = edges.as_array();
+    if e.ncols() != 2 {
+        return Err(value_error(format!(
+            "edges: expected shape (E, 2), got {:?}",
+            e.shape()
+        )));
+    }
+    let mut pairs = Vec::with_capacity(e.nrows());
+    for (i, r) in e.rows().into_iter().enumerate() {
+        if r[0] < 0 || r[1] < 0 {
+            return Err(value_error(format!(
+                "edges[{i}]: node ids must be ≥ 0, got ({}, {})",
+                r[0], r[1]
+            )));
+        }
+        pairs.push((r[0] as usize, r[1] as usize));
+    }
+    let n = n_nodes.unwrap_or_else(|| pairs.iter().map(|&(u, v)| u.max(v) + 1).max().unwrap_or(0));
+    let graph = mmp::plan::Graph::new(n, &pairs).map_err(|e| value_error(format!("edges: {e}")))?;
+    let costs = costs.as_array().to_vec();
+    let route = py
+        .detach(|| {
+            mmp::plan::GraphPlanner::new(&graph).shortest_path(
+                &costs,
+                start,
+                goal,
+                &mut mmp::plan::GraphSearch::default(),
+            )
+        })
+        .map_err(value_error)?;
+    let as_i64 = |v: &[usize]| v.iter().map(|&x| x as i64).collect::<Vec<_>>();
+    Ok((
+        as_i64(&route.nodes).into_pyarray(py).into_any(),
+        as_i64(&route.edges).into_pyarray(py).into_any(),
+        route.cost,
+    ))
+}
+
 /// Optimal values and a greedy policy of a tabular MDP by value iteration. `transitions`
 /// are (s, a, s', p) rows; `reward` has one entry per (s, a) in an (S, A) array; terminal
 /// states have value 0 and policy −1.

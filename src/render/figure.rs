@@ -444,7 +444,7 @@ pub fn graph_panel(
             coords,
             nodes,
             *colour,
-            3.0 + 2.0 * k as f64,
+            3.0 + 4.0 * k as f64,
             k == 0,
         );
     }
