@@ -149,6 +149,19 @@ pub struct GraphExample {
 
 thread_local! {
     static SCRATCH: RefCell<(Vec<f64>, GraphSearch)> = RefCell::new((Vec::new(), GraphSearch::default()));
+    /// The edge costs c = θ·(1, φ) of the last (graph, θ) this thread planned on: the
+    /// examples of one learner iteration share them (one pass over the edges per graph and
+    /// thread rather than per route).
+    static BASE: RefCell<BaseCosts> = RefCell::new(BaseCosts::default());
+}
+
+#[derive(Default)]
+struct BaseCosts {
+    /// The graph (weakly: the cache does not keep a graph's data alive, and while the weak
+    /// reference lives its allocation cannot be reused by another graph).
+    map: std::sync::Weak<GraphMap>,
+    theta: Vec<f64>,
+    costs: Vec<f64>,
 }
 
 impl GraphExample {
@@ -259,14 +272,26 @@ impl GraphExample {
     pub fn plan_route(&self, theta: &[f64], with_loss: bool) -> Result<Vec<usize>, LearnError> {
         SCRATCH.with(|s| {
             let (cost, ws) = &mut *s.borrow_mut();
-            self.map.edge_costs_into(theta, cost);
-            if with_loss && self.loss_scale > 0.0 {
-                // c − ℓ off the route: every edge, then the route's own edges back to c
-                cost.iter_mut().for_each(|c| *c -= self.loss_scale);
-                for &e in &self.on_route {
-                    cost[e] = self.map.edge_cost(theta, e);
+            BASE.with(|b| {
+                let b = &mut *b.borrow_mut();
+                let same = b.map.upgrade().is_some_and(|m| Arc::ptr_eq(&m, &self.map));
+                if !same || b.theta != theta {
+                    self.map.edge_costs_into(theta, &mut b.costs);
+                    b.map = Arc::downgrade(&self.map);
+                    b.theta.clear();
+                    b.theta.extend_from_slice(theta);
                 }
-            }
+                cost.clear();
+                if with_loss && self.loss_scale > 0.0 {
+                    // c − ℓ off the route: every edge, then the route's own edges back to c
+                    cost.extend(b.costs.iter().map(|c| c - self.loss_scale));
+                    for &e in &self.on_route {
+                        cost[e] = b.costs[e];
+                    }
+                } else {
+                    cost.extend_from_slice(&b.costs);
+                }
+            });
             GraphPlanner::new(&self.map.graph)
                 .shortest_path(cost, self.start, self.goal, ws)
                 .map(|p| p.edges)

@@ -54,6 +54,8 @@ pub struct Graph {
     /// `out[offsets[u]..offsets[u + 1]]` are node u's out-edges.
     offsets: Vec<u32>,
     out: Vec<u32>,
+    /// `out_heads[i]` = the head of edge `out[i]`: the search reads heads in row order.
+    out_heads: Vec<u32>,
     coords: Option<Vec<[f64; 2]>>,
 }
 
@@ -89,12 +91,14 @@ impl Graph {
             out[next[u] as usize] = e as u32;
             next[u] += 1;
         }
+        let out_heads = out.iter().map(|&e| edges[e as usize].1 as u32).collect();
         Ok(Graph {
             n_nodes,
             tails: edges.iter().map(|&(u, _)| u as u32).collect(),
             heads: edges.iter().map(|&(_, v)| v as u32).collect(),
             offsets,
             out,
+            out_heads,
             coords: None,
         })
     }
@@ -167,6 +171,9 @@ pub struct GraphSearch {
     generation: u32,
     heap: RadixHeap,
     buckets: BucketQueue,
+    /// The search's edge costs in row order (`row_cost[i]` = cost of edge `out[i]`), so that
+    /// relaxing a node's out-edges reads two sequential runs.
+    row_cost: Vec<f64>,
 }
 
 /// A node's label in one search (16 bytes: one cache access per node).
@@ -431,6 +438,9 @@ impl<'g> GraphPlanner<'g> {
     ) {
         let g = self.graph;
         ws.reset(g.n_nodes());
+        let mut row_cost = std::mem::take(&mut ws.row_cost);
+        row_cost.clear();
+        row_cost.extend(g.out.iter().map(|&e| costs[e as usize]));
         let (reached, settled) = (ws.generation, ws.generation + 1);
         ws.labels[start] = Label {
             dist: 0.0,
@@ -448,13 +458,12 @@ impl<'g> GraphPlanner<'g> {
             label.stamp = settled;
             let du = label.dist;
             if Some(u) == goal {
+                ws.row_cost = row_cost;
                 return;
             }
             let (lo, hi) = (g.offsets[u] as usize, g.offsets[u + 1] as usize);
-            for &e in &g.out[lo..hi] {
-                let e = e as usize;
-                let c = costs[e];
-                let v = g.heads[e] as usize;
+            for i in lo..hi {
+                let (c, v) = (row_cost[i], g.out_heads[i] as usize);
                 let dv = du + c;
                 let l = &mut ws.labels[v];
                 let known = l.stamp == reached;
@@ -462,13 +471,14 @@ impl<'g> GraphPlanner<'g> {
                 if (known && dv < l.dist) || (!known && l.stamp != settled && dv < f64::INFINITY) {
                     *l = Label {
                         dist: dv,
-                        parent: e as u32,
+                        parent: g.out[i],
                         stamp: reached,
                     };
                     queue.push(key(dv, v), v as u32);
                 }
             }
         }
+        ws.row_cost = row_cost;
     }
 }
 

@@ -151,19 +151,24 @@ impl MonotoneQueue for RadixHeap {
 #[derive(Debug, Clone, Default)]
 pub struct BucketQueue {
     buckets: Vec<Vec<u32>>,
+    /// The ring's length − 1 (a power of two − 1: a bucket is `key & mask`).
+    mask: u64,
     current: u64,
     len: usize,
 }
 
 impl BucketQueue {
-    /// Empties the queue and sizes the ring to `span` buckets (allocations are kept).
+    /// Empties the queue and sizes the ring to at least `span` buckets (the next power of
+    /// two; allocations are kept).
     pub fn reset(&mut self, span: usize) {
+        let span = span.max(1).next_power_of_two();
         for b in &mut self.buckets {
             b.clear();
         }
         if self.buckets.len() != span {
             self.buckets.resize_with(span, Vec::new);
         }
+        self.mask = span as u64 - 1;
         self.current = 0;
         self.len = 0;
     }
@@ -172,9 +177,8 @@ impl BucketQueue {
 impl MonotoneQueue for BucketQueue {
     #[inline]
     fn push(&mut self, key: u64, value: u32) {
-        debug_assert!(key >= self.current && key < self.current + self.buckets.len() as u64);
-        let span = self.buckets.len() as u64;
-        self.buckets[(key % span) as usize].push(value);
+        debug_assert!(key >= self.current && key <= self.current + self.mask);
+        self.buckets[(key & self.mask) as usize].push(value);
         self.len += 1;
     }
     #[inline]
@@ -182,9 +186,8 @@ impl MonotoneQueue for BucketQueue {
         if self.len == 0 {
             return None;
         }
-        let span = self.buckets.len() as u64;
         loop {
-            let b = &mut self.buckets[(self.current % span) as usize];
+            let b = &mut self.buckets[(self.current & self.mask) as usize];
             if let Some(v) = b.pop() {
                 self.len -= 1;
                 return Some((self.current, v));

@@ -1,0 +1,63 @@
+"""One-to-all Dijkstra of SciPy (`scipy.sparse.csgraph.dijkstra`) and edsger (`Dijkstra`,
+Cython, 4-ary heap) on a graph dataset's first graph (an `mmp gen graph` network, or any
+mmp-graph/1 manifest), the edge costs those of a model file (default: the `time_min`
+feature + 0.01), from node 0; the graph is built before the clock starts. Prints the best
+of 5 per peer and d[goal] of the farthest node for the agreement check against
+`cargo bench --bench graphs`.
+
+Run: python bench/peers/graph_roads.py MANIFEST [MODEL.json]   (needs numpy, scipy, edsger)
+"""
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+manifest = sys.argv[1]
+root = os.path.dirname(manifest)
+m = json.load(open(manifest))
+g = m["graphs"][0]
+edges = np.load(os.path.join(root, g["edges"])).astype(np.int64)
+feats = np.load(os.path.join(root, g["features"]))
+names = m["feature_names"]
+if len(sys.argv) > 2:
+    model = json.load(open(sys.argv[2]))
+    cost = model["bias"] + feats @ np.array(model["weights"])
+else:
+    cost = feats[:, names.index("time_min")] + 0.01
+n = int(g.get("n_nodes", edges.max() + 1))
+print(f"{n} nodes, {len(edges)} edges")
+
+
+def best(f, k=5):
+    out, t = None, 1e9
+    for _ in range(k):
+        s = time.perf_counter()
+        out = f()
+        t = min(t, time.perf_counter() - s)
+    return t, out
+
+
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+# parallel edges: SciPy's CSR sums duplicates, so keep the cheapest of each (u, v) first
+order = np.lexsort((cost, edges[:, 1], edges[:, 0]))
+e, c = edges[order], cost[order]
+first = np.ones(len(e), bool)
+first[1:] = (e[1:, 0] != e[:-1, 0]) | (e[1:, 1] != e[:-1, 1])
+G = csr_matrix((c[first], (e[first, 0], e[first, 1])), shape=(n, n))
+t, d = best(lambda: dijkstra(G, indices=0))
+far = int(np.argmax(np.where(np.isfinite(d), d, -1)))
+print(f"scipy {t * 1000:.1f} ms  d[{far}] = {d[far]:.9f}")
+try:
+    import pandas as pd
+    from edsger.path import Dijkstra
+
+    df = pd.DataFrame({"tail": edges[:, 0], "head": edges[:, 1], "weight": cost})
+    dj = Dijkstra(df, orientation="out", check_edges=False, permute=False)
+    t, d2 = best(lambda: dj.run(vertex_idx=0, return_inf=True))
+    print(f"edsger {t * 1000:.1f} ms  d[{far}] = {d2[far]:.9f}")
+except ImportError as err:
+    print(f"edsger: not installed ({err})")
