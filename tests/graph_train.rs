@@ -301,3 +301,65 @@ fn route_errors_name_the_graph_route_and_step() {
     };
     assert_eq!(e.to_string(), "graphs[1].routes[2]: planning failed");
 }
+
+#[test]
+fn waypoint_routes_are_completed_by_cccp() {
+    let (data, test) = roads(400, 8, 9);
+    let Dataset::Graph(g) = &data else {
+        unreachable!()
+    };
+    let c = config("bundle", Some(0.001));
+    let full = train(&data, &c, &mut Silent).unwrap();
+    // waypoints on every node complete to the routes themselves: ordinary training
+    let every = Dataset::Graph(g.sparsified(1));
+    let t = train(&every, &c, &mut Silent).unwrap();
+    assert_eq!(t.model.theta(), full.model.theta());
+    assert!(t.model.training.latent.is_some());
+    // sparse waypoints: CCCP completes them; every completion is a valid route through
+    // its waypoints that does not pass its goal before the end
+    let sparse = g.sparsified(5);
+    let t = train(&Dataset::Graph(sparse.clone()), &c, &mut Silent).unwrap();
+    let latent = t.model.training.latent.as_ref().unwrap();
+    assert_eq!(latent.waypoint_demos, 8);
+    assert!(!latent.rounds.is_empty());
+    let done = sparse
+        .complete_waypoints(|k| t.model.graph_edge_costs(&sparse.graphs[k].map))
+        .unwrap();
+    let gr = done.graphs[0].map.graph();
+    for (route, w) in done.graphs[0]
+        .routes
+        .iter()
+        .zip(&sparse.graphs[0].waypoints)
+    {
+        let nodes: Vec<usize> = std::iter::once(gr.edge(route[0]).0)
+            .chain(route.iter().map(|&e| gr.edge(e).1))
+            .collect();
+        let mut at = 0;
+        for v in w {
+            at += nodes[at..]
+                .iter()
+                .position(|x| x == v)
+                .expect("waypoint on the route");
+        }
+        assert_eq!(
+            nodes.iter().filter(|&&v| v == *w.last().unwrap()).count(),
+            1
+        );
+    }
+    let Dataset::Graph(held) = &test else {
+        unreachable!()
+    };
+    let s = summarise_routes(&evaluate_routes(held, &|m| t.model.graph_edge_costs(m)).unwrap());
+    assert!(s.mean_cost_ratio.unwrap() < 1.1, "{s:?}");
+    // the goal among the earlier waypoints is refused, by graph and demonstration
+    let mut bad = sparse.clone();
+    let w = &mut bad.graphs[0].waypoints[2];
+    let goal = *w.last().unwrap();
+    w.insert(1, goal);
+    let e = train(&Dataset::Graph(bad), &c, &mut Silent).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("graphs[0].waypoints[2]: waypoint 1 is the goal"),
+        "{e}"
+    );
+}

@@ -58,6 +58,10 @@ pub enum GenCommand {
         test_routes: Option<usize>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Give the training routes as waypoints every K nodes (start and goal included)
+        /// instead of full routes; the held-out routes stay full.
+        #[arg(long, value_name = "K")]
+        waypoints: Option<usize>,
     },
     /// Stochastic grid worlds with demos of the optimal policy for a hidden linear reward
     /// (written as one mmp-tabular/1 file; the hidden weights go to FILE.truth.json).
@@ -168,7 +172,11 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
             routes,
             test_routes,
             seed,
+            waypoints,
         } => {
+            if *waypoints == Some(0) {
+                anyhow::bail!("--waypoints 0: give a spacing of at least 1 node");
+            }
             let s = mmp::roads::RoadSynth {
                 nodes: *nodes,
                 routes: *routes,
@@ -182,6 +190,10 @@ pub fn run(cmd: &GenCommand) -> Result<()> {
                     .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
             }
             let (train, test) = s.generate()?;
+            let train = match waypoints {
+                Some(k) => train.sparsified(*k),
+                None => train,
+            };
             let (a, b) = (a.join("manifest.json"), b.join("manifest.json"));
             mmp::io::graph::write_graph_dataset(&a, &train)?;
             mmp::io::graph::write_graph_dataset(&b, &test)?;

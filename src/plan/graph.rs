@@ -462,8 +462,9 @@ impl<'g> GraphPlanner<'g> {
                 return;
             }
             let (lo, hi) = (g.offsets[u] as usize, g.offsets[u + 1] as usize);
-            for i in lo..hi {
-                let (c, v) = (row_cost[i], g.out_heads[i] as usize);
+            let row = row_cost[lo..hi].iter().zip(&g.out_heads[lo..hi]);
+            for (i, (&c, &v)) in (lo..hi).zip(row) {
+                let v = v as usize;
                 let dv = du + c;
                 let l = &mut ws.labels[v];
                 let known = l.stamp == reached;

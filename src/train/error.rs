@@ -50,6 +50,17 @@ pub enum TrainError {
     #[error(transparent)]
     /// A dataset or output file could not be read or written.
     Io(#[from] IoError),
+    /// A waypoint route on a graph that cannot be completed (an unreachable waypoint, a
+    /// completion through its goal).
+    #[error("graphs[{graph}].waypoints[{demo}]: {message}")]
+    GraphWaypoints {
+        /// The graph, in manifest order.
+        graph: usize,
+        /// The waypoint route of that graph.
+        demo: usize,
+        /// What went wrong.
+        message: String,
+    },
     /// A waypoint demonstration that cannot be completed (e.g. an unreachable waypoint).
     #[error("maps[{map}].waypoints[{demo}]: {message}")]
     Waypoints {

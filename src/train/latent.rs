@@ -26,10 +26,10 @@
 //! the result equals ordinary training.
 
 use super::{train_checked, Dataset, TrainConfig, TrainError, Trained};
-use crate::data::GridDataset;
+use crate::data::{GraphDataset, GridDataset};
 use crate::learn::POSITIVITY_EPSILON;
 use crate::learn::{Observer, StopReason};
-use crate::plan::GridSearch;
+use crate::plan::{GraphPlanner, GraphSearch, GridSearch};
 use crate::report::{LatentReport, LatentRound};
 
 /// Completion rounds when the config does not say.
@@ -112,16 +112,202 @@ impl GridDataset {
     }
 }
 
-/// Trains on a grid dataset with waypoint demonstrations by CCCP (see the module docs),
-/// from every start of [`latent_starts`], keeping the run with the lowest final objective.
+impl GraphDataset {
+    /// Number of waypoint routes.
+    pub fn n_waypoint_demos(&self) -> usize {
+        self.graphs.iter().map(|g| g.waypoints.len()).sum()
+    }
+
+    /// The dataset with every route replaced by waypoints every `spacing` nodes along it
+    /// (its start, every `spacing`-th node, its goal); `spacing` 1 keeps every node.
+    pub fn sparsified(&self, spacing: usize) -> GraphDataset {
+        let spacing = spacing.max(1);
+        let mut out = self.clone();
+        for rec in &mut out.graphs {
+            let g = rec.map.graph();
+            for route in rec.routes.drain(..) {
+                let nodes: Vec<usize> = std::iter::once(g.edge(route[0]).0)
+                    .chain(route.iter().map(|&e| g.edge(e).1))
+                    .collect();
+                let last = nodes.len() - 1;
+                let w = nodes
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| i % spacing == 0 || *i == last)
+                    .map(|(_, &v)| v)
+                    .collect();
+                rec.waypoints.push(w);
+            }
+        }
+        out
+    }
+
+    /// The dataset with each waypoint route completed into the cheapest route through its
+    /// waypoints under `cost(k)` (the edge costs of graph k), appended after the graph's own
+    /// routes; the waypoints are dropped. A leg between waypoints joined by an edge is that
+    /// edge (the cheapest of parallel ones: the demonstration shows the move), so waypoints
+    /// on every node complete to the route itself; a repeated waypoint adds nothing; no leg
+    /// but the last passes through the goal (it is absorbing). Errors name
+    /// `graphs[k].waypoints[p]` (an unreachable waypoint, the goal among the earlier
+    /// waypoints).
+    pub fn complete_waypoints(
+        &self,
+        cost: impl Fn(usize) -> Vec<f64>,
+    ) -> Result<GraphDataset, TrainError> {
+        let mut out = self.clone();
+        let mut ws = GraphSearch::default();
+        for (k, rec) in out.graphs.iter_mut().enumerate() {
+            if rec.waypoints.is_empty() {
+                continue;
+            }
+            let c = cost(k);
+            let g = rec.map.graph();
+            let planner = GraphPlanner::new(g);
+            for (p, w) in rec.waypoints.iter().enumerate() {
+                let fail = |message: String| TrainError::GraphWaypoints {
+                    graph: k,
+                    demo: p,
+                    message,
+                };
+                // the goal is absorbing: no leg but the last may pass through it
+                let goal = w[w.len() - 1];
+                if let Some(i) = w[..w.len() - 1].iter().position(|&v| v == goal) {
+                    return Err(fail(format!(
+                        "waypoint {i} is the goal {goal}: a route ends at its goal (split the demonstration there)"
+                    )));
+                }
+                let avoiding: Vec<f64> = c
+                    .iter()
+                    .enumerate()
+                    .map(|(e, &x)| {
+                        if g.edge(e).1 == goal {
+                            f64::INFINITY
+                        } else {
+                            x
+                        }
+                    })
+                    .collect();
+                let mut edges = Vec::new();
+                let legs = w.len() - 1;
+                for (l, leg) in w.windows(2).enumerate() {
+                    let (u, v) = (leg[0], leg[1]);
+                    if u == v {
+                        continue;
+                    }
+                    let cost = if l + 1 == legs { &c } else { &avoiding };
+                    let direct = g
+                        .out_edges(u)
+                        .iter()
+                        .map(|&e| e as usize)
+                        .filter(|&e| g.edge(e).1 == v)
+                        .min_by(|&a, &b| c[a].total_cmp(&c[b]));
+                    match direct {
+                        Some(e) => edges.push(e),
+                        None => {
+                            let part = planner
+                                .shortest_path(cost, u, v, &mut ws)
+                                .map_err(|e| fail(e.to_string()))?;
+                            edges.extend_from_slice(&part.edges);
+                        }
+                    }
+                }
+                if edges.is_empty() {
+                    return Err(fail("its waypoints are all one node: no route".into()));
+                }
+                rec.routes.push(edges);
+            }
+            rec.waypoints.clear();
+        }
+        Ok(out)
+    }
+}
+
+/// The sparse demonstrations of a dataset of either kind that has them.
+#[derive(Clone, Copy)]
+enum Sparse<'a> {
+    Grid(&'a GridDataset),
+    Graph(&'a GraphDataset),
+}
+
+impl Sparse<'_> {
+    /// Completions under the linear cost θ.
+    fn complete_linear(&self, theta: &[f64]) -> Result<Dataset, TrainError> {
+        Ok(match self {
+            Sparse::Grid(g) => {
+                Dataset::Grid(g.complete_waypoints(|m| g.maps[m].map.cost_map(theta))?)
+            }
+            Sparse::Graph(g) => Dataset::Graph(g.complete_waypoints(|k| {
+                let mut c = Vec::new();
+                g.graphs[k].map.edge_costs_into(theta, &mut c);
+                c
+            })?),
+        })
+    }
+
+    /// Completions under a trained model's cost.
+    fn complete_model(&self, model: &crate::model::Model) -> Result<Dataset, TrainError> {
+        Ok(match self {
+            Sparse::Grid(g) => {
+                Dataset::Grid(g.complete_waypoints(|k| model.grid_cost_map(&g.maps[k].map))?)
+            }
+            Sparse::Graph(g) => {
+                Dataset::Graph(g.complete_waypoints(|k| model.graph_edge_costs(&g.graphs[k].map))?)
+            }
+        })
+    }
+
+    fn origin(&self, loss_scale: f64) -> Vec<f64> {
+        match self {
+            Sparse::Grid(g) => g.bounds(loss_scale, POSITIVITY_EPSILON).origin(),
+            Sparse::Graph(g) => g.bounds(loss_scale, POSITIVITY_EPSILON).origin(),
+        }
+    }
+
+    fn n_waypoint_demos(&self) -> usize {
+        match self {
+            Sparse::Grid(g) => g.n_waypoint_demos(),
+            Sparse::Graph(g) => g.n_waypoint_demos(),
+        }
+    }
+}
+
+/// The demonstrations (grid paths, graph routes) of a completed dataset, part by part.
+fn demos_of(d: &Dataset) -> Vec<Vec<u64>> {
+    use std::hash::{Hash, Hasher};
+    let hash = |x: &dyn Fn(&mut std::collections::hash_map::DefaultHasher)| {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        x(&mut h);
+        h.finish()
+    };
+    match d {
+        Dataset::Grid(g) => g
+            .maps
+            .iter()
+            .map(|m| m.paths.iter().map(|p| hash(&|h| p.hash(h))).collect())
+            .collect(),
+        Dataset::Graph(g) => g
+            .graphs
+            .iter()
+            .map(|r| r.routes.iter().map(|p| hash(&|h| p.hash(h))).collect())
+            .collect(),
+        Dataset::Tabular(_) => Vec::new(),
+    }
+}
+
+/// Trains on a grid or graph dataset with waypoint demonstrations by CCCP (see the module
+/// docs), from every start of [`latent_starts`], keeping the run with the lowest final
+/// objective.
 pub(super) fn train_latent(
-    ds: &GridDataset,
+    ds: &Dataset,
     c: &TrainConfig,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
-    let origin = ds
-        .bounds(c.loss_scale.unwrap_or(1.0), POSITIVITY_EPSILON)
-        .origin();
+    let sparse = match ds {
+        Dataset::Grid(g) => Sparse::Grid(g),
+        Dataset::Graph(g) => Sparse::Graph(g),
+        Dataset::Tabular(_) => unreachable!("tabular data have no waypoints"),
+    };
+    let origin = sparse.origin(c.loss_scale.unwrap_or(1.0));
     let mut best: Option<Trained> = None;
     let starts = latent_starts(&origin);
     let n_starts = starts.len();
@@ -129,13 +315,13 @@ pub(super) fn train_latent(
     // (CCCP is deterministic): waypoints on every cell complete alike under every cost
     let mut seen = Vec::new();
     for (k, theta0) in starts.into_iter().enumerate() {
-        let first = ds.complete_waypoints(|m| ds.maps[m].map.cost_map(&theta0))?;
+        let first = sparse.complete_linear(&theta0)?;
         let key = completions_key(&first);
         if seen.contains(&key) {
             continue;
         }
         seen.push(key);
-        let t = cccp(ds, c, first, key, observer)?;
+        let t = cccp(sparse, c, first, key, observer)?;
         let interrupted = t.stop == StopReason::Interrupted;
         let better = best
             .as_ref()
@@ -169,26 +355,25 @@ fn latent_starts(origin: &[f64]) -> Vec<Vec<f64>> {
     out
 }
 
-/// A fingerprint of a dataset's completed paths (to recognise completions seen before).
-fn completions_key(g: &GridDataset) -> u64 {
+/// A fingerprint of a dataset's completed demonstrations (to recognise completions seen
+/// before).
+fn completions_key(d: &Dataset) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    for m in &g.maps {
-        m.paths.hash(&mut h);
-    }
+    demos_of(d).hash(&mut h);
     h.finish()
 }
 
 /// One CCCP run from the completions `first` (whose [`completions_key`] is `first_key`).
 fn cccp(
-    ds: &GridDataset,
+    ds: Sparse<'_>,
     c: &TrainConfig,
-    first: GridDataset,
+    first: Dataset,
     first_key: u64,
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
     let rounds = c.latent_rounds.unwrap_or(DEFAULT_LATENT_ROUNDS);
-    let mut completed = Dataset::Grid(first);
+    let mut completed = first;
     let mut history = Vec::new();
     let mut seconds = 0.0;
     let mut round = 0;
@@ -200,15 +385,11 @@ fn cccp(
         round += 1;
         let t = train_checked(&completed, c, None, observer)?;
         seconds += t.seconds;
-        let next = ds.complete_waypoints(|k| t.model.grid_cost_map(&ds.maps[k].map))?;
-        let Dataset::Grid(previous) = &completed else {
-            unreachable!("completions are grid data")
-        };
-        let changed = previous
-            .maps
+        let next = ds.complete_model(&t.model)?;
+        let changed = demos_of(&completed)
             .iter()
-            .zip(&next.maps)
-            .map(|(a, b)| a.paths.iter().zip(&b.paths).filter(|(x, y)| x != y).count())
+            .zip(&demos_of(&next))
+            .map(|(a, b)| a.iter().zip(b).filter(|(x, y)| x != y).count())
             .sum::<usize>();
         history.push(LatentRound {
             round,
@@ -257,6 +438,6 @@ fn cccp(
             t.model.training.seconds = Some(seconds);
             return Ok(t);
         }
-        completed = Dataset::Grid(next);
+        completed = next;
     }
 }

@@ -103,29 +103,19 @@ pub fn train_from(
         ck.check_config(config)?;
     }
     let run = move || -> Result<Trained, TrainError> {
-        if let Dataset::Graph(g) = dataset {
-            if g.has_waypoints() {
+        if dataset.has_waypoints() {
+            if checkpoint.is_some() {
                 return Err(config_error(
-                    "algorithm",
-                    "waypoint routes on graphs are not trained yet: give the routes as node or edge sequences",
+                    "resume",
+                    "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
                 ));
             }
-        }
-        if let Dataset::Grid(g) = dataset {
-            if g.has_waypoints() {
-                if checkpoint.is_some() {
-                    return Err(config_error(
-                        "resume",
-                        "waypoint demonstrations are completed anew each round; checkpoints of them cannot be resumed",
-                    ));
-                }
-                let mut t = latent::train_latent(g, config, observer)?;
-                t.set_lambda_choice(match config.learner.lambda() {
-                    Some(_) => LambdaChoice::Given,
-                    None => LambdaChoice::Default(AutoSkip::Waypoints),
-                });
-                return Ok(t);
-            }
+            let mut t = latent::train_latent(dataset, config, observer)?;
+            t.set_lambda_choice(match config.learner.lambda() {
+                Some(_) => LambdaChoice::Given,
+                None => LambdaChoice::Default(AutoSkip::Waypoints),
+            });
+            return Ok(t);
         }
         if let crate::train::LearnerParams::Learch(o) = &config.learner {
             return train_learch(dataset, config, o, checkpoint, observer);
