@@ -100,6 +100,52 @@ fn graph_one_to_all(c: &mut Criterion) {
     g.finish();
 }
 
+/// One-to-all on road networks from node 0 under the edge costs `time_min + 0.01` (what
+/// `bench/peers/graph_roads.py` gives SciPy and edsger): the 1 M-node network of
+/// `mmp gen graph --nodes 1000000` (seed 1) and, when `MMP_GRAPH` names an mmp-graph/1
+/// manifest with a `time_min` feature (the Helsinki extract the script writes), that graph.
+fn graph_roads(c: &mut Criterion) {
+    let mut g = c.benchmark_group("graph_roads");
+    g.sample_size(10);
+    let mut graphs = vec![(
+        "gen_1M".to_string(),
+        mmp::roads::RoadSynth {
+            nodes: 1_000_000,
+            ..Default::default()
+        }
+        .network()
+        .0,
+    )];
+    if let Ok(path) = std::env::var("MMP_GRAPH") {
+        let ds = mmp::io::graph::read_graph_dataset(path.as_ref()).expect("MMP_GRAPH");
+        graphs.push(("file".to_string(), ds.graphs[0].map.clone()));
+    }
+    for (name, map) in graphs {
+        let j = 1; // time_min
+        let costs: Vec<f64> = (0..map.graph().n_edges())
+            .map(|e| map.edge_features(e)[j] + 0.01)
+            .collect();
+        let planner = GraphPlanner::new(map.graph());
+        let mut ws = GraphSearch::new(map.graph().n_nodes());
+        g.throughput(Throughput::Elements(map.graph().n_edges() as u64));
+        let d = planner.distances(&costs, 0, &mut ws).unwrap();
+        let far = (0..d.len())
+            .filter(|&v| d[v].is_finite())
+            .max_by(|&a, &b| d[a].total_cmp(&d[b]))
+            .unwrap();
+        eprintln!(
+            "{name}: {} nodes, {} edges, d[{far}] = {:.9}",
+            map.graph().n_nodes(),
+            map.graph().n_edges(),
+            d[far]
+        );
+        g.bench_function(&name, |b| {
+            b.iter(|| black_box(planner.distances(&costs, 0, &mut ws).unwrap()[far]))
+        });
+    }
+    g.finish();
+}
+
 fn value_iteration(c: &mut Criterion) {
     let mut g = c.benchmark_group("value_iteration");
     g.sample_size(10);
@@ -156,6 +202,7 @@ criterion_group!(
     benches,
     grid_shortest_path,
     graph_one_to_all,
+    graph_roads,
     value_iteration,
     memcpy
 );

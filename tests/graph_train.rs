@@ -94,10 +94,16 @@ fn lambda_is_chosen_on_held_out_routes_when_none_is_given() {
     );
 }
 
-/// s(φ) = θ·(1, φ) + Σ_k η_k tree_k(φ), walking each tree by hand from its JSON.
+/// s(φ) = θ·(1, φ) + Σ_k η_k tree_k(φ), walking each tree by hand from its JSON (φ read as
+/// f32, as DESIGN §3 says).
 fn walk(model: &serde_json::Value, phi: &[f64]) -> f64 {
     let theta: Vec<f64> = serde_json::from_value(model["theta"].clone()).unwrap();
-    let mut s = theta[0] + theta[1..].iter().zip(phi).map(|(w, f)| w * f).sum::<f64>();
+    let mut s = theta[0]
+        + theta[1..]
+            .iter()
+            .zip(phi)
+            .map(|(w, f)| w * (*f as f32) as f64)
+            .sum::<f64>();
     let steps: Vec<f64> = serde_json::from_value(model["steps"].clone()).unwrap();
     for (tree, eta) in model["trees"].as_array().unwrap().iter().zip(steps) {
         let nodes = tree["nodes"].as_array().unwrap();
@@ -137,6 +143,9 @@ fn learch_fits_trees_on_edge_features() {
         panic!("not a LEARCH model")
     };
     assert!(!l.trees.is_empty());
+    // on graphs the trees multiply the default linear model's cost
+    let linear = train(&data, &config("bundle", None), &mut Silent).unwrap();
+    assert_eq!(l.base.as_deref(), Some(linear.model.theta().as_slice()));
     // the edge costs are exp of an independent walk of the file's trees
     let file = serde_json::to_value(&t.model).unwrap();
     let Dataset::Graph(g) = &data else {
@@ -145,7 +154,16 @@ fn learch_fits_trees_on_edge_features() {
     let map = &g.graphs[0].map;
     let costs = t.model.graph_edge_costs(map);
     for e in (0..map.graph().n_edges()).step_by(7) {
-        let expect = walk(&file["learch"], map.edge_features(e)).exp();
+        // c = (θ_b·(1, φ))·exp(s(φ)): the base is the linear model the trees boost on
+        let phi = map.edge_features(e);
+        let b: Vec<f64> = serde_json::from_value(file["learch"]["base"].clone()).unwrap();
+        let lin = b[0]
+            + b[1..]
+                .iter()
+                .zip(phi)
+                .map(|(w, f)| w * (*f as f32) as f64)
+                .sum::<f64>();
+        let expect = lin * walk(&file["learch"], phi).exp();
         assert!(
             (costs[e] - expect).abs() <= 1e-9 * expect,
             "edge {e}: {} vs {expect}",

@@ -31,10 +31,31 @@ pub struct LearchModel {
     pub trees: Vec<Tree>,
     /// η_k per tree.
     pub steps: Vec<f64>,
+    /// A linear cost the boosted part multiplies, θ_b = (bias, w_1..w_d): c(x) =
+    /// (θ_b·(1, x))·exp(s(x)). `None`: c(x) = exp(s(x)). LEARCH on graphs boosts on top of
+    /// the default linear learner's model (edge costs grow with length, which piecewise
+    /// constant trees alone cannot follow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<Vec<f64>>,
 }
 
 impl LearchModel {
-    /// s(x) = log c(x).
+    /// c(x) = exp(s(x)), times the base cost θ_b·(1, x) when the model has one (x as the
+    /// trees read it, `f32`).
+    pub fn cost(&self, phi: &[f32]) -> f64 {
+        let c = self.log_cost(phi).exp();
+        match &self.base {
+            Some(b) => {
+                let mut lin = b[0];
+                for (w, f) in b[1..].iter().zip(phi) {
+                    lin += w * *f as f64;
+                }
+                lin * c
+            }
+            None => c,
+        }
+    }
+    /// s(x), the boosted log-cost (without the base).
     pub fn log_cost(&self, phi: &[f32]) -> f64 {
         let mut s = self.theta[0];
         for (w, f) in self.theta[1..].iter().zip(phi) {
@@ -52,7 +73,7 @@ impl LearchModel {
                 if map.is_blocked(x) {
                     f64::INFINITY
                 } else {
-                    self.log_cost(map.cell(x)).exp()
+                    self.cost(map.cell(x))
                 }
             })
             .collect()
@@ -66,7 +87,7 @@ impl LearchModel {
                 for (p, v) in phi.iter_mut().zip(graph.edge_features(e)) {
                     *p = *v as f32;
                 }
-                self.log_cost(&phi).exp()
+                self.cost(&phi)
             })
             .collect()
     }
@@ -78,7 +99,7 @@ impl LearchModel {
                 for (p, v) in phi.iter_mut().zip(features.row(sa)) {
                     *p = *v as f32;
                 }
-                -self.log_cost(&phi).exp()
+                -self.cost(&phi)
             })
             .collect()
     }
@@ -93,6 +114,17 @@ impl LearchModel {
         }
         if self.trees.len() != self.steps.len() {
             return Err(FieldError::new("steps", "trees and steps differ in length"));
+        }
+        if let Some(b) = &self.base {
+            if b.len() != dim + 1 {
+                return Err(FieldError::new(
+                    "base",
+                    format!("{} entries, expected {}", b.len(), dim + 1),
+                ));
+            }
+            if let Some(i) = b.iter().position(|v| !v.is_finite()) {
+                return Err(FieldError::new(format!("base[{i}]"), "not a finite number"));
+            }
         }
         for (k, t) in self.trees.iter().enumerate() {
             t.validate(dim)
@@ -287,6 +319,7 @@ impl LearchParams {
             theta: vec![0.0; d + 1],
             trees: Vec::new(),
             steps: Vec::new(),
+            base: None,
         };
         let n = examples.len() as f64;
         let mut history = Vec::with_capacity(self.iterations);
@@ -367,6 +400,7 @@ impl LearchParams {
             theta: vec![0.0; d + 1],
             trees: Vec::new(),
             steps: Vec::new(),
+            base: None,
         };
         let mut history = Vec::with_capacity(self.iterations);
         // s(x) per distinct map, kept up to date tree by tree (O(cells) per round instead of
@@ -476,6 +510,7 @@ impl LearchParams {
     pub fn fit_graph_observed(
         &self,
         examples: &[super::GraphExample],
+        base: Option<&[f64]>,
         observer: &mut dyn crate::learn::Observer,
     ) -> Result<LearchFit, LearnError> {
         use std::sync::Arc;
@@ -485,6 +520,7 @@ impl LearchParams {
             theta: vec![0.0; d + 1],
             trees: Vec::new(),
             steps: Vec::new(),
+            base: base.map(<[f64]>::to_vec),
         };
         let mut history = Vec::with_capacity(self.iterations);
         // each distinct graph's features as f32 (what the trees split) and its s(e), kept
@@ -511,6 +547,35 @@ impl LearchParams {
             })
             .collect();
         let row = |k: usize, e: usize| &phi[k][e * d..(e + 1) * d];
+        // the base cost θ_b·(1, φ) per edge, as `LearchModel::cost` computes it (1 without one)
+        let base_cost: Vec<Vec<f64>> = (0..graphs.len())
+            .map(|k| {
+                (0..graphs[k].graph().n_edges())
+                    .map(|e| match &model.base {
+                        Some(b) => {
+                            let mut lin = b[0];
+                            for (w, f) in b[1..].iter().zip(row(k, e)) {
+                                lin += w * *f as f64;
+                            }
+                            lin
+                        }
+                        None => 1.0,
+                    })
+                    .collect()
+            })
+            .collect();
+        if let Some((k, e)) = (0..graphs.len())
+            .flat_map(|k| (0..base_cost[k].len()).map(move |e| (k, e)))
+            .find(|&(k, e)| !(base_cost[k][e] > 0.0))
+        {
+            return Err(LearnError::Param {
+                name: "learch base",
+                message: format!(
+                    "the base cost of edge {e} (graph {k}) is {}: it must be > 0",
+                    base_cost[k][e]
+                ),
+            });
+        }
         let mut log_cost: Vec<Vec<f64>> = graphs
             .iter()
             .enumerate()

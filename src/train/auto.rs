@@ -36,10 +36,10 @@ const ITERATIONS_PER_FIT: f64 = 30.0;
 /// 1024² cells one-to-all in about 0.08 s).
 const SECONDS_PER_CELL: f64 = 1e-7;
 
-/// One-core seconds per edge of one loss-augmented route search (a one-to-all search of a
-/// road-like graph of 1 M nodes and 2.6 M edges takes about 0.1 s; a route search stops at
-/// its goal, so this is an upper estimate).
-const SECONDS_PER_EDGE: f64 = 4e-8;
+/// One-core seconds per edge of one loss-augmented route search: measured 2.1e-8 on the
+/// 10 000-node networks of `mmp gen graph` (35 000 edges, 0.75 ms a route), 3e-8 on the
+/// 1 M-node one (cache misses); a route search stops at its goal.
+const SECONDS_PER_EDGE: f64 = 2e-8;
 
 /// One-core seconds per transition and sweep of value iteration.
 const SECONDS_PER_TRANSITION_SWEEP: f64 = 4e-9;

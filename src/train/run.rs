@@ -191,6 +191,22 @@ fn train_learch(
     observer: &mut dyn Observer,
 ) -> Result<Trained, TrainError> {
     let started = std::time::Instant::now();
+    let mut o = o.clone();
+    if let (Dataset::Graph(_), None) = (dataset, &o.base) {
+        // on graphs the trees boost on the default linear model (λ as `train` decides it)
+        let linear = TrainConfig {
+            learner: crate::train::LearnerParams::default(),
+            ..config.clone()
+        };
+        let lin = train_from(
+            dataset,
+            &linear,
+            None,
+            &mut crate::select::PollOnly(observer),
+        )?;
+        o.base = Some(lin.model.theta());
+    }
+    let o = &o;
     let (trees, step, choice) = match o.iterations {
         Some(n) => (n, o.step, super::TreesChoice::Given),
         None => {

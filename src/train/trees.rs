@@ -34,6 +34,10 @@ pub const DEFAULT_LEARCH_TREES: usize = 500;
 /// the new tree at every cell and its fit; measured on 128² nav maps: about 4).
 const SECONDS_PER_ITERATION_PER_PLAN: f64 = 4.0;
 
+/// The same on graphs, where the plans dominate (measured on `mmp gen graph` networks of
+/// 2 500 nodes: about 1).
+const SECONDS_PER_ITERATION_PER_ROUTE_PASS: f64 = 1.0;
+
 /// Folds of the automatic choice.
 const FOLDS: usize = 5;
 
@@ -162,7 +166,11 @@ pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
     let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1] as f64;
     let k = FOLDS as f64;
     let pass = super::auto::pass_seconds(dataset, horizon) * (k - 1.0) / k;
-    k * STEP_FACTORS.len() as f64 * max * pass * SECONDS_PER_ITERATION_PER_PLAN
+    let per_plan = match dataset {
+        Dataset::Graph(_) => SECONDS_PER_ITERATION_PER_ROUTE_PASS,
+        _ => SECONDS_PER_ITERATION_PER_PLAN,
+    };
+    k * STEP_FACTORS.len() as f64 * max * pass * per_plan
 }
 
 /// The number of trees and the step η of a LEARCH run with options `o` whose iteration
@@ -231,7 +239,11 @@ pub(crate) fn choose(
                 Dataset::Graph(g) => {
                     let (train, test) = select::graph_fold(g, &mask);
                     let ex = train.examples(config.loss_scale.unwrap_or(1.0))?;
-                    let fit = params(o.margin, step).fit_graph_observed(&ex, &mut poll)?;
+                    let fit = params(o.margin, step).fit_graph_observed(
+                        &ex,
+                        o.base.as_deref(),
+                        &mut poll,
+                    )?;
                     stopped(&fit.history, max, &mut poll)?;
                     TREE_CANDIDATES
                         .iter()
@@ -333,6 +345,7 @@ fn prefix(model: &LearchModel, trees: usize) -> LearchModel {
         theta: model.theta.clone(),
         trees: model.trees[..t].to_vec(),
         steps: model.steps[..t].to_vec(),
+        base: model.base.clone(),
     }
 }
 

@@ -35,6 +35,11 @@ pub struct LearchOptions {
     /// Grid data: the multiplicative margin α ∈ [0, 1) of the loss-augmented cost
     /// c·(1 − α·m) (tabular data add the loss to the reward instead).
     pub margin: f64,
+    /// Graph data: the linear cost θ_b = (bias, w…) the trees multiply, c = (θ_b·(1, φ))·
+    /// exp(s(φ)). `None`: the pipeline fits the default linear learner first and boosts on
+    /// its model (`train`); a fit through [`Fit`] alone then boosts from c = exp(s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<Vec<f64>>,
 }
 
 impl Default for LearchOptions {
@@ -44,6 +49,7 @@ impl Default for LearchOptions {
             depth: 3,
             step: 0.5,
             margin: 0.5,
+            base: None,
         }
     }
 }
@@ -75,6 +81,12 @@ impl Fit for LearchOptions {
             min_leaf: 5,
             margin,
         };
+        if self.base.is_some() && !matches!(problem.examples, Examples::Graph(_)) {
+            return Err(crate::train::config_error(
+                "learch_base",
+                "a linear base cost applies to graph datasets only",
+            ));
+        }
         let (fit, margin) = match problem.examples {
             Examples::Grid(e) => (
                 params(self.margin).fit_observed(e, observer)?,
@@ -89,7 +101,7 @@ impl Fit for LearchOptions {
                 (params(0.0).fit_tabular_observed(e, observer)?, None)
             }
             Examples::Graph(e) => (
-                params(self.margin).fit_graph_observed(e, observer)?,
+                params(self.margin).fit_graph_observed(e, self.base.as_deref(), observer)?,
                 Some(self.margin),
             ),
             Examples::Planned(_) => return Err(not_planned("learch")),
