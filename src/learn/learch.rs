@@ -566,7 +566,7 @@ impl LearchParams {
             .collect();
         if let Some((k, e)) = (0..graphs.len())
             .flat_map(|k| (0..base_cost[k].len()).map(move |e| (k, e)))
-            .find(|&(k, e)| !(base_cost[k][e] > 0.0))
+            .find(|&(k, e)| base_cost[k][e].is_nan() || base_cost[k][e] <= 0.0)
         {
             return Err(LearnError::Param {
                 name: "learch base",
