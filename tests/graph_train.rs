@@ -381,3 +381,20 @@ fn waypoint_routes_are_completed_by_cccp() {
         "{e}"
     );
 }
+
+#[test]
+fn learchs_choice_on_graphs_includes_the_linear_model_alone() {
+    let (data, _) = roads(100, 10, 13);
+    let t = train(&data, &config("learch", None), &mut Silent).unwrap();
+    let Some(mmp::train::TreesChoice::Selected(s)) = &t.trees_choice else {
+        panic!("the trees were not chosen: {:?}", t.trees_choice)
+    };
+    assert_eq!(s.candidates()[0], 0);
+    // the chosen setting scores no worse than no trees at all (the base alone)
+    let base = s.trials.iter().find(|x| x.trees == 0).unwrap().score;
+    assert!(s.trials[s.best].score <= base);
+    let CostModel::Learch(l) = &t.model.cost else {
+        panic!("not a LEARCH model")
+    };
+    assert_eq!(l.trees.len(), s.chosen());
+}

@@ -1,5 +1,5 @@
 """Distributed training on a Dask LocalCluster of 2 worker processes: the same model as one
-machine, bit for bit (subgradient and bundle, grid and tabular, files and memory); a worker
+machine, bit for bit (subgradient and bundle, grid, tabular and graph, files and memory); a worker
 killed mid-round changes nothing; a shard that cannot load names its map; checkpoints
 resume; the shell command."""
 
@@ -68,6 +68,21 @@ def test_tabular_equals_one_machine_bit_for_bit(client, repo, algo):
     data = mmp.read_dataset(path)
     local = mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS)
     same(local, mmp.train(path, lam=LAM, algo=algo, iterations=ITERATIONS, client=client))
+    same(local, mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=3))
+
+
+@pytest.mark.parametrize("algo", ["bundle", "subgradient"])
+def test_graph_equals_one_machine_bit_for_bit(client, tmp_path, algo):
+    graphs = []
+    for k in range(3):
+        g, _ = mmp.generate_graph(nodes=150, routes=2 + k, test_routes=1, seed=20 + k)
+        graphs.append({"edges": g.edges(0), "features": g.features(0), "coords": g.coords(0),
+                       "route_edges": g.route_edges(0)})
+    data = mmp.GraphDataset(graphs, g.feature_names)
+    data.save(tmp_path / "graphs.json")
+    local = mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS)
+    assert local.kind == "graph"
+    same(local, mmp.train(str(tmp_path / "graphs.json"), lam=LAM, algo=algo, iterations=ITERATIONS, client=client))
     same(local, mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=3))
 
 

@@ -33,7 +33,7 @@ def test_the_readme_python_program_runs_as_written(tmp_path):
     assert (tmp_path / "model.json").exists()
 
 
-@pytest.mark.parametrize("module", ["mmp", "mmp.gym", "mmp._convert", "mmp.distributed"])
+@pytest.mark.parametrize("module", ["mmp", "mmp.gym", "mmp._convert", "mmp.distributed", "mmp.osm"])
 def test_docstring_examples(module, monkeypatch):
     monkeypatch.chdir(REPO)
     m = importlib.import_module(module)
@@ -46,6 +46,9 @@ def test_examples_run(tmp_path):
         out = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                              text=True, env={**os.environ, "MPLBACKEND": "Agg"})
         assert out.returncode == 0, (script.name, out.stderr)
+        if script.name == "osm_routes.py":
+            assert "Helsinki:" in out.stdout and "learned (bundle" in out.stdout
+            assert "shortest distance:" in out.stdout and "fastest time:" in out.stdout
         if script.name == "taxi_and_nav.py":
             assert "Taxi: expert return" in out.stdout and "navigation:" in out.stdout
             assert "np.float64" not in out.stdout

@@ -76,7 +76,7 @@ def test_errors_name_the_graph_field_and_index():
         model.plan_route(ds, 0, -1)
     with pytest.raises(ValueError, match="node 9 is out of range"):
         model.plan_route(ds, 0, 9)
-    with pytest.raises(ValueError, match="algorithm: maxent: graph datasets train with"):
+    with pytest.raises(ValueError, match="algo: maxent: graph datasets train with"):
         mmp.train(ds, algo="maxent")
     grid = mmp.Model.linear("grid", names, [1.0, 1.0], bias=1.0)
     with pytest.raises(ValueError, match="this is a grid model: routes need a graph model"):

@@ -514,7 +514,16 @@ impl LearchParams {
         observer: &mut dyn crate::learn::Observer,
     ) -> Result<LearchFit, LearnError> {
         use std::sync::Arc;
-        self.check(examples.len())?;
+        // with a base cost, no trees is a model too (the base alone)
+        if base.is_some() && self.iterations == 0 {
+            LearchParams {
+                iterations: 1,
+                ..self.clone()
+            }
+            .check(examples.len())?;
+        } else {
+            self.check(examples.len())?;
+        }
         let d = examples[0].map().dim();
         let mut model = LearchModel {
             theta: vec![0.0; d + 1],

@@ -44,10 +44,25 @@ impl Trained {
     pub fn summary(&self, dataset: &str) -> String {
         let m = &self.model;
         let kind = m.kind.name();
-        let mut out = format!(
-            "trained {} ({kind}) on {dataset}: objective {:.6} after {} iterations in {:.2} s\n",
-            m.algorithm, m.objective, m.iterations, self.seconds
-        );
+        let mut out = if m.objective.is_finite() {
+            format!(
+                "trained {} ({kind}) on {dataset}: objective {:.6} after {} iterations in {:.2} s\n",
+                m.algorithm, m.objective, m.iterations, self.seconds
+            )
+        } else {
+            format!(
+                "trained {} ({kind}) on {dataset}: {} iterations in {:.2} s{}\n",
+                m.algorithm,
+                m.iterations,
+                self.seconds,
+                match &m.cost {
+                    crate::model::CostModel::Learch(l)
+                        if l.trees.is_empty() && l.base.is_some() =>
+                        " (no trees: the linear model it boosts on alone scored best)",
+                    _ => "",
+                }
+            )
+        };
         match &self.trees_choice {
             Some(choice) => {
                 let trees = m.training.trees.unwrap_or(m.iterations);

@@ -93,6 +93,13 @@ impl TreeSelection {
     pub fn chosen(&self) -> usize {
         self.trials[self.best].trees
     }
+    /// The numbers of trees tried.
+    pub fn candidates(&self) -> Vec<usize> {
+        let mut t: Vec<usize> = self.trials.iter().map(|t| t.trees).collect();
+        t.sort_unstable();
+        t.dedup();
+        t
+    }
     /// The chosen step η.
     pub fn chosen_step(&self) -> f64 {
         self.trials[self.best].step
@@ -129,7 +136,7 @@ impl fmt::Display for TreesChoice {
             TreesChoice::Selected(s) => write!(
                 f,
                 "at step η = {} (chosen by {}-fold cross-validation among {:?} trees at η and η/5 since none was given; a given iteration count is used as it is, with the given η)",
-                s.chosen_step(), s.folds, TREE_CANDIDATES
+                s.chosen_step(), s.folds, s.candidates()
             ),
             TreesChoice::Default(why) => write!(
                 f,
@@ -186,9 +193,15 @@ pub(crate) fn choose(
         return Ok((DEFAULT_LEARCH_TREES, o.step, TreesChoice::Default(why)));
     }
     let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1];
+    // with a base cost (graphs) no trees at all is a candidate too: the base alone, so the
+    // choice is never worse than the linear model on held-out routes
+    let candidates: Vec<usize> = match o.base {
+        Some(_) => std::iter::once(0).chain(TREE_CANDIDATES).collect(),
+        None => TREE_CANDIDATES.to_vec(),
+    };
     let settings: Vec<(f64, usize)> = STEP_FACTORS
         .iter()
-        .flat_map(|f| TREE_CANDIDATES.iter().map(move |&t| (o.step * f, t)))
+        .flat_map(|f| candidates.iter().map(move |&t| (o.step * f, t)))
         .collect();
     let params = |margin, step| LearchParams {
         iterations: max,
@@ -228,7 +241,7 @@ pub(crate) fn choose(
                     let ex = train.examples(loss, config.loss_scale.unwrap_or(1.0))?;
                     let fit = params(o.margin, step).fit_observed(&ex, &mut poll)?;
                     stopped(&fit.history, max, &mut poll)?;
-                    TREE_CANDIDATES
+                    candidates
                         .iter()
                         .map(|&t| {
                             let m = prefix(&fit.model, t);
@@ -245,7 +258,7 @@ pub(crate) fn choose(
                         &mut poll,
                     )?;
                     stopped(&fit.history, max, &mut poll)?;
-                    TREE_CANDIDATES
+                    candidates
                         .iter()
                         .map(|&t| {
                             let m = prefix(&fit.model, t);
@@ -264,7 +277,7 @@ pub(crate) fn choose(
                     };
                     let fit = params(0.0, step).fit_tabular_observed(&ex, &mut poll)?;
                     stopped(&fit.history, max, &mut poll)?;
-                    TREE_CANDIDATES
+                    candidates
                         .iter()
                         .map(|&t| {
                             let m = prefix(&fit.model, t);

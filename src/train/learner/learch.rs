@@ -57,7 +57,10 @@ impl Default for LearchOptions {
 impl Fit for LearchOptions {
     fn validate(&self) -> Result<(), TrainError> {
         if let Some(n) = self.iterations {
-            check_iterations(n)?;
+            // 0 trees: the base cost alone, what the trees' choice may pick on graphs
+            if !(n == 0 && self.base.is_some()) {
+                check_iterations(n)?;
+            }
         }
         check(
             self.step.is_finite() && self.step > 0.0,
