@@ -366,21 +366,31 @@ pub(crate) fn grid_units(ds: &GridDataset) -> usize {
 pub(crate) fn grid_fold(ds: &GridDataset, mask: &[bool]) -> (GridDataset, GridDataset) {
     let subset = |keep: bool| {
         let mut sub = ds.clone();
-        let mut u = 0;
-        for m in &mut sub.maps {
-            let mut paths = Vec::new();
-            for p in m.paths.drain(..) {
-                if mask[u] == keep {
-                    paths.push(p);
-                }
-                u += 1;
-            }
-            m.paths = paths;
-        }
-        sub.maps.retain(|m| !m.paths.is_empty());
+        keep_masked(&mut sub.maps, |m| &mut m.paths, mask, keep);
         sub
     };
     (subset(false), subset(true))
+}
+
+/// Keeps the demonstrations `u` (numbered part by part) with `mask[u] == keep` in every
+/// part (map, graph) and drops the parts left without any.
+fn keep_masked<P, T>(
+    parts: &mut Vec<P>,
+    demos: impl Fn(&mut P) -> &mut Vec<T>,
+    mask: &[bool],
+    keep: bool,
+) {
+    let mut u = 0;
+    for part in parts.iter_mut() {
+        let d = demos(part);
+        for x in std::mem::take(d) {
+            if mask[u] == keep {
+                d.push(x);
+            }
+            u += 1;
+        }
+    }
+    parts.retain_mut(|p| !demos(p).is_empty());
 }
 
 /// The grid score of a cost model on held-out paths: mean of 1 − cell overlap.
@@ -405,19 +415,8 @@ pub(crate) fn graph_units(ds: &GraphDataset) -> usize {
 pub(crate) fn graph_fold(ds: &GraphDataset, mask: &[bool]) -> (GraphDataset, GraphDataset) {
     let subset = |keep: bool| {
         let mut sub = ds.clone();
-        let mut u = 0;
-        for g in &mut sub.graphs {
-            let mut routes = Vec::new();
-            for r in g.routes.drain(..) {
-                if mask[u] == keep {
-                    routes.push(r);
-                }
-                u += 1;
-            }
-            g.routes = routes;
-            g.waypoints.clear();
-        }
-        sub.graphs.retain(|g| !g.routes.is_empty());
+        sub.graphs.iter_mut().for_each(|g| g.waypoints.clear());
+        keep_masked(&mut sub.graphs, |g| &mut g.routes, mask, keep);
         sub
     };
     (subset(false), subset(true))

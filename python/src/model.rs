@@ -306,12 +306,7 @@ impl PyModel {
         let route = py
             .detach(|| self.inner.plan_route(&map, start, goal))
             .map_err(value_error)?;
-        let as_i64 = |v: &[usize]| v.iter().map(|&x| x as i64).collect::<Vec<_>>();
-        Ok((
-            as_i64(&route.nodes).into_pyarray(py).into_any(),
-            as_i64(&route.edges).into_pyarray(py).into_any(),
-            route.cost,
-        ))
+        Ok(crate::planning::route_tuple(py, &route))
     }
 
     /// Plans every demonstrated route of a graph dataset under this model and compares it

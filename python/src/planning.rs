@@ -96,12 +96,20 @@ pub(crate) fn shortest_route<'py>(
             )
         })
         .map_err(value_error)?;
+    Ok(route_tuple(py, &route))
+}
+
+/// A route as Python's `(nodes, edges, cost)`: int64 arrays and a float.
+pub(crate) fn route_tuple<'py>(
+    py: Python<'py>,
+    route: &mmp::plan::GraphPath,
+) -> (Bound<'py, PyAny>, Bound<'py, PyAny>, f64) {
     let as_i64 = |v: &[usize]| v.iter().map(|&x| x as i64).collect::<Vec<_>>();
-    Ok((
+    (
         as_i64(&route.nodes).into_pyarray(py).into_any(),
         as_i64(&route.edges).into_pyarray(py).into_any(),
         route.cost,
-    ))
+    )
 }
 
 /// Optimal values and a greedy policy of a tabular MDP by value iteration. `transitions`

@@ -3,7 +3,7 @@
 //! square) markers of [`super::draw_path`]. Plain slices in, a [`Canvas`] out: no crate
 //! types, so it sits with the rest of the raster code.
 
-use super::{viridis, Canvas, ColourScale, Rgb, BLACK, GOAL, START};
+use super::{viridis, Canvas, ColourScale, Rgb, BLACK};
 
 /// Where a graph's coordinates land on the canvas: the bounding box of the nodes fitted
 /// into `width × height` pixels with a margin, aspect kept, y up (north up for x = east,
@@ -108,24 +108,7 @@ pub fn draw_route(
     if !markers {
         return;
     }
-    if let (Some(&(x, y)), Some(&(gx, gy))) = (points.first(), points.last()) {
-        let m = (width * 2.5).max(9.0);
-        img.disc(x, y, m / 2.0 + 1.5, BLACK);
-        img.disc(x, y, m / 2.0, START);
-        let h = m as usize + 3;
-        img.rect(
-            gx as isize - h as isize / 2,
-            gy as isize - h as isize / 2,
-            h,
-            h,
-            BLACK,
-        );
-        img.rect(
-            gx as isize - (h as isize - 3) / 2,
-            gy as isize - (h as isize - 3) / 2,
-            h - 3,
-            h - 3,
-            GOAL,
-        );
+    if let (Some(&start), Some(&goal)) = (points.first(), points.last()) {
+        super::draw_markers(img, start, goal, width);
     }
 }

@@ -214,25 +214,31 @@ pub fn draw_path(img: &mut Canvas, path: &[(usize, usize)], scale: usize, color:
         img.line(a.0, a.1, b.0, b.1, width, color);
     }
     if let (Some(first), Some(last)) = (path.first(), path.last()) {
-        let m = (width * 2.5).max(9.0);
-        let (x, y) = centre(first);
-        img.disc(x, y, m / 2.0 + 1.5, BLACK);
-        img.disc(x, y, m / 2.0, START);
-        let (x, y) = centre(last);
-        let h = m as usize + 3;
-        img.rect(
-            x as isize - h as isize / 2,
-            y as isize - h as isize / 2,
-            h,
-            h,
-            BLACK,
-        );
-        img.rect(
-            x as isize - (h as isize - 3) / 2,
-            y as isize - (h as isize - 3) / 2,
-            h - 3,
-            h - 3,
-            GOAL,
-        );
+        draw_markers(img, centre(first), centre(last), width);
     }
+}
+
+/// The start (green disc) and goal (red square) markers of a path drawn `width` pixels
+/// wide, each with a black outline, at pixel centres `start` and `goal`.
+pub fn draw_markers(img: &mut Canvas, start: (f64, f64), goal: (f64, f64), width: f64) {
+    let m = (width * 2.5).max(9.0);
+    let (x, y) = start;
+    img.disc(x, y, m / 2.0 + 1.5, BLACK);
+    img.disc(x, y, m / 2.0, START);
+    let (x, y) = goal;
+    let h = m as usize + 3;
+    img.rect(
+        x as isize - h as isize / 2,
+        y as isize - h as isize / 2,
+        h,
+        h,
+        BLACK,
+    );
+    img.rect(
+        x as isize - (h as isize - 3) / 2,
+        y as isize - (h as isize - 3) / 2,
+        h - 3,
+        h - 3,
+        GOAL,
+    );
 }

@@ -35,6 +35,17 @@ use crate::report::{LatentReport, LatentRound};
 /// Completion rounds when the config does not say.
 pub const DEFAULT_LATENT_ROUNDS: usize = 20;
 
+/// The first item, every `k`-th one and the last: waypoints from a full demonstration.
+fn every_kth<T: Copy>(items: &[T], k: usize) -> Vec<T> {
+    let last = items.len().saturating_sub(1);
+    items
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % k == 0 || *i == last)
+        .map(|(_, &x)| x)
+        .collect()
+}
+
 impl GridDataset {
     /// Whether any map carries waypoint demonstrations.
     pub fn has_waypoints(&self) -> bool {
@@ -54,14 +65,7 @@ impl GridDataset {
         let mut out = self.clone();
         for rec in &mut out.maps {
             for path in rec.paths.drain(..) {
-                let last = path.len() - 1;
-                let w: Vec<(usize, usize)> = path
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % spacing == 0 || *i == last)
-                    .map(|(_, &c)| c)
-                    .collect();
-                rec.waypoints.push(w);
+                rec.waypoints.push(every_kth(&path, spacing));
             }
         }
         out
@@ -129,14 +133,7 @@ impl GraphDataset {
                 let nodes: Vec<usize> = std::iter::once(g.edge(route[0]).0)
                     .chain(route.iter().map(|&e| g.edge(e).1))
                     .collect();
-                let last = nodes.len() - 1;
-                let w = nodes
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % spacing == 0 || *i == last)
-                    .map(|(_, &v)| v)
-                    .collect();
-                rec.waypoints.push(w);
+                rec.waypoints.push(every_kth(&nodes, spacing));
             }
         }
         out

@@ -52,6 +52,16 @@ impl QpOptions {
     }
 }
 
+/// Examples converted one by one to tabular MDPs; an error names its example.
+fn as_tabular(
+    each: impl Iterator<Item = Result<TabularExample, crate::learn::FieldError>>,
+) -> Result<Vec<TabularExample>, TrainError> {
+    Ok(each
+        .enumerate()
+        .map(|(i, e)| e.map_err(|e| e.at(i)))
+        .collect::<Result<_, _>>()?)
+}
+
 impl Fit for QpOptions {
     fn validate(&self) -> Result<(), TrainError> {
         check_positive_lambda(self.lambda, "qp")?;
@@ -64,19 +74,11 @@ impl Fit for QpOptions {
         let examples = match problem.examples {
             Examples::Tabular(e) => e,
             Examples::Grid(g) => {
-                converted = g
-                    .iter()
-                    .enumerate()
-                    .map(|(i, e)| e.to_tabular().map_err(|e| e.at(i)))
-                    .collect::<Result<_, _>>()?;
+                converted = as_tabular(g.iter().map(|e| e.to_tabular()))?;
                 &converted
             }
             Examples::Graph(g) => {
-                converted = g
-                    .iter()
-                    .enumerate()
-                    .map(|(i, e)| e.to_tabular().map_err(|e| e.at(i)))
-                    .collect::<Result<_, _>>()?;
+                converted = as_tabular(g.iter().map(|e| e.to_tabular()))?;
                 &converted
             }
             Examples::Planned(_) => return Err(not_planned("qp")),
