@@ -57,6 +57,37 @@ fn training_is_train_and_checkpoints_resume_exactly() {
 }
 
 #[test]
+fn graph_checkpoints_resume_exactly() {
+    let (g, _) = mmp::roads::RoadSynth {
+        nodes: 400,
+        routes: 8,
+        test_routes: 1,
+        seed: 2,
+    }
+    .generate()
+    .unwrap();
+    let data = Dataset::Graph(g);
+    // the subgradient method runs its whole budget: a checkpoint mid-run, then the rest
+    let plain = train(&data, &config(40), &mut Silent).unwrap().model;
+    let dir = tempfile::tempdir().unwrap();
+    let ck = dir.path().join("graph.ckpt");
+    Training::new(&data, &config(20))
+        .checkpoints(Checkpointing::new(Some(&ck), 5, None).unwrap())
+        .label("roads")
+        .run(&mut Silent)
+        .unwrap();
+    let resume = Checkpoint::read(&ck).unwrap();
+    let resumed = Training::new(&data, &config(40))
+        .checkpoints(Checkpointing::new(None, 5, Some(resume)).unwrap())
+        .run(&mut Silent)
+        .unwrap()
+        .model;
+    assert_eq!(resumed.theta(), plain.theta());
+    assert_eq!(resumed.objective.to_bits(), plain.objective.to_bits());
+    assert_eq!(resumed.kind, mmp::model::ModelKind::Graph);
+}
+
+#[test]
 fn what_cannot_be_checkpointed_is_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let ck = dir.path().join("run.ckpt");

@@ -20,7 +20,7 @@ impl fmt::Display for Selection {
         };
         writeln!(
             f,
-            "selection by {}-fold cross-validation over held-out {held_out} ; score: {} (lower is better)",
+            "selection by {}-fold cross-validation over held-out {held_out}; score: {} (lower is better)",
             self.folds, self.metric
         )?;
         writeln!(f, "{:>10} {:>10} {:>10}", "lambda", "loss scale", "score")?;
