@@ -635,12 +635,12 @@ def train(
     shards: Optional[int] = None,
     worker_timeout: Optional[float] = None,
 ) -> Model:
-    """Learns a cost (grid) or reward (tabular) model; ``mmp train``'s defaults throughout.
+    """Learns a cost (grid, graph) or reward (tabular) model; ``mmp train``'s defaults throughout.
 
     ``algo``: ``bundle`` (default, certified gap), ``subgradient``, ``qp``, ``maxent``,
     ``projection``, ``learch``. ``lam``: λ of λ/2‖w‖², fixed. By default the MMP learners
     (bundle, subgradient, qp) choose it by 5-fold cross-validation when the data has at least
-    5 paths, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
+    5 paths, routes, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
     one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
     cross-validates whatever it costs. ``learch`` without ``iterations`` chooses its number
     of trees (10–500) and step (η, η/5) by the same cross-validation under the same
