@@ -419,11 +419,7 @@ impl Model {
     pub fn graph_edge_costs(&self, graph: &crate::learn::GraphMap) -> Vec<f64> {
         match &self.cost {
             CostModel::Learch(l) => l.edge_costs(graph),
-            CostModel::Linear { .. } => {
-                let mut out = Vec::new();
-                graph.edge_costs_into(&self.theta(), &mut out);
-                out
-            }
+            CostModel::Linear { .. } => graph.edge_costs(&self.theta()),
         }
     }
 

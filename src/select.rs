@@ -159,6 +159,25 @@ impl SelectParams {
         Ok(scales)
     }
 
+    /// The selection's bundle learner at `lambda` fitted to one fold's training examples
+    /// (a stop asked through `poll` ends the selection): the weights.
+    fn fold_fit<E: crate::learn::MarginExample>(
+        &self,
+        examples: &[E],
+        bounds: &crate::learn::Bounds,
+        lambda: f64,
+        poll: &mut PollOnly<'_>,
+    ) -> Result<Vec<f64>, LearnError> {
+        let fit = BundleParams {
+            lambda,
+            ..self.learner.clone()
+        }
+        .validate()?
+        .fit(examples, bounds, poll)?;
+        check_stopped(fit.stop, fit.iterations)?;
+        Ok(fit.weights)
+    }
+
     /// Runs the grid of settings on every fold and picks the best. Each fold's data is
     /// prepared once (`prepare` of its held-out mask), then every setting is scored on it.
     fn run<F>(
@@ -246,14 +265,13 @@ impl SelectParams {
             |mask| Ok(grid_fold(ds, mask)),
             |(train, test), lambda, scale| {
                 let ex = train.examples(loss, scale)?;
-                let fit = BundleParams {
+                let w = self.fold_fit(
+                    &ex,
+                    &train.bounds(scale, POSITIVITY_EPSILON),
                     lambda,
-                    ..self.learner.clone()
-                }
-                .validate()?
-                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
-                check_stopped(fit.stop, fit.iterations)?;
-                grid_score(test, &|m: &GridMap| m.cost_map(&fit.weights))
+                    &mut poll,
+                )?;
+                grid_score(test, &|m: &GridMap| m.cost_map(&w))
             },
         )
     }
@@ -280,18 +298,13 @@ impl SelectParams {
             |mask| Ok(graph_fold(ds, mask)),
             |(train, test), lambda, scale| {
                 let ex = train.examples(scale)?;
-                let fit = BundleParams {
+                let w = self.fold_fit(
+                    &ex,
+                    &train.bounds(scale, POSITIVITY_EPSILON),
                     lambda,
-                    ..self.learner.clone()
-                }
-                .validate()?
-                .fit(&ex, &train.bounds(scale, POSITIVITY_EPSILON), &mut poll)?;
-                check_stopped(fit.stop, fit.iterations)?;
-                graph_score(test, &|g: &GraphMap| {
-                    let mut c = Vec::new();
-                    g.edge_costs_into(&fit.weights, &mut c);
-                    c
-                })
+                    &mut poll,
+                )?;
+                graph_score(test, &|g: &GraphMap| g.edge_costs(&w))
             },
         )
     }
@@ -331,14 +344,8 @@ impl SelectParams {
                     Some(h) => train.unrolled_examples(Some(kind), Some(scale), h)?,
                     None => train.examples(Some(kind), Some(scale))?,
                 };
-                let fit = BundleParams {
-                    lambda,
-                    ..self.learner.clone()
-                }
-                .validate()?
-                .fit(&ex, &train.bounds(), &mut poll)?;
-                check_stopped(fit.stop, fit.iterations)?;
-                tabular_score(held, &|e: &TabularExample| e.reward(&fit.weights, false))
+                let w = self.fold_fit(&ex, &train.bounds(), lambda, &mut poll)?;
+                tabular_score(held, &|e: &TabularExample| e.reward(&w, false))
             },
         )
     }

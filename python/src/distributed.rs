@@ -10,7 +10,7 @@ use mmp::data::GridDataset;
 use mmp::learn::{Augmented, PolicyGap};
 use mmp::model::Model;
 use mmp::train::remote::{
-    tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
+    graph_part, tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
 };
 use mmp::train::{Dataset, TrainError};
 use numpy::ndarray::Array2;
@@ -99,17 +99,7 @@ pub(crate) fn dataset_part(
         }
         Dataset::Tabular(t) => tabular_part(t.clone(), start..end).map_err(value_error)?,
         Dataset::Graph(g) => {
-            if start >= end || end > g.graphs.len() {
-                return Err(value_error(format!(
-                    "part {start}..{end}: not a non-empty range of the {} graphs",
-                    g.graphs.len()
-                )));
-            }
-            let ds = mmp::data::GraphDataset::new(
-                g.feature_names.clone(),
-                g.graphs[start..end].to_vec(),
-            )
-            .map_err(value_error)?;
+            let ds = graph_part(g.clone(), start..end).map_err(value_error)?;
             return Ok(crate::data::PyGraphData {
                 inner: Arc::new(Dataset::Graph(ds)),
             }

@@ -2,11 +2,13 @@
 //! overlap (and, on graphs, the match rate).
 
 use anyhow::{bail, Context, Result};
+use mmp::data::{GraphDataset, GridDataset};
 use mmp::eval::{
     evaluate_routes, evaluate_with, summarise, summarise_routes, EvalSummary, PathEval, RouteEval,
     RouteSummary,
 };
 use mmp::model::{Model, ModelKind};
+use mmp::train::Dataset;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug, Clone)]
@@ -22,13 +24,21 @@ pub struct EvalArgs {
     pub json: bool,
 }
 
-/// Loads a grid model and checks it against the dataset's features.
-pub fn load_grid_model(path: &Path, feature_names: &[String]) -> Result<Model> {
+/// Loads a model of `kind` for `what` (e.g. "grid evaluation") and checks it against the
+/// dataset's features.
+pub fn load_model(
+    path: &Path,
+    kind: ModelKind,
+    feature_names: &[String],
+    what: &str,
+) -> Result<Model> {
     let model = Model::read(path)?;
-    if model.kind != ModelKind::Grid {
+    if model.kind != kind {
         bail!(
-            "{}: kind: this is a tabular model; grid evaluation needs a grid model",
-            path.display()
+            "{}: kind: this is a {} model; {what} needs a {} model",
+            path.display(),
+            model.kind.name(),
+            kind.name()
         );
     }
     if model.feature_names != feature_names {
@@ -42,43 +52,44 @@ pub fn load_grid_model(path: &Path, feature_names: &[String]) -> Result<Model> {
     Ok(model)
 }
 
-/// Evaluates a model on a grid dataset.
-pub fn eval(model_path: &Path, dataset: &Path) -> Result<(Vec<PathEval>, EvalSummary)> {
-    let ds = mmp::io::grid::read_grid(dataset)?;
-    let model = load_grid_model(model_path, &ds.feature_names)?;
-    let evals = evaluate_with(&ds, &|m| model.grid_cost_map(m))
+/// Evaluates a model on a grid dataset read from `dataset`.
+pub fn eval(
+    model_path: &Path,
+    ds: &GridDataset,
+    dataset: &Path,
+) -> Result<(Vec<PathEval>, EvalSummary)> {
+    let model = load_model(
+        model_path,
+        ModelKind::Grid,
+        &ds.feature_names,
+        "grid evaluation",
+    )?;
+    let evals = evaluate_with(ds, &|m| model.grid_cost_map(m))
         .with_context(|| dataset.display().to_string())?;
     let summary = summarise(&evals);
     Ok((evals, summary))
 }
 
-/// Evaluates a graph model on a graph dataset's routes.
-pub fn eval_routes(model_path: &Path, dataset: &Path) -> Result<(Vec<RouteEval>, RouteSummary)> {
-    let ds = mmp::io::graph::read_graph_dataset(dataset)?;
-    let model = Model::read(model_path)?;
-    if model.kind != ModelKind::Graph {
-        bail!(
-            "{}: kind: this is a {} model; route evaluation needs a graph model",
-            model_path.display(),
-            model.kind.name()
-        );
-    }
-    if model.feature_names != ds.feature_names {
-        bail!(
-            "{}: feature_names: the model was trained on {:?}, the data has {:?}",
-            model_path.display(),
-            model.feature_names,
-            ds.feature_names
-        );
-    }
-    let evals = evaluate_routes(&ds, &|g| model.graph_edge_costs(g))
+/// Evaluates a graph model on the routes of a graph dataset read from `dataset`.
+pub fn eval_routes(
+    model_path: &Path,
+    ds: &GraphDataset,
+    dataset: &Path,
+) -> Result<(Vec<RouteEval>, RouteSummary)> {
+    let model = load_model(
+        model_path,
+        ModelKind::Graph,
+        &ds.feature_names,
+        "route evaluation",
+    )?;
+    let evals = evaluate_routes(ds, &|g| model.graph_edge_costs(g))
         .with_context(|| dataset.display().to_string())?;
     let summary = summarise_routes(&evals);
     Ok((evals, summary))
 }
 
-fn run_routes(a: &EvalArgs) -> Result<()> {
-    let (evals, summary) = eval_routes(&a.model, &a.dataset).context("evaluation failed")?;
+fn run_routes(a: &EvalArgs, ds: &GraphDataset) -> Result<()> {
+    let (evals, summary) = eval_routes(&a.model, ds, &a.dataset).context("evaluation failed")?;
     if a.json {
         println!(
             "{}",
@@ -120,11 +131,15 @@ fn run_routes(a: &EvalArgs) -> Result<()> {
 }
 
 pub fn run(a: &EvalArgs) -> Result<()> {
-    let (_, kind) = mmp::train::read_format(&a.dataset)?;
-    if kind == ModelKind::Graph {
-        return run_routes(a);
-    }
-    let (evals, summary) = eval(&a.model, &a.dataset).context("evaluation failed")?;
+    let ds = match mmp::train::read_dataset(&a.dataset)? {
+        Dataset::Grid(g) => g,
+        Dataset::Graph(g) => return run_routes(a, &g),
+        Dataset::Tabular(_) => bail!(
+            "{}: mmp eval takes grid (mmp-grid/1) or graph (mmp-graph/1) datasets; a tabular model's reward: mmp reward",
+            a.dataset.display()
+        ),
+    };
+    let (evals, summary) = eval(&a.model, &ds, &a.dataset).context("evaluation failed")?;
     if a.json {
         println!(
             "{}",

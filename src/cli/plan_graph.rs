@@ -13,23 +13,13 @@ pub fn run(a: &PlanArgs, dataset: &Path) -> Result<()> {
         parse_node("--start", &a.start)?,
         parse_node("--goal", &a.goal)?,
     );
-    let model = mmp::model::Model::read(&a.model)?;
-    if model.kind != mmp::model::ModelKind::Graph {
-        bail!(
-            "{}: kind: this is a {} model; planning on a graph needs a graph model (trained on an mmp-graph/1 dataset)",
-            a.model.display(),
-            model.kind.name()
-        );
-    }
     let ds = mmp::io::graph::read_graph_dataset(dataset)?;
-    if model.feature_names != ds.feature_names {
-        bail!(
-            "{}: feature_names: the model was trained on {:?}, the data has {:?}",
-            a.model.display(),
-            model.feature_names,
-            ds.feature_names
-        );
-    }
+    let model = super::eval::load_model(
+        &a.model,
+        mmp::model::ModelKind::Graph,
+        &ds.feature_names,
+        "planning on a graph",
+    )?;
     let Some(rec) = ds.graphs.get(a.graph_index) else {
         bail!(
             "--graph-index {}: {} has {} graph(s)",

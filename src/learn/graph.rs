@@ -69,6 +69,13 @@ impl GraphMap {
         theta[0] + dot(&theta[1..], self.edge_features(e))
     }
 
+    /// [`GraphMap::edge_cost`] of every edge.
+    pub fn edge_costs(&self, theta: &[f64]) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.edge_costs_into(theta, &mut out);
+        out
+    }
+
     /// [`GraphMap::edge_cost`] of every edge, into `out`.
     pub fn edge_costs_into(&self, theta: &[f64], out: &mut Vec<f64>) {
         out.clear();

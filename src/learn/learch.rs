@@ -44,15 +44,22 @@ impl LearchModel {
     /// trees read it, `f32`).
     pub fn cost(&self, phi: &[f32]) -> f64 {
         let c = self.log_cost(phi).exp();
+        match self.base {
+            Some(_) => self.base_cost(phi) * c,
+            None => c,
+        }
+    }
+    /// The base cost θ_b·(1, x) (1 without a base).
+    pub fn base_cost(&self, phi: &[f32]) -> f64 {
         match &self.base {
             Some(b) => {
                 let mut lin = b[0];
                 for (w, f) in b[1..].iter().zip(phi) {
                     lin += w * *f as f64;
                 }
-                lin * c
+                lin
             }
-            None => c,
+            None => 1.0,
         }
     }
     /// s(x), the boosted log-cost (without the base).
@@ -78,8 +85,8 @@ impl LearchModel {
             })
             .collect()
     }
-    /// The cost exp(s(φ(e))) of every edge of a graph (its features as `f32`, as the trees
-    /// split them).
+    /// The cost [`LearchModel::cost`] of every edge of a graph (its features as `f32`, as
+    /// the trees split them).
     pub fn edge_costs(&self, graph: &super::GraphMap) -> Vec<f64> {
         let mut phi = vec![0.0f32; graph.dim()];
         (0..graph.graph().n_edges())
@@ -144,6 +151,26 @@ impl LearchModel {
         }
         Ok(())
     }
+}
+
+/// The distinct maps (by address) of `maps`, in first-seen order, and the index of each
+/// item's map among them.
+fn distinct<'a, T>(
+    maps: impl Iterator<Item = &'a std::sync::Arc<T>>,
+) -> (Vec<&'a std::sync::Arc<T>>, Vec<usize>) {
+    let mut out: Vec<&std::sync::Arc<T>> = Vec::new();
+    let index = maps
+        .map(
+            |m| match out.iter().position(|o| std::sync::Arc::ptr_eq(o, m)) {
+                Some(k) => k,
+                None => {
+                    out.push(m);
+                    out.len() - 1
+                }
+            },
+        )
+        .collect();
+    (out, index)
 }
 
 /// Per example: the functional gradient per visited cell, and the hinge.
@@ -406,19 +433,7 @@ impl LearchParams {
         // s(x) per distinct map, kept up to date tree by tree (O(cells) per round instead of
         // every tree at every cell); the same additions in the same order as
         // `LearchModel::log_cost`, so the same costs bit for bit
-        let mut maps: Vec<&std::sync::Arc<GridMap>> = Vec::new();
-        let map_of: Vec<usize> = examples
-            .iter()
-            .map(
-                |e| match maps.iter().position(|m| std::sync::Arc::ptr_eq(m, e.map())) {
-                    Some(k) => k,
-                    None => {
-                        maps.push(e.map());
-                        maps.len() - 1
-                    }
-                },
-            )
-            .collect();
+        let (maps, map_of) = distinct(examples.iter().map(|e| e.map()));
         let incremental = self.depth > 0;
         let mut log_cost: Vec<Vec<f64>> = if incremental {
             maps.iter()
@@ -513,7 +528,6 @@ impl LearchParams {
         base: Option<&[f64]>,
         observer: &mut dyn crate::learn::Observer,
     ) -> Result<LearchFit, LearnError> {
-        use std::sync::Arc;
         // with a base cost, no trees is a model too (the base alone)
         if base.is_some() && self.iterations == 0 {
             LearchParams {
@@ -534,19 +548,7 @@ impl LearchParams {
         let mut history = Vec::with_capacity(self.iterations);
         // each distinct graph's features as f32 (what the trees split) and its s(e), kept
         // up to date tree by tree, as on grids
-        let mut graphs: Vec<&Arc<super::GraphMap>> = Vec::new();
-        let graph_of: Vec<usize> = examples
-            .iter()
-            .map(
-                |e| match graphs.iter().position(|g| Arc::ptr_eq(g, e.shared_map())) {
-                    Some(k) => k,
-                    None => {
-                        graphs.push(e.shared_map());
-                        graphs.len() - 1
-                    }
-                },
-            )
-            .collect();
+        let (graphs, graph_of) = distinct(examples.iter().map(|e| e.shared_map()));
         let phi: Vec<Vec<f32>> = graphs
             .iter()
             .map(|g| {
@@ -556,20 +558,11 @@ impl LearchParams {
             })
             .collect();
         let row = |k: usize, e: usize| &phi[k][e * d..(e + 1) * d];
-        // the base cost θ_b·(1, φ) per edge, as `LearchModel::cost` computes it (1 without one)
+        // the base cost θ_b·(1, φ) per edge (1 without one)
         let base_cost: Vec<Vec<f64>> = (0..graphs.len())
             .map(|k| {
                 (0..graphs[k].graph().n_edges())
-                    .map(|e| match &model.base {
-                        Some(b) => {
-                            let mut lin = b[0];
-                            for (w, f) in b[1..].iter().zip(row(k, e)) {
-                                lin += w * *f as f64;
-                            }
-                            lin
-                        }
-                        None => 1.0,
-                    })
+                    .map(|e| model.base_cost(row(k, e)))
                     .collect()
             })
             .collect();
@@ -614,17 +607,11 @@ impl LearchParams {
                 .enumerate()
                 .map_init(crate::plan::GraphSearch::default, |ws, (i, e)| {
                     let c = &costs[graph_of[i]];
-                    let aug: Vec<f64> = c
-                        .iter()
-                        .enumerate()
-                        .map(|(x, c)| {
-                            if e.is_on_route(x) {
-                                *c
-                            } else {
-                                c * (1.0 - self.margin)
-                            }
-                        })
-                        .collect();
+                    let mut aug: Vec<f64> = c.iter().map(|c| c * (1.0 - self.margin)).collect();
+                    // no margin on the route's own edges
+                    for &x in e.route() {
+                        aug[x] = c[x];
+                    }
                     let plan = crate::plan::GraphPlanner::new(e.map().graph())
                         .shortest_path(&aug, e.start(), e.goal(), ws)
                         .map_err(|source| LearnError::Plan { example: i, source })?;

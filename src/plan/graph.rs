@@ -301,6 +301,18 @@ impl<'g> GraphPlanner<'g> {
         ws: &mut GraphSearch,
     ) -> Result<GraphPath, PlanError> {
         self.check(costs, &[start, goal])?;
+        self.astar(costs, start, goal, heuristic, ws)
+    }
+
+    /// A* on costs already checked.
+    fn astar(
+        &self,
+        costs: &[f64],
+        start: usize,
+        goal: usize,
+        heuristic: &dyn Fn(usize) -> f64,
+        ws: &mut GraphSearch,
+    ) -> Result<GraphPath, PlanError> {
         let mut q = std::mem::take(&mut ws.heap);
         q.clear();
         self.search_with(
@@ -331,7 +343,7 @@ impl<'g> GraphPlanner<'g> {
         let Some(xy) = self.graph.coordinates() else {
             return self.shortest_path(costs, start, goal, ws);
         };
-        self.check(costs, &[start, goal])?;
+        let range = self.check(costs, &[start, goal])?;
         let dist = |a: usize, b: usize| {
             let (p, q) = (xy[a], xy[b]);
             (p[0] - q[0]).hypot(p[1] - q[1])
@@ -344,11 +356,12 @@ impl<'g> GraphPlanner<'g> {
             }
         }
         if !(k.is_finite() && k > 0.0) {
-            return self.shortest_path(costs, start, goal, ws);
+            self.dijkstra(costs, start, Some(goal), range, ws);
+            return self.route(costs, start, goal, ws);
         }
         // a hair under k: rounding in the distances must not make h inconsistent
         let k = k * (1.0 - 1e-9);
-        self.shortest_path_with(costs, start, goal, &|v| k * dist(v, goal), ws)
+        self.astar(costs, start, goal, &|v| k * dist(v, goal), ws)
     }
 
     /// The route to `goal` the last search found.

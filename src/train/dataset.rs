@@ -32,12 +32,6 @@ pub(crate) fn read_tagged(path: &Path) -> Result<(Vec<u8>, ModelKind), IoError> 
     Ok((bytes, format))
 }
 
-/// The kind of dataset a file holds, by its `format` field (the file is read and parsed as
-/// JSON, its arrays are not): with its bytes.
-pub fn read_format(path: &Path) -> Result<(Vec<u8>, ModelKind), IoError> {
-    read_tagged(path)
-}
-
 /// Reads a grid manifest (`mmp-grid/1`), a tabular dataset (`mmp-tabular/1`) or a graph
 /// manifest (`mmp-graph/1`), told apart by their `format` field.
 pub fn read_dataset(path: &Path) -> Result<Dataset, IoError> {

@@ -233,11 +233,9 @@ impl Sparse<'_> {
             Sparse::Grid(g) => {
                 Dataset::Grid(g.complete_waypoints(|m| g.maps[m].map.cost_map(theta))?)
             }
-            Sparse::Graph(g) => Dataset::Graph(g.complete_waypoints(|k| {
-                let mut c = Vec::new();
-                g.graphs[k].map.edge_costs_into(theta, &mut c);
-                c
-            })?),
+            Sparse::Graph(g) => {
+                Dataset::Graph(g.complete_waypoints(|k| g.graphs[k].map.edge_costs(theta))?)
+            }
         })
     }
 

@@ -31,8 +31,8 @@ pub mod summary;
 pub mod trees;
 
 pub use advice::{Advice, POLICY_AGREEMENT_WARNING};
+pub use dataset::read_dataset;
 pub(crate) use dataset::read_tagged;
-pub use dataset::{read_dataset, read_format};
 pub(crate) use error::config_error;
 pub use error::TrainError;
 pub(crate) use model_of::{fitted_model, grid_loss, tabular_loss};

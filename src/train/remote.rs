@@ -22,7 +22,7 @@ use super::{
     LearnerParams, Problem, Recording, TrainConfig, TrainError, Trained,
 };
 pub use crate::data::DatasetHeader;
-use crate::data::{GridDataset, TabularDataset};
+use crate::data::{GraphDataset, GridDataset, TabularDataset};
 use crate::io::IoError;
 use crate::learn::subgradient::Mode;
 use crate::learn::{
@@ -225,23 +225,10 @@ impl Shard {
                         .map_err(|e| IoError::invalid(path, "examples", e.to_string()))?,
                 )
             }
-            ModelKind::Graph => {
-                let mut g = crate::io::graph::parse_graph_dataset(&bytes, path)?;
-                if parts.start >= parts.end || parts.end > g.graphs.len() {
-                    return Err(super::config_error(
-                        "parts",
-                        format!(
-                            "{}..{} is not a non-empty range of the {} graphs",
-                            parts.start,
-                            parts.end,
-                            g.graphs.len()
-                        ),
-                    ));
-                }
-                g.graphs.truncate(parts.end);
-                g.graphs.drain(..parts.start);
-                Dataset::Graph(g)
-            }
+            ModelKind::Graph => Dataset::Graph(graph_part(
+                crate::io::graph::parse_graph_dataset(&bytes, path)?,
+                parts.clone(),
+            )?),
         };
         Self::new(&part, parts, first_example, config)
     }
@@ -361,6 +348,24 @@ pub fn tabular_part(
     t.examples.truncate(parts.end);
     t.examples.drain(..parts.start);
     Ok(t)
+}
+
+/// Graphs `parts` of a graph dataset (each stays as checked: a part needs no new checks).
+pub fn graph_part(mut g: GraphDataset, parts: Range<usize>) -> Result<GraphDataset, TrainError> {
+    if parts.start >= parts.end || parts.end > g.graphs.len() {
+        return Err(super::config_error(
+            "parts",
+            format!(
+                "{}..{} is not a non-empty range of the {} graphs",
+                parts.start,
+                parts.end,
+                g.graphs.len()
+            ),
+        ));
+    }
+    g.graphs.truncate(parts.end);
+    g.graphs.drain(..parts.start);
+    Ok(g)
 }
 
 /// Renumbers a per-example error of a shard into the whole dataset.

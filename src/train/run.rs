@@ -259,13 +259,7 @@ pub(crate) fn train_checked(
                 bounds: &bounds,
                 horizon: c.horizon,
             };
-            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
-            let fitted = learner
-                .fit_from(problem, resume, &mut rec)
-                .map_err(|e| match e {
-                    TrainError::Learn(l) => locate(ds, l),
-                    e => e,
-                })?;
+            let fitted = fit_located(learner, dataset, problem, checkpoint, &mut rec)?;
             let spec = if learner.records_loss(problem.examples) {
                 grid_spec(c)
             } else {
@@ -294,13 +288,7 @@ pub(crate) fn train_checked(
                 bounds: &bounds,
                 horizon: c.horizon,
             };
-            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
-            let fitted = learner
-                .fit_from(problem, resume, &mut rec)
-                .map_err(|e| match e {
-                    TrainError::Learn(l) => locate_route(ds, l),
-                    e => e,
-                })?;
+            let fitted = fit_located(learner, dataset, problem, checkpoint, &mut rec)?;
             let spec = LossSpec {
                 loss: Some(crate::learn::Loss::State),
                 scale,
@@ -336,8 +324,7 @@ pub(crate) fn train_checked(
                 bounds: &bounds,
                 horizon: c.horizon,
             };
-            let resume = resume_state(checkpoint, bounds.dim(), examples.len())?;
-            let fitted = learner.fit_from(problem, resume, &mut rec)?;
+            let fitted = fit_located(learner, dataset, problem, checkpoint, &mut rec)?;
             let stop = fitted.report.stop;
             let spec = tabular_spec(c, ds.loss, ds.loss_scale);
             let names = tabular_feature_names(bounds.dim());
@@ -369,4 +356,22 @@ pub(crate) fn train_checked(
         trees_choice: None,
         seconds,
     })
+}
+
+/// Fits `problem` (from the checkpoint's learner state when given), a learner's per-example
+/// errors located in `dataset` (`maps[k].paths[p]`, `graphs[k].routes[p]`).
+fn fit_located(
+    learner: &dyn super::Fit,
+    dataset: &Dataset,
+    problem: Problem<'_>,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<super::Fitted, TrainError> {
+    let resume = resume_state(checkpoint, problem.bounds.dim(), problem.examples.len())?;
+    learner
+        .fit_from(problem, resume, observer)
+        .map_err(|e| match e {
+            TrainError::Learn(l) => locate_in(dataset, l),
+            e => e,
+        })
 }
