@@ -284,7 +284,6 @@ fn the_models_a_star_route_costs_what_dijkstra_finds() {
 fn learners_and_options_that_do_not_take_graphs_are_refused_by_name() {
     let (data, _) = roads(64, 3, 1);
     let err = |c: TrainConfig| train(&data, &c, &mut Silent).unwrap_err().to_string();
-    assert!(err(config("maxent", None)).starts_with("algorithm: maxent: graph datasets"));
     assert!(err(config("projection", None)).starts_with("algorithm: projection"));
     let mut c = config("bundle", Some(0.1));
     c.horizon = Some(5);

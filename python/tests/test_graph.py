@@ -76,11 +76,28 @@ def test_errors_name_the_graph_field_and_index():
         model.plan_route(ds, 0, -1)
     with pytest.raises(ValueError, match="node 9 is out of range"):
         model.plan_route(ds, 0, 9)
-    with pytest.raises(ValueError, match="algo: maxent: graph datasets train with"):
-        mmp.train(ds, algo="maxent")
+    with pytest.raises(ValueError, match="algo: projection: graph datasets train with"):
+        mmp.train(ds, algo="projection")
+    with pytest.raises(ValueError, match="horizon: applies to graph datasets with algorithm maxent only"):
+        mmp.train(ds, horizon=5)
     grid = mmp.Model.linear("grid", names, [1.0, 1.0], bias=1.0)
     with pytest.raises(ValueError, match="this is a grid model: routes need a graph model"):
         grid.plan_route(ds, 0, 2)
+
+
+def test_maxent_learns_the_ladders_driver():
+    edges, feats = ladder()
+    truth = feats[:, 0] + 0.1
+    routes = [mmp.shortest_route(edges, truth, s, t)[0].tolist()
+              for s, t in [(0, 2), (3, 5), (0, 5), (2, 3), (5, 0), (1, 3)]]
+    ds = mmp.GraphDataset([{"edges": edges, "features": feats, "routes": routes}],
+                          ["length_km", "busy"])
+    model = mmp.train(ds, algo="maxent", lam=0.0)
+    assert "negative log-likelihood" in model.report["objective_is"]
+    assert model.report["horizon"] == "2 × expert edges"
+    assert model.evaluate_routes(ds)["mean"]["match_rate"] == 1.0
+    with pytest.raises(ValueError, match=r"graphs\[0\]\.routes\[\d\]: .*more than the horizon of 1"):
+        mmp.train(ds, algo="maxent", horizon=1)
 
 
 def test_networkx_digraph_multidigraph_and_undirected():

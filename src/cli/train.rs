@@ -30,8 +30,8 @@ pub struct TrainArgs {
     /// Horizon T in steps. Tabular data: every learner but MaxEnt trains on the T-step
     /// time-unrolled MDP (for demonstrations of T steps; default: none, the MDP as given);
     /// MaxEnt runs T-step soft backups (default infinite, discounted; needed when the discount
-    /// is 1). Grid data, MaxEnt only: the most moves a path may take (default: twice each
-    /// expert path's moves).
+    /// is 1). Grid (graph) data, MaxEnt only: the most moves (edges) a path (route) may take
+    /// (default: twice each expert path's).
     #[arg(long)]
     pub horizon: Option<usize>,
     /// LEARCH: regression-tree depth (0: the log-linear variant). [default: 3]

@@ -34,6 +34,10 @@
 //! in parallel over cells on large maps, examples in parallel).
 #![allow(clippy::needless_range_loop)] // cell-indexed recursions read clearer with indices
 
+use super::soft_paths::{
+    check_params, combine, layered, logsumexp_with_max, minimise_in_box, relative_change, Stopping,
+    NEGLIGIBLE_MASS,
+};
 use super::{dot, Bounds, GridExample, LearnError, MarginExample};
 use rayon::prelude::*;
 
@@ -83,19 +87,7 @@ impl Default for GridMaxEntParams {
 }
 
 /// The outcome of a grid MaxEnt fit (θ = (bias, w)).
-#[derive(Debug, Clone, PartialEq)]
-pub struct GridMaxEntFit {
-    /// The learned cost weights θ (bias first).
-    pub weights: Vec<f64>,
-    /// J(θ): mean negative log-likelihood of the expert paths plus λ/2‖θ‖².
-    pub objective: f64,
-    /// ‖P(θ − ∇J) − θ‖∞ at the result.
-    pub projected_gradient: f64,
-    /// Iterations run.
-    pub iterations: usize,
-    /// J per iteration (the start first).
-    pub history: Vec<f64>,
-}
+pub type GridMaxEntFit = super::soft_paths::SoftPathFit;
 
 /// Soft planning result for one example.
 #[derive(Debug, Clone, PartialEq)]
@@ -181,18 +173,7 @@ fn backward_layer(
                 }
             }
         }
-        if m == f64::NEG_INFINITY {
-            return m;
-        }
-        // terms below e^-40 of the largest cannot change the f64 sum (7 of them add less
-        // than half an ulp of 1), so they are not exponentiated
-        let mut sum = 0.0;
-        for &v in &q {
-            if v - m > -40.0 {
-                sum += (v - m).exp();
-            }
-        }
-        m + sum.ln()
+        logsumexp_with_max(&q, m)
     };
     let row = |r: usize, line: &mut [f64]| -> f64 {
         let mut change: f64 = 0.0;
@@ -200,13 +181,7 @@ fn backward_layer(
             let x = r * cols + c;
             let v = cell(x);
             let old = prev[x];
-            change = change.max(if v == old {
-                0.0
-            } else if old == f64::NEG_INFINITY {
-                f64::INFINITY
-            } else {
-                (v - old).abs() / (1.0 + v.abs())
-            });
+            change = change.max(relative_change(v, old));
             line[c] = v;
         }
         change
@@ -227,21 +202,6 @@ fn backward_layer(
     }
 }
 
-/// Probability mass below which a cell is not propagated by the forward pass (the start has
-/// mass 1; what is dropped changes expected feature counts by ≲ 1e-18 · cells · H).
-const NEGLIGIBLE_MASS: f64 = 1e-18;
-
-/// Soft values stop changing (to this relative precision, a few ulps) once the partition
-/// function has converged; later layers are then taken equal to the last one computed.
-///
-/// Why this is safe: if Z_k(y) ≤ (1 + δ) Z_{k−1}(y) at every cell, the mass of the paths of
-/// exactly k moves is m_k(y) ≤ δ Z_k(y), and since a path of k + j moves is j moves followed
-/// by a path of k moves, m_{k+j}(x) ≤ δ Σ_y A^j(x, y) Z_k(y) ≤ δ Z_{k+j}(x): every later
-/// layer grows by a factor ≤ 1 + δ too. Stopping at k therefore changes log Z_H by at most
-/// (H − k)·δ (1e-9 for a horizon of 10⁵ moves), whether or not the partition function over
-/// unbounded paths converges.
-const STATIONARY: f64 = 1e-14;
-
 /// Soft planning on one example's map with cell costs `cost` (+∞ blocked), horizon `h`.
 ///
 /// Work is confined to where it matters: layer k of the backward pass only to the cells
@@ -259,59 +219,16 @@ fn soft_plan_with(
     let (rows, cols) = (e.map().rows(), e.map().cols());
     let (s, g) = (e.start(), e.goal());
     let (start, goal) = (s.0 * cols + s.1, g.0 * cols + g.1);
-    let mut base = vec![f64::NEG_INFINITY; n];
-    base[goal] = 0.0;
-    // backward, until the horizon or a stationary layer; `computed` layers exist: V_0..V_K
-    let layers = h + 1;
-    let seg = if layers.saturating_mul(n).saturating_mul(8) <= memory_budget {
-        layers
-    } else {
-        ((layers as f64).sqrt().ceil() as usize).max(1)
-    };
-    let mut checkpoints: Vec<Vec<f64>> = vec![base.clone()];
-    // the layers since the last checkpoint, V_{top_start}..V_k (V_0 is the first checkpoint)
-    let mut top: Vec<Vec<f64>> = vec![base.clone()];
-    let mut top_start = 0;
-    let mut k_last = h;
-    // V_k from V_{k−1}, and the largest relative change
-    let layer = |k: usize, prev: &Vec<f64>| -> (Vec<f64>, f64) {
-        let mut next = prev.clone();
+    // V_k from V_{k−1} inside the window of cells within k moves of the goal
+    let layer = |k: usize, prev: &[f64]| -> (Vec<f64>, f64) {
+        let mut next = prev.to_vec();
         let win = window(rows, cols, g, k);
         let change = backward_layer(nb, cost, goal, cols, win, prev, &mut next);
         (next, change)
     };
-    for k in 1..=h {
-        let (next, change) = layer(k, top.last().unwrap());
-        let stationary = change <= STATIONARY;
-        if k % seg == 0 {
-            checkpoints.push(next.clone());
-            top.clear();
-            top_start = k;
-        }
-        top.push(next);
-        if stationary {
-            k_last = k;
-            break;
-        }
-    }
-    let vh = top.last().unwrap();
-    let log_partition = vh[start];
-    if log_partition == f64::NEG_INFINITY {
-        return Err(format!(
-            "the goal cannot be reached from the start within the horizon of {h} moves"
-        ));
-    }
-    if !log_partition.is_finite() {
-        return Err("soft values are not finite".into());
-    }
-    // forward from the start: step t (k = h − t moves left) uses V_k and V_{k−1}, where
-    // V_k = V_{K} for k ≥ K
-    let mut rho = vec![0.0; n];
-    rho[start] = 1.0;
     let mut next = vec![0.0; n]; // zero between steps
     let mut weights = vec![0.0; n];
-    let mut t = 0usize;
-    let mut step = |vk: &[f64], vkm: &[f64], t: usize, rho: &mut Vec<f64>| {
+    let step = |vk: &[f64], vkm: &[f64], t: usize, rho: &mut Vec<f64>| {
         // mass at step t lies within t moves of the start
         let win = window(rows, cols, s, t);
         for r in win.r0..win.r1 {
@@ -342,31 +259,7 @@ fn soft_plan_with(
         }
         std::mem::swap(rho, &mut next);
     };
-    // the stationary part (k > K), then K..1 segment by segment from the top
-    while h - t > k_last {
-        step(vh, vh, t, &mut rho);
-        t += 1;
-    }
-    let (mut lo, mut hi) = (top_start, k_last);
-    let mut buf = top;
-    loop {
-        for k in (lo + 1..=hi).rev() {
-            step(&buf[k - lo], &buf[k - 1 - lo], t, &mut rho);
-            t += 1;
-        }
-        if lo == 0 {
-            break;
-        }
-        // recompute the segment below from its checkpoint
-        hi = lo;
-        lo -= seg;
-        let mut seg_layers = vec![checkpoints[lo / seg].clone()];
-        for k in lo + 1..=hi {
-            let (next, _) = layer(k, seg_layers.last().unwrap());
-            seg_layers.push(next);
-        }
-        buf = seg_layers;
-    }
+    let log_partition = layered(n, (start, goal), h, memory_budget, layer, step)?;
     Ok(GridSoftPlan {
         log_partition,
         cell_weights: weights,
@@ -505,18 +398,13 @@ fn objective(
             ))
         })
         .collect();
-    let n = prepared.len() as f64;
-    let mut j = 0.5 * lambda * dot(theta, theta);
-    let mut g: Vec<f64> = theta.iter().map(|t| lambda * t).collect();
-    for (p, r) in prepared.iter().zip(per) {
-        let (nll, expected, beta) = r?;
-        let s = beta / n;
-        j += s * nll;
-        for ((gj, a), b) in g.iter_mut().zip(&p.expert).zip(&expected) {
-            *gj += s * (a - b);
-        }
-    }
-    Ok((j, g))
+    combine(
+        theta,
+        lambda,
+        per.into_iter()
+            .zip(prepared)
+            .map(|(r, p)| r.map(|v| (v, &p.expert[..]))),
+    )
 }
 
 /// The NLL objective and its gradient at θ (cost form; public for tests).
@@ -527,15 +415,6 @@ pub fn objective_at(
     horizon: GridHorizon,
 ) -> Result<(f64, Vec<f64>), LearnError> {
     objective(&prepare(examples, horizon)?, theta, lambda, usize::MAX)
-}
-
-fn projected_gradient_norm(bounds: &Bounds, theta: &[f64], g: &[f64]) -> f64 {
-    let mut p: Vec<f64> = theta.iter().zip(g).map(|(t, gi)| t - gi).collect();
-    bounds.project(&mut p);
-    p.iter()
-        .zip(theta)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
 }
 
 impl GridMaxEntParams {
@@ -557,132 +436,31 @@ impl GridMaxEntParams {
         bounds: &Bounds,
         observer: &mut dyn super::Observer,
     ) -> Result<GridMaxEntFit, LearnError> {
-        use super::{Control, IterationRecord};
         if examples.is_empty() {
             return Err(LearnError::NoExamples);
         }
-        let bad = |message: String| LearnError::Param {
-            name: "maxent",
-            message,
+        let factor = match self.horizon {
+            GridHorizon::Factor(f) => Some(f),
+            GridHorizon::Steps(_) => None,
         };
-        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(bad(format!("lambda {} must be ≥ 0", self.lambda)));
-        }
-        if let GridHorizon::Factor(f) = self.horizon {
-            if !(f.is_finite() && f >= 1.0) {
-                return Err(bad(format!("horizon factor {f} must be ≥ 1")));
-            }
-        }
-        bounds.validate()?;
-        let d = examples[0].dim();
-        if bounds.dim() != d {
-            return Err(bad(format!(
-                "bounds have {} coordinates, the examples {d}",
-                bounds.dim()
-            )));
-        }
-        if bounds.lower[0] <= 0.0 || bounds.lower[1..].iter().any(|l| *l < 0.0) {
-            return Err(bad(
-                "the box must keep costs positive (bias > 0, weights ≥ 0)".into(),
-            ));
-        }
+        check_params(self.lambda, factor, bounds, examples[0].dim())?;
         let prepared = prepare(examples, self.horizon)?;
         let budget = self.memory_budget;
-        let mut theta = vec![0.0; d];
-        theta[0] = 1.0;
-        bounds.project(&mut theta);
-        let (mut f, mut g) = objective(&prepared, &theta, self.lambda, budget)?;
-        let mut history = vec![f];
-        let mut s_hist: Vec<Vec<f64>> = Vec::new();
-        let mut y_hist: Vec<Vec<f64>> = Vec::new();
-        let mut it = 0;
-        let done = |theta: &[f64], g: &[f64]| {
-            projected_gradient_norm(bounds, theta, g) <= self.gradient_tolerance
-        };
-        while it < self.iterations && !done(&theta, &g) {
-            it += 1;
-            // free coordinates: off their bound, or on it with the gradient pointing inside
-            let free: Vec<bool> = (0..d)
-                .map(|j| {
-                    let at_lo = theta[j] <= bounds.lower[j] && g[j] > 0.0;
-                    let at_hi = theta[j] >= bounds.upper[j] && g[j] < 0.0;
-                    !(at_lo || at_hi)
-                })
-                .collect();
-            let mask = |v: &[f64]| -> Vec<f64> {
-                v.iter()
-                    .zip(&free)
-                    .map(|(x, &f)| if f { *x } else { 0.0 })
-                    .collect()
-            };
-            // L-BFGS on the free coordinates
-            let mut dir = super::lbfgs::direction(&g, &s_hist, &y_hist, Some(&free));
-            if s_hist.is_empty() || dot(&dir, &g) >= 0.0 {
-                // first step, or not a descent direction: steepest descent, unit length
-                let gm = mask(&g);
-                let n = dot(&gm, &gm).sqrt().max(1e-300);
-                dir = gm.iter().map(|v| -v / n).collect();
-                s_hist.clear();
-                y_hist.clear();
-            }
-            // backtracking (Armijo) along the projected path θ(α) = P(θ + α d)
-            let mut step = 1.0;
-            let (nt, nf, ng) = loop {
-                let mut nt: Vec<f64> = theta
-                    .iter()
-                    .zip(&dir)
-                    .map(|(t, di)| t + step * di)
-                    .collect();
-                bounds.project(&mut nt);
-                let moved: Vec<f64> = nt.iter().zip(&theta).map(|(a, b)| a - b).collect();
-                let decrease = dot(&g, &moved);
-                if decrease < 0.0 {
-                    let (fv, gv) = objective(&prepared, &nt, self.lambda, budget)?;
-                    if fv.is_finite() && fv <= f + 1e-4 * decrease {
-                        break (nt, fv, gv);
-                    }
-                }
-                step *= 0.5;
-                if step < 1e-12 {
-                    return Ok(GridMaxEntFit {
-                        projected_gradient: projected_gradient_norm(bounds, &theta, &g),
-                        weights: theta,
-                        objective: f,
-                        iterations: it,
-                        history,
-                    });
-                }
-            };
-            let sv: Vec<f64> = nt.iter().zip(&theta).map(|(a, b)| a - b).collect();
-            let yv: Vec<f64> = ng.iter().zip(&g).map(|(a, b)| a - b).collect();
-            if dot(&sv, &yv) > 1e-12 * dot(&sv, &sv).sqrt() * dot(&yv, &yv).sqrt() {
-                s_hist.push(sv);
-                y_hist.push(yv);
-                if s_hist.len() > 10 {
-                    s_hist.remove(0);
-                    y_hist.remove(0);
-                }
-            }
-            let rel = (f - nf) / f.abs().max(1e-300);
-            theta = nt;
-            f = nf;
-            g = ng;
-            history.push(f);
-            if rel <= self.relative_tolerance {
-                break;
-            }
-            let calls = (examples.len() * history.len()) as u64;
-            if observer.observe(&IterationRecord::plain(it, f, f, calls, &theta)) == Control::Stop {
-                break;
-            }
+        minimise_in_box(
+            &self.stopping(),
+            bounds,
+            examples.len(),
+            |theta| objective(&prepared, theta, self.lambda, budget),
+            observer,
+        )
+    }
+
+    pub(super) fn stopping(&self) -> Stopping {
+        Stopping {
+            iterations: self.iterations,
+            gradient_tolerance: self.gradient_tolerance,
+            relative_tolerance: self.relative_tolerance,
         }
-        Ok(GridMaxEntFit {
-            projected_gradient: projected_gradient_norm(bounds, &theta, &g),
-            weights: theta,
-            objective: f,
-            iterations: it,
-            history,
-        })
     }
 }
 

@@ -51,11 +51,13 @@ mod lbfgs;
 pub mod learch;
 mod loss;
 pub mod maxent;
+pub mod maxent_graph;
 pub mod maxent_grid;
 mod objective;
 pub mod observe;
 pub mod projection;
 pub mod qp;
+mod soft_paths;
 pub mod state;
 pub mod subgradient;
 pub mod tree;
@@ -73,6 +75,7 @@ pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathErr
 pub use loss::{Loss, DEFAULT_LOSS_SIGMA, LOSS_NAMES};
 pub use objective::{evaluate, Evaluation, MaxOracle};
 pub use observe::{Control, IterationRecord, Observer, Silent, Snapshot, StopReason};
+pub use soft_paths::SoftPathFit;
 pub use state::{BundleState, Incumbent, LearnerState, Plane};
 
 use crate::mdp::MdpError;

@@ -56,7 +56,7 @@ pub struct TrainConfig {
     /// Loss scale ℓ; default: the dataset's own (tabular), 1 (grid).
     pub loss_scale: Option<f64>,
     /// Tabular data: train on the T-step time-unrolled MDP (MaxEnt: T-step soft backups).
-    /// Grid data, MaxEnt only: the most moves a path may take.
+    /// Grid and graph data, MaxEnt only: the most moves (edges) a path (route) may take.
     pub horizon: Option<usize>,
     /// Worker threads for per-example planning, in a pool of the run's own (default: rayon's
     /// global pool, all cores).
@@ -198,16 +198,12 @@ impl TrainConfig {
                 "0: the horizon must be at least 1 step",
             ));
         }
-        if graph && self.horizon.is_some() {
-            return Err(config_error(
-                "horizon",
-                "applies to tabular and grid datasets, not to graphs (routes end at their goal)",
-            ));
-        }
-        if graph && matches!(algo, Algorithm::MaxEnt | Algorithm::Projection) {
+        if graph && algo == Algorithm::Projection {
             return Err(config_error(
                 "algorithm",
-                format!("{name}: graph datasets train with bundle, subgradient, qp or learch"),
+                format!(
+                    "{name}: graph datasets train with bundle, subgradient, qp, maxent or learch"
+                ),
             ));
         }
         if graph && matches!(self.loss, Some(Loss::Action | Loss::Smoothed { .. })) {
@@ -216,10 +212,15 @@ impl TrainConfig {
                 "graph datasets take the state loss (Hamming over edges, DESIGN §2b)",
             ));
         }
-        if grid && self.horizon.is_some() && algo != Algorithm::MaxEnt {
+        if (grid || graph) && self.horizon.is_some() && algo != Algorithm::MaxEnt {
+            let (data, paths) = if graph {
+                ("graph", "routes")
+            } else {
+                ("grid", "grid paths")
+            };
             return Err(config_error(
                 "horizon",
-                format!("applies to grid datasets with algorithm maxent only (grid paths end at their goal), not algorithm {name}"),
+                format!("applies to {data} datasets with algorithm maxent only ({paths} end at their goal), not algorithm {name}"),
             ));
         }
         if self.threads == Some(0) {

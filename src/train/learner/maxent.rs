@@ -1,6 +1,7 @@
 //! Maximum (causal) entropy IRL: L-BFGS on tabular data ([`crate::learn::maxent`]),
 //! goal-conditioned path distributions with projected L-BFGS over the positive-cost box on
-//! grid data ([`crate::learn::maxent_grid`]).
+//! grid data ([`crate::learn::maxent_grid`]) and on graph data
+//! ([`crate::learn::maxent_graph`]).
 
 use super::{
     check, check_iterations, not_planned, require_free, Examples, Fit, FitDetail, FitReport,
@@ -8,7 +9,7 @@ use super::{
 };
 use crate::learn::maxent::{Horizon, MaxEntParams};
 use crate::learn::maxent_grid::{GridHorizon, GridMaxEntParams};
-use crate::learn::{Bounds, Observer, StopReason, POSITIVITY_EPSILON};
+use crate::learn::{Bounds, LearnError, Observer, SoftPathFit, StopReason, POSITIVITY_EPSILON};
 use crate::train::TrainError;
 use serde::{Deserialize, Serialize};
 
@@ -45,6 +46,45 @@ impl Default for MaxEntOptions {
 impl MaxEntOptions {
     fn lambda_value(&self) -> f64 {
         self.lambda.unwrap_or(crate::train::DEFAULT_LAMBDA)
+    }
+}
+
+impl MaxEntOptions {
+    /// Goal-conditioned MaxEnt over paths (grids) or routes (graphs), whose horizon counts
+    /// `unit`: the run's horizon, or twice the expert's; no loss to augment, so the box is the
+    /// positive-cost box at loss scale 0.
+    fn fit_paths(
+        &self,
+        problem: Problem<'_>,
+        unit: &'static str,
+        fit: impl FnOnce(&GridMaxEntParams, &Bounds) -> Result<SoftPathFit, LearnError>,
+    ) -> Result<Fitted, TrainError> {
+        let horizon = match problem.horizon {
+            Some(h) => GridHorizon::Steps(h),
+            None => GridHorizon::Factor(2.0),
+        };
+        let bounds = Bounds::positive_costs(problem.bounds.dim(), 0.0, POSITIVITY_EPSILON);
+        let params = GridMaxEntParams {
+            lambda: self.lambda_value(),
+            iterations: self.iterations,
+            horizon,
+            ..Default::default()
+        };
+        let fit = fit(&params, &bounds)?;
+        Ok(Fitted {
+            report: FitReport::plain(
+                fit.objective,
+                fit.iterations,
+                StopReason::Iterations,
+                FitDetail::PathMaxEnt {
+                    projected_gradient: fit.projected_gradient,
+                    history: fit.history,
+                    horizon,
+                    unit,
+                },
+            ),
+            cost: FittedCost::Linear(fit.weights),
+        })
     }
 }
 
@@ -87,38 +127,12 @@ impl Fit for MaxEntOptions {
                     cost: FittedCost::Linear(fit.weights),
                 })
             }
-            Examples::Grid(examples) => {
-                let horizon = match problem.horizon {
-                    Some(h) => GridHorizon::Steps(h),
-                    None => GridHorizon::Factor(2.0),
-                };
-                // no loss to augment: the positive-cost box at loss scale 0
-                let bounds = Bounds::positive_costs(problem.bounds.dim(), 0.0, POSITIVITY_EPSILON);
-                let fit = GridMaxEntParams {
-                    lambda: self.lambda_value(),
-                    iterations: self.iterations,
-                    horizon,
-                    ..Default::default()
-                }
-                .fit_observed(examples, &bounds, observer)?;
-                Ok(Fitted {
-                    report: FitReport::plain(
-                        fit.objective,
-                        fit.iterations,
-                        StopReason::Iterations,
-                        FitDetail::GridMaxEnt {
-                            projected_gradient: fit.projected_gradient,
-                            history: fit.history,
-                            horizon,
-                        },
-                    ),
-                    cost: FittedCost::Linear(fit.weights),
-                })
-            }
-            Examples::Graph(_) => Err(crate::train::config_error(
-                "algorithm",
-                "maxent: graph datasets train with bundle, subgradient, qp or learch (MaxEnt on graphs is not built yet)",
-            )),
+            Examples::Grid(examples) => self.fit_paths(problem, "moves", |params, bounds| {
+                params.fit_observed(examples, bounds, observer)
+            }),
+            Examples::Graph(examples) => self.fit_paths(problem, "edges", |params, bounds| {
+                params.fit_graph_observed(examples, bounds, observer)
+            }),
             Examples::Planned(_) => Err(not_planned("maxent")),
         }
     }
@@ -128,6 +142,6 @@ impl Fit for MaxEntOptions {
     }
 
     fn records_loss(&self, examples: Examples<'_>) -> bool {
-        !matches!(examples, Examples::Grid(_))
+        !matches!(examples, Examples::Grid(_) | Examples::Graph(_))
     }
 }

@@ -71,14 +71,17 @@ pub enum FitDetail {
         /// The gradient norm at the end.
         gradient_norm: f64,
     },
-    /// Grid MaxEnt: the objective is the mean negative log-likelihood + λ/2‖θ‖².
-    GridMaxEnt {
+    /// Goal-conditioned MaxEnt (grids, graphs): the objective is the mean negative
+    /// log-likelihood + λ/2‖θ‖².
+    PathMaxEnt {
         /// The projected gradient's norm at the end.
         projected_gradient: f64,
         /// The objective per iteration.
         history: Vec<f64>,
         /// The path-length horizon used.
         horizon: GridHorizon,
+        /// What the horizon counts ("moves" on grids, "edges" on graphs).
+        unit: &'static str,
     },
     /// The projection method: the objective is the best reward's distance to the expert's
     /// feature expectations.
@@ -158,10 +161,11 @@ impl FitReport {
                 r.constraints = Some(*constraints);
             }
             FitDetail::MaxEnt { gradient_norm } => r.gradient_norm = finite_value(*gradient_norm),
-            FitDetail::GridMaxEnt {
+            FitDetail::PathMaxEnt {
                 projected_gradient,
                 history,
                 horizon,
+                unit,
             } => {
                 r.objective_is =
                     Some("mean negative log-likelihood of the expert paths + λ/2‖θ‖²".into());
@@ -169,7 +173,7 @@ impl FitReport {
                 r.history = Some(history.clone());
                 r.horizon = Some(match horizon {
                     GridHorizon::Steps(h) => HorizonReport::Steps(*h),
-                    GridHorizon::Factor(f) => HorizonReport::Rule(format!("{f} × expert moves")),
+                    GridHorizon::Factor(f) => HorizonReport::Rule(format!("{f} × expert {unit}")),
                 });
             }
             FitDetail::Projection {
