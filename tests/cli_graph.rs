@@ -128,11 +128,25 @@ fn graph_refusals_name_the_option_and_value() {
         "-o",
         s(&p("x.json")),
         "--algo",
-        "maxent",
+        "projection",
     ]);
     assert!(e.contains("graph datasets train with bundle"), "{e}");
     let e = fails(&["train", s(&train), "-o", s(&p("x.json")), "--horizon", "4"]);
-    assert!(e.contains("--horizon"), "{e}");
+    assert!(
+        e.contains("--horizon") && e.contains("algorithm maxent only"),
+        "{e}"
+    );
+    let e = fails(&[
+        "train",
+        s(&train),
+        "-o",
+        s(&p("x.json")),
+        "--algo",
+        "maxent",
+        "--horizon",
+        "1",
+    ]);
+    assert!(e.contains("more than the horizon of 1"), "{e}");
     let plan = |start: &str, goal: &str, extra: &[&str]| {
         let mut a = vec![
             "plan",

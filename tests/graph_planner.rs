@@ -1,13 +1,15 @@
 //! The graph planner (`plan::GraphPlanner`) against independent answers: Bellman–Ford on
 //! random directed graphs with parallel edges, one-way edges, closed (+∞) edges and
-//! unreachable nodes; A* with a consistent straight-line heuristic equal to Dijkstra; a grid
+//! unreachable nodes; bidirectional Dijkstra on the same graphs, before and after edges'
+//! costs change in place; A* with a consistent straight-line heuristic equal to Dijkstra; a grid
 //! map written as a graph equal to the grid planner; bad input refused by name.
 
 mod common;
 
 use common::Rng;
 use mmp::plan::{
-    Connectivity, Graph, GraphPlanner, GraphSearch, GridPlanner, GridSearch, PlanError,
+    BidirectionalSearch, Connectivity, Graph, GraphPlanner, GraphSearch, GridPlanner, GridSearch,
+    PlanError, RowCosts,
 };
 
 /// Distances by Bellman–Ford (n − 1 rounds of relaxing every edge): slow, simple and
@@ -101,6 +103,95 @@ fn dijkstra_equals_bellman_ford_on_random_graphs() {
         routes > 100,
         "only {routes} routes: the test would prove little"
     );
+}
+
+/// Checks that `p` is a route of `edges` from `start` to `goal` costing `want` under `costs`.
+fn assert_route(
+    p: &mmp::plan::GraphPath,
+    edges: &[(usize, usize)],
+    costs: &[f64],
+    (start, goal): (usize, usize),
+    want: f64,
+) {
+    assert_eq!(p.nodes.first(), Some(&start));
+    assert_eq!(p.nodes.last(), Some(&goal));
+    assert_eq!(p.edges.len() + 1, p.nodes.len());
+    for (k, &e) in p.edges.iter().enumerate() {
+        assert_eq!(
+            edges[e],
+            (p.nodes[k], p.nodes[k + 1]),
+            "edge {e} leaves the route"
+        );
+    }
+    let sum: f64 = p.edges.iter().map(|&e| costs[e]).sum();
+    assert!((p.cost - sum).abs() <= 1e-12 * sum.max(1e-300));
+    assert!(
+        (p.cost - want).abs() <= 1e-12 * want.max(1e-300),
+        "{} vs {want}",
+        p.cost
+    );
+}
+
+#[test]
+fn bidirectional_dijkstra_equals_bellman_ford_before_and_after_costs_change() {
+    let mut rng = Rng(23);
+    let mut ws = BidirectionalSearch::default();
+    let (mut routes, mut refused) = (0, 0);
+    for _ in 0..600 {
+        let (n, edges, mut costs) = random_graph(&mut rng);
+        let g = Graph::new(n, &edges).unwrap();
+        let planner = GraphPlanner::new(&g);
+        let mut rows = RowCosts::new(&g, &costs).unwrap();
+        for round in 0..3 {
+            if round > 0 && !edges.is_empty() {
+                // a few edges change in place, as loss augmentation changes a route's edges
+                for _ in 0..3 {
+                    let e = rng.below(edges.len());
+                    costs[e] = 0.5 + rng.uniform();
+                    rows.set(&g, e, costs[e]).unwrap();
+                }
+            }
+            let (start, goal) = (rng.below(n), rng.below(n));
+            let want = bellman_ford(n, &edges, &costs, start)[goal];
+            match planner.shortest_path_bidirectional(&rows, start, goal, &mut ws) {
+                Ok(p) => {
+                    routes += 1;
+                    assert_route(&p, &edges, &costs, (start, goal), want);
+                }
+                Err(PlanError::NoRoute { from, to }) => {
+                    refused += 1;
+                    assert_eq!((from, to), (start, goal));
+                    assert!(want.is_infinite(), "a route exists: {want}");
+                }
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
+    assert!(
+        routes > 400 && refused > 50,
+        "{routes} routes, {refused} refused"
+    );
+    // refusals: a cost ≤ 0, a node out of range, costs of another graph
+    let g = Graph::new(3, &[(0, 1), (1, 2)]).unwrap();
+    let mut rows = RowCosts::new(&g, &[1.0, 1.0]).unwrap();
+    assert!(matches!(
+        rows.set(&g, 1, 0.0),
+        Err(PlanError::NonPositiveEdgeCost { edge: 1, .. })
+    ));
+    assert!(matches!(
+        RowCosts::new(&g, &[1.0, -1.0]),
+        Err(PlanError::NonPositiveEdgeCost { edge: 1, .. })
+    ));
+    let p = GraphPlanner::new(&g);
+    assert!(matches!(
+        p.shortest_path_bidirectional(&rows, 0, 3, &mut ws),
+        Err(PlanError::NodeOutOfRange { node: 3, .. })
+    ));
+    let other = Graph::new(2, &[(0, 1)]).unwrap();
+    assert!(matches!(
+        GraphPlanner::new(&other).shortest_path_bidirectional(&rows, 0, 1, &mut ws),
+        Err(PlanError::EdgeCostLength { .. })
+    ));
 }
 
 #[test]

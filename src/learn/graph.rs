@@ -7,7 +7,7 @@
 
 use super::{dot, Augmented, FieldError, LearnError, MarginExample, TabularExample};
 use crate::mdp::{Features, MdpBuilder};
-use crate::plan::{Graph, GraphPlanner, GraphSearch};
+use crate::plan::{BidirectionalSearch, Graph, GraphPlanner, GraphSearch, RowCosts};
 use std::cell::RefCell;
 use std::sync::Arc;
 
@@ -155,10 +155,11 @@ pub struct GraphExample {
 }
 
 thread_local! {
-    static SCRATCH: RefCell<(Vec<f64>, GraphSearch)> = RefCell::new((Vec::new(), GraphSearch::default()));
-    /// The edge costs c = θ·(1, φ) of the last (graph, θ) this thread planned on: the
-    /// examples of one learner iteration share them (one pass over the edges per graph and
-    /// thread rather than per route).
+    static SCRATCH: RefCell<(Vec<f64>, GraphSearch, BidirectionalSearch)> = RefCell::new(Default::default());
+    /// The edge costs c = θ·(1, φ) of the last (graph, θ) this thread planned on, and those
+    /// costs less the last loss scale laid out for bidirectional searches: the examples of
+    /// one learner iteration share them (passes over the edges per graph, θ and thread
+    /// rather than per route; a route then changes only its own edges' costs).
     static BASE: RefCell<BaseCosts> = RefCell::new(BaseCosts::default());
 }
 
@@ -169,6 +170,11 @@ struct BaseCosts {
     map: std::sync::Weak<GraphMap>,
     theta: Vec<f64>,
     costs: Vec<f64>,
+    /// c − `offset` on every edge, when `rows_valid`.
+    rows: RowCosts,
+    offset: Option<f64>,
+    /// Whether every c − offset was > 0 (else routes are planned on a full cost vector).
+    rows_valid: bool,
 }
 
 impl GraphExample {
@@ -275,10 +281,16 @@ impl GraphExample {
         self.loss_scale * off as f64
     }
 
-    /// The planned route (loss-augmented or not) at weights θ, as edges.
+    /// The planned route (loss-augmented or not) at weights θ, as edges: bidirectional
+    /// Dijkstra on costs c − ℓ laid out once per graph, θ and thread, the route's own edges
+    /// set back to c for the search.
     pub fn plan_route(&self, theta: &[f64], with_loss: bool) -> Result<Vec<usize>, LearnError> {
+        let offset = if with_loss { self.loss_scale } else { 0.0 };
+        let graph = &self.map.graph;
+        let planner = GraphPlanner::new(graph);
+        let located = |source| LearnError::Plan { example: 0, source };
         SCRATCH.with(|s| {
-            let (cost, ws) = &mut *s.borrow_mut();
+            let (cost, ws, bidir) = &mut *s.borrow_mut();
             BASE.with(|b| {
                 let b = &mut *b.borrow_mut();
                 let same = b.map.upgrade().is_some_and(|m| Arc::ptr_eq(&m, &self.map));
@@ -287,22 +299,42 @@ impl GraphExample {
                     b.map = Arc::downgrade(&self.map);
                     b.theta.clear();
                     b.theta.extend_from_slice(theta);
+                    b.offset = None;
                 }
-                cost.clear();
-                if with_loss && self.loss_scale > 0.0 {
-                    // c − ℓ off the route: every edge, then the route's own edges back to c
-                    cost.extend(b.costs.iter().map(|c| c - self.loss_scale));
+                if b.offset != Some(offset) {
+                    cost.clear();
+                    cost.extend(b.costs.iter().map(|c| c - offset));
+                    b.rows_valid = b.rows.fill(graph, cost).is_ok();
+                    b.offset = Some(offset);
+                }
+                if !b.rows_valid {
+                    // some c − ℓ ≤ 0: the checked search on the full vector names the edge
+                    cost.clear();
+                    cost.extend(b.costs.iter().map(|c| c - offset));
                     for &e in &self.on_route {
                         cost[e] = b.costs[e];
                     }
-                } else {
-                    cost.extend_from_slice(&b.costs);
+                    return planner
+                        .shortest_path(cost, self.start, self.goal, ws)
+                        .map(|p| p.edges)
+                        .map_err(located);
                 }
-            });
-            GraphPlanner::new(&self.map.graph)
-                .shortest_path(cost, self.start, self.goal, ws)
-                .map(|p| p.edges)
-                .map_err(|source| LearnError::Plan { example: 0, source })
+                let set = |rows: &mut RowCosts, less: f64| -> Result<(), LearnError> {
+                    for &e in &self.on_route {
+                        rows.set(graph, e, b.costs[e] - less).map_err(located)?;
+                    }
+                    Ok(())
+                };
+                if offset > 0.0 {
+                    set(&mut b.rows, 0.0)?;
+                }
+                let route =
+                    planner.shortest_path_bidirectional(&b.rows, self.start, self.goal, bidir);
+                if offset > 0.0 {
+                    set(&mut b.rows, offset)?;
+                }
+                route.map(|p| p.edges).map_err(located)
+            })
         })
     }
 

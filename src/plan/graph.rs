@@ -49,13 +49,21 @@ pub enum GraphError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Graph {
     n_nodes: usize,
-    tails: Vec<u32>,
-    heads: Vec<u32>,
+    pub(super) tails: Vec<u32>,
+    pub(super) heads: Vec<u32>,
     /// `out[offsets[u]..offsets[u + 1]]` are node u's out-edges.
-    offsets: Vec<u32>,
-    out: Vec<u32>,
+    pub(super) offsets: Vec<u32>,
+    pub(super) out: Vec<u32>,
     /// `out_heads[i]` = the head of edge `out[i]`: the search reads heads in row order.
-    out_heads: Vec<u32>,
+    pub(super) out_heads: Vec<u32>,
+    /// The incoming edges in rows by head, for backward searches: `in_edges[in_offsets[v]..
+    /// in_offsets[v + 1]]` (ascending edge id) and their tails `in_tails`.
+    pub(super) in_offsets: Vec<u32>,
+    pub(super) in_edges: Vec<u32>,
+    pub(super) in_tails: Vec<u32>,
+    /// Where each edge sits in the out-rows (`out[out_pos[e]] = e`) and the in-rows.
+    pub(super) out_pos: Vec<u32>,
+    pub(super) in_pos: Vec<u32>,
     coords: Option<Vec<[f64; 2]>>,
 }
 
@@ -92,6 +100,29 @@ impl Graph {
             next[u] += 1;
         }
         let out_heads = out.iter().map(|&e| edges[e as usize].1 as u32).collect();
+        let mut in_offsets = vec![0u32; n_nodes + 1];
+        for &(_, v) in edges {
+            in_offsets[v + 1] += 1;
+        }
+        for v in 0..n_nodes {
+            in_offsets[v + 1] += in_offsets[v];
+        }
+        let mut next: Vec<u32> = in_offsets[..n_nodes].to_vec();
+        let mut in_edges = vec![0u32; edges.len()];
+        let mut in_pos = vec![0u32; edges.len()];
+        for (e, &(_, v)) in edges.iter().enumerate() {
+            in_edges[next[v] as usize] = e as u32;
+            in_pos[e] = next[v];
+            next[v] += 1;
+        }
+        let in_tails = in_edges
+            .iter()
+            .map(|&e| edges[e as usize].0 as u32)
+            .collect();
+        let mut out_pos = vec![0u32; edges.len()];
+        for (i, &e) in out.iter().enumerate() {
+            out_pos[e as usize] = i as u32;
+        }
         Ok(Graph {
             n_nodes,
             tails: edges.iter().map(|&(u, _)| u as u32).collect(),
@@ -99,6 +130,11 @@ impl Graph {
             offsets,
             out,
             out_heads,
+            in_offsets,
+            in_edges,
+            in_tails,
+            out_pos,
+            in_pos,
             coords: None,
         })
     }
@@ -165,12 +201,12 @@ pub struct GraphPath {
 /// the size they were last used with; reallocated only when a larger graph comes.
 #[derive(Debug, Clone, Default)]
 pub struct GraphSearch {
-    labels: Vec<Label>,
+    pub(super) labels: Vec<Label>,
     /// Twice the search's number: a label stamped `generation` has a distance in this search,
     /// one stamped `generation + 1` is settled (its distance final).
-    generation: u32,
-    heap: RadixHeap,
-    buckets: BucketQueue,
+    pub(super) generation: u32,
+    pub(super) heap: RadixHeap,
+    pub(super) buckets: BucketQueue,
     /// The search's edge costs in row order (`row_cost[i]` = cost of edge `out[i]`), so that
     /// relaxing a node's out-edges reads two sequential runs.
     row_cost: Vec<f64>,
@@ -178,13 +214,13 @@ pub struct GraphSearch {
 
 /// A node's label in one search (16 bytes: one cache access per node).
 #[derive(Debug, Clone, Copy)]
-struct Label {
-    dist: f64,
-    parent: u32,
-    stamp: u32,
+pub(super) struct Label {
+    pub(super) dist: f64,
+    pub(super) parent: u32,
+    pub(super) stamp: u32,
 }
 
-const NONE: u32 = u32::MAX;
+pub(super) const NONE: u32 = u32::MAX;
 
 impl GraphSearch {
     /// Buffers for graphs of `n_nodes` nodes.
@@ -196,7 +232,7 @@ impl GraphSearch {
 
     /// Starts a new search over `n` nodes: every distance +∞ (lazily, by generation stamp;
     /// the queue is the caller's to empty).
-    fn reset(&mut self, n: usize) {
+    pub(super) fn reset(&mut self, n: usize) {
         if self.labels.len() < n {
             self.labels.resize(
                 n,
@@ -233,7 +269,7 @@ impl GraphSearch {
 /// Dijkstra and A* on a [`Graph`] under per-edge costs.
 #[derive(Debug, Clone, Copy)]
 pub struct GraphPlanner<'g> {
-    graph: &'g Graph,
+    pub(super) graph: &'g Graph,
 }
 
 impl<'g> GraphPlanner<'g> {
@@ -244,7 +280,7 @@ impl<'g> GraphPlanner<'g> {
 
     /// Checks `costs` (one per edge, each > 0 or +∞) and the node ids; returns the cheapest
     /// and the dearest finite cost (+∞, 0 when none is finite).
-    fn check(&self, costs: &[f64], nodes: &[usize]) -> Result<(f64, f64), PlanError> {
+    pub(super) fn check(&self, costs: &[f64], nodes: &[usize]) -> Result<(f64, f64), PlanError> {
         let g = self.graph;
         if costs.len() != g.n_edges() {
             return Err(PlanError::EdgeCostLength {
