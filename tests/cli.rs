@@ -299,7 +299,7 @@ fn waypoints_and_interactive_learning_from_the_shell() {
                 "-o",
                 s(&p("x.json")),
             ],
-            "grid datasets",
+            "grid (mmp-grid/1) or graph (mmp-graph/1) datasets",
         ),
         (
             vec![

@@ -203,3 +203,104 @@ fn graph_refusals_name_the_option_and_value() {
     let e = fails(&["gen", "graph", "--out", s(&p("q")), "--nodes", "3"]);
     assert!(e.contains("nodes") && e.contains("at least 16"), "{e}");
 }
+
+#[test]
+fn interactive_learning_on_a_road_network_from_the_shell() {
+    let d = tmp();
+    let p = |f: &str| d.path().join(f);
+    ok(&[
+        "gen",
+        "graph",
+        "--out",
+        s(&p("r")),
+        "--nodes",
+        "400",
+        "--routes",
+        "8",
+        "--seed",
+        "2",
+    ]);
+    let (train, test) = (p("r/train/manifest.json"), p("r/test/manifest.json"));
+    let model = p("dagger.json");
+    let out = ok(&[
+        "interactive",
+        s(&train),
+        "--mode",
+        "dagger",
+        "--rounds",
+        "1",
+        "--test",
+        s(&test),
+        "--log",
+        s(&p("rounds.jsonl")),
+        "-o",
+        s(&model),
+    ]);
+    assert!(out.contains("round  expert paths"), "{out}");
+    let m = json(&model);
+    assert_eq!(m["kind"], "graph");
+    assert_eq!(
+        m["training"]["dagger"]["rounds"].as_array().unwrap().len(),
+        2
+    );
+    assert!(p("dagger.png").exists());
+    let lines = std::fs::read_to_string(p("rounds.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 2);
+    // the model plans routes with `mmp plan` like any graph model
+    let planned = ok(&[
+        "plan",
+        "--model",
+        s(&model),
+        "--graph",
+        s(&test),
+        "--start",
+        "0",
+        "--goal",
+        "399",
+    ]);
+    assert!(planned.contains("\"edges\""), "{planned}");
+    let out = ok(&[
+        "interactive",
+        s(&train),
+        "--mode",
+        "coactive",
+        "--rounds",
+        "30",
+        "--window",
+        "5",
+        "-o",
+        s(&p("co.json")),
+    ]);
+    assert!(out.contains("30 rounds: average regret"), "{out}");
+    assert_eq!(json(&p("co.json"))["kind"], "graph");
+    // a held-out dataset of another kind is refused before any work
+    ok(&[
+        "gen",
+        "nav",
+        "--out",
+        s(&p("nav")),
+        "--size",
+        "16",
+        "--maps",
+        "1",
+        "--paths",
+        "1",
+    ]);
+    let e = fails(&[
+        "interactive",
+        s(&train),
+        "--mode",
+        "coactive",
+        "--rounds",
+        "3",
+        "--test",
+        s(&p("nav/test/manifest.json")),
+        "-o",
+        s(&p("x.json")),
+    ]);
+    assert!(
+        e.contains("a grid dataset, but the training data is graph"),
+        "{e}"
+    );
+    assert!(!p("x.json").exists());
+}

@@ -725,8 +725,8 @@ def _checked_options(values: Mapping[str, Any]) -> dict:
 
 
 def dagger(
-    dataset: GridDataset,
-    test: Optional[GridDataset] = None,
+    dataset: Union[GridDataset, GraphDataset],
+    test: Optional[Union[GridDataset, GraphDataset]] = None,
     rounds: int = 5,
     every: int = 8,
     algo: str = "bundle",
@@ -736,8 +736,9 @@ def dagger(
     callback: Optional[Callable[[dict], Any]] = None,
     queries: str = "fresh",
 ) -> Tuple[Model, list]:
-    """DAgger with a simulated expert (the optimal planner under each map's ``true_cost``):
-    ``mmp interactive --mode dagger``. Round 0 fits the dataset's paths (λ chosen by
+    """DAgger with a simulated expert (the optimal planner under each map's or graph's
+    ``true_cost``): ``mmp interactive --mode dagger``, on grid maps (cells) and road networks
+    (nodes of routes) alike. Round 0 fits the dataset's paths (λ chosen by
     cross-validation unless ``lam`` is given); each later round plans queries with the
     current model (``queries="fresh"``: as many new random ones as there are paths, labelled
     from the start on; ``"original"``: the dataset's own, labelled after the start), asks
@@ -758,19 +759,19 @@ def dagger(
 
 
 def coactive(
-    dataset: GridDataset,
+    dataset: Union[GridDataset, GraphDataset],
     rounds: int = 200,
     window: int = 16,
     step: float = 0.1,
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
-    test: Optional[GridDataset] = None,
+    test: Optional[Union[GridDataset, GraphDataset]] = None,
     normalized: bool = False,
     averaged: bool = True,
 ) -> Tuple[Model, list]:
     """Coactive learning with a simulated user: ``mmp interactive --mode coactive``. Each
-    round proposes the plan for one query, the user replaces ``window`` moves of it by the
-    true-cost optimal sub-path, and the preference perceptron steps by ``step`` times the
+    round proposes the plan for one query, the user replaces ``window`` moves (edges, on a
+    graph) of it by the true-cost optimal sub-path, and the preference perceptron steps by ``step`` times the
     feature difference Δ (``normalized``: by ``step``·Δ/‖Δ‖), projected onto the positive-cost
     box. The model is the averaged iterate θ̄ (the mean of θ over the rounds; ``averaged=False``:
     the last θ). With ``test``, the model's held-out cost ratio is scored every 10 rounds and
@@ -787,7 +788,7 @@ def coactive(
 def _inner_of(dataset: Any) -> Any:
     inner = getattr(dataset, "_inner", None)
     if inner is None:
-        raise ValueError("dataset: expected an mmp.GridDataset")
+        raise ValueError("dataset: expected an mmp.GridDataset or mmp.GraphDataset")
     return inner
 
 

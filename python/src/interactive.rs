@@ -1,25 +1,60 @@
 //! `mmp.dagger` and `mmp.coactive`: the library's interactive loops with the simulated
-//! expert, the GIL released, each round passed to an optional Python callback (which stops
+//! expert (grid maps and road networks), the GIL released, each round passed to an optional Python callback (which stops
 //! the run by returning `False`), Ctrl-C honoured between rounds.
 
-use crate::{dataset_of, value_error, PyConfig, PyGridData, PyModel};
-use mmp::data::GridDataset;
+use crate::{dataset_of, value_error, PyConfig, PyModel};
+use mmp::data::{GraphDataset, GridDataset};
 use mmp::learn::Control;
 use mmp::nav::interactive::{
-    coactive, dagger, CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveError,
+    coactive, coactive_graph, dagger, dagger_graph, CoactiveConfig, DaggerConfig, DaggerQueries,
+    InteractiveError,
 };
+use mmp::train::Dataset;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::Arc;
 
-/// The grid dataset behind `obj` (a `ValueError` for tabular data and other objects).
-fn grid<'a>(obj: &'a Bound<'_, PyAny>, what: &str) -> PyResult<&'a GridDataset> {
-    if let Ok(g) = obj.cast::<PyGridData>() {
-        return Ok(g.get().grid());
+/// The grid or graph datasets behind `dataset` and `test` (a `ValueError` for tabular data,
+/// other objects, or a test set of another kind than the training data).
+fn interactive_data(
+    dataset: &Bound<'_, PyAny>,
+    test: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Arc<Dataset>, Option<Arc<Dataset>>)> {
+    let of = |obj: &Bound<'_, PyAny>, what: &str| -> PyResult<Arc<Dataset>> {
+        let d = dataset_of(obj)?;
+        if matches!(*d, Dataset::Tabular(_)) {
+            return Err(value_error(format!(
+                "{what}: interactive learning takes grid or graph datasets"
+            )));
+        }
+        Ok(d)
+    };
+    let train = of(dataset, "dataset")?;
+    let test = test.map(|t| of(t, "test")).transpose()?;
+    if let Some(t) = &test {
+        if t.kind() != train.kind() {
+            return Err(value_error(format!(
+                "test: a {} dataset, but the training data is {}",
+                t.kind().name(),
+                train.kind().name()
+            )));
+        }
     }
-    dataset_of(obj)?;
-    Err(value_error(format!(
-        "{what}: interactive learning takes grid datasets"
-    )))
+    Ok((train, test))
+}
+
+fn grid_of(d: &Option<Arc<Dataset>>) -> Option<&GridDataset> {
+    match d.as_deref() {
+        Some(Dataset::Grid(g)) => Some(g),
+        _ => None,
+    }
+}
+
+fn graph_of(d: &Option<Arc<Dataset>>) -> Option<&GraphDataset> {
+    match d.as_deref() {
+        Some(Dataset::Graph(g)) => Some(g),
+        _ => None,
+    }
 }
 
 fn interactive_error(e: InteractiveError) -> PyErr {
@@ -82,8 +117,7 @@ pub(crate) fn dagger_py(
     let queries: DaggerQueries = queries.parse().map_err(|e: mmp::names::UnknownName| {
         pyo3::exceptions::PyValueError::new_err(e.to_string())
     })?;
-    let train = grid(dataset, "dataset")?;
-    let test = test.map(|t| grid(t, "test")).transpose()?;
+    let (train, test) = interactive_data(dataset, test)?;
     let c = DaggerConfig {
         rounds,
         every,
@@ -93,10 +127,18 @@ pub(crate) fn dagger_py(
         queries,
     };
     c.train
-        .validate_for_kind(mmp::model::ModelKind::Grid)
+        .validate_for_kind(train.kind())
         .map_err(crate::train_error)?;
     let mut error = None;
-    let out = py.detach(|| dagger(train, test, &c, &mut |r| report(&callback, r, &mut error)));
+    let out = py.detach(|| {
+        let mut progress =
+            |r: &mmp::nav::interactive::DaggerRound| report(&callback, r, &mut error);
+        match &*train {
+            Dataset::Grid(g) => dagger(g, grid_of(&test), &c, &mut progress),
+            Dataset::Graph(g) => dagger_graph(g, graph_of(&test), &c, &mut progress),
+            Dataset::Tabular(_) => unreachable!("refused by interactive_data"),
+        }
+    });
     if let Some(e) = error {
         return Err(e);
     }
@@ -120,8 +162,7 @@ pub(crate) fn coactive_py(
     normalized: bool,
     averaged: bool,
 ) -> PyResult<(PyModel, Py<PyAny>)> {
-    let train = grid(dataset, "dataset")?;
-    let test = test.map(|t| grid(t, "test")).transpose()?;
+    let (train, test) = interactive_data(dataset, test)?;
     let c = CoactiveConfig {
         rounds,
         window,
@@ -132,7 +173,15 @@ pub(crate) fn coactive_py(
         ..CoactiveConfig::default()
     };
     let mut error = None;
-    let out = py.detach(|| coactive(train, test, &c, &mut |r| report(&callback, r, &mut error)));
+    let out = py.detach(|| {
+        let mut progress =
+            |r: &mmp::nav::interactive::CoactiveRound| report(&callback, r, &mut error);
+        match &*train {
+            Dataset::Grid(g) => coactive(g, grid_of(&test), &c, &mut progress),
+            Dataset::Graph(g) => coactive_graph(g, graph_of(&test), &c, &mut progress),
+            Dataset::Tabular(_) => unreachable!("refused by interactive_data"),
+        }
+    });
     if let Some(e) = error {
         return Err(e);
     }

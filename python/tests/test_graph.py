@@ -177,3 +177,24 @@ def test_osm_helsinki_network_and_a_learned_driver():
     base = shortest.evaluate_routes(net.dataset(routes[50:], true_cost=truth))["mean"]
     assert mean["mean_cost_ratio"] <= base["mean_cost_ratio"]
     assert mean["mean_cost_ratio"] < 1.05, mean
+
+
+def test_dagger_and_coactive_on_a_road_network():
+    train, test = mmp.generate_graph(nodes=400, routes=8, test_routes=8, seed=2)
+    model, rounds = mmp.dagger(train, test, rounds=1, every=5)
+    assert model.kind == "graph" and len(rounds) == 2
+    assert rounds[1]["aggregate"] > rounds[0]["aggregate"]
+    assert all(r["held_out"] >= 1.0 - 1e-9 for r in rounds)
+    nodes, _, _ = model.plan_route(test, 0, 399)
+    assert nodes[0] == 0 and nodes[-1] == 399
+    model, rounds = mmp.coactive(train, rounds=20, window=5, test=test)
+    assert model.kind == "graph" and len(rounds) == 20
+    assert all(r["regret"] >= 0.0 for r in rounds)
+    grid, _ = mmp.generate_nav(size=16, maps=1, paths=1, test_maps=1)
+    with pytest.raises(ValueError, match="test: a grid dataset, but the training data is graph"):
+        mmp.coactive(train, rounds=2, test=grid)
+    edges, feats = ladder()
+    no_truth = mmp.GraphDataset([{"edges": edges, "features": feats, "routes": [[0, 1, 2]]}],
+                                ["length_km", "busy"])
+    with pytest.raises(ValueError, match=r"graphs\[0\]: no true_cost"):
+        mmp.dagger(no_truth, rounds=1)

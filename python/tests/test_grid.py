@@ -242,5 +242,5 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     assert [r["weights"] for r in all_rounds[:10]] == [r["weights"] for r in co_rounds]
     with pytest.raises(ValueError, match="^step 0: must be finite and > 0"):
         mmp.coactive(train, rounds=3, step=0.0)
-    with pytest.raises(ValueError, match="grid datasets"):
+    with pytest.raises(ValueError, match="dataset: interactive learning takes grid or graph datasets"):
         mmp.coactive(mmp.read_dataset(repo / "examples" / "tabular.json"))

@@ -3,8 +3,11 @@
 use crate::cli::log::JsonLines;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mmp::data::{GraphDataset, GridDataset};
 use mmp::learn::Control;
-use mmp::nav::interactive::{coactive, coactive_chart, dagger, dagger_chart};
+use mmp::nav::interactive::{
+    coactive, coactive_chart, coactive_graph, dagger, dagger_chart, dagger_graph,
+};
 use mmp::nav::interactive::{
     CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveMode, Outcome,
 };
@@ -14,8 +17,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct InteractiveArgs {
-    /// A grid dataset with true costs (the simulated expert plans under them), e.g. from
-    /// `mmp gen nav`; its paths give the queries (start, goal).
+    /// A grid or graph dataset with true costs (the simulated expert plans under them),
+    /// e.g. from `mmp gen nav` or `mmp gen graph`; its paths (routes) give the queries
+    /// (start, goal).
     pub dataset: PathBuf,
     /// dagger: label the learner's own plans and retrain; coactive: the user improves a
     /// window of each proposal, the preference perceptron updates.
@@ -35,11 +39,11 @@ pub struct InteractiveArgs {
     /// weights).
     #[arg(long)]
     pub log: Option<PathBuf>,
-    /// A held-out grid dataset with true costs to score on (DAgger: each round; coactive:
+    /// A held-out dataset of the same kind with true costs to score on (DAgger: each round; coactive:
     /// every 10 rounds and the last).
     #[arg(long)]
     pub test: Option<PathBuf>,
-    /// DAgger: ask the expert from every K-th cell of the learner's plan [default: 8].
+    /// DAgger: ask the expert from every K-th cell (node) of the learner's plan [default: 8].
     #[arg(long)]
     pub every: Option<usize>,
     /// DAgger: the queries the learner plans in rounds ≥ 1: fresh random ones (as many as
@@ -57,7 +61,7 @@ pub struct InteractiveArgs {
     /// rounds (λ_r = λ₀·n₀/n_r) [default: chosen by cross-validation, as `mmp train`].
     #[arg(long, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
-    /// Coactive: moves of the proposal the user improves [default: 16].
+    /// Coactive: moves (edges) of the proposal the user improves [default: 16].
     #[arg(long)]
     pub window: Option<usize>,
     /// Coactive: perceptron step η of θ ← Π(θ + η Δ), Δ the feature difference of the
@@ -79,13 +83,28 @@ pub struct InteractiveArgs {
     pub quiet: bool,
 }
 
-fn grid(path: &Path) -> Result<mmp::data::GridDataset> {
+/// A grid or graph dataset (tabular data have no simulated expert).
+fn read(path: &Path) -> Result<Dataset> {
     match read_dataset(path)? {
-        Dataset::Grid(g) => Ok(g),
-        Dataset::Tabular(_) | Dataset::Graph(_) => anyhow::bail!(
-            "{}: interactive learning takes grid datasets (mmp-grid/1)",
+        Dataset::Tabular(_) => anyhow::bail!(
+            "{}: interactive learning takes grid (mmp-grid/1) or graph (mmp-graph/1) datasets",
             path.display()
         ),
+        d => Ok(d),
+    }
+}
+
+fn grid_of(d: &Option<Dataset>) -> Option<&GridDataset> {
+    match d {
+        Some(Dataset::Grid(g)) => Some(g),
+        _ => None,
+    }
+}
+
+fn graph_of(d: &Option<Dataset>) -> Option<&GraphDataset> {
+    match d {
+        Some(Dataset::Graph(g)) => Some(g),
+        _ => None,
     }
 }
 
@@ -125,8 +144,18 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     if a.rounds == 0 {
         anyhow::bail!("--rounds 0: give at least 1");
     }
-    let data = grid(&a.dataset)?;
-    let test = a.test.as_deref().map(grid).transpose()?;
+    let data = read(&a.dataset)?;
+    let test = a.test.as_deref().map(read).transpose()?;
+    if let (Some(t), Some(path)) = (&test, &a.test) {
+        if t.kind() != data.kind() {
+            anyhow::bail!(
+                "--test {}: a {} dataset, but the training data is {}",
+                path.display(),
+                t.kind().name(),
+                data.kind().name()
+            );
+        }
+    }
     let file = a.dataset.display().to_string();
     if a.mode == InteractiveMode::Dagger {
         for (given, option) in [
@@ -156,19 +185,24 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             seed: a.seed,
             queries: a.queries.unwrap_or_default(),
         };
-        // the learner trains on full expert paths of grid maps
+        // the learner trains on full expert paths of grid maps (routes of graphs)
         config
             .train
-            .validate_for_kind(mmp::model::ModelKind::Grid)
+            .validate_for_kind(data.kind())
             .with_context(|| file.clone())?;
         let b = bar(a.rounds + 1, a.quiet);
         let mut log = round_log(a)?;
-        let out = dagger(&data, test.as_ref(), &config, &mut |r| {
+        let mut progress = |r: &mmp::nav::interactive::DaggerRound| {
             log.iter_mut().for_each(|l| {
                 l.write(r);
             });
             step(&b, r.round + 1, format!("{} expert paths", r.expert_paths))
-        })
+        };
+        let out = match &data {
+            Dataset::Grid(g) => dagger(g, grid_of(&test), &config, &mut progress),
+            Dataset::Graph(g) => dagger_graph(g, graph_of(&test), &config, &mut progress),
+            Dataset::Tabular(_) => unreachable!("refused by read"),
+        }
         .with_context(|| file.clone())?;
         b.finish_and_clear();
         log.iter_mut().try_for_each(JsonLines::finish)?;
@@ -197,7 +231,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         };
         let b = bar(a.rounds, a.quiet);
         let mut log = round_log(a)?;
-        let out = coactive(&data, test.as_ref(), &config, &mut |r| {
+        let mut progress = |r: &mmp::nav::interactive::CoactiveRound| {
             log.iter_mut().for_each(|l| {
                 l.write(r);
             });
@@ -206,7 +240,12 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
                 r.round,
                 format!("average regret {:.4}", r.average_regret),
             )
-        })
+        };
+        let out = match &data {
+            Dataset::Grid(g) => coactive(g, grid_of(&test), &config, &mut progress),
+            Dataset::Graph(g) => coactive_graph(g, graph_of(&test), &config, &mut progress),
+            Dataset::Tabular(_) => unreachable!("refused by read"),
+        }
         .with_context(|| file.clone())?;
         b.finish_and_clear();
         log.iter_mut().try_for_each(JsonLines::finish)?;

@@ -1,11 +1,10 @@
 //! Coactive learning with a simulated user (see the module above).
 
 use super::*;
-use crate::data::GridDataset;
+use crate::data::{GraphDataset, GridDataset};
 use crate::learn::Control;
-use crate::learn::{Bounds, GridMap, POSITIVITY_EPSILON};
-use crate::model::{LossSpec, Model, ModelKind, Origin};
-use crate::plan::GridSearch;
+use crate::learn::{Bounds, POSITIVITY_EPSILON};
+use crate::model::{LossSpec, Model, Origin};
 use crate::report::{Step, TrainingReport};
 use crate::rng::Rng;
 use crate::train::TrainError;
@@ -96,6 +95,31 @@ pub fn coactive(
     c: &CoactiveConfig,
     progress: &mut dyn FnMut(&CoactiveRound) -> Control,
 ) -> Result<CoactiveOutcome, InteractiveError> {
+    let train = GridTerrain::new(ds)?;
+    let test = test.map(GridTerrain::new).transpose()?;
+    coactive_on(&train, test.as_ref(), c, progress)
+}
+
+/// [`coactive`] on road networks: the user improves `window` edges of each proposed route
+/// (the cheapest route under the true cost between two of its nodes).
+pub fn coactive_graph(
+    ds: &GraphDataset,
+    test: Option<&GraphDataset>,
+    c: &CoactiveConfig,
+    progress: &mut dyn FnMut(&CoactiveRound) -> Control,
+) -> Result<CoactiveOutcome, InteractiveError> {
+    let train = GraphTerrain::new(ds)?;
+    let test = test.map(GraphTerrain::new).transpose()?;
+    coactive_on(&train, test.as_ref(), c, progress)
+}
+
+/// [`coactive`] on any [`Terrain`].
+pub fn coactive_on<T: Terrain>(
+    ds: &T,
+    test: Option<&T>,
+    c: &CoactiveConfig,
+    progress: &mut dyn FnMut(&CoactiveRound) -> Control,
+) -> Result<CoactiveOutcome, InteractiveError> {
     if !(c.step.is_finite() && c.step > 0.0) {
         return Err(setting("step", c.step, "must be finite and > 0"));
     }
@@ -105,8 +129,7 @@ pub fn coactive(
     if c.eval_every == 0 {
         return Err(setting("eval_every", 0, "must be at least 1 round"));
     }
-    let expert = Expert::new(ds)?;
-    let qs = queries(ds);
+    let qs = ds.queries();
     if qs.is_empty() {
         return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
     }
@@ -115,11 +138,11 @@ pub fn coactive(
     theta[0] = 1.0;
     bounds.project(&mut theta);
     let mut rng = Rng(c.seed);
-    let mut ws = GridSearch::default();
+    let mut ws = T::Search::default();
     // the true optimum of each query, for the regret
     let optimum: Vec<f64> = qs
         .iter()
-        .map(|q| Ok(expert.path(q.map, q.start, q.goal, &mut ws)?.cost))
+        .map(|q| Ok(ds.expert(q.map, q.start, q.goal, &mut ws)?.1))
         .collect::<Result<_, InteractiveError>>()?;
     let mut rounds: Vec<CoactiveRound> = Vec::new();
     let mut mean = theta.clone();
@@ -128,32 +151,25 @@ pub fn coactive(
     for t in 1..=c.rounds {
         let qi = rng.below(qs.len());
         let q = qs[qi];
-        let map = &ds.maps[q.map].map;
-        let cost = map.cost_map(&theta);
-        let proposal = ds
-            .planner(q.map)
-            .shortest_path(&cost, q.start, q.goal, &mut ws)
-            .map_err(|source| InteractiveError::Plan { map: q.map, source })?
-            .cells;
-        let proposed_cost = expert.cost(q.map, &proposal);
+        let proposal = ds.plan_linear(&theta, q.map, q.start, q.goal, &mut ws)?;
+        let proposed_cost = ds.true_cost(q.map, &proposal);
         let regret = (proposed_cost / optimum[qi] - 1.0).max(0.0);
         // the user's improvement: the optimal sub-path over a window of the proposal
-        let moves = proposal.len() - 1;
+        let places = ds.places(q.map, &proposal);
+        let moves = places.len() - 1;
         let i = if c.window >= moves {
             0
         } else {
             rng.below(moves - c.window + 1)
         };
         let j = i.saturating_add(c.window).min(moves);
-        let fix = expert.path(q.map, proposal[i], proposal[j], &mut ws)?;
-        let mut improved_path = proposal[..i].to_vec();
-        improved_path.extend_from_slice(&fix.cells);
-        improved_path.extend_from_slice(&proposal[j + 1..]);
-        let improved = expert.cost(q.map, &improved_path) < proposed_cost;
+        let fix = ds.expert(q.map, places[i], places[j], &mut ws)?.0;
+        let improved_path = ds.splice(&proposal, i, j, &fix);
+        let improved = ds.true_cost(q.map, &improved_path) < proposed_cost;
         if improved {
             let (fy, fi) = (
-                map.path_features(&proposal),
-                map.path_features(&improved_path),
+                ds.features(q.map, &proposal),
+                ds.features(q.map, &improved_path),
             );
             let delta: Vec<f64> = fy.iter().zip(&fi).map(|(a, b)| a - b).collect();
             let norm = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
@@ -176,9 +192,7 @@ pub fn coactive(
         regret_sum += regret;
         let scored = if c.averaged { &mean } else { &theta };
         let held_out = match test {
-            Some(test) if t % c.eval_every == 0 || t == c.rounds => {
-                mean_ratio(test, &|m: &GridMap| m.cost_map(scored))?
-            }
+            Some(test) if t % c.eval_every == 0 || t == c.rounds => test.held_out_linear(scored)?,
             _ => None,
         };
         let r = CoactiveRound {
@@ -198,11 +212,11 @@ pub fn coactive(
         }
     }
     let no_loss = LossSpec::default();
-    let conn = Some(ds.connectivity.count());
-    let names = ds.feature_names.clone();
+    let conn = ds.connectivity();
+    let names = ds.feature_names();
     let returned = if c.averaged { &mean } else { &theta };
     let mut model = Model::linear(
-        ModelKind::Grid,
+        ds.kind(),
         names,
         returned,
         Origin::Coactive,

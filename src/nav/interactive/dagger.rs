@@ -1,10 +1,9 @@
 //! DAgger with the simulated expert (see the module above).
 
 use super::*;
-use crate::data::GridDataset;
+use crate::data::{GraphDataset, GridDataset};
 use crate::learn::{Control, Silent};
 use crate::model::Model;
-use crate::plan::GridSearch;
 use crate::train::{Dataset, TrainConfig, TrainError};
 use serde_json::json;
 
@@ -101,8 +100,8 @@ impl DaggerOutcome {
     }
 }
 
-fn fit(ds: GridDataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
-    Ok(crate::train::train(&Dataset::Grid(ds), c, &mut Silent)?.model)
+fn fit(ds: Dataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
+    Ok(crate::train::train(&ds, c, &mut Silent)?.model)
 }
 
 /// `c` for a fit on `n` paths under the λ rule λ_n = λ₀·n₀/n (unchanged without λ₀),
@@ -149,6 +148,31 @@ pub fn dagger(
     c: &DaggerConfig,
     progress: &mut dyn FnMut(&DaggerRound) -> Control,
 ) -> Result<DaggerOutcome, InteractiveError> {
+    let train = GridTerrain::new(ds)?;
+    let test = test.map(GridTerrain::new).transpose()?;
+    dagger_on(&train, test.as_ref(), c, progress)
+}
+
+/// [`dagger`] on road networks: the expert drives the cheapest route under each graph's
+/// `true_cost`, labels start at every `every`-th node of the learner's route.
+pub fn dagger_graph(
+    ds: &GraphDataset,
+    test: Option<&GraphDataset>,
+    c: &DaggerConfig,
+    progress: &mut dyn FnMut(&DaggerRound) -> Control,
+) -> Result<DaggerOutcome, InteractiveError> {
+    let train = GraphTerrain::new(ds)?;
+    let test = test.map(GraphTerrain::new).transpose()?;
+    dagger_on(&train, test.as_ref(), c, progress)
+}
+
+/// [`dagger`] on any [`Terrain`].
+pub fn dagger_on<T: Terrain>(
+    ds: &T,
+    test: Option<&T>,
+    c: &DaggerConfig,
+    progress: &mut dyn FnMut(&DaggerRound) -> Control,
+) -> Result<DaggerOutcome, InteractiveError> {
     if c.every == 0 {
         return Err(setting("every", 0, "must be at least 1"));
     }
@@ -159,21 +183,16 @@ pub fn dagger(
             "does not apply to interactive learning",
         ));
     }
-    let expert = Expert::new(ds)?;
-    if let Some(t) = test {
-        Expert::new(t)?;
-    }
-    let qs = queries(ds);
+    let qs = ds.queries();
     if qs.is_empty() {
         return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
     }
-    let mut ws = GridSearch::default();
+    let mut ws = T::Search::default();
     let mut aggregate = Vec::new();
     for q in &qs {
-        aggregate.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
+        aggregate.push((q.map, ds.expert(q.map, q.start, q.goal, &mut ws)?.0));
     }
-    let mut seen: std::collections::HashSet<(usize, Vec<(usize, usize)>)> =
-        aggregate.iter().cloned().collect();
+    let mut seen: std::collections::HashSet<(usize, T::Path)> = aggregate.iter().cloned().collect();
     let mut labelled = aggregate.len();
     // the batch baseline's expert paths: the original queries', then random queries'
     let mut batch = aggregate.clone();
@@ -190,25 +209,27 @@ pub fn dagger(
         // regularisation per original demonstration of round 0
         let lambda = lambda0.map(|l| l * n0 / aggregate.len() as f64);
         let config = per_demonstration(&c.train, lambda0, n0, aggregate.len(), start.clone());
-        model = fit(with_paths(ds, &aggregate), &config)?;
+        model = fit(ds.with_paths(&aggregate), &config)?;
         if round == 0 && c.train.learner.has_lambda() {
             lambda0 = Some(model.lambda);
         }
         if warm {
             start = Some(model.theta());
         }
-        let score = |m: &Model| test.map(|t| held_out_ratio(m, t)).transpose();
+        let score = |m: &Model| -> Result<Option<f64>, InteractiveError> {
+            Ok(test.map(|t| t.held_out_model(m)).transpose()?.flatten())
+        };
         let batch_held_out = if c.baseline && test.is_some() && round == 0 {
             // the batch baseline's round 0 is DAgger's (the same fit)
             score(&model)?
         } else if c.baseline && test.is_some() {
             // random_queries(n) is a prefix of random_queries(m) for n < m
-            let extra = random_queries(ds, labelled - qs.len(), c.seed);
+            let extra = ds.random_queries(labelled - qs.len(), c.seed);
             for q in &extra[batch.len() - qs.len()..] {
-                batch.push((q.map, expert.path(q.map, q.start, q.goal, &mut ws)?.cells));
+                batch.push((q.map, ds.expert(q.map, q.start, q.goal, &mut ws)?.0));
             }
             let config = per_demonstration(&c.train, lambda0, n0, batch.len(), None);
-            score(&fit(with_paths(ds, &batch), &config)?)?
+            score(&fit(ds.with_paths(&batch), &config)?)?
         } else {
             None
         };
@@ -235,22 +256,20 @@ pub fn dagger(
         // the learner's plans for this round's queries, labelled by the expert from the
         // start and every k-th cell off the expert paths already known
         let round_queries = match c.queries {
-            DaggerQueries::Fresh => random_queries(ds, qs.len(), round_seed(c.seed, round)),
+            DaggerQueries::Fresh => ds.random_queries(qs.len(), round_seed(c.seed, round)),
             DaggerQueries::Original => qs.clone(),
         };
         for q in &round_queries {
-            let plan = model
-                .plan(&ds.maps[q.map].map, q.start, q.goal)
-                .map_err(|source| InteractiveError::Model { map: q.map, source })?;
-            // cells on an expert path to this goal already labelled this round: their
+            let plan = ds.plan_model(&model, q.map, q.start, q.goal)?;
+            // places on an expert path to this goal already labelled this round: their
             // optimal continuation is known (that path's suffix) and its margin constraints
             // are implied by the whole path's, so the expert is not asked
-            let mut known: std::collections::HashSet<(usize, usize)> = Default::default();
-            for &cell in plan.cells.iter().step_by(c.every) {
+            let mut known: std::collections::HashSet<T::Node> = Default::default();
+            for &cell in ds.places(q.map, &plan).iter().step_by(c.every) {
                 if cell != q.goal && !known.contains(&cell) {
-                    let label = (q.map, expert.path(q.map, cell, q.goal, &mut ws)?.cells);
+                    let label = (q.map, ds.expert(q.map, cell, q.goal, &mut ws)?.0);
                     labelled += 1;
-                    known.extend(label.1.iter().copied());
+                    known.extend(ds.places(q.map, &label.1));
                     if !seen.contains(&label) {
                         seen.insert(label.clone());
                         aggregate.push(label);

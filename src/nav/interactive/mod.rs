@@ -31,21 +31,32 @@ use std::sync::Arc;
 mod charts;
 mod coactive;
 mod dagger;
+mod terrain;
 
 #[cfg(feature = "plots")]
 pub use charts::{coactive_chart, dagger_chart};
-pub use coactive::{coactive, CoactiveConfig, CoactiveOutcome, CoactiveRound};
-pub use dagger::{dagger, DaggerConfig, DaggerOutcome, DaggerQueries, DaggerRound};
+pub use coactive::{
+    coactive, coactive_graph, coactive_on, CoactiveConfig, CoactiveOutcome, CoactiveRound,
+};
+pub use dagger::{
+    dagger, dagger_graph, dagger_on, DaggerConfig, DaggerOutcome, DaggerQueries, DaggerRound,
+};
+pub use terrain::{GraphTerrain, GridTerrain, Terrain};
 
 /// Why an interactive run failed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum InteractiveError {
     #[error(
-        "maps[{0}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav`)"
+        "{list}[{map}]: no true_cost, so there is no expert to ask (generate data with `mmp gen nav` or `mmp gen graph`)"
     )]
-    /// A map without a true cost: no simulated expert to ask.
-    NoTrueCost(usize),
+    /// A map (graph) without a true cost: no simulated expert to ask.
+    NoTrueCost {
+        /// `maps` or `graphs`: where the dataset lists it.
+        list: &'static str,
+        /// The map or graph, in dataset order.
+        map: usize,
+    },
     #[error("{option} {value}: {message}")]
     /// A setting out of range.
     Setting {
@@ -56,17 +67,21 @@ pub enum InteractiveError {
         /// What is wrong with it.
         message: &'static str,
     },
-    #[error("maps[{map}]: planning failed: {source}")]
+    #[error("{list}[{map}]: planning failed: {source}")]
     /// Planning on a map failed.
     Plan {
+        /// `maps` or `graphs`.
+        list: &'static str,
         /// The map.
         map: usize,
         /// The planner's error.
         source: PlanError,
     },
-    #[error("maps[{map}]: {source}")]
+    #[error("{list}[{map}]: {source}")]
     /// A model could not be applied to a map.
     Model {
+        /// `maps` or `graphs`.
+        list: &'static str,
         /// The map.
         map: usize,
         /// The model's error.
@@ -91,15 +106,16 @@ crate::names::named_enum!(InteractiveMode, "mode", {
     Coactive => "coactive",
 });
 
-/// One planning problem: a start and a goal on one map of the dataset.
+/// One planning problem: a start and a goal on one map (graph) of the dataset; places are
+/// grid cells (row, column) by default, graph nodes on graphs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Query {
+pub struct Query<N = (usize, usize)> {
     /// The map, in dataset order.
     pub map: usize,
-    /// The start cell.
-    pub start: (usize, usize),
-    /// The goal cell.
-    pub goal: (usize, usize),
+    /// The start.
+    pub start: N,
+    /// The goal.
+    pub goal: N,
 }
 
 /// The simulated expert: the optimal planner under each map's true cost.
@@ -116,7 +132,12 @@ impl<'a> Expert<'a> {
             .maps
             .iter()
             .enumerate()
-            .map(|(k, r)| r.true_cost_map().ok_or(InteractiveError::NoTrueCost(k)))
+            .map(|(k, r)| {
+                r.true_cost_map().ok_or(InteractiveError::NoTrueCost {
+                    list: "maps",
+                    map: k,
+                })
+            })
             .collect::<Result<_, InteractiveError>>()?;
         Ok(Expert { ds, costs })
     }
@@ -132,7 +153,11 @@ impl<'a> Expert<'a> {
         self.ds
             .planner(k)
             .shortest_path(&self.costs[k], from, to, ws)
-            .map_err(|source| InteractiveError::Plan { map: k, source })
+            .map_err(|source| InteractiveError::Plan {
+                list: "maps",
+                map: k,
+                source,
+            })
     }
 
     /// The true cost of a path on map `k`.
@@ -241,7 +266,10 @@ pub fn with_paths(ds: &GridDataset, paths: &[(usize, Vec<(usize, usize)>)]) -> G
 
 /// Mean true-cost ratio (planned / expert) of `model` on the paths of `test`.
 pub fn held_out_ratio(model: &Model, test: &GridDataset) -> Result<f64, InteractiveError> {
-    mean_ratio(test, &|m: &GridMap| model.grid_cost_map(m))?.ok_or(InteractiveError::NoTrueCost(0))
+    mean_ratio(test, &|m: &GridMap| model.grid_cost_map(m))?.ok_or(InteractiveError::NoTrueCost {
+        list: "maps",
+        map: 0,
+    })
 }
 
 /// The mean cost ratio on `test` under `cost_of` (`None` without true costs).
@@ -250,6 +278,7 @@ fn mean_ratio(
     cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<Option<f64>, InteractiveError> {
     let evals = super::evaluate_with(test, cost_of).map_err(|e| InteractiveError::Plan {
+        list: "maps",
         map: e.map,
         source: e.source,
     })?;
