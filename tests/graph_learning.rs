@@ -147,3 +147,42 @@ fn routes_are_checked_edge_by_edge() {
         .to_string()
         .starts_with("loss_scale: -1"));
 }
+
+#[test]
+fn loss_augmented_routes_on_a_large_network_are_the_cheapest_under_the_augmented_costs() {
+    // 40 000 nodes: past the size at which a thread plans by A* with landmarks once it has
+    // made 16 searches on one set of costs; every route, before and after, costs what
+    // Dijkstra finds on the augmented costs written out edge by edge
+    let (train, _) = mmp::roads::RoadSynth {
+        nodes: 40_000,
+        routes: 40,
+        test_routes: 1,
+        seed: 8,
+    }
+    .generate()
+    .unwrap();
+    let examples = train.examples(1.0).unwrap();
+    let theta = [1.2, 0.5, 0.8, 0.0, 0.1, 0.3, 0.05];
+    let map = examples[0].map();
+    let planner = GraphPlanner::new(map.graph());
+    let mut ws = GraphSearch::default();
+    use mmp::learn::MarginExample;
+    for (i, e) in examples.iter().enumerate() {
+        let augmented: Vec<f64> = (0..map.graph().n_edges())
+            .map(|k| map.edge_cost(&theta, k) - if e.is_on_route(k) { 0.0 } else { 1.0 })
+            .collect();
+        let want = planner
+            .shortest_path(&augmented, e.start(), e.goal(), &mut ws)
+            .unwrap();
+        let got = e.plan_route(&theta, true).unwrap();
+        let cost: f64 = got.iter().map(|&k| augmented[k]).sum();
+        assert!(
+            (cost - want.cost).abs() <= 1e-9 * want.cost,
+            "route {i}: {cost} vs {}",
+            want.cost
+        );
+        let plan = e.plan(&theta, true).unwrap();
+        assert!((plan.loss - e.route_loss(&got)).abs() < 1e-12);
+    }
+    mmp::learn::release_route_caches();
+}

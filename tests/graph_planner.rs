@@ -1,7 +1,8 @@
 //! The graph planner (`plan::GraphPlanner`) against independent answers: Bellman–Ford on
 //! random directed graphs with parallel edges, one-way edges, closed (+∞) edges and
 //! unreachable nodes; bidirectional Dijkstra on the same graphs, before and after edges'
-//! costs change in place; A* with a consistent straight-line heuristic equal to Dijkstra; a grid
+//! costs change in place; A* with landmarks computed before some costs rose; A* with a
+//! consistent straight-line heuristic equal to Dijkstra; a grid
 //! map written as a graph equal to the grid planner; bad input refused by name.
 
 mod common;
@@ -9,7 +10,7 @@ mod common;
 use common::Rng;
 use mmp::plan::{
     BidirectionalSearch, Connectivity, Graph, GraphPlanner, GraphSearch, GridPlanner, GridSearch,
-    PlanError, RowCosts,
+    Landmarks, PlanError, RowCosts,
 };
 
 /// Distances by Bellman–Ford (n − 1 rounds of relaxing every edge): slow, simple and
@@ -192,6 +193,49 @@ fn bidirectional_dijkstra_equals_bellman_ford_before_and_after_costs_change() {
         GraphPlanner::new(&other).shortest_path_bidirectional(&rows, 0, 1, &mut ws),
         Err(PlanError::EdgeCostLength { .. })
     ));
+}
+
+#[test]
+fn astar_with_landmarks_equals_bellman_ford_after_costs_rise() {
+    let mut rng = Rng(31);
+    let mut ws = GraphSearch::default();
+    let (mut routes, mut refused) = (0, 0);
+    for _ in 0..600 {
+        let (n, edges, mut costs) = random_graph(&mut rng);
+        let g = Graph::new(n, &edges).unwrap();
+        let planner = GraphPlanner::new(&g);
+        let mut rows = RowCosts::new(&g, &costs).unwrap();
+        let landmarks = Landmarks::new(&g, &rows, 1 + rng.below(4));
+        assert!(landmarks.nodes().iter().all(|&l| l < n));
+        for round in 0..3 {
+            if round > 0 && !edges.is_empty() {
+                // costs rise on a few edges (a route's own edges back to c from c − ℓ): the
+                // landmarks' bound stays a lower bound
+                for _ in 0..3 {
+                    let e = rng.below(edges.len());
+                    costs[e] *= 1.0 + 3.0 * rng.uniform();
+                    rows.set(&g, e, costs[e]).unwrap();
+                }
+            }
+            let (start, goal) = (rng.below(n), rng.below(n));
+            let want = bellman_ford(n, &edges, &costs, start)[goal];
+            match planner.shortest_path_landmarks(&rows, &landmarks, start, goal, &mut ws) {
+                Ok(p) => {
+                    routes += 1;
+                    assert_route(&p, &edges, &costs, (start, goal), want);
+                }
+                Err(PlanError::NoRoute { .. }) => {
+                    refused += 1;
+                    assert!(want.is_infinite(), "a route exists: {want}");
+                }
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
+    assert!(
+        routes > 400 && refused > 50,
+        "{routes} routes, {refused} refused"
+    );
 }
 
 #[test]

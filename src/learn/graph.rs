@@ -7,7 +7,7 @@
 
 use super::{dot, Augmented, FieldError, LearnError, MarginExample, TabularExample};
 use crate::mdp::{Features, MdpBuilder};
-use crate::plan::{BidirectionalSearch, Graph, GraphPlanner, GraphSearch, RowCosts};
+use crate::plan::{BidirectionalSearch, Graph, GraphPlanner, GraphSearch, Landmarks, RowCosts};
 use std::cell::RefCell;
 use std::sync::Arc;
 
@@ -175,7 +175,31 @@ struct BaseCosts {
     offset: Option<f64>,
     /// Whether every c − offset was > 0 (else routes are planned on a full cost vector).
     rows_valid: bool,
+    /// Searches on these rows so far, and the landmarks built for them once that many
+    /// searches showed that they pay (large graphs only).
+    searches: usize,
+    landmarks: Option<Landmarks>,
 }
+
+/// Drops the route planners' per-thread caches (edge costs, rows, landmarks, search buffers) on every thread
+/// of the current rayon pool and on this thread.
+pub fn release_route_caches() {
+    let clear = || {
+        BASE.with(|b| *b.borrow_mut() = BaseCosts::default());
+        SCRATCH.with(|s| *s.borrow_mut() = Default::default());
+    };
+    rayon::broadcast(|_| clear());
+    clear();
+}
+
+/// Graphs with at least this many nodes plan by A* with landmarks once a thread has made
+/// [`LANDMARK_AFTER`] searches on one set of costs (the landmarks cost 2·[`LANDMARKS`]
+/// one-to-all searches, which many point-to-point searches repay; few do not, so they wait).
+const LANDMARK_NODES: usize = 1 << 15;
+/// Landmarks per graph and set of costs.
+const LANDMARKS: usize = 8;
+/// Searches on one set of costs before landmarks are built for them.
+const LANDMARK_AFTER: usize = 2 * LANDMARKS;
 
 impl GraphExample {
     /// The route given by its edges (each starting where the previous one ends; at least
@@ -306,6 +330,8 @@ impl GraphExample {
                     cost.extend(b.costs.iter().map(|c| c - offset));
                     b.rows_valid = b.rows.fill(graph, cost).is_ok();
                     b.offset = Some(offset);
+                    b.searches = 0;
+                    b.landmarks = None;
                 }
                 if !b.rows_valid {
                     // some c − ℓ ≤ 0: the checked search on the full vector names the edge
@@ -325,11 +351,25 @@ impl GraphExample {
                     }
                     Ok(())
                 };
+                b.searches += 1;
+                if b.landmarks.is_none()
+                    && b.searches > LANDMARK_AFTER
+                    && graph.n_nodes() >= LANDMARK_NODES
+                {
+                    // on c − ℓ everywhere: a lower bound of every route's augmented costs
+                    b.landmarks = Some(Landmarks::new(graph, &b.rows, LANDMARKS));
+                }
                 if offset > 0.0 {
                     set(&mut b.rows, 0.0)?;
                 }
-                let route =
-                    planner.shortest_path_bidirectional(&b.rows, self.start, self.goal, bidir);
+                let route = match &b.landmarks {
+                    Some(lm) => {
+                        planner.shortest_path_landmarks(&b.rows, lm, self.start, self.goal, ws)
+                    }
+                    None => {
+                        planner.shortest_path_bidirectional(&b.rows, self.start, self.goal, bidir)
+                    }
+                };
                 if offset > 0.0 {
                     set(&mut b.rows, offset)?;
                 }

@@ -69,7 +69,7 @@ pub use example::{
     TabularExample,
 };
 
-pub use graph::{GraphExample, GraphMap};
+pub use graph::{release_route_caches, GraphExample, GraphMap};
 pub(crate) use grid::check_cell;
 pub use grid::{check_path, GridExample, GridLoss, GridMap, GridMapError, PathError};
 pub use loss::{Loss, DEFAULT_LOSS_SIGMA, LOSS_NAMES};

@@ -74,9 +74,39 @@ impl RowCosts {
         Ok(())
     }
 
-    /// Whether these rows were laid out for a graph of `graph`'s size.
-    fn fits(&self, graph: &Graph) -> bool {
-        self.forward.len() == graph.n_edges() && self.backward.len() == graph.n_edges()
+    /// The costs in out-row order (`forward[i]` = the cost of edge `out[i]`).
+    pub(super) fn forward_rows(&self) -> &[f64] {
+        &self.forward
+    }
+
+    /// The costs in in-row order.
+    pub(super) fn backward_rows(&self) -> &[f64] {
+        &self.backward
+    }
+
+    /// The cheapest and dearest finite cost (bounds: they only widen as edges change).
+    pub(super) fn range(&self) -> (f64, f64) {
+        (self.floor, self.ceiling)
+    }
+
+    /// Checks that these rows were laid out for a graph of `graph`'s size and that `nodes`
+    /// are its nodes.
+    pub(super) fn check_for(&self, graph: &Graph, nodes: &[usize]) -> Result<(), PlanError> {
+        if self.forward.len() != graph.n_edges() || self.backward.len() != graph.n_edges() {
+            return Err(PlanError::EdgeCostLength {
+                got: self.forward.len(),
+                expected: graph.n_edges(),
+            });
+        }
+        for &node in nodes {
+            if node >= graph.n_nodes() {
+                return Err(PlanError::NodeOutOfRange {
+                    node,
+                    n_nodes: graph.n_nodes(),
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -137,20 +167,7 @@ impl GraphPlanner<'_> {
         ws: &mut BidirectionalSearch,
     ) -> Result<GraphPath, PlanError> {
         let g = self.graph;
-        if !costs.fits(g) {
-            return Err(PlanError::EdgeCostLength {
-                got: costs.forward.len(),
-                expected: g.n_edges(),
-            });
-        }
-        for node in [start, goal] {
-            if node >= g.n_nodes() {
-                return Err(PlanError::NodeOutOfRange {
-                    node,
-                    n_nodes: g.n_nodes(),
-                });
-            }
-        }
+        costs.check_for(g, &[start, goal])?;
         if start == goal {
             return Ok(GraphPath {
                 nodes: vec![start],

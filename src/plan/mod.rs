@@ -5,6 +5,7 @@
 mod dijkstra;
 pub mod graph;
 pub mod graph_bidir;
+pub mod graph_landmarks;
 pub mod grid;
 mod grid_dial;
 mod radix_heap;
@@ -14,6 +15,7 @@ mod visitation;
 pub use dijkstra::{astar, DeterministicPlanner};
 pub use graph::{Graph, GraphError, GraphPath, GraphPlanner, GraphSearch};
 pub use graph_bidir::{BidirectionalSearch, RowCosts};
+pub use graph_landmarks::Landmarks;
 pub use grid::{Connectivity, GridPath, GridPlanner, GridSearch};
 pub use radix_heap::RadixHeap;
 pub use value_iteration::ValueIteration;

@@ -169,7 +169,7 @@ pub fn train_from(
         t.set_lambda_choice(choice);
         Ok(t)
     };
-    match config.threads {
+    let result = match config.threads {
         // a pool of this call's own: the thread count holds for this run only, and
         // `threads` may differ from call to call in one process
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -178,7 +178,13 @@ pub fn train_from(
             .map_err(|e| config_error("threads", format!("{n}: {e}")))?
             .install(run),
         None => run(),
+    };
+    if let Dataset::Graph(_) = dataset {
+        // the planning threads' per-graph costs and landmarks (~0.3 GB on a 1 M-node
+        // network) are not kept past the run
+        crate::learn::release_route_caches();
     }
+    result
 }
 
 /// LEARCH: its number of trees and step as given, or chosen first ([`super::trees`]); the
