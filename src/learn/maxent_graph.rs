@@ -30,8 +30,7 @@
 
 use super::maxent_grid::{GridHorizon, GridMaxEntParams};
 use super::soft_paths::{
-    check_params, combine, layered, logsumexp_with_max, minimise_in_box, relative_change,
-    SoftPathFit, NEGLIGIBLE_MASS,
+    combine, layered, logsumexp_with_max, relative_change, SoftPathFit, NEGLIGIBLE_MASS,
 };
 use super::{dot, Bounds, GraphExample, GraphMap, LearnError, MarginExample};
 use rayon::prelude::*;
@@ -469,21 +468,13 @@ impl GridMaxEntParams {
         bounds: &Bounds,
         observer: &mut dyn super::Observer,
     ) -> Result<GraphMaxEntFit, LearnError> {
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        let factor = match self.horizon {
-            GridHorizon::Factor(f) => Some(f),
-            GridHorizon::Steps(_) => None,
-        };
-        check_params(self.lambda, factor, bounds, examples[0].dim())?;
-        let prepared = prepare(examples, self.horizon)?;
-        let budget = self.memory_budget;
-        minimise_in_box(
-            &self.stopping(),
-            bounds,
+        let dim = examples.first().map(|e| e.dim());
+        self.fit_prepared(
+            dim,
             examples.len(),
-            |theta| objective(&prepared, theta, self.lambda, budget),
+            bounds,
+            || prepare(examples, self.horizon),
+            |prepared, theta| objective(prepared, theta, self.lambda, self.memory_budget),
             observer,
         )
     }

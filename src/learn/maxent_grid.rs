@@ -35,8 +35,8 @@
 #![allow(clippy::needless_range_loop)] // cell-indexed recursions read clearer with indices
 
 use super::soft_paths::{
-    check_params, combine, layered, logsumexp_with_max, minimise_in_box, relative_change, Stopping,
-    NEGLIGIBLE_MASS,
+    check_params, combine, layered, logsumexp_with_max, minimise_in_box, relative_change,
+    SoftPathFit, Stopping, NEGLIGIBLE_MASS,
 };
 use super::{dot, Bounds, GridExample, LearnError, MarginExample};
 use rayon::prelude::*;
@@ -436,31 +436,50 @@ impl GridMaxEntParams {
         bounds: &Bounds,
         observer: &mut dyn super::Observer,
     ) -> Result<GridMaxEntFit, LearnError> {
-        if examples.is_empty() {
-            return Err(LearnError::NoExamples);
-        }
-        let factor = match self.horizon {
-            GridHorizon::Factor(f) => Some(f),
-            GridHorizon::Steps(_) => None,
-        };
-        check_params(self.lambda, factor, bounds, examples[0].dim())?;
-        let prepared = prepare(examples, self.horizon)?;
-        let budget = self.memory_budget;
-        minimise_in_box(
-            &self.stopping(),
-            bounds,
+        let dim = examples.first().map(|e| e.dim());
+        self.fit_prepared(
+            dim,
             examples.len(),
-            |theta| objective(&prepared, theta, self.lambda, budget),
+            bounds,
+            || prepare(examples, self.horizon),
+            |prepared, theta| objective(prepared, theta, self.lambda, self.memory_budget),
             observer,
         )
     }
 
-    pub(super) fn stopping(&self) -> Stopping {
-        Stopping {
+    /// What both goal-conditioned MaxEnts do around their own soft planning: the checks
+    /// (examples of `dim` weights, λ, horizon, box), `prepare` once, then projected L-BFGS on
+    /// `objective(prepared, θ)` → (J, ∇J).
+    pub(super) fn fit_prepared<P>(
+        &self,
+        dim: Option<usize>,
+        n_examples: usize,
+        bounds: &Bounds,
+        prepare: impl FnOnce() -> Result<P, LearnError>,
+        objective: impl Fn(&P, &[f64]) -> Result<(f64, Vec<f64>), LearnError>,
+        observer: &mut dyn super::Observer,
+    ) -> Result<SoftPathFit, LearnError> {
+        let Some(dim) = dim else {
+            return Err(LearnError::NoExamples);
+        };
+        let factor = match self.horizon {
+            GridHorizon::Factor(f) => Some(f),
+            GridHorizon::Steps(_) => None,
+        };
+        check_params(self.lambda, factor, bounds, dim)?;
+        let prepared = prepare()?;
+        let stopping = Stopping {
             iterations: self.iterations,
             gradient_tolerance: self.gradient_tolerance,
             relative_tolerance: self.relative_tolerance,
-        }
+        };
+        minimise_in_box(
+            &stopping,
+            bounds,
+            n_examples,
+            |theta| objective(&prepared, theta),
+            observer,
+        )
     }
 }
 

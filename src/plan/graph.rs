@@ -261,7 +261,7 @@ impl GraphSearch {
     }
 
     #[inline]
-    fn parent(&self, v: usize) -> usize {
+    pub(super) fn parent(&self, v: usize) -> usize {
         self.labels[v].parent as usize
     }
 }
@@ -414,6 +414,13 @@ impl<'g> GraphPlanner<'g> {
                 to: goal,
             });
         }
+        let mut edges = self.edges_back(ws, start, goal);
+        edges.reverse();
+        Ok(self.path_of(start, edges, |e| costs[e]))
+    }
+
+    /// The edges from `goal` back to `start` along the search's parent edges (goal first).
+    pub(super) fn edges_back(&self, ws: &GraphSearch, start: usize, goal: usize) -> Vec<usize> {
         let mut edges = Vec::new();
         let mut v = goal;
         while v != start {
@@ -421,13 +428,22 @@ impl<'g> GraphPlanner<'g> {
             edges.push(e);
             v = self.graph.tails[e] as usize;
         }
-        edges.reverse();
+        edges
+    }
+
+    /// The route of `edges` from `start`, its cost the sum of `cost(e)` along it in route
+    /// order (what a user would add up).
+    pub(super) fn path_of(
+        &self,
+        start: usize,
+        edges: Vec<usize>,
+        cost: impl Fn(usize) -> f64,
+    ) -> GraphPath {
         let mut nodes = Vec::with_capacity(edges.len() + 1);
         nodes.push(start);
         nodes.extend(edges.iter().map(|&e| self.graph.heads[e] as usize));
-        // the cost as the sum along the route, in route order (what a user would add up)
-        let cost = edges.iter().map(|&e| costs[e]).sum();
-        Ok(GraphPath { nodes, edges, cost })
+        let cost = edges.iter().map(|&e| cost(e)).sum();
+        GraphPath { nodes, edges, cost }
     }
 
     /// The cheapest cost from `start` to every node (+∞ where no route leads), one-to-all.

@@ -232,26 +232,16 @@ impl GraphPlanner<'_> {
         };
         // the forward labels' parents back to the start, the meeting edge, the backward
         // labels' parents on to the goal
-        let mut edges = Vec::new();
-        let mut x = g.tails[edge] as usize;
-        while x != start {
-            let e = ws.forward.labels[x].parent as usize;
-            edges.push(e);
-            x = g.tails[e] as usize;
-        }
+        let mut edges = self.edges_back(&ws.forward, start, g.tails[edge] as usize);
         edges.reverse();
         edges.push(edge);
         let mut y = g.heads[edge] as usize;
         while y != goal {
-            let e = ws.backward.labels[y].parent as usize;
+            let e = ws.backward.parent(y);
             edges.push(e);
             y = g.heads[e] as usize;
         }
-        let mut nodes = Vec::with_capacity(edges.len() + 1);
-        nodes.push(start);
-        nodes.extend(edges.iter().map(|&e| g.heads[e] as usize));
-        let cost = edges.iter().map(|&e| costs.cost(g, e)).sum();
-        Ok(GraphPath { nodes, edges, cost })
+        Ok(self.path_of(start, edges, |e| costs.cost(g, e)))
     }
 
     /// The two searches; returns the edge where the best route crosses from the forward

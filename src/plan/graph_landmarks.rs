@@ -265,18 +265,8 @@ impl GraphPlanner<'_> {
                 to: goal,
             });
         }
-        let mut edges = Vec::new();
-        let mut v = goal;
-        while v != start {
-            let e = ws.labels[v].parent as usize;
-            edges.push(e);
-            v = g.tails[e] as usize;
-        }
+        let mut edges = self.edges_back(ws, start, goal);
         edges.reverse();
-        let mut nodes = Vec::with_capacity(edges.len() + 1);
-        nodes.push(start);
-        nodes.extend(edges.iter().map(|&e| g.heads[e] as usize));
-        let cost = edges.iter().map(|&e| costs.cost(g, e)).sum();
-        Ok(GraphPath { nodes, edges, cost })
+        Ok(self.path_of(start, edges, |e| costs.cost(g, e)))
     }
 }
