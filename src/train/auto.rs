@@ -36,10 +36,12 @@ const ITERATIONS_PER_FIT: f64 = 30.0;
 /// 1024² cells one-to-all in about 0.08 s).
 const SECONDS_PER_CELL: f64 = 1e-7;
 
-/// One-core seconds per edge of one loss-augmented route search: measured 2.1e-8 on the
-/// 10 000-node networks of `mmp gen graph` (35 000 edges, 0.75 ms a route), 3e-8 on the
-/// 1 M-node one (cache misses); a route search stops at its goal.
-const SECONDS_PER_EDGE: f64 = 2e-8;
+/// One-core seconds per edge of one loss-augmented route search (bidirectional, or A* with
+/// landmarks on large graphs; a route search stops when its route is known): measured 6e-9
+/// on the 10 000-node networks of `mmp gen graph` (35 000 edges, 0.2 ms a route), 7.4e-9 on
+/// 100 000 nodes, 3.9e-9 on 1 M nodes (landmarks; 2.1e-8 on 10 000 nodes before the searches
+/// were bidirectional).
+const SECONDS_PER_EDGE: f64 = 7e-9;
 
 /// One-core seconds per transition and sweep of value iteration.
 const SECONDS_PER_TRANSITION_SWEEP: f64 = 4e-9;
