@@ -164,3 +164,22 @@ fn graphs_without_true_costs_are_refused_by_name() {
     .to_string();
     assert!(err.starts_with("graphs[0]: no true_cost"), "{err}");
 }
+
+#[test]
+fn waypoint_routes_give_no_queries_and_say_so() {
+    let (mut train_ds, _) = roads(100, 2, 3);
+    let g = &mut train_ds.graphs[0];
+    let graph = g.map.graph().clone();
+    g.waypoints = g
+        .routes
+        .drain(..)
+        .map(|r| vec![graph.edge(r[0]).0, graph.edge(r[r.len() - 1]).1])
+        .collect();
+    let err = dagger_graph(&train_ds, None, &DaggerConfig::default(), &mut |_| {
+        Control::Continue
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(err.contains("no full routes to take queries from"), "{err}");
+}

@@ -7,7 +7,6 @@ use crate::learn::{Bounds, POSITIVITY_EPSILON};
 use crate::model::{LossSpec, Model, Origin};
 use crate::report::{Step, TrainingReport};
 use crate::rng::Rng;
-use crate::train::TrainError;
 
 /// The outcome of [`coactive`].
 pub type CoactiveOutcome = Outcome<CoactiveRound>;
@@ -131,7 +130,7 @@ pub fn coactive_on<T: Terrain>(
     }
     let qs = ds.queries();
     if qs.is_empty() {
-        return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
+        return Err(InteractiveError::NoQueries(ds.demonstrations()));
     }
     let bounds = Bounds::positive_costs(ds.dim() + 1, 0.0, POSITIVITY_EPSILON);
     let mut theta = vec![0.0; ds.dim() + 1];

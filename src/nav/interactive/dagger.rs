@@ -4,7 +4,7 @@ use super::*;
 use crate::data::{GraphDataset, GridDataset};
 use crate::learn::{Control, Silent};
 use crate::model::Model;
-use crate::train::{Dataset, TrainConfig, TrainError};
+use crate::train::{Dataset, TrainConfig};
 use serde_json::json;
 
 /// Settings of [`dagger`].
@@ -185,7 +185,7 @@ pub fn dagger_on<T: Terrain>(
     }
     let qs = ds.queries();
     if qs.is_empty() {
-        return Err(TrainError::Learn(crate::learn::LearnError::NoExamples).into());
+        return Err(InteractiveError::NoQueries(ds.demonstrations()));
     }
     let mut ws = T::Search::default();
     let mut aggregate = Vec::new();

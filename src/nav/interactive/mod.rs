@@ -57,6 +57,9 @@ pub enum InteractiveError {
         /// The map or graph, in dataset order.
         map: usize,
     },
+    #[error("the dataset has no full {0} to take queries from (waypoint demonstrations are not queries: give full paths or routes)")]
+    /// No demonstration to take a query (start, goal) from.
+    NoQueries(&'static str),
     #[error("{option} {value}: {message}")]
     /// A setting out of range.
     Setting {

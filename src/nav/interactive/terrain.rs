@@ -26,6 +26,13 @@ pub trait Terrain: Sync {
 
     /// The model kind learned on this data.
     fn kind(&self) -> ModelKind;
+    /// What its demonstrations are called ("paths", "routes").
+    fn demonstrations(&self) -> &'static str {
+        match self.kind() {
+            ModelKind::Graph => "routes",
+            _ => "paths",
+        }
+    }
     /// Features per cell or edge, d (θ has d + 1 weights, the bias first).
     fn dim(&self) -> usize;
     /// The feature names.
