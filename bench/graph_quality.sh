@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Route quality on `mmp gen graph` networks (a driver whose cost is not linear in the edge
-# features): the default learner, LEARCH, and shortest-distance / fastest-time routing
+# features): the default learner, MaxEnt, LEARCH, and shortest-distance / fastest-time routing
 # (hand-written models), on the held-out trips. Usage: bash bench/graph_quality.sh [OUT]
 # [NODES] [ROUTES] [SEEDS]  (defaults: target/graph-quality 10000 100 "1 2 3")
 set -euo pipefail
@@ -17,7 +17,7 @@ for seed in $SEEDS; do
   d="$OUT/s$seed"
   rm -rf "$d"
   $B gen graph --out "$d" --nodes "$NODES" --routes "$ROUTES" --seed "$seed" > /dev/null
-  for algo in bundle learch; do
+  for algo in bundle maxent learch; do
     start=$(date +%s.%N)
     $B train "$d/train/manifest.json" -o "$d/$algo.json" --algo "$algo" -q
     secs=$(echo "$(date +%s.%N) - $start" | bc)
