@@ -3,19 +3,17 @@
 //! the run by returning `False`), Ctrl-C honoured between rounds.
 
 use crate::{dataset_of, value_error, PyConfig, PyModel};
-use mmp::data::{GraphDataset, GridDataset};
 use mmp::learn::Control;
 use mmp::nav::interactive::{
-    coactive, coactive_graph, dagger, dagger_graph, CoactiveConfig, DaggerConfig, DaggerQueries,
-    InteractiveError,
+    coactive_dataset, dagger_dataset, CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveError,
 };
 use mmp::train::Dataset;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Arc;
 
-/// The grid or graph datasets behind `dataset` and `test` (a `ValueError` for tabular data,
-/// other objects, or a test set of another kind than the training data).
+/// The grid or graph datasets behind `dataset` and `test` (a `ValueError` for tabular data
+/// and other objects; a test set of another kind is refused by the library).
 fn interactive_data(
     dataset: &Bound<'_, PyAny>,
     test: Option<&Bound<'_, PyAny>>,
@@ -31,30 +29,7 @@ fn interactive_data(
     };
     let train = of(dataset, "dataset")?;
     let test = test.map(|t| of(t, "test")).transpose()?;
-    if let Some(t) = &test {
-        if t.kind() != train.kind() {
-            return Err(value_error(format!(
-                "test: a {} dataset, but the training data is {}",
-                t.kind().name(),
-                train.kind().name()
-            )));
-        }
-    }
     Ok((train, test))
-}
-
-fn grid_of(d: &Option<Arc<Dataset>>) -> Option<&GridDataset> {
-    match d.as_deref() {
-        Some(Dataset::Grid(g)) => Some(g),
-        _ => None,
-    }
-}
-
-fn graph_of(d: &Option<Arc<Dataset>>) -> Option<&GraphDataset> {
-    match d.as_deref() {
-        Some(Dataset::Graph(g)) => Some(g),
-        _ => None,
-    }
 }
 
 fn interactive_error(e: InteractiveError) -> PyErr {
@@ -133,11 +108,7 @@ pub(crate) fn dagger_py(
     let out = py.detach(|| {
         let mut progress =
             |r: &mmp::nav::interactive::DaggerRound| report(&callback, r, &mut error);
-        match &*train {
-            Dataset::Grid(g) => dagger(g, grid_of(&test), &c, &mut progress),
-            Dataset::Graph(g) => dagger_graph(g, graph_of(&test), &c, &mut progress),
-            Dataset::Tabular(_) => unreachable!("refused by interactive_data"),
-        }
+        dagger_dataset(&train, test.as_deref(), &c, &mut progress)
     });
     if let Some(e) = error {
         return Err(e);
@@ -176,11 +147,7 @@ pub(crate) fn coactive_py(
     let out = py.detach(|| {
         let mut progress =
             |r: &mmp::nav::interactive::CoactiveRound| report(&callback, r, &mut error);
-        match &*train {
-            Dataset::Grid(g) => coactive(g, grid_of(&test), &c, &mut progress),
-            Dataset::Graph(g) => coactive_graph(g, graph_of(&test), &c, &mut progress),
-            Dataset::Tabular(_) => unreachable!("refused by interactive_data"),
-        }
+        coactive_dataset(&train, test.as_deref(), &c, &mut progress)
     });
     if let Some(e) = error {
         return Err(e);

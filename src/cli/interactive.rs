@@ -3,11 +3,8 @@
 use crate::cli::log::JsonLines;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mmp::data::{GraphDataset, GridDataset};
 use mmp::learn::Control;
-use mmp::nav::interactive::{
-    coactive, coactive_chart, coactive_graph, dagger, dagger_chart, dagger_graph,
-};
+use mmp::nav::interactive::{coactive_chart, coactive_dataset, dagger_chart, dagger_dataset};
 use mmp::nav::interactive::{
     CoactiveConfig, DaggerConfig, DaggerQueries, InteractiveMode, Outcome,
 };
@@ -94,20 +91,6 @@ fn read(path: &Path) -> Result<Dataset> {
     }
 }
 
-fn grid_of(d: &Option<Dataset>) -> Option<&GridDataset> {
-    match d {
-        Some(Dataset::Grid(g)) => Some(g),
-        _ => None,
-    }
-}
-
-fn graph_of(d: &Option<Dataset>) -> Option<&GraphDataset> {
-    match d {
-        Some(Dataset::Graph(g)) => Some(g),
-        _ => None,
-    }
-}
-
 fn bar(len: usize, quiet: bool) -> ProgressBar {
     let bar = if quiet || !std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::hidden())
@@ -146,16 +129,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
     }
     let data = read(&a.dataset)?;
     let test = a.test.as_deref().map(read).transpose()?;
-    if let (Some(t), Some(path)) = (&test, &a.test) {
-        if t.kind() != data.kind() {
-            anyhow::bail!(
-                "--test {}: a {} dataset, but the training data is {}",
-                path.display(),
-                t.kind().name(),
-                data.kind().name()
-            );
-        }
-    }
     let file = a.dataset.display().to_string();
     if a.mode == InteractiveMode::Dagger {
         for (given, option) in [
@@ -198,12 +171,8 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             });
             step(&b, r.round + 1, format!("{} expert paths", r.expert_paths))
         };
-        let out = match &data {
-            Dataset::Grid(g) => dagger(g, grid_of(&test), &config, &mut progress),
-            Dataset::Graph(g) => dagger_graph(g, graph_of(&test), &config, &mut progress),
-            Dataset::Tabular(_) => unreachable!("refused by read"),
-        }
-        .with_context(|| file.clone())?;
+        let out = dagger_dataset(&data, test.as_ref(), &config, &mut progress)
+            .with_context(|| file.clone())?;
         b.finish_and_clear();
         log.iter_mut().try_for_each(JsonLines::finish)?;
         finish(a, &plot, out.table(), dagger_chart(&out.rounds)?, out)
@@ -241,12 +210,8 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
                 format!("average regret {:.4}", r.average_regret),
             )
         };
-        let out = match &data {
-            Dataset::Grid(g) => coactive(g, grid_of(&test), &config, &mut progress),
-            Dataset::Graph(g) => coactive_graph(g, graph_of(&test), &config, &mut progress),
-            Dataset::Tabular(_) => unreachable!("refused by read"),
-        }
-        .with_context(|| file.clone())?;
+        let out = coactive_dataset(&data, test.as_ref(), &config, &mut progress)
+            .with_context(|| file.clone())?;
         b.finish_and_clear();
         log.iter_mut().try_for_each(JsonLines::finish)?;
         finish(a, &plot, out.summary(), coactive_chart(&out.rounds)?, out)

@@ -29,9 +29,7 @@
 //! nodes of one layer in parallel on large subgraphs).
 
 use super::maxent_grid::{GridHorizon, GridMaxEntParams};
-use super::soft_paths::{
-    combine, layered, logsumexp_with_max, relative_change, SoftPathFit, NEGLIGIBLE_MASS,
-};
+use super::soft_paths::{combine, layered, relative_change, SoftPathFit, NEGLIGIBLE_MASS};
 use super::{dot, Bounds, GraphExample, GraphMap, LearnError, MarginExample};
 use rayon::prelude::*;
 use std::collections::VecDeque;
@@ -149,9 +147,9 @@ impl Subgraph {
         let inside = |x: usize| hs[x] != FAR && hg[x] != FAR && (hs[x] + hg[x]) as usize <= h;
         let mut nodes: Vec<usize> = (0..g.n_nodes()).filter(|&x| inside(x)).collect();
         nodes.sort_by_key(|&x| (hs[x], x));
-        let mut local = std::collections::HashMap::with_capacity(nodes.len());
+        let mut local = vec![FAR; g.n_nodes()];
         for (i, &x) in nodes.iter().enumerate() {
-            local.insert(x, i as u32);
+            local[x] = i as u32;
         }
         let mut offsets = vec![0u32];
         let (mut heads, mut edges) = (Vec::new(), Vec::new());
@@ -159,11 +157,9 @@ impl Subgraph {
             if u != goal {
                 for &e in g.out_edges(u) {
                     let v = g.edge(e as usize).1;
-                    if let Some(&lv) = local.get(&v) {
-                        if (hs[u] + 1 + hg[v]) as usize <= h {
-                            heads.push(lv);
-                            edges.push(e);
-                        }
+                    if local[v] != FAR && (hs[u] + 1 + hg[v]) as usize <= h {
+                        heads.push(local[v]);
+                        edges.push(e);
                     }
                 }
             }
@@ -179,7 +175,7 @@ impl Subgraph {
             offsets,
             heads,
             edges,
-            goal: local[&goal] as usize,
+            goal: local[goal] as usize,
             within,
         }
     }
@@ -219,25 +215,20 @@ fn backward_layer(
         if sub.to_goal[u] as usize > k {
             return f64::NEG_INFINITY;
         }
-        let range = sub.out(u);
-        let mut q = [f64::NEG_INFINITY; 16];
-        let mut m = f64::NEG_INFINITY;
-        if range.len() <= q.len() {
-            for (slot, i) in q.iter_mut().zip(range) {
-                let v = prev[sub.heads[i] as usize];
-                if v > f64::NEG_INFINITY {
-                    *slot = v - cost[i];
-                    m = m.max(*slot);
-                }
-            }
-            logsumexp_with_max(&q, m)
-        } else {
-            let q: Vec<f64> = range
-                .map(|i| prev[sub.heads[i] as usize] - cost[i])
-                .collect();
-            let m = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            logsumexp_with_max(&q, m)
+        // log Σ exp(V_{k−1}(v) − c(e)) over the out-edges, stable: the largest term first;
+        // terms below e^-40 of it cannot change the sum of a few
+        let term = |i: usize| prev[sub.heads[i] as usize] - cost[i];
+        let m = sub.out(u).map(term).fold(f64::NEG_INFINITY, f64::max);
+        if m == f64::NEG_INFINITY {
+            return m;
         }
+        let sum: f64 = sub
+            .out(u)
+            .map(term)
+            .filter(|v| v - m > -40.0)
+            .map(|v| (v - m).exp())
+            .sum();
+        m + sum.ln()
     };
     let count = sub.within[reach];
     let run = |(offset, out): (usize, &mut [f64])| -> f64 {
@@ -308,21 +299,6 @@ struct Prepared<'a> {
     expert: Vec<f64>,
 }
 
-/// The horizon of a route of `edges` edges (an error when it is shorter than the route).
-fn horizon_of(horizon: GridHorizon, edges: usize, example: usize) -> Result<usize, LearnError> {
-    let h = match horizon {
-        GridHorizon::Factor(f) => (f * edges as f64).ceil() as usize,
-        GridHorizon::Steps(s) => s,
-    };
-    if h < edges {
-        return Err(LearnError::Example {
-            example,
-            message: format!("the route takes {edges} edges, more than the horizon of {h}"),
-        });
-    }
-    Ok(h)
-}
-
 fn prepare(
     examples: &[GraphExample],
     horizon: GridHorizon,
@@ -340,7 +316,12 @@ fn prepare(
     let jobs: Vec<(usize, Arc<Incoming>)> = examples
         .iter()
         .enumerate()
-        .map(|(i, e)| Ok((horizon_of(horizon, e.route().len(), i)?, incoming_of(e))))
+        .map(|(i, e)| {
+            Ok((
+                horizon.steps(e.route().len(), i, "the route", "edges")?,
+                incoming_of(e),
+            ))
+        })
         .collect::<Result<_, LearnError>>()?;
     Ok(examples
         .par_iter()

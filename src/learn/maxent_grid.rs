@@ -56,6 +56,30 @@ pub enum GridHorizon {
     Steps(usize),
 }
 
+impl GridHorizon {
+    /// The horizon for a demonstration of `moves` moves (example `example`, called `what`,
+    /// its moves `unit` in the error when the horizon is shorter than it).
+    pub(super) fn steps(
+        self,
+        moves: usize,
+        example: usize,
+        what: &str,
+        unit: &str,
+    ) -> Result<usize, LearnError> {
+        let h = match self {
+            GridHorizon::Factor(f) => (f * moves as f64).ceil() as usize,
+            GridHorizon::Steps(s) => s,
+        };
+        if h < moves {
+            return Err(LearnError::Example {
+                example,
+                message: format!("{what} takes {moves} {unit}, more than the horizon of {h}"),
+            });
+        }
+        Ok(h)
+    }
+}
+
 /// Hyper-parameters of grid MaxEnt.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridMaxEntParams {
@@ -293,18 +317,7 @@ fn prepare<'a>(
                     ),
                 });
             }
-            let h = match horizon {
-                GridHorizon::Factor(f) => (f * moves as f64).ceil() as usize,
-                GridHorizon::Steps(s) => s,
-            };
-            if h < moves {
-                return Err(LearnError::Example {
-                    example: i,
-                    message: format!(
-                        "the expert path takes {moves} moves, more than the horizon of {h}"
-                    ),
-                });
-            }
+            let h = horizon.steps(moves, i, "the expert path", "moves")?;
             Ok(Prepared {
                 example: e,
                 neighbours: neighbour_table(e),

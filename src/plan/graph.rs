@@ -266,6 +266,19 @@ impl GraphSearch {
     }
 }
 
+/// Dial's bucket ring for finite edge costs in `[floor, ceiling]`: (buckets, bucket width
+/// 0.999·floor) when the ring needs at most 2¹⁶ buckets — two labels of one bucket then
+/// differ by less than any edge, so neither can improve the other — else `None` (the radix
+/// heap).
+pub(super) fn dial_ring(floor: f64, ceiling: f64) -> Option<(usize, f64)> {
+    if !floor.is_finite() {
+        return None;
+    }
+    let width = 0.999 * floor;
+    let span = (ceiling / width).ceil() + 2.0;
+    (span <= (1 << 16) as f64).then_some((span as usize, width))
+}
+
 /// Dijkstra and A* on a [`Graph`] under per-edge costs.
 #[derive(Debug, Clone, Copy)]
 pub struct GraphPlanner<'g> {
@@ -471,15 +484,10 @@ impl<'g> GraphPlanner<'g> {
         (floor, ceiling): (f64, f64),
         ws: &mut GraphSearch,
     ) {
-        let span = if floor.is_finite() {
-            (ceiling / (0.999 * floor)).ceil() + 2.0
-        } else {
-            f64::INFINITY
-        };
-        if span <= (1 << 16) as f64 {
-            let inv_q = 1.0 / (0.999 * floor);
+        if let Some((span, width)) = dial_ring(floor, ceiling) {
+            let inv_q = 1.0 / width;
             let mut q = std::mem::take(&mut ws.buckets);
-            q.reset(span as usize);
+            q.reset(span);
             self.search_with(costs, start, goal, &mut q, |d, _| (d * inv_q) as u64, ws);
             ws.buckets = q;
         } else {

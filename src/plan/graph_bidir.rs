@@ -16,7 +16,7 @@
 //! otherwise its cost is ≥ d(start, v) + d(v, goal) ≥ the two queues' minima ≥ μ. The goal
 //! absorbs: the forward search does not leave it.
 
-use super::graph::{Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
+use super::graph::{dial_ring, Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
 use super::radix_heap::MonotoneQueue;
 use super::PlanError;
 
@@ -175,21 +175,14 @@ impl GraphPlanner<'_> {
                 cost: 0.0,
             });
         }
-        let (floor, ceiling) = (costs.floor, costs.ceiling);
-        let span = if floor.is_finite() {
-            (ceiling / (0.999 * floor)).ceil() + 2.0
-        } else {
-            f64::INFINITY
-        };
-        let meeting = if span <= (1 << 16) as f64 {
-            let q = 0.999 * floor;
+        let meeting = if let Some((span, q)) = dial_ring(costs.floor, costs.ceiling) {
             let inv_q = 1.0 / q;
             let (mut qf, mut qb) = (
                 std::mem::take(&mut ws.forward.buckets),
                 std::mem::take(&mut ws.backward.buckets),
             );
-            qf.reset(span as usize);
-            qb.reset(span as usize);
+            qf.reset(span);
+            qb.reset(span);
             // a bucket's lower end, a hair low so that rounding never overstates it
             let bound = |key: u64| key as f64 * q * (1.0 - 1e-12);
             let m = self.meet(

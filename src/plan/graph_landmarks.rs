@@ -14,7 +14,7 @@
 
 #![allow(clippy::needless_range_loop)] // row-indexed relaxations read clearer with indices
 
-use super::graph::{Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
+use super::graph::{dial_ring, Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
 use super::graph_bidir::RowCosts;
 use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
 use super::PlanError;
@@ -60,15 +60,10 @@ fn settle_all(
             }
         }
     };
-    let span = if floor.is_finite() {
-        (ceiling / (0.999 * floor)).ceil() + 2.0
-    } else {
-        f64::INFINITY
-    };
-    if span <= (1 << 16) as f64 {
-        let inv_q = 1.0 / (0.999 * floor);
+    if let Some((span, width)) = dial_ring(floor, ceiling) {
+        let inv_q = 1.0 / width;
         let mut q = BucketQueue::default();
-        q.reset(span as usize);
+        q.reset(span);
         run(&mut q, &|d| (d * inv_q) as u64);
     } else {
         run(&mut RadixHeap::default(), &|d: f64| d.to_bits());
@@ -97,7 +92,10 @@ impl Landmarks {
     /// one-to-all searches.
     pub fn new(graph: &Graph, costs: &RowCosts, count: usize) -> Landmarks {
         let n = graph.n_nodes();
-        let count = count.max(1).min(n.max(1));
+        if n == 0 {
+            return Landmarks::default();
+        }
+        let count = count.max(1).min(n);
         let range = costs.range();
         let mut nodes = Vec::with_capacity(count);
         let mut from = vec![0.0; n * count];

@@ -60,6 +60,10 @@ pub enum InteractiveError {
     #[error("the dataset has no full {0} to take queries from (waypoint demonstrations are not queries: give full paths or routes)")]
     /// No demonstration to take a query (start, goal) from.
     NoQueries(&'static str),
+    #[error("{0}")]
+    /// Data of a kind the loops do not take (tabular), or a test set of another kind than
+    /// the training data.
+    DataKind(String),
     #[error("{option} {value}: {message}")]
     /// A setting out of range.
     Setting {
@@ -93,6 +97,62 @@ pub enum InteractiveError {
     #[error(transparent)]
     /// Training failed.
     Train(#[from] TrainError),
+}
+
+/// Checks that `train` is grid or graph data and `test`, when given, of the same kind.
+fn check_kinds(
+    train: &crate::train::Dataset,
+    test: Option<&crate::train::Dataset>,
+) -> Result<(), InteractiveError> {
+    if let crate::train::Dataset::Tabular(_) = train {
+        return Err(InteractiveError::DataKind(
+            "interactive learning takes grid or graph datasets, not tabular ones".into(),
+        ));
+    }
+    match test {
+        Some(t) if t.kind() != train.kind() => Err(InteractiveError::DataKind(format!(
+            "test: a {} dataset, but the training data is {}",
+            t.kind().name(),
+            train.kind().name()
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// [`dagger`] or [`dagger_graph`], as the data is (`test` of the same kind).
+pub fn dagger_dataset(
+    train: &crate::train::Dataset,
+    test: Option<&crate::train::Dataset>,
+    c: &DaggerConfig,
+    progress: &mut dyn FnMut(&DaggerRound) -> crate::learn::Control,
+) -> Result<DaggerOutcome, InteractiveError> {
+    use crate::train::Dataset;
+    check_kinds(train, test)?;
+    match (train, test) {
+        (Dataset::Grid(g), None) => dagger(g, None, c, progress),
+        (Dataset::Grid(g), Some(Dataset::Grid(t))) => dagger(g, Some(t), c, progress),
+        (Dataset::Graph(g), None) => dagger_graph(g, None, c, progress),
+        (Dataset::Graph(g), Some(Dataset::Graph(t))) => dagger_graph(g, Some(t), c, progress),
+        _ => unreachable!("refused by check_kinds"),
+    }
+}
+
+/// [`coactive`] or [`coactive_graph`], as the data is (`test` of the same kind).
+pub fn coactive_dataset(
+    train: &crate::train::Dataset,
+    test: Option<&crate::train::Dataset>,
+    c: &CoactiveConfig,
+    progress: &mut dyn FnMut(&CoactiveRound) -> crate::learn::Control,
+) -> Result<CoactiveOutcome, InteractiveError> {
+    use crate::train::Dataset;
+    check_kinds(train, test)?;
+    match (train, test) {
+        (Dataset::Grid(g), None) => coactive(g, None, c, progress),
+        (Dataset::Grid(g), Some(Dataset::Grid(t))) => coactive(g, Some(t), c, progress),
+        (Dataset::Graph(g), None) => coactive_graph(g, None, c, progress),
+        (Dataset::Graph(g), Some(Dataset::Graph(t))) => coactive_graph(g, Some(t), c, progress),
+        _ => unreachable!("refused by check_kinds"),
+    }
 }
 
 /// Which interactive loop.
