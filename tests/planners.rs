@@ -510,16 +510,16 @@ fn modified_policy_iteration_agrees_with_value_iteration_and_ignores_threads() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(160))]
 
     /// The grid planner's searches (the grid-specialised bucketed Dijkstra for narrow cost
     /// ranges, the radix heap for wide ones, A* one-to-one) equal a plain graph Dijkstra on
-    /// the same moves: distances bit for bit, path costs exactly, on maps large enough to
-    /// have interior cells, with blocked cells, both connectivities and corner cutting on
+    /// the same moves: distances bit for bit, path costs exactly, on maps from one cell wide
+    /// to 39², with blocked cells, both connectivities and corner cutting on
     /// and off.
     #[test]
-    fn grid_searches_equal_graph_dijkstra_bit_for_bit(seed in any::<u64>(), rows in 3usize..40,
-                                                      cols in 3usize..40, eight in any::<bool>(),
+    fn grid_searches_equal_graph_dijkstra_bit_for_bit(seed in any::<u64>(), rows in 1usize..40,
+                                                      cols in 1usize..40, eight in any::<bool>(),
                                                       cut in any::<bool>(), range in 0usize..3) {
         use mmp::plan::{Graph, GraphPlanner, GraphSearch};
         let mut rng = Rng(seed);

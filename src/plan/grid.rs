@@ -378,6 +378,9 @@ impl GridPlanner {
         let range = self.cost_range(cost)?;
         let t = self.check_cell(cost, goal)?;
         self.search(cost, t, None, range, false, ws);
+        if ws.via_dial {
+            return Ok(ws.dial.distances(self.rows));
+        }
         Ok((0..self.cells()).map(|x| ws.g(x)).collect())
     }
 

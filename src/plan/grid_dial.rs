@@ -8,14 +8,15 @@
 //! cell in a bucket can improve another in it: every cell popped is final, whatever the
 //! order (Dial 1969; Dinitz's bucket width ≤ the cheapest edge). What makes it fast:
 //!
-//! * one `f64` per cell, with "closed" as its sign bit (−d): a closed neighbour fails
-//!   `d < dist[y]` by itself, so relaxing needs no separate state;
-//! * interior cells (not on the border) read their 3×3 costs and distances as three
-//!   3-element rows, with no per-neighbour bounds tests, and compute the eight candidates
-//!   together into a bit mask; border cells take the general path;
-//! * the column from a multiply (Lemire's fastmod) instead of a division;
-//! * no generation stamps: the cells touched by a search are reset by the next one (the
-//!   whole array when it touched most of it).
+//! * the search's own copy of the map, one-cell blocked border included, with each cell's
+//!   distance beside its cost (16 bytes): every queued cell is interior, so settling one
+//!   reads its 3×3 neighbourhood as three 48-byte runs with no bounds tests or column
+//!   arithmetic, and the copy resets the last search's state;
+//! * "closed" as the distance's sign bit (−d): a closed neighbour fails `d < dist[y]` by
+//!   itself, so relaxing needs no separate state;
+//! * the eight candidates computed together into a bit mask;
+//! * the neighbourhood of the cell a few bucket entries ahead prefetched (buckets are far
+//!   from memory order).
 //!
 //! Distances are the generic search's bit for bit: each is the minimum over its settled
 //! neighbours of fl(g + len·½·(c + c′)), whatever the order they settle in.
@@ -36,42 +37,78 @@ pub(super) struct Shape {
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 const INF: f64 = f64::INFINITY;
 
+/// One cell of the search's own copy of the map: its tentative (≥ 0) or final (stored as
+/// −d; the source −0) distance, +∞ unreached, beside its cost, so that the 3×3
+/// neighbourhood read when a cell is settled is three runs of 48 bytes.
+#[derive(Debug, Clone, Copy)]
+#[repr(C)]
+struct Cell {
+    d: f64,
+    c: f64,
+}
+
+/// The border cell around the map: blocked (cost +∞, so every relaxation of it fails) and
+/// never reached.
+const BORDER: Cell = Cell { d: INF, c: INF };
+
+/// How many bucket entries ahead the search prefetches the 3×3 neighbourhood (measured
+/// best of 4, 8, 16, 32 on 1024², one-to-all).
+const PREFETCH_AHEAD: usize = 8;
+
 /// Reusable buffers of the bucketed search (inside [`super::GridSearch`]).
 #[derive(Debug, Clone, Default)]
 pub(super) struct Dial {
-    /// Tentative (≥ 0) or final (stored as −d; the source −0) distance per cell; +∞ unreached.
-    dist: Vec<f64>,
-    /// Cells reached by the last search (when it did not reach most of the map).
-    touched: Vec<u32>,
-    /// The last search may have reached any cell.
-    touched_all: bool,
+    /// The map with a one-cell blocked border, row-major, (rows + 2) × (cols + 2) cells:
+    /// cell (r, c) of the map is `cells[(r + 1)·(cols + 2) + c + 1]`.
+    cells: Vec<Cell>,
+    /// Columns of the map the last search ran on.
+    cols: usize,
     /// The bucket ring (a power of two of buckets).
     ring: Vec<Vec<u32>>,
 }
 
 impl Dial {
-    /// The distance of cell `x` found by the last search (+∞ when unreached).
+    /// The padded index of map cell `x`.
     #[inline]
-    pub(super) fn dist(&self, x: usize) -> f64 {
-        self.dist[x].abs()
+    fn at(&self, x: usize) -> usize {
+        let w = self.cols + 2;
+        (x / self.cols + 1) * w + x % self.cols + 1
     }
 
-    /// The optimal path from the last search's source to the settled cell `t`, as cell
+    /// The distance of map cell `x` found by the last search (+∞ when unreached).
+    #[inline]
+    pub(super) fn dist(&self, x: usize) -> f64 {
+        self.cells[self.at(x)].d.abs()
+    }
+
+    /// The distances of every map cell found by the last search, row-major (+∞ unreached).
+    pub(super) fn distances(&self, rows: usize) -> Vec<f64> {
+        let (cols, w) = (self.cols, self.cols + 2);
+        let mut out = Vec::with_capacity(rows * cols);
+        for r in 0..rows {
+            let row = &self.cells[(r + 1) * w + 1..(r + 1) * w + 1 + cols];
+            out.extend(row.iter().map(|c| c.d.abs()));
+        }
+        out
+    }
+
+    /// The optimal path from the last search's source to the settled cell `t`, as map cell
     /// indices from the source, read back from the distances (no parent array is kept):
     /// from each cell, a settled neighbour y whose relaxation gave exactly its distance,
     /// fl(g_y + len·½·(c_y + c_x)) = g_x. One exists (the cell's parent); distances fall
     /// strictly along the way (every move costs ≥ the cheapest cell, far above the rounding
     /// of distances of at most 2³² cells × 2¹⁶ × that), so the walk ends at the source.
     pub(super) fn path_to(&self, p: &Shape, cost: &[f64], t: usize) -> Vec<usize> {
+        let d = |x: usize| self.cells[self.at(x)].d;
         let mut path = vec![t];
         let mut x = t;
-        while self.dist[x] != 0.0 {
-            let gx = -self.dist[x];
+        while d(x) != 0.0 {
+            let gx = -d(x);
             let cx = cost[x];
             x = legal_moves(p, cost, x)
                 .find(|&(y, half)| {
-                    let gy = -self.dist[y];
-                    self.dist[y].is_sign_negative() && gy < gx && gy + half * (cost[y] + cx) == gx
+                    let gy = -d(y);
+                    d(y).is_sign_negative() && gy < gx && gy + half * (cost[y] + cx) == gx
                 })
                 .expect("a settled cell has a settled predecessor")
                 .0;
@@ -81,23 +118,32 @@ impl Dial {
         path
     }
 
-    fn reset(&mut self, n: usize) {
-        if self.dist.len() != n {
-            self.dist = vec![INF; n];
-        } else if self.touched_all {
-            self.dist.fill(INF);
-        } else {
-            for &x in &self.touched {
-                self.dist[x as usize] = INF;
-            }
+    /// Copies the map into `cells` inside a blocked border, every cell unreached: one pass
+    /// that also resets the last search's distances.
+    fn load(&mut self, p: &Shape, cost: &[f64]) {
+        let (rows, cols) = (p.rows, p.cols);
+        let w = cols + 2;
+        let n = (rows + 2) * w;
+        self.cols = cols;
+        self.cells.clear();
+        self.cells.reserve_exact(n);
+        self.cells.extend(std::iter::repeat_n(BORDER, w + 1));
+        for (r, row) in cost.chunks_exact(cols).enumerate() {
+            self.cells.extend(row.iter().map(|&c| Cell { d: INF, c }));
+            // this row's right border and the next row's left one
+            let tail = if r + 1 == rows { w + 1 } else { 2 };
+            self.cells.extend(std::iter::repeat_n(BORDER, tail));
         }
-        self.touched.clear();
-        self.touched_all = false;
+        debug_assert_eq!(self.cells.len(), n);
     }
 
     /// Dijkstra from `s` (stopping when `target` is settled), for passable costs in
     /// `[floor, ceiling]`; returns whether the target was reached (`true` without one).
     /// Needs `floor > 0` finite and √2·ceiling/(0.999·floor) + 2 ≤ 2¹⁶ (the caller checks).
+    ///
+    /// Each search copies the map (O(cells), like the cost check before it) so that every
+    /// cell it settles is interior to the padded copy: no bounds tests and no column
+    /// arithmetic in the loop, and no state to reset between searches.
     pub(super) fn search(
         &mut self,
         p: &Shape,
@@ -107,13 +153,7 @@ impl Dial {
         floor: f64,
         ceiling: f64,
     ) -> bool {
-        let (rows, cols) = (p.rows, p.cols);
-        let n = rows * cols;
-        self.reset(n);
-        // one-to-all touches every reachable cell: reset the whole array next time; so does
-        // a one-to-one search once it has touched a quarter of the map
-        let mut track = target.is_some();
-        let most = n / 4;
+        self.load(p, cost);
         let span = ((SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0) as usize;
         let ring = span.next_power_of_two();
         let mask = ring - 1;
@@ -123,120 +163,122 @@ impl Dial {
         self.ring.iter_mut().for_each(Vec::clear);
         let inv_q = 1.0 / (0.999 * floor);
         let (eight, cut) = (p.eight, p.corner_cutting);
-        let w = cols;
-        // Lemire's fastmod: x mod cols = ((m·x mod 2⁶⁴)·cols) >> 64 for x < 2³²
-        let fm = u64::MAX / cols as u64 + 1;
-        // the whole array is reset next time unless the touched list stays complete
-        self.touched_all = true;
+        let w = p.cols + 2;
+        let (s, target) = (self.at(s), target.map(|t| self.at(t)));
         let Dial {
-            dist,
-            touched,
-            touched_all,
+            cells,
             ring: buckets,
+            ..
         } = self;
-        let dist = &mut dist[..];
-        dist[s] = 0.0;
-        if track {
-            touched.push(s as u32);
-        }
+        let cells = &mut cells[..];
+        // neighbours: up, down, left, right, then the diagonals
+        let offsets = [
+            -(w as isize),
+            w as isize,
+            -1,
+            1,
+            -(w as isize) - 1,
+            -(w as isize) + 1,
+            w as isize - 1,
+            w as isize + 1,
+        ];
+        const H: f64 = SQRT2 * 0.5;
+        const HALF: [f64; 8] = [0.5, 0.5, 0.5, 0.5, H, H, H, H];
+        cells[s].d = 0.0;
         buckets[0].push(s as u32);
         let mut live = 1usize;
         let mut cur = 0usize;
         while live > 0 {
             let mut bucket = std::mem::take(&mut buckets[cur & mask]);
-            for &xu in &bucket {
+            for (i, &xu) in bucket.iter().enumerate() {
+                if let Some(&ahead) = bucket.get(i + PREFETCH_AHEAD) {
+                    prefetch_neighbourhood(cells, ahead as usize, w);
+                }
                 live -= 1;
                 let x = xu as usize;
-                let gx = dist[x];
+                let gx = cells[x].d;
                 if gx.is_sign_negative() {
                     continue; // settled from an earlier entry
                 }
-                dist[x] = -gx;
+                cells[x].d = -gx;
                 if Some(x) == target {
                     bucket.clear();
                     buckets[cur & mask] = bucket;
-                    *touched_all = !track;
                     return true;
                 }
-                let cx = cost[x];
-                let c = (((fm.wrapping_mul(x as u64)) as u128 * cols as u128) >> 64) as usize;
-                // y improves to d: record it and file it under its key
-                macro_rules! improve {
-                    ($y:expr, $d:expr) => {{
-                        let (y, d): (usize, f64) = ($y, $d);
-                        if track && dist[y] == INF {
-                            touched.push(y as u32);
-                            track = touched.len() < most;
-                        }
-                        dist[y] = d;
-                        buckets[((d * inv_q) as usize) & mask].push(y as u32);
-                        live += 1;
-                    }};
+                // every queued cell is interior to the padded copy
+                let u: &[Cell; 3] = cells[x - w - 1..x - w + 2].try_into().expect("3");
+                let m: &[Cell; 3] = cells[x - 1..x + 2].try_into().expect("3");
+                let dn: &[Cell; 3] = cells[x + w - 1..x + w + 2].try_into().expect("3");
+                let cx = m[1].c;
+                let cy = [
+                    u[1].c, dn[1].c, m[0].c, m[2].c, u[0].c, u[2].c, dn[0].c, dn[2].c,
+                ];
+                let dy = [
+                    u[1].d, dn[1].d, m[0].d, m[2].d, u[0].d, u[2].d, dn[0].d, dn[2].d,
+                ];
+                let mut cand = [0.0f64; 8];
+                let mut better = 0u32;
+                for k in 0..8 {
+                    // the generic search's expression, len·½·(c + c′), for equal sums
+                    let d = gx + HALF[k] * (cx + cy[k]);
+                    cand[k] = d;
+                    better |= ((d < dy[k]) as u32) << k;
                 }
-                if x >= w && x + w < n && c > 0 && c + 1 < cols {
-                    let cu: &[f64; 3] = cost[x - w - 1..x - w + 2].try_into().expect("3");
-                    let cm: &[f64; 3] = cost[x - 1..x + 2].try_into().expect("3");
-                    let cd: &[f64; 3] = cost[x + w - 1..x + w + 2].try_into().expect("3");
-                    let du: [f64; 3] = dist[x - w - 1..x - w + 2].try_into().expect("3");
-                    let dm: [f64; 3] = dist[x - 1..x + 2].try_into().expect("3");
-                    let dd: [f64; 3] = dist[x + w - 1..x + w + 2].try_into().expect("3");
-                    // neighbours: up, down, left, right, then the diagonals
-                    const H: f64 = SQRT2 * 0.5;
-                    let half = [0.5, 0.5, 0.5, 0.5, H, H, H, H];
-                    let cy = [cu[1], cd[1], cm[0], cm[2], cu[0], cu[2], cd[0], cd[2]];
-                    let dy = [du[1], dd[1], dm[0], dm[2], du[0], du[2], dd[0], dd[2]];
-                    let at = [
-                        x - w,
-                        x + w,
-                        x - 1,
-                        x + 1,
-                        x - w - 1,
-                        x - w + 1,
-                        x + w - 1,
-                        x + w + 1,
-                    ];
-                    let mut cand = [0.0f64; 8];
-                    let mut better = 0u32;
-                    for i in 0..8 {
-                        // the generic search's expression, len·½·(c + c′), for equal sums
-                        let d = gx + half[i] * (cx + cy[i]);
-                        cand[i] = d;
-                        better |= ((d < dy[i]) as u32) << i;
-                    }
-                    let allowed = if !eight {
-                        0b1111
-                    } else if cut {
-                        0xff
-                    } else {
-                        let (u, dn, l, r) = (cu[1] < INF, cd[1] < INF, cm[0] < INF, cm[2] < INF);
-                        0b1111
-                            | ((u && l) as u32) << 4
-                            | ((u && r) as u32) << 5
-                            | ((dn && l) as u32) << 6
-                            | ((dn && r) as u32) << 7
-                    };
-                    let mut m = better & allowed;
-                    while m != 0 {
-                        let i = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        improve!(at[i], cand[i]);
-                    }
+                let allowed = if !eight {
+                    0b1111
+                } else if cut {
+                    0xff
                 } else {
-                    for (y, half) in legal_moves(p, cost, x) {
-                        let d = gx + half * (cx + cost[y]);
-                        if d < dist[y] {
-                            improve!(y, d);
-                        }
-                    }
+                    let (up, down, left, right) =
+                        (cy[0] < INF, cy[1] < INF, cy[2] < INF, cy[3] < INF);
+                    0b1111
+                        | ((up && left) as u32) << 4
+                        | ((up && right) as u32) << 5
+                        | ((down && left) as u32) << 6
+                        | ((down && right) as u32) << 7
+                };
+                let mut better = better & allowed;
+                while better != 0 {
+                    let k = better.trailing_zeros() as usize;
+                    better &= better - 1;
+                    let y = x.wrapping_add_signed(offsets[k]);
+                    let d = cand[k];
+                    cells[y].d = d;
+                    buckets[((d * inv_q) as usize) & mask].push(y as u32);
+                    live += 1;
                 }
             }
             bucket.clear();
             buckets[cur & mask] = bucket;
             cur += 1;
         }
-        *touched_all = !track;
         target.is_none()
     }
+}
+
+/// Asks the cache for the 3×3 neighbourhood of padded cell `z` (three runs of 48 bytes,
+/// each in at most two cache lines), which the search will read a few entries later: the
+/// order cells leave a bucket in is far from memory order, and without it each settled
+/// cell waits on its rows' cache misses (1024², one-to-all: about 18 % of the time).
+#[inline(always)]
+fn prefetch_neighbourhood(cells: &[Cell], z: usize, w: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // queued cells are interior: z − w − 1 ≥ 0 and z + w + 1 < cells.len()
+        for start in [z - w - 1, z - 1, z + w - 1] {
+            let row = cells[start..start + 3].as_ptr() as *const i8;
+            // SAFETY: prefetching is a hint with no memory effect; both addresses lie
+            // inside the three-cell run just bounds-checked (48 bytes from `row`).
+            unsafe {
+                _mm_prefetch(row, _MM_HINT_T0);
+                _mm_prefetch(row.add(40), _MM_HINT_T0);
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (cells, z, w);
 }
 
 /// The moves from cell `x` as (neighbour, len·½): inside the grid, under the connectivity,
