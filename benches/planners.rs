@@ -44,6 +44,77 @@ fn grid_shortest_path(c: &mut Criterion) {
     g.finish();
 }
 
+/// The MovingAI `arena` map (49², '.' passable) tiled `k` × `k` times with each tile's
+/// outer wall opened into a corridor between tiles, its passable cells costed by
+/// `passable(i)` and the rest blocked; `tests/data/movingai/arena.map`.
+fn tiled_arena(k: usize, mut passable: impl FnMut(usize) -> f64) -> (usize, usize, Vec<f64>) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/movingai/arena.map");
+    let text = std::fs::read_to_string(path).expect("tests/data/movingai/arena.map");
+    let rows: Vec<&[u8]> = text
+        .lines()
+        .skip_while(|l| l.trim() != "map")
+        .skip(1)
+        .map(str::as_bytes)
+        .collect();
+    let (h, w) = (rows.len(), rows[0].len());
+    let (big_h, big_w) = (h * k, w * k);
+    let cost = (0..big_h * big_w)
+        .map(|i| {
+            let (r, c) = (i / big_w, i % big_w);
+            let (tr, tc) = (r % h, c % w);
+            // the map's own walls (its outer ring) open into corridors joining the tiles
+            let ring = tr == 0 || tc == 0 || tr == h - 1 || tc == w - 1;
+            if ring || rows[tr][tc] == b'.' {
+                passable(i)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    (big_h, big_w, cost)
+}
+
+/// One-to-one searches with early exit on the maps each search of the grid planner is
+/// for: uniform costs (A* with the octile heuristic), random costs spanning 1–10⁶ (the
+/// radix heap: the bucket ring would be too long), and mazes, the MovingAI `arena` map
+/// tiled 21 × 21 (1 029²) with random costs in [1, 10] (the bucketed
+/// Dijkstra) and with uniform costs (A*). Queries join two passable cells near opposite
+/// corners.
+fn grid_cases(c: &mut Criterion) {
+    let mut g = c.benchmark_group("grid_cases");
+    g.sample_size(10);
+    let n = 1024;
+    let random = random_costs(n, 7);
+    let mut cases: Vec<(&str, usize, usize, Vec<f64>)> = vec![
+        ("uniform_1024", n, n, vec![1.0; n * n]),
+        (
+            "wide_range_1024",
+            n,
+            n,
+            random
+                .iter()
+                .map(|&c| 10f64.powf(6.0 * (c - 1.0) / 9.0))
+                .collect(),
+        ),
+    ];
+    let (h, w, maze) = tiled_arena(21, |i| random[i % random.len()]);
+    cases.push(("arena_maze_random_1029", h, w, maze));
+    let (h, w, maze) = tiled_arena(21, |_| 1.0);
+    cases.push(("arena_maze_uniform_1029", h, w, maze));
+    for (name, rows, cols, cost) in cases {
+        let gp = GridPlanner::new(rows, cols);
+        let free = |i: usize| cost[i].is_finite();
+        let s = (0..rows * cols).find(|&i| free(i)).unwrap();
+        let t = (0..rows * cols).rev().find(|&i| free(i)).unwrap();
+        let (s, t) = ((s / cols, s % cols), (t / cols, t % cols));
+        let mut ws = GridSearch::new(rows * cols);
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(gp.shortest_path(&cost, s, t, &mut ws).unwrap().cost))
+        });
+    }
+    g.finish();
+}
+
 /// A `n`² 8-connected grid of cell costs written as a directed graph: edge costs
 /// len·(c(x)+c(x'))/2, as the grid planner moves.
 fn grid_as_graph(n: usize, cell: &[f64]) -> (Graph, Vec<f64>) {
@@ -201,6 +272,7 @@ fn memcpy(c: &mut Criterion) {
 criterion_group!(
     benches,
     grid_shortest_path,
+    grid_cases,
     graph_one_to_all,
     graph_roads,
     value_iteration,
