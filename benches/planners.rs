@@ -115,6 +115,66 @@ fn grid_cases(c: &mut Criterion) {
     g.finish();
 }
 
+/// DAgger's expert labels on the demo's data (`NavSynth::default()`: 128² maps, the
+/// `mmp demo` terrain): for 16 random queries, the learner's plan is the path under the
+/// features' unweighted sum, and the expert labels it from every `every`-th cell to the
+/// query's goal, skipping cells on earlier labels — once with one one-to-one search per
+/// label (`per_label`), once sharing one backward search per goal (`shared`, what
+/// `mmp interactive` does).
+fn dagger_labels(c: &mut Criterion) {
+    use mmp::nav::interactive::{random_queries, GridTerrain, Terrain};
+    let mut g = c.benchmark_group("dagger_labels");
+    g.sample_size(10);
+    let (train, _) = mmp::nav::generate_split(&mmp::nav::NavSynth::default(), 1).unwrap();
+    let terrain = GridTerrain::new(&train).unwrap();
+    let queries = random_queries(&train, 16, 1);
+    let mut ws = GridSearch::default();
+    let plans: Vec<Vec<(usize, usize)>> = queries
+        .iter()
+        .map(|q| {
+            let m = &train.maps[q.map].map;
+            let theta = vec![1.0; m.dim() + 1];
+            train
+                .planner(q.map)
+                .shortest_path(&m.cost_map(&theta), q.start, q.goal, &mut ws)
+                .unwrap()
+                .cells
+        })
+        .collect();
+    for every in [1usize, 8] {
+        g.bench_function(format!("per_label_every_{every}"), |b| {
+            b.iter(|| {
+                let mut n = 0;
+                for (q, plan) in queries.iter().zip(&plans) {
+                    let mut known = std::collections::HashSet::new();
+                    for &cell in plan.iter().step_by(every) {
+                        if cell != q.goal && !known.contains(&cell) {
+                            let (label, _) = terrain.expert(q.map, cell, q.goal, &mut ws).unwrap();
+                            known.extend(label);
+                            n += 1;
+                        }
+                    }
+                }
+                black_box(n)
+            })
+        });
+        g.bench_function(format!("shared_every_{every}"), |b| {
+            b.iter(|| {
+                let mut n = 0;
+                for (q, plan) in queries.iter().zip(&plans) {
+                    let starts: Vec<_> = plan.iter().copied().step_by(every).collect();
+                    n += terrain
+                        .expert_labels(q.map, &starts, q.goal, &mut ws)
+                        .unwrap()
+                        .len();
+                }
+                black_box(n)
+            })
+        });
+    }
+    g.finish();
+}
+
 /// A `n`² 8-connected grid of cell costs written as a directed graph: edge costs
 /// len·(c(x)+c(x'))/2, as the grid planner moves.
 fn grid_as_graph(n: usize, cell: &[f64]) -> (Graph, Vec<f64>) {
@@ -273,6 +333,7 @@ criterion_group!(
     benches,
     grid_shortest_path,
     grid_cases,
+    dagger_labels,
     graph_one_to_all,
     graph_roads,
     value_iteration,

@@ -575,3 +575,70 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Paths to one goal sharing a backward search (`GoalPaths`) are optimal: every query's
+    /// cost equals the one-to-one search's to 1e-12 relative, the path is legal, starts at
+    /// the start and ends at the goal, its moves sum to its cost; unreachable starts give
+    /// `NoPath`, blocked or off-map ones their own errors — on the first query (the
+    /// one-to-one search) and on the later ones (the shared field) alike.
+    #[test]
+    fn goal_paths_equal_one_to_one_searches(seed in any::<u64>(), rows in 1usize..30,
+                                            cols in 1usize..30, eight in any::<bool>(),
+                                            cut in any::<bool>()) {
+        let mut rng = Rng(seed);
+        let cost: Vec<f64> = (0..rows * cols)
+            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { 1.0 + 9.0 * rng.uniform() })
+            .collect();
+        let mut gp = GridPlanner::new(rows, cols);
+        gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
+        gp.corner_cutting = cut;
+        let open: Vec<usize> = (0..rows * cols).filter(|&i| cost[i].is_finite()).collect();
+        prop_assume!(!open.is_empty());
+        let cell = |i: usize| (i / cols, i % cols);
+        let goal = cell(open[rng.below(open.len())]);
+        let mut shared = mmp::plan::GoalPaths::new(&gp, &cost, goal).unwrap();
+        let (mut ws, mut ws1) = (GridSearch::default(), GridSearch::default());
+        for q in 0..6 {
+            let start = cell(rng.below(rows * cols));
+            let got = shared.path_from(start, &mut ws);
+            prop_assert_eq!(shared.shares_a_search(), q > 0);
+            match (got, gp.shortest_path(&cost, start, goal, &mut ws1)) {
+                (Ok(p), Ok(want)) => {
+                    prop_assert!((p.cost - want.cost).abs() <= 1e-12 * want.cost.max(1.0));
+                    prop_assert_eq!(p.cells[0], start);
+                    prop_assert_eq!(*p.cells.last().unwrap(), goal);
+                    prop_assert!((gp.path_cost(&cost, &p.cells) - p.cost).abs() <= 1e-9 * p.cost.max(1.0));
+                }
+                (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => prop_assert!(false, "shared {:?} vs one-to-one {:?}", a, b),
+            }
+        }
+    }
+}
+
+/// `GoalPaths` checks the map and the goal before any search.
+#[test]
+fn goal_paths_check_their_goal() {
+    let gp = GridPlanner::new(3, 3);
+    let mut cost = vec![1.0; 9];
+    cost[4] = f64::INFINITY;
+    let err = mmp::plan::GoalPaths::new(&gp, &cost, (1, 1)).unwrap_err();
+    assert!(
+        matches!(err, PlanError::CellBlocked { row: 1, col: 1 }),
+        "{err}"
+    );
+    let err = mmp::plan::GoalPaths::new(&gp, &cost, (3, 0)).unwrap_err();
+    assert!(
+        matches!(err, PlanError::CellOutOfMap { row: 3, .. }),
+        "{err}"
+    );
+    cost[0] = -1.0;
+    let err = mmp::plan::GoalPaths::new(&gp, &cost, (2, 2)).unwrap_err();
+    assert!(
+        matches!(err, PlanError::NonPositiveCellCost { row: 0, col: 0, .. }),
+        "{err}"
+    );
+}

@@ -824,3 +824,123 @@ fn the_averaged_coactive_iterate_is_the_mean_of_the_rounds() {
     .unwrap();
     assert_eq!(last.model.theta(), last.rounds.last().unwrap().weights);
 }
+
+/// DAgger's labels toward one goal (one shared backward search on grids): one per start
+/// not on an earlier label, each an optimal path under the true cost (= an independent
+/// Dijkstra's distance), from its start to the goal; the goal itself is never a start.
+#[test]
+fn grid_expert_labels_toward_one_goal_are_optimal_and_skip_known_cells() {
+    use mmp::nav::interactive::{GridTerrain, Terrain};
+    let (train, _) = generate_split(
+        &NavSynth {
+            size: 24,
+            maps: 1,
+            paths: 1,
+            seed: 5,
+            ..Default::default()
+        },
+        1,
+    )
+    .unwrap();
+    let truth = train.maps[0].true_cost_map().unwrap();
+    let planner = train.planner(0);
+    let terrain = GridTerrain::new(&train).unwrap();
+    let goal = (20, 21);
+    let mut rng = Rng(3);
+    let mut starts: Vec<(usize, usize)> = (0..40)
+        .map(|_| (rng.below(24), rng.below(24)))
+        .filter(|&c| truth[c.0 * 24 + c.1].is_finite())
+        .collect();
+    starts.push(goal);
+    let mut ws = GridSearch::default();
+    let labels = terrain.expert_labels(0, &starts, goal, &mut ws).unwrap();
+    let mut known = std::collections::HashSet::new();
+    let mut asked = starts.iter().filter(|&&s| s != goal);
+    for label in &labels {
+        // the next start not on an earlier label is this label's start
+        let start = *asked
+            .find(|s| !known.contains(*s))
+            .expect("a start per label");
+        assert_eq!(label[0], start);
+        assert_eq!(*label.last().unwrap(), goal);
+        let cost = planner.path_cost(&truth, label);
+        let best = brute_distance(&planner, &truth, start, goal);
+        assert!(
+            (cost - best).abs() <= 1e-9 * best,
+            "{start:?}: {cost} vs {best}"
+        );
+        known.extend(label.iter().copied());
+    }
+    assert!(asked.all(|s| known.contains(s)), "a start left unlabelled");
+    assert!(labels.len() >= 2, "the shared search was not exercised");
+}
+
+/// Evaluation with many paths to one goal (one shared backward search) scores each path as
+/// the one-to-one search would: the same planned cost under the model (to 1e-12), the same
+/// cost ratio when the optimum is unique, in dataset order.
+#[test]
+fn evaluation_of_paths_sharing_a_goal_equals_one_search_per_path() {
+    let (mut train, _) = generate_split(
+        &NavSynth {
+            size: 32,
+            maps: 2,
+            paths: 1,
+            seed: 9,
+            ..Default::default()
+        },
+        1,
+    )
+    .unwrap();
+    // six expert paths per map, all to one goal (and one to another goal)
+    let mut ws = GridSearch::default();
+    let mut rng = Rng(4);
+    for rec in &mut train.maps {
+        let truth = rec.true_cost_map().unwrap();
+        let planner = GridPlanner::new(32, 32);
+        let goal = *rec.paths[0].last().unwrap();
+        let other = rec.paths[0][0];
+        rec.paths.clear();
+        while rec.paths.len() < 7 {
+            let s = (rng.below(32), rng.below(32));
+            let g = if rec.paths.len() == 3 { other } else { goal };
+            if let Ok(p) = planner.shortest_path(&truth, s, g, &mut ws) {
+                if p.cells.len() > 1 {
+                    rec.paths.push(p.cells);
+                }
+            }
+        }
+    }
+    let theta = vec![1.0; train.dim() + 1];
+    let evals = mmp::eval::evaluate(&train, &theta).unwrap();
+    assert_eq!(evals.len(), 14);
+    for (i, e) in evals.iter().enumerate() {
+        assert_eq!((e.map, e.path), (i / 7, i % 7), "dataset order");
+        let rec = &train.maps[e.map];
+        let expert = &rec.paths[e.path];
+        let cost = rec.map.cost_map(&theta);
+        let planner = GridPlanner::new(32, 32);
+        let one = planner
+            .shortest_path(&cost, expert[0], *expert.last().unwrap(), &mut ws)
+            .unwrap();
+        let truth = rec.true_cost_map().unwrap();
+        let want = planner.path_cost(&truth, &one.cells) / planner.path_cost(&truth, expert);
+        let got = e.cost_ratio.unwrap();
+        // ties between optimal paths may differ in true cost; the model's cost may not
+        assert!(got >= 1.0 - 1e-12, "{got}");
+        if (got - want).abs() > 1e-9 {
+            // only a tie under the model can make the two differ
+            let shared = mmp::plan::GoalPaths::new(&planner, &cost, *expert.last().unwrap())
+                .and_then(|mut g| {
+                    g.path_from(expert[0], &mut ws)?;
+                    g.path_from(expert[0], &mut ws)
+                })
+                .unwrap();
+            assert!(
+                (shared.cost - one.cost).abs() <= 1e-12 * one.cost,
+                "{} vs {}",
+                shared.cost,
+                one.cost
+            );
+        }
+    }
+}

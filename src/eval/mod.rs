@@ -12,7 +12,7 @@ pub use graph::{
 
 use crate::data::GridDataset;
 use crate::learn::GridMap;
-use crate::plan::{GridPath, GridPlanner, GridSearch, PlanError};
+use crate::plan::{GoalPaths, GridPath, GridPlanner, GridSearch, PlanError};
 use rayon::prelude::*;
 
 /// A path that could not be planned while evaluating: `maps[map].paths[path]`.
@@ -81,41 +81,60 @@ pub fn evaluate(ds: &GridDataset, theta: &[f64]) -> Result<Vec<PathEval>, EvalEr
     evaluate_with(ds, &|m: &GridMap| m.cost_map(theta))
 }
 
-/// [`evaluate`] for any cost model, given as the map → cost-map function.
+/// [`evaluate`] for any cost model, given as the map → cost-map function. Paths on one map
+/// with the same goal share one backward search ([`crate::plan::GoalPaths`]).
 pub fn evaluate_with(
     ds: &GridDataset,
     cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<Vec<PathEval>, EvalError> {
-    let jobs: Vec<(usize, usize)> = ds
-        .maps
-        .iter()
-        .enumerate()
-        .flat_map(|(k, m)| (0..m.paths.len()).map(move |p| (k, p)))
-        .collect();
+    // the paths grouped by (map, goal), in dataset order within each group
+    let mut groups: std::collections::BTreeMap<(usize, (usize, usize)), Vec<usize>> =
+        Default::default();
+    for (k, m) in ds.maps.iter().enumerate() {
+        for (p, path) in m.paths.iter().enumerate() {
+            groups
+                .entry((k, *path.last().unwrap()))
+                .or_default()
+                .push(p);
+        }
+    }
+    let groups: Vec<((usize, (usize, usize)), Vec<usize>)> = groups.into_iter().collect();
     let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| cost_of(&m.map)).collect();
     let truths: Vec<Option<Vec<f64>>> = ds.maps.iter().map(|m| m.true_cost_map()).collect();
-    jobs.par_iter()
-        .map_init(GridSearch::default, |ws, &(k, p)| {
+    let per_group: Vec<Vec<PathEval>> = groups
+        .par_iter()
+        .map_init(GridSearch::default, |ws, &((k, goal), ref paths)| {
             let rec = &ds.maps[k];
-            let expert = &rec.paths[p];
             let planner = ds.planner(k);
-            let planned = planner
-                .shortest_path(&costs[k], expert[0], *expert.last().unwrap(), ws)
-                .map_err(|source| EvalError {
+            let error = |p: usize| {
+                move |source| EvalError {
                     map: k,
                     path: p,
                     source,
-                })?;
-            Ok(compare(
-                &planner,
-                truths[k].as_deref(),
-                k,
-                p,
-                &planned,
-                expert,
-            ))
+                }
+            };
+            let mut shared = GoalPaths::new(&planner, &costs[k], goal).map_err(error(paths[0]))?;
+            paths
+                .iter()
+                .map(|&p| {
+                    let expert = &rec.paths[p];
+                    let planned = shared.path_from(expert[0], ws).map_err(error(p))?;
+                    Ok(compare(
+                        &planner,
+                        truths[k].as_deref(),
+                        k,
+                        p,
+                        &planned,
+                        expert,
+                    ))
+                })
+                .collect::<Result<Vec<_>, EvalError>>()
         })
-        .collect()
+        .collect::<Result<_, EvalError>>()?;
+    // back in dataset order
+    let mut evals: Vec<PathEval> = per_group.into_iter().flatten().collect();
+    evals.sort_by_key(|e| (e.map, e.path));
+    Ok(evals)
 }
 
 /// Compares a planned path with the expert's; `truth` is the true cost map with +∞ on

@@ -264,16 +264,17 @@ pub fn dagger_on<T: Terrain>(
             // places on an expert path to this goal already labelled this round: their
             // optimal continuation is known (that path's suffix) and its margin constraints
             // are implied by the whole path's, so the expert is not asked
-            let mut known: std::collections::HashSet<T::Node> = Default::default();
-            for &cell in ds.places(q.map, &plan).iter().step_by(c.every) {
-                if cell != q.goal && !known.contains(&cell) {
-                    let label = (q.map, ds.expert(q.map, cell, q.goal, &mut ws)?.0);
-                    labelled += 1;
-                    known.extend(ds.places(q.map, &label.1));
-                    if !seen.contains(&label) {
-                        seen.insert(label.clone());
-                        aggregate.push(label);
-                    }
+            let starts: Vec<T::Node> = ds
+                .places(q.map, &plan)
+                .into_iter()
+                .step_by(c.every)
+                .collect();
+            for path in ds.expert_labels(q.map, &starts, q.goal, &mut ws)? {
+                labelled += 1;
+                let label = (q.map, path);
+                if !seen.contains(&label) {
+                    seen.insert(label.clone());
+                    aggregate.push(label);
                 }
             }
         }

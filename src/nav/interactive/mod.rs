@@ -223,6 +223,21 @@ impl<'a> Expert<'a> {
             })
     }
 
+    /// The expert's optimal paths to `goal` on map `k`, sharing one backward search.
+    pub fn paths_to(
+        &self,
+        k: usize,
+        goal: (usize, usize),
+    ) -> Result<crate::plan::GoalPaths<'_>, InteractiveError> {
+        crate::plan::GoalPaths::new(&self.ds.planner(k), &self.costs[k], goal).map_err(|source| {
+            InteractiveError::Plan {
+                list: "maps",
+                map: k,
+                source,
+            }
+        })
+    }
+
     /// The true cost of a path on map `k`.
     pub fn cost(&self, k: usize, path: &[(usize, usize)]) -> f64 {
         self.ds.planner(k).path_cost(&self.costs[k], path)

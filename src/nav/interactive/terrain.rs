@@ -51,6 +51,21 @@ pub trait Terrain: Sync {
         to: Self::Node,
         ws: &mut Self::Search,
     ) -> Result<(Self::Path, f64), InteractiveError>;
+    /// The expert's labels toward one goal: for each of `starts` in turn (the goal itself
+    /// and places on an earlier label skipped: their optimal continuation is that label's
+    /// suffix), the expert's optimal path from it to `to` on map `k`. The default asks
+    /// [`Terrain::expert`] once per label; grids share one backward search among them.
+    fn expert_labels(
+        &self,
+        k: usize,
+        starts: &[Self::Node],
+        to: Self::Node,
+        ws: &mut Self::Search,
+    ) -> Result<Vec<Self::Path>, InteractiveError> {
+        labels_along(self, k, starts, to, |from| {
+            Ok(self.expert(k, from, to, ws)?.0)
+        })
+    }
     /// The true cost of a path on map `k`.
     fn true_cost(&self, k: usize, path: &Self::Path) -> f64;
     /// The places a path visits, in order (one more than its moves).
@@ -90,6 +105,26 @@ pub trait Terrain: Sync {
 pub struct GridTerrain<'a> {
     ds: &'a GridDataset,
     expert: super::Expert<'a>,
+}
+
+/// [`Terrain::expert_labels`] with the expert's path from a place given by `expert`.
+fn labels_along<T: Terrain + ?Sized>(
+    terrain: &T,
+    k: usize,
+    starts: &[T::Node],
+    to: T::Node,
+    mut expert: impl FnMut(T::Node) -> Result<T::Path, InteractiveError>,
+) -> Result<Vec<T::Path>, InteractiveError> {
+    let mut known: std::collections::HashSet<T::Node> = Default::default();
+    let mut labels = Vec::new();
+    for &from in starts {
+        if from != to && !known.contains(&from) {
+            let label = expert(from)?;
+            known.extend(terrain.places(k, &label));
+            labels.push(label);
+        }
+    }
+    Ok(labels)
 }
 
 impl<'a> GridTerrain<'a> {
@@ -134,6 +169,25 @@ impl Terrain for GridTerrain<'_> {
     ) -> Result<(Self::Path, f64), InteractiveError> {
         let p = self.expert.path(k, from, to, ws)?;
         Ok((p.cells, p.cost))
+    }
+    fn expert_labels(
+        &self,
+        k: usize,
+        starts: &[(usize, usize)],
+        to: (usize, usize),
+        ws: &mut GridSearch,
+    ) -> Result<Vec<Self::Path>, InteractiveError> {
+        let mut paths = self.expert.paths_to(k, to)?;
+        labels_along(self, k, starts, to, |from| {
+            Ok(paths
+                .path_from(from, ws)
+                .map_err(|source| InteractiveError::Plan {
+                    list: "maps",
+                    map: k,
+                    source,
+                })?
+                .cells)
+        })
     }
     fn true_cost(&self, k: usize, path: &Self::Path) -> f64 {
         self.expert.cost(k, path)
