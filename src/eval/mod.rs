@@ -88,8 +88,8 @@ pub fn evaluate_with(
     cost_of: &(dyn Fn(&GridMap) -> Vec<f64> + Sync),
 ) -> Result<Vec<PathEval>, EvalError> {
     // the paths grouped by (map, goal), in dataset order within each group
-    let mut groups: std::collections::BTreeMap<(usize, (usize, usize)), Vec<usize>> =
-        Default::default();
+    type Goal = (usize, (usize, usize));
+    let mut groups: std::collections::BTreeMap<Goal, Vec<usize>> = Default::default();
     for (k, m) in ds.maps.iter().enumerate() {
         for (p, path) in m.paths.iter().enumerate() {
             groups
@@ -98,7 +98,7 @@ pub fn evaluate_with(
                 .push(p);
         }
     }
-    let groups: Vec<((usize, (usize, usize)), Vec<usize>)> = groups.into_iter().collect();
+    let groups: Vec<(Goal, Vec<usize>)> = groups.into_iter().collect();
     let costs: Vec<Vec<f64>> = ds.maps.iter().map(|m| cost_of(&m.map)).collect();
     let truths: Vec<Option<Vec<f64>>> = ds.maps.iter().map(|m| m.true_cost_map()).collect();
     let per_group: Vec<Vec<PathEval>> = groups
