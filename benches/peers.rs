@@ -1,5 +1,6 @@
 //! Peer comparison harness: the same work done by mmp, the `pathfinding` crate and the
-//! Python peers in `bench/peers/peers.py` (SciPy, NumPy, CVXPY + Clarabel), side by side on
+//! Python peers in `bench/peers/peers.py` (SciPy, NumPy, CVXPY + Clarabel, edsger,
+//! mdpsolver), side by side on
 //! the same data, with the results checked for agreement. Prints ratios and writes
 //! `target/peers/results.json`.
 //!
@@ -131,12 +132,23 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     let scipy = sp
         .as_ref()
         .map(|v| v["scipy_dijkstra_full_s"].as_f64().unwrap());
+    let edsger = sp
+        .as_ref()
+        .and_then(|v| v["edsger_dijkstra_full_s"].as_f64());
     if let Some(v) = &sp {
         assert!(
             (v["dist_to_target"].as_f64().unwrap() - path.cost).abs() / path.cost < 1e-9,
             "scipy disagrees"
         );
+        if let Some(d) = v["edsger_dist_to_target"].as_f64() {
+            assert!((d - path.cost).abs() / path.cost < 1e-9, "edsger disagrees");
+        }
     }
+    let fastest = [scipy, edsger]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min);
+    let fastest = fastest.is_finite().then_some(fastest);
     json!({
         "map": format!("{n}x{n}, 8-connected, random costs in [1, 10]"),
         "path_cost": path.cost,
@@ -147,7 +159,10 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         "scipy_dijkstra_full_s": scipy,
         "ratio_pathfinding_dijkstra_vs_mmp_single": pf_dijkstra / ours_single,
         "ratio_pathfinding_astar_vs_mmp_single": pf_astar / ours_single,
+        "edsger_dijkstra_full_s": edsger,
         "ratio_scipy_full_vs_mmp_full": ratio(scipy, ours_full),
+        "ratio_edsger_full_vs_mmp_full": ratio(edsger, ours_full),
+        "ratio_fastest_peer_full_vs_mmp_full": ratio(fastest, ours_full),
         "ratio_scipy_full_vs_mmp_single": ratio(scipy, ours_single),
     })
 }
@@ -211,8 +226,19 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
             );
         }
         assert_eq!(v["sweeps"].as_u64().unwrap() as usize, sweeps);
+        if let Some(theirs) = v["mdpsolver_value_sum"].as_f64() {
+            // both stop within their tolerance of V*: the same values to ~1e-6 per state
+            let sum: f64 = values_mpi.iter().sum();
+            let per_state = (sum - theirs).abs() / mdp.n_states() as f64;
+            assert!(per_state <= 1e-5, "mdpsolver disagrees: {sum} vs {theirs}");
+        }
     }
-    let f = |k: &str| np.as_ref().map(|v| v[k].as_f64().unwrap());
+    let f = |k: &str| np.as_ref().and_then(|v| v[k].as_f64());
+    let fastest_solve = [f("numpy_solve_s"), f("mdpsolver_mpi_solve_s")]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min);
+    let fastest_solve = fastest_solve.is_finite().then_some(fastest_solve);
     json!({
         "world": format!("{n}x{n}, slip 0.3, discount 0.95, {} transitions", mdp.n_transitions()),
         "mmp_sweep_s": sweep,
@@ -227,6 +253,10 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         "mmp_mpi_solve_2_threads_s": solve_mpi_2,
         "ratio_numpy_vs_mmp_mpi_solve": ratio(f("numpy_solve_s"), solve_mpi),
         "ratio_numpy_vs_mmp_mpi_solve_2_threads": ratio(f("numpy_solve_s"), solve_mpi_2),
+        "mdpsolver_mpi_solve_s": f("mdpsolver_mpi_solve_s"),
+        "mdpsolver_runtime_s": f("mdpsolver_runtime_s"),
+        "ratio_mdpsolver_vs_mmp_mpi_solve": ratio(f("mdpsolver_mpi_solve_s"), solve_mpi),
+        "ratio_fastest_peer_vs_mmp_mpi_solve": ratio(fastest_solve, solve_mpi),
     })
 }
 

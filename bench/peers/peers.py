@@ -3,8 +3,10 @@
 Each subcommand reads the inputs the Rust harness wrote into DIR and prints one JSON object
 with timings (seconds, best of `repeat`) and results for the harness to check.
 
-    python peers.py grid DIR      # scipy.sparse.csgraph.dijkstra on the prebuilt grid graph
-    python peers.py vi DIR        # vectorised value iteration (scipy.sparse P, NumPy max)
+    python peers.py grid DIR      # scipy.sparse.csgraph.dijkstra and edsger's Dijkstra on the
+                                  # prebuilt grid graph
+    python peers.py vi DIR        # vectorised value iteration (scipy.sparse P, NumPy max) and
+                                  # mdpsolver's modified policy iteration (C++, one thread)
     python peers.py mmp DIR       # the MMP subgradient learner in NumPy + SciPy Dijkstra
     python peers.py qp DIR        # the MMP QP built with CVXPY, solved by Clarabel
 """
@@ -61,8 +63,22 @@ def cmd_grid(d):
     g = graph(cost.ravel(), u, v, ln, h * w)  # prebuilt, not timed
     s, t = cfg["source"], cfg["target"]
     secs, dist = best_of(lambda: dijkstra(g, directed=True, indices=s), cfg["repeat"])
-    return {"scipy_dijkstra_full_s": secs, "dist_to_target": float(dist[t]),
-            "edges": int(g.nnz)}
+    out = {"scipy_dijkstra_full_s": secs, "dist_to_target": float(dist[t]),
+           "edges": int(g.nnz)}
+    try:  # edsger: Cython Dijkstra on a 4-ary heap, graph prebuilt (not timed)
+        import pandas as pd
+        from edsger.path import Dijkstra
+        coo = g.tocoo()
+        df = pd.DataFrame({"tail": coo.row.astype(np.int64), "head": coo.col.astype(np.int64),
+                           "weight": coo.data})
+        dj = Dijkstra(df, orientation="out", check_edges=False, permute=False)
+        esecs, d2 = best_of(lambda: dj.run(vertex_idx=s, return_inf=True), cfg["repeat"])
+        import edsger
+        out.update({"edsger_dijkstra_full_s": esecs, "edsger_dist_to_target": float(d2[t]),
+                    "edsger_version": getattr(edsger, "__version__", "?")})
+    except ImportError as err:
+        out["edsger_missing"] = str(err)
+    return out
 
 
 def cmd_vi(d):
@@ -92,8 +108,34 @@ def cmd_vi(d):
                 return Vn, k
             V = Vn
     secs_solve, (V, k) = best_of(solve, max(1, cfg["repeat"] // 3))
-    return {"numpy_sweep_s": secs_sweep, "numpy_solve_s": secs_solve, "sweeps": k,
-            "value_sum": float(V.sum())}
+    out = {"numpy_sweep_s": secs_sweep, "numpy_solve_s": secs_solve, "sweeps": k,
+           "value_sum": float(V.sum())}
+    try:  # mdpsolver: modified policy iteration in C++, one thread, model built untimed
+        import mdpsolver
+        order = np.lexsort((succ, rows))
+        r_o, s_o, p_o = rows[order].astype(np.int64), succ[order].astype(np.int64), prob[order]
+        bounds = np.searchsorted(r_o, np.arange(S * A + 1))
+        probs = [[p_o[bounds[x * A + a]:bounds[x * A + a + 1]].tolist() for a in range(A)]
+                 for x in range(S)]
+        cols = [[s_o[bounds[x * A + a]:bounds[x * A + a + 1]].tolist() for a in range(A)]
+                for x in range(S)]
+
+        def mdpsolver_solve():
+            mdl = mdpsolver.model()
+            mdl.mdp(discount=gamma, rewards=R.tolist(), tranMatProbs=probs, tranMatColumns=cols)
+            t0 = time.perf_counter()
+            mdl.solve(algorithm="mpi", tolerance=tol, parallel=False, verbose=False)
+            return time.perf_counter() - t0, mdl.getRuntime() / 1000.0, mdl.getValueVector()
+        best_wall, best_rt, Vm = float("inf"), float("inf"), None
+        for _ in range(max(1, cfg["repeat"] // 3)):
+            wall, rt, Vm = mdpsolver_solve()
+            best_wall, best_rt = min(best_wall, wall), min(best_rt, rt)
+        out.update({"mdpsolver_mpi_solve_s": best_wall, "mdpsolver_runtime_s": best_rt,
+                    "mdpsolver_value_sum": float(np.sum(Vm)),
+                    "mdpsolver_version": getattr(mdpsolver, "__version__", "?")})
+    except ImportError as err:
+        out["mdpsolver_missing"] = str(err)
+    return out
 
 
 def cmd_mmp(d):
