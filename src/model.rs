@@ -487,6 +487,17 @@ impl Model {
         start: (usize, usize),
         goal: (usize, usize),
     ) -> Result<crate::plan::GridPath, ModelError> {
+        self.plan_with_costs(map, start, goal).map(|(path, _)| path)
+    }
+
+    /// [`Model::plan`], returning also the cost map it planned on (computed once, for a
+    /// caller that shows or saves it).
+    pub fn plan_with_costs(
+        &self,
+        map: &crate::learn::GridMap,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<(crate::plan::GridPath, Vec<f64>), ModelError> {
         use crate::plan::{Connectivity, GridPlanner, GridSearch};
         if self.kind != ModelKind::Grid {
             return Err(ModelError::Kind {
@@ -509,7 +520,8 @@ impl Model {
                 .unwrap_or(Connectivity::Eight),
             corner_cutting: false,
         };
-        Ok(planner.shortest_path(&cost, start, goal, &mut GridSearch::default())?)
+        let path = planner.shortest_path(&cost, start, goal, &mut GridSearch::default())?;
+        Ok((path, cost))
     }
 
     /// What the model learned, on every example (tabular) or map (grid) of `data`, for
