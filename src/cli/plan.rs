@@ -71,13 +71,15 @@ fn run_grid(a: &PlanArgs, features: &std::path::Path) -> Result<()> {
     let (start, goal) = (cell("--start", &a.start)?, cell("--goal", &a.goal)?);
     let map = mmp::io::grid::read_map(features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
-    let (path, cost) = model.plan_with_costs(&map, start, goal).map_err(|e| match e {
-        mmp::model::ModelError::Kind { .. } => anyhow::anyhow!("{}: {e}", a.model.display()),
-        mmp::model::ModelError::Dimension { .. } => {
-            anyhow::anyhow!("{}: {e}", features.display())
-        }
-        e => anyhow::Error::new(e).context(format!("planning from {start:?} to {goal:?}")),
-    })?;
+    let (path, cost) = model
+        .plan_with_costs(&map, start, goal)
+        .map_err(|e| match e {
+            mmp::model::ModelError::Kind { .. } => anyhow::anyhow!("{}: {e}", a.model.display()),
+            mmp::model::ModelError::Dimension { .. } => {
+                anyhow::anyhow!("{}: {e}", features.display())
+            }
+            e => anyhow::Error::new(e).context(format!("planning from {start:?} to {goal:?}")),
+        })?;
     if let Some(png) = &a.png {
         let s = cell_scale(map.rows().max(map.cols()), 768);
         let mut panel = cost_panel(

@@ -164,9 +164,20 @@ fn read_err(path: &Path) -> impl Fn(std::io::Error) -> IoError + '_ {
     }
 }
 
-/// Reads a float32 or float64 array as `f32`, with `ndim` dimensions.
+/// Reads a float32 or float64 array as `f32`, with `ndim` dimensions. The file is
+/// memory-mapped, not read into a buffer first: its data are copied once, into the array.
 pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
-    parse_f32(&read_bytes(path)?, path, ndim)
+    let file = std::fs::File::open(path).map_err(|cause| IoError::Read {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    // SAFETY: the map is read once, here, and dropped before returning; a file truncated
+    // meanwhile by another process could fault the read, as with any memory map.
+    match unsafe { memmap2::Mmap::map(&file) } {
+        Ok(map) => parse_f32(&map, path, ndim),
+        // empty files and special files cannot be mapped: read them
+        Err(_) => parse_f32(&read_bytes(path)?, path, ndim),
+    }
 }
 
 /// [`read_f32`] on bytes already in memory (`path` is only named in errors).
@@ -178,6 +189,17 @@ pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>
 trait Float: npyz::Deserialize + Sized {
     fn of_f32(x: f32) -> Self;
     fn of_f64(x: f64) -> Self;
+    /// The element from its little-endian bytes (`size_of::<Self>()` of them).
+    fn of_le(b: &[u8]) -> Self;
+}
+
+/// Where the data of a well-formed .npy file starts (after the magic, the version, the
+/// header length and the header; `header` has checked all four).
+fn data_start(bytes: &[u8]) -> usize {
+    match bytes[6] {
+        1 => 10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize,
+        _ => 12 + u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+    }
 }
 
 impl Float for f32 {
@@ -186,6 +208,9 @@ impl Float for f32 {
     }
     fn of_f64(x: f64) -> Self {
         x as f32
+    }
+    fn of_le(b: &[u8]) -> Self {
+        f32::from_le_bytes(b.try_into().expect("4 bytes"))
     }
 }
 
@@ -196,6 +221,9 @@ impl Float for f64 {
     fn of_f64(x: f64) -> Self {
         x
     }
+    fn of_le(b: &[u8]) -> Self {
+        f64::from_le_bytes(b.try_into().expect("8 bytes"))
+    }
 }
 
 /// A float32 or float64 array of `ndim` dimensions as `T`, its length checked.
@@ -203,7 +231,20 @@ fn parse_floats<T: Float>(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyA
     let (dtype, shape, npy) = open(bytes, path, ndim)?;
     let read_err = read_err(path);
     let width = std::mem::size_of::<T>();
+    let n: usize = shape.iter().product();
     let data: Vec<T> = match dtype.as_str() {
+        // little-endian in the file's own width: one pass over the bytes (a plain copy
+        // once compiled), the length checked first
+        "<f4" | "<f8" if width == dtype[2..].parse::<usize>().unwrap_or(0) => {
+            let start = data_start(bytes);
+            let body = bytes
+                .get(start..)
+                .and_then(|b| b.get(..n.checked_mul(width)?))
+                .ok_or_else(|| {
+                    IoError::invalid(path, "(npy data)", "truncated data: shorter than the shape")
+                })?;
+            body.chunks_exact(width).map(T::of_le).collect()
+        }
         // the file's own width: read in bulk
         "<f4" | ">f4" if width == 4 => npy.into_vec::<T>().map_err(read_err)?,
         "<f8" | ">f8" if width == 8 => npy.into_vec::<T>().map_err(read_err)?,
@@ -378,4 +419,53 @@ pub fn write_f64(path: &Path, shape: &[usize], data: &[f64]) -> Result<(), IoErr
 /// Writes a bool mask.
 pub fn write_mask(path: &Path, shape: &[usize], data: &[bool]) -> Result<(), IoError> {
     write(path, shape, data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A version-1 .npy file of `descr` with `shape` and `data` bytes.
+    fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+        let mut header =
+            format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.extend_from_slice(data);
+        out
+    }
+
+    #[test]
+    fn little_endian_floats_read_in_bulk_equal_their_values() {
+        let xs = [0.0f32, -1.5, 3.25e-7, f32::MAX, 7.0, 1.0];
+        let bytes: Vec<u8> = xs.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let a = parse_f32(&npy("<f4", "(2, 3)", &bytes), "a.npy".as_ref(), 2).unwrap();
+        assert_eq!(a.shape, vec![2, 3]);
+        assert_eq!(a.data, xs);
+        let ys = [1.0f64 / 3.0, -2.0, 1e300];
+        let bytes: Vec<u8> = ys.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let b = parse_floats::<f64>(&npy("<f8", "(3,)", &bytes), "b.npy".as_ref(), 1).unwrap();
+        assert_eq!(b.data, ys);
+        // the other width converts
+        let c = parse_f32(&npy("<f8", "(3,)", &bytes), "c.npy".as_ref(), 1).unwrap();
+        assert_eq!(c.data, ys.map(|y| y as f32));
+    }
+
+    #[test]
+    fn truncated_data_is_an_error_naming_the_file() {
+        let bytes: Vec<u8> = [1.0f32; 5].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let Err(err) = parse_f32(&npy("<f4", "(2, 3)", &bytes), "short.npy".as_ref(), 2) else {
+            panic!("five floats read as six");
+        };
+        let text = err.to_string();
+        assert!(
+            text.contains("short.npy") && text.contains("truncated"),
+            "{text}"
+        );
+    }
 }

@@ -92,7 +92,17 @@ impl GridMap {
                 dim,
             });
         }
-        if let Some(i) = features.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+        // each chunk tested without an early exit (vectorised), the culprit found after
+        let bad = |v: &f32| !(v.is_finite() && *v >= 0.0);
+        let chunk = features
+            .chunks(4096)
+            .position(|ch| ch.iter().fold(false, |any, v| any | bad(v)));
+        if let Some(i) = chunk.and_then(|k| {
+            features[k * 4096..]
+                .iter()
+                .position(bad)
+                .map(|j| k * 4096 + j)
+        }) {
             let (cell, layer) = (i / dim, i % dim);
             return Err(GridMapError::Feature {
                 layer,
