@@ -214,7 +214,13 @@ impl GridPlanner {
         Ok((min, max))
     }
 
-    fn check_cell(&self, cost: &[f64], (r, c): (usize, usize)) -> Result<usize, PlanError> {
+    /// The index of cell (r, c), which must lie on the map and be passable (`cost` of the
+    /// map's length, as [`GridPlanner::cost_range`] checks).
+    pub(super) fn check_cell(
+        &self,
+        cost: &[f64],
+        (r, c): (usize, usize),
+    ) -> Result<usize, PlanError> {
         if r >= self.rows || c >= self.cols {
             return Err(PlanError::CellOutOfMap {
                 row: r,

@@ -29,20 +29,7 @@ impl<'c> GoalPaths<'c> {
         goal: (usize, usize),
     ) -> Result<Self, PlanError> {
         planner.cost_range(cost)?;
-        if goal.0 >= planner.rows || goal.1 >= planner.cols {
-            return Err(PlanError::CellOutOfMap {
-                row: goal.0,
-                col: goal.1,
-                rows: planner.rows,
-                cols: planner.cols,
-            });
-        }
-        if cost[goal.0 * planner.cols + goal.1].is_infinite() {
-            return Err(PlanError::CellBlocked {
-                row: goal.0,
-                col: goal.1,
-            });
-        }
+        planner.check_cell(cost, goal)?;
         Ok(GoalPaths {
             planner: *planner,
             cost,
