@@ -437,25 +437,40 @@ impl GridDataset {
 
 /// What the driver knows of the whole dataset without its maps: the kind, the feature
 /// names, the connectivity (grid), the default loss (tabular) and how many examples each
-/// part (grid map, tabular example) holds.
+/// part holds. The parts a dataset is split into for distributed training are its grid
+/// maps, its tabular examples, and a graph dataset's *routes* (so that one large graph
+/// splits over shards: each shard holding routes of a graph holds that graph).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetHeader {
-    /// Grid or tabular.
+    /// Grid, tabular or graph.
     pub kind: ModelKind,
-    /// Grid: the manifest's names; tabular: f0, f1, … (d of them).
+    /// Grid and graph: the dataset's names; tabular: f0, f1, … (d of them).
     pub feature_names: Vec<String>,
     /// Grid only: 4 or 8.
     pub connectivity: Option<u32>,
-    /// Examples in each part: expert paths per grid map, 1 per tabular example.
+    /// Examples in each part: expert paths per grid map, 1 per tabular example, 1 per
+    /// graph route.
     pub examples_per_part: Vec<usize>,
+    /// Graph only: routes per graph, in order (empty for the other kinds).
+    pub routes_per_graph: Vec<usize>,
     /// Tabular only: the dataset's loss and loss scale (the defaults of the config).
     pub tabular_loss: Option<(crate::learn::LossKind, f64)>,
-    /// Grid only: whether any map has waypoint demonstrations (not distributed).
+    /// Grid and graph: whether any map or graph has waypoint demonstrations (not
+    /// distributed).
     pub waypoints: bool,
 }
 
 impl DatasetHeader {
-    /// Number of parts (grid maps, tabular examples).
+    /// What the parts are, as error messages name them: "maps", "examples" or "routes".
+    pub fn part_noun(&self) -> &'static str {
+        match self.kind {
+            ModelKind::Grid => "maps",
+            ModelKind::Tabular => "examples",
+            ModelKind::Graph => "routes",
+        }
+    }
+
+    /// Number of parts (grid maps, tabular examples, graph routes).
     pub fn n_parts(&self) -> usize {
         self.examples_per_part.len()
     }
@@ -606,6 +621,26 @@ pub struct GraphRecord {
     pub true_cost: Option<Vec<f64>>,
 }
 
+/// Where a part of a larger graph dataset sits in it (a shard of its routes, for
+/// distributed training, which may cut one graph's routes between shards): graph k of the
+/// part is graph `graph + k` of the whole, and route p of the part's first graph is route
+/// `route + p` of that graph (its later graphs hold their routes from the first). A whole
+/// dataset is its own part at (0, 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GraphPartOrigin {
+    /// Index of the part's first graph in the whole dataset.
+    pub graph: usize,
+    /// Index, in that graph, of the part's first route.
+    pub route: usize,
+}
+
+impl GraphPartOrigin {
+    /// `(graph, route)` in the whole dataset of route `p` of the part's graph `k`.
+    pub fn locate(&self, k: usize, p: usize) -> (usize, usize) {
+        (self.graph + k, if k == 0 { self.route + p } else { p })
+    }
+}
+
 /// A graph dataset (`mmp-graph/1`): graphs sharing one list of edge features.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraphDataset {
@@ -613,14 +648,28 @@ pub struct GraphDataset {
     pub feature_names: Vec<String>,
     /// The graphs, in manifest order.
     pub graphs: Vec<GraphRecord>,
+    /// Where these graphs and routes sit in the dataset they were cut from (errors name
+    /// them there); (0, 0) for a whole dataset.
+    pub(crate) origin: GraphPartOrigin,
 }
 
 impl GraphDataset {
     /// Checks every graph against the feature names, every weight, true cost, route and
     /// waypoint list; errors name `graphs[k].…`.
     pub fn new(feature_names: Vec<String>, graphs: Vec<GraphRecord>) -> Result<Self, DatasetError> {
+        Self::new_part(GraphPartOrigin::default(), feature_names, graphs)
+    }
+
+    /// [`GraphDataset::new`] for a part of a larger dataset that starts at `origin` (a shard
+    /// of its routes): errors name the graphs and routes by their indices in that dataset.
+    pub fn new_part(
+        origin: GraphPartOrigin,
+        feature_names: Vec<String>,
+        graphs: Vec<GraphRecord>,
+    ) -> Result<Self, DatasetError> {
         let err = |field: String, message: String| DatasetError { field, message };
-        for (k, g) in graphs.iter().enumerate() {
+        for (k0, g) in graphs.iter().enumerate() {
+            let k = origin.graph + k0;
             let at = |f: &str| format!("graphs[{k}].{f}");
             if g.map.dim() != feature_names.len() {
                 return Err(err(
@@ -653,6 +702,7 @@ impl GraphDataset {
                 }
             }
             for (p, route) in g.routes.iter().enumerate() {
+                let p = origin.locate(k0, p).1;
                 crate::learn::GraphExample::new(g.map.clone(), route.clone(), 1.0, 1.0).map_err(
                     |e| {
                         err(
@@ -681,12 +731,23 @@ impl GraphDataset {
         Ok(GraphDataset {
             feature_names,
             graphs,
+            origin,
         })
+    }
+
+    /// Where this dataset sits in the one it was cut from ((0, 0) for a whole dataset).
+    pub fn origin(&self) -> GraphPartOrigin {
+        self.origin
     }
 
     /// Features per edge, d (the model has d + 1 weights: the bias first).
     pub fn dim(&self) -> usize {
         self.feature_names.len()
+    }
+
+    /// Number of demonstrated routes (waypoint routes not counted), over every graph.
+    pub fn n_routes(&self) -> usize {
+        self.graphs.iter().map(|g| g.routes.len()).sum()
     }
 
     /// Whether any graph has waypoint routes.
@@ -704,11 +765,11 @@ impl GraphDataset {
     }
 
     /// `(graph, route)` of learner example `i` (examples run over graphs, then their
-    /// routes).
+    /// routes), numbered in the whole dataset when this is a part of one.
     pub fn example_origin(&self, mut i: usize) -> Option<(usize, usize)> {
         for (k, rec) in self.graphs.iter().enumerate() {
             if i < rec.routes.len() {
-                return Some((k, i));
+                return Some(self.origin.locate(k, i));
             }
             i -= rec.routes.len();
         }
@@ -716,22 +777,13 @@ impl GraphDataset {
     }
 
     /// One example per route, in dataset order, with loss scale ℓ; each has its graph's
-    /// weight. Errors name `graphs[k].routes[p]`.
+    /// weight. Errors name `graphs[k].routes[p]` (a part of a dataset is named by its graphs' and routes' indices in the whole
+    /// ([`GraphDataset::origin`])).
     pub fn examples(&self, loss_scale: f64) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
-        self.examples_part(0, loss_scale)
-    }
-
-    /// [`GraphDataset::examples`] of a dataset that holds graphs `first_graph..` of a larger
-    /// one: messages name the graphs by their index there.
-    pub(crate) fn examples_part(
-        &self,
-        first_graph: usize,
-        loss_scale: f64,
-    ) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
         let mut out = Vec::new();
-        for (k, g) in self.graphs.iter().enumerate() {
-            let k = first_graph + k;
-            for (p, route) in g.routes.iter().enumerate() {
+        for (k0, g) in self.graphs.iter().enumerate() {
+            for (p0, route) in g.routes.iter().enumerate() {
+                let (k, p) = self.origin.locate(k0, p0);
                 let e = crate::learn::GraphExample::new(
                     g.map.clone(),
                     route.clone(),

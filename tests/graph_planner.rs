@@ -66,6 +66,18 @@ fn dijkstra_equals_bellman_ford_on_random_graphs() {
         let start = rng.below(n);
         let want = bellman_ford(n, &edges, &costs, start);
         let got = planner.distances(&costs, start, &mut ws).unwrap();
+        // the same graph with its edges sorted by tail (costs already in row order: no
+        // layout pass) has the same distances, to the bit
+        let mut order: Vec<usize> = (0..edges.len()).collect();
+        order.sort_by_key(|&e| edges[e].0);
+        let sorted: Vec<(usize, usize)> = order.iter().map(|&e| edges[e]).collect();
+        let sorted_costs: Vec<f64> = order.iter().map(|&e| costs[e]).collect();
+        let gs = Graph::new(n, &sorted).unwrap();
+        let again = GraphPlanner::new(&gs)
+            .distances(&sorted_costs, start, &mut GraphSearch::default())
+            .unwrap();
+        let bits = |d: &[f64]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&again), bits(&got));
         for v in 0..n {
             assert!(
                 got[v] == want[v] || (got[v] - want[v]).abs() <= 1e-12 * want[v],
@@ -92,6 +104,10 @@ fn dijkstra_equals_bellman_ford_on_random_graphs() {
                 let sum: f64 = p.edges.iter().map(|&e| costs[e]).sum();
                 assert_eq!(p.cost, sum);
                 assert!((p.cost - want[goal]).abs() <= 1e-12 * want[goal].max(1e-300));
+                // the one-to-all search (Dial's buckets over distance words when the range
+                // allows) and the route search agree to the bit: both take the least
+                // left-to-right sum over routes (`==`: exact, but an empty route's sum is −0)
+                assert_eq!(p.cost, got[goal], "node {goal}");
             }
             Err(PlanError::NoRoute { from, to }) => {
                 assert_eq!((from, to), (start, goal));

@@ -10,7 +10,7 @@ use mmp::model::Model;
 use mmp::nav::{generate_split, NavSynth};
 use mmp::roads::RoadSynth;
 use mmp::train::remote::{
-    tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
+    graph_part, tabular_part, train_remote, DatasetHeader, RemoteExamples, RemoteOracle, Shard,
 };
 use mmp::train::{read_dataset, train, Algorithm, Dataset, TrainConfig, TrainError};
 use std::ops::Range;
@@ -47,10 +47,20 @@ fn part(data: &Dataset, r: Range<usize>) -> Dataset {
             .unwrap(),
         ),
         Dataset::Tabular(t) => Dataset::Tabular(tabular_part(t.clone(), r).unwrap()),
-        Dataset::Graph(g) => Dataset::Graph(
-            GraphDataset::new(g.feature_names.clone(), g.graphs[r].to_vec()).unwrap(),
-        ),
+        // a graph dataset's parts are its routes
+        Dataset::Graph(g) => Dataset::Graph(graph_part(g.clone(), r).unwrap()),
     }
+}
+
+/// One road network of `mmp gen graph` with 7 routes.
+fn one_road_network() -> Dataset {
+    let s = RoadSynth {
+        nodes: 150,
+        routes: 7,
+        test_routes: 1,
+        seed: 4,
+    };
+    Dataset::Graph(s.generate().unwrap().0)
 }
 
 /// Three road networks of `mmp gen graph` in one graph dataset, 3–5 routes each.
@@ -149,7 +159,12 @@ fn assert_same(local: &Model, remote: &Model, what: &str) {
 #[test]
 fn remote_training_equals_local_bit_for_bit() {
     let tabular = read_dataset("examples/tabular.json".as_ref()).unwrap();
-    for (name, data) in [("grid", nav()), ("tabular", tabular), ("graph", roads())] {
+    for (name, data) in [
+        ("grid", nav()),
+        ("tabular", tabular),
+        ("graphs", roads()),
+        ("one graph", one_road_network()),
+    ] {
         for algorithm in [Algorithm::Bundle, Algorithm::Subgradient] {
             // a given λ: training whose planning runs elsewhere does not cross-validate
             let config = TrainConfig {
@@ -164,7 +179,9 @@ fn remote_training_equals_local_bit_for_bit() {
                 ..Default::default()
             };
             let local = train(&data, &config, &mut Silent).unwrap().model;
-            for n in [1, 2, 3] {
+            // graph shards cut graphs between them: 12 routes over 3 graphs of 3, 4 and 5
+            // routes split 6 + 6 and 4 + 4 + 4 inside graph 1; one graph's 7 routes, 4 + 3…
+            for n in [1, 2, 3, 5] {
                 let remote = remote(&data, n, &config, &config).unwrap();
                 assert_same(&local, &remote, &format!("{name} {algorithm:?} {n} shards"));
             }
@@ -217,6 +234,71 @@ fn shards_read_from_a_manifest_equal_shards_cut_in_memory() {
 }
 
 #[test]
+fn graph_shards_read_from_a_file_equal_shards_cut_in_memory() {
+    let data = roads();
+    let Dataset::Graph(g) = &data else {
+        unreachable!()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join("graphs.json");
+    mmp::io::graph::write_graph_dataset(&manifest, g).unwrap();
+    let header = DatasetHeader::read(&manifest).unwrap();
+    assert_eq!(header, DatasetHeader::of(&data));
+    assert_eq!(header.routes_per_graph, vec![3, 4, 5]);
+    assert_eq!(header.examples_per_part, vec![1; 12]);
+    let config = TrainConfig::default();
+    let w: Vec<f64> = (0..=g.dim()).map(|j| 1.0 + 0.1 * j as f64).collect();
+    let mut first = 0;
+    for r in header.split(5) {
+        let read = Shard::read(&manifest, r.clone(), first, &config).unwrap();
+        let cut = Shard::new(&part(&data, r.clone()), r.clone(), first, &config).unwrap();
+        assert_eq!(read.n_examples(), r.len());
+        assert_eq!(read.plan(&w).unwrap(), cut.plan(&w).unwrap());
+        assert_eq!(read.expert_counts(), cut.expert_counts());
+        first += read.n_examples();
+    }
+    assert_eq!(first, 12);
+    let err = Shard::read(&manifest, 10..13, 10, &config)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("10..13") && err.contains("12 routes"), "{err}");
+}
+
+#[test]
+fn a_route_shard_names_graphs_and_routes_as_in_the_whole_dataset() {
+    let Dataset::Graph(g) = roads() else {
+        unreachable!()
+    };
+    // routes 5..10: graph 1's routes 2 and 3, then graph 2's routes 0..3
+    let p = graph_part(g.clone(), 5..10).unwrap();
+    assert_eq!(
+        p.origin(),
+        mmp::data::GraphPartOrigin { graph: 1, route: 2 }
+    );
+    assert_eq!(p.graphs.len(), 2);
+    assert_eq!(p.graphs[0].routes, g.graphs[1].routes[2..4].to_vec());
+    assert_eq!(p.graphs[1].routes, g.graphs[2].routes[..3].to_vec());
+    let origins: Vec<_> = (0..5).map(|i| p.example_origin(i).unwrap()).collect();
+    assert_eq!(origins, vec![(1, 2), (1, 3), (2, 0), (2, 1), (2, 2)]);
+    // a bad route in a part is named by its place in the whole dataset
+    let mut graphs = p.graphs.clone();
+    graphs[0].routes[1] = vec![usize::MAX];
+    let err = GraphDataset::new_part(p.origin(), p.feature_names.clone(), graphs)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("graphs[1].routes[3]"), "{err}");
+    let mut graphs = p.graphs.clone();
+    graphs[1].routes[2] = vec![usize::MAX];
+    let err = GraphDataset::new_part(p.origin(), p.feature_names.clone(), graphs)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("graphs[2].routes[2]"), "{err}");
+    // waypoint data are refused before any shard is built
+    let err = graph_part(g.sparsified(4), 0..2).unwrap_err().to_string();
+    assert!(err.contains("waypoints"), "{err}");
+}
+
+#[test]
 fn a_shard_that_cannot_load_names_the_map() {
     let Dataset::Grid(g) = nav() else {
         unreachable!()
@@ -245,6 +327,7 @@ fn split_covers_every_part_once_and_balances_examples() {
         feature_names: vec!["a".into()],
         connectivity: Some(8),
         examples_per_part: vec![3, 0, 1, 4, 4, 0, 2, 2],
+        routes_per_graph: Vec::new(),
         tabular_loss: None,
         waypoints: false,
     };

@@ -92,6 +92,7 @@ pub fn parse_grid_header(bytes: &[u8], path: &Path) -> Result<DatasetHeader, IoE
         feature_names,
         connectivity: Some(connectivity.count()),
         examples_per_part: paths_per_map,
+        routes_per_graph: Vec::new(),
         tabular_loss: None,
         waypoints,
     })

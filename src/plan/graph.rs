@@ -64,6 +64,9 @@ pub struct Graph {
     /// Where each edge sits in the out-rows (`out[out_pos[e]] = e`) and the in-rows.
     pub(super) out_pos: Vec<u32>,
     pub(super) in_pos: Vec<u32>,
+    /// Whether the edges were given in row order (`out[i] = i`: sorted by tail, as road
+    /// networks usually are), so that costs in edge order are already in row order.
+    pub(super) edges_in_row_order: bool,
     coords: Option<Vec<[f64; 2]>>,
 }
 
@@ -123,8 +126,10 @@ impl Graph {
         for (i, &e) in out.iter().enumerate() {
             out_pos[e as usize] = i as u32;
         }
+        let edges_in_row_order = out.iter().enumerate().all(|(i, &e)| e as usize == i);
         Ok(Graph {
             n_nodes,
+            edges_in_row_order,
             tails: edges.iter().map(|&(u, _)| u as u32).collect(),
             heads: edges.iter().map(|&(_, v)| v as u32).collect(),
             offsets,
@@ -210,6 +215,8 @@ pub struct GraphSearch {
     /// The search's edge costs in row order (`row_cost[i]` = cost of edge `out[i]`), so that
     /// relaxing a node's out-edges reads two sequential runs.
     row_cost: Vec<f64>,
+    /// The bucket ring of the one-to-all search ([`super::graph_dial`]).
+    ring: Vec<Vec<u32>>,
 }
 
 /// A node's label in one search (16 bytes: one cache access per node).
@@ -310,6 +317,44 @@ impl<'g> GraphPlanner<'g> {
                 floor = floor.min(c);
                 ceiling = ceiling.max(c);
             }
+        }
+        for &node in nodes {
+            if node >= g.n_nodes() {
+                return Err(PlanError::NodeOutOfRange {
+                    node,
+                    n_nodes: g.n_nodes(),
+                });
+            }
+        }
+        Ok((floor, ceiling))
+    }
+
+    /// [`GraphPlanner::check`] and the costs laid out in out-row order into `rows`
+    /// (`rows[i]` = the cost of edge `out[i]`), in one pass; the same errors.
+    fn check_into_rows(
+        &self,
+        costs: &[f64],
+        nodes: &[usize],
+        rows: &mut Vec<f64>,
+    ) -> Result<(f64, f64), PlanError> {
+        let g = self.graph;
+        if costs.len() != g.n_edges() {
+            return self.check(costs, nodes);
+        }
+        rows.clear();
+        rows.reserve(costs.len());
+        let (mut floor, mut ceiling, mut bad) = (f64::INFINITY, 0.0f64, false);
+        for &e in &g.out {
+            let c = costs[e as usize];
+            bad |= c.is_nan() || c <= 0.0;
+            if c < f64::INFINITY {
+                floor = floor.min(c);
+                ceiling = ceiling.max(c);
+            }
+            rows.push(c);
+        }
+        if bad {
+            return self.check(costs, nodes); // names the first bad edge by its id
         }
         for &node in nodes {
             if node >= g.n_nodes() {
@@ -459,14 +504,42 @@ impl<'g> GraphPlanner<'g> {
         GraphPath { nodes, edges, cost }
     }
 
-    /// The cheapest cost from `start` to every node (+∞ where no route leads), one-to-all.
+    /// The cheapest cost from `start` to every node (+∞ where no route leads), one-to-all
+    /// (Dial's buckets over one distance word per node when the costs' range allows,
+    /// [`super::graph_dial`]; the radix heap otherwise).
     pub fn distances(
         &self,
         costs: &[f64],
         start: usize,
         ws: &mut GraphSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        let range = self.check(costs, &[start])?;
+        let g = self.graph;
+        let mut row_cost = std::mem::take(&mut ws.row_cost);
+        let checked = if g.edges_in_row_order {
+            self.check(costs, &[start])
+        } else {
+            self.check_into_rows(costs, &[start], &mut row_cost)
+        };
+        let dial = checked.as_ref().ok().and_then(|r| dial_ring(r.0, r.1));
+        let dist = dial.map(|ring| {
+            let rows = super::graph_dial::Rows {
+                offsets: &g.offsets,
+                ends: &g.out_heads,
+                costs: if g.edges_in_row_order {
+                    costs
+                } else {
+                    &row_cost
+                },
+            };
+            let mut dist = Vec::new();
+            super::graph_dial::one_to_all(rows, start, ring, &mut dist, &mut ws.ring);
+            dist
+        });
+        ws.row_cost = row_cost;
+        let range = checked?;
+        if let Some(dist) = dist {
+            return Ok(dist);
+        }
         self.dijkstra(costs, start, None, range, ws);
         Ok((0..self.graph.n_nodes()).map(|v| ws.dist(v)).collect())
     }

@@ -16,7 +16,7 @@
 
 use super::graph::{dial_ring, Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
 use super::graph_bidir::RowCosts;
-use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
+use super::radix_heap::{MonotoneQueue, RadixHeap};
 use super::PlanError;
 
 /// Distances from and to `count` landmark nodes under one set of edge costs, node-major
@@ -60,11 +60,13 @@ fn settle_all(
             }
         }
     };
-    if let Some((span, width)) = dial_ring(floor, ceiling) {
-        let inv_q = 1.0 / width;
-        let mut q = BucketQueue::default();
-        q.reset(span);
-        run(&mut q, &|d| (d * inv_q) as u64);
+    if let Some(ring) = dial_ring(floor, ceiling) {
+        let rows = super::graph_dial::Rows {
+            offsets,
+            ends,
+            costs,
+        };
+        super::graph_dial::one_to_all(rows, source, ring, &mut dist, &mut Vec::new());
     } else {
         run(&mut RadixHeap::default(), &|d: f64| d.to_bits());
     }

@@ -5,6 +5,7 @@
 mod dijkstra;
 pub mod graph;
 pub mod graph_bidir;
+mod graph_dial;
 pub mod graph_landmarks;
 pub mod grid;
 mod grid_dial;

@@ -46,6 +46,7 @@ impl DatasetHeader {
                 feature_names: g.feature_names.clone(),
                 connectivity: Some(g.connectivity.count()),
                 examples_per_part: g.maps.iter().map(|m| m.paths.len()).collect(),
+                routes_per_graph: Vec::new(),
                 tabular_loss: None,
                 waypoints: g.has_waypoints(),
             },
@@ -54,6 +55,7 @@ impl DatasetHeader {
                 feature_names: tabular_feature_names(t.bounds().dim()),
                 connectivity: None,
                 examples_per_part: vec![1; t.examples.len()],
+                routes_per_graph: Vec::new(),
                 tabular_loss: Some((t.loss, t.loss_scale)),
                 waypoints: false,
             },
@@ -61,7 +63,8 @@ impl DatasetHeader {
                 kind: ModelKind::Graph,
                 feature_names: g.feature_names.clone(),
                 connectivity: None,
-                examples_per_part: g.graphs.iter().map(|r| r.routes.len()).collect(),
+                examples_per_part: vec![1; g.n_routes()],
+                routes_per_graph: g.graphs.iter().map(|r| r.routes.len()).collect(),
                 tabular_loss: None,
                 waypoints: g.has_waypoints(),
             },
@@ -129,7 +132,8 @@ pub struct Shard {
 
 impl Shard {
     /// The shard of `part`, which holds parts `parts` of a larger dataset whose first
-    /// example in that dataset is `first_example`.
+    /// example in that dataset is `first_example` (the parts of a graph dataset are its
+    /// routes: see [`graph_part`]).
     pub fn new(
         part: &Dataset,
         parts: Range<usize>,
@@ -139,7 +143,7 @@ impl Shard {
         let parts_held = match part {
             Dataset::Grid(g) => g.maps.len(),
             Dataset::Tabular(t) => t.examples.len(),
-            Dataset::Graph(g) => g.graphs.len(),
+            Dataset::Graph(g) => g.n_routes(),
         };
         if parts.len() != parts_held {
             return Err(super::config_error(
@@ -164,15 +168,13 @@ impl Shard {
                 g.graphs
                     .iter()
                     .enumerate()
-                    .flat_map(|(k, r)| (0..r.routes.len()).map(move |p| (parts.start + k, p)))
+                    .flat_map(|(k, r)| (0..r.routes.len()).map(move |p| g.origin().locate(k, p)))
                     .collect(),
-                ShardExamples::Graph(
-                    match g.examples_part(parts.start, config.loss_scale.unwrap_or(1.0)) {
-                        Ok(e) => e,
-                        Err(LearnError::NoExamples) => Vec::new(),
-                        Err(e) => return Err(shift_example(e, first_example).into()),
-                    },
-                ),
+                ShardExamples::Graph(match g.examples(config.loss_scale.unwrap_or(1.0)) {
+                    Ok(e) => e,
+                    Err(LearnError::NoExamples) => Vec::new(),
+                    Err(e) => return Err(shift_example(e, first_example).into()),
+                }),
             ),
             Dataset::Tabular(t) => {
                 let shift = |e: LearnError| shift_example(e, first_example);
@@ -350,22 +352,55 @@ pub fn tabular_part(
     Ok(t)
 }
 
-/// Graphs `parts` of a graph dataset (each stays as checked: a part needs no new checks).
-pub fn graph_part(mut g: GraphDataset, parts: Range<usize>) -> Result<GraphDataset, TrainError> {
-    if parts.start >= parts.end || parts.end > g.graphs.len() {
+/// Routes `routes` of a graph dataset (numbered over its graphs in order, then each
+/// graph's routes): the graphs that hold them, each with only those routes, and the part's
+/// [`crate::data::GraphPartOrigin`] in `g`, so that errors name graphs and routes as in `g`.
+/// Graphs without routes inside the range ride along (they hold no examples). Each graph
+/// stays as checked: a part needs no new checks. Waypoint demonstrations are refused (they
+/// are completed anew each round, on one machine).
+pub fn graph_part(g: GraphDataset, routes: Range<usize>) -> Result<GraphDataset, TrainError> {
+    if g.has_waypoints() {
+        return Err(waypoints_refused());
+    }
+    let total = g.n_routes();
+    if routes.start >= routes.end || routes.end > total {
         return Err(super::config_error(
             "parts",
             format!(
-                "{}..{} is not a non-empty range of the {} graphs",
-                parts.start,
-                parts.end,
-                g.graphs.len()
+                "{}..{} is not a non-empty range of the {total} routes",
+                routes.start, routes.end
             ),
         ));
     }
-    g.graphs.truncate(parts.end);
-    g.graphs.drain(..parts.start);
-    Ok(g)
+    let GraphDataset {
+        feature_names,
+        graphs,
+        ..
+    } = g;
+    let mut held = Vec::new();
+    let mut origin = None;
+    let mut first = 0; // the first route of graph k, numbered over the whole dataset
+    for (k, mut rec) in graphs.into_iter().enumerate() {
+        let n = rec.routes.len();
+        let (lo, hi) = (routes.start.max(first), routes.end.min(first + n));
+        if lo < hi {
+            origin.get_or_insert(crate::data::GraphPartOrigin {
+                graph: k,
+                route: lo - first,
+            });
+            rec.routes.truncate(hi - first);
+            rec.routes.drain(..lo - first);
+            held.push(rec);
+        } else if n == 0 && origin.is_some() && first < routes.end {
+            held.push(rec);
+        }
+        first += n;
+    }
+    Ok(GraphDataset {
+        feature_names,
+        graphs: held,
+        origin: origin.expect("a non-empty range of routes lies in some graph"),
+    })
 }
 
 /// Renumbers a per-example error of a shard into the whole dataset.
@@ -569,7 +604,7 @@ pub fn train_remote(
     model.training.examples = Some(n);
     match header.kind {
         ModelKind::Grid => model.training.maps = Some(header.n_parts()),
-        ModelKind::Graph => model.training.graphs = Some(header.n_parts()),
+        ModelKind::Graph => model.training.graphs = Some(header.routes_per_graph.len()),
         ModelKind::Tabular => {
             model.training.horizon = config.horizon.map(crate::report::HorizonReport::Steps);
             model.training.expert_policy_gap = Some(oracle.policy_gaps(&model)?);

@@ -461,6 +461,7 @@ impl Terrain for GraphTerrain<'_> {
         Dataset::Graph(GraphDataset {
             feature_names: self.ds.feature_names.clone(),
             graphs,
+            origin: Default::default(),
         })
     }
     fn held_out_model(&self, model: &Model) -> Result<Option<f64>, InteractiveError> {
