@@ -2,8 +2,9 @@
 
 Every MMP round needs of the data only the loss-augmented plan of each example at the
 current weights. Here the examples are split into *shards* (contiguous maps of a grid
-dataset, or examples of a tabular one) that live on the workers: a worker builds a shard
-once (reading only its maps from shared storage when the dataset is a file, or from a copy
+dataset, examples of a tabular one, or routes of a graph dataset — one large road network
+splits by its routes, each shard holding the graphs of its routes) that live on the
+workers: a worker builds a shard once (reading only its maps from shared storage when the dataset is a file, or from a copy
 the driver sends when it is in memory) and keeps it across rounds. Each round the driver
 sends the weights (a few floats), every shard plans its examples in Rust (GIL released) and
 returns per-example values, losses and feature counts; the driver runs the bundle QP or the
@@ -77,7 +78,7 @@ _SHARDS: Dict[Tuple[str, int], Any] = {}
 class RoundError(RuntimeError):
     """A round that could not complete.
 
-    ``shard``: the shard that could not be planned (``"shard 1 (parts 2..4 of …)"``), or
+    ``shard``: the shard that could not be planned (``"shard 1 (maps 2..4 of …)"``), or
     ``None`` when the cluster had no worker; ``cause``: the exception, or a sentence;
     ``checkpoint``: the checkpoint file to pass as ``resume=`` (``None`` without
     ``checkpoint=``)."""
@@ -100,15 +101,16 @@ class ShardMissing(LookupError):
     same address); the driver rebuilds the shard."""
 
 
-def _describe(index: int, start: int, end: int, source: Any) -> str:
+def _describe(index: int, noun: str, start: int, end: int, source: Any) -> str:
     where = f" of {source}" if isinstance(source, str) else ""
-    return f"shard {index} (parts {start}..{end}{where})"
+    return f"shard {index} ({noun} {start}..{end}{where})"
 
 
 # ---- on the workers ---------------------------------------------------------------------
 
 
-def _build_task(run: str, index: int, start: int, end: int, first: int, source: Any, opts: dict) -> None:
+def _build_task(run: str, index: int, noun: str, start: int, end: int, first: int, source: Any,
+                opts: dict) -> None:
     """Builds shard `index` of `run` on this worker (replacing any copy) and keeps it."""
     config = _mmp.Config(**opts)
     try:
@@ -117,7 +119,7 @@ def _build_task(run: str, index: int, start: int, end: int, first: int, source: 
         else:
             shard = _mmp.Shard.of(source, start, end, first, config)
     except (OSError, ValueError) as e:
-        raise type(e)(f"{_describe(index, start, end, source)}: {e}") from None
+        raise type(e)(f"{_describe(index, noun, start, end, source)}: {e}") from None
     _SHARDS[(run, index)] = shard
 
 
@@ -185,17 +187,19 @@ def _placement(home: Sequence[Optional[str]], live: Sequence[str], rebalance: bo
 
 @dataclass(frozen=True)
 class _Spec:
-    """Shard `index`: parts `start..end`, its first example `first` in the whole dataset,
-    `source` the dataset file or the driver's copy of the parts (in memory)."""
+    """Shard `index`: parts `start..end` (maps, examples or routes: `noun`), its first
+    example `first` in the whole dataset, `source` the dataset file or the driver's copy of
+    the parts (in memory)."""
 
     index: int
+    noun: str
     start: int
     end: int
     first: int
     source: Any
 
     def describe(self) -> str:
-        return _describe(self.index, self.start, self.end, self.source)
+        return _describe(self.index, self.noun, self.start, self.end, self.source)
 
 
 @dataclass
@@ -365,8 +369,8 @@ class _Rounds:
                     source = self.client.scatter(source, workers=[target[i]], hash=False)
                     sent.append(source)
                 futures[i] = self._submit(
-                    _build_task, i, target[i], attempt, self.run, s.index, s.start, s.end,
-                    s.first, source, self.opts,
+                    _build_task, i, target[i], attempt, self.run, s.index, s.noun, s.start,
+                    s.end, s.first, source, self.opts,
                 )
             except Exception as e:  # the worker went away while the copy was sent
                 tries[i].losses += 1
@@ -515,7 +519,9 @@ def _train(
     else:
         inner = getattr(dataset, "_inner", None)
         if inner is None:
-            raise ValueError("dataset: expected an mmp.GridDataset, mmp.TabularDataset or a file")
+            raise ValueError(
+                "dataset: expected an mmp.GridDataset, mmp.TabularDataset, mmp.GraphDataset or a file"
+            )
         path = None
         header = _mmp.Header.of(inner)
         label = "<distributed>"
@@ -535,7 +541,7 @@ def _train(
     for i, (start, end) in enumerate(ranges):
         # in memory: the driver keeps each shard's parts to send them again after a loss
         source: Any = path if path is not None else _mmp.dataset_part(inner, start, end)
-        specs.append(_Spec(i, start, end, first, source))
+        specs.append(_Spec(i, header.part_noun, start, end, first, source))
         first += sum(per_part[start:end])
     rounds = _Rounds(client, run, specs, opts, worker_timeout=timeout, checkpoint=checkpoint,
                      on_event=on_event)

@@ -494,6 +494,98 @@ pub(crate) fn graph_map(
         .map_err(|err| value_error(format!("{what}.{}: {}", err.field, err.message)))
 }
 
+/// One list per graph of what [`PyGraphData`]'s constructors take.
+pub(crate) struct GraphArrays<'py> {
+    edges: Vec<PyReadonlyArray2<'py, i64>>,
+    features: Vec<PyReadonlyArray2<'py, f64>>,
+    n_nodes: Vec<Option<usize>>,
+    coords: Vec<Option<PyReadonlyArray2<'py, f64>>>,
+    routes: Vec<Vec<Vec<usize>>>,
+    route_edges: Vec<Vec<Vec<usize>>>,
+    waypoints: Vec<Vec<Vec<usize>>>,
+    weights: Vec<f64>,
+    true_costs: Vec<Option<numpy::PyReadonlyArray1<'py, f64>>>,
+}
+
+/// A checked graph dataset from per-graph arrays: a whole one (every graph needs a route),
+/// or the part at `origin` of a larger one.
+fn build_graph_data(
+    py: Python<'_>,
+    origin: Option<mmp::data::GraphPartOrigin>,
+    feature_names: Vec<String>,
+    arrays: GraphArrays<'_>,
+) -> PyResult<PyGraphData> {
+    let GraphArrays {
+        edges,
+        features,
+        n_nodes,
+        coords,
+        routes,
+        route_edges,
+        waypoints,
+        weights,
+        true_costs,
+    } = arrays;
+    let n = edges.len();
+    let lens = [
+        features.len(),
+        n_nodes.len(),
+        coords.len(),
+        routes.len(),
+        route_edges.len(),
+        weights.len(),
+        true_costs.len(),
+        waypoints.len(),
+    ];
+    if lens != [n; 8] {
+        return Err(value_error("one entry per graph is needed in every list"));
+    }
+    if n == 0 {
+        return Err(value_error("graphs: the dataset has no graphs"));
+    }
+    let dim = feature_names.len();
+    let mut graphs = Vec::with_capacity(n);
+    for k in 0..n {
+        let what = format!("graphs[{k}]");
+        let map = Arc::new(graph_map(
+            &what,
+            &edges[k],
+            &features[k],
+            dim,
+            n_nodes[k],
+            coords[k].as_ref(),
+        )?);
+        let mut rs = Vec::with_capacity(routes[k].len() + route_edges[k].len());
+        for (p, nodes) in routes[k].iter().enumerate() {
+            rs.push(
+                map.edges_of_nodes(nodes)
+                    .map_err(|(i, m)| value_error(format!("{what}.routes[{p}][{i}]: {m}")))?,
+            );
+        }
+        rs.extend(route_edges[k].iter().cloned());
+        if rs.is_empty() && origin.is_none() {
+            return Err(value_error(format!(
+                "{what}: no routes: give routes (node lists) or route_edges (edge lists)"
+            )));
+        }
+        graphs.push(mmp::data::GraphRecord {
+            map,
+            routes: rs,
+            waypoints: waypoints[k].clone(),
+            weight: weights[k],
+            true_cost: true_costs[k].as_ref().map(|t| t.as_array().to_vec()),
+        });
+    }
+    let ds = py
+        .detach(|| {
+            mmp::data::GraphDataset::new_part(origin.unwrap_or_default(), feature_names, graphs)
+        })
+        .map_err(value_error)?;
+    Ok(PyGraphData {
+        inner: Arc::new(Dataset::Graph(ds)),
+    })
+}
+
 #[pymethods]
 impl PyGraphData {
     /// Builds a checked dataset from per-graph arrays (see `mmp.GraphDataset`).
@@ -512,65 +604,59 @@ impl PyGraphData {
         weights: Vec<f64>,
         true_costs: Vec<Option<numpy::PyReadonlyArray1<'_, f64>>>,
     ) -> PyResult<Self> {
-        let n = edges.len();
-        let lens = [
-            features.len(),
-            n_nodes.len(),
-            coords.len(),
-            routes.len(),
-            route_edges.len(),
-            weights.len(),
-            true_costs.len(),
-        ];
-        if lens != [n; 7] {
-            return Err(value_error("one entry per graph is needed in every list"));
-        }
-        if n == 0 {
-            return Err(value_error("graphs: the dataset has no graphs"));
-        }
-        let dim = feature_names.len();
-        let mut graphs = Vec::with_capacity(n);
-        for k in 0..n {
-            let what = format!("graphs[{k}]");
-            let map = Arc::new(graph_map(
-                &what,
-                &edges[k],
-                &features[k],
-                dim,
-                n_nodes[k],
-                coords[k].as_ref(),
-            )?);
-            let mut rs = Vec::with_capacity(routes[k].len() + route_edges[k].len());
-            for (p, nodes) in routes[k].iter().enumerate() {
-                rs.push(
-                    map.edges_of_nodes(nodes)
-                        .map_err(|(i, m)| value_error(format!("{what}.routes[{p}][{i}]: {m}")))?,
-                );
-            }
-            rs.extend(route_edges[k].iter().cloned());
-            if rs.is_empty() {
-                return Err(value_error(format!(
-                    "{what}: no routes: give routes (node lists) or route_edges (edge lists)"
-                )));
-            }
-            graphs.push(mmp::data::GraphRecord {
-                map,
-                routes: rs,
-                waypoints: Vec::new(),
-                weight: weights[k],
-                true_cost: true_costs[k].as_ref().map(|t| t.as_array().to_vec()),
-            });
-        }
-        let ds = py
-            .detach(|| mmp::data::GraphDataset::new(feature_names, graphs))
-            .map_err(value_error)?;
-        Ok(PyGraphData {
-            inner: Arc::new(Dataset::Graph(ds)),
-        })
+        let waypoints = vec![Vec::new(); edges.len()];
+        let arrays = GraphArrays {
+            edges,
+            features,
+            n_nodes,
+            coords,
+            routes,
+            route_edges,
+            waypoints,
+            weights,
+            true_costs,
+        };
+        build_graph_data(py, None, feature_names, arrays)
     }
 
-    /// Reads an `mmp-graph/1` manifest (for pickling: a graph dataset pickles as the arrays
-    /// of its constructor).
+    /// What unpickling calls: [`PyGraphData::new`] with waypoint routes, for a part of a
+    /// larger dataset at `origin` (graph, route), whose graphs may hold no routes.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn _restore(
+        py: Python<'_>,
+        origin: (usize, usize),
+        feature_names: Vec<String>,
+        edges: Vec<PyReadonlyArray2<'_, i64>>,
+        features: Vec<PyReadonlyArray2<'_, f64>>,
+        n_nodes: Vec<Option<usize>>,
+        coords: Vec<Option<PyReadonlyArray2<'_, f64>>>,
+        route_edges: Vec<Vec<Vec<usize>>>,
+        waypoints: Vec<Vec<Vec<usize>>>,
+        weights: Vec<f64>,
+        true_costs: Vec<Option<numpy::PyReadonlyArray1<'_, f64>>>,
+    ) -> PyResult<Self> {
+        let routes = vec![Vec::new(); edges.len()];
+        let arrays = GraphArrays {
+            edges,
+            features,
+            n_nodes,
+            coords,
+            routes,
+            route_edges,
+            waypoints,
+            weights,
+            true_costs,
+        };
+        let origin = mmp::data::GraphPartOrigin {
+            graph: origin.0,
+            route: origin.1,
+        };
+        build_graph_data(py, Some(origin), feature_names, arrays)
+    }
+
+    /// For pickling: a graph dataset pickles as its arrays, its routes and waypoint routes
+    /// and, for a part of a larger dataset (a route shard), where it sits in that one.
     #[allow(clippy::type_complexity)]
     pub(crate) fn __reduce__<'py>(
         &self,
@@ -578,7 +664,7 @@ impl PyGraphData {
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let g = self.graphs();
         let (mut edges, mut feats, mut nodes, mut coords) = (vec![], vec![], vec![], vec![]);
-        let (mut routes, mut route_edges, mut weights, mut costs) =
+        let (mut route_edges, mut waypoints, mut weights, mut costs) =
             (vec![], vec![], vec![], vec![]);
         for k in 0..g.graphs.len() {
             let rec = &g.graphs[k];
@@ -586,24 +672,26 @@ impl PyGraphData {
             feats.push(self.features(py, k)?);
             nodes.push(Some(rec.map.graph().n_nodes()));
             coords.push(self.coords(py, k)?);
-            routes.push(Vec::<Vec<usize>>::new());
             route_edges.push(rec.routes.clone());
+            waypoints.push(rec.waypoints.clone());
             weights.push(rec.weight);
             costs.push(rec.true_cost.clone().map(|c| c.into_pyarray(py).into_any()));
         }
+        let origin = g.origin();
         let args = (
+            (origin.graph, origin.route),
             g.feature_names.clone(),
             edges,
             feats,
             nodes,
             coords,
-            routes,
             route_edges,
+            waypoints,
             weights,
             costs,
         )
             .into_pyobject(py)?;
-        Ok((py.get_type::<PyGraphData>().into_any(), args))
+        Ok((py.get_type::<PyGraphData>().getattr("_restore")?, args))
     }
 
     /// Writes `mmp-graph/1`: the manifest at `path` and the `.npy` arrays beside it.

@@ -44,13 +44,20 @@ impl PyHeader {
         })
     }
 
-    /// "grid" or "tabular".
+    /// "grid", "tabular" or "graph".
     #[getter]
     fn kind(&self) -> &'static str {
         self.inner.kind.name()
     }
 
-    /// Examples in each part (paths per grid map, 1 per tabular example).
+    /// What the parts are: "maps" (grid), "examples" (tabular) or "routes" (graph: one
+    /// large graph splits over shards by its routes).
+    #[getter]
+    fn part_noun(&self) -> &'static str {
+        self.inner.part_noun()
+    }
+
+    /// Examples in each part (paths per grid map, 1 per tabular example, 1 per route).
     #[getter]
     fn examples_per_part(&self) -> Vec<usize> {
         self.inner.examples_per_part.clone()

@@ -86,6 +86,46 @@ def test_graph_equals_one_machine_bit_for_bit(client, tmp_path, algo):
     same(local, mmp.train(data, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=3))
 
 
+@pytest.mark.parametrize("algo", ["bundle", "subgradient"])
+def test_one_graph_splits_over_shards_by_its_routes(client, tmp_path, algo):
+    g, _ = mmp.generate_graph(nodes=300, routes=9, test_routes=1, seed=5)
+    header = mmp._mmp.Header.of(g._inner)
+    assert header.part_noun == "routes" and header.examples_per_part == [1] * 9
+    assert [b - a for a, b in header.split(4)] == [3, 2, 2, 2]
+    g.save(tmp_path / "g.json")
+    local = mmp.train(g, lam=LAM, algo=algo, iterations=ITERATIONS)
+    for source in (str(tmp_path / "g.json"), g):
+        same(local, mmp.train(source, lam=LAM, algo=algo, iterations=ITERATIONS, client=client, shards=4))
+
+
+def test_a_route_part_pickles_with_its_place_in_the_dataset(tmp_path):
+    import json
+    import pickle
+
+    g, _ = mmp.generate_graph(nodes=200, routes=6, test_routes=1, seed=8)
+    config = mmp._mmp.Config(lam=LAM)
+    part = mmp._mmp.dataset_part(g._inner, 2, 5)
+    back = pickle.loads(pickle.dumps(part))
+    assert back.n_examples == 3
+    w = np.linspace(1.0, 2.0, len(g.feature_names) + 1)
+    a, b = mmp._mmp.Shard.of(part, 2, 5, 2, config), mmp._mmp.Shard.of(back, 2, 5, 2, config)
+    for x, y in zip(a.plan(w), b.plan(w)):
+        assert np.array_equal(x, y)
+    with pytest.raises(ValueError, match=r"0\.\.7 is not a non-empty range of the 6 routes"):
+        mmp._mmp.dataset_part(g._inner, 0, 7)
+    # waypoint routes survive pickling (they are refused for distributed training)
+    g.save(tmp_path / "g.json")
+    manifest = json.loads((tmp_path / "g.json").read_text())
+    manifest["graphs"][0]["waypoints"] = [[0, 5]]
+    (tmp_path / "w.json").write_text(json.dumps(manifest))
+    w_data = mmp.read_dataset(tmp_path / "w.json")
+    again = pickle.loads(pickle.dumps(w_data))
+    again.save(tmp_path / "again.json")
+    assert json.loads((tmp_path / "again.json").read_text())["graphs"][0]["waypoints"] == [[0, 5]]
+    with pytest.raises(ValueError, match="waypoint"):
+        mmp._mmp.dataset_part(w_data._inner, 0, 2)
+
+
 def test_gymnasium_dataset_equals_one_machine(client):
     from test_gymnasium import expert, make, rollout  # the Taxi test's expert demonstrations
 
@@ -134,8 +174,8 @@ def test_a_shard_no_worker_can_read_names_the_map(client, nav, tmp_path):
     with pytest.raises(d.RoundError, match=r"map3\.npy") as e:
         mmp.train(str(tmp_path / "manifest.json"), lam=LAM, iterations=3, client=client,
                   checkpoint=ck)
-    assert "parts 2..4" in str(e.value) and "any of the 2 workers" in str(e.value)
-    assert e.value.shard.startswith("shard 1 (parts 2..4") and isinstance(e.value.cause, OSError)
+    assert "maps 2..4" in str(e.value) and "any of the 2 workers" in str(e.value)
+    assert e.value.shard.startswith("shard 1 (maps 2..4") and isinstance(e.value.cause, OSError)
     assert e.value.checkpoint == str(ck) and f'resume="{ck}"' in str(e.value)
 
 
@@ -454,7 +494,7 @@ def test_a_task_that_keeps_raising_is_tried_elsewhere_then_named(client, nav):
     """A task that raises (not invalid data) is tried again, on the other worker first, and
     after RETRIES + 1 failures the RoundError names the shard and carries the exception."""
     _, manifest = nav
-    spec = d._Spec(0, 0, 2, 0, manifest)
+    spec = d._Spec(0, "maps", 0, 2, 0, manifest)
     rounds = d._Rounds(client, "retry-test", [spec], dict(FAULT_OPTS), retries=2)
     try:
         rounds._map(d._constants_task)  # built on one worker
@@ -500,7 +540,7 @@ def test_a_shard_that_kills_every_worker_it_runs_on_is_named(three, small):
     cluster, client = three
     datasets, _ = small
     healthy(cluster, client, 3)
-    spec = d._Spec(0, 0, 2, 0, datasets["file"])
+    spec = d._Spec(0, "maps", 0, 2, 0, datasets["file"])
     rounds = d._Rounds(client, "oom-test", [spec], dict(FAULT_OPTS))
     try:
         rounds._map(d._constants_task)
