@@ -50,6 +50,7 @@ pub mod highway;
 pub mod io;
 pub mod learn;
 pub mod mdp;
+pub mod mem;
 pub mod model;
 pub mod names;
 pub mod nav;

@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Bottom to top; a package may use packages of strictly lower layers only.
 const LAYERS: &[&[&str]] = &[
-    &["names", "resources", "rng", "render"],
+    &["names", "resources", "rng", "render", "mem"],
     &["mdp"],
     &["plan"],
     &["learn"],

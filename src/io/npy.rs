@@ -173,7 +173,8 @@ pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
     })?;
     // SAFETY: the map is read once, here, and dropped before returning; a file truncated
     // meanwhile by another process could fault the read, as with any memory map.
-    match unsafe { memmap2::Mmap::map(&file) } {
+    // (populated: the pages are mapped in one call rather than one fault at a time)
+    match unsafe { memmap2::MmapOptions::new().populate().map(&file) } {
         Ok(map) => parse_f32(&map, path, ndim),
         // empty files and special files cannot be mapped: read them
         Err(_) => parse_f32(&read_bytes(path)?, path, ndim),
@@ -243,7 +244,9 @@ fn parse_floats<T: Float>(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyA
                 .ok_or_else(|| {
                     IoError::invalid(path, "(npy data)", "truncated data: shorter than the shape")
                 })?;
-            body.chunks_exact(width).map(T::of_le).collect()
+            let mut data = crate::mem::vec_with_huge_pages(n);
+            data.extend(body.chunks_exact(width).map(T::of_le));
+            data
         }
         // the file's own width: read in bulk
         "<f4" | ">f4" if width == 4 => npy.into_vec::<T>().map_err(read_err)?,

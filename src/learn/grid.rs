@@ -170,7 +170,7 @@ impl GridMap {
     /// Writes the cost map `b + w·φ(x)` (θ = (b, w)) into `out`, +∞ on blocked cells.
     pub fn cost_map_into(&self, theta: &[f64], out: &mut Vec<f64>) {
         out.clear();
-        out.reserve(self.rows * self.cols);
+        crate::mem::reserve_huge(out, self.rows * self.cols);
         let b = theta[0];
         let w = &theta[1..];
         for (x, phi) in self.features.chunks_exact(self.dim).enumerate() {

@@ -342,7 +342,7 @@ impl<'g> GraphPlanner<'g> {
             return self.check(costs, nodes);
         }
         rows.clear();
-        rows.reserve(costs.len());
+        crate::mem::reserve_huge(rows, costs.len());
         let (mut floor, mut ceiling, mut bad) = (f64::INFINITY, 0.0f64, false);
         for &e in &g.out {
             let c = costs[e as usize];

@@ -49,6 +49,7 @@ pub(super) fn one_to_all(
     let n = offsets.len() - 1;
     debug_assert_eq!(ends.len(), costs.len());
     dist.clear();
+    crate::mem::reserve_huge(dist, n);
     dist.resize(n, f64::INFINITY);
     let size = span.max(1).next_power_of_two();
     if ring.len() != size {

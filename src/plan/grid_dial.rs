@@ -126,7 +126,7 @@ impl Dial {
         let n = (rows + 2) * w;
         self.cols = cols;
         self.cells.clear();
-        self.cells.reserve_exact(n);
+        crate::mem::reserve_huge(&mut self.cells, n);
         self.cells.extend(std::iter::repeat_n(BORDER, w + 1));
         for (r, row) in cost.chunks_exact(cols).enumerate() {
             self.cells.extend(row.iter().map(|&c| Cell { d: INF, c }));
