@@ -385,3 +385,81 @@ fn bad_input_is_refused_by_name() {
         .to_string()
         .contains("edges[0]: node 3"));
 }
+
+#[test]
+fn routes_to_one_goal_share_a_backward_search_and_stay_optimal() {
+    use mmp::plan::GraphGoalPaths;
+    let mut rng = Rng(29);
+    let mut ws = GraphSearch::default();
+    let (mut shared, mut refused) = (0, 0);
+    for _ in 0..300 {
+        let (n, edges, costs) = random_graph(&mut rng);
+        let g = Graph::new(n, &edges).unwrap();
+        let planner = GraphPlanner::new(&g);
+        let goal = rng.below(n);
+        // distances to the goal: Bellman–Ford on the reversed edges
+        let reversed: Vec<(usize, usize)> = edges.iter().map(|&(u, v)| (v, u)).collect();
+        let want = bellman_ford(n, &reversed, &costs, goal);
+        let to_go = planner.distances_to(&costs, goal, &mut ws).unwrap();
+        for v in 0..n {
+            assert!(
+                to_go[v] == want[v] || (to_go[v] - want[v]).abs() <= 1e-12 * want[v],
+                "node {v}: {} vs {}",
+                to_go[v],
+                want[v]
+            );
+        }
+        let mut paths = GraphGoalPaths::new(&planner, &costs, goal).unwrap();
+        for _ in 0..4 {
+            let start = rng.below(n);
+            match paths.path_from(start, &mut ws) {
+                Ok(p) => {
+                    assert_eq!(p.nodes.first(), Some(&start));
+                    assert_eq!(p.nodes.last(), Some(&goal));
+                    for (k, &e) in p.edges.iter().enumerate() {
+                        assert_eq!(edges[e], (p.nodes[k], p.nodes[k + 1]));
+                    }
+                    let sum: f64 = p.edges.iter().map(|&e| costs[e]).sum();
+                    assert_eq!(p.cost, sum);
+                    assert!(
+                        (p.cost - want[start]).abs() <= 1e-12 * want[start].max(1e-300),
+                        "{} vs {}",
+                        p.cost,
+                        want[start]
+                    );
+                }
+                Err(PlanError::NoRoute { from, to }) => {
+                    assert_eq!((from, to), (start, goal));
+                    assert!(want[start].is_infinite());
+                    refused += 1;
+                }
+                Err(e) => panic!("{e}"),
+            }
+        }
+        shared += paths.shares_a_search() as usize;
+        // a start out of range is named, before or after the field exists
+        assert_eq!(
+            paths.path_from(n, &mut ws).unwrap_err(),
+            PlanError::NodeOutOfRange {
+                node: n,
+                n_nodes: n
+            }
+        );
+    }
+    assert_eq!(
+        shared, 300,
+        "from the second query on, the backward search is shared"
+    );
+    assert!(refused > 0, "some starts cannot reach their goal");
+    // the goal and the costs are checked before any search
+    let g = Graph::new(2, &[(0, 1)]).unwrap();
+    let planner = GraphPlanner::new(&g);
+    assert!(matches!(
+        GraphGoalPaths::new(&planner, &[1.0], 2),
+        Err(PlanError::NodeOutOfRange { node: 2, .. })
+    ));
+    assert!(matches!(
+        GraphGoalPaths::new(&planner, &[0.0], 1),
+        Err(PlanError::NonPositiveEdgeCost { edge: 0, .. })
+    ));
+}

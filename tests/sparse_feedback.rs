@@ -944,3 +944,57 @@ fn evaluation_of_paths_sharing_a_goal_equals_one_search_per_path() {
         }
     }
 }
+
+/// DAgger's labels on a road network toward one goal (one shared backward search from the
+/// second label on): each starts where asked, ends at the goal, follows edges, costs the
+/// optimum under the true cost (an independent one-to-one search), and places on an
+/// earlier label are not asked again.
+#[test]
+fn graph_expert_labels_toward_one_goal_are_optimal_and_skip_known_nodes() {
+    use mmp::nav::interactive::{GraphTerrain, Terrain};
+    use mmp::plan::{GraphPlanner, GraphSearch};
+    let (train, _) = mmp::roads::RoadSynth {
+        nodes: 400,
+        routes: 1,
+        test_routes: 1,
+        seed: 6,
+    }
+    .generate()
+    .unwrap();
+    let rec = &train.graphs[0];
+    let truth = rec.true_cost.clone().unwrap();
+    let graph = rec.map.graph();
+    let terrain = GraphTerrain::new(&train).unwrap();
+    let goal = 17;
+    let mut rng = Rng(8);
+    let mut starts: Vec<usize> = (0..30).map(|_| rng.below(graph.n_nodes())).collect();
+    starts.push(goal);
+    let mut ws = GraphSearch::default();
+    let labels = terrain.expert_labels(0, &starts, goal, &mut ws).unwrap();
+    let planner = GraphPlanner::new(graph);
+    let mut known = std::collections::HashSet::new();
+    let mut asked = starts.iter().filter(|&&s| s != goal);
+    for label in &labels {
+        let nodes = terrain.places(0, label);
+        let start = *asked
+            .find(|s| !known.contains(*s))
+            .expect("a start per label");
+        assert_eq!(nodes[0], start);
+        assert_eq!(*nodes.last().unwrap(), goal);
+        for (i, &e) in label.iter().enumerate() {
+            assert_eq!(graph.edge(e), (nodes[i], nodes[i + 1]));
+        }
+        let cost = terrain.true_cost(0, label);
+        let best = planner
+            .shortest_path(&truth, start, goal, &mut GraphSearch::default())
+            .unwrap()
+            .cost;
+        assert!(
+            (cost - best).abs() <= 1e-9 * best,
+            "{start}: {cost} vs {best}"
+        );
+        known.extend(nodes);
+    }
+    assert!(asked.all(|s| known.contains(s)), "a start left unlabelled");
+    assert!(labels.len() >= 3, "the shared search was not exercised");
+}

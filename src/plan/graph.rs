@@ -544,6 +544,27 @@ impl<'g> GraphPlanner<'g> {
         Ok((0..self.graph.n_nodes()).map(|v| ws.dist(v)).collect())
     }
 
+    /// The cheapest cost from every node to `goal` (+∞ where no route leads), all-to-one:
+    /// the one-to-all search of [`GraphPlanner::distances`] over the incoming edges.
+    /// Errors as [`GraphPlanner::distances`]'s.
+    pub fn distances_to(
+        &self,
+        costs: &[f64],
+        goal: usize,
+        ws: &mut GraphSearch,
+    ) -> Result<Vec<f64>, PlanError> {
+        let range = self.check(costs, &[goal])?;
+        let g = self.graph;
+        let mut rows = std::mem::take(&mut ws.row_cost);
+        rows.clear();
+        crate::mem::reserve_huge(&mut rows, costs.len());
+        rows.extend(g.in_edges.iter().map(|&e| costs[e as usize]));
+        let to_go =
+            super::graph_landmarks::settle_all(&g.in_offsets, &rows, &g.in_tails, goal, range);
+        ws.row_cost = rows;
+        Ok(to_go)
+    }
+
     /// Dijkstra from `start` (to `goal` when given). When the finite costs lie within a
     /// factor 65 536 of each other the queue is Dial's bucket ring with keys d / (0.999 ·
     /// the cheapest edge): two labels of one bucket differ by less than any edge, so neither

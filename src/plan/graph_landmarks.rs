@@ -30,7 +30,7 @@ pub struct Landmarks {
 }
 
 /// One-to-all Dijkstra over compressed rows (`offsets`, per-row `costs` and `ends`).
-fn settle_all(
+pub(super) fn settle_all(
     offsets: &[u32],
     costs: &[f64],
     ends: &[u32],

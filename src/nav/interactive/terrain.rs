@@ -393,6 +393,27 @@ impl Terrain for GraphTerrain<'_> {
         let p = self.route(k, self.truth(k), (from, to), ws)?;
         Ok((p.edges, p.cost))
     }
+    /// Labels toward one goal share one backward search from the second on
+    /// ([`crate::plan::GraphGoalPaths`]).
+    fn expert_labels(
+        &self,
+        k: usize,
+        starts: &[usize],
+        to: usize,
+        ws: &mut GraphSearch,
+    ) -> Result<Vec<Self::Path>, InteractiveError> {
+        let planner = GraphPlanner::new(self.map(k).graph());
+        let plan_error = |source| InteractiveError::Plan {
+            list: "graphs",
+            map: k,
+            source,
+        };
+        let mut paths =
+            crate::plan::GraphGoalPaths::new(&planner, self.truth(k), to).map_err(plan_error)?;
+        labels_along(self, k, starts, to, |from| {
+            Ok(paths.path_from(from, ws).map_err(plan_error)?.edges)
+        })
+    }
     fn true_cost(&self, k: usize, path: &Self::Path) -> f64 {
         let truth = self.truth(k);
         path.iter().map(|&e| truth[e]).sum()
