@@ -6,6 +6,7 @@
 //! are allowed: a route is reported by its edges as well as its nodes. No I/O, no panic on
 //! user data.
 
+use super::graph_dial::dial_ring;
 use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
 use super::PlanError;
 use thiserror::Error;
@@ -271,19 +272,6 @@ impl GraphSearch {
     pub(super) fn parent(&self, v: usize) -> usize {
         self.labels[v].parent as usize
     }
-}
-
-/// Dial's bucket ring for finite edge costs in `[floor, ceiling]`: (buckets, bucket width
-/// 0.999·floor) when the ring needs at most 2¹⁶ buckets — two labels of one bucket then
-/// differ by less than any edge, so neither can improve the other — else `None` (the radix
-/// heap).
-pub(super) fn dial_ring(floor: f64, ceiling: f64) -> Option<(usize, f64)> {
-    if !floor.is_finite() {
-        return None;
-    }
-    let width = 0.999 * floor;
-    let span = (ceiling / width).ceil() + 2.0;
-    (span <= (1 << 16) as f64).then_some((span as usize, width))
 }
 
 /// Dijkstra and A* on a [`Graph`] under per-edge costs.
@@ -559,8 +547,7 @@ impl<'g> GraphPlanner<'g> {
         rows.clear();
         crate::mem::reserve_huge(&mut rows, costs.len());
         rows.extend(g.in_edges.iter().map(|&e| costs[e as usize]));
-        let to_go =
-            super::graph_landmarks::settle_all(&g.in_offsets, &rows, &g.in_tails, goal, range);
+        let to_go = super::graph_dial::settle_all(&g.in_offsets, &rows, &g.in_tails, goal, range);
         ws.row_cost = rows;
         Ok(to_go)
     }

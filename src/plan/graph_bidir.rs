@@ -16,7 +16,8 @@
 //! otherwise its cost is ≥ d(start, v) + d(v, goal) ≥ the two queues' minima ≥ μ. The goal
 //! absorbs: the forward search does not leave it.
 
-use super::graph::{dial_ring, Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
+use super::graph::{Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
+use super::graph_dial::dial_ring;
 use super::radix_heap::MonotoneQueue;
 use super::PlanError;
 

@@ -1,7 +1,7 @@
 //! One-to-all Dijkstra over compressed rows on Dial's buckets: what
 //! [`super::GraphPlanner::distances`] and the landmarks of A* ([`super::Landmarks`]) run
 //! when the costs' range keeps the bucket ring short (finite costs within a factor 2¹⁶ of
-//! each other, [`super::graph::dial_ring`]).
+//! each other, [`dial_ring`]).
 //!
 //! Keys are distances in units of q = 0.999·(cheapest edge): every edge costs ≥ 1.001 q, so
 //! an edge out of a node in bucket k lands in bucket k + 1 or later. Hence the bucket being
@@ -19,6 +19,81 @@
 //! Distances equal the generic search's bit for bit: each is the minimum over its settled
 //! in-neighbours u of fl(d_u + c(u → v)), whatever the order they settle in.
 
+use super::radix_heap::{MonotoneQueue, RadixHeap};
+
+/// Dial's bucket ring for finite edge costs in `[floor, ceiling]`: (buckets, bucket width
+/// 0.999·floor) when the ring needs at most 2¹⁶ buckets — two labels of one bucket then
+/// differ by less than any edge, so neither can improve the other — else `None` (the radix
+/// heap).
+pub(super) fn dial_ring(floor: f64, ceiling: f64) -> Option<(usize, f64)> {
+    if !floor.is_finite() {
+        return None;
+    }
+    let width = 0.999 * floor;
+    let span = (ceiling / width).ceil() + 2.0;
+    (span <= (1 << 16) as f64).then_some((span as usize, width))
+}
+
+/// One-to-all Dijkstra over compressed rows (`offsets`, per-row `costs` and `ends`).
+pub(super) fn settle_all(
+    offsets: &[u32],
+    costs: &[f64],
+    ends: &[u32],
+    source: usize,
+    (floor, ceiling): (f64, f64),
+) -> Vec<f64> {
+    let n = offsets.len() - 1;
+    let mut dist = vec![f64::INFINITY; n];
+    let mut settled = vec![false; n];
+    dist[source] = 0.0;
+    let mut run = |q: &mut dyn MonotoneQueueDyn, key: &dyn Fn(f64) -> u64| {
+        q.push_dyn(key(0.0), source as u32);
+        while let Some((_, u)) = q.pop_dyn() {
+            let u = u as usize;
+            if settled[u] {
+                continue;
+            }
+            settled[u] = true;
+            let du = dist[u];
+            for i in offsets[u] as usize..offsets[u + 1] as usize {
+                let v = ends[i] as usize;
+                let dv = du + costs[i];
+                if dv < dist[v] && !settled[v] {
+                    dist[v] = dv;
+                    q.push_dyn(key(dv), v as u32);
+                }
+            }
+        }
+    };
+    if let Some(ring) = dial_ring(floor, ceiling) {
+        let rows = Rows {
+            offsets,
+            ends,
+            costs,
+        };
+        one_to_all(rows, source, ring, &mut dist, &mut Vec::new());
+    } else {
+        run(&mut RadixHeap::default(), &|d: f64| d.to_bits());
+    }
+    dist
+}
+
+/// [`MonotoneQueue`] behind a `dyn` (one-to-all searches are few; the queue's type need not
+/// be monomorphised into them).
+trait MonotoneQueueDyn {
+    fn push_dyn(&mut self, key: u64, value: u32);
+    fn pop_dyn(&mut self) -> Option<(u64, u32)>;
+}
+
+impl<Q: MonotoneQueue> MonotoneQueueDyn for Q {
+    fn push_dyn(&mut self, key: u64, value: u32) {
+        self.push(key, value)
+    }
+    fn pop_dyn(&mut self) -> Option<(u64, u32)> {
+        self.pop()
+    }
+}
+
 /// How many bucket entries ahead the search prefetches a node's distance and row bounds.
 const PREFETCH_AHEAD: usize = 4;
 
@@ -33,7 +108,7 @@ pub(super) struct Rows<'a> {
 
 /// The distances from `source` to every node (+∞ where no route leads) into `dist`
 /// (resized to the node count), on a ring of at least `span` buckets of `width` (from
-/// [`super::graph::dial_ring`]; `ring` is reused between searches).
+/// [`dial_ring`]; `ring` is reused between searches).
 pub(super) fn one_to_all(
     rows: Rows<'_>,
     source: usize,

@@ -14,9 +14,9 @@
 
 #![allow(clippy::needless_range_loop)] // row-indexed relaxations read clearer with indices
 
-use super::graph::{dial_ring, Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
+use super::graph::{Graph, GraphPath, GraphPlanner, GraphSearch, Label, NONE};
 use super::graph_bidir::RowCosts;
-use super::radix_heap::{MonotoneQueue, RadixHeap};
+use super::graph_dial::settle_all;
 use super::PlanError;
 
 /// Distances from and to `count` landmark nodes under one set of edge costs, node-major
@@ -27,66 +27,6 @@ pub struct Landmarks {
     nodes: Vec<usize>,
     from: Vec<f64>,
     to: Vec<f64>,
-}
-
-/// One-to-all Dijkstra over compressed rows (`offsets`, per-row `costs` and `ends`).
-pub(super) fn settle_all(
-    offsets: &[u32],
-    costs: &[f64],
-    ends: &[u32],
-    source: usize,
-    (floor, ceiling): (f64, f64),
-) -> Vec<f64> {
-    let n = offsets.len() - 1;
-    let mut dist = vec![f64::INFINITY; n];
-    let mut settled = vec![false; n];
-    dist[source] = 0.0;
-    let mut run = |q: &mut dyn MonotoneQueueDyn, key: &dyn Fn(f64) -> u64| {
-        q.push_dyn(key(0.0), source as u32);
-        while let Some((_, u)) = q.pop_dyn() {
-            let u = u as usize;
-            if settled[u] {
-                continue;
-            }
-            settled[u] = true;
-            let du = dist[u];
-            for i in offsets[u] as usize..offsets[u + 1] as usize {
-                let v = ends[i] as usize;
-                let dv = du + costs[i];
-                if dv < dist[v] && !settled[v] {
-                    dist[v] = dv;
-                    q.push_dyn(key(dv), v as u32);
-                }
-            }
-        }
-    };
-    if let Some(ring) = dial_ring(floor, ceiling) {
-        let rows = super::graph_dial::Rows {
-            offsets,
-            ends,
-            costs,
-        };
-        super::graph_dial::one_to_all(rows, source, ring, &mut dist, &mut Vec::new());
-    } else {
-        run(&mut RadixHeap::default(), &|d: f64| d.to_bits());
-    }
-    dist
-}
-
-/// [`MonotoneQueue`] behind a `dyn` (one-to-all searches are few; the queue's type need not
-/// be monomorphised into them).
-trait MonotoneQueueDyn {
-    fn push_dyn(&mut self, key: u64, value: u32);
-    fn pop_dyn(&mut self) -> Option<(u64, u32)>;
-}
-
-impl<Q: MonotoneQueue> MonotoneQueueDyn for Q {
-    fn push_dyn(&mut self, key: u64, value: u32) {
-        self.push(key, value)
-    }
-    fn pop_dyn(&mut self) -> Option<(u64, u32)> {
-        self.pop()
-    }
 }
 
 impl Landmarks {
