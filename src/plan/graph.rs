@@ -306,15 +306,17 @@ impl<'g> GraphPlanner<'g> {
                 ceiling = ceiling.max(c);
             }
         }
-        for &node in nodes {
-            if node >= g.n_nodes() {
-                return Err(PlanError::NodeOutOfRange {
-                    node,
-                    n_nodes: g.n_nodes(),
-                });
-            }
-        }
+        self.check_nodes(nodes)?;
         Ok((floor, ceiling))
+    }
+
+    /// [`PlanError::NodeOutOfRange`] for the first of `nodes` that is not a node.
+    pub(super) fn check_nodes(&self, nodes: &[usize]) -> Result<(), PlanError> {
+        let n_nodes = self.graph.n_nodes();
+        match nodes.iter().find(|&&node| node >= n_nodes) {
+            Some(&node) => Err(PlanError::NodeOutOfRange { node, n_nodes }),
+            None => Ok(()),
+        }
     }
 
     /// [`GraphPlanner::check`] and the costs laid out in out-row order into `rows`
@@ -344,14 +346,7 @@ impl<'g> GraphPlanner<'g> {
         if bad {
             return self.check(costs, nodes); // names the first bad edge by its id
         }
-        for &node in nodes {
-            if node >= g.n_nodes() {
-                return Err(PlanError::NodeOutOfRange {
-                    node,
-                    n_nodes: g.n_nodes(),
-                });
-            }
-        }
+        self.check_nodes(nodes)?;
         Ok((floor, ceiling))
     }
 

@@ -56,13 +56,7 @@ impl<'g, 'c> GraphGoalPaths<'g, 'c> {
         if self.queries == 1 {
             return self.planner.shortest_path(self.costs, start, self.goal, ws);
         }
-        let n_nodes = self.planner.graph.n_nodes();
-        if start >= n_nodes {
-            return Err(PlanError::NodeOutOfRange {
-                node: start,
-                n_nodes,
-            });
-        }
+        self.planner.check_nodes(&[start])?;
         if self.to_go.is_none() {
             self.to_go = Some(self.planner.distances_to(self.costs, self.goal, ws)?);
         }
