@@ -777,8 +777,8 @@ impl GraphDataset {
     }
 
     /// One example per route, in dataset order, with loss scale ℓ; each has its graph's
-    /// weight. Errors name `graphs[k].routes[p]` (a part of a dataset is named by its graphs' and routes' indices in the whole
-    /// ([`GraphDataset::origin`])).
+    /// weight. Errors name `graphs[k].routes[p]`, in the whole dataset when this is a part
+    /// of one ([`GraphDataset::origin`]).
     pub fn examples(&self, loss_scale: f64) -> Result<Vec<crate::learn::GraphExample>, LearnError> {
         let mut out = Vec::new();
         for (k0, g) in self.graphs.iter().enumerate() {

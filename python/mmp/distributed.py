@@ -4,8 +4,9 @@ Every MMP round needs of the data only the loss-augmented plan of each example a
 current weights. Here the examples are split into *shards* (contiguous maps of a grid
 dataset, examples of a tabular one, or routes of a graph dataset — one large road network
 splits by its routes, each shard holding the graphs of its routes) that live on the
-workers: a worker builds a shard once (reading only its maps from shared storage when the dataset is a file, or from a copy
-the driver sends when it is in memory) and keeps it across rounds. Each round the driver
+workers: a worker builds a shard once (reading only its maps from shared storage when the
+dataset is a file, or from a copy the driver sends when it is in memory) and keeps it
+across rounds. Each round the driver
 sends the weights (a few floats), every shard plans its examples in Rust (GIL released) and
 returns per-example values, losses and feature counts; the driver runs the bundle QP or the
 subgradient step in the library (``train_remote``), reducing in example order. The model is

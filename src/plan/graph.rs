@@ -6,7 +6,7 @@
 //! are allowed: a route is reported by its edges as well as its nodes. No I/O, no panic on
 //! user data.
 
-use super::graph_dial::dial_ring;
+use super::graph_dial::{dial_ring, settle_all, Rows};
 use super::radix_heap::{BucketQueue, MonotoneQueue, RadixHeap};
 use super::PlanError;
 use thiserror::Error;
@@ -181,6 +181,25 @@ impl Graph {
         (self.tails[e] as usize, self.heads[e] as usize)
     }
 
+    /// The out-rows under `costs` laid out in out-row order (`costs[i]` = the cost of edge
+    /// `out[i]`): what a forward one-to-all search reads.
+    pub(super) fn out_rows<'a>(&'a self, costs: &'a [f64]) -> Rows<'a> {
+        Rows {
+            offsets: &self.offsets,
+            ends: &self.out_heads,
+            costs,
+        }
+    }
+
+    /// The in-rows under `costs` laid out in in-row order: what a backward search reads.
+    pub(super) fn in_rows<'a>(&'a self, costs: &'a [f64]) -> Rows<'a> {
+        Rows {
+            offsets: &self.in_offsets,
+            ends: &self.in_tails,
+            costs,
+        }
+    }
+
     /// The out-edges of node `u`, ascending edge ids.
     pub fn out_edges(&self, u: usize) -> &[u32] {
         &self.out[self.offsets[u] as usize..self.offsets[u + 1] as usize]
@@ -319,22 +338,23 @@ impl<'g> GraphPlanner<'g> {
         }
     }
 
-    /// [`GraphPlanner::check`] and the costs laid out in out-row order into `rows`
-    /// (`rows[i]` = the cost of edge `out[i]`), in one pass; the same errors.
+    /// [`GraphPlanner::check`] and the costs laid out in the rows' edge order `order`
+    /// (`rows[i]` = the cost of edge `order[i]`: `out` or `in_edges`) into `rows`, in one
+    /// pass; the same errors.
     fn check_into_rows(
         &self,
         costs: &[f64],
         nodes: &[usize],
+        order: &[u32],
         rows: &mut Vec<f64>,
     ) -> Result<(f64, f64), PlanError> {
-        let g = self.graph;
-        if costs.len() != g.n_edges() {
+        if costs.len() != self.graph.n_edges() {
             return self.check(costs, nodes);
         }
         rows.clear();
         crate::mem::reserve_huge(rows, costs.len());
         let (mut floor, mut ceiling, mut bad) = (f64::INFINITY, 0.0f64, false);
-        for &e in &g.out {
+        for &e in order {
             let c = costs[e as usize];
             bad |= c.is_nan() || c <= 0.0;
             if c < f64::INFINITY {
@@ -488,8 +508,8 @@ impl<'g> GraphPlanner<'g> {
     }
 
     /// The cheapest cost from `start` to every node (+∞ where no route leads), one-to-all
-    /// (Dial's buckets over one distance word per node when the costs' range allows,
-    /// [`super::graph_dial`]; the radix heap otherwise).
+    /// ([`super::graph_dial`]: Dial's buckets over one distance word per node when the
+    /// costs' range allows, the radix heap otherwise).
     pub fn distances(
         &self,
         costs: &[f64],
@@ -497,34 +517,17 @@ impl<'g> GraphPlanner<'g> {
         ws: &mut GraphSearch,
     ) -> Result<Vec<f64>, PlanError> {
         let g = self.graph;
-        let mut row_cost = std::mem::take(&mut ws.row_cost);
-        let checked = if g.edges_in_row_order {
-            self.check(costs, &[start])
-        } else {
-            self.check_into_rows(costs, &[start], &mut row_cost)
-        };
-        let dial = checked.as_ref().ok().and_then(|r| dial_ring(r.0, r.1));
-        let dist = dial.map(|ring| {
-            let rows = super::graph_dial::Rows {
-                offsets: &g.offsets,
-                ends: &g.out_heads,
-                costs: if g.edges_in_row_order {
-                    costs
-                } else {
-                    &row_cost
-                },
-            };
-            let mut dist = Vec::new();
-            super::graph_dial::one_to_all(rows, start, ring, &mut dist, &mut ws.ring);
-            dist
-        });
-        ws.row_cost = row_cost;
-        let range = checked?;
-        if let Some(dist) = dist {
-            return Ok(dist);
+        if g.edges_in_row_order {
+            // costs in edge order are already in row order: no layout pass
+            let range = self.check(costs, &[start])?;
+            return Ok(settle_all(g.out_rows(costs), start, range, &mut ws.ring));
         }
-        self.dijkstra(costs, start, None, range, ws);
-        Ok((0..self.graph.n_nodes()).map(|v| ws.dist(v)).collect())
+        let mut rows = std::mem::take(&mut ws.row_cost);
+        let result = self
+            .check_into_rows(costs, &[start], &g.out, &mut rows)
+            .map(|range| settle_all(g.out_rows(&rows), start, range, &mut ws.ring));
+        ws.row_cost = rows;
+        result
     }
 
     /// The cheapest cost from every node to `goal` (+∞ where no route leads), all-to-one:
@@ -536,15 +539,13 @@ impl<'g> GraphPlanner<'g> {
         goal: usize,
         ws: &mut GraphSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        let range = self.check(costs, &[goal])?;
         let g = self.graph;
         let mut rows = std::mem::take(&mut ws.row_cost);
-        rows.clear();
-        crate::mem::reserve_huge(&mut rows, costs.len());
-        rows.extend(g.in_edges.iter().map(|&e| costs[e as usize]));
-        let to_go = super::graph_dial::settle_all(&g.in_offsets, &rows, &g.in_tails, goal, range);
+        let result = self
+            .check_into_rows(costs, &[goal], &g.in_edges, &mut rows)
+            .map(|range| settle_all(g.in_rows(&rows), goal, range, &mut ws.ring));
         ws.row_cost = rows;
-        Ok(to_go)
+        result
     }
 
     /// Dijkstra from `start` (to `goal` when given). When the finite costs lie within a

@@ -19,7 +19,7 @@
 //! Distances equal the generic search's bit for bit: each is the minimum over its settled
 //! in-neighbours u of fl(d_u + c(u → v)), whatever the order they settle in.
 
-use super::radix_heap::{MonotoneQueue, RadixHeap};
+use super::radix_heap::RadixHeap;
 
 /// Dial's bucket ring for finite edge costs in `[floor, ceiling]`: (buckets, bucket width
 /// 0.999·floor) when the ring needs at most 2¹⁶ buckets — two labels of one bucket then
@@ -34,64 +34,49 @@ pub(super) fn dial_ring(floor: f64, ceiling: f64) -> Option<(usize, f64)> {
     (span <= (1 << 16) as f64).then_some((span as usize, width))
 }
 
-/// One-to-all Dijkstra over compressed rows (`offsets`, per-row `costs` and `ends`).
+/// The distances from `source` to every node over `rows` (+∞ where no route leads), for
+/// finite costs in `[floor, ceiling]`: [`one_to_all`] on Dial's buckets when [`dial_ring`]
+/// allows, else Dijkstra on the radix heap (exact keys: the distances' bit patterns).
+/// `ring` holds the buckets between searches.
 pub(super) fn settle_all(
-    offsets: &[u32],
-    costs: &[f64],
-    ends: &[u32],
+    rows: Rows<'_>,
     source: usize,
     (floor, ceiling): (f64, f64),
+    ring: &mut Vec<Vec<u32>>,
 ) -> Vec<f64> {
+    let mut dist = Vec::new();
+    if let Some(r) = dial_ring(floor, ceiling) {
+        one_to_all(rows, source, r, &mut dist, ring);
+        return dist;
+    }
+    let Rows {
+        offsets,
+        ends,
+        costs,
+    } = rows;
     let n = offsets.len() - 1;
-    let mut dist = vec![f64::INFINITY; n];
+    dist.resize(n, f64::INFINITY);
     let mut settled = vec![false; n];
     dist[source] = 0.0;
-    let mut run = |q: &mut dyn MonotoneQueueDyn, key: &dyn Fn(f64) -> u64| {
-        q.push_dyn(key(0.0), source as u32);
-        while let Some((_, u)) = q.pop_dyn() {
-            let u = u as usize;
-            if settled[u] {
-                continue;
-            }
-            settled[u] = true;
-            let du = dist[u];
-            for i in offsets[u] as usize..offsets[u + 1] as usize {
-                let v = ends[i] as usize;
-                let dv = du + costs[i];
-                if dv < dist[v] && !settled[v] {
-                    dist[v] = dv;
-                    q.push_dyn(key(dv), v as u32);
-                }
+    let mut q = RadixHeap::default();
+    q.push(0.0f64.to_bits(), source as u32);
+    while let Some((_, u)) = q.pop() {
+        let u = u as usize;
+        if settled[u] {
+            continue;
+        }
+        settled[u] = true;
+        let du = dist[u];
+        for i in offsets[u] as usize..offsets[u + 1] as usize {
+            let v = ends[i] as usize;
+            let dv = du + costs[i];
+            if dv < dist[v] && !settled[v] {
+                dist[v] = dv;
+                q.push(dv.to_bits(), v as u32);
             }
         }
-    };
-    if let Some(ring) = dial_ring(floor, ceiling) {
-        let rows = Rows {
-            offsets,
-            ends,
-            costs,
-        };
-        one_to_all(rows, source, ring, &mut dist, &mut Vec::new());
-    } else {
-        run(&mut RadixHeap::default(), &|d: f64| d.to_bits());
     }
     dist
-}
-
-/// [`MonotoneQueue`] behind a `dyn` (one-to-all searches are few; the queue's type need not
-/// be monomorphised into them).
-trait MonotoneQueueDyn {
-    fn push_dyn(&mut self, key: u64, value: u32);
-    fn pop_dyn(&mut self) -> Option<(u64, u32)>;
-}
-
-impl<Q: MonotoneQueue> MonotoneQueueDyn for Q {
-    fn push_dyn(&mut self, key: u64, value: u32) {
-        self.push(key, value)
-    }
-    fn pop_dyn(&mut self) -> Option<(u64, u32)> {
-        self.pop()
-    }
 }
 
 /// How many bucket entries ahead the search prefetches a node's distance and row bounds.

@@ -43,13 +43,10 @@ impl Landmarks {
         let mut from = vec![0.0; n * count];
         let mut to = vec![0.0; n * count];
         // the first landmark: node 0's farthest reachable node
-        let seed = settle_all(
-            &graph.offsets,
-            costs.forward_rows(),
-            &graph.out_heads,
-            0,
-            range,
-        );
+        let mut ring = Vec::new();
+        let forward = graph.out_rows(costs.forward_rows());
+        let backward = graph.in_rows(costs.backward_rows());
+        let seed = settle_all(forward, 0, range, &mut ring);
         let farthest = |d: &dyn Fn(usize) -> f64| {
             (0..n)
                 .filter(|&v| d(v).is_finite())
@@ -61,25 +58,13 @@ impl Landmarks {
         let mut nearest = vec![f64::INFINITY; n];
         for i in 0..count {
             nodes.push(next);
-            let out = settle_all(
-                &graph.offsets,
-                costs.forward_rows(),
-                &graph.out_heads,
-                next,
-                range,
-            );
+            let out = settle_all(forward, next, range, &mut ring);
             for (v, &d) in out.iter().enumerate() {
                 from[v * count + i] = d;
                 nearest[v] = nearest[v].min(d);
             }
             drop(out);
-            let back = settle_all(
-                &graph.in_offsets,
-                costs.backward_rows(),
-                &graph.in_tails,
-                next,
-                range,
-            );
+            let back = settle_all(backward, next, range, &mut ring);
             for (v, &d) in back.iter().enumerate() {
                 to[v * count + i] = d;
             }
