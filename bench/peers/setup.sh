@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Creates bench/peers/.venv with the Python peers' packages (NumPy, SciPy, CVXPY, Clarabel,
 # edsger and pandas for its input, mdpsolver).
+# and mmp's Python package (for the side-by-side graph harness `graph_roads.py`, which
+# times `mmp.Graph.distances` in the same loop as the peers; needs the Rust toolchain).
 # Optional: mmp itself never needs Python.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -13,4 +15,5 @@ if ! .venv/bin/python -c "import numpy as np, pandas as pd; from edsger.path imp
   echo "edsger's wheel does not run here: building it from source"
   .venv/bin/pip install --quiet --no-binary edsger --force-reinstall --no-deps edsger
 fi
+.venv/bin/pip install --quiet ../../python
 .venv/bin/python -c "import numpy, scipy, cvxpy, clarabel, edsger, mdpsolver; from importlib.metadata import version as v; print('peers ready:', ', '.join(f'{p} {v(p)}' for p in ['numpy', 'scipy', 'cvxpy', 'clarabel', 'edsger', 'mdpsolver']))"

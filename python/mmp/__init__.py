@@ -41,6 +41,7 @@ __all__ = [
     "train",
     "plan",
     "shortest_route",
+    "Graph",
     "solve",
     "generate_nav",
     "generate_graph",
@@ -842,7 +843,8 @@ def shortest_route(
     """The cheapest route on a directed graph (``edges``: ``(E, 2)`` from-node, to-node ids;
     ``costs``: ``(E,)``, > 0, +inf impassable; ``n_nodes`` default the largest id + 1) from
     node ``start`` to node ``goal`` by Dijkstra: ``(nodes, edges, cost)``, the route's
-    nodes and edge indices as int64 arrays. No route raises ``ValueError``."""
+    nodes and edge indices as int64 arrays. No route raises ``ValueError``. For many
+    searches on one graph, build a :class:`Graph` once."""
     return _mmp.shortest_route(
         _c.array(edges, "edges", "int64", (2,), "(E, 2) node ids"),
         _c.array(costs, "costs", "float64", (1,), "(E,) costs"),
@@ -850,6 +852,62 @@ def shortest_route(
         _c.integer(goal, "goal"),
         _c.integer(n_nodes, "n_nodes", allow_none=True),
     )
+
+
+class Graph:
+    """A directed graph built once for many searches, as SciPy's prebuilt ``csgraph``:
+    ``edges`` an ``(E, 2)`` array of from-node, to-node ids (parallel edges and self-loops
+    allowed), ``n_nodes`` default the largest id + 1. Every search takes the ``(E,)`` edge
+    ``costs`` of its call (> 0; +inf for an edge that may not be used) in the order of
+    ``edges``, checks them (a cost ≤ 0 or NaN raises ``ValueError`` naming the edge) and
+    is exact (Dijkstra; Dial's buckets when the finite costs lie within a factor 65 536).
+
+    >>> import mmp, numpy as np
+    >>> g = mmp.Graph([[0, 1], [1, 2], [0, 2]])
+    >>> g.distances([1.0, 1.0, 3.0], 0).tolist()
+    [0.0, 1.0, 2.0]
+    >>> g.shortest_route([1.0, 1.0, 3.0], 0, 2)[0].tolist()
+    [0, 1, 2]
+    """
+
+    def __init__(self, edges: Any, n_nodes: Optional[int] = None) -> None:
+        self._inner = _mmp.Graph(
+            _c.array(edges, "edges", "int64", (2,), "(E, 2) node ids"),
+            _c.integer(n_nodes, "n_nodes", allow_none=True),
+        )
+
+    @property
+    def n_nodes(self) -> int:
+        """Nodes."""
+        return self._inner.n_nodes
+
+    @property
+    def n_edges(self) -> int:
+        """Edges."""
+        return self._inner.n_edges
+
+    def _costs(self, costs: Any) -> np.ndarray:
+        return _c.array(costs, "costs", "float64", (1,), "(E,) edge costs")
+
+    def distances(self, costs: Any, source: int) -> np.ndarray:
+        """The cheapest cost from node ``source`` to every node (float64, +inf where no
+        route leads): one-to-all Dijkstra."""
+        return self._inner.distances(self._costs(costs), _c.integer(source, "source"))
+
+    def distances_to(self, costs: Any, target: int) -> np.ndarray:
+        """The cheapest cost from every node to node ``target`` (float64, +inf where no
+        route leads): all-to-one, the search over the incoming edges."""
+        return self._inner.distances_to(self._costs(costs), _c.integer(target, "target"))
+
+    def shortest_route(self, costs: Any, start: int, goal: int) -> Tuple[np.ndarray, np.ndarray, float]:
+        """The cheapest route from ``start`` to ``goal``: ``(nodes, edges, cost)``, its nodes
+        and edge indices as int64 arrays. No route raises ``ValueError``."""
+        return self._inner.shortest_route(
+            self._costs(costs), _c.integer(start, "start"), _c.integer(goal, "goal")
+        )
+
+    def __repr__(self) -> str:
+        return f"mmp.Graph({self.n_nodes} nodes, {self.n_edges} edges)"
 
 
 def plan(

@@ -28,6 +28,7 @@ fn _mmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate_nav, m)?)?;
     m.add_function(wrap_pyfunction!(generate_graph, m)?)?;
     m.add_function(wrap_pyfunction!(shortest_route, m)?)?;
+    m.add_class::<planning::PyGraph>()?;
     m.add_class::<PyConfig>()?;
     m.add_class::<distributed::PyHeader>()?;
     m.add_class::<distributed::PyShard>()?;

@@ -53,19 +53,12 @@ pub(crate) fn plan<'py>(
     Ok((cells_array(py, &path.cells), path.cost))
 }
 
-/// The cheapest route on a directed graph of `n_nodes` nodes (default: the largest id + 1)
-/// with (E, 2) `edges` and their `costs` (> 0, +inf impassable), from node `start` to node
-/// `goal`: (nodes, edges, cost), Dijkstra.
-#[pyfunction]
-#[pyo3(signature = (edges, costs, start, goal, n_nodes=None))]
-pub(crate) fn shortest_route<'py>(
-    py: Python<'py>,
-    edges: PyReadonlyArray2<'py, i64>,
-    costs: PyReadonlyArray1<'py, f64>,
-    start: usize,
-    goal: usize,
+/// A directed graph from `(E, 2)` int64 `edges` (from-node, to-node) on `n_nodes` nodes
+/// (default: the largest id + 1), its compressed rows built once.
+fn graph_from_edges(
+    edges: &PyReadonlyArray2<'_, i64>,
     n_nodes: Option<usize>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, f64)> {
+) -> PyResult<mmp::plan::Graph> {
     let e = edges.as_array();
     if e.ncols() != 2 {
         return Err(value_error(format!(
@@ -84,19 +77,129 @@ pub(crate) fn shortest_route<'py>(
         pairs.push((r[0] as usize, r[1] as usize));
     }
     let n = n_nodes.unwrap_or_else(|| pairs.iter().map(|&(u, v)| u.max(v) + 1).max().unwrap_or(0));
-    let graph = mmp::plan::Graph::new(n, &pairs).map_err(|e| value_error(format!("edges: {e}")))?;
-    let costs = costs.as_array().to_vec();
-    let route = py
-        .detach(|| {
-            mmp::plan::GraphPlanner::new(&graph).shortest_path(
-                &costs,
-                start,
-                goal,
-                &mut mmp::plan::GraphSearch::default(),
-            )
+    mmp::plan::Graph::new(n, &pairs).map_err(|e| value_error(format!("edges: {e}")))
+}
+
+/// The cheapest route on a directed graph of `n_nodes` nodes (default: the largest id + 1)
+/// with (E, 2) `edges` and their `costs` (> 0, +inf impassable), from node `start` to node
+/// `goal`: (nodes, edges, cost), Dijkstra.
+#[pyfunction]
+#[pyo3(signature = (edges, costs, start, goal, n_nodes=None))]
+pub(crate) fn shortest_route<'py>(
+    py: Python<'py>,
+    edges: PyReadonlyArray2<'py, i64>,
+    costs: PyReadonlyArray1<'py, f64>,
+    start: usize,
+    goal: usize,
+    n_nodes: Option<usize>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, f64)> {
+    let graph = graph_from_edges(&edges, n_nodes)?;
+    PyGraph::from(graph).shortest_route(py, costs, start, goal)
+}
+
+/// A directed graph built once for many searches (`mmp.Graph`): one-to-all and all-to-one
+/// distances and routes under costs given per call, with the search's buffers kept
+/// between calls.
+#[pyclass(name = "Graph", module = "mmp._mmp", frozen)]
+pub(crate) struct PyGraph {
+    graph: mmp::plan::Graph,
+    search: std::sync::Mutex<mmp::plan::GraphSearch>,
+}
+
+impl From<mmp::plan::Graph> for PyGraph {
+    fn from(graph: mmp::plan::Graph) -> Self {
+        PyGraph {
+            search: std::sync::Mutex::new(mmp::plan::GraphSearch::default()),
+            graph,
+        }
+    }
+}
+
+impl PyGraph {
+    /// Runs `f` on the graph with the kept search buffers (fresh ones while another thread
+    /// holds them), without the GIL.
+    fn search<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(
+                mmp::plan::GraphPlanner<'_>,
+                &mut mmp::plan::GraphSearch,
+            ) -> Result<T, mmp::plan::PlanError>
+            + Send,
+    ) -> PyResult<T> {
+        py.detach(|| {
+            let planner = mmp::plan::GraphPlanner::new(&self.graph);
+            match self.search.try_lock() {
+                Ok(mut ws) => f(planner, &mut ws),
+                Err(_) => f(planner, &mut mmp::plan::GraphSearch::default()),
+            }
         })
-        .map_err(value_error)?;
-    Ok(route_tuple(py, &route))
+        .map_err(value_error)
+    }
+}
+
+/// The costs as a slice, copied only when the array is not contiguous.
+fn cost_slice<'a>(costs: &'a PyReadonlyArray1<'_, f64>) -> std::borrow::Cow<'a, [f64]> {
+    match costs.as_slice() {
+        Ok(s) => std::borrow::Cow::Borrowed(s),
+        Err(_) => std::borrow::Cow::Owned(costs.as_array().to_vec()),
+    }
+}
+
+#[pymethods]
+impl PyGraph {
+    #[new]
+    #[pyo3(signature = (edges, n_nodes=None))]
+    fn new(edges: PyReadonlyArray2<'_, i64>, n_nodes: Option<usize>) -> PyResult<Self> {
+        graph_from_edges(&edges, n_nodes).map(PyGraph::from)
+    }
+
+    #[getter]
+    fn n_nodes(&self) -> usize {
+        self.graph.n_nodes()
+    }
+
+    #[getter]
+    fn n_edges(&self) -> usize {
+        self.graph.n_edges()
+    }
+
+    /// The cheapest cost from `source` to every node (+inf where no route leads).
+    fn distances<'py>(
+        &self,
+        py: Python<'py>,
+        costs: PyReadonlyArray1<'py, f64>,
+        source: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = cost_slice(&costs);
+        let d = self.search(py, |p, ws| p.distances(&c, source, ws))?;
+        Ok(d.into_pyarray(py).into_any())
+    }
+
+    /// The cheapest cost from every node to `target` (+inf where no route leads).
+    fn distances_to<'py>(
+        &self,
+        py: Python<'py>,
+        costs: PyReadonlyArray1<'py, f64>,
+        target: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = cost_slice(&costs);
+        let d = self.search(py, |p, ws| p.distances_to(&c, target, ws))?;
+        Ok(d.into_pyarray(py).into_any())
+    }
+
+    /// The cheapest route from `start` to `goal`: (nodes, edges, cost).
+    fn shortest_route<'py>(
+        &self,
+        py: Python<'py>,
+        costs: PyReadonlyArray1<'py, f64>,
+        start: usize,
+        goal: usize,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, f64)> {
+        let c = cost_slice(&costs);
+        let route = self.search(py, |p, ws| p.shortest_path(&c, start, goal, ws))?;
+        Ok(route_tuple(py, &route))
+    }
 }
 
 /// A route as Python's `(nodes, edges, cost)`: int64 arrays and a float.

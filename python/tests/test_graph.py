@@ -198,3 +198,69 @@ def test_dagger_and_coactive_on_a_road_network():
                                 ["length_km", "busy"])
     with pytest.raises(ValueError, match=r"graphs\[0\]: no true_cost"):
         mmp.dagger(no_truth, rounds=1)
+
+
+def bellman_ford(n, edges, costs, source):
+    """Distances by relaxing every edge n times (an independent reference)."""
+    d = [float("inf")] * n
+    d[source] = 0.0
+    for _ in range(n):
+        for (u, v), c in zip(edges, costs):
+            if d[u] + c < d[v]:
+                d[v] = d[u] + c
+    return d
+
+
+def test_graph_distances_and_routes_equal_bellman_ford():
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        n = int(rng.integers(2, 30))
+        m = int(rng.integers(1, 4 * n))
+        edges = rng.integers(0, n, size=(m, 2))  # parallel edges and self-loops included
+        costs = rng.uniform(0.1, 10.0, size=m)
+        costs[rng.random(m) < 0.1] = np.inf  # edges that may not be used
+        g = mmp.Graph(edges, n_nodes=n)
+        assert (g.n_nodes, g.n_edges) == (n, m)
+        s = int(rng.integers(0, n))
+        d = g.distances(costs, s)
+        assert d.dtype == np.float64 and d.shape == (n,)
+        np.testing.assert_allclose(d, bellman_ford(n, edges.tolist(), costs, s), rtol=1e-12)
+        # all-to-one = one-to-all on the reversed edges
+        back = g.distances_to(costs, s)
+        np.testing.assert_allclose(back, bellman_ford(n, edges[:, ::-1].tolist(), costs, s), rtol=1e-12)
+        for t in range(n):
+            if np.isfinite(d[t]):
+                nodes, route, cost = g.shortest_route(costs, s, t)
+                assert nodes[0] == s and nodes[-1] == t
+                assert (edges[route, 0] == nodes[:-1]).all() and (edges[route, 1] == nodes[1:]).all()
+                assert cost == pytest.approx(d[t], rel=1e-12)
+                assert costs[route].sum() == pytest.approx(cost, rel=1e-12)
+            else:
+                with pytest.raises(ValueError, match=f"no route from node {s} to node {t}"):
+                    g.shortest_route(costs, s, t)
+    # the module function and the built graph agree
+    edges, feats = ladder()
+    nodes, route, cost = mmp.shortest_route(edges, feats[:, 0], 0, 5)
+    n2, r2, c2 = mmp.Graph(edges).shortest_route(feats[:, 0], 0, 5)
+    assert nodes.tolist() == n2.tolist() and route.tolist() == r2.tolist() and cost == c2
+
+
+def test_graph_errors_name_the_argument_and_value():
+    g = mmp.Graph([[0, 1], [1, 2]])
+    assert repr(g) == "mmp.Graph(3 nodes, 2 edges)"
+    with pytest.raises(ValueError, match="cost of edge 1 is -1"):
+        g.distances([1.0, -1.0], 0)
+    with pytest.raises(ValueError, match="cost of edge 0 is NaN"):
+        g.distances_to([np.nan, 1.0], 2)
+    with pytest.raises(ValueError, match="edge costs: 3 given, the graph has 2 edges"):
+        g.distances([1.0, 1.0, 1.0], 0)
+    with pytest.raises(ValueError, match="node 5 is out of range"):
+        g.distances([1.0, 1.0], 5)
+    with pytest.raises(ValueError, match="source: -1 is out of range"):
+        g.distances([1.0, 1.0], -1)
+    with pytest.raises(TypeError, match="costs: expected numbers"):
+        g.distances(["a", "b"], 0)
+    with pytest.raises(ValueError, match=r"edges\[1\]: node ids must be ≥ 0"):
+        mmp.Graph([[0, 1], [-1, 2]])
+    with pytest.raises(ValueError, match="edges: expected shape"):
+        mmp.Graph([[0, 1, 2]])
