@@ -397,3 +397,65 @@ fn learchs_choice_on_graphs_includes_the_linear_model_alone() {
     };
     assert_eq!(l.trees.len(), s.chosen());
 }
+
+#[test]
+fn learch_on_graphs_plans_under_its_base_cost_from_the_first_round() {
+    // routes optimal under a linear cost: LEARCH boosting on that cost, without a margin,
+    // starts at a zero objective (its first plans cost what the routes cost). Boosting from
+    // c = exp(s) alone instead of base·exp(s) (a defect until 22 December 2026) plans the
+    // first round on uniform costs, whose fewest-edge routes differ.
+    let (data, _) = roads(400, 12, 5);
+    let Dataset::Graph(g) = &data else {
+        unreachable!()
+    };
+    let linear = train(&data, &config("bundle", None), &mut Silent).unwrap();
+    let base = linear.model.theta();
+    let map = g.graphs[0].map.clone();
+    // the base cost as LEARCH evaluates it (features as f32)
+    let costs: Vec<f64> = (0..map.graph().n_edges())
+        .map(|e| {
+            base[0]
+                + base[1..]
+                    .iter()
+                    .zip(map.edge_features(e))
+                    .map(|(w, f)| w * (*f as f32) as f64)
+                    .sum::<f64>()
+        })
+        .collect();
+    let planner = GraphPlanner::new(map.graph());
+    let mut ws = GraphSearch::default();
+    let routes: Vec<Vec<usize>> = g.graphs[0]
+        .routes
+        .iter()
+        .map(|r| {
+            let (s, t) = (map.graph().edge(r[0]).0, map.graph().edge(*r.last().unwrap()).1);
+            planner.shortest_path(&costs, s, t, &mut ws).unwrap().edges
+        })
+        .collect();
+    let total: f64 = routes.iter().flatten().map(|&e| costs[e]).sum();
+    let optimal = GraphDataset::new(
+        g.feature_names.clone(),
+        vec![GraphRecord {
+            map,
+            routes,
+            waypoints: Vec::new(),
+            weight: 1.0,
+            true_cost: None,
+        }],
+    )
+    .unwrap();
+    let examples = optimal.examples(1.0).unwrap();
+    let fit = mmp::learn::learch::LearchParams {
+        iterations: 3,
+        step: 0.02,
+        margin: 0.0,
+        ..Default::default()
+    }
+    .fit_graph_observed(&examples, Some(&base), &mut Silent)
+    .unwrap();
+    assert!(
+        fit.history[0].abs() <= 1e-9 * total,
+        "first round's objective {} (routes cost {total})",
+        fit.history[0]
+    );
+}

@@ -170,7 +170,7 @@ fn learch_without_an_iteration_count_chooses_its_trees_and_step() {
         &data,
         &TrainConfig::from(LearnerParams::Learch(LearchOptions {
             iterations: Some(s.chosen()),
-            step: s.chosen_step(),
+            step: Some(s.chosen_step()),
             ..Default::default()
         })),
         &mut Silent,

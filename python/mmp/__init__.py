@@ -644,8 +644,10 @@ def train(
     5 paths, routes, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
     one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
     cross-validates whatever it costs. ``learch`` without ``iterations`` chooses its number
-    of trees (10–500) and step (η, η/5) by the same cross-validation under the same
-    conditions (``model.report["trees_choice"]``), else fits 500. ``callback(record)`` receives each iteration as a dict
+    of trees (10–500; on graphs 0–200, boosting on the linear model) and step (η, η/5) by
+    the same cross-validation under the same conditions (``model.report["trees_choice"]``),
+    else fits 500 (graphs: 50). ``learch_step`` defaults to 0.5 (graphs 0.02),
+    ``learch_margin`` to 0.5 (graphs 0). ``callback(record)`` receives each iteration as a dict
     (``phase`` ``"iteration"``, ``weights`` and the fields of ``mmp train --log``'s lines:
     iteration, objective, best_objective, lower_bound, gap, mean_loss, step_size,
     subgradient_norm, oracle_calls; a number that is not finite yet, such as the gap before

@@ -37,11 +37,13 @@ pub struct TrainArgs {
     /// LEARCH: regression-tree depth (0: the log-linear variant). [default: 3]
     #[arg(long)]
     pub learch_depth: Option<usize>,
-    /// LEARCH: step η of η_t = η/√t. [default: 0.5]
+    /// LEARCH: step η of η_t = η/√t. [default: 0.5; on graphs 0.02, where the trees
+    /// correct the linear model]
     #[arg(long, allow_negative_numbers = true)]
     pub learch_step: Option<f64>,
-    /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m) (grid data; tabular
-    /// data add the loss to the reward instead). [default: 0.5]
+    /// LEARCH: multiplicative margin α, loss-augmented cost c·(1 − α·m) (grid and graph
+    /// data; tabular data add the loss to the reward instead). [default: 0.5; on graphs 0,
+    /// where the linear model the trees multiply carries the margin]
     #[arg(long, allow_negative_numbers = true)]
     pub learch_margin: Option<f64>,
     /// Regularisation λ of λ/2‖w‖², fixed. Default: bundle, subgradient and qp choose it by

@@ -588,16 +588,18 @@ impl LearchParams {
             })
             .collect();
         for t in 1..=self.iterations {
+            // c(e) = base(e)·exp(s(e)): the model's cost, as `LearchModel::cost` gives it
             let costs: Vec<Vec<f64>> = if self.depth > 0 {
                 log_cost
                     .iter()
-                    .map(|s| s.iter().map(|v| v.exp()).collect())
+                    .zip(&base_cost)
+                    .map(|(s, b)| s.iter().zip(b).map(|(v, b)| b * v.exp()).collect())
                     .collect()
             } else {
                 (0..graphs.len())
                     .map(|k| {
                         (0..graphs[k].graph().n_edges())
-                            .map(|e| model.log_cost(row(k, e)).exp())
+                            .map(|e| base_cost[k][e] * model.log_cost(row(k, e)).exp())
                             .collect()
                     })
                     .collect()

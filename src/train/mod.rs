@@ -52,6 +52,6 @@ pub use learner::{
     FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
     ProjectionOptions, QpOptions, SubgradientOptions,
 };
-pub use trees::{TreesChoice, DEFAULT_LEARCH_TREES};
+pub use trees::{default_trees, TreesChoice, DEFAULT_GRAPH_LEARCH_TREES, DEFAULT_LEARCH_TREES};
 
 pub use crate::data::Dataset;

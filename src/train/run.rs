@@ -198,6 +198,8 @@ fn train_learch(
 ) -> Result<Trained, TrainError> {
     let started = std::time::Instant::now();
     let mut o = o.clone();
+    // the linear learner that made the base, for the trees' choice to refit it per fold
+    let mut base_learner = None;
     if let (Dataset::Graph(_), None) = (dataset, &o.base) {
         // on graphs the trees boost on the default linear model (λ as `train` decides it)
         let linear = TrainConfig {
@@ -211,17 +213,30 @@ fn train_learch(
             &mut crate::select::PollOnly(observer),
         )?;
         o.base = Some(lin.model.theta());
+        base_learner = Some(TrainConfig {
+            learner: crate::train::LearnerParams::Bundle(crate::train::BundleOptions {
+                lambda: Some(lin.model.lambda),
+                ..Default::default()
+            }),
+            ..config.clone()
+        });
     }
     let o = &o;
     let (trees, step, choice) = match o.iterations {
-        Some(n) => (n, o.step, super::TreesChoice::Given),
-        None => {
-            super::trees::choose(dataset, config, o, observer).map_err(|e| locate_in(dataset, e))?
-        }
+        Some(n) => (
+            n,
+            o.step_for(matches!(dataset, Dataset::Graph(_))),
+            super::TreesChoice::Given,
+        ),
+        None => super::trees::choose(dataset, config, o, base_learner.as_ref(), observer)
+            .map_err(|e| match e {
+                TrainError::Learn(e) => locate_in(dataset, e),
+                e => e,
+            })?,
     };
     let mut chosen = o.clone();
     chosen.iterations = Some(trees);
-    chosen.step = step;
+    chosen.step = Some(step);
     let fixed = TrainConfig {
         learner: crate::train::LearnerParams::Learch(chosen),
         ..config.clone()

@@ -17,18 +17,54 @@
 //! fit of t iterations. The folds and the held-out score are those of λ's selection
 //! ([`crate::select`]: 1 − cell overlap on grids, the action loss per step on tabular data);
 //! the lowest mean score wins, ties going to fewer trees.
+//!
+//! On graphs the trees multiply a linear base cost (the default linear learner's model):
+//! the candidates are [`GRAPH_TREE_CANDIDATES`] and "no trees" (the base alone), the step
+//! defaults are smaller ([`crate::train::learner::GRAPH_LEARCH_STEP`]), and when the
+//! pipeline fitted the base, each fold boosts on a base refitted to that fold's training
+//! routes at the λ chosen on all of them (a base that has seen the held-out routes scores
+//! them too well, and the choice then always fell on no trees).
 
-use super::{AutoSkip, Dataset, LearchOptions, TrainConfig, MIN_HELD_OUT_UNITS};
+use super::{AutoSkip, Dataset, LearchOptions, TrainConfig, TrainError, MIN_HELD_OUT_UNITS};
 use crate::learn::learch::{LearchModel, LearchParams};
 use crate::learn::{GridMap, LearnError, Observer, TabularExample};
 use crate::select::{self, HeldOut, PollOnly};
 use std::fmt;
 
-/// The numbers of trees cross-validation chooses from.
+/// The numbers of trees cross-validation chooses from (grid and tabular data).
 pub const TREE_CANDIDATES: [usize; 6] = [10, 25, 50, 100, 200, 500];
 
-/// LEARCH's trees when none are given and the automatic choice does not apply.
+/// The same on graphs, where the trees make small corrections to the linear base (and no
+/// trees, the base alone, is a candidate too): on `mmp gen graph` networks the held-out
+/// routes stop improving by 50 trees at η 0.02 (BENCHMARKS.md, route quality).
+pub const GRAPH_TREE_CANDIDATES: [usize; 5] = [10, 25, 50, 100, 200];
+
+/// LEARCH's trees when none are given and the automatic choice does not apply (grid and
+/// tabular data).
 pub const DEFAULT_LEARCH_TREES: usize = 500;
+
+/// The same on graphs.
+pub const DEFAULT_GRAPH_LEARCH_TREES: usize = 50;
+
+/// LEARCH's trees when none are given and the automatic choice does not apply, on graph
+/// data (`graph`) or the other kinds.
+pub fn default_trees(graph: bool) -> usize {
+    if graph {
+        DEFAULT_GRAPH_LEARCH_TREES
+    } else {
+        DEFAULT_LEARCH_TREES
+    }
+}
+
+/// The numbers of trees cross-validation chooses from on graph data (`graph`) or the
+/// other kinds.
+pub fn tree_candidates(graph: bool) -> &'static [usize] {
+    if graph {
+        &GRAPH_TREE_CANDIDATES
+    } else {
+        &TREE_CANDIDATES
+    }
+}
 
 /// A LEARCH iteration in units of one planning pass (the plans, the cost maps' exponentials,
 /// the new tree at every cell and its fit; measured on 128² nav maps: about 4).
@@ -170,7 +206,8 @@ fn skip(dataset: &Dataset, config: &TrainConfig, o: &LearchOptions) -> Option<Au
 /// largest candidate, each iteration costing [`SECONDS_PER_ITERATION_PER_PLAN`] plans of
 /// (k−1)/k of the data (the per-plan costs of [`super::selection_seconds`]).
 pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
-    let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1] as f64;
+    let candidates = tree_candidates(matches!(dataset, Dataset::Graph(_)));
+    let max = candidates[candidates.len() - 1] as f64;
     let k = FOLDS as f64;
     let pass = super::auto::pass_seconds(dataset, horizon) * (k - 1.0) / k;
     let per_plan = match dataset {
@@ -183,25 +220,34 @@ pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
 /// The number of trees and the step η of a LEARCH run with options `o` whose iteration
 /// count is not given, and where they came from; `observer` may stop the choice (its
 /// `poll` is asked every iteration of every fold).
+///
+/// `base_learner`: how the options' base cost was fitted to the whole dataset (graphs, when
+/// the pipeline fitted it), so that every fold boosts on a base fitted to its own training
+/// routes — a base that has seen the held-out routes would favour "no trees". `None`: the
+/// options' base (or none) in every fold.
 pub(crate) fn choose(
     dataset: &Dataset,
     config: &TrainConfig,
     o: &LearchOptions,
+    base_learner: Option<&TrainConfig>,
     observer: &mut dyn Observer,
-) -> Result<(usize, f64, TreesChoice), LearnError> {
+) -> Result<(usize, f64, TreesChoice), TrainError> {
+    let graph = matches!(dataset, Dataset::Graph(_));
+    let (eta, margin) = (o.step_for(graph), o.margin_for(graph));
     if let Some(why) = skip(dataset, config, o) {
-        return Ok((DEFAULT_LEARCH_TREES, o.step, TreesChoice::Default(why)));
+        return Ok((default_trees(graph), eta, TreesChoice::Default(why)));
     }
-    let max = TREE_CANDIDATES[TREE_CANDIDATES.len() - 1];
+    let listed = tree_candidates(graph);
+    let max = listed[listed.len() - 1];
     // with a base cost (graphs) no trees at all is a candidate too: the base alone, so the
     // choice is never worse than the linear model on held-out routes
     let candidates: Vec<usize> = match o.base {
-        Some(_) => std::iter::once(0).chain(TREE_CANDIDATES).collect(),
-        None => TREE_CANDIDATES.to_vec(),
+        Some(_) => std::iter::once(0).chain(listed.iter().copied()).collect(),
+        None => listed.to_vec(),
     };
     let settings: Vec<(f64, usize)> = STEP_FACTORS
         .iter()
-        .flat_map(|f| candidates.iter().map(move |&t| (o.step * f, t)))
+        .flat_map(|f| candidates.iter().map(move |&t| (eta * f, t)))
         .collect();
     let params = |margin, step| LearchParams {
         iterations: max,
@@ -232,14 +278,21 @@ pub(crate) fn choose(
     for f in 0..folds {
         let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
         let mut scores: Vec<f64> = Vec::with_capacity(settings.len());
+        let fold_base = match (dataset, base_learner) {
+            (Dataset::Graph(g), Some(linear)) => {
+                let data = Dataset::Graph(select::graph_fold(g, &mask).0);
+                Some(super::run::train_from(&data, linear, None, &mut poll)?.model.theta())
+            }
+            _ => o.base.clone(),
+        };
         for factor in STEP_FACTORS {
-            let step = o.step * factor;
+            let step = eta * factor;
             let part: Vec<f64> = match dataset {
                 Dataset::Grid(g) => {
                     let (train, test) = select::grid_fold(g, &mask);
                     let loss = super::model_of::grid_loss(config);
                     let ex = train.examples(loss, config.loss_scale.unwrap_or(1.0))?;
-                    let fit = params(o.margin, step).fit_observed(&ex, &mut poll)?;
+                    let fit = params(margin, step).fit_observed(&ex, &mut poll)?;
                     stopped(&fit.history, max, &mut poll)?;
                     candidates
                         .iter()
@@ -252,9 +305,9 @@ pub(crate) fn choose(
                 Dataset::Graph(g) => {
                     let (train, test) = select::graph_fold(g, &mask);
                     let ex = train.examples(config.loss_scale.unwrap_or(1.0))?;
-                    let fit = params(o.margin, step).fit_graph_observed(
+                    let fit = params(margin, step).fit_graph_observed(
                         &ex,
-                        o.base.as_deref(),
+                        fold_base.as_deref(),
                         &mut poll,
                     )?;
                     stopped(&fit.history, max, &mut poll)?;

@@ -129,8 +129,8 @@ impl FlatOptions {
             LearnerParams::Learch(o) => {
                 *o = LearchOptions {
                     depth: self.learch_depth.unwrap_or(o.depth),
-                    step: self.learch_step.unwrap_or(o.step),
-                    margin: self.learch_margin.unwrap_or(o.margin),
+                    step: self.learch_step.or(o.step),
+                    margin: self.learch_margin.or(o.margin),
                     ..o.clone()
                 }
             }

@@ -23,7 +23,9 @@ pub use report::{Certificate, FitDetail, FitReport};
 
 pub use bundle::BundleOptions;
 pub use flat::FlatOptions;
-pub use learch::LearchOptions;
+pub use learch::{
+    LearchOptions, GRAPH_LEARCH_MARGIN, GRAPH_LEARCH_STEP, LEARCH_MARGIN, LEARCH_STEP,
+};
 pub use maxent::MaxEntOptions;
 pub use projection::ProjectionOptions;
 pub use qp::QpOptions;
