@@ -428,7 +428,10 @@ fn learch_on_graphs_plans_under_its_base_cost_from_the_first_round() {
         .routes
         .iter()
         .map(|r| {
-            let (s, t) = (map.graph().edge(r[0]).0, map.graph().edge(*r.last().unwrap()).1);
+            let (s, t) = (
+                map.graph().edge(r[0]).0,
+                map.graph().edge(*r.last().unwrap()).1,
+            );
             planner.shortest_path(&costs, s, t, &mut ws).unwrap().edges
         })
         .collect();

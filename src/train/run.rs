@@ -228,11 +228,12 @@ fn train_learch(
             o.step_for(matches!(dataset, Dataset::Graph(_))),
             super::TreesChoice::Given,
         ),
-        None => super::trees::choose(dataset, config, o, base_learner.as_ref(), observer)
-            .map_err(|e| match e {
+        None => super::trees::choose(dataset, config, o, base_learner.as_ref(), observer).map_err(
+            |e| match e {
                 TrainError::Learn(e) => locate_in(dataset, e),
                 e => e,
-            })?,
+            },
+        )?,
     };
     let mut chosen = o.clone();
     chosen.iterations = Some(trees);

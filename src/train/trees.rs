@@ -281,7 +281,11 @@ pub(crate) fn choose(
         let fold_base = match (dataset, base_learner) {
             (Dataset::Graph(g), Some(linear)) => {
                 let data = Dataset::Graph(select::graph_fold(g, &mask).0);
-                Some(super::run::train_from(&data, linear, None, &mut poll)?.model.theta())
+                Some(
+                    super::run::train_from(&data, linear, None, &mut poll)?
+                        .model
+                        .theta(),
+                )
             }
             _ => o.base.clone(),
         };

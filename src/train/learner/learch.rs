@@ -79,13 +79,19 @@ impl LearchOptions {
     /// The step η on graph data (`graph`) or the other kinds: the given one or the kind's
     /// default.
     pub fn step_for(&self, graph: bool) -> f64 {
-        self.step
-            .unwrap_or(if graph { GRAPH_LEARCH_STEP } else { LEARCH_STEP })
+        self.step.unwrap_or(if graph {
+            GRAPH_LEARCH_STEP
+        } else {
+            LEARCH_STEP
+        })
     }
     /// The margin α on graph data (`graph`) or grids: the given one or the kind's default.
     pub fn margin_for(&self, graph: bool) -> f64 {
-        self.margin
-            .unwrap_or(if graph { GRAPH_LEARCH_MARGIN } else { LEARCH_MARGIN })
+        self.margin.unwrap_or(if graph {
+            GRAPH_LEARCH_MARGIN
+        } else {
+            LEARCH_MARGIN
+        })
     }
 }
 
