@@ -134,7 +134,12 @@ fn bench_command_prints_a_table_and_writes_results() {
         restarts: 2,
         size: 8,
         features: FeatureKind::Continuous,
-        learners: BenchLearner::ALL.to_vec(),
+        // the command's default learners: all but learch-auto
+        learners: BenchLearner::ALL
+            .iter()
+            .copied()
+            .filter(|&l| l != BenchLearner::LearchAuto)
+            .collect(),
         loss: LossKind::State,
         loss_scale: 1.0,
         lambda: 0.01,

@@ -27,6 +27,8 @@ pub enum BenchCommand {
         features: mmp::objectworld::FeatureKind,
         /// Comma-separated learners: mmp (subgradient, --loss), qp (the same MMP problem solved
         /// exactly by Clarabel), maxent, learch (regression trees, exponentiated costs),
+        /// learch-auto (LEARCH as `mmp train` runs it: trees and step chosen by
+        /// cross-validation; not in the default list, its choice takes 10–20 s per fit),
         /// projection.
         #[arg(
             long,

@@ -289,6 +289,10 @@ pub enum BenchLearner {
     MaxEnt,
     /// LEARCH with regression trees.
     Learch,
+    /// LEARCH as `mmp train --algo learch --horizon 8` runs it: the number of trees and the
+    /// step chosen by cross-validation on held-out demonstrations ([`crate::train::trees`]),
+    /// the benchmark's iteration count unused.
+    LearchAuto,
     /// Abbeel & Ng's projection method (ε = 1e-3, 30 rounds).
     Projection,
 }
@@ -298,6 +302,7 @@ crate::names::named_enum!(BenchLearner, "learner", {
     Qp => "qp",
     MaxEnt => "maxent",
     Learch => "learch",
+    LearchAuto => "learch-auto",
     Projection => "projection",
 });
 
@@ -346,6 +351,7 @@ impl BenchLearner {
                 iterations: Some(iterations),
                 ..Default::default()
             }),
+            BenchLearner::LearchAuto => LearnerParams::Learch(LearchOptions::default()),
             BenchLearner::Projection => LearnerParams::Projection(ProjectionOptions {
                 iterations: 30,
                 tolerance: 1e-3,
@@ -373,6 +379,23 @@ pub fn fit_learner(
         FittedCost::Linear(w) => LearnedReward::Linear(w),
         FittedCost::Learch(m) => LearnedReward::Learch(m),
     })
+}
+
+/// LEARCH through the training pipeline on `world`'s dataset with `demos` (8 steps each),
+/// as `mmp train --algo learch --horizon 8` runs it: trees and step chosen by
+/// cross-validation.
+fn train_default_learch(world: &ObjectWorld, demos: &[Demo]) -> Result<LearnedReward, TrainError> {
+    let data = crate::train::Dataset::Tabular(world.dataset(demos.to_vec()));
+    let config = crate::train::TrainConfig {
+        learner: BenchLearner::LearchAuto.params(0.0, 0),
+        horizon: Some(8),
+        ..Default::default()
+    };
+    let t = crate::train::train(&data, &config, &mut crate::learn::Silent)?;
+    match t.model.cost {
+        crate::model::CostModel::Learch(m) => Ok(LearnedReward::Learch(m)),
+        crate::model::CostModel::Linear { .. } => unreachable!("LEARCH fits a LEARCH model"),
+    }
 }
 
 crate::names::named_enum!(FeatureKind, "feature set", {
@@ -553,7 +576,10 @@ impl BenchConfig {
                 let ex = world.unrolled_example(&demos, self.loss, self.loss_scale, 8);
                 for (li, &learner) in self.learners.iter().enumerate() {
                     let t = std::time::Instant::now();
-                    let fit = fit_learner(learner, &ex, self.lambda, self.iterations)?;
+                    let fit = match learner {
+                        BenchLearner::LearchAuto => train_default_learch(&world, &demos)?,
+                        _ => fit_learner(learner, &ex, self.lambda, self.iterations)?,
+                    };
                     let (learned, learned_transfer) =
                         (fit.reward(&world.features), fit.reward(&transfer.features));
                     let seconds = t.elapsed().as_secs_f64();

@@ -16,7 +16,8 @@
 //! at 0 and η_t = η/√t does not depend on the total, so the first t trees of a fit *are* the
 //! fit of t iterations. The folds and the held-out score are those of λ's selection
 //! ([`crate::select`]: 1 − cell overlap on grids, the action loss per step on tabular data);
-//! the lowest mean score wins, ties going to fewer trees.
+//! the lowest mean score wins, ties going to fewer trees — on tabular data, whose score is
+//! coarse, by the one-standard-error rule ([`pick`]).
 //!
 //! On graphs the trees multiply a linear base cost (the default linear learner's model):
 //! the candidates are [`GRAPH_TREE_CANDIDATES`] and "no trees" (the base alone), the step
@@ -361,14 +362,7 @@ pub(crate) fn choose(
             fold_scores,
         })
         .collect();
-    // the lowest score; ties to the larger step and fewer trees (the first)
-    let best = (0..trials.len()).fold(0, |b, i| {
-        if trials[i].score < trials[b].score {
-            i
-        } else {
-            b
-        }
-    });
+    let best = pick(&trials, matches!(dataset, Dataset::Tabular(_)));
     let selection = TreeSelection {
         trials,
         best,
@@ -381,6 +375,48 @@ pub(crate) fn choose(
         selection.chosen_step(),
         TreesChoice::Selected(selection),
     ))
+}
+
+/// The chosen trial: the lowest mean score (ties to the larger step and fewer trees, the
+/// first); with `one_se`, the one-standard-error rule (Breiman et al. 1984, as glmnet's
+/// `lambda.1se`): among the trials whose mean score is within one standard error (over the
+/// folds) of the lowest, the least complex, complexity η·√trees (the trees' total step
+/// Σ_t η/√t ≈ 2η√T). Used on tabular data, whose score — a share of a few held-out
+/// demonstrations' steps — is too coarse for the lowest mean alone (objectworld, 16
+/// demonstrations, 8 worlds of seed 1: unseen-world EVD 12.39 → 11.89; 8 fresh worlds of
+/// seed 2: 9.45 → 9.46, training-world EVD 7.88 → 7.10; on grids, where it chose 10 trees
+/// of the nonlinear expert's 500, 1.18 → 1.26, so not there).
+fn pick(trials: &[TreeTrial], one_se: bool) -> usize {
+    let lowest = (0..trials.len()).fold(0, |b, i| {
+        if trials[i].score < trials[b].score {
+            i
+        } else {
+            b
+        }
+    });
+    if !one_se {
+        return lowest;
+    }
+    let t = &trials[lowest];
+    let n = t.fold_scores.len() as f64;
+    let var = t
+        .fold_scores
+        .iter()
+        .map(|x| (x - t.score).powi(2))
+        .sum::<f64>()
+        / (n - 1.0).max(1.0);
+    let limit = t.score + (var / n).sqrt();
+    let complexity = |t: &TreeTrial| t.step * (t.trees as f64).sqrt();
+    // the first of equally complex ones (the listing order: larger step, fewer trees)
+    (0..trials.len())
+        .filter(|&i| trials[i].score <= limit)
+        .fold(lowest, |b, i| {
+            if complexity(&trials[i]) < complexity(&trials[b]) {
+                i
+            } else {
+                b
+            }
+        })
 }
 
 /// What the tabular score of the number of trees measures.
@@ -425,4 +461,36 @@ fn stopped(history: &[f64], max: usize, poll: &mut PollOnly<'_>) -> Result<(), L
         return Err(LearnError::Interrupted(history.len()));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trial(step: f64, trees: usize, folds: &[f64]) -> TreeTrial {
+        TreeTrial {
+            step,
+            trees,
+            score: folds.iter().sum::<f64>() / folds.len() as f64,
+            fold_scores: folds.to_vec(),
+        }
+    }
+
+    #[test]
+    fn the_one_standard_error_rule_takes_the_least_complex_trial_within_one_error() {
+        let trials = vec![
+            trial(0.5, 10, &[0.30, 0.34, 0.32]), // mean 0.32, complexity 1.58
+            trial(0.5, 200, &[0.20, 0.30, 0.25]), // the lowest: 0.25 ± 0.0289
+            trial(0.1, 50, &[0.26, 0.28, 0.27]), // 0.27 ≤ 0.279: within; complexity 0.71
+            trial(0.1, 10, &[0.27, 0.31, 0.29]), // 0.29: outside
+        ];
+        assert_eq!(pick(&trials, false), 1);
+        assert_eq!(pick(&trials, true), 2);
+        // no other trial within one error: the lowest
+        let tight = vec![
+            trial(0.5, 200, &[0.25, 0.25, 0.25]),
+            trial(0.1, 10, &[0.26; 3]),
+        ];
+        assert_eq!(pick(&tight, true), 0);
+    }
 }
