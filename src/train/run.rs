@@ -228,12 +228,18 @@ fn train_learch(
             o.step_for(matches!(dataset, Dataset::Graph(_))),
             super::TreesChoice::Given,
         ),
-        None => super::trees::choose(dataset, config, o, base_learner.as_ref(), observer).map_err(
-            |e| match e {
+        None => {
+            let refit = base_learner.as_ref().map(|linear: &TrainConfig| {
+                move |data: &Dataset, obs: &mut dyn Observer| {
+                    train_from(data, linear, None, obs).map(|t| t.model.theta())
+                }
+            });
+            let refit = refit.as_ref().map(|f| f as &super::trees::BaseFit<'_>);
+            super::trees::choose(dataset, config, o, refit, observer).map_err(|e| match e {
                 TrainError::Learn(e) => locate_in(dataset, e),
                 e => e,
-            },
-        )?,
+            })?
+        }
     };
     let mut chosen = o.clone();
     chosen.iterations = Some(trees);

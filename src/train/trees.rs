@@ -222,15 +222,15 @@ pub fn selection_seconds(dataset: &Dataset, horizon: Option<usize>) -> f64 {
 /// count is not given, and where they came from; `observer` may stop the choice (its
 /// `poll` is asked every iteration of every fold).
 ///
-/// `base_learner`: how the options' base cost was fitted to the whole dataset (graphs, when
-/// the pipeline fitted it), so that every fold boosts on a base fitted to its own training
-/// routes — a base that has seen the held-out routes would favour "no trees". `None`: the
-/// options' base (or none) in every fold.
+/// `refit_base`: how the options' base cost was fitted to the whole dataset (graphs, when
+/// the pipeline fitted it), applied to each fold's training routes so that every fold
+/// boosts on a base fitted to them — a base that has seen the held-out routes would favour
+/// "no trees". `None`: the options' base (or none) in every fold.
 pub(crate) fn choose(
     dataset: &Dataset,
     config: &TrainConfig,
     o: &LearchOptions,
-    base_learner: Option<&TrainConfig>,
+    refit_base: Option<&BaseFit<'_>>,
     observer: &mut dyn Observer,
 ) -> Result<(usize, f64, TreesChoice), TrainError> {
     let graph = matches!(dataset, Dataset::Graph(_));
@@ -279,14 +279,10 @@ pub(crate) fn choose(
     for f in 0..folds {
         let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
         let mut scores: Vec<f64> = Vec::with_capacity(settings.len());
-        let fold_base = match (dataset, base_learner) {
-            (Dataset::Graph(g), Some(linear)) => {
+        let fold_base = match (dataset, refit_base) {
+            (Dataset::Graph(g), Some(fit)) => {
                 let data = Dataset::Graph(select::graph_fold(g, &mask).0);
-                Some(
-                    super::run::train_from(&data, linear, None, &mut poll)?
-                        .model
-                        .theta(),
-                )
+                Some(fit(&data, &mut poll)?)
             }
             _ => o.base.clone(),
         };
@@ -376,6 +372,11 @@ pub(crate) fn choose(
         TreesChoice::Selected(selection),
     ))
 }
+
+/// Fits a linear base cost θ_b = (bias, w…) to a dataset (what the pipeline fitted to the
+/// whole dataset, for each fold of the choice).
+pub(crate) type BaseFit<'a> =
+    dyn Fn(&Dataset, &mut dyn Observer) -> Result<Vec<f64>, TrainError> + 'a;
 
 /// The chosen trial: the lowest mean score (ties to the larger step and fewer trees, the
 /// first); with `one_se`, the one-standard-error rule (Breiman et al. 1984, as glmnet's
