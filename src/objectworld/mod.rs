@@ -387,7 +387,7 @@ pub fn fit_learner(
 fn train_default_learch(world: &ObjectWorld, demos: &[Demo]) -> Result<LearnedReward, TrainError> {
     let data = crate::train::Dataset::Tabular(world.dataset(demos.to_vec()));
     let config = crate::train::TrainConfig {
-        learner: BenchLearner::LearchAuto.params(0.0, 0),
+        learner: crate::train::LearnerParams::Learch(crate::train::LearchOptions::default()),
         horizon: Some(8),
         ..Default::default()
     };

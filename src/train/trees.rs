@@ -279,12 +279,19 @@ pub(crate) fn choose(
     for f in 0..folds {
         let mask: Vec<bool> = (0..units).map(|u| u % folds == f).collect();
         let mut scores: Vec<f64> = Vec::with_capacity(settings.len());
-        let fold_base = match (dataset, refit_base) {
-            (Dataset::Graph(g), Some(fit)) => {
-                let data = Dataset::Graph(select::graph_fold(g, &mask).0);
-                Some(fit(&data, &mut poll)?)
+        // a graph fold once: its base (refitted or given), routes and held-out routes serve
+        // both steps
+        let graph_fold = match dataset {
+            Dataset::Graph(g) => {
+                let (train, test) = select::graph_fold(g, &mask);
+                let ex = train.examples(config.loss_scale.unwrap_or(1.0))?;
+                let base = match refit_base {
+                    Some(fit) => Some(fit(&Dataset::Graph(train), &mut poll)?),
+                    None => o.base.clone(),
+                };
+                Some((ex, test, base))
             }
-            _ => o.base.clone(),
+            _ => None,
         };
         for factor in STEP_FACTORS {
             let step = eta * factor;
@@ -303,22 +310,16 @@ pub(crate) fn choose(
                         })
                         .collect::<Result<_, _>>()?
                 }
-                Dataset::Graph(g) => {
-                    let (train, test) = select::graph_fold(g, &mask);
-                    let ex = train.examples(config.loss_scale.unwrap_or(1.0))?;
-                    let fit = params(margin, step).fit_graph_observed(
-                        &ex,
-                        fold_base.as_deref(),
-                        &mut poll,
-                    )?;
+                Dataset::Graph(_) => {
+                    let (ex, test, base) = graph_fold.as_ref().expect("a graph fold");
+                    let fit =
+                        params(margin, step).fit_graph_observed(ex, base.as_deref(), &mut poll)?;
                     stopped(&fit.history, max, &mut poll)?;
                     candidates
                         .iter()
                         .map(|&t| {
                             let m = prefix(&fit.model, t);
-                            select::graph_score(&test, &|g: &crate::learn::GraphMap| {
-                                m.edge_costs(g)
-                            })
+                            select::graph_score(test, &|g: &crate::learn::GraphMap| m.edge_costs(g))
                         })
                         .collect::<Result<_, _>>()?
                 }
