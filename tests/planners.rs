@@ -509,6 +509,88 @@ fn modified_policy_iteration_agrees_with_value_iteration_and_ignores_threads() {
     assert_eq!(s, p);
 }
 
+/// The grid's moves as a graph: an edge wherever `move_cost` is finite, at that cost.
+fn moves_as_graph(gp: &GridPlanner, cost: &[f64]) -> (mmp::plan::Graph, Vec<f64>) {
+    let (rows, cols) = (gp.rows, gp.cols);
+    let (mut edges, mut costs) = (Vec::new(), Vec::new());
+    for a in (0..rows * cols).filter(|&i| cost[i].is_finite()) {
+        let (r, c) = (a / cols, a % cols);
+        for (dr, dc) in [
+            (-1isize, -1isize),
+            (-1, 0),
+            (-1, 1),
+            (0, -1),
+            (0, 1),
+            (1, -1),
+            (1, 0),
+            (1, 1),
+        ] {
+            let (br, bc) = (r as isize + dr, c as isize + dc);
+            if br < 0 || bc < 0 || br as usize >= rows || bc as usize >= cols {
+                continue;
+            }
+            let m = gp.move_cost(cost, (r, c), (br as usize, bc as usize));
+            if m.is_finite() {
+                edges.push((a, br as usize * cols + bc as usize));
+                costs.push(m);
+            }
+        }
+    }
+    (mmp::plan::Graph::new(rows * cols, &edges).unwrap(), costs)
+}
+
+/// Maps large enough that the bucketed search's buckets outgrow their first size (a
+/// near-uniform cost puts a whole wavefront of several hundred cells in one bucket, each
+/// able to push eight): the one-to-all distances stay a graph Dijkstra's bit for bit, both
+/// connectivities, corner cutting on and off, with blocked cells.
+#[test]
+fn bucketed_search_grows_its_buckets_exactly() {
+    use mmp::plan::{GraphPlanner, GraphSearch};
+    let mut rng = Rng(29);
+    let (rows, cols) = (211, 257);
+    let cost: Vec<f64> = (0..rows * cols)
+        .map(|_| {
+            if rng.uniform() < 0.05 {
+                f64::INFINITY
+            } else {
+                1.0 + 1e-3 * rng.uniform()
+            }
+        })
+        .collect();
+    let mut ws = GridSearch::default();
+    for (eight, cut) in [(true, true), (true, false), (false, false)] {
+        let mut gp = GridPlanner::new(rows, cols);
+        gp.connectivity = if eight {
+            Connectivity::Eight
+        } else {
+            Connectivity::Four
+        };
+        gp.corner_cutting = cut;
+        let (graph, costs) = moves_as_graph(&gp, &cost);
+        let goal = (0..rows * cols).find(|&i| cost[i].is_finite()).unwrap();
+        let to_go = gp
+            .cost_to_go(&cost, (goal / cols, goal % cols), &mut ws)
+            .unwrap();
+        let want = GraphPlanner::new(&graph)
+            .distances(&costs, goal, &mut GraphSearch::default())
+            .unwrap();
+        let reached = to_go.iter().filter(|d| d.is_finite()).count();
+        assert!(reached > rows * cols / 2, "{reached} cells reached");
+        for x in 0..rows * cols {
+            let want = if cost[x].is_finite() {
+                want[x]
+            } else {
+                f64::INFINITY
+            };
+            assert_eq!(
+                to_go[x].to_bits(),
+                want.to_bits(),
+                "cell {x} ({eight}, {cut})"
+            );
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(160))]
 
@@ -521,7 +603,7 @@ proptest! {
     fn grid_searches_equal_graph_dijkstra_bit_for_bit(seed in any::<u64>(), rows in 1usize..40,
                                                       cols in 1usize..40, eight in any::<bool>(),
                                                       cut in any::<bool>(), range in 0usize..3) {
-        use mmp::plan::{Graph, GraphPlanner, GraphSearch};
+        use mmp::plan::{GraphPlanner, GraphSearch};
         let mut rng = Rng(seed);
         let draw = |rng: &mut mmp::rng::Rng| match range {
             0 => 1.0 + 9.0 * rng.uniform(),
@@ -536,23 +618,7 @@ proptest! {
         gp.corner_cutting = cut;
         let open: Vec<usize> = (0..rows * cols).filter(|&i| cost[i].is_finite()).collect();
         prop_assume!(open.len() >= 2);
-        // the moves as a graph: an edge wherever `move_cost` is finite, at that cost
-        let (mut edges, mut costs) = (Vec::new(), Vec::new());
-        for &a in &open {
-            let (r, c) = (a / cols, a % cols);
-            for (dr, dc) in [(-1isize, -1isize), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
-                let (br, bc) = (r as isize + dr, c as isize + dc);
-                if br < 0 || bc < 0 || br as usize >= rows || bc as usize >= cols {
-                    continue;
-                }
-                let m = gp.move_cost(&cost, (r, c), (br as usize, bc as usize));
-                if m.is_finite() {
-                    edges.push((a, br as usize * cols + bc as usize));
-                    costs.push(m);
-                }
-            }
-        }
-        let graph = Graph::new(rows * cols, &edges).unwrap();
+        let (graph, costs) = moves_as_graph(&gp, &cost);
         let (mut ws, mut gws) = (GridSearch::default(), GraphSearch::default());
         for _ in 0..3 {
             let t = open[rng.below(open.len())];

@@ -192,18 +192,22 @@ impl GridPlanner {
                 expected: self.cells(),
             });
         }
-        let mut min = f64::INFINITY;
-        let mut max: f64 = 0.0;
-        let mut bad = false;
-        for &c in cost {
-            // NaN and ≤ 0 both fail `c > 0`
-            bad |= c.is_nan() || c <= 0.0;
-            min = min.min(c);
-            if c < f64::INFINITY {
-                max = max.max(c);
-            }
-        }
-        if bad {
+        let mut summary = super::grid_dial::CostSummary {
+            floor: f64::INFINITY,
+            ceiling: 0.0,
+            invalid: false,
+        };
+        summary.add(cost);
+        self.summary_range(cost, summary)
+    }
+
+    /// The range of a summary of `cost`, or the error naming its first invalid cell.
+    fn summary_range(
+        &self,
+        cost: &[f64],
+        summary: super::grid_dial::CostSummary,
+    ) -> Result<(f64, f64), PlanError> {
+        if summary.invalid {
             let i = cost.iter().position(|&c| c.is_nan() || c <= 0.0).unwrap();
             return Err(PlanError::NonPositiveCellCost {
                 row: i / self.cols,
@@ -211,7 +215,7 @@ impl GridPlanner {
                 cost: cost[i],
             });
         }
-        Ok((min, max))
+        Ok((summary.floor, summary.ceiling))
     }
 
     /// The index of cell (r, c), which must lie on the map and be passable (`cost` of the
@@ -381,12 +385,29 @@ impl GridPlanner {
         goal: (usize, usize),
         ws: &mut GridSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        let range = self.cost_range(cost)?;
+        if cost.len() != self.cells() {
+            return Err(PlanError::CostLength {
+                got: cost.len(),
+                expected: self.cells(),
+            });
+        }
+        ws.via_dial = false;
+        // the bucketed search's copy of the map measures the costs as it is made: one pass
+        // over the map instead of a check and then a copy
+        let loaded = self.dial_indexes_fit();
+        let range = if loaded {
+            let summary = ws.dial.load(&self.shape(), cost);
+            self.summary_range(cost, summary)?
+        } else {
+            self.cost_range(cost)?
+        };
         let t = self.check_cell(cost, goal)?;
-        self.search(cost, t, None, range, false, ws);
-        if ws.via_dial {
+        if loaded && self.dial_fits(range) {
+            ws.via_dial = true;
+            ws.dial.run(&self.shape(), t, None, range.0, range.1);
             return Ok(ws.dial.distances(self.rows));
         }
+        self.search(cost, t, None, range, false, ws);
         Ok((0..self.cells()).map(|x| ws.g(x)).collect())
     }
 
@@ -406,13 +427,7 @@ impl GridPlanner {
     ) -> bool {
         let n = self.cells();
         let use_h = heuristic && target.is_some() && floor.is_finite();
-        // the largest move in key units (keys = distance / (0.999 · floor))
-        let span = if floor.is_finite() && floor > 0.0 {
-            (SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0
-        } else {
-            f64::INFINITY
-        };
-        if !use_h && span <= (1 << 16) as f64 && n < u32::MAX as usize {
+        if !use_h && self.dial_fits((floor, ceiling)) {
             // the grid-specialised bucketed Dijkstra (no heuristic, a short bucket ring)
             ws.via_dial = true;
             return ws
@@ -426,6 +441,27 @@ impl GridPlanner {
         let r = self.search_with(cost, s, target, floor, use_h, ws, &mut q);
         ws.heap = q;
         r
+    }
+
+    /// Whether a Dijkstra (no heuristic) for passable costs in `[floor, ceiling]` runs the
+    /// grid-specialised bucketed search: its ring of buckets, one per 0.999·floor of
+    /// distance up to the dearest move, must stay within 2¹⁶ buckets, and the indices of
+    /// its padded copy of the map ((rows + 2) × (cols + 2) cells) must fit in u32.
+    fn dial_fits(&self, (floor, ceiling): (f64, f64)) -> bool {
+        // the largest move in key units (keys = distance / (0.999 · floor))
+        let span = if floor.is_finite() && floor > 0.0 {
+            (SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0
+        } else {
+            f64::INFINITY
+        };
+        span <= (1 << 16) as f64 && self.dial_indexes_fit()
+    }
+
+    /// Whether the bucketed search's padded copy of the map ((rows + 2) × (cols + 2)
+    /// cells) has u32 indices.
+    fn dial_indexes_fit(&self) -> bool {
+        let padded = (self.rows + 2).checked_mul(self.cols + 2);
+        padded.is_some_and(|p| p <= u32::MAX as usize)
     }
 
     #[allow(clippy::too_many_arguments)]
