@@ -76,7 +76,10 @@ fn tiled_arena(k: usize, mut passable: impl FnMut(usize) -> f64) -> (usize, usiz
 
 /// One-to-one searches with early exit on the maps each search of the grid planner is
 /// for: uniform costs (A* with the octile heuristic), random costs spanning 1–10⁶ (the
-/// radix heap: the bucket ring would be too long), and mazes, the MovingAI `arena` map
+/// radix heap: the bucket ring would be too long), random costs spanning 1–20 000 (the
+/// bucketed Dijkstra on a ring of 2¹⁵ buckets, nearly all empty at any time: what a
+/// loss-augmented cost map with a small floor gives; a search that walks the whole ring
+/// per bucket is quadratic here), and mazes, the MovingAI `arena` map
 /// tiled 21 × 21 (1 029²) with random costs in [1, 10] (the bucketed
 /// Dijkstra) and with uniform costs (A*). Queries join two passable cells near opposite
 /// corners.
@@ -94,6 +97,15 @@ fn grid_cases(c: &mut Criterion) {
             random
                 .iter()
                 .map(|&c| 10f64.powf(6.0 * (c - 1.0) / 9.0))
+                .collect(),
+        ),
+        (
+            "long_ring_1024",
+            n,
+            n,
+            random
+                .iter()
+                .map(|&c| 1.0 + 19_999.0 * ((c - 1.0) / 9.0).powi(3))
                 .collect(),
         ),
     ];

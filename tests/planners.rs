@@ -539,54 +539,66 @@ fn moves_as_graph(gp: &GridPlanner, cost: &[f64]) -> (mmp::plan::Graph, Vec<f64>
     (mmp::plan::Graph::new(rows * cols, &edges).unwrap(), costs)
 }
 
-/// Maps large enough that the bucketed search's buckets outgrow their first size (a
-/// near-uniform cost puts a whole wavefront of several hundred cells in one bucket, each
-/// able to push eight): the one-to-all distances stay a graph Dijkstra's bit for bit, both
-/// connectivities, corner cutting on and off, with blocked cells.
+/// The bucketed search in its two extremes, on maps large enough to matter: a near-uniform
+/// cost (a whole wavefront of several hundred cells in one bucket, each able to push eight)
+/// and costs spanning 1–20 000 (a ring of 2¹⁵ buckets, most of them empty at any time —
+/// where a search that walks the whole ring per bucket, or lays it out at a fixed stride,
+/// costs quadratic time or gigabytes). The one-to-all distances stay a graph Dijkstra's bit
+/// for bit, both connectivities, corner cutting on and off, with blocked cells.
 #[test]
-fn bucketed_search_grows_its_buckets_exactly() {
+fn bucketed_search_equals_dijkstra_with_crowded_buckets_and_a_long_ring() {
     use mmp::plan::{GraphPlanner, GraphSearch};
     let mut rng = Rng(29);
     let (rows, cols) = (211, 257);
-    let cost: Vec<f64> = (0..rows * cols)
-        .map(|_| {
-            if rng.uniform() < 0.05 {
-                f64::INFINITY
-            } else {
-                1.0 + 1e-3 * rng.uniform()
-            }
-        })
-        .collect();
+    let crowded = |u: f64| 1.0 + 1e-3 * u;
+    let spread = |u: f64| 1.0 + 19_999.0 * u * u * u;
     let mut ws = GridSearch::default();
-    for (eight, cut) in [(true, true), (true, false), (false, false)] {
-        let mut gp = GridPlanner::new(rows, cols);
-        gp.connectivity = if eight {
-            Connectivity::Eight
-        } else {
-            Connectivity::Four
-        };
-        gp.corner_cutting = cut;
-        let (graph, costs) = moves_as_graph(&gp, &cost);
-        let goal = (0..rows * cols).find(|&i| cost[i].is_finite()).unwrap();
-        let to_go = gp
-            .cost_to_go(&cost, (goal / cols, goal % cols), &mut ws)
-            .unwrap();
-        let want = GraphPlanner::new(&graph)
-            .distances(&costs, goal, &mut GraphSearch::default())
-            .unwrap();
-        let reached = to_go.iter().filter(|d| d.is_finite()).count();
-        assert!(reached > rows * cols / 2, "{reached} cells reached");
-        for x in 0..rows * cols {
-            let want = if cost[x].is_finite() {
-                want[x]
+    for (regime, draw) in [
+        ("crowded", &crowded as &dyn Fn(f64) -> f64),
+        ("spread", &spread),
+    ] {
+        let cost: Vec<f64> = (0..rows * cols)
+            .map(|_| {
+                if rng.uniform() < 0.05 {
+                    f64::INFINITY
+                } else {
+                    draw(rng.uniform())
+                }
+            })
+            .collect();
+        for (eight, cut) in [(true, true), (true, false), (false, false)] {
+            let mut gp = GridPlanner::new(rows, cols);
+            gp.connectivity = if eight {
+                Connectivity::Eight
             } else {
-                f64::INFINITY
+                Connectivity::Four
             };
-            assert_eq!(
-                to_go[x].to_bits(),
-                want.to_bits(),
-                "cell {x} ({eight}, {cut})"
+            gp.corner_cutting = cut;
+            let (graph, costs) = moves_as_graph(&gp, &cost);
+            let goal = (0..rows * cols).find(|&i| cost[i].is_finite()).unwrap();
+            let to_go = gp
+                .cost_to_go(&cost, (goal / cols, goal % cols), &mut ws)
+                .unwrap();
+            let want = GraphPlanner::new(&graph)
+                .distances(&costs, goal, &mut GraphSearch::default())
+                .unwrap();
+            let reached = to_go.iter().filter(|d| d.is_finite()).count();
+            assert!(
+                reached > rows * cols / 2,
+                "{regime}: {reached} cells reached"
             );
+            for x in 0..rows * cols {
+                let want = if cost[x].is_finite() {
+                    want[x]
+                } else {
+                    f64::INFINITY
+                };
+                assert_eq!(
+                    to_go[x].to_bits(),
+                    want.to_bits(),
+                    "{regime}: cell {x} ({eight}, {cut})"
+                );
+            }
         }
     }
 }

@@ -90,11 +90,9 @@ pub(super) struct Dial {
     cells: Vec<Cell>,
     /// Columns of the map the last search ran on.
     cols: usize,
-    /// The bucket ring: a power of two of buckets, bucket b the `lens[b]` cells from
-    /// `slots[b·cap]`, where `cap` = `slots.len() / lens.len()`.
-    slots: Vec<u32>,
-    /// How many cells each bucket holds.
-    lens: Vec<usize>,
+    /// The bucket ring (a power of two of buckets), each bucket its own `Vec`: memory in
+    /// proportion to what the buckets hold, at any ring length up to 2¹⁶.
+    ring: Vec<Vec<u32>>,
 }
 
 impl Dial {
@@ -208,21 +206,21 @@ impl Dial {
         let span = ((SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0) as usize;
         let ring = span.next_power_of_two();
         let mask = ring - 1;
-        // the ring as one buffer (a bucket's cells at a fixed stride), every push without a
-        // capacity test: room for 8 pushes per cell of the bucket being emptied is made
-        // before it is (measured 7 % faster than a `Vec` per bucket on 1024², one-to-all)
-        let mut cap = (self.slots.len() / ring).max(1024);
-        if self.slots.len() != ring * cap {
-            self.slots = vec![0; ring * cap];
+        // one `Vec` per bucket, not one flat buffer at a fixed stride: a flat ring costs
+        // ring × the fullest bucket in memory (gigabytes at 2¹⁶ buckets) and measured only
+        // 1–2 % faster on 1024² with 16 buckets
+        if self.ring.len() != ring {
+            self.ring = vec![Vec::new(); ring];
         }
-        self.lens.clear();
-        self.lens.resize(ring, 0);
+        self.ring.iter_mut().for_each(Vec::clear);
         let inv_q = 1.0 / (0.999 * floor);
         let (eight, cut) = (p.eight, p.corner_cutting);
         let w = p.cols + 2;
         let (s, target) = (self.at(s), target.map(|t| self.at(t)));
         let Dial {
-            cells, slots, lens, ..
+            cells,
+            ring: buckets,
+            ..
         } = self;
         let cells = &mut cells[..];
         // neighbours: up, down, left, right, then the diagonals
@@ -239,30 +237,24 @@ impl Dial {
         const H: f64 = SQRT2 * 0.5;
         const HALF: [f64; 8] = [0.5, 0.5, 0.5, 0.5, H, H, H, H];
         cells[s].d = 0.0;
-        slots[0] = s as u32;
-        lens[0] = 1;
+        buckets[0].push(s as u32);
         let mut live = 1usize;
         let mut cur = 0usize;
         while live > 0 {
-            let bucket = cur & mask;
-            let entries = lens[bucket];
-            let fullest = lens.iter().copied().max().unwrap_or(0);
-            if fullest + 8 * entries > cap {
-                cap = grow_ring(slots, lens, cap, fullest + 8 * entries);
-            }
-            let base = bucket * cap;
-            for i in 0..entries {
-                if i + PREFETCH_AHEAD < entries {
-                    prefetch_neighbourhood(cells, slots[base + i + PREFETCH_AHEAD] as usize, w);
+            let mut bucket = std::mem::take(&mut buckets[cur & mask]);
+            for (i, &xu) in bucket.iter().enumerate() {
+                if let Some(&ahead) = bucket.get(i + PREFETCH_AHEAD) {
+                    prefetch_neighbourhood(cells, ahead as usize, w);
                 }
-                let x = slots[base + i] as usize;
+                let x = xu as usize;
                 let gx = cells[x].d;
                 if gx.is_sign_negative() {
                     continue; // settled from an earlier entry
                 }
                 cells[x].d = -gx;
                 if Some(x) == target {
-                    lens[bucket] = 0;
+                    bucket.clear();
+                    buckets[cur & mask] = bucket;
                     return true;
                 }
                 // every queued cell is interior to the padded copy
@@ -306,30 +298,17 @@ impl Dial {
                     cells[y].d = d;
                     // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact in i64, which
                     // converts in one instruction where usize takes a saturating sequence
-                    let b = ((d * inv_q) as i64 as usize) & mask;
-                    slots[b * cap + lens[b]] = y as u32;
-                    lens[b] += 1;
+                    buckets[((d * inv_q) as i64 as usize) & mask].push(y as u32);
                     live += 1;
                 }
             }
-            live -= entries;
-            lens[bucket] = 0;
+            live -= bucket.len();
+            bucket.clear();
+            buckets[cur & mask] = bucket;
             cur += 1;
         }
         target.is_none()
     }
-}
-
-/// Re-lays the bucket ring `slots` (buckets of `cap` slots, `lens` filled) at a stride of
-/// at least `need` slots, keeping every bucket's cells; returns the new stride.
-fn grow_ring(slots: &mut Vec<u32>, lens: &[usize], cap: usize, need: usize) -> usize {
-    let new_cap = (2 * need).next_power_of_two();
-    let mut grown = vec![0u32; lens.len() * new_cap];
-    for (b, &len) in lens.iter().enumerate() {
-        grown[b * new_cap..b * new_cap + len].copy_from_slice(&slots[b * cap..b * cap + len]);
-    }
-    *slots = grown;
-    new_cap
 }
 
 /// Asks the cache for the 3×3 neighbourhood of padded cell `z` (three runs of 48 bytes,
