@@ -327,7 +327,8 @@ impl LearnedReward {
 
 impl BenchLearner {
     /// The benchmark's settings of the learner, through the training pipeline's own
-    /// options: `lambda` and `iterations` where the learner has them.
+    /// options: `lambda` and `iterations` where the learner has them (`LearchAuto`: the
+    /// pipeline's defaults, whose trees and step [`fit_learner`] has the pipeline choose).
     pub fn params(self, lambda: f64, iterations: usize) -> LearnerParams {
         use crate::train::{
             LearchOptions, MaxEntOptions, ProjectionOptions, QpOptions, SubgradientOptions,
@@ -360,14 +361,20 @@ impl BenchLearner {
     }
 }
 
-/// Fits `learner` on one (unrolled) example with the benchmark's settings, through the
-/// learner's [`crate::train::Fit`] as training does.
+/// Fits `learner` on `world`'s demonstrations `demos` with the benchmark's settings: on
+/// their unrolled example `ex` through the learner's [`crate::train::Fit`] as training does,
+/// except [`BenchLearner::LearchAuto`], which trains through the whole pipeline (its trees
+/// and step are chosen there, not by the learner).
 pub fn fit_learner(
     learner: BenchLearner,
+    (world, demos): (&ObjectWorld, &[Demo]),
     ex: &TabularExample,
     lambda: f64,
     iterations: usize,
 ) -> Result<LearnedReward, TrainError> {
+    if learner == BenchLearner::LearchAuto {
+        return train_default_learch(world, demos);
+    }
     let params = learner.params(lambda, iterations);
     let problem = Problem {
         examples: Examples::Tabular(std::slice::from_ref(ex)),
@@ -576,10 +583,8 @@ impl BenchConfig {
                 let ex = world.unrolled_example(&demos, self.loss, self.loss_scale, 8);
                 for (li, &learner) in self.learners.iter().enumerate() {
                     let t = std::time::Instant::now();
-                    let fit = match learner {
-                        BenchLearner::LearchAuto => train_default_learch(&world, &demos)?,
-                        _ => fit_learner(learner, &ex, self.lambda, self.iterations)?,
-                    };
+                    let fit =
+                        fit_learner(learner, (&world, &demos), &ex, self.lambda, self.iterations)?;
                     let (learned, learned_transfer) =
                         (fit.reward(&world.features), fit.reward(&transfer.features));
                     let seconds = t.elapsed().as_secs_f64();
