@@ -160,7 +160,9 @@ pub(super) fn one_to_all(
                 // settled heads (negative) and +∞ edges never improve
                 if dv < dist[v] {
                     dist[v] = dv;
-                    ring[((dv * inv_q) as usize) & mask].push(v as u32);
+                    // dv/q < 2⁴⁸ (< 2³² nodes, each edge < 2¹⁶ q): exact in i64, whose
+                    // conversion is one instruction where usize's is a saturating sequence
+                    ring[((dv * inv_q) as i64 as usize) & mask].push(v as u32);
                     live += 1;
                 }
             }
