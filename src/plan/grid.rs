@@ -186,19 +186,21 @@ impl GridPlanner {
 
     /// Like [`GridPlanner::check_costs`], returning the smallest and largest passable cost.
     pub fn cost_range(&self, cost: &[f64]) -> Result<(f64, f64), PlanError> {
+        self.check_length(cost)?;
+        let mut summary = super::grid_dial::CostSummary::EMPTY;
+        summary.add(cost);
+        self.summary_range(cost, summary)
+    }
+
+    /// Whether `cost` has one entry per cell.
+    fn check_length(&self, cost: &[f64]) -> Result<(), PlanError> {
         if cost.len() != self.cells() {
             return Err(PlanError::CostLength {
                 got: cost.len(),
                 expected: self.cells(),
             });
         }
-        let mut summary = super::grid_dial::CostSummary {
-            floor: f64::INFINITY,
-            ceiling: 0.0,
-            invalid: false,
-        };
-        summary.add(cost);
-        self.summary_range(cost, summary)
+        Ok(())
     }
 
     /// The range of a summary of `cost`, or the error naming its first invalid cell.
@@ -385,12 +387,7 @@ impl GridPlanner {
         goal: (usize, usize),
         ws: &mut GridSearch,
     ) -> Result<Vec<f64>, PlanError> {
-        if cost.len() != self.cells() {
-            return Err(PlanError::CostLength {
-                got: cost.len(),
-                expected: self.cells(),
-            });
-        }
+        self.check_length(cost)?;
         ws.via_dial = false;
         // the bucketed search's copy of the map measures the costs as it is made: one pass
         // over the map instead of a check and then a copy

@@ -50,6 +50,13 @@ pub(super) struct CostSummary {
 }
 
 impl CostSummary {
+    /// The summary of no costs, to [`CostSummary::add`] to.
+    pub(super) const EMPTY: CostSummary = CostSummary {
+        floor: INF,
+        ceiling: 0.0,
+        invalid: false,
+    };
+
     /// Takes `costs` into the summary.
     #[inline]
     pub(super) fn add(&mut self, costs: &[f64]) {
@@ -157,11 +164,7 @@ impl Dial {
         self.cells.clear();
         crate::mem::reserve_huge(&mut self.cells, n);
         self.cells.extend(std::iter::repeat_n(BORDER, w + 1));
-        let mut summary = CostSummary {
-            floor: INF,
-            ceiling: 0.0,
-            invalid: false,
-        };
+        let mut summary = CostSummary::EMPTY;
         for (r, row) in cost.chunks_exact(cols).enumerate() {
             self.cells.extend(row.iter().map(|&c| Cell { d: INF, c }));
             summary.add(row);
