@@ -487,7 +487,24 @@ impl Model {
         start: (usize, usize),
         goal: (usize, usize),
     ) -> Result<crate::plan::GridPath, ModelError> {
-        self.plan_with_costs(map, start, goal).map(|(path, _)| path)
+        let planner = self.grid_planner(map)?;
+        let mut ws = crate::plan::GridSearch::default();
+        Ok(match &self.cost {
+            // a linear model's costs go row by row straight into the search's own copy of
+            // the map: no cost map, no pass to check it (`GridPlanner::shortest_path_by_rows`)
+            CostModel::Linear { .. } => {
+                let theta = self.theta();
+                planner.shortest_path_by_rows(
+                    |r, row| map.cost_row_into(&theta, r, row),
+                    start,
+                    goal,
+                    &mut ws,
+                )?
+            }
+            CostModel::Learch(l) => {
+                planner.shortest_path(&l.cost_map(map), start, goal, &mut ws)?
+            }
+        })
     }
 
     /// [`Model::plan`], returning also the cost map it planned on (computed once, for a
@@ -498,7 +515,20 @@ impl Model {
         start: (usize, usize),
         goal: (usize, usize),
     ) -> Result<(crate::plan::GridPath, Vec<f64>), ModelError> {
-        use crate::plan::{Connectivity, GridPlanner, GridSearch};
+        let planner = self.grid_planner(map)?;
+        let cost = self.grid_cost_map(map);
+        let path =
+            planner.shortest_path(&cost, start, goal, &mut crate::plan::GridSearch::default())?;
+        Ok((path, cost))
+    }
+
+    /// The planner of [`Model::plan`] for `map` (the model's connectivity, no corner
+    /// cutting), after checking that this is a grid model with the map's feature count.
+    fn grid_planner(
+        &self,
+        map: &crate::learn::GridMap,
+    ) -> Result<crate::plan::GridPlanner, ModelError> {
+        use crate::plan::{Connectivity, GridPlanner};
         if self.kind != ModelKind::Grid {
             return Err(ModelError::Kind {
                 model: self.kind.name(),
@@ -512,16 +542,13 @@ impl Model {
                 names: self.feature_names.clone(),
             });
         }
-        let cost = self.grid_cost_map(map);
-        let planner = GridPlanner {
+        Ok(GridPlanner {
             rows: map.rows(),
             cols: map.cols(),
             connectivity: Connectivity::from_count(self.connectivity.unwrap_or(8))
                 .unwrap_or(Connectivity::Eight),
             corner_cutting: false,
-        };
-        let path = planner.shortest_path(&cost, start, goal, &mut GridSearch::default())?;
-        Ok((path, cost))
+        })
     }
 
     /// What the model learned, on every example (tabular) or map (grid) of `data`, for

@@ -184,3 +184,80 @@ fn the_origin_of_a_model_is_typed_and_unknown_names_survive() {
         Some(Algorithm::Learch)
     );
 }
+
+/// `Model::plan` (a linear model's costs written row by row into the search, no cost map)
+/// plans the path `plan_with_costs` plans on the model's cost map, cell for cell and cost
+/// bit for bit, on maps with blocked cells and on both kinds of search (costs spanning a
+/// factor 10: the bucketed Dijkstra; near-uniform costs: A*); each row `cost_row_into`
+/// writes is that row of `cost_map`; LEARCH models plan as on their cost map too.
+#[test]
+fn planning_row_by_row_equals_planning_on_the_cost_map() {
+    use mmp::learn::GridMap;
+    let (h, w, d) = (37, 53, 3);
+    let mut rng = mmp::rng::Rng(7);
+    let feats: Vec<f32> = (0..h * w * d).map(|_| rng.uniform() as f32).collect();
+    let blocked: Vec<bool> = (0..h * w).map(|_| rng.uniform() < 0.15).collect();
+    let map = GridMap::new(h, w, d, feats, Some(blocked.clone())).unwrap();
+    for (weights, bias) in [([9.0, 0.5, 2.0], 1.0), ([0.1, 0.05, 0.2], 1.0)] {
+        let m = Model::parse(
+            serde_json::to_vec(&serde_json::json!({
+                "format": "mmp-model/1", "feature_names": ["a", "b", "c"],
+                "weights": weights, "bias": bias,
+            }))
+            .unwrap()
+            .as_slice(),
+            "m.json".as_ref(),
+        )
+        .unwrap();
+        let theta = m.theta();
+        let full = map.cost_map(&theta);
+        let mut row = vec![0.0; w];
+        for r in 0..h {
+            map.cost_row_into(&theta, r, &mut row);
+            assert!(row
+                .iter()
+                .zip(&full[r * w..(r + 1) * w])
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        let open: Vec<usize> = (0..h * w).filter(|&x| !blocked[x]).collect();
+        let mut compared = 0;
+        for k in 0..12 {
+            let (s, t) = (
+                open[(k * 97) % open.len()],
+                open[(k * 389 + 5) % open.len()],
+            );
+            let (start, goal) = ((s / w, s % w), (t / w, t % w));
+            match (
+                m.plan(&map, start, goal),
+                m.plan_with_costs(&map, start, goal),
+            ) {
+                (Ok(a), Ok((b, cost))) => {
+                    assert_eq!(a.cells, b.cells);
+                    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+                    assert_eq!(cost, full);
+                    compared += 1;
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => panic!("plan {a:?} vs plan_with_costs {b:?}"),
+            }
+        }
+        assert!(compared >= 8, "only {compared} reachable queries");
+    }
+    let learch = trained(Algorithm::Learch, 3);
+    let map = mmp::io::grid::read_map(
+        "examples/nav/train/map0.npy".as_ref(),
+        Some("examples/nav/train/map0_blocked.npy".as_ref()),
+        None,
+    )
+    .unwrap();
+    let open: Vec<usize> = (0..map.rows() * map.cols())
+        .filter(|&x| !map.is_blocked(x))
+        .collect();
+    let cell = |x: usize| (x / map.cols(), x % map.cols());
+    let (start, goal) = (cell(open[0]), cell(*open.last().unwrap()));
+    let (a, (b, _)) = (
+        learch.plan(&map, start, goal).unwrap(),
+        learch.plan_with_costs(&map, start, goal).unwrap(),
+    );
+    assert_eq!((a.cells, a.cost.to_bits()), (b.cells, b.cost.to_bits()));
+}

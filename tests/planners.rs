@@ -720,3 +720,89 @@ fn goal_paths_check_their_goal() {
         "{err}"
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    /// `shortest_path_by_rows` (the costs written row by row into the bucketed search's own
+    /// copy of the map) is `shortest_path` on the same map: the same path cell for cell and
+    /// the same cost bit for bit, or the same error — on each search the planner picks (the
+    /// bucketed Dijkstra for costs in [1, 10], A* for near-uniform ones, the radix heap for
+    /// costs spanning 1–10⁶), with blocked cells, both connectivities, corner cutting on
+    /// and off, starts and goals blocked, off the map or unreachable, and maps holding a
+    /// NaN, zero or negative cost.
+    #[test]
+    fn shortest_path_by_rows_equals_shortest_path(seed in any::<u64>(), rows in 1usize..30,
+                                                  cols in 1usize..30, eight in any::<bool>(),
+                                                  cut in any::<bool>(), range in 0usize..3,
+                                                  poison in 0usize..8) {
+        let mut rng = Rng(seed);
+        let draw = |rng: &mut mmp::rng::Rng| match range {
+            0 => 1.0 + 9.0 * rng.uniform(),
+            1 => 0.5 + 0.6 * rng.uniform(),
+            _ => 10f64.powf(6.0 * rng.uniform()),
+        };
+        let mut cost: Vec<f64> = (0..rows * cols)
+            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { draw(&mut rng) })
+            .collect();
+        // one map in eight of the poisoned kinds holds a cost the planner must refuse
+        if poison < 3 {
+            cost[rng.below(rows * cols)] = [f64::NAN, 0.0, -1.0][poison];
+        }
+        let mut gp = GridPlanner::new(rows, cols);
+        gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
+        gp.corner_cutting = cut;
+        let (mut ws, mut ws_rows) = (GridSearch::default(), GridSearch::default());
+        for _ in 0..4 {
+            // a cell up to one past either edge: some queries ask for a cell off the map
+            let cell = |rng: &mut mmp::rng::Rng| (rng.below(rows + 1), rng.below(cols + 1));
+            let (start, goal) = (cell(&mut rng), cell(&mut rng));
+            let want = gp.shortest_path(&cost, start, goal, &mut ws);
+            let got = gp.shortest_path_by_rows(
+                |r, row| row.copy_from_slice(&cost[r * cols..(r + 1) * cols]),
+                start,
+                goal,
+                &mut ws_rows,
+            );
+            match (got, want) {
+                (Ok(a), Ok(b)) => {
+                    prop_assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+                    prop_assert_eq!(a.cells, b.cells);
+                }
+                (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => prop_assert!(false, "by rows {:?} vs shortest_path {:?}", a, b),
+            }
+        }
+    }
+
+    /// The cost range the planner checks every map with (four lanes of selects) is the
+    /// plain scalar minimum and maximum: the cheapest cost and the dearest finite one, and
+    /// the first NaN, zero or negative cell named in the error.
+    #[test]
+    fn cost_range_equals_a_scalar_scan(seed in any::<u64>(), n in 1usize..70, bad in 0usize..5) {
+        let mut rng = Rng(seed);
+        let mut cost: Vec<f64> = (0..n)
+            .map(|_| if rng.uniform() < 0.2 { f64::INFINITY } else { 0.01 + 100.0 * rng.uniform() })
+            .collect();
+        if bad < 3 {
+            for _ in 0..1 + rng.below(3) {
+                cost[rng.below(n)] = [f64::NAN, 0.0, -2.5][bad];
+            }
+        }
+        let gp = GridPlanner::new(1, n);
+        match gp.cost_range(&cost) {
+            Ok((lo, hi)) => {
+                let want_lo = cost.iter().copied().fold(f64::INFINITY, f64::min);
+                let want_hi = cost.iter().copied().filter(|c| c.is_finite()).fold(0.0, f64::max);
+                prop_assert_eq!(lo.to_bits(), want_lo.to_bits());
+                prop_assert_eq!(hi.to_bits(), want_hi.to_bits());
+                prop_assert!(cost.iter().all(|&c| c > 0.0));
+            }
+            Err(PlanError::NonPositiveCellCost { row, col, .. }) => {
+                let first = cost.iter().position(|&c| c.is_nan() || c <= 0.0).unwrap();
+                prop_assert_eq!((row, col), (0, first));
+            }
+            Err(e) => prop_assert!(false, "unexpected {}", e),
+        }
+    }
+}

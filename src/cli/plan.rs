@@ -71,16 +71,23 @@ fn run_grid(a: &PlanArgs, features: &std::path::Path) -> Result<()> {
     let (start, goal) = (cell("--start", &a.start)?, cell("--goal", &a.goal)?);
     let map = mmp::io::grid::read_map(features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
-    let (path, cost) = model
-        .plan_with_costs(&map, start, goal)
-        .map_err(|e| match e {
-            mmp::model::ModelError::Kind { .. } => anyhow::anyhow!("{}: {e}", a.model.display()),
-            mmp::model::ModelError::Dimension { .. } => {
-                anyhow::anyhow!("{}: {e}", features.display())
-            }
-            e => anyhow::Error::new(e).context(format!("planning from {start:?} to {goal:?}")),
-        })?;
-    if let Some(png) = &a.png {
+    // the cost map is only needed for the picture; without one the model's costs go
+    // straight into the search (`Model::plan`)
+    let planned = if a.png.is_some() {
+        model
+            .plan_with_costs(&map, start, goal)
+            .map(|(path, cost)| (path, Some(cost)))
+    } else {
+        model.plan(&map, start, goal).map(|path| (path, None))
+    };
+    let (path, cost) = planned.map_err(|e| match e {
+        mmp::model::ModelError::Kind { .. } => anyhow::anyhow!("{}: {e}", a.model.display()),
+        mmp::model::ModelError::Dimension { .. } => {
+            anyhow::anyhow!("{}: {e}", features.display())
+        }
+        e => anyhow::Error::new(e).context(format!("planning from {start:?} to {goal:?}")),
+    })?;
+    if let (Some(png), Some(cost)) = (&a.png, &cost) {
         let s = cell_scale(map.rows().max(map.cols()), 768);
         let mut panel = cost_panel(
             &format!(
@@ -91,7 +98,7 @@ fn run_grid(a: &PlanArgs, features: &std::path::Path) -> Result<()> {
             ),
             map.rows(),
             map.cols(),
-            &cost,
+            cost,
             s,
         );
         draw_path(

@@ -174,11 +174,38 @@ impl GridMap {
         let b = theta[0];
         let w = &theta[1..];
         for (x, phi) in self.features.chunks_exact(self.dim).enumerate() {
-            let mut c = b;
-            for (wj, f) in w.iter().zip(phi) {
-                c += wj * *f as f64;
+            out.push(if self.is_blocked(x) {
+                f64::INFINITY
+            } else {
+                linear_cost(b, w, phi)
+            });
+        }
+    }
+
+    /// Writes row `r` of the cost map of [`GridMap::cost_map_into`] into `out` (`cols`
+    /// entries), bit for bit the same costs: a planner can take the map a row at a time
+    /// ([`crate::plan::GridPlanner::shortest_path_by_rows`]).
+    pub fn cost_row_into(&self, theta: &[f64], r: usize, out: &mut [f64]) {
+        let (b, w) = (theta[0], &theta[1..]);
+        let first = r * self.cols;
+        let phis =
+            self.features[first * self.dim..(first + self.cols) * self.dim].chunks_exact(self.dim);
+        match self.blocked.as_deref() {
+            Some(blocked) => {
+                let blocked = &blocked[first..first + self.cols];
+                for ((o, phi), &bl) in out.iter_mut().zip(phis).zip(blocked) {
+                    *o = if bl {
+                        f64::INFINITY
+                    } else {
+                        linear_cost(b, w, phi)
+                    };
+                }
             }
-            out.push(if self.is_blocked(x) { f64::INFINITY } else { c });
+            None => {
+                for (o, phi) in out.iter_mut().zip(phis) {
+                    *o = linear_cost(b, w, phi);
+                }
+            }
         }
     }
     /// The cost features of a path, Φ(ξ) = Σ_moves len · (f(x) + f(x'))/2 with f = (1, φ):
@@ -206,6 +233,16 @@ impl GridMap {
         self.cost_map_into(theta, &mut v);
         v
     }
+}
+
+/// b + w·φ, summed in feature order (the one expression every linear cost map uses).
+#[inline(always)]
+fn linear_cost(b: f64, w: &[f64], phi: &[f32]) -> f64 {
+    let mut c = b;
+    for (wj, f) in w.iter().zip(phi) {
+        c += wj * *f as f64;
+    }
+    c
 }
 
 /// The loss over cells for a grid example.

@@ -225,6 +225,15 @@ impl GridPlanner {
     pub(super) fn check_cell(
         &self,
         cost: &[f64],
+        cell: (usize, usize),
+    ) -> Result<usize, PlanError> {
+        self.check_cell_by(|x| cost[x].is_infinite(), cell)
+    }
+
+    /// [`GridPlanner::check_cell`] with `blocked(x)` telling blocked cells by index.
+    fn check_cell_by(
+        &self,
+        blocked: impl Fn(usize) -> bool,
         (r, c): (usize, usize),
     ) -> Result<usize, PlanError> {
         if r >= self.rows || c >= self.cols {
@@ -236,7 +245,7 @@ impl GridPlanner {
             });
         }
         let i = r * self.cols + c;
-        if cost[i].is_infinite() {
+        if blocked(i) {
             return Err(PlanError::CellBlocked { row: r, col: c });
         }
         Ok(i)
@@ -332,7 +341,7 @@ impl GridPlanner {
         }
         let cells = if ws.via_dial {
             ws.dial
-                .path_to(&self.shape(), cost, t)
+                .path_to(&self.shape(), t)
                 .into_iter()
                 .map(|c| (c / self.cols, c % self.cols))
                 .collect()
@@ -350,6 +359,66 @@ impl GridPlanner {
             cells,
             cost: ws.g(t),
         })
+    }
+
+    /// [`GridPlanner::shortest_path`] on the cost map whose row r (`cols` costs, blocked
+    /// cells +∞) `fill(r, row)` writes, called once per row in order r = 0, 1, …: the same
+    /// path, cost and errors, without a cost map. When the search is the bucketed Dijkstra
+    /// (costs spanning more than a factor 2, a short bucket ring) the costs are written
+    /// straight into its own copy of the map and checked on the way, which saves the
+    /// caller's map-sized buffer and the passes over it (writing it, checking it, copying
+    /// it). Otherwise (near-uniform costs: A*; very wide ranges: the radix heap) the map is
+    /// taken back out of that copy and searched as by `shortest_path`.
+    pub fn shortest_path_by_rows(
+        &self,
+        fill: impl FnMut(usize, &mut [f64]),
+        start: (usize, usize),
+        goal: (usize, usize),
+        ws: &mut GridSearch,
+    ) -> Result<GridPath, PlanError> {
+        if self.cells() == 0 || !self.dial_indexes_fit() {
+            let cost = self.collect_rows(fill);
+            return self.shortest_path(&cost, start, goal, ws);
+        }
+        ws.via_dial = false;
+        let shape = self.shape();
+        let summary = ws.dial.load_rows(&shape, fill);
+        if summary.invalid {
+            let cost = ws.dial.costs(self.rows);
+            return Err(self.summary_range(&cost, summary).unwrap_err());
+        }
+        let range = (summary.floor, summary.ceiling);
+        if range.1 <= 2.0 * range.0 || !self.dial_fits(range) {
+            let cost = ws.dial.costs(self.rows);
+            return self.shortest_path(&cost, start, goal, ws);
+        }
+        let blocked = |x: usize| ws.dial.cost(x).is_infinite();
+        let s = self.check_cell_by(blocked, start)?;
+        let t = self.check_cell_by(blocked, goal)?;
+        ws.via_dial = true;
+        if !ws.dial.run(&shape, s, Some(t), range.0, range.1) {
+            return Err(PlanError::NoPath {
+                from: start,
+                to: goal,
+            });
+        }
+        Ok(GridPath {
+            cells: (ws.dial.path_to(&shape, t).into_iter())
+                .map(|c| (c / self.cols, c % self.cols))
+                .collect(),
+            cost: ws.dial.dist(t),
+        })
+    }
+
+    /// The cost map `fill` writes row by row (see [`GridPlanner::shortest_path_by_rows`]).
+    fn collect_rows(&self, mut fill: impl FnMut(usize, &mut [f64])) -> Vec<f64> {
+        let mut cost = vec![0.0; self.cells()];
+        if self.cols > 0 {
+            for (r, row) in cost.chunks_exact_mut(self.cols).enumerate() {
+                fill(r, row);
+            }
+        }
+        cost
     }
 
     /// The cheapest path that visits `waypoints` in order (start first, goal last;

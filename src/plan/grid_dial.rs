@@ -58,15 +58,44 @@ impl CostSummary {
     };
 
     /// Takes `costs` into the summary.
+    ///
+    /// Four independent lanes of comparisons and selects (no `f64::min`, whose NaN rule
+    /// keeps the loop scalar), so the pass vectorises; NaN compares false everywhere, so it
+    /// moves neither bound and only sets `invalid`, as `f64::min`/`max` would leave them.
     #[inline]
     pub(super) fn add(&mut self, costs: &[f64]) {
-        for &c in costs {
-            // NaN and ≤ 0 both fail `c > 0`
-            self.invalid |= c.is_nan() || c <= 0.0;
-            self.floor = self.floor.min(c);
-            if c < INF {
-                self.ceiling = self.ceiling.max(c);
+        const LANES: usize = 4;
+        let mut bad = [false; LANES];
+        let mut lo = [self.floor; LANES];
+        let mut hi = [self.ceiling; LANES];
+        let mut step = |k: usize, c: f64| {
+            // a NaN or a cost ≤ 0 is invalid
+            bad[k] |= c.is_nan() || c <= 0.0;
+            lo[k] = if c < lo[k] { c } else { lo[k] };
+            let finite = if c < INF { c } else { 0.0 };
+            hi[k] = if finite > hi[k] { finite } else { hi[k] };
+        };
+        let mut chunks = costs.chunks_exact(LANES);
+        for chunk in &mut chunks {
+            for (k, &c) in chunk.iter().enumerate() {
+                step(k, c);
             }
+        }
+        for (k, &c) in chunks.remainder().iter().enumerate() {
+            step(k, c);
+        }
+        for k in 0..LANES {
+            self.invalid |= bad[k];
+            self.floor = if lo[k] < self.floor {
+                lo[k]
+            } else {
+                self.floor
+            };
+            self.ceiling = if hi[k] > self.ceiling {
+                hi[k]
+            } else {
+                self.ceiling
+            };
         }
     }
 }
@@ -97,6 +126,8 @@ pub(super) struct Dial {
     cells: Vec<Cell>,
     /// Columns of the map the last search ran on.
     cols: usize,
+    /// One row of scratch for [`Dial::load_rows`].
+    row: Vec<f64>,
     /// The bucket ring (a power of two of buckets), each bucket its own `Vec`: memory in
     /// proportion to what the buckets hold, at any ring length up to 2¹⁶.
     ring: Vec<Vec<u32>>,
@@ -133,17 +164,21 @@ impl Dial {
     /// fl(g_y + len·½·(c_y + c_x)) = g_x. One exists (the cell's parent); distances fall
     /// strictly along the way (every move costs ≥ the cheapest cell, far above the rounding
     /// of distances of at most 2³² cells × 2¹⁶ × that), so the walk ends at the source.
-    pub(super) fn path_to(&self, p: &Shape, cost: &[f64], t: usize) -> Vec<usize> {
+    ///
+    /// The costs are read from the search's own copy of the map (the loaded costs, bit for
+    /// bit), so the caller's cost map is not needed.
+    pub(super) fn path_to(&self, p: &Shape, t: usize) -> Vec<usize> {
         let d = |x: usize| self.cells[self.at(x)].d;
+        let cost = |x: usize| self.cost(x);
         let mut path = vec![t];
         let mut x = t;
         while d(x) != 0.0 {
             let gx = -d(x);
-            let cx = cost[x];
-            x = legal_moves(p, cost, x)
+            let cx = cost(x);
+            x = legal_moves(p, &cost, x)
                 .find(|&(y, half)| {
                     let gy = -d(y);
-                    d(y).is_sign_negative() && gy < gx && gy + half * (cost[y] + cx) == gx
+                    d(y).is_sign_negative() && gy < gx && gy + half * (cost(y) + cx) == gx
                 })
                 .expect("a settled cell has a settled predecessor")
                 .0;
@@ -157,23 +192,71 @@ impl Dial {
     /// that also resets the last search's distances, and measures the costs on the way
     /// (what [`super::GridPlanner::cost_range`] would find, without a pass of its own).
     pub(super) fn load(&mut self, p: &Shape, cost: &[f64]) -> CostSummary {
-        let (rows, cols) = (p.rows, p.cols);
-        let w = cols + 2;
-        let n = (rows + 2) * w;
-        self.cols = cols;
-        self.cells.clear();
-        crate::mem::reserve_huge(&mut self.cells, n);
-        self.cells.extend(std::iter::repeat_n(BORDER, w + 1));
+        self.begin_load(p);
         let mut summary = CostSummary::EMPTY;
-        for (r, row) in cost.chunks_exact(cols).enumerate() {
-            self.cells.extend(row.iter().map(|&c| Cell { d: INF, c }));
-            summary.add(row);
-            // this row's right border and the next row's left one
-            let tail = if r + 1 == rows { w + 1 } else { 2 };
-            self.cells.extend(std::iter::repeat_n(BORDER, tail));
+        for (r, row) in cost.chunks_exact(p.cols).enumerate() {
+            self.push_row(p, r, row, &mut summary);
         }
-        debug_assert_eq!(self.cells.len(), n);
+        debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
         summary
+    }
+
+    /// [`Dial::load`] of the map whose row r (`cols` costs) `fill(r, row)` writes, in order
+    /// r = 0, 1, …: the costs go straight into the copy through one row of scratch (no
+    /// map-sized buffer of the caller's and no pass of its own over one).
+    pub(super) fn load_rows(
+        &mut self,
+        p: &Shape,
+        mut fill: impl FnMut(usize, &mut [f64]),
+    ) -> CostSummary {
+        self.begin_load(p);
+        let mut row = std::mem::take(&mut self.row);
+        row.clear();
+        row.resize(p.cols, 0.0);
+        let mut summary = CostSummary::EMPTY;
+        for r in 0..p.rows {
+            fill(r, &mut row);
+            self.push_row(p, r, &row, &mut summary);
+        }
+        self.row = row;
+        debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
+        summary
+    }
+
+    /// Starts a copy: clears `cells` and writes the top border and row 0's left border.
+    fn begin_load(&mut self, p: &Shape) {
+        let w = p.cols + 2;
+        self.cols = p.cols;
+        self.cells.clear();
+        crate::mem::reserve_huge(&mut self.cells, (p.rows + 2) * w);
+        self.cells.extend(std::iter::repeat_n(BORDER, w + 1));
+    }
+
+    /// Appends map row `r` to the copy, unreached, with the borders that follow it.
+    #[inline]
+    fn push_row(&mut self, p: &Shape, r: usize, row: &[f64], summary: &mut CostSummary) {
+        self.cells.extend(row.iter().map(|&c| Cell { d: INF, c }));
+        summary.add(row);
+        // this row's right border and the next row's left one
+        let tail = if r + 1 == p.rows { p.cols + 3 } else { 2 };
+        self.cells.extend(std::iter::repeat_n(BORDER, tail));
+    }
+
+    /// The cost of map cell `x` in the last copy.
+    #[inline]
+    pub(super) fn cost(&self, x: usize) -> f64 {
+        self.cells[self.at(x)].c
+    }
+
+    /// The costs of the last copy as a map, row-major: what was loaded, bit for bit.
+    pub(super) fn costs(&self, rows: usize) -> Vec<f64> {
+        let (cols, w) = (self.cols, self.cols + 2);
+        let mut out = Vec::with_capacity(rows * cols);
+        for r in 0..rows {
+            let row = &self.cells[(r + 1) * w + 1..(r + 1) * w + 1 + cols];
+            out.extend(row.iter().map(|c| c.c));
+        }
+        out
     }
 
     /// Dijkstra from `s` (stopping when `target` is settled), for passable costs in
@@ -343,7 +426,7 @@ fn prefetch_neighbourhood(cells: &[Cell], z: usize, w: usize) {
 /// included: their cost +∞ makes every relaxation of them fail.
 fn legal_moves<'a>(
     p: &'a Shape,
-    cost: &'a [f64],
+    cost: &'a impl Fn(usize) -> f64,
     x: usize,
 ) -> impl Iterator<Item = (usize, f64)> + 'a {
     const EIGHT: [(isize, isize); 8] = [
@@ -366,7 +449,7 @@ fn legal_moves<'a>(
         }
         let (r2, c2) = (r2 as usize, c2 as usize);
         let diag = dr != 0 && dc != 0;
-        if diag && !p.corner_cutting && (cost[r2 * cols + c] == INF || cost[r * cols + c2] == INF) {
+        if diag && !p.corner_cutting && (cost(r2 * cols + c) == INF || cost(r * cols + c2) == INF) {
             return None;
         }
         Some((r2 * cols + c2, if diag { SQRT2 * 0.5 } else { 0.5 }))
