@@ -1,5 +1,6 @@
 //! Memory hints for the big buffers a call fills once (a map's features read from a file,
-//! its cost map, the grid search's copy of the map, a one-to-all search's distances).
+//! its cost map, the grid search's copy of the map, a one-to-all search's distances), and
+//! [`F32Array`], a float32 array that is either owned or read in place from a mapped file.
 //!
 //! A fresh buffer of tens of MiB costs one page fault per 4 KiB page when it is first
 //! written — on a 1024² map with four features about 10 000 faults, a third of `mmp plan`'s
@@ -82,5 +83,79 @@ mod tests {
         let mut w: Vec<u8> = vec_with_huge_pages(10);
         w.extend_from_slice(b"0123456789");
         assert_eq!(&w, b"0123456789");
+    }
+}
+
+/// A read-only float32 array: an owned vector, or the little-endian float32 data of a
+/// memory-mapped file read in place (no copy, no fresh pages to fill). Dereferences to
+/// `[f32]`; clones share a mapping.
+#[derive(Clone)]
+pub struct F32Array(Repr);
+
+#[derive(Clone)]
+enum Repr {
+    Owned(Vec<f32>),
+    Mapped {
+        map: std::sync::Arc<memmap2::Mmap>,
+        start: usize,
+        len: usize,
+    },
+}
+
+impl F32Array {
+    /// The `len` values stored from byte `start` of `map` in little-endian float32, read in
+    /// place; `None` when they do not fit in the map, are not 4-byte aligned, or the machine
+    /// is big-endian (the caller then reads them into a vector).
+    pub fn mapped(map: std::sync::Arc<memmap2::Mmap>, start: usize, len: usize) -> Option<Self> {
+        if cfg!(target_endian = "big") {
+            return None;
+        }
+        let bytes = map.get(start..start.checked_add(len.checked_mul(4)?)?)?;
+        bytemuck::try_cast_slice::<u8, f32>(bytes).ok()?;
+        Some(F32Array(Repr::Mapped { map, start, len }))
+    }
+
+    /// Whether the values are read in place from a mapped file.
+    pub fn is_mapped(&self) -> bool {
+        matches!(self.0, Repr::Mapped { .. })
+    }
+
+    /// The values.
+    #[inline]
+    pub fn as_slice(&self) -> &[f32] {
+        match &self.0 {
+            Repr::Owned(v) => v,
+            // checked in `mapped`: in bounds and aligned
+            Repr::Mapped { map, start, len } => bytemuck::cast_slice(&map[*start..start + 4 * len]),
+        }
+    }
+}
+
+impl From<Vec<f32>> for F32Array {
+    fn from(v: Vec<f32>) -> Self {
+        F32Array(Repr::Owned(v))
+    }
+}
+
+impl std::ops::Deref for F32Array {
+    type Target = [f32];
+    #[inline]
+    fn deref(&self) -> &[f32] {
+        self.as_slice()
+    }
+}
+
+impl PartialEq for F32Array {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl std::fmt::Debug for F32Array {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("F32Array")
+            .field("len", &self.len())
+            .field("mapped", &self.is_mapped())
+            .finish()
     }
 }

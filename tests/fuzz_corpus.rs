@@ -88,3 +88,83 @@ fn tabular_corpus() {
         }
     });
 }
+
+/// Reading features in place from the mapped file (`read_f32_in_place`, what `mmp plan`
+/// uses) gives what `read_f32` gives — the same shape and values, or the same error — on
+/// every file of the npy corpus (malformed ones included), and on hand-made files: an
+/// aligned little-endian float32 file (read in place), a float64 one, a big-endian float32
+/// one and one whose data start off a 4-byte boundary (the last three copied).
+#[test]
+fn npy_read_in_place_equals_read() {
+    use mmp::io::npy::{read_f32, read_f32_in_place};
+    let dir = tempfile::tempdir().unwrap();
+    let same = |path: &Path| -> Option<bool> {
+        match (read_f32(path, 3), read_f32_in_place(path, 3)) {
+            (Ok(a), Ok((shape, data))) => {
+                assert_eq!(a.shape, shape, "{}", path.display());
+                assert!(
+                    a.data
+                        .iter()
+                        .zip(data.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                        && a.data.len() == data.len(),
+                    "{}",
+                    path.display()
+                );
+                Some(data.is_mapped())
+            }
+            (Err(a), Err(b)) => {
+                assert_eq!(a.to_string(), b.to_string());
+                None
+            }
+            (a, b) => panic!(
+                "{}: read {:?} vs in place {:?}",
+                path.display(),
+                a.map(|a| a.shape),
+                b.map(|b| b.0)
+            ),
+        }
+    };
+    let mut read = 0;
+    for (k, (_, bytes)) in corpus("npy").into_iter().enumerate() {
+        let p = dir.path().join(format!("corpus{k}.npy"));
+        std::fs::write(&p, bytes).unwrap();
+        read += same(&p).is_some() as usize;
+    }
+    assert!(read > 0, "no corpus file read");
+    let values: Vec<f32> = (0..5 * 3 * 2).map(|i| i as f32 * 0.25).collect();
+    let le = dir.path().join("le.npy");
+    mmp::io::npy::write_f32(&le, &[5, 3, 2], &values).unwrap();
+    assert_eq!(
+        same(&le),
+        Some(true),
+        "an aligned float32 file is read in place"
+    );
+    let wide = dir.path().join("f8.npy");
+    let v64: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+    mmp::io::npy::write_f64(&wide, &[5, 3, 2], &v64).unwrap();
+    assert_eq!(same(&wide), Some(false));
+    // the same file, big-endian: the header's dtype and every value's bytes swapped
+    let bytes = std::fs::read(&le).unwrap();
+    let start = 10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let mut big = bytes.clone();
+    let at = big.windows(3).position(|w| w == b"<f4").unwrap();
+    big[at] = b'>';
+    for v in big[start..].chunks_exact_mut(4) {
+        v.reverse();
+    }
+    let bp = dir.path().join("be.npy");
+    std::fs::write(&bp, &big).unwrap();
+    assert_eq!(same(&bp), Some(false));
+    assert_eq!(read_f32(&bp, 3).unwrap().data, values);
+    // the header one byte longer (a space before its newline): the data start at an odd byte
+    let mut odd = bytes[..start - 1].to_vec();
+    odd.extend_from_slice(b" \n");
+    odd.extend_from_slice(&bytes[start..]);
+    let hlen = (start - 10 + 1) as u16;
+    odd[8..10].copy_from_slice(&hlen.to_le_bytes());
+    let op = dir.path().join("odd.npy");
+    std::fs::write(&op, &odd).unwrap();
+    assert_eq!(same(&op), Some(false));
+    assert_eq!(read_f32(&op, 3).unwrap().data, values);
+}

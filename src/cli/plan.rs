@@ -69,7 +69,8 @@ fn run_grid(a: &PlanArgs, features: &std::path::Path) -> Result<()> {
         parse_cell(s).map_err(|e| anyhow::anyhow!("{option} {e} (a cell ROW,COL on a grid map)"))
     };
     let (start, goal) = (cell("--start", &a.start)?, cell("--goal", &a.goal)?);
-    let map = mmp::io::grid::read_map(features, a.blocked.as_deref(), None)?;
+    // read in place: one query, the file mapped for the short life of this process
+    let map = mmp::io::grid::read_map_in_place(features, a.blocked.as_deref(), None)?;
     let model = mmp::model::Model::read(&a.model)?;
     // the cost map is only needed for the picture; without one the model's costs go
     // straight into the search (`Model::plan`)

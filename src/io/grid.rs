@@ -33,7 +33,30 @@ pub fn read_map(
     dim: Option<usize>,
 ) -> Result<GridMap, IoError> {
     let arr = read_f32(features, 3)?;
-    let (h, w, d) = (arr.shape[0], arr.shape[1], arr.shape[2]);
+    map_from(features, (arr.shape, arr.data.into()), blocked, dim)
+}
+
+/// [`read_map`] with the features of a float32 file read in place from a memory map
+/// ([`super::npy::read_f32_in_place`]: no copy; the file must not be truncated while the map
+/// is in use). For a short-lived process that plans once on a large map (`mmp plan`).
+pub fn read_map_in_place(
+    features: &Path,
+    blocked: Option<&Path>,
+    dim: Option<usize>,
+) -> Result<GridMap, IoError> {
+    let arr = super::npy::read_f32_in_place(features, 3)?;
+    map_from(features, arr, blocked, dim)
+}
+
+/// The map of features (shape (H, W, d), from the file `features`) and an optional mask file,
+/// checked against `dim`.
+fn map_from(
+    features: &Path,
+    (shape, data): (Vec<usize>, crate::mem::F32Array),
+    blocked: Option<&Path>,
+    dim: Option<usize>,
+) -> Result<GridMap, IoError> {
+    let (h, w, d) = (shape[0], shape[1], shape[2]);
     if let Some(expected) = dim {
         if d != expected {
             return Err(IoError::invalid(
@@ -57,7 +80,7 @@ pub fn read_map(
         }
         None => None,
     };
-    GridMap::new(h, w, d, arr.data, mask)
+    GridMap::from_array(h, w, d, data, mask)
         .map_err(|m| IoError::invalid(features, "(npy data)", m.to_string()))
 }
 

@@ -181,6 +181,42 @@ pub fn read_f32(path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
     }
 }
 
+/// [`read_f32`] that keeps a little-endian float32 file mapped and reads its data in place
+/// (no copy and no fresh memory for them); other files (float64, big-endian, unaligned
+/// data, files that cannot be mapped) are read as by `read_f32`. The same checks and errors.
+///
+/// The mapping lives as long as the array (and its clones). A file truncated by another
+/// process meanwhile makes a later read fault (SIGBUS), as with any memory map: for a
+/// short-lived reader of files nobody rewrites meanwhile (`mmp plan`); a long run that
+/// reads its data many times should copy them with `read_f32`.
+pub fn read_f32_in_place(
+    path: &Path,
+    ndim: usize,
+) -> Result<(Vec<usize>, crate::mem::F32Array), IoError> {
+    let file = std::fs::File::open(path).map_err(|cause| IoError::Read {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    // SAFETY: as for `read_f32`, but the map outlives this call (see above): a file truncated
+    // while it is mapped faults the reader instead of returning an error.
+    let Ok(map) = (unsafe { memmap2::MmapOptions::new().populate().map(&file) }) else {
+        let a = parse_f32(&read_bytes(path)?, path, ndim)?;
+        return Ok((a.shape, a.data.into()));
+    };
+    let (dtype, shape, _) = open(&map, path, ndim)?;
+    let map = std::sync::Arc::new(map);
+    if dtype == "<f4" {
+        let n = shape.iter().product();
+        if let Some(data) = crate::mem::F32Array::mapped(map.clone(), data_start(&map), n) {
+            return Ok((shape, data));
+        }
+    }
+    // another dtype, or data the map cannot hand out in place (`parse_f32` names what is
+    // wrong with them, if anything)
+    let a = parse_f32(&map, path, ndim)?;
+    Ok((a.shape, a.data.into()))
+}
+
 /// [`read_f32`] on bytes already in memory (`path` is only named in errors).
 pub fn parse_f32(bytes: &[u8], path: &Path, ndim: usize) -> Result<NpyArray<f32>, IoError> {
     parse_floats(bytes, path, ndim)

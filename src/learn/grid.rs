@@ -68,7 +68,7 @@ pub struct GridMap {
     rows: usize,
     cols: usize,
     dim: usize,
-    features: Vec<f32>,
+    features: crate::mem::F32Array,
     blocked: Option<Vec<bool>>,
 }
 
@@ -79,6 +79,18 @@ impl GridMap {
         cols: usize,
         dim: usize,
         features: Vec<f32>,
+        blocked: Option<Vec<bool>>,
+    ) -> Result<Self, GridMapError> {
+        Self::from_array(rows, cols, dim, features.into(), blocked)
+    }
+
+    /// [`GridMap::new`] on features owned or read in place from a mapped file
+    /// ([`crate::mem::F32Array`]; `io::grid::read_map_in_place` makes one), checked alike.
+    pub fn from_array(
+        rows: usize,
+        cols: usize,
+        dim: usize,
+        features: crate::mem::F32Array,
         blocked: Option<Vec<bool>>,
     ) -> Result<Self, GridMapError> {
         if rows == 0 || cols == 0 || dim == 0 {
@@ -188,22 +200,28 @@ impl GridMap {
     pub fn cost_row_into(&self, theta: &[f64], r: usize, out: &mut [f64]) {
         let (b, w) = (theta[0], &theta[1..]);
         let first = r * self.cols;
-        let phis =
-            self.features[first * self.dim..(first + self.cols) * self.dim].chunks_exact(self.dim);
-        match self.blocked.as_deref() {
-            Some(blocked) => {
-                let blocked = &blocked[first..first + self.cols];
-                for ((o, phi), &bl) in out.iter_mut().zip(phis).zip(blocked) {
-                    *o = if bl {
-                        f64::INFINITY
-                    } else {
-                        linear_cost(b, w, phi)
-                    };
+        let phis = &self.features[first * self.dim..(first + self.cols) * self.dim];
+        // the few-layer maps of most data with the layer count known to the compiler (the
+        // inner sum unrolled), the rest through the general loop; the same sum either way
+        match self.dim {
+            1 => linear_row::<1>(b, w, phis, out),
+            2 => linear_row::<2>(b, w, phis, out),
+            3 => linear_row::<3>(b, w, phis, out),
+            4 => linear_row::<4>(b, w, phis, out),
+            5 => linear_row::<5>(b, w, phis, out),
+            6 => linear_row::<6>(b, w, phis, out),
+            7 => linear_row::<7>(b, w, phis, out),
+            8 => linear_row::<8>(b, w, phis, out),
+            d => {
+                for (o, phi) in out.iter_mut().zip(phis.chunks_exact(d)) {
+                    *o = linear_cost(b, w, phi);
                 }
             }
-            None => {
-                for (o, phi) in out.iter_mut().zip(phis) {
-                    *o = linear_cost(b, w, phi);
+        }
+        if let Some(blocked) = self.blocked.as_deref() {
+            for (o, &bl) in out.iter_mut().zip(&blocked[first..first + self.cols]) {
+                if bl {
+                    *o = f64::INFINITY;
                 }
             }
         }
@@ -243,6 +261,16 @@ fn linear_cost(b: f64, w: &[f64], phi: &[f32]) -> f64 {
         c += wj * *f as f64;
     }
     c
+}
+
+/// [`linear_cost`] of every cell of a row of `D`-layer features (`phis` cell-major).
+#[inline(always)]
+fn linear_row<const D: usize>(b: f64, w: &[f64], phis: &[f32], out: &mut [f64]) {
+    let w: &[f64; D] = w.try_into().expect("one weight per layer");
+    for (o, phi) in out.iter_mut().zip(phis.chunks_exact(D)) {
+        let phi: &[f32; D] = phi.try_into().expect("D layers");
+        *o = linear_cost(b, w, phi);
+    }
 }
 
 /// The loss over cells for a grid example.
