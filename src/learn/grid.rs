@@ -197,7 +197,23 @@ impl GridMap {
     /// Writes row `r` of the cost map of [`GridMap::cost_map_into`] into `out` (`cols`
     /// entries), bit for bit the same costs: a planner can take the map a row at a time
     /// ([`crate::plan::GridPlanner::shortest_path_by_rows`]).
+    ///
+    /// # Panics
+    /// When θ does not have `dim + 1` entries, `r` is not a row of the map, or `out` is not
+    /// `cols` long (caller errors, like an index out of bounds).
     pub fn cost_row_into(&self, theta: &[f64], r: usize, out: &mut [f64]) {
+        assert_eq!(
+            theta.len(),
+            self.dim + 1,
+            "θ = (b, w) needs one weight per layer"
+        );
+        assert!(
+            r < self.rows && out.len() == self.cols,
+            "row {r} of {} rows, {} columns into {}",
+            self.rows,
+            self.cols,
+            out.len()
+        );
         let (b, w) = (theta[0], &theta[1..]);
         let first = r * self.cols;
         let phis = &self.features[first * self.dim..(first + self.cols) * self.dim];
