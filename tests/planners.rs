@@ -543,8 +543,9 @@ fn moves_as_graph(gp: &GridPlanner, cost: &[f64]) -> (mmp::plan::Graph, Vec<f64>
 /// cost (a whole wavefront of several hundred cells in one bucket, each able to push eight)
 /// and costs spanning 1–20 000 (a ring of 2¹⁵ buckets, most of them empty at any time —
 /// where a search that walks the whole ring per bucket, or lays it out at a fixed stride,
-/// costs quadratic time or gigabytes). The one-to-all distances stay a graph Dijkstra's bit
-/// for bit, both connectivities, corner cutting on and off, with blocked cells.
+/// costs quadratic time or gigabytes), and a map without blocked cells (costs in [1, 10]:
+/// the loop then runs without corner tests). The one-to-all distances stay a graph
+/// Dijkstra's bit for bit, both connectivities, corner cutting on and off.
 #[test]
 fn bucketed_search_equals_dijkstra_with_crowded_buckets_and_a_long_ring() {
     use mmp::plan::{GraphPlanner, GraphSearch};
@@ -552,14 +553,17 @@ fn bucketed_search_equals_dijkstra_with_crowded_buckets_and_a_long_ring() {
     let (rows, cols) = (211, 257);
     let crowded = |u: f64| 1.0 + 1e-3 * u;
     let spread = |u: f64| 1.0 + 19_999.0 * u * u * u;
+    let random = |u: f64| 1.0 + 9.0 * u;
     let mut ws = GridSearch::default();
-    for (regime, draw) in [
-        ("crowded", &crowded as &dyn Fn(f64) -> f64),
-        ("spread", &spread),
+    // (name, costs, share of blocked cells): the open map runs the loop without corner tests
+    for (regime, draw, blocked) in [
+        ("crowded", &crowded as &dyn Fn(f64) -> f64, 0.05),
+        ("spread", &spread, 0.05),
+        ("open", &random, 0.0),
     ] {
         let cost: Vec<f64> = (0..rows * cols)
             .map(|_| {
-                if rng.uniform() < 0.05 {
+                if rng.uniform() < blocked {
                     f64::INFINITY
                 } else {
                     draw(rng.uniform())
@@ -609,12 +613,13 @@ proptest! {
     /// The grid planner's searches (the grid-specialised bucketed Dijkstra for narrow cost
     /// ranges, the radix heap for wide ones, A* one-to-one) equal a plain graph Dijkstra on
     /// the same moves: distances bit for bit, path costs exactly, on maps from one cell wide
-    /// to 39², with blocked cells, both connectivities and corner cutting on
-    /// and off.
+    /// to 39², with blocked cells (15 %) or none (the bucketed search then skips the corner
+    /// tests), both connectivities and corner cutting on and off.
     #[test]
     fn grid_searches_equal_graph_dijkstra_bit_for_bit(seed in any::<u64>(), rows in 1usize..40,
                                                       cols in 1usize..40, eight in any::<bool>(),
-                                                      cut in any::<bool>(), range in 0usize..3) {
+                                                      cut in any::<bool>(), range in 0usize..3,
+                                                      open_map in any::<bool>()) {
         use mmp::plan::{GraphPlanner, GraphSearch};
         let mut rng = Rng(seed);
         let draw = |rng: &mut mmp::rng::Rng| match range {
@@ -622,8 +627,9 @@ proptest! {
             1 => 0.5 + 0.6 * rng.uniform(),
             _ => 10f64.powf(6.0 * rng.uniform()),
         };
+        let blocked = if open_map { 0.0 } else { 0.15 };
         let cost: Vec<f64> = (0..rows * cols)
-            .map(|_| if rng.uniform() < 0.15 { f64::INFINITY } else { draw(&mut rng) })
+            .map(|_| if rng.uniform() < blocked { f64::INFINITY } else { draw(&mut rng) })
             .collect();
         let mut gp = GridPlanner::new(rows, cols);
         gp.connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };

@@ -47,6 +47,8 @@ pub(super) struct CostSummary {
     pub ceiling: f64,
     /// Some cost is NaN or ≤ 0.
     pub invalid: bool,
+    /// Some cell is blocked (cost +∞).
+    pub blocked: bool,
 }
 
 impl CostSummary {
@@ -55,6 +57,7 @@ impl CostSummary {
         floor: INF,
         ceiling: 0.0,
         invalid: false,
+        blocked: false,
     };
 
     /// Takes `costs` into the summary.
@@ -66,11 +69,13 @@ impl CostSummary {
     pub(super) fn add(&mut self, costs: &[f64]) {
         const LANES: usize = 4;
         let mut bad = [false; LANES];
+        let mut inf = [false; LANES];
         let mut lo = [self.floor; LANES];
         let mut hi = [self.ceiling; LANES];
         let mut step = |k: usize, c: f64| {
             // a NaN or a cost ≤ 0 is invalid
             bad[k] |= c.is_nan() || c <= 0.0;
+            inf[k] |= c == INF;
             lo[k] = if c < lo[k] { c } else { lo[k] };
             let finite = if c < INF { c } else { 0.0 };
             hi[k] = if finite > hi[k] { finite } else { hi[k] };
@@ -86,6 +91,7 @@ impl CostSummary {
         }
         for k in 0..LANES {
             self.invalid |= bad[k];
+            self.blocked |= inf[k];
             self.floor = if lo[k] < self.floor {
                 lo[k]
             } else {
@@ -110,6 +116,13 @@ struct Cell {
     c: f64,
 }
 
+/// Move rules of [`Dial::run`]'s loop: the four straight moves.
+const FOUR: u8 = 0;
+/// All eight moves, no corner test.
+const ALL_EIGHT: u8 = 1;
+/// Eight moves, a diagonal only past two free cells.
+const CORNER_TESTS: u8 = 2;
+
 /// The border cell around the map: blocked (cost +∞, so every relaxation of it fails) and
 /// never reached.
 const BORDER: Cell = Cell { d: INF, c: INF };
@@ -128,6 +141,8 @@ pub(super) struct Dial {
     cols: usize,
     /// One row of scratch for [`Dial::load_rows`].
     row: Vec<f64>,
+    /// The last copy has a blocked cell (else no diagonal needs its corner test).
+    blocked: bool,
     /// The bucket ring (a power of two of buckets), each bucket its own `Vec`: memory in
     /// proportion to what the buckets hold, at any ring length up to 2¹⁶.
     ring: Vec<Vec<u32>>,
@@ -198,6 +213,7 @@ impl Dial {
             self.push_row(p, r, row, &mut summary);
         }
         debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
+        self.blocked = summary.blocked;
         summary
     }
 
@@ -220,6 +236,7 @@ impl Dial {
         }
         self.row = row;
         debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
+        self.blocked = summary.blocked;
         summary
     }
 
@@ -289,6 +306,27 @@ impl Dial {
         floor: f64,
         ceiling: f64,
     ) -> bool {
+        // the move rule as a constant of the loop: 4-connected; 8-connected with every
+        // diagonal open (corner cutting, or no blocked cell in the map: a diagonal between
+        // two map cells passes two map cells, and the border is never an endpoint that
+        // relaxes); 8-connected with the corner tests
+        match (p.eight, p.corner_cutting || !self.blocked) {
+            (false, _) => self.run_moves::<FOUR>(p, s, target, floor, ceiling),
+            (true, true) => self.run_moves::<ALL_EIGHT>(p, s, target, floor, ceiling),
+            (true, false) => self.run_moves::<CORNER_TESTS>(p, s, target, floor, ceiling),
+        }
+    }
+
+    /// [`Dial::run`] under the move rule `MOVES` (one of [`FOUR`], [`ALL_EIGHT`],
+    /// [`CORNER_TESTS`]).
+    fn run_moves<const MOVES: u8>(
+        &mut self,
+        p: &Shape,
+        s: usize,
+        target: Option<usize>,
+        floor: f64,
+        ceiling: f64,
+    ) -> bool {
         let span = ((SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0) as usize;
         let ring = span.next_power_of_two();
         let mask = ring - 1;
@@ -300,7 +338,6 @@ impl Dial {
         }
         self.ring.iter_mut().for_each(Vec::clear);
         let inv_q = 1.0 / (0.999 * floor);
-        let (eight, cut) = (p.eight, p.corner_cutting);
         let w = p.cols + 2;
         let (s, target) = (self.at(s), target.map(|t| self.at(t)));
         let Dial {
@@ -362,9 +399,9 @@ impl Dial {
                     cand[k] = d;
                     better |= ((d < dy[k]) as u32) << k;
                 }
-                let allowed = if !eight {
+                let allowed = if MOVES == FOUR {
                     0b1111
-                } else if cut {
+                } else if MOVES == ALL_EIGHT {
                     0xff
                 } else {
                     let (up, down, left, right) =
