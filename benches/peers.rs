@@ -81,7 +81,24 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws)
             .unwrap()
     });
-    let (ours_full, to_go) = best_of(3, || gp.cost_to_go(&cost, (0, 0), &mut ws).unwrap());
+    // mmp's one-to-all and the Python peers' in alternation, three rounds, each side's
+    // minimum kept: a slow stretch of a shared machine then slows both (the peers' process
+    // takes its own best of `repeat` each round)
+    let (mut ours_full, mut to_go) = (f64::INFINITY, Vec::new());
+    let (mut scipy, mut edsger, mut sp) = (None::<f64>, None::<f64>, None::<Value>);
+    let min_of = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    for _ in 0..3 {
+        let (t, d) = best_of(1, || gp.cost_to_go(&cost, (0, 0), &mut ws).unwrap());
+        (ours_full, to_go) = (ours_full.min(t), d);
+        if let Some(v) = peer(py, root, "grid", dir) {
+            scipy = min_of(scipy, v["scipy_dijkstra_full_s"].as_f64());
+            edsger = min_of(edsger, v["edsger_dijkstra_full_s"].as_f64());
+            sp = Some(v);
+        }
+    }
     // the pathfinding crate on the same implicit grid (OrderedFloat costs)
     let succ = |&x: &usize| {
         let (r, c) = ((x / n) as isize, (x % n) as isize);
@@ -128,13 +145,6 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         rel(pd.1 .0) < 1e-9 && rel(pa.1 .0) < 1e-9 && rel(to_go[t]) < 1e-9,
         "path costs disagree"
     );
-    let sp = peer(py, root, "grid", dir);
-    let scipy = sp
-        .as_ref()
-        .map(|v| v["scipy_dijkstra_full_s"].as_f64().unwrap());
-    let edsger = sp
-        .as_ref()
-        .and_then(|v| v["edsger_dijkstra_full_s"].as_f64());
     if let Some(v) = &sp {
         assert!(
             (v["dist_to_target"].as_f64().unwrap() - path.cost).abs() / path.cost < 1e-9,
