@@ -183,14 +183,11 @@ impl GridMap {
     pub fn cost_map_into(&self, theta: &[f64], out: &mut Vec<f64>) {
         out.clear();
         crate::mem::reserve_huge(out, self.rows * self.cols);
-        let b = theta[0];
-        let w = &theta[1..];
-        for (x, phi) in self.features.chunks_exact(self.dim).enumerate() {
-            out.push(if self.is_blocked(x) {
-                f64::INFINITY
-            } else {
-                linear_cost(b, w, phi)
-            });
+        for r in 0..self.rows {
+            // the row's zeros are overwritten at once, in cache
+            let start = out.len();
+            out.resize(start + self.cols, 0.0);
+            self.cost_row_into(theta, r, &mut out[start..]);
         }
     }
 

@@ -164,11 +164,16 @@ impl Dial {
 
     /// The distances of every map cell found by the last search, row-major (+∞ unreached).
     pub(super) fn distances(&self, rows: usize) -> Vec<f64> {
+        self.map_of(rows, |c| c.d.abs())
+    }
+
+    /// `field` of every map cell of the copy (its border left out), row-major.
+    fn map_of(&self, rows: usize, field: impl Fn(&Cell) -> f64) -> Vec<f64> {
         let (cols, w) = (self.cols, self.cols + 2);
         let mut out = Vec::with_capacity(rows * cols);
         for r in 0..rows {
             let row = &self.cells[(r + 1) * w + 1..(r + 1) * w + 1 + cols];
-            out.extend(row.iter().map(|c| c.d.abs()));
+            out.extend(row.iter().map(&field));
         }
         out
     }
@@ -212,9 +217,7 @@ impl Dial {
         for (r, row) in cost.chunks_exact(p.cols).enumerate() {
             self.push_row(p, r, row, &mut summary);
         }
-        debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
-        self.blocked = summary.blocked;
-        summary
+        self.end_load(p, summary)
     }
 
     /// [`Dial::load`] of the map whose row r (`cols` costs) `fill(r, row)` writes, in order
@@ -235,6 +238,12 @@ impl Dial {
             self.push_row(p, r, &row, &mut summary);
         }
         self.row = row;
+        self.end_load(p, summary)
+    }
+
+    /// Ends a copy: notes whether it has a blocked cell (for [`Dial::run`]'s move rule) and
+    /// hands back its summary.
+    fn end_load(&mut self, p: &Shape, summary: CostSummary) -> CostSummary {
         debug_assert_eq!(self.cells.len(), (p.rows + 2) * (p.cols + 2));
         self.blocked = summary.blocked;
         summary
@@ -267,13 +276,7 @@ impl Dial {
 
     /// The costs of the last copy as a map, row-major: what was loaded, bit for bit.
     pub(super) fn costs(&self, rows: usize) -> Vec<f64> {
-        let (cols, w) = (self.cols, self.cols + 2);
-        let mut out = Vec::with_capacity(rows * cols);
-        for r in 0..rows {
-            let row = &self.cells[(r + 1) * w + 1..(r + 1) * w + 1 + cols];
-            out.extend(row.iter().map(|c| c.c));
-        }
-        out
+        self.map_of(rows, |c| c.c)
     }
 
     /// Dijkstra from `s` (stopping when `target` is settled), for passable costs in
