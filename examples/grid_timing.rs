@@ -9,7 +9,9 @@
 //! for i in 1 2 3 4; do taskset -c 1 /tmp/old 25 0; taskset -c 1 /tmp/new 25 0; done
 //! ```
 //!
-//! Arguments: runs (default 25) and the share of blocked cells (default 0: the open map).
+//! Arguments: runs (default 25), the share of blocked cells (default 0: the open map) and
+//! the side of the square map (default 1024; a small side, whose search fits the caches,
+//! tells time spent waiting on memory from time spent computing).
 
 use mmp::plan::{GridPlanner, GridSearch};
 use std::time::Instant;
@@ -22,7 +24,9 @@ fn main() {
     let blocked: f64 = args
         .next()
         .map_or(0.0, |s| s.parse().expect("blocked: a share"));
-    let n = 1024;
+    let n: usize = args
+        .next()
+        .map_or(1024, |s| s.parse().expect("side: a count of cells"));
     let mut rng = mmp::rng::Rng(42);
     let mut cost: Vec<f64> = (0..n * n)
         .map(|_| {

@@ -322,6 +322,13 @@ impl Dial {
 
     /// [`Dial::run`] under the move rule `MOVES` (one of [`FOUR`], [`ALL_EIGHT`],
     /// [`CORNER_TESTS`]).
+    ///
+    /// Branch-light: every move of a settled cell is relaxed and pushed whether or not it
+    /// improves (the store writes back min(candidate, distance), the push writes its entry
+    /// one past the bucket's end and advances the end by 0 or 1), so the only
+    /// data-dependent branch left per popped entry is the stale-entry test. The buckets
+    /// keep [`SPARE`] free slots ahead of their end, so no push tests capacity; a cell whose
+    /// pushes leave a bucket short grows it afterwards ([`grow_buckets`], cold).
     fn run_moves<const MOVES: u8>(
         &mut self,
         p: &Shape,
@@ -333,22 +340,32 @@ impl Dial {
         let span = ((SQRT2 * ceiling / (0.999 * floor)).ceil() + 2.0) as usize;
         let ring = span.next_power_of_two();
         let mask = ring - 1;
-        // one `Vec` per bucket, not one flat buffer at a fixed stride: a flat ring costs
-        // ring × the fullest bucket in memory (gigabytes at 2¹⁶ buckets) and measured only
-        // 1–2 % faster on 1024² with 16 buckets
-        if self.ring.len() != ring {
-            self.ring = vec![Vec::new(); ring];
-        }
-        self.ring.iter_mut().for_each(Vec::clear);
         let inv_q = 1.0 / (0.999 * floor);
         let w = p.cols + 2;
         let (s, target) = (self.at(s), target.map(|t| self.at(t)));
-        let Dial {
-            cells,
-            ring: buckets,
-            ..
-        } = self;
-        let cells = &mut cells[..];
+        let t = target.unwrap_or(usize::MAX);
+        debug_assert!(s < self.cells.len() && target.is_none_or(|t| t < self.cells.len()));
+        // one `Vec` per bucket, kept at its length (initialised storage, the bucket's
+        // capacity): memory in proportion to what the buckets have held, at any ring up
+        // to 2¹⁶ (a flat ring costs ring × the fullest bucket)
+        self.ring.resize_with(ring, Vec::new);
+        self.ring.truncate(ring);
+        let mut buckets: Vec<Bucket> = self
+            .ring
+            .iter_mut()
+            .map(|v| {
+                if v.len() < 2 * SPARE {
+                    v.resize(2 * SPARE, 0);
+                }
+                Bucket {
+                    entries: v.as_mut_ptr(),
+                    len: 0,
+                    cap: v.len(),
+                }
+            })
+            .collect();
+        let store = &mut self.ring;
+        let cells = self.cells.as_mut_ptr();
         // neighbours: up, down, left, right, then the diagonals
         let offsets = [
             -(w as isize),
@@ -360,80 +377,198 @@ impl Dial {
             w as isize - 1,
             w as isize + 1,
         ];
-        const H: f64 = SQRT2 * 0.5;
-        const HALF: [f64; 8] = [0.5, 0.5, 0.5, 0.5, H, H, H, H];
-        cells[s].d = 0.0;
-        buckets[0].push(s as u32);
-        let mut live = 1usize;
-        let mut cur = 0usize;
-        while live > 0 {
-            let mut bucket = std::mem::take(&mut buckets[cur & mask]);
-            for (i, &xu) in bucket.iter().enumerate() {
-                if let Some(&ahead) = bucket.get(i + PREFETCH_AHEAD) {
-                    prefetch_neighbourhood(cells, ahead as usize, w);
+        let moves = if MOVES == FOUR { 4 } else { 8 };
+        // SAFETY (the whole loop): `s`, `t` index `cells` (`at`); every queued cell is
+        // interior to the padded copy, so x ± w ± 1 indexes it; bucket indices are masked
+        // to the ring; a bucket's writes land below len + 8 ≤ len + SPARE ≤ cap (at most
+        // eight per settled cell, and the invariant len + SPARE ≤ cap is restored after
+        // each cell); the prefetch reads entry i + PREFETCH_AHEAD < len + SPARE ≤ cap of
+        // initialised storage; the bucket being emptied gets no entries (every move lands
+        // ≥ 1 bucket later, < ring later) and so is never grown while it is read.
+        unsafe {
+            (*cells.add(s)).d = 0.0;
+            buckets[0].entries.write(s as u32);
+            buckets[0].len = 1;
+            let mut live = 1usize;
+            let mut cur = 0usize;
+            while live > 0 {
+                let b = cur & mask;
+                let Bucket { entries, len, .. } = *buckets.get_unchecked(b);
+                // software-pipelined: the next fresh cell's improving moves are found
+                // before this one's are pushed, so the branches on this cell's moves
+                // (their number varies and mispredicts) resolve on values already
+                // computed, and a misprediction does not discard the next cell's work. The
+                // next cell's mask may then be one cell stale: distances only fall, so a
+                // stale mask can only claim too much, and each claimed move is re-checked
+                // against the current distance before it is pushed.
+                let mut pending = Settled::NONE;
+                let mut i = 0;
+                loop {
+                    let mut next = Settled::NONE;
+                    while i < len {
+                        let ahead = *entries.add(i + PREFETCH_AHEAD) as usize;
+                        prefetch_neighbourhood(cells.wrapping_add(ahead), w);
+                        let x = *entries.add(i) as usize;
+                        i += 1;
+                        let gx = (*cells.add(x)).d;
+                        if gx.is_sign_negative() {
+                            continue; // settled from an earlier entry
+                        }
+                        (*cells.add(x)).d = -gx;
+                        if x == t {
+                            return true;
+                        }
+                        next = relax::<MOVES>(cells, x, gx, &offsets);
+                        break;
+                    }
+                    if pending.better != 0 {
+                        let Settled { x, mut better, cand } = pending;
+                        let mut grow = false;
+                        while better != 0 {
+                            let k = better.trailing_zeros() as usize;
+                            better &= better - 1;
+                            let y = cells.add(x.wrapping_add_signed(offsets[k]));
+                            let d = cand[k];
+                            if d < (*y).d {
+                                (*y).d = d;
+                                // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact
+                                // in i64
+                                let key = (d * inv_q).to_int_unchecked::<i64>() as usize;
+                                let slot = buckets.get_unchecked_mut(key & mask);
+                                let l = slot.len;
+                                slot.entries.add(l).write(x.wrapping_add_signed(offsets[k]) as u32);
+                                slot.len = l + 1;
+                                grow |= l + 1 + SPARE > slot.cap;
+                                live += 1;
+                            }
+                        }
+                        if grow {
+                            grow_buckets(store, &mut buckets, cells, x, &offsets[..moves], inv_q, b);
+                        }
+                    }
+                    if next.x == usize::MAX {
+                        break;
+                    }
+                    pending = next;
                 }
-                let x = xu as usize;
-                let gx = cells[x].d;
-                if gx.is_sign_negative() {
-                    continue; // settled from an earlier entry
-                }
-                cells[x].d = -gx;
-                if Some(x) == target {
-                    bucket.clear();
-                    buckets[cur & mask] = bucket;
-                    return true;
-                }
-                // every queued cell is interior to the padded copy
-                let u: &[Cell; 3] = cells[x - w - 1..x - w + 2].try_into().expect("3");
-                let m: &[Cell; 3] = cells[x - 1..x + 2].try_into().expect("3");
-                let dn: &[Cell; 3] = cells[x + w - 1..x + w + 2].try_into().expect("3");
-                let cx = m[1].c;
-                let cy = [
-                    u[1].c, dn[1].c, m[0].c, m[2].c, u[0].c, u[2].c, dn[0].c, dn[2].c,
-                ];
-                let dy = [
-                    u[1].d, dn[1].d, m[0].d, m[2].d, u[0].d, u[2].d, dn[0].d, dn[2].d,
-                ];
-                let mut cand = [0.0f64; 8];
-                let mut better = 0u32;
-                for k in 0..8 {
-                    // the generic search's expression, len·½·(c + c′), for equal sums
-                    let d = gx + HALF[k] * (cx + cy[k]);
-                    cand[k] = d;
-                    better |= ((d < dy[k]) as u32) << k;
-                }
-                let allowed = if MOVES == FOUR {
-                    0b1111
-                } else if MOVES == ALL_EIGHT {
-                    0xff
-                } else {
-                    let (up, down, left, right) =
-                        (cy[0] < INF, cy[1] < INF, cy[2] < INF, cy[3] < INF);
-                    0b1111
-                        | ((up && left) as u32) << 4
-                        | ((up && right) as u32) << 5
-                        | ((down && left) as u32) << 6
-                        | ((down && right) as u32) << 7
-                };
-                let mut better = better & allowed;
-                while better != 0 {
-                    let k = better.trailing_zeros() as usize;
-                    better &= better - 1;
-                    let y = x.wrapping_add_signed(offsets[k]);
-                    let d = cand[k];
-                    cells[y].d = d;
-                    // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact in i64, which
-                    // converts in one instruction where usize takes a saturating sequence
-                    buckets[((d * inv_q) as i64 as usize) & mask].push(y as u32);
-                    live += 1;
-                }
+                live -= len;
+                buckets.get_unchecked_mut(b).len = 0;
+                cur += 1;
             }
-            live -= bucket.len();
-            bucket.clear();
-            buckets[cur & mask] = bucket;
-            cur += 1;
         }
         target.is_none()
+    }
+}
+
+/// A settled cell of [`Dial::run_moves`] whose moves are still to be pushed: its padded
+/// index, the moves that improved on the distances it read (bit k: move k), and their
+/// candidate distances.
+#[derive(Debug, Clone, Copy)]
+struct Settled {
+    x: usize,
+    better: u32,
+    cand: [f64; 8],
+}
+
+impl Settled {
+    /// No cell.
+    const NONE: Settled = Settled {
+        x: usize::MAX,
+        better: 0,
+        cand: [INF; 8],
+    };
+}
+
+/// Relaxes the moves of cell `x`, just settled at distance `gx`, under move rule `MOVES`:
+/// each move's candidate distance and whether it improves on the neighbour's.
+///
+/// # Safety
+/// `x` is an interior cell of the padded copy at `cells` whose rows are `offsets`' `w` apart.
+#[inline(always)]
+unsafe fn relax<const MOVES: u8>(
+    cells: *const Cell,
+    x: usize,
+    gx: f64,
+    offsets: &[isize; 8],
+) -> Settled {
+    const H: f64 = SQRT2 * 0.5;
+    const HALF: [f64; 8] = [0.5, 0.5, 0.5, 0.5, H, H, H, H];
+    let moves = if MOVES == FOUR { 4 } else { 8 };
+    let mut cy = [0.0f64; 8];
+    let mut dy = [0.0f64; 8];
+    // SAFETY: x is interior, so x + offsets[k] indexes the copy
+    let cx = unsafe { (*cells.add(x)).c };
+    for k in 0..moves {
+        let y = unsafe { cells.add(x.wrapping_add_signed(offsets[k])) };
+        (cy[k], dy[k]) = unsafe { ((*y).c, (*y).d) };
+    }
+    let mut cand = [INF; 8];
+    for k in 0..moves {
+        // the generic search's expression, len·½·(c + c′), for equal sums
+        cand[k] = gx + HALF[k] * (cx + cy[k]);
+    }
+    let mut better = 0u32;
+    for k in 0..moves {
+        better |= ((cand[k] < dy[k]) as u32) << k;
+    }
+    if MOVES == CORNER_TESTS {
+        // a diagonal only past two free cells
+        let free = |k: usize| (cy[k] < INF) as u32;
+        better &= 0b1111
+            | (free(0) & free(2)) << 4
+            | (free(0) & free(3)) << 5
+            | (free(1) & free(2)) << 6
+            | (free(1) & free(3)) << 7;
+    }
+    Settled { x, better, cand }
+}
+
+/// A bucket of [`Dial::run_moves`]'s ring as the loop sees it: entries `entries[..len]`,
+/// initialised storage `entries[..cap]` (a `Vec<u32>` of `Dial::ring` kept at length `cap`).
+#[derive(Debug, Clone, Copy)]
+struct Bucket {
+    entries: *mut u32,
+    len: usize,
+    cap: usize,
+}
+
+/// Free slots every bucket keeps past its end between settled cells: at least the eight
+/// entries one settled cell writes, and the prefetch distance.
+const SPARE: usize = 8;
+const _: () = assert!(SPARE >= 8 && SPARE >= PREFETCH_AHEAD);
+
+/// Restores len + [`SPARE`] ≤ cap for every bucket that settled cell `x` pushed into (the
+/// buckets of its neighbours' tentative distances), doubling their storage; never the
+/// bucket `reading`, which is being emptied (it gets no entries, so it never needs to).
+///
+/// # Safety
+/// `x` is an interior cell of the padded copy at `cells`, and every `buckets[b]` describes
+/// `store[b]` (its pointer, its length as `cap`).
+#[cold]
+#[inline(never)]
+unsafe fn grow_buckets(
+    store: &mut [Vec<u32>],
+    buckets: &mut [Bucket],
+    cells: *const Cell,
+    x: usize,
+    offsets: &[isize],
+    inv_q: f64,
+    reading: usize,
+) {
+    let mask = buckets.len() - 1;
+    for &o in offsets {
+        // SAFETY: x is interior, so x + o indexes the copy
+        let d = unsafe { (*cells.add(x.wrapping_add_signed(o))).d };
+        if !(d >= 0.0 && d < INF) {
+            continue; // settled, the border, blocked or unreached: not queued by x
+        }
+        let b = ((d * inv_q) as i64 as usize) & mask;
+        let slot = &mut buckets[b];
+        if b != reading && slot.len + SPARE > slot.cap {
+            let v = &mut store[b];
+            v.resize(2 * v.len(), 0);
+            (slot.entries, slot.cap) = (v.as_mut_ptr(), v.len());
+        }
     }
 }
 
@@ -442,23 +577,26 @@ impl Dial {
 /// order cells leave a bucket in is far from memory order, and without it each settled
 /// cell waits on its rows' cache misses (1024², one-to-all: about 18 % of the time).
 #[inline(always)]
-fn prefetch_neighbourhood(cells: &[Cell], z: usize, w: usize) {
+fn prefetch_neighbourhood(z: *const Cell, w: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        // queued cells are interior: z − w − 1 ≥ 0 and z + w + 1 < cells.len()
-        for start in [z - w - 1, z - 1, z + w - 1] {
-            let row = cells[start..start + 3].as_ptr() as *const i8;
-            // SAFETY: prefetching is a hint with no memory effect; both addresses lie
-            // inside the three-cell run just bounds-checked (48 bytes from `row`).
+        for row in [
+            z.wrapping_sub(w + 1),
+            z.wrapping_sub(1),
+            z.wrapping_add(w - 1),
+        ] {
+            let row = row as *const i8;
+            // SAFETY: prefetching is a hint with no memory effect, valid at any address
+            // (the pointers are formed with wrapping arithmetic, never dereferenced).
             unsafe {
                 _mm_prefetch(row, _MM_HINT_T0);
-                _mm_prefetch(row.add(40), _MM_HINT_T0);
+                _mm_prefetch(row.wrapping_add(40), _MM_HINT_T0);
             }
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (cells, z, w);
+    let _ = (z, w);
 }
 
 /// The moves from cell `x` as (neighbour, len·½): inside the grid, under the connectivity,
