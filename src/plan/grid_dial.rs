@@ -146,6 +146,8 @@ pub(super) struct Dial {
     /// The bucket ring (a power of two of buckets), each bucket its own `Vec`: memory in
     /// proportion to what the buckets hold, at any ring length up to 2¹⁶.
     ring: Vec<Vec<u32>>,
+    /// [`Dial::run_moves`]'s view of `ring` (refreshed at the start of every search).
+    slots: Vec<Bucket>,
 }
 
 impl Dial {
@@ -323,12 +325,9 @@ impl Dial {
     /// [`Dial::run`] under the move rule `MOVES` (one of [`FOUR`], [`ALL_EIGHT`],
     /// [`CORNER_TESTS`]).
     ///
-    /// Branch-light: every move of a settled cell is relaxed and pushed whether or not it
-    /// improves (the store writes back min(candidate, distance), the push writes its entry
-    /// one past the bucket's end and advances the end by 0 or 1), so the only
-    /// data-dependent branch left per popped entry is the stale-entry test. The buckets
-    /// keep [`SPARE`] free slots ahead of their end, so no push tests capacity; a cell whose
-    /// pushes leave a bucket short grows it afterwards ([`grow_buckets`], cold).
+    /// The loop has no bounds or capacity tests: the buckets keep [`SPARE`] free slots
+    /// past their end, so a push just writes, and a cell whose pushes leave a bucket short
+    /// grows it afterwards ([`grow_buckets`], cold). It is software-pipelined (see the loop).
     fn run_moves<const MOVES: u8>(
         &mut self,
         p: &Shape,
@@ -347,23 +346,22 @@ impl Dial {
         debug_assert!(s < self.cells.len() && target.is_none_or(|t| t < self.cells.len()));
         // one `Vec` per bucket, kept at its length (initialised storage, the bucket's
         // capacity): memory in proportion to what the buckets have held, at any ring up
-        // to 2¹⁶ (a flat ring costs ring × the fullest bucket)
+        // to 2¹⁶ (a flat ring costs ring × the fullest bucket); the loop's view of each,
+        // refreshed here, every bucket empty
         self.ring.resize_with(ring, Vec::new);
         self.ring.truncate(ring);
-        let mut buckets: Vec<Bucket> = self
-            .ring
-            .iter_mut()
-            .map(|v| {
-                if v.len() < 2 * SPARE {
-                    v.resize(2 * SPARE, 0);
-                }
-                Bucket {
-                    entries: v.as_mut_ptr(),
-                    len: 0,
-                    cap: v.len(),
-                }
-            })
-            .collect();
+        self.slots.clear();
+        self.slots.extend(self.ring.iter_mut().map(|v| {
+            if v.len() < 2 * SPARE {
+                v.resize(2 * SPARE, 0);
+            }
+            Bucket {
+                entries: v.as_mut_ptr(),
+                len: 0,
+                cap: v.len(),
+            }
+        }));
+        let buckets = &mut self.slots[..];
         let store = &mut self.ring;
         let cells = self.cells.as_mut_ptr();
         // neighbours: up, down, left, right, then the diagonals
@@ -421,30 +419,16 @@ impl Dial {
                         next = relax::<MOVES>(cells, x, gx, &offsets);
                         break;
                     }
-                    if pending.better != 0 {
-                        let Settled { x, mut better, cand } = pending;
-                        let mut grow = false;
-                        while better != 0 {
-                            let k = better.trailing_zeros() as usize;
-                            better &= better - 1;
-                            let y = cells.add(x.wrapping_add_signed(offsets[k]));
-                            let d = cand[k];
-                            if d < (*y).d {
-                                (*y).d = d;
-                                // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact
-                                // in i64
-                                let key = (d * inv_q).to_int_unchecked::<i64>() as usize;
-                                let slot = buckets.get_unchecked_mut(key & mask);
-                                let l = slot.len;
-                                slot.entries.add(l).write(x.wrapping_add_signed(offsets[k]) as u32);
-                                slot.len = l + 1;
-                                grow |= l + 1 + SPARE > slot.cap;
-                                live += 1;
-                            }
-                        }
-                        if grow {
-                            grow_buckets(store, &mut buckets, cells, x, &offsets[..moves], inv_q, b);
-                        }
+                    if pending.push(cells, &offsets, buckets, inv_q, &mut live) {
+                        grow_buckets(
+                            store,
+                            buckets,
+                            cells,
+                            pending.x,
+                            &offsets[..moves],
+                            inv_q,
+                            b,
+                        );
                     }
                     if next.x == usize::MAX {
                         break;
@@ -477,6 +461,54 @@ impl Settled {
         better: 0,
         cand: [INF; 8],
     };
+
+    /// Pushes the claimed moves that still improve on their neighbour's distance (the
+    /// claim may be one cell stale; see [`Dial::run_moves`]): writes the distance and
+    /// appends the neighbour to the bucket ⌊d/q⌋ mod ring (`inv_q` = 1/q), counting each
+    /// push in `live`. Returns whether some bucket was left with fewer than [`SPARE`] free
+    /// slots.
+    ///
+    /// # Safety
+    /// `x` is an interior cell of the padded copy at `cells` (rows `offsets`' `w` apart);
+    /// `buckets` is a power of two of buckets, each with ≥ [`SPARE`] free slots, none the
+    /// bucket being read (every move lands ≥ 1 and < ring buckets after it).
+    #[inline(always)]
+    unsafe fn push(
+        &self,
+        cells: *mut Cell,
+        offsets: &[isize; 8],
+        buckets: &mut [Bucket],
+        inv_q: f64,
+        live: &mut usize,
+    ) -> bool {
+        let mask = buckets.len() - 1;
+        let mut short = false;
+        let mut better = self.better;
+        while better != 0 {
+            let k = better.trailing_zeros() as usize;
+            better &= better - 1;
+            let y = self.x.wrapping_add_signed(offsets[k]);
+            let d = self.cand[k];
+            // SAFETY: x is interior, so y indexes the copy; the bucket index is masked to
+            // the ring, and its ≥ SPARE ≥ 8 free slots take this cell's ≤ 8 entries
+            unsafe {
+                let cell = &mut *cells.add(y);
+                if d < cell.d {
+                    cell.d = d;
+                    // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact in i64,
+                    // finite and ≥ 0
+                    let key = (d * inv_q).to_int_unchecked::<i64>() as usize;
+                    let slot = buckets.get_unchecked_mut(key & mask);
+                    let l = slot.len;
+                    slot.entries.add(l).write(y as u32);
+                    slot.len = l + 1;
+                    short |= l + 1 + SPARE > slot.cap;
+                    *live += 1;
+                }
+            }
+        }
+        short
+    }
 }
 
 /// Relaxes the moves of cell `x`, just settled at distance `gx`, under move rule `MOVES`:
@@ -507,10 +539,11 @@ unsafe fn relax<const MOVES: u8>(
         // the generic search's expression, len·½·(c + c′), for equal sums
         cand[k] = gx + HALF[k] * (cx + cy[k]);
     }
-    let mut better = 0u32;
-    for k in 0..moves {
-        better |= ((cand[k] < dy[k]) as u32) << k;
-    }
+    let mut better = if MOVES == FOUR {
+        improving(&cand, &dy) & 0b1111
+    } else {
+        improving(&cand, &dy)
+    };
     if MOVES == CORNER_TESTS {
         // a diagonal only past two free cells
         let free = |k: usize| (cy[k] < INF) as u32;
@@ -523,6 +556,42 @@ unsafe fn relax<const MOVES: u8>(
     Settled { x, better, cand }
 }
 
+/// The moves whose candidate improves on the neighbour's distance, bit k for move k:
+/// `cand[k] < dy[k]` (false with a NaN, as the comparison is).
+#[inline(always)]
+fn improving(cand: &[f64; 8], dy: &[f64; 8]) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SSE2, part of every x86-64: four packed comparisons and their sign masks (the
+        // scalar form compiles to eight compare-and-set sequences)
+        use std::arch::x86_64::{_mm_cmplt_pd, _mm_loadu_pd, _mm_movemask_pd};
+        let mut better = 0u32;
+        for j in 0..4 {
+            // SAFETY: 2j + 1 < 8, inside both arrays; SSE2 is always present on x86-64
+            let lane = unsafe {
+                let c = _mm_loadu_pd(cand.as_ptr().add(2 * j));
+                let d = _mm_loadu_pd(dy.as_ptr().add(2 * j));
+                _mm_movemask_pd(_mm_cmplt_pd(c, d)) as u32
+            };
+            better |= lane << (2 * j);
+        }
+        better
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    improving_scalar(cand, dy)
+}
+
+/// [`improving`] written lane by lane (what it compiles to off x86-64, and its test oracle).
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline(always)]
+fn improving_scalar(cand: &[f64; 8], dy: &[f64; 8]) -> u32 {
+    let mut better = 0u32;
+    for k in 0..8 {
+        better |= ((cand[k] < dy[k]) as u32) << k;
+    }
+    better
+}
+
 /// A bucket of [`Dial::run_moves`]'s ring as the loop sees it: entries `entries[..len]`,
 /// initialised storage `entries[..cap]` (a `Vec<u32>` of `Dial::ring` kept at length `cap`).
 #[derive(Debug, Clone, Copy)]
@@ -531,6 +600,12 @@ struct Bucket {
     len: usize,
     cap: usize,
 }
+
+// SAFETY: a `Bucket`'s pointer is dereferenced only inside `Dial::run_moves`, which first
+// sets it from the `Vec` of `Dial::ring` that the same `&mut Dial` owns; a `Dial` sent or
+// shared between threads (or cloned) carries stale pointers that nothing reads.
+unsafe impl Send for Bucket {}
+unsafe impl Sync for Bucket {}
 
 /// Free slots every bucket keeps past its end between settled cells: at least the eight
 /// entries one settled cell writes, and the prefetch distance.
