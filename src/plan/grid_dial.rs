@@ -14,7 +14,14 @@
 //!   arithmetic, and the copy resets the last search's state;
 //! * "closed" as the distance's sign bit (−d): a closed neighbour fails `d < dist[y]` by
 //!   itself, so relaxing needs no separate state;
-//! * the eight candidates computed together into a bit mask;
+//! * the eight candidates computed together into a bit mask (packed SSE2 comparisons);
+//! * software pipelining: the next cell's mask is computed before this cell's improving
+//!   moves are pushed. How many moves improve varies from cell to cell (0 to 5 on random
+//!   costs, each about as likely), so the branches over them mispredict, and without the
+//!   pipelining each misprediction also threw away the next cell's loads and arithmetic
+//!   (1024², one-to-all: −18 %);
+//! * no bounds or capacity tests in the loop: queued cells are interior, bucket indices
+//!   masked, and every bucket keeps free slots past its end, restored after each cell;
 //! * the neighbourhood of the cell a few bucket entries ahead prefetched (buckets are far
 //!   from memory order).
 //!
@@ -707,4 +714,27 @@ fn legal_moves<'a>(
         }
         Some((r2 * cols + c2, if diag { SQRT2 * 0.5 } else { 0.5 }))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed comparison is the lane-by-lane one, on the values the search meets
+    /// (finite, +∞, closed −d, the source's −0) and on NaN.
+    #[test]
+    fn improving_equals_the_scalar_comparison() {
+        let values = [0.0, -0.0, 1.0, -1.0, 2.5, 1e300, -3.0, INF, f64::NAN];
+        let mut rng = crate::rng::Rng(7);
+        for _ in 0..20_000 {
+            let mut pick = || values[(rng.uniform() * values.len() as f64) as usize % values.len()];
+            let cand: [f64; 8] = std::array::from_fn(|_| pick());
+            let dy: [f64; 8] = std::array::from_fn(|_| pick());
+            assert_eq!(
+                improving(&cand, &dy),
+                improving_scalar(&cand, &dy),
+                "{cand:?} < {dy:?}"
+            );
+        }
+    }
 }
