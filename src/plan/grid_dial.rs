@@ -398,7 +398,8 @@ impl Dial {
             let mut cur = 0usize;
             while live > 0 {
                 let b = cur & mask;
-                let Bucket { entries, len, .. } = *buckets.get_unchecked(b);
+                let Bucket { entries, len, cap } = *buckets.get_unchecked(b);
+                debug_assert!(len + PREFETCH_AHEAD <= cap, "bucket {b}: {len} of {cap}");
                 // software-pipelined: the next fresh cell's improving moves are found
                 // before this one's are pushed, so the branches on this cell's moves
                 // (their number varies and mispredicts) resolve on values already
@@ -507,6 +508,7 @@ impl Settled {
                     let key = (d * inv_q).to_int_unchecked::<i64>() as usize;
                     let slot = buckets.get_unchecked_mut(key & mask);
                     let l = slot.len;
+                    debug_assert!(l < slot.cap, "bucket {} full", key & mask);
                     slot.entries.add(l).write(y as u32);
                     slot.len = l + 1;
                     short |= l + 1 + SPARE > slot.cap;
