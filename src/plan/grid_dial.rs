@@ -643,7 +643,7 @@ unsafe fn grow_buckets(
     for &o in offsets {
         // SAFETY: x is interior, so x + o indexes the copy
         let d = unsafe { (*cells.add(x.wrapping_add_signed(o))).d };
-        if !(d >= 0.0 && d < INF) {
+        if !(0.0..INF).contains(&d) {
             continue; // settled, the border, blocked or unreached: not queued by x
         }
         let b = ((d * inv_q) as i64 as usize) & mask;
