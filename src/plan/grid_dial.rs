@@ -16,10 +16,10 @@
 //!   itself, so relaxing needs no separate state;
 //! * the eight candidates computed together into a bit mask (packed SSE2 comparisons);
 //! * software pipelining: the next cell's mask is computed before this cell's improving
-//!   moves are pushed. How many moves improve varies from cell to cell (0 to 5 on random
-//!   costs, each about as likely), so the branches over them mispredict, and without the
-//!   pipelining each misprediction also threw away the next cell's loads and arithmetic
-//!   (1024², one-to-all: −18 %);
+//!   moves are pushed. How many moves improve varies from cell to cell (on random costs,
+//!   0, 1, 2 and 3 each for 16–31 % of the cells), so the branches over them mispredict,
+//!   and without the pipelining each misprediction also threw away the next cell's loads
+//!   and arithmetic (1024², one-to-all: −18 %);
 //! * no bounds or capacity tests in the loop: queued cells are interior, bucket indices
 //!   masked, and every bucket keeps free slots past its end, restored after each cell;
 //! * the neighbourhood of the cell a few bucket entries ahead prefetched (buckets are far
