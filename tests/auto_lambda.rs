@@ -222,14 +222,14 @@ fn the_budget_decides_on_large_grids() {
         ..Default::default()
     };
     let (small, _) = generate_split(&synth(32), 1).unwrap();
-    let (large, _) = generate_split(&synth(512), 1).unwrap();
+    let (large, _) = generate_split(&synth(640), 1).unwrap();
     let (small, large) = (Dataset::Grid(small), Dataset::Grid(large));
     let s = SelectConfig::default();
     // 8 paths on 2 maps: 5 folds × 7 λ × 30 iterations × 4/5 of 8 plans of the map's cells
-    let expected = |cells: f64| 5.0 * 7.0 * 30.0 * 0.8 * 8.0 * cells * 1e-7;
+    let expected = |cells: f64| 5.0 * 7.0 * 30.0 * 0.8 * 8.0 * cells * 3e-8;
     let rel = |a: f64, b: f64| (a - b).abs() / b;
     assert!(rel(selection_seconds(&small, &s, None), expected(32.0 * 32.0)) < 1e-12);
-    assert!(rel(selection_seconds(&large, &s, None), expected(512.0 * 512.0)) < 1e-12);
+    assert!(rel(selection_seconds(&large, &s, None), expected(640.0 * 640.0)) < 1e-12);
     assert!(selection_seconds(&large, &s, None) > AUTO_BUDGET_SECONDS);
     let t = train(&small, &TrainConfig::default(), &mut Silent).unwrap();
     assert_eq!(t.lambda_choice, LambdaChoice::Selected { automatic: true });

@@ -32,9 +32,12 @@ pub const AUTO_BUDGET_SECONDS: f64 = 60.0;
 /// default tolerance on the project's and gymnasium's data: 6–40).
 const ITERATIONS_PER_FIT: f64 = 30.0;
 
-/// One-core seconds per grid cell of one loss-augmented plan (the grid planner searches
-/// 1024² cells one-to-all in about 0.08 s).
-const SECONDS_PER_CELL: f64 = 1e-7;
+/// One-core seconds per grid cell of one loss-augmented plan, with the rest of a bundle
+/// iteration (about twice what `mmp train --select` measured on `mmp gen nav` data: 8 paths
+/// on two 256² maps chose λ in 6.5 s, on two 512² maps in 27.6 s, 1.5·10⁻⁸ s per cell at
+/// the iterations those fits took; the grid planner searches 1024² cells one-to-all in
+/// about 0.025 s).
+const SECONDS_PER_CELL: f64 = 3e-8;
 
 /// One-core seconds per edge of one loss-augmented route search (bidirectional, or A* with
 /// landmarks on large graphs; a route search stops when its route is known): measured 6e-9
