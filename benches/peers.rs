@@ -2,7 +2,9 @@
 //! Python peers in `bench/peers/peers.py` (SciPy, NumPy, CVXPY + Clarabel, edsger,
 //! mdpsolver), side by side on
 //! the same data, with the results checked for agreement. Prints ratios and writes
-//! `target/peers/results.json`.
+//! `target/peers/results.json`. Every row alternates the two sides for [`ROUNDS`] rounds
+//! (mmp's runs, then one peer process) and keeps each side's minimum, so that a slow
+//! stretch of a shared machine slows both.
 //!
 //! Run: `bash bench/peers/setup.sh && cargo bench --bench peers` (without the virtual
 //! environment only the Rust-side comparisons run). mmp runs on one thread unless noted.
@@ -57,6 +59,27 @@ fn peer(py: &Option<PathBuf>, root: &Path, cmd: &str, dir: &Path) -> Option<Valu
     serde_json::from_slice(&out.stdout).ok()
 }
 
+/// How many rounds every row alternates mmp's measurement with one peer process.
+const ROUNDS: usize = 3;
+
+/// The peers' answer over rounds so far, `acc`, with one more round's `next` taken in: every
+/// timing (a number under a key ending in `_s`) kept at its minimum, every other field as
+/// the latest answer has it (the results checked against mmp's).
+fn keep_fastest(acc: Option<Value>, next: Option<Value>) -> Option<Value> {
+    let (Some(Value::Object(mut acc)), Some(Value::Object(next))) = (acc.clone(), next.clone())
+    else {
+        return next.or(acc);
+    };
+    for (k, v) in next {
+        let faster = match (acc.get(&k).and_then(Value::as_f64), v.as_f64()) {
+            (Some(old), Some(new)) if k.ends_with("_s") => json!(old.min(new)),
+            _ => v,
+        };
+        acc.insert(k, faster);
+    }
+    Some(Value::Object(acc))
+}
+
 fn random_costs(n: usize, seed: u64) -> Vec<f64> {
     let mut rng = mmp::rng::Rng(seed);
     (0..n * n).map(|_| 1.0 + 9.0 * rng.uniform()).collect()
@@ -81,24 +104,21 @@ fn grid(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
         gp.shortest_path(&cost, (0, 0), (n - 1, n - 1), &mut ws)
             .unwrap()
     });
-    // mmp's one-to-all and the Python peers' in alternation, three rounds, each side's
+    // mmp's one-to-all and the Python peers' in alternation, ROUNDS rounds, each side's
     // minimum kept: a slow stretch of a shared machine then slows both (the peers' process
     // takes its own best of `repeat` each round)
     let (mut ours_full, mut to_go) = (f64::INFINITY, Vec::new());
-    let (mut scipy, mut edsger, mut sp) = (None::<f64>, None::<f64>, None::<Value>);
-    let min_of = |a: Option<f64>, b: Option<f64>| match (a, b) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
-    };
-    for _ in 0..3 {
+    let mut sp = None;
+    for _ in 0..ROUNDS {
         let (t, d) = best_of(1, || gp.cost_to_go(&cost, (0, 0), &mut ws).unwrap());
         (ours_full, to_go) = (ours_full.min(t), d);
-        if let Some(v) = peer(py, root, "grid", dir) {
-            scipy = min_of(scipy, v["scipy_dijkstra_full_s"].as_f64());
-            edsger = min_of(edsger, v["edsger_dijkstra_full_s"].as_f64());
-            sp = Some(v);
-        }
+        sp = keep_fastest(sp, peer(py, root, "grid", dir));
     }
+    let timing = |k: &str| sp.as_ref().and_then(|v| v[k].as_f64());
+    let (scipy, edsger) = (
+        timing("scipy_dijkstra_full_s"),
+        timing("edsger_dijkstra_full_s"),
+    );
     // the pathfinding crate on the same implicit grid (OrderedFloat costs)
     let succ = |&x: &usize| {
         let (r, c) = ((x / n) as isize, (x % n) as isize);
@@ -200,7 +220,7 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     let tol = 1e-6;
     std::fs::write(
         dir.join("vi.json"),
-        json!({"states": mdp.n_states(), "actions": 4, "discount": 0.95, "tolerance": tol, "repeat": 9}).to_string(),
+        json!({"states": mdp.n_states(), "actions": 4, "discount": 0.95, "tolerance": tol, "repeat": 3}).to_string(),
     )
     .unwrap();
     // the same algorithm as the peer (Jacobi value iteration), and our default (modified
@@ -216,16 +236,25 @@ fn vi(dir: &Path, py: &Option<PathBuf>, root: &Path, n: usize) -> Value {
     };
     let v0 = vec![0.0; mdp.n_states()];
     let mut out = vec![0.0; mdp.n_states()];
-    let (sweep, _) = best_of(20, || vi.sweep(&mdp, &reward, &v0, &mut out));
-    let (solve, (values, _, sweeps)) = best_of(3, || vi.values(&mdp, &reward).unwrap());
-    let (solve_mpi, (values_mpi, _, sweeps_mpi)) =
-        best_of(3, || mpi.values(&mdp, &reward).unwrap());
     let pool2 = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
         .unwrap();
-    let (solve_mpi_2, _) = pool2.install(|| best_of(3, || mpi.values(&mdp, &reward).unwrap()));
-    let np = peer(py, root, "vi", dir);
+    // ROUNDS rounds, each mmp's runs and then one peer process, each side's minima kept
+    let (mut sweep, mut solve, mut solve_mpi, mut solve_mpi_2) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let (mut values, mut sweeps, mut values_mpi, mut sweeps_mpi) = (Vec::new(), 0, Vec::new(), 0);
+    let mut np = None;
+    for _ in 0..ROUNDS {
+        sweep = sweep.min(best_of(7, || vi.sweep(&mdp, &reward, &v0, &mut out)).0);
+        let (t, (v, _, k)) = best_of(1, || vi.values(&mdp, &reward).unwrap());
+        (solve, values, sweeps) = (solve.min(t), v, k);
+        let (t, (v, _, k)) = best_of(1, || mpi.values(&mdp, &reward).unwrap());
+        (solve_mpi, values_mpi, sweeps_mpi) = (solve_mpi.min(t), v, k);
+        let (t, _) = pool2.install(|| best_of(1, || mpi.values(&mdp, &reward).unwrap()));
+        solve_mpi_2 = solve_mpi_2.min(t);
+        np = keep_fastest(np, peer(py, root, "vi", dir));
+    }
     if let Some(v) = &np {
         let theirs = v["value_sum"].as_f64().unwrap();
         for vals in [&values, &values_mpi] {
@@ -298,8 +327,13 @@ fn mmp_training(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     }
     .validate()
     .unwrap();
-    let (secs, fit) = best_of(3, || learner.fit(&ex, &bounds, &mut Silent).unwrap());
-    let np = peer(py, root, "mmp", dir);
+    let (mut secs, mut fit, mut np) = (f64::INFINITY, None, None);
+    for _ in 0..ROUNDS {
+        let (t, f) = best_of(1, || learner.fit(&ex, &bounds, &mut Silent).unwrap());
+        (secs, fit) = (secs.min(t), Some(f));
+        np = keep_fastest(np, peer(py, root, "mmp", dir));
+    }
+    let fit = fit.expect("ROUNDS > 0");
     let mut agree = Value::Null;
     if let Some(v) = &np {
         let theirs: Vec<f64> = v["best_weights"]
@@ -369,7 +403,7 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
     }
     std::fs::write(
         dir.join("qp.json"),
-        json!({"lambda": lambda, "dim": ex[0].dim(), "examples": exported, "repeat": 3})
+        json!({"lambda": lambda, "dim": ex[0].dim(), "examples": exported, "repeat": 1})
             .to_string(),
     )
     .unwrap();
@@ -377,8 +411,13 @@ fn qp(dir: &Path, py: &Option<PathBuf>, root: &Path) -> Value {
         lambda,
         ..Default::default()
     };
-    let (total, fit) = best_of(5, || p.fit(&ex, &b).unwrap());
-    let cv = peer(py, root, "qp", dir);
+    let (mut total, mut fit, mut cv) = (f64::INFINITY, None, None);
+    for _ in 0..ROUNDS {
+        let (t, f) = best_of(2, || p.fit(&ex, &b).unwrap());
+        (total, fit) = (total.min(t), Some(f));
+        cv = keep_fastest(cv, peer(py, root, "qp", dir));
+    }
+    let fit = fit.expect("ROUNDS > 0");
     if let Some(v) = &cv {
         let o = v["objective"].as_f64().unwrap();
         assert!(
