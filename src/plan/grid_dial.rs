@@ -356,7 +356,6 @@ impl Dial {
         // to 2¹⁶ (a flat ring costs ring × the fullest bucket); the loop's view of each,
         // refreshed here, every bucket empty
         self.ring.resize_with(ring, Vec::new);
-        self.ring.truncate(ring);
         self.slots.clear();
         self.slots.extend(self.ring.iter_mut().map(|v| {
             if v.len() < 2 * SPARE {
@@ -503,9 +502,7 @@ impl Settled {
                 let cell = &mut *cells.add(y);
                 if d < cell.d {
                     cell.d = d;
-                    // d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q): exact in i64,
-                    // finite and ≥ 0
-                    let key = (d * inv_q).to_int_unchecked::<i64>() as usize;
+                    let key = bucket_key(d, inv_q);
                     let slot = buckets.get_unchecked_mut(key & mask);
                     let l = slot.len;
                     debug_assert!(l < slot.cap, "bucket {} full", key & mask);
@@ -548,11 +545,8 @@ unsafe fn relax<const MOVES: u8>(
         // the generic search's expression, len·½·(c + c′), for equal sums
         cand[k] = gx + HALF[k] * (cx + cy[k]);
     }
-    let mut better = if MOVES == FOUR {
-        improving(&cand, &dy) & 0b1111
-    } else {
-        improving(&cand, &dy)
-    };
+    // under FOUR the diagonals' candidates stay +∞ and never improve
+    let mut better = improving(&cand, &dy);
     if MOVES == CORNER_TESTS {
         // a diagonal only past two free cells
         let free = |k: usize| (cy[k] < INF) as u32;
@@ -616,6 +610,17 @@ struct Bucket {
 unsafe impl Send for Bucket {}
 unsafe impl Sync for Bucket {}
 
+/// The bucket key ⌊d/q⌋ of distance `d` (`inv_q` = 1/q), before it is taken mod the ring.
+///
+/// # Safety
+/// `d` is finite and ≥ 0: then d/q < 2⁴⁸ (at most 2³² cells, each move < 2¹⁶ q), exact in
+/// i64, whose conversion is one instruction where usize's is a saturating sequence.
+#[inline(always)]
+unsafe fn bucket_key(d: f64, inv_q: f64) -> usize {
+    // SAFETY: finite, ≥ 0 and < 2⁴⁸ by the caller's guarantee, so in range of i64
+    unsafe { (d * inv_q).to_int_unchecked::<i64>() as usize }
+}
+
 /// Free slots every bucket keeps past its end between settled cells: at least the eight
 /// entries one settled cell writes, and the prefetch distance.
 const SPARE: usize = 8;
@@ -646,7 +651,8 @@ unsafe fn grow_buckets(
         if !(0.0..INF).contains(&d) {
             continue; // settled, the border, blocked or unreached: not queued by x
         }
-        let b = ((d * inv_q) as i64 as usize) & mask;
+        // SAFETY: d is a tentative distance, finite and ≥ 0
+        let b = unsafe { bucket_key(d, inv_q) } & mask;
         let slot = &mut buckets[b];
         if b != reading && slot.len + SPARE > slot.cap {
             let v = &mut store[b];
