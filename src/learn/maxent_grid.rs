@@ -124,7 +124,7 @@ pub struct GridSoftPlan {
 }
 
 /// Legal moves of each cell (the grid planner's rules, blocked cells have none).
-fn neighbour_table(e: &GridExample) -> Vec<[u32; 8]> {
+pub(super) fn neighbour_table(e: &GridExample) -> Vec<[u32; 8]> {
     let m = &e.map();
     let unit: Vec<f64> = (0..m.rows() * m.cols())
         .map(|x| if m.is_blocked(x) { f64::INFINITY } else { 1.0 })
@@ -232,7 +232,7 @@ fn backward_layer(
 /// within k moves of the goal, step t of the forward pass only to those within t moves of
 /// the start, and once a layer equals the previous one (the partition function has
 /// converged, |ΔV| ≤ 1e-14·(1 + |V|) everywhere) the remaining layers are that layer.
-fn soft_plan_with(
+pub(super) fn soft_plan_with(
     e: &GridExample,
     nb: &[[u32; 8]],
     cost: &[f64],
@@ -367,7 +367,7 @@ fn check_costs(cost: &[f64], example: usize) -> Result<(), LearnError> {
 }
 
 /// Expected cost-form features Σ_x h(x)(1, φ(x)).
-fn expected_features(e: &GridExample, h: &[f64]) -> Vec<f64> {
+pub(super) fn expected_features(e: &GridExample, h: &[f64]) -> Vec<f64> {
     let m = &e.map();
     let mut out = vec![0.0; m.dim() + 1];
     for (x, &w) in h.iter().enumerate() {

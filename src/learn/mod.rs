@@ -53,6 +53,7 @@ mod loss;
 pub mod maxent;
 pub mod maxent_graph;
 pub mod maxent_grid;
+pub mod maxent_waypoints;
 mod objective;
 pub mod observe;
 pub mod projection;

@@ -143,6 +143,14 @@ impl TrainConfig {
             }
             _ => {}
         }
+        if let (Dataset::Grid(_), true, Algorithm::MaxEnt, Some(_)) =
+            (data, waypoints, self.algorithm(), self.latent_rounds)
+        {
+            return Err(config_error(
+                "latent_rounds",
+                "maxent learns grid waypoint demonstrations by their likelihood (latent MaxEnt), without completion rounds",
+            ));
+        }
         if waypoints && self.select.is_some() {
             return Err(config_error(
                 "select",

@@ -27,8 +27,10 @@
 
 use super::{train_checked, Dataset, TrainConfig, TrainError, Trained};
 use crate::data::{GraphDataset, GridDataset};
+use crate::learn::maxent_grid::GridHorizon;
+use crate::learn::maxent_waypoints::WaypointExample;
 use crate::learn::POSITIVITY_EPSILON;
-use crate::learn::{Observer, StopReason};
+use crate::learn::{Algorithm, Observer, StopReason};
 use crate::plan::{GraphPlanner, GraphSearch, GridSearch};
 use crate::report::{LatentReport, LatentRound};
 
@@ -113,6 +115,64 @@ impl GridDataset {
             rec.waypoints.clear();
         }
         Ok(out)
+    }
+}
+
+/// Where a latent MaxEnt example came from: `maps[map].paths[index]` or
+/// `maps[map].waypoints[index]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DemoOrigin {
+    Path(usize, usize),
+    Waypoints(usize, usize),
+}
+
+impl DemoOrigin {
+    /// `message` located at this demonstration.
+    pub(crate) fn error(self, message: String) -> TrainError {
+        match self {
+            DemoOrigin::Path(map, path) => TrainError::Path { map, path, message },
+            DemoOrigin::Waypoints(map, demo) => TrainError::Waypoints { map, demo, message },
+        }
+    }
+}
+
+impl GridDataset {
+    /// Every demonstration as latent MaxEnt reads it (a path: waypoints on every cell), with
+    /// its origin; demonstrations that say nothing about the cost (two waypoints apart, no
+    /// interior one) are left out. Errors name `maps[k].paths[p]` or `maps[k].waypoints[p]`;
+    /// no demonstration left is [`LearnError::NoExamples`](crate::learn::LearnError).
+    pub(crate) fn waypoint_examples(
+        &self,
+        horizon: GridHorizon,
+    ) -> Result<(Vec<WaypointExample>, Vec<DemoOrigin>), TrainError> {
+        let mut out = Vec::new();
+        let mut origins = Vec::new();
+        for (k, rec) in self.maps.iter().enumerate() {
+            let demos = rec
+                .paths
+                .iter()
+                .enumerate()
+                .map(|(p, w)| (DemoOrigin::Path(k, p), w))
+                .chain(
+                    rec.waypoints
+                        .iter()
+                        .enumerate()
+                        .map(|(p, w)| (DemoOrigin::Waypoints(k, p), w)),
+                );
+            for (origin, w) in demos {
+                let e =
+                    WaypointExample::new(rec.map.clone(), w, self.planner(k), rec.weight, horizon)
+                        .map_err(|m| origin.error(m))?;
+                if let Some(e) = e {
+                    out.push(e);
+                    origins.push(origin);
+                }
+            }
+        }
+        if out.is_empty() {
+            return Err(crate::learn::LearnError::NoExamples.into());
+        }
+        Ok((out, origins))
     }
 }
 
@@ -302,6 +362,20 @@ pub(super) fn train_latent(
         Dataset::Graph(g) => Sparse::Graph(g),
         Dataset::Tabular(_) => unreachable!("tabular data have no waypoints"),
     };
+    if let (Sparse::Grid(g), Algorithm::MaxEnt) = (sparse, c.algorithm()) {
+        // latent MaxEnt: the waypoints' likelihood itself, no completions
+        let mut t = train_checked(ds, c, None, observer)?;
+        t.model.training.latent = Some(LatentReport {
+            waypoint_demos: g.n_waypoint_demos(),
+            rounds: Vec::new(),
+            converged: t.stop != StopReason::Interrupted,
+            stopped: "latent MaxEnt: no completions".into(),
+            best_round: 0,
+            start: None,
+            starts: None,
+        });
+        return Ok(t);
+    }
     let origin = sparse.origin(c.loss_scale.unwrap_or(1.0));
     let mut best: Option<Trained> = None;
     let starts = latent_starts(&origin);

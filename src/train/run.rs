@@ -6,6 +6,7 @@ use super::model_of::*;
 use super::{
     config_error, latent, Checkpoint, Dataset, Examples, Problem, TrainConfig, TrainError,
 };
+use crate::learn::maxent_grid::GridHorizon;
 use crate::learn::POSITIVITY_EPSILON;
 use crate::learn::{Control, Demo, IterationRecord, Observer, StopReason, TabularExample};
 use crate::model::{LossSpec, Model, ModelKind};
@@ -276,6 +277,45 @@ pub(crate) fn train_checked(
     };
     let learner = c.learner.as_fit();
     let (model, stop) = match dataset {
+        Dataset::Grid(ds) if ds.has_waypoints() => {
+            // latent MaxEnt (train_latent sends only MaxEnt here): paths and waypoints alike
+            let horizon = match c.horizon {
+                Some(h) => GridHorizon::Steps(h),
+                None => GridHorizon::Factor(2.0),
+            };
+            let (examples, origins) = ds.waypoint_examples(horizon)?;
+            let bounds = ds.bounds(0.0, POSITIVITY_EPSILON);
+            let problem = Problem {
+                examples: Examples::Waypoints(&examples),
+                bounds: &bounds,
+                horizon: c.horizon,
+            };
+            if checkpoint.is_some() {
+                return Err(config_error("resume", "latent MaxEnt cannot resume"));
+            }
+            let fitted = learner.fit(problem, &mut rec).map_err(|e| match e {
+                TrainError::Learn(crate::learn::LearnError::Example { example, message }) => {
+                    match origins.get(example) {
+                        Some(o) => o.error(message),
+                        None => crate::learn::LearnError::Example { example, message }.into(),
+                    }
+                }
+                e => e,
+            })?;
+            let stop = fitted.report.stop;
+            let conn = Some(ds.connectivity.count());
+            let mut model = fitted_model(
+                c,
+                ModelKind::Grid,
+                ds.feature_names.clone(),
+                fitted,
+                LossSpec::default(),
+                conn,
+            );
+            model.training.examples = Some(examples.len());
+            model.training.maps = Some(ds.maps.len());
+            (model, stop)
+        }
         Dataset::Grid(ds) => {
             let scale = c.loss_scale.unwrap_or(1.0);
             let examples = ds

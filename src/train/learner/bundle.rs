@@ -113,7 +113,7 @@ impl BundleOptions {
         observer: &mut dyn Observer,
     ) -> Result<Fitted, TrainError> {
         let learner = self.params().validate()?;
-        let (oracle, bounds) = (problem.examples.oracle(), problem.bounds);
+        let (oracle, bounds) = (problem.examples.oracle()?, problem.bounds);
         let state = match resume {
             Some(LearnerSnapshot::Bundle(s)) => s,
             Some(LearnerSnapshot::Subgradient(_)) => {

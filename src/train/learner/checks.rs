@@ -74,6 +74,14 @@ pub(crate) fn not_resumable() -> TrainError {
 }
 
 /// The refusal of examples planned elsewhere by a learner that needs them here.
+/// A learner other than MaxEnt given waypoint demonstrations as they are.
+pub(crate) fn waypoints_need_maxent() -> TrainError {
+    crate::train::config_error(
+        "algorithm",
+        "waypoint demonstrations as they are train with maxent (latent MaxEnt); the other learners train on their completions (CCCP)",
+    )
+}
+
 pub(crate) fn not_planned(name: &str) -> TrainError {
     crate::train::config_error(
         "algorithm",

@@ -160,6 +160,7 @@ impl Fit for LearchOptions {
                 Some(self.margin_for(true)),
             ),
             Examples::Planned(_) => return Err(not_planned("learch")),
+            Examples::Waypoints(_) => return Err(super::waypoints_need_maxent()),
         };
         Ok(Fitted {
             report: FitReport::plain(

@@ -133,6 +133,9 @@ impl Fit for MaxEntOptions {
             Examples::Graph(examples) => self.fit_paths(problem, "edges", |params, bounds| {
                 params.fit_graph_observed(examples, bounds, observer)
             }),
+            Examples::Waypoints(demos) => self.fit_paths(problem, "moves", |params, bounds| {
+                params.fit_waypoints(demos, bounds, observer)
+            }),
             Examples::Planned(_) => Err(not_planned("maxent")),
         }
     }
@@ -142,6 +145,9 @@ impl Fit for MaxEntOptions {
     }
 
     fn records_loss(&self, examples: Examples<'_>) -> bool {
-        !matches!(examples, Examples::Grid(_) | Examples::Graph(_))
+        !matches!(
+            examples,
+            Examples::Grid(_) | Examples::Graph(_) | Examples::Waypoints(_)
+        )
     }
 }

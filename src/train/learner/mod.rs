@@ -34,6 +34,7 @@ pub use subgradient::SubgradientOptions;
 use super::TrainError;
 use crate::learn::bundle::BundleState;
 use crate::learn::learch::LearchModel;
+use crate::learn::maxent_waypoints::WaypointExample;
 use crate::learn::{
     Algorithm, Bounds, GraphExample, GridExample, LearnerState, MaxOracle, Observer, TabularExample,
 };
@@ -233,22 +234,30 @@ pub enum Examples<'a> {
     /// Examples planned elsewhere (the distributed trainer's shards): the learners whose
     /// data enter only through loss-augmented planning (bundle, batch subgradient).
     Planned(&'a dyn MaxOracle),
+    /// Grid demonstrations as waypoints (a full path: waypoints on every cell), for latent
+    /// MaxEnt ([`crate::learn::maxent_waypoints`]); over the positive-cost box.
+    Waypoints(&'a [WaypointExample]),
 }
 
 impl<'a> Examples<'a> {
-    /// The examples as the MMP learners see them.
-    pub fn oracle(&self) -> &dyn MaxOracle {
+    /// The examples as the MMP learners see them: every kind but waypoints, which only
+    /// latent MaxEnt reads (the MMP learners train on their completions instead).
+    pub fn oracle(&self) -> Result<&dyn MaxOracle, TrainError> {
         match self {
-            Examples::Grid(e) => e,
-            Examples::Tabular(e) => e,
-            Examples::Graph(e) => e,
-            Examples::Planned(o) => *o,
+            Examples::Grid(e) => Ok(e),
+            Examples::Tabular(e) => Ok(e),
+            Examples::Graph(e) => Ok(e),
+            Examples::Planned(o) => Ok(*o),
+            Examples::Waypoints(_) => Err(waypoints_need_maxent()),
         }
     }
 
     /// Number of examples.
     pub fn len(&self) -> usize {
-        self.oracle().n_examples()
+        match self {
+            Examples::Waypoints(e) => e.len(),
+            _ => self.oracle().map_or(0, |o| o.n_examples()),
+        }
     }
 
     /// Whether there are none.

@@ -58,6 +58,7 @@ impl Fit for ProjectionOptions {
                 "projection: graph datasets train with bundle, subgradient, qp or learch (the projection method takes tabular datasets)",
             )),
             Examples::Planned(_) => return Err(not_planned("projection")),
+            Examples::Waypoints(_) => return Err(super::waypoints_need_maxent()),
         };
         require_free(problem.bounds, "the projection method")?;
         let fit = ProjectionParams {

@@ -82,6 +82,7 @@ impl Fit for QpOptions {
                 &converted
             }
             Examples::Planned(_) => return Err(not_planned("qp")),
+            Examples::Waypoints(_) => return Err(super::waypoints_need_maxent()),
         };
         let fit = self
             .params()

@@ -115,7 +115,7 @@ impl SubgradientOptions {
     ) -> Result<Fitted, TrainError> {
         let params = self.params();
         let learner = params.clone().validate()?;
-        let (oracle, bounds) = (problem.examples.oracle(), problem.bounds);
+        let (oracle, bounds) = (problem.examples.oracle()?, problem.bounds);
         let state = match resume {
             Some(LearnerSnapshot::Subgradient(s)) => s,
             Some(LearnerSnapshot::Bundle(_)) => {
