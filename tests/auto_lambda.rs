@@ -156,7 +156,7 @@ fn too_few_units_use_the_default_and_say_why() {
         &data,
         &TrainConfig {
             learner: mmp::train::FlatOptions {
-                algorithm: mmp::train::Algorithm::MaxEnt,
+                algorithm: Some(mmp::train::Algorithm::MaxEnt),
                 iterations: Some(5),
                 ..Default::default()
             }

@@ -176,12 +176,29 @@ fn waypoints_and_interactive_learning_from_the_shell() {
         s(&train),
         "-o",
         s(&p("w.json")),
+        "--algo",
+        "bundle",
         "--latent-rounds",
         "4",
     ]);
     assert!(out.contains("model written"), "{out}");
     let latent = &json(&p("w.json"))["training"]["latent"];
     assert!(latent["rounds"].as_array().unwrap().len() <= 4);
+    // the default learner for waypoints is latent MaxEnt: no completion rounds
+    let out = ok(&["train", s(&train), "-o", s(&p("wm.json"))]);
+    assert!(out.contains("trained maxent"), "{out}");
+    let m = json(&p("wm.json"));
+    assert_eq!(m["algorithm"], "maxent");
+    assert_eq!(m["training"]["latent"]["rounds"].as_array().unwrap().len(), 0);
+    let err = fails(&[
+        "train",
+        s(&train),
+        "-o",
+        s(&p("wx.json")),
+        "--latent-rounds",
+        "4",
+    ]);
+    assert!(err.contains("latent-rounds") && err.contains("bundle"), "{err}");
     // coactive and DAgger write a model and a learning curve
     ok(&[
         "interactive",

@@ -275,7 +275,7 @@ fn learch_models_train_plan_and_evaluate() {
             &tabular,
             &mmp::train::TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm,
+                    algorithm: Some(algorithm),
                     iterations: Some(iterations),
                     tolerance,
                     ..Default::default()

@@ -22,7 +22,7 @@ use std::sync::Arc;
 fn config(algo: &str, lambda: Option<f64>) -> TrainConfig {
     TrainConfig {
         learner: FlatOptions {
-            algorithm: algo.parse().unwrap(),
+            algorithm: Some(algo.parse().unwrap()),
             lambda,
             ..Default::default()
         }

@@ -560,7 +560,7 @@ fn the_qp_honours_the_iteration_budget() {
     let data = read_dataset("examples/tabular.json".as_ref()).unwrap();
     let c = |iterations| TrainConfig {
         learner: mmp::train::FlatOptions {
-            algorithm: Algorithm::Qp,
+            algorithm: Some(Algorithm::Qp),
             lambda: Some(0.01),
             iterations: Some(iterations),
             ..Default::default()

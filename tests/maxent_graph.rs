@@ -167,7 +167,7 @@ fn a_horizon_shorter_than_the_route_is_refused_with_the_example() {
 fn config(algo: &str, horizon: Option<usize>) -> TrainConfig {
     TrainConfig {
         learner: FlatOptions {
-            algorithm: algo.parse().unwrap(),
+            algorithm: Some(algo.parse().unwrap()),
             ..Default::default()
         }
         .learner()

@@ -10,7 +10,7 @@ fn trained(algorithm: Algorithm, iterations: usize) -> Model {
     let data = read_dataset("examples/nav/train/manifest.json".as_ref()).unwrap();
     let config = TrainConfig {
         learner: mmp::train::FlatOptions {
-            algorithm,
+            algorithm: Some(algorithm),
             iterations: Some(iterations),
             ..Default::default()
         }

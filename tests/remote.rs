@@ -169,7 +169,7 @@ fn remote_training_equals_local_bit_for_bit() {
             // a given λ: training whose planning runs elsewhere does not cross-validate
             let config = TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm,
+                    algorithm: Some(algorithm),
                     lambda: Some(0.01),
                     iterations: Some(40),
                     ..Default::default()
@@ -365,7 +365,7 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
         (
             TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm: Algorithm::Qp,
+                    algorithm: Some(Algorithm::Qp),
                     ..Default::default()
                 }
                 .learner()
@@ -377,7 +377,7 @@ fn remote_refuses_learners_and_modes_it_cannot_distribute() {
         (
             TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm: Algorithm::Subgradient,
+                    algorithm: Some(Algorithm::Subgradient),
                     mode: Some(mmp::learn::subgradient::Mode::Online),
                     ..Default::default()
                 }

@@ -121,7 +121,7 @@ fn waypoints_on_every_cell_train_the_ordinary_model() {
         // a given λ (waypoint data are not cross-validated, full paths would be)
         let c = TrainConfig {
             learner: mmp::train::FlatOptions {
-                algorithm,
+                algorithm: Some(algorithm),
                 lambda: Some(0.01),
                 iterations: Some(30),
                 ..Default::default()
@@ -138,7 +138,9 @@ fn waypoints_on_every_cell_train_the_ordinary_model() {
             .model;
         assert_eq!(a.theta(), b.theta(), "{algorithm:?}");
         let latent = b.training.latent.as_ref().unwrap();
-        assert_eq!(latent.rounds.len(), 1);
+        // CCCP completes once; latent MaxEnt learns the likelihood without completions
+        let rounds = usize::from(algorithm != mmp::train::Algorithm::MaxEnt);
+        assert_eq!(latent.rounds.len(), rounds, "{algorithm:?}");
         assert!(latent.converged);
     }
 }
@@ -570,7 +572,7 @@ fn a_warm_start_reaches_the_same_optimum_sooner() {
     ] {
         let c = TrainConfig {
             learner: mmp::train::FlatOptions {
-                algorithm,
+                algorithm: Some(algorithm),
                 lambda: Some(0.01),
                 iterations: Some(if algorithm == mmp::train::Algorithm::Bundle {
                     500

@@ -12,7 +12,7 @@ use mmp::train::{
 fn config(iterations: usize) -> TrainConfig {
     TrainConfig {
         learner: mmp::train::FlatOptions {
-            algorithm: Algorithm::Subgradient,
+            algorithm: Some(Algorithm::Subgradient),
             lambda: Some(0.01),
             iterations: Some(iterations),
             tolerance: Some(0.0),
@@ -138,7 +138,7 @@ fn checkpoints_written_before_load_and_resume_to_the_uninterrupted_model() {
             "subgradient_tabular",
             TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm: Algorithm::Subgradient,
+                    algorithm: Some(Algorithm::Subgradient),
                     lambda: Some(0.1),
                     iterations: Some(40),
                     ..Default::default()
@@ -153,7 +153,7 @@ fn checkpoints_written_before_load_and_resume_to_the_uninterrupted_model() {
             "bundle_grid",
             TrainConfig {
                 learner: mmp::train::FlatOptions {
-                    algorithm: Algorithm::Bundle,
+                    algorithm: Some(Algorithm::Bundle),
                     lambda: Some(0.01),
                     iterations: Some(200),
                     ..Default::default()

@@ -110,7 +110,8 @@ class GridDataset(_Dataset):
     * ``true_cost`` (optional): ``(H, W)`` hidden cost, > 0, for evaluation;
     * ``waypoints`` (optional, beside or instead of ``paths``): sparse demonstrations, each
       an ``N×2`` array of ordered cells, start first and goal last, consecutive cells not
-      necessarily adjacent; training completes them (see ``mmp train``'s waypoints).
+      necessarily adjacent; the default learner (``maxent``) learns them by their
+      likelihood, the MMP learners complete them (see ``mmp train``'s waypoints).
 
     Errors (``ValueError``) name the map and path: ``maps[2].paths[0][5]: ...``.
     """
@@ -616,7 +617,7 @@ def read_dataset(path: PathLike) -> Union[GridDataset, TabularDataset, GraphData
 
 def train(
     dataset: Union[Dataset, PathLike],
-    algo: str = "bundle",
+    algo: Optional[str] = None,
     lam: Optional[float] = None,
     loss: Optional[str] = None,
     loss_scale: Optional[float] = None,
@@ -639,7 +640,9 @@ def train(
     """Learns a cost (grid, graph) or reward (tabular) model; ``mmp train``'s defaults throughout.
 
     ``algo``: ``bundle`` (default, certified gap), ``subgradient``, ``qp``, ``maxent``,
-    ``projection``, ``learch``. ``lam``: λ of λ/2‖w‖², fixed. By default the MMP learners
+    ``projection``, ``learch``; on grid datasets with waypoint demonstrations the default is
+    ``maxent``, which learns them by their likelihood (latent MaxEnt) where the others
+    complete them (CCCP). ``lam``: λ of λ/2‖w‖², fixed. By default the MMP learners
     (bundle, subgradient, qp) choose it by 5-fold cross-validation when the data has at least
     5 paths, routes, examples or demonstrations to hold out and the choice is estimated at ≤ 60 s on
     one core, and use 0.01 otherwise (``model.lambda_choice`` says which); ``select=True``
@@ -702,7 +705,7 @@ def _select_flag(value: Any) -> bool:
 # and range check of each, by name: the one list that `_options`, `_checked_options` and
 # `_mmp.Config` (which takes them as keywords) agree on (`tests/test_api.py` checks it).
 _TRAINING_OPTIONS: Mapping[str, Callable[[Any], Any]] = {
-    "algo": lambda v: _c.text(v, "algo", allow_none=False),
+    "algo": lambda v: _c.text(v, "algo"),
     "lam": lambda v: _c.number(v, "lam", allow_none=True),
     "loss": lambda v: _c.text(v, "loss"),
     "loss_scale": lambda v: _c.number(v, "loss_scale", allow_none=True),

@@ -38,16 +38,30 @@ pub(crate) fn cell_arg(
 #[pyclass(name = "Config", module = "mmp._mmp", frozen)]
 #[derive(Clone)]
 pub(crate) struct PyConfig {
+    /// The configuration, its learner the given one or (none given) the bundle method.
     pub(crate) inner: TrainConfig,
+    /// The learner's options as given, for [`PyConfig::for_data`].
+    flat: FlatOptions,
+}
+
+impl PyConfig {
+    /// The configuration for `data`: no learner given, the data's default
+    /// ([`mmp::train::default_algorithm`]).
+    pub(crate) fn for_data(&self, data: &mmp::train::Dataset) -> PyResult<TrainConfig> {
+        Ok(TrainConfig {
+            learner: self.flat.learner_for(data).map_err(train_error)?,
+            ..self.inner.clone()
+        })
+    }
 }
 
 #[pymethods]
 impl PyConfig {
     #[new]
-    #[pyo3(signature = (algo="bundle", lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false))]
+    #[pyo3(signature = (algo=None, lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false))]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
-        algo: &str,
+        algo: Option<&str>,
         lam: Option<f64>,
         loss: Option<&str>,
         loss_scale: Option<f64>,
@@ -61,9 +75,10 @@ impl PyConfig {
         select: bool,
     ) -> PyResult<Self> {
         let parsed = |option: &str, e: String| value_error(format!("{option}: {e}"));
-        let learner = FlatOptions {
+        let flat = FlatOptions {
             algorithm: algo
-                .parse::<Algorithm>()
+                .map(|a| a.parse::<Algorithm>())
+                .transpose()
                 .map_err(|e| parsed("algo", e.to_string()))?,
             lambda: lam,
             iterations,
@@ -78,9 +93,8 @@ impl PyConfig {
                 .map_err(|e| parsed("mode", e.to_string()))?,
             seed,
             ..Default::default()
-        }
-        .learner()
-        .map_err(train_error)?;
+        };
+        let learner = flat.learner().map_err(train_error)?;
         let inner = TrainConfig {
             learner,
             loss: TrainConfig::loss_named(loss, None).map_err(train_error)?,
@@ -90,7 +104,7 @@ impl PyConfig {
             select: select.then(mmp::train::SelectConfig::default),
             ..Default::default()
         };
-        Ok(PyConfig { inner })
+        Ok(PyConfig { inner, flat })
     }
 
     #[getter]
@@ -164,7 +178,7 @@ pub(crate) fn train(
     resume: Option<PathBuf>,
 ) -> PyResult<PyModel> {
     let data = dataset_of(dataset)?;
-    let config = &config.inner;
+    let config = &config.for_data(&data)?;
     let checkpoints = checkpointing(checkpoint, checkpoint_every, resume)?;
     let mut observer = PyObserver::new(callback);
     let interrupt = observer.interrupt.clone();

@@ -206,6 +206,11 @@ def test_waypoint_datasets_train_as_the_cli_does(cli, tmp_path):
     assert len(manifest["maps"][0]["waypoints"]) == 3
     py = mmp.train(ds, iterations=40)
     assert py.report["latent"]["waypoint_demos"] == 6
+    # the default learner of waypoint data is latent MaxEnt (no completions); an MMP
+    # learner completes them by CCCP
+    assert py.algorithm == "maxent" and py.report["latent"]["rounds"] == []
+    cccp = mmp.train(ds, algo="bundle", lam=0.01, iterations=40)
+    assert cccp.algorithm == "bundle" and len(cccp.report["latent"]["rounds"]) >= 1
     cli("train", tmp_path / "manifest.json", "--iterations", 40, "-o", tmp_path / "m.json", "-q")
     assert np.array_equal(py.weights, mmp.Model.load(tmp_path / "m.json").weights)
     assert np.array_equal(mmp.train(mmp.GridDataset._wrap(again), iterations=40).weights, py.weights)

@@ -144,7 +144,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         let defaults = DaggerConfig::default();
         let train = defaults.train.clone();
         let learner = FlatOptions {
-            algorithm: a.algo.unwrap_or(train.algorithm()),
+            algorithm: Some(a.algo.unwrap_or(train.algorithm())),
             lambda: a.lambda,
             ..Default::default()
         }

@@ -23,10 +23,12 @@ pub struct TrainArgs {
     /// the MMP bundle method (cutting planes with a certified optimality gap; the default),
     /// the MMP subgradient method (the paper's), the MMP problem-specific QP (Clarabel), maximum
     /// causal entropy IRL (L-BFGS on tabular data; goal-conditioned path distributions and
-    /// projected L-BFGS over the positive-cost box on grid data), Abbeel & Ng's projection method (tabular) or
+    /// projected L-BFGS over the positive-cost box on grid data, where waypoint demonstrations
+    /// are learned by their likelihood, latent MaxEnt), Abbeel & Ng's projection method (tabular) or
     /// LEARCH/MMPBoost (nonlinear exponentiated functional gradient with regression trees).
-    #[arg(long, value_enum, default_value = "bundle")]
-    pub algo: Algorithm,
+    /// [default: bundle; maxent for grid datasets with waypoint demonstrations]
+    #[arg(long, value_enum)]
+    pub algo: Option<Algorithm>,
     /// Horizon T in steps. Tabular data: every learner but MaxEnt trains on the T-step
     /// time-unrolled MDP (for demonstrations of T steps; default: none, the MDP as given);
     /// MaxEnt runs T-step soft backups (default infinite, discounted; needed when the discount
@@ -128,7 +130,8 @@ pub struct TrainArgs {
     #[arg(long, requires = "select", default_value_t = 5)]
     pub folds: usize,
     /// Grid datasets with waypoint demonstrations: at most this many rounds of completing
-    /// the demonstrations under the learned cost and retraining [default: 20] (from each of several starting costs, the best kept).
+    /// the demonstrations under the learned cost and retraining [default: 20] (from each of several starting costs, the best kept;
+    /// not maxent, which learns the waypoints by their likelihood without completions).
     #[arg(long)]
     pub latent_rounds: Option<usize>,
     /// Print nothing but errors.
@@ -137,11 +140,12 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    /// The library's configuration for these arguments: the flat flags mapped into the
-    /// chosen learner's options once ([`FlatOptions::learner`] refuses a flag it does not
-    /// read); the library checks ranges and applicability.
-    pub fn config(&self) -> Result<TrainConfig, mmp::train::TrainError> {
-        let learner = FlatOptions {
+    /// The library's configuration for these arguments on `data` (`None`: not read yet, the
+    /// learner not given is then the bundle method's): the flat flags mapped into the chosen
+    /// learner's options once ([`FlatOptions::learner_for`] refuses a flag it does not read);
+    /// the library checks ranges and applicability.
+    pub fn config(&self, data: Option<&Dataset>) -> Result<TrainConfig, mmp::train::TrainError> {
+        let flat = FlatOptions {
             algorithm: self.algo,
             lambda: self.lambda,
             iterations: self.iterations,
@@ -152,8 +156,11 @@ impl TrainArgs {
             learch_depth: self.learch_depth,
             learch_step: self.learch_step,
             learch_margin: self.learch_margin,
-        }
-        .learner()?;
+        };
+        let learner = match data {
+            Some(d) => flat.learner_for(d)?,
+            None => flat.learner()?,
+        };
         Ok(TrainConfig {
             learner,
             loss: TrainConfig::loss_named(self.loss.as_deref(), self.loss_sigma)?,
@@ -292,10 +299,14 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     if let Some(p) = &a.checkpoint {
         mmp::io::check_writable(p)?;
     }
-    let config = a
-        .config()
+    // the flags' own checks before the data are read (a flag the bundle method does not
+    // read, no other default learner reads either), then the learner the data default to
+    a.config(None)
         .with_context(|| a.dataset.display().to_string())?;
     let data = mmp::train::read_dataset(&a.dataset)?;
+    let config = a
+        .config(Some(&data))
+        .with_context(|| a.dataset.display().to_string())?;
     let t = train_on(a, &config, &data)?;
     if let (Some(sel), false) = (&t.selection, a.quiet) {
         print!("{sel}");

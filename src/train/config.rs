@@ -148,7 +148,7 @@ impl TrainConfig {
         {
             return Err(config_error(
                 "latent_rounds",
-                "maxent learns grid waypoint demonstrations by their likelihood (latent MaxEnt), without completion rounds",
+                "maxent (the default learner for grid waypoint demonstrations) learns them by their likelihood, without completion rounds; the rounds are CCCP's: give algorithm bundle, subgradient, qp or learch to complete them",
             ));
         }
         if waypoints && self.select.is_some() {

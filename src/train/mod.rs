@@ -48,7 +48,7 @@ pub use checkpoint::{Checkpoint, CheckpointWriter, Checkpointing, Training, CHEC
 pub use config::{Algorithm, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
 pub use learner::{
-    BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted, FittedCost,
+    default_algorithm, BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted, FittedCost,
     FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
     ProjectionOptions, QpOptions, SubgradientOptions,
 };

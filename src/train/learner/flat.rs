@@ -8,13 +8,14 @@ use super::{
 };
 use crate::learn::subgradient::{Mode, StepRule};
 use crate::learn::Algorithm;
-use crate::train::TrainError;
+use crate::train::{Dataset, TrainError};
 
 /// Options as a flat list gives them; `None`: not given (the learner's default).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FlatOptions {
-    /// The learner.
-    pub algorithm: Algorithm,
+    /// The learner; `None`: the default for the data ([`default_algorithm`]), the bundle
+    /// method where the data are not known yet ([`FlatOptions::learner`]).
+    pub algorithm: Option<Algorithm>,
     /// λ (bundle, subgradient, qp, maxent).
     pub lambda: Option<f64>,
     /// The iteration budget (every learner).
@@ -59,11 +60,43 @@ fn names(learners: &[Algorithm]) -> String {
     }
 }
 
+/// The learner a run uses on `data` when none is given: latent MaxEnt for grid datasets with
+/// waypoint demonstrations (it learns them by their likelihood, where the MMP learners
+/// complete them by CCCP; better held out at every spacing measured, and slower:
+/// BENCHMARKS.md), the bundle method otherwise.
+pub fn default_algorithm(data: &Dataset) -> Algorithm {
+    match data {
+        Dataset::Grid(g) if g.has_waypoints() => Algorithm::MaxEnt,
+        _ => Algorithm::Bundle,
+    }
+}
+
 impl FlatOptions {
-    /// The chosen learner's options; an option it does not read is an error naming the
-    /// option (ranges are checked by [`LearnerParams::validate`]).
+    /// The chosen learner's options (no learner given: the bundle method); an option it does
+    /// not read is an error naming the option (ranges are checked by
+    /// [`LearnerParams::validate`]).
     pub fn learner(&self) -> Result<LearnerParams, TrainError> {
-        let a = self.algorithm;
+        self.learner_as(self.algorithm.unwrap_or_default(), "")
+    }
+
+    /// [`FlatOptions::learner`] for `data`: no learner given, the data's default
+    /// ([`default_algorithm`]).
+    pub fn learner_for(&self, data: &Dataset) -> Result<LearnerParams, TrainError> {
+        match self.algorithm {
+            Some(a) => self.learner_as(a, ""),
+            None => {
+                let a = default_algorithm(data);
+                let why = if a == Algorithm::Bundle {
+                    ""
+                } else {
+                    " (the default for grid waypoint demonstrations; algorithm bundle completes them by CCCP instead)"
+                };
+                self.learner_as(a, why)
+            }
+        }
+    }
+
+    fn learner_as(&self, a: Algorithm, why: &str) -> Result<LearnerParams, TrainError> {
         let given: [(&str, bool, &[Algorithm]); 8] = [
             ("lambda", self.lambda.is_some(), LAMBDA_READERS),
             ("tolerance", self.tolerance.is_some(), TOLERANCE_READERS),
@@ -79,7 +112,7 @@ impl FlatOptions {
                 return Err(crate::train::config_error(
                     option,
                     format!(
-                        "applies to algorithm {} only, not algorithm {}",
+                        "applies to algorithm {} only, not algorithm {}{why}",
                         names(readers),
                         a.name()
                     ),

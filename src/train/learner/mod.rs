@@ -22,7 +22,7 @@ pub(crate) use checks::*;
 pub use report::{Certificate, FitDetail, FitReport};
 
 pub use bundle::BundleOptions;
-pub use flat::FlatOptions;
+pub use flat::{default_algorithm, FlatOptions};
 pub use learch::{
     LearchOptions, GRAPH_LEARCH_MARGIN, GRAPH_LEARCH_STEP, LEARCH_MARGIN, LEARCH_STEP,
 };
