@@ -189,7 +189,10 @@ fn waypoints_and_interactive_learning_from_the_shell() {
     assert!(out.contains("trained maxent"), "{out}");
     let m = json(&p("wm.json"));
     assert_eq!(m["algorithm"], "maxent");
-    assert_eq!(m["training"]["latent"]["rounds"].as_array().unwrap().len(), 0);
+    assert_eq!(
+        m["training"]["latent"]["rounds"].as_array().unwrap().len(),
+        0
+    );
     let err = fails(&[
         "train",
         s(&train),
@@ -198,7 +201,10 @@ fn waypoints_and_interactive_learning_from_the_shell() {
         "--latent-rounds",
         "4",
     ]);
-    assert!(err.contains("latent-rounds") && err.contains("bundle"), "{err}");
+    assert!(
+        err.contains("latent-rounds") && err.contains("bundle"),
+        "{err}"
+    );
     // coactive and DAgger write a model and a learning curve
     ok(&[
         "interactive",

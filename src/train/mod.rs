@@ -48,8 +48,8 @@ pub use checkpoint::{Checkpoint, CheckpointWriter, Checkpointing, Training, CHEC
 pub use config::{Algorithm, SelectConfig, TrainConfig};
 pub use latent::DEFAULT_LATENT_ROUNDS;
 pub use learner::{
-    default_algorithm, BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted, FittedCost,
-    FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
+    default_algorithm, BundleOptions, Certificate, Examples, Fit, FitDetail, FitReport, Fitted,
+    FittedCost, FlatOptions, LearchOptions, LearnerParams, LearnerSnapshot, MaxEntOptions, Problem,
     ProjectionOptions, QpOptions, SubgradientOptions,
 };
 pub use trees::{default_trees, TreesChoice, DEFAULT_GRAPH_LEARCH_TREES, DEFAULT_LEARCH_TREES};
