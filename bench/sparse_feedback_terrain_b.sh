@@ -5,9 +5,10 @@
 # seeds. Coactive: library defaults (window 16, step 0.1, averaged iterate), the held-out
 # ratio of the averaged model after 10, 50, 100, 200 and 400 rounds and the average regret.
 # Waypoints: the same demonstrations given as waypoints every K cells (start and goal kept),
-# trained with the defaults, scored on the held-out maps' full paths.
+# trained with the defaults (latent MaxEnt) and with --algo bundle (CCCP), scored on the
+# held-out maps' full paths.
 # Usage: bash bench/sparse_feedback_terrain_b.sh [OUT] [SEEDS]   (needs python3 with numpy;
-# default target/sparse-terrain-b, 3 seeds; about 1 min per seed on 2 cores)
+# default target/sparse-terrain-b, 3 seeds; about 3 min per seed on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-target/sparse-terrain-b}"
@@ -23,6 +24,7 @@ for s in $(seq 1 "$SEEDS"); do
   $MMP interactive "$d/train/manifest.json" --mode coactive --rounds 400 \
     --test "$d/test/manifest.json" -o "$d/coactive.json" --plot "$d/coactive.png" \
     --log "$d/coactive.jsonl" -q
+  rm -f "$d/waypoints.txt"
   for k in 1 4 16 64; do
     "$PY" - "$d/train/manifest.json" "$d/w$k.json" "$k" <<'PY'
 import json, os, sys
@@ -43,7 +45,8 @@ for rec in m["maps"]:
 json.dump(m, open(dst, "w"))
 PY
     $MMP train "$d/w$k.json" -o "$d/w$k.model.json" -q
-    echo "seed $s spacing $k: $(ratio "$d/test/manifest.json" "$d/w$k.model.json")" >> "$d/waypoints.txt"
+    $MMP train "$d/w$k.json" --algo bundle -o "$d/w$k.cccp.json" -q
+    echo "seed $s spacing $k: $(ratio "$d/test/manifest.json" "$d/w$k.model.json") $(ratio "$d/test/manifest.json" "$d/w$k.cccp.json")" >> "$d/waypoints.txt"
   done
 done
 "$PY" - "$OUT" "$SEEDS" <<'PY'
@@ -60,12 +63,14 @@ for t in (10, 50, 100, 200, 400):
     held = [c[t - 1]["held_out"] for c in curves if c[t - 1]["held_out"] is not None]
     h = f"{sum(held) / len(held):.4f}" if len(held) == len(curves) else "-"
     print(f"{t:6d}  {reg:14.4f}  {h:>14}")
-print("== waypoint spacing (defaults), held-out ratio per seed and mean")
+print("== waypoint spacing, held-out ratio per seed and mean: the default (latent MaxEnt) | bundle (CCCP)")
 per = {}
 for s in range(1, seeds + 1):
     for line in open(f"{out}/seed{s}/waypoints.txt"):
-        k, r = re.match(r"seed \d+ spacing (\d+): ([0-9.]+)", line).groups()
-        per.setdefault(int(k), []).append(float(r))
+        k, r, c = re.match(r"seed \d+ spacing (\d+): ([0-9.]+) ([0-9.]+)", line).groups()
+        per.setdefault(int(k), []).append((float(r), float(c)))
 for k, rs in sorted(per.items()):
-    print(f"spacing {k:2d}: " + " ".join(f"{r:.4f}" for r in rs) + f"  mean {sum(rs) / len(rs):.4f}")
+    m = [sum(x[i] for x in rs) / len(rs) for i in (0, 1)]
+    print(f"spacing {k:2d}: " + " ".join(f"{r:.4f}" for r, _ in rs) + f"  mean {m[0]:.4f} | "
+          + " ".join(f"{c:.4f}" for _, c in rs) + f"  mean {m[1]:.4f}")
 PY
