@@ -4,6 +4,9 @@
 //! MaxEnt's objective and model, the gradient matches finite differences, and bad
 //! demonstrations are errors naming what is wrong.
 
+mod common;
+
+use common::{assert_gradient, fixed_point};
 use mmp::data::{Dataset, GridDataset};
 use mmp::learn::maxent_grid::{objective_at, GridHorizon};
 use mmp::learn::maxent_waypoints::{latent_objective, WaypointExample};
@@ -11,7 +14,6 @@ use mmp::learn::{GridExample, GridLoss, GridMap, Silent};
 use mmp::nav::{generate_dataset, Behaviour, NavSynth};
 use mmp::plan::grid::Connectivity;
 use mmp::plan::GridPlanner;
-use mmp::rng::Rng;
 use mmp::train::{train, LearnerParams, MaxEntOptions, TrainConfig, TrainError};
 use std::sync::Arc;
 
@@ -20,7 +22,7 @@ const COLS: usize = 4;
 
 fn small_map(seed: u64) -> (Arc<GridMap>, GridPlanner) {
     let dim = 2;
-    let mut rng = Rng(seed);
+    let mut rng = common::Rng(seed);
     let features: Vec<f32> = (0..ROWS * COLS * dim)
         .map(|_| rng.uniform() as f32)
         .collect();
@@ -60,22 +62,15 @@ fn move_weights(map: &GridMap, planner: &GridPlanner, theta: &[f64]) -> Vec<Vec<
 /// contraction: every row of A sums to < 1 at these costs).
 fn first_arrival(a: &[Vec<f64>], t: usize, avoid: Option<usize>) -> Vec<f64> {
     let n = a.len();
-    let mut z = vec![0.0; n];
-    for _ in 0..5000 {
-        let mut next = vec![0.0; n];
-        for x in 0..n {
-            if Some(x) == avoid {
-                continue;
-            }
-            if x == t {
-                next[x] = 1.0;
-                continue;
-            }
-            next[x] = (0..n).map(|y| a[x][y] * z[y]).sum();
-        }
-        z = next;
-    }
-    z
+    fixed_point(n, 1e-15, |z| {
+        (0..n)
+            .map(|x| match x {
+                _ if Some(x) == avoid => 0.0,
+                _ if x == t => 1.0,
+                _ => (0..n).map(|y| a[x][y] * z[y]).sum(),
+            })
+            .collect()
+    })
 }
 
 #[test]
@@ -103,7 +98,7 @@ fn likelihood_is_the_exact_probability_of_visiting_the_waypoints() {
         / first_arrival(&a, idx(g), None)[idx(s)];
     assert!(exact > 0.0 && exact < 1.0, "{exact}");
     assert!(
-        ((-j).exp() - exact).abs() < 1e-9,
+        ((-j).exp() - exact).abs() < 1e-9 * exact,
         "likelihood {} against the exact {exact}",
         (-j).exp()
     );
@@ -124,7 +119,7 @@ fn likelihood_is_the_exact_probability_of_visiting_the_waypoints() {
         * a[idx((1, 3))][idx(g)]
         / z_g[idx(s)];
     assert!(
-        ((-j).exp() - exact).abs() < 1e-9,
+        ((-j).exp() - exact).abs() < 1e-9 * exact,
         "likelihood {} against the exact {exact}",
         (-j).exp()
     );
@@ -181,20 +176,8 @@ fn gradient_matches_finite_differences() {
     .collect();
     for theta in [[0.5, 0.3, 0.8], [1.5, 0.0, 2.0]] {
         let (_, g) = latent_objective(&demos, &theta, 0.1, usize::MAX).unwrap();
-        for j in 0..3 {
-            let d = 1e-6;
-            let (mut a, mut b) = (theta, theta);
-            a[j] += d;
-            b[j] -= d;
-            let fd = (latent_objective(&demos, &a, 0.1, usize::MAX).unwrap().0
-                - latent_objective(&demos, &b, 0.1, usize::MAX).unwrap().0)
-                / (2.0 * d);
-            assert!(
-                (fd - g[j]).abs() < 1e-6 * (1.0 + fd.abs()),
-                "coordinate {j}: fd {fd} vs {}",
-                g[j]
-            );
-        }
+        let j = |t: &[f64]| latent_objective(&demos, t, 0.1, usize::MAX).unwrap().0;
+        assert_gradient(j, &theta, &g);
     }
 }
 

@@ -302,19 +302,7 @@ pub(crate) fn train_checked(
                 }
                 e => e,
             })?;
-            let stop = fitted.report.stop;
-            let conn = Some(ds.connectivity.count());
-            let mut model = fitted_model(
-                c,
-                ModelKind::Grid,
-                ds.feature_names.clone(),
-                fitted,
-                LossSpec::default(),
-                conn,
-            );
-            model.training.examples = Some(examples.len());
-            model.training.maps = Some(ds.maps.len());
-            (model, stop)
+            grid_model(c, ds, fitted, LossSpec::default(), examples.len())
         }
         Dataset::Grid(ds) => {
             let scale = c.loss_scale.unwrap_or(1.0);
@@ -333,19 +321,7 @@ pub(crate) fn train_checked(
             } else {
                 LossSpec::default()
             };
-            let stop = fitted.report.stop;
-            let conn = Some(ds.connectivity.count());
-            let mut model = fitted_model(
-                c,
-                ModelKind::Grid,
-                ds.feature_names.clone(),
-                fitted,
-                spec,
-                conn,
-            );
-            model.training.examples = Some(examples.len());
-            model.training.maps = Some(ds.maps.len());
-            (model, stop)
+            grid_model(c, ds, fitted, spec, examples.len())
         }
         Dataset::Graph(ds) => {
             let scale = c.loss_scale.unwrap_or(1.0);
@@ -424,6 +400,29 @@ pub(crate) fn train_checked(
         trees_choice: None,
         seconds,
     })
+}
+
+/// The grid model of a fit on `ds` (its `n_examples` examples), and why the fit stopped.
+fn grid_model(
+    c: &TrainConfig,
+    ds: &crate::data::GridDataset,
+    fitted: super::Fitted,
+    spec: LossSpec,
+    n_examples: usize,
+) -> (Model, StopReason) {
+    let stop = fitted.report.stop;
+    let conn = Some(ds.connectivity.count());
+    let mut model = fitted_model(
+        c,
+        ModelKind::Grid,
+        ds.feature_names.clone(),
+        fitted,
+        spec,
+        conn,
+    );
+    model.training.examples = Some(n_examples);
+    model.training.maps = Some(ds.maps.len());
+    (model, stop)
 }
 
 /// Fits `problem` (from the checkpoint's learner state when given), a learner's per-example

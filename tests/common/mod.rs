@@ -153,6 +153,23 @@ pub fn fixed_point(n: usize, tolerance: f64, step: impl Fn(&[f64]) -> Vec<f64>) 
     v
 }
 
+/// Asserts that `gradient` is the gradient of `f` at `theta`: central differences of step
+/// 1e-6 agree to 1e-6 relative in every coordinate.
+pub fn assert_gradient(f: impl Fn(&[f64]) -> f64, theta: &[f64], gradient: &[f64]) {
+    for j in 0..theta.len() {
+        let d = 1e-6;
+        let (mut a, mut b) = (theta.to_vec(), theta.to_vec());
+        a[j] += d;
+        b[j] -= d;
+        let fd = (f(&a) - f(&b)) / (2.0 * d);
+        assert!(
+            (fd - gradient[j]).abs() < 1e-6 * (1.0 + fd.abs()),
+            "coordinate {j}: finite differences {fd} against {}",
+            gradient[j]
+        );
+    }
+}
+
 /// Runs the `mmp` binary and returns its (stdout, stderr); panics naming the arguments and
 /// the error when it fails.
 pub fn mmp_ok(args: &[&str]) -> (String, String) {
