@@ -265,6 +265,15 @@ fn sparse_waypoints_train_and_name_what_they_cannot_take() {
         }
         other => panic!("{:?}", other.map(|t| t.model.objective)),
     }
+    // starts and goals alone say nothing about the cost
+    match train(
+        &Dataset::Grid(nav(6).sparsified(10_000)),
+        &maxent(5),
+        &mut Silent,
+    ) {
+        Err(e) => assert!(e.to_string().contains("interior waypoint"), "{e}"),
+        Ok(_) => panic!("starts and goals alone trained"),
+    }
     // a waypoint the start cannot reach is named by map and demonstration
     let mut bad = nav(6).sparsified(8);
     let blocked: Vec<bool> = (0..32 * 32).map(|x| x == 33).collect();

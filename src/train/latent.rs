@@ -140,7 +140,7 @@ impl GridDataset {
     /// Every demonstration as latent MaxEnt reads it (a path: waypoints on every cell), with
     /// its origin; demonstrations that say nothing about the cost (two waypoints apart, no
     /// interior one) are left out. Errors name `maps[k].paths[p]` or `maps[k].waypoints[p]`;
-    /// no demonstration left is [`LearnError::NoExamples`](crate::learn::LearnError).
+    /// no demonstration left is an error naming `algorithm`.
     pub(crate) fn waypoint_examples(
         &self,
         horizon: GridHorizon,
@@ -170,7 +170,10 @@ impl GridDataset {
             }
         }
         if out.is_empty() {
-            return Err(crate::learn::LearnError::NoExamples.into());
+            return Err(super::config_error(
+                "algorithm",
+                "maxent: no demonstration has an interior waypoint (or a start next to its goal), so none says anything about the cost (any cost has an optimal path between two cells); add waypoints or paths",
+            ));
         }
         Ok((out, origins))
     }
