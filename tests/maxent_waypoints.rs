@@ -249,6 +249,45 @@ fn training_on_waypoints_on_every_cell_equals_maxent_on_the_paths() {
 }
 
 #[test]
+fn the_default_learner_of_grid_waypoints_is_latent_maxent() {
+    use mmp::train::{default_algorithm, Algorithm, FlatOptions};
+    let full = Dataset::Grid(nav(6));
+    let sparse = Dataset::Grid(nav(6).sparsified(8));
+    assert_eq!(default_algorithm(&full), Algorithm::Bundle);
+    assert_eq!(default_algorithm(&sparse), Algorithm::MaxEnt);
+    let none = FlatOptions::default();
+    assert!(matches!(
+        none.learner_for(&sparse),
+        Ok(LearnerParams::MaxEnt(_))
+    ));
+    assert!(matches!(
+        none.learner_for(&full),
+        Ok(LearnerParams::Bundle(_))
+    ));
+    assert!(matches!(none.learner(), Ok(LearnerParams::Bundle(_))));
+    // a given learner is kept
+    let bundle = FlatOptions {
+        algorithm: Some(Algorithm::Bundle),
+        ..Default::default()
+    };
+    assert!(matches!(
+        bundle.learner_for(&sparse),
+        Ok(LearnerParams::Bundle(_))
+    ));
+    // an option the default learner does not read says why that learner
+    let tol = FlatOptions {
+        tolerance: Some(1e-4),
+        ..Default::default()
+    };
+    let e = tol.learner_for(&sparse).unwrap_err().to_string();
+    assert!(
+        e.starts_with("tolerance") && e.contains("default for grid waypoint demonstrations"),
+        "{e}"
+    );
+    assert!(tol.learner_for(&full).is_ok());
+}
+
+#[test]
 fn sparse_waypoints_train_and_name_what_they_cannot_take() {
     let sparse = Dataset::Grid(nav(6).sparsified(8));
     let t = train(&sparse, &maxent(20), &mut Silent).unwrap();
