@@ -125,6 +125,11 @@ impl fmt::Display for LambdaChoice {
                 "(the default; {} does not choose λ by cross-validation)",
                 a.name()
             ),
+            // selection refuses waypoint data
+            LambdaChoice::Default(why @ AutoSkip::Waypoints) => write!(
+                f,
+                "(the default: not chosen automatically because {why}; give λ)"
+            ),
             LambdaChoice::Default(why) => write!(
                 f,
                 "(the default: not chosen automatically because {why}; give λ, or ask for selection)"

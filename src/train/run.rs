@@ -8,7 +8,9 @@ use super::{
 };
 use crate::learn::maxent_grid::GridHorizon;
 use crate::learn::POSITIVITY_EPSILON;
-use crate::learn::{Control, Demo, IterationRecord, Observer, StopReason, TabularExample};
+use crate::learn::{
+    Algorithm, Control, Demo, IterationRecord, Observer, StopReason, TabularExample,
+};
 use crate::model::{LossSpec, Model, ModelKind};
 use crate::report::HorizonReport;
 use std::time::Instant;
@@ -112,9 +114,10 @@ pub fn train_from(
                 ));
             }
             let mut t = latent::train_latent(dataset, config, observer)?;
-            t.set_lambda_choice(match config.learner.lambda() {
-                Some(_) => LambdaChoice::Given,
-                None => LambdaChoice::Default(AutoSkip::Waypoints),
+            t.set_lambda_choice(match (config.learner.lambda(), config.algorithm()) {
+                (Some(_), _) => LambdaChoice::Given,
+                (None, a @ Algorithm::MaxEnt) => LambdaChoice::Default(AutoSkip::Learner(a)),
+                (None, _) => LambdaChoice::Default(AutoSkip::Waypoints),
             });
             return Ok(t);
         }
