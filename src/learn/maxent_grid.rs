@@ -353,7 +353,7 @@ pub fn soft_plan_budget(
     })
 }
 
-fn check_costs(cost: &[f64], example: usize) -> Result<(), LearnError> {
+pub(super) fn check_costs(cost: &[f64], example: usize) -> Result<(), LearnError> {
     if let Some(x) = cost.iter().position(|c| c.is_nan() || *c <= 0.0) {
         return Err(LearnError::Example {
             example,

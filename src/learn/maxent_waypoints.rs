@@ -31,7 +31,7 @@
 //! waypoints apart, each O(H · cells · neighbours).
 
 use super::maxent_grid::{
-    expected_features, neighbour_table, soft_plan_with, GridHorizon, GridMaxEntParams,
+    check_costs, expected_features, neighbour_table, soft_plan_with, GridHorizon, GridMaxEntParams,
 };
 use super::soft_paths::{combine, SoftPathFit};
 use super::{dot, Bounds, GridExample, GridLoss, GridMap, LearnError, MarginExample};
@@ -46,17 +46,17 @@ enum Leg {
     Move(Vec<f64>),
     /// Waypoints apart: the soft paths between them (the example's path is any path from
     /// the one to the other; only its ends and its length, for the horizon, are used).
-    Soft(GridExample, Vec<[u32; 8]>, usize),
+    Soft(GridExample, usize),
 }
 
 /// A waypoint demonstration prepared for latent MaxEnt.
 #[derive(Debug, Clone)]
 pub struct WaypointExample {
     full: GridExample,
+    /// The map's legal moves, shared by start → goal and every leg.
     neighbours: Vec<[u32; 8]>,
     horizon: usize,
     legs: Vec<Leg>,
-    weight: f64,
 }
 
 impl WaypointExample {
@@ -111,8 +111,7 @@ impl WaypointExample {
                 weight,
             )
             .map_err(|e| format!("{u:?} → {v:?}: {e}"))?;
-            let nb = neighbour_table(&e);
-            Ok::<_, String>((e, nb, moves))
+            Ok::<_, String>((e, moves))
         };
         let leg_horizon = |m: usize| match horizon {
             GridHorizon::Factor(f) => ((f * m as f64).ceil() as usize).max(1),
@@ -136,21 +135,20 @@ impl WaypointExample {
                 legs.push(Leg::Move(map.path_features(&[u, v])));
                 moves += 1;
             } else {
-                let (e, nb, m) = soft(u, v).map_err(at)?;
-                legs.push(Leg::Soft(e, nb, leg_horizon(m)));
+                let (e, m) = soft(u, v).map_err(at)?;
+                legs.push(Leg::Soft(e, leg_horizon(m)));
                 moves += m;
             }
         }
         if n == 2 && matches!(legs[0], Leg::Soft(..)) {
             return Ok(None);
         }
-        let (full, neighbours, _) = soft(waypoints[0], waypoints[n - 1])?;
+        let (full, _) = soft(waypoints[0], waypoints[n - 1])?;
         Ok(Some(WaypointExample {
+            neighbours: neighbour_table(&full),
             full,
-            neighbours,
             horizon: leg_horizon(moves),
             legs,
-            weight,
         }))
     }
 
@@ -161,7 +159,7 @@ impl WaypointExample {
 
     /// The example's weight β.
     pub fn weight(&self) -> f64 {
-        self.weight
+        self.full.weight()
     }
 
     /// The horizon of the start → goal distribution.
@@ -173,21 +171,25 @@ impl WaypointExample {
 /// (NLL, expected features of s → g, Σ legs' expected features, β) of one demonstration.
 type PerDemo = ((f64, Vec<f64>, f64), Vec<f64>);
 
-fn per_demo(d: &WaypointExample, theta: &[f64], budget: usize) -> Result<PerDemo, String> {
+/// One demonstration (example `i`) at θ.
+fn per_demo(
+    i: usize,
+    d: &WaypointExample,
+    theta: &[f64],
+    budget: usize,
+) -> Result<PerDemo, LearnError> {
+    let at = |message: String| LearnError::Example {
+        example: i,
+        message,
+    };
     let cost = d.full.map().cost_map(theta);
-    if let Some(x) = cost.iter().position(|c| c.is_nan() || *c <= 0.0) {
-        return Err(format!(
-            "cell {x} has cost {}: costs must be positive",
-            cost[x]
-        ));
-    }
-    let full = soft_plan_with(&d.full, &d.neighbours, &cost, d.horizon, budget)?;
+    check_costs(&cost, i)?;
+    let full = soft_plan_with(&d.full, &d.neighbours, &cost, d.horizon, budget).map_err(at)?;
     let mut nll = full.log_partition;
     let mut legs = vec![0.0; theta.len()];
-    // the legs before the last avoid the goal (the s → g paths end at their first arrival)
-    let (g, cols) = (d.full.goal(), d.full.map().cols());
-    let mut avoiding = cost.clone();
-    avoiding[g.0 * cols + g.1] = f64::INFINITY;
+    // the legs before the last avoid the goal (the s → g paths end at their first arrival),
+    // on a copy of the costs made when the first such leg needs it
+    let mut avoiding: Option<Vec<f64>> = None;
     let last = d.legs.len() - 1;
     for (k, leg) in d.legs.iter().enumerate() {
         match leg {
@@ -197,10 +199,19 @@ fn per_demo(d: &WaypointExample, theta: &[f64], budget: usize) -> Result<PerDemo
                     *a += b;
                 }
             }
-            Leg::Soft(e, nb, h) => {
-                let c = if k == last { &cost } else { &avoiding };
-                let p = soft_plan_with(e, nb, c, *h, budget)
-                    .map_err(|m| format!("leg {k} ({:?} → {:?}): {m}", e.start(), e.goal()))?;
+            Leg::Soft(e, h) => {
+                let c = if k == last {
+                    &cost
+                } else {
+                    avoiding.get_or_insert_with(|| {
+                        let (g, cols) = (d.full.goal(), d.full.map().cols());
+                        let mut c = cost.clone();
+                        c[g.0 * cols + g.1] = f64::INFINITY;
+                        c
+                    })
+                };
+                let p = soft_plan_with(e, &d.neighbours, c, *h, budget)
+                    .map_err(|m| at(format!("leg {k} ({:?} → {:?}): {m}", e.start(), e.goal())))?;
                 nll -= p.log_partition;
                 for (a, b) in legs.iter_mut().zip(expected_features(e, &p.cell_weights)) {
                     *a += b;
@@ -212,7 +223,7 @@ fn per_demo(d: &WaypointExample, theta: &[f64], budget: usize) -> Result<PerDemo
         (
             nll,
             expected_features(&d.full, &full.cell_weights),
-            d.weight,
+            d.weight(),
         ),
         legs,
     ))
@@ -228,12 +239,7 @@ pub fn latent_objective(
     let per: Vec<Result<PerDemo, LearnError>> = demos
         .par_iter()
         .enumerate()
-        .map(|(i, d)| {
-            per_demo(d, theta, budget).map_err(|message| LearnError::Example {
-                example: i,
-                message,
-            })
-        })
+        .map(|(i, d)| per_demo(i, d, theta, budget))
         .collect();
     let per: Vec<PerDemo> = per.into_iter().collect::<Result<_, _>>()?;
     combine(
@@ -253,7 +259,11 @@ impl GridMaxEntParams {
         observer: &mut dyn super::Observer,
     ) -> Result<SoftPathFit, LearnError> {
         let dim = demos.first().map(|d| d.dim());
-        let calls = demos.iter().map(|d| 1 + d.legs.len()).sum();
+        // soft plans per evaluation: start → goal and each leg between waypoints apart
+        let calls = demos
+            .iter()
+            .map(|d| 1 + d.legs.iter().filter(|l| matches!(l, Leg::Soft(..))).count())
+            .sum();
         self.fit_prepared(
             dim,
             calls,
