@@ -20,13 +20,20 @@ pub use crate::report::TrainingReport;
 /// How features become a cost (grid) or a reward (tabular).
 #[derive(Debug, Clone, PartialEq)]
 pub enum CostModel {
-    /// Grid: cell cost c(x) = bias + Σ_j weights[j]·φ_j(x). Tabular: reward r(s,a) =
-    /// Σ_j weights[j]·f_j(s,a) (bias 0).
+    /// Grid: cell cost c(x) = bias + Σ_j weights[j]·φ_j(x), or max(floor, bias + w·φ(x))
+    /// with a floor (graph: the same per edge). Tabular: reward r(s,a) = Σ_j
+    /// weights[j]·f_j(s,a) (bias 0, no floor).
     Linear {
         /// The bias b (grid; 0 for tabular models).
         bias: f64,
         /// The weights, one per feature.
         weights: Vec<f64>,
+        /// The least cost of a cell (edge), in cost units: set for models trained with
+        /// weights of either sign ([`crate::train::TrainConfig::signed_weights`]), whose
+        /// b + w·φ stays ≥ floor on the training features' range but could fall below it
+        /// (even below 0) on a map with features outside that range. `None`: b + w·φ as
+        /// it is (nonnegative weights keep it ≥ b > 0).
+        floor: Option<f64>,
     },
     /// LEARCH: log c(x) = θ₀ + Σ_j θ_j·φ_j(x) + Σ_k η_k·tree_k(φ(x)); tabular reward −c per
     /// state-action row.
@@ -182,11 +189,22 @@ struct ModelFile {
     /// LEARCH models: θ = (bias, weights…) and the trees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     learch: Option<LearchModel>,
+    /// Linear grid and graph models with weights of either sign: the least cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cost_floor: Option<f64>,
 }
 
 impl TryFrom<ModelFile> for Model {
     type Error = String;
     fn try_from(f: ModelFile) -> Result<Model, String> {
+        if let Some(floor) = f.cost_floor {
+            if !(floor.is_finite() && floor > 0.0) {
+                return Err(format!("cost_floor: {floor} must be finite and > 0"));
+            }
+            if f.kind == ModelKind::Tabular || f.learch.is_some() {
+                return Err("cost_floor: applies to linear grid and graph models only".to_string());
+            }
+        }
         let cost = match f.learch {
             Some(l) => {
                 if l.theta.len() != f.weights.len() + 1 {
@@ -201,6 +219,7 @@ impl TryFrom<ModelFile> for Model {
             None => CostModel::Linear {
                 bias: f.bias,
                 weights: f.weights,
+                floor: f.cost_floor,
             },
         };
         Ok(Model {
@@ -221,9 +240,13 @@ impl TryFrom<ModelFile> for Model {
 
 impl From<Model> for ModelFile {
     fn from(m: Model) -> ModelFile {
-        let (bias, weights, learch) = match m.cost {
-            CostModel::Linear { bias, weights } => (bias, weights, None),
-            CostModel::Learch(l) => (l.theta[0], l.theta[1..].to_vec(), Some(l)),
+        let (bias, weights, learch, cost_floor) = match m.cost {
+            CostModel::Linear {
+                bias,
+                weights,
+                floor,
+            } => (bias, weights, None, floor),
+            CostModel::Learch(l) => (l.theta[0], l.theta[1..].to_vec(), Some(l), None),
         };
         ModelFile {
             format: m.format,
@@ -239,6 +262,16 @@ impl From<Model> for ModelFile {
             loss: m.loss,
             training: m.training,
             learch,
+            cost_floor,
+        }
+    }
+}
+
+/// Raises every cost below `floor` to it (+∞, a blocked cell, stays).
+fn apply_floor(floor: Option<f64>, cost: &mut [f64]) {
+    if let Some(floor) = floor {
+        for c in cost {
+            *c = c.max(floor);
         }
     }
 }
@@ -375,7 +408,11 @@ impl Model {
             format: MODEL_FORMAT.into(),
             kind,
             feature_names,
-            cost: CostModel::Linear { bias, weights },
+            cost: CostModel::Linear {
+                bias,
+                weights,
+                floor: None,
+            },
             algorithm,
             lambda,
             objective: f64::NAN,
@@ -410,7 +447,11 @@ impl Model {
     pub fn grid_cost_map(&self, map: &crate::learn::GridMap) -> Vec<f64> {
         match &self.cost {
             CostModel::Learch(l) => l.cost_map(map),
-            CostModel::Linear { .. } => map.cost_map(&self.theta()),
+            CostModel::Linear { floor, .. } => {
+                let mut cost = map.cost_map(&self.theta());
+                apply_floor(*floor, &mut cost);
+                cost
+            }
         }
     }
 
@@ -419,7 +460,11 @@ impl Model {
     pub fn graph_edge_costs(&self, graph: &crate::learn::GraphMap) -> Vec<f64> {
         match &self.cost {
             CostModel::Learch(l) => l.edge_costs(graph),
-            CostModel::Linear { .. } => graph.edge_costs(&self.theta()),
+            CostModel::Linear { floor, .. } => {
+                let mut cost = graph.edge_costs(&self.theta());
+                apply_floor(*floor, &mut cost);
+                cost
+            }
         }
     }
 
@@ -492,10 +537,13 @@ impl Model {
         Ok(match &self.cost {
             // a linear model's costs go row by row straight into the search's own copy of
             // the map: no cost map, no pass to check it (`GridPlanner::shortest_path_by_rows`)
-            CostModel::Linear { .. } => {
+            CostModel::Linear { floor, .. } => {
                 let theta = self.theta();
                 planner.shortest_path_by_rows(
-                    |r, row| map.cost_row_into(&theta, r, row),
+                    |r, row| {
+                        map.cost_row_into(&theta, r, row);
+                        apply_floor(*floor, row);
+                    },
                     start,
                     goal,
                     &mut ws,

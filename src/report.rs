@@ -32,6 +32,10 @@ pub struct TrainingReport {
     /// Wall-clock seconds of the run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seconds: Option<f64>,
+    /// Weights of either sign (`--signed-weights`): the complement offsets u_j, the
+    /// largest training value of each feature (`mmp::train::signed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signed_weights: Option<Vec<f64>>,
     /// Where λ came from: `given`, `chosen` (cross-validation) or why the default was used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lambda_choice: Option<String>,

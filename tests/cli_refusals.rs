@@ -237,6 +237,36 @@ fn options_that_do_not_apply_are_refused_before_any_work() {
         (vec!["train", tab, "-o", o, "--horizon", "0"], "--horizon 0"),
         (vec!["train", tab, "-o", o, "--threads", "0"], "--threads 0"),
         (
+            vec!["train", tab, "-o", o, "--signed-weights"],
+            "--signed-weights applies to grid and graph data",
+        ),
+        (
+            vec![
+                "train",
+                grid,
+                "-o",
+                o,
+                "--algo",
+                "learch",
+                "--signed-weights",
+            ],
+            "--signed-weights applies to the linear learners, not algorithm learch",
+        ),
+        (
+            vec![
+                "interactive",
+                grid,
+                "-o",
+                o,
+                "--mode",
+                "coactive",
+                "--rounds",
+                "2",
+                "--signed-weights",
+            ],
+            "--signed-weights: applies to --mode dagger only",
+        ),
+        (
             vec!["train", tab, "-o", o, "--mode", "online"],
             "--mode applies to algorithm subgradient only",
         ),

@@ -100,3 +100,37 @@ fn many_examples_and_features_are_summarised() {
         "{out}"
     );
 }
+
+/// `--signed-weights` says so, with the cost floor the model file carries, and the
+/// model plans (`mmp eval`) through its floor.
+#[test]
+fn signed_weights_print_and_store_the_cost_floor() {
+    let d = common::cli::tmp();
+    let model = d.path().join("m.json");
+    let m = model.to_str().unwrap();
+    let grid = "examples/nav/train/manifest.json";
+    let printed = mmp(&[
+        "train",
+        grid,
+        "--signed-weights",
+        "--lambda",
+        "0.01",
+        "-o",
+        m,
+    ]);
+    let file = common::cli::json(&model);
+    let floor = file["cost_floor"].as_f64().expect("a cost floor");
+    assert!(floor >= 1.01 - 1e-9, "{floor}");
+    assert_eq!(
+        file["training"]["signed_weights"].as_array().unwrap().len(),
+        file["weights"].as_array().unwrap().len()
+    );
+    assert!(
+        printed.contains(&format!(
+            "weights of either sign: cost = max({floor:.4}, bias + w·φ)"
+        )),
+        "{printed}"
+    );
+    let eval = mmp(&["eval", "examples/nav/test/manifest.json", "--model", m]);
+    assert!(eval.contains("cost ratio"), "{eval}");
+}

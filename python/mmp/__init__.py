@@ -629,6 +629,7 @@ def train(
     step: Optional[str] = None,
     mode: Optional[str] = None,
     select: bool = False,
+    signed_weights: bool = False,
     callback: Optional[Callable[[dict], Any]] = None,
     checkpoint: Optional[PathLike] = None,
     checkpoint_every: int = 10,
@@ -649,7 +650,12 @@ def train(
     cross-validates whatever it costs. ``learch`` without ``iterations`` chooses its number
     of trees (10–500; on graphs 0–200, boosting on the linear model) and step (η, η/5) by
     the same cross-validation under the same conditions (``model.report["trees_choice"]``),
-    else fits 500 (graphs: 50). ``learch_step`` defaults to 0.5 (graphs 0.02),
+    else fits 500 (graphs: 50). ``signed_weights=True`` (grid and graph data; not ``learch``,
+    not with ``client=``) lets weights take either sign — a cost that falls with a feature,
+    such as tracks cheaper than open ground — with the cost kept ≥ ℓ + ε over the training
+    features' range (complement features, folded back); the model then has a cost floor
+    (``model.cost_floor``) below which no cell or edge is costed on maps outside that range.
+    ``learch_step`` defaults to 0.5 (graphs 0.02),
     ``learch_margin`` to 0.5 (graphs 0). ``callback(record)`` receives each iteration as a dict
     (``phase`` ``"iteration"``, ``weights`` and the fields of ``mmp train --log``'s lines:
     iteration, objective, best_objective, lower_bound, gap, mean_loss, step_size,
@@ -695,10 +701,13 @@ def train(
     return _mmp.train(inner, config, callback, ckpt, checkpoint_every, res)
 
 
-def _select_flag(value: Any) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"select: expected True or False, got {value!r}")
-    return bool(value)
+def _flag(name: str) -> Callable[[Any], bool]:
+    def check(value: Any) -> bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{name}: expected True or False, got {value!r}")
+        return bool(value)
+
+    return check
 
 
 # The training options of `train` (its signature spells them for users) with the conversion
@@ -716,7 +725,8 @@ _TRAINING_OPTIONS: Mapping[str, Callable[[Any], Any]] = {
     "seed": lambda v: _c.integer(v, "seed", allow_none=True),
     "step": lambda v: _c.text(v, "step"),
     "mode": lambda v: _c.text(v, "mode"),
-    "select": _select_flag,
+    "select": _flag("select"),
+    "signed_weights": _flag("signed_weights"),
 }
 
 
@@ -741,6 +751,7 @@ def dagger(
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
     queries: str = "fresh",
+    signed_weights: bool = False,
 ) -> Tuple[Model, list]:
     """DAgger with a simulated expert (the optimal planner under each map's or graph's
     ``true_cost``): ``mmp interactive --mode dagger``, on grid maps (cells) and road networks
@@ -754,8 +765,12 @@ def dagger(
     batch baseline with as many expert paths for random queries. Returns
     ``(model, rounds)``, ``rounds`` a list of dicts (round, expert_paths, aggregate,
     held_out, batch_held_out, lambda); ``callback(round)`` returning ``False`` stops after
-    that round."""
-    config = _mmp.Config(_c.text(algo, "algo", allow_none=False), _c.number(lam, "lam", allow_none=True))
+    that round. ``signed_weights``: as for :func:`train` (DAgger and its baseline alike)."""
+    config = _mmp.Config(
+        _c.text(algo, "algo", allow_none=False),
+        _c.number(lam, "lam", allow_none=True),
+        signed_weights=_flag("signed_weights")(signed_weights),
+    )
     return _mmp.dagger_py(
         _inner_of(dataset), None if test is None else _inner_of(test),
         _c.integer(rounds, "rounds", minimum=1), _c.integer(every, "every", minimum=1),

@@ -86,6 +86,10 @@ class Model:
         every loss-augmented cost stays positive); LEARCH: the log-cost's constant; tabular
         models: 0 (their reward is F w)."""
     @property
+    def cost_floor(self) -> Optional[float]:
+        """Linear grid and graph models trained with ``signed_weights=True``: the least cost
+        of a cell or edge, c = max(cost_floor, b + w·φ); ``None`` otherwise."""
+    @property
     def feature_names(self) -> List[str]: ...
     @property
     def kind(self) -> str: ...
@@ -150,6 +154,7 @@ class Config:
         step: Optional[str] = None,
         mode: Optional[str] = None,
         select: bool = False,
+        signed_weights: bool = False,
     ) -> None: ...
     @property
     def iterations(self) -> int: ...

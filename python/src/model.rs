@@ -126,6 +126,16 @@ impl PyModel {
         self.inner.bias()
     }
 
+    /// Linear grid and graph models trained with `signed_weights=True`: the least cost of a
+    /// cell or edge, c = max(cost_floor, b + w·φ); None otherwise.
+    #[getter]
+    fn cost_floor(&self) -> Option<f64> {
+        match self.inner.cost {
+            mmp::model::CostModel::Linear { floor, .. } => floor,
+            mmp::model::CostModel::Learch(_) => None,
+        }
+    }
+
     #[getter]
     fn feature_names(&self) -> Vec<String> {
         self.inner.feature_names.clone()

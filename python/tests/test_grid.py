@@ -249,3 +249,38 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
         mmp.coactive(train, rounds=3, step=0.0)
     with pytest.raises(ValueError, match="dataset: interactive learning takes grid or graph datasets"):
         mmp.coactive(mmp.read_dataset(repo / "examples" / "tabular.json"))
+
+
+def test_signed_weights_learn_a_track_bonus_as_the_cli_does(cli, tmp_path):
+    """A cost that falls with a feature (tracks cheaper than open ground): signed weights give
+    the track a negative weight, with the same model as `mmp train --signed-weights`."""
+    rng = np.random.default_rng(5)
+    maps = []
+    for _ in range(3):
+        rough = rng.random((20, 20)) ** 3
+        track = np.zeros((20, 20))
+        track[rng.integers(2, 18), :] = 1.0
+        track[:, rng.integers(2, 18)] = 1.0
+        cost = 1.0 + 4.0 * rough - 0.8 * track
+        maps.append({"features": np.stack([rough, track], axis=-1), "true_cost": cost})
+    # the expert: the cheapest paths under the true cost
+    paths = [
+        [mmp.plan(m["true_cost"], a, b)[0] for a, b in [((0, 0), (19, 19)), ((0, 19), (19, 0))]]
+        for m in maps
+    ]
+    ds = mmp.GridDataset([{**m, "paths": p} for m, p in zip(maps, paths)], ["rough", "track"])
+    model = mmp.train(ds, lam=1e-3, signed_weights=True)
+    assert model.weights[1] < 0 < model.weights[0]
+    assert model.cost_floor is not None and model.cost_floor > 1.0
+    assert mmp.train(ds, lam=1e-3).cost_floor is None
+    # the CLI trains the same model on the same data written out
+    (tmp_path / "data").mkdir()
+    ds.save(tmp_path / "data" / "manifest.json")
+    out = tmp_path / "cli.json"
+    cli("train", tmp_path / "data" / "manifest.json", "--lambda", "0.001", "--signed-weights", "-o", out, "-q")
+    m = load_json(out)
+    assert m["weights"] == model.weights.tolist() and m["cost_floor"] == model.cost_floor
+    with pytest.raises(TypeError, match="signed_weights: expected True or False"):
+        mmp.train(ds, signed_weights="yes")
+    with pytest.raises(ValueError, match="signed_weights: applies to the linear learners, not algorithm learch"):
+        mmp.train(ds, algo="learch", signed_weights=True)

@@ -72,6 +72,10 @@ pub struct InteractiveArgs {
     /// Coactive: return the last iterate θ_T instead of the averaged θ̄_T.
     #[arg(long)]
     pub last_iterate: bool,
+    /// DAgger: weights of either sign, the cost kept ≥ ε over the training features' range
+    /// (as `mmp train --signed-weights`; DAgger and its batch baseline alike).
+    #[arg(long)]
+    pub signed_weights: bool,
     /// Seed (coactive query order and windows; DAgger's fresh and baseline queries).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -153,7 +157,11 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         let config = DaggerConfig {
             rounds: a.rounds,
             every: a.every.unwrap_or(defaults.every),
-            train: TrainConfig { learner, ..train },
+            train: TrainConfig {
+                learner,
+                signed_weights: a.signed_weights,
+                ..train
+            },
             baseline: !a.no_baseline,
             seed: a.seed,
             queries: a.queries.unwrap_or_default(),
@@ -183,6 +191,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             (a.no_baseline, "--no-baseline"),
             (a.algo.is_some(), "--algo"),
             (a.lambda.is_some(), "--lambda"),
+            (a.signed_weights, "--signed-weights"),
         ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode dagger only");

@@ -134,6 +134,13 @@ pub struct TrainArgs {
     /// not maxent, which learns the waypoints by their likelihood without completions).
     #[arg(long)]
     pub latent_rounds: Option<usize>,
+    /// Grid and graph data: weights of either sign (a cost that falls with a feature, such
+    /// as a track cheaper than open ground), the cost kept ≥ ε over the range of the
+    /// training features (complement features, folded back: the model stores signed
+    /// weights and a cost floor for maps outside that range). Not with learch, whose cost
+    /// takes either sign already. [default: nonnegative weights]
+    #[arg(long)]
+    pub signed_weights: bool,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -173,6 +180,7 @@ impl TrainArgs {
                 folds: self.folds,
             }),
             latent_rounds: self.latent_rounds,
+            signed_weights: self.signed_weights,
         })
     }
 }

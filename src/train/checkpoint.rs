@@ -22,6 +22,9 @@ pub struct Checkpoint {
     pub loss: Option<Loss>,
     /// The loss scale as the user gave it.
     pub loss_scale: Option<f64>,
+    /// Trained with weights of either sign ([`TrainConfig::signed_weights`]): the state's
+    /// weights are then those of the complement problem.
+    pub signed_weights: bool,
     /// The learner's state (`None` in a template, before the first write).
     pub state: Option<LearnerSnapshot>,
 }
@@ -41,6 +44,9 @@ struct CheckpointFile<S = serde_json::Value> {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     loss_sigma: Option<f64>,
     loss_scale: Option<f64>,
+    /// Absent (false) in checkpoints written before signed weights existed.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    signed_weights: bool,
     state: S,
 }
 
@@ -87,6 +93,7 @@ impl TryFrom<CheckpointFile> for Checkpoint {
             learner,
             loss,
             loss_scale: f.loss_scale,
+            signed_weights: f.signed_weights,
             state,
         })
     }
@@ -126,6 +133,7 @@ impl Checkpoint {
             learner: config.learner.clone(),
             loss: config.loss,
             loss_scale: config.loss_scale,
+            signed_weights: config.signed_weights,
             state: None,
         })
     }
@@ -141,6 +149,7 @@ impl Checkpoint {
             loss: self.loss.map(|l| l.name().to_string()),
             loss_sigma: self.loss.and_then(|l| l.sigma()),
             loss_scale: self.loss_scale,
+            signed_weights: self.signed_weights,
             state,
         }
     }
@@ -173,6 +182,7 @@ impl Checkpoint {
         if comparable(&self.learner) != comparable(&config.learner)
             || self.loss != config.loss
             || self.loss_scale != config.loss_scale
+            || self.signed_weights != config.signed_weights
         {
             let params = serde_json::to_value(comparable(&self.learner))
                 .ok()
@@ -180,7 +190,7 @@ impl Checkpoint {
                 .unwrap_or_default();
             return Err(bad(
                 "params",
-                format!("the checkpoint was written with {params} (loss {:?}, scale {:?}); resume with the same parameters (only iterations may change)", self.loss.map(|l| l.name()), self.loss_scale),
+                format!("the checkpoint was written with {params} (loss {:?}, scale {:?}, signed weights {}); resume with the same parameters (only iterations may change)", self.loss.map(|l| l.name()), self.loss_scale, self.signed_weights),
             ));
         }
         Ok(())

@@ -67,6 +67,11 @@ pub struct TrainConfig {
     /// Grid data with waypoint demonstrations: at most this many completion rounds
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
     pub latent_rounds: Option<usize>,
+    /// Grid and graph data: weights of either sign, the cost kept ≥ ℓ + ε over the training
+    /// features' range (complement features, [`super::signed`]); the model keeps a cost
+    /// floor for maps outside that range. Default: nonnegative weights (the positive-cost
+    /// box). Not with LEARCH, whose log-linear cost takes either sign already.
+    pub signed_weights: bool,
 }
 
 impl From<LearnerParams> for TrainConfig {
@@ -230,6 +235,20 @@ impl TrainConfig {
                 "horizon",
                 format!("applies to {data} datasets with algorithm maxent only ({paths} end at their goal), not algorithm {name}"),
             ));
+        }
+        if self.signed_weights {
+            if !(grid || graph) {
+                return Err(config_error(
+                    "signed_weights",
+                    "applies to grid and graph data: tabular rewards already take weights of either sign",
+                ));
+            }
+            if algo == Algorithm::Learch {
+                return Err(config_error(
+                    "signed_weights",
+                    "applies to the linear learners, not algorithm learch, whose log-linear cost exp(θ·φ + trees) takes weights of either sign already",
+                ));
+            }
         }
         if self.threads == Some(0) {
             return Err(config_error("threads", "0: give at least 1 worker thread"));

@@ -27,6 +27,7 @@ pub mod learner;
 mod model_of;
 pub mod remote;
 mod run;
+pub mod signed;
 pub mod summary;
 pub mod trees;
 

@@ -509,6 +509,12 @@ impl TrainConfig {
                 "cross-validation is not distributed; choose λ on one machine (or a sample) and pass it".into(),
             );
         }
+        if self.signed_weights {
+            return bad(
+                "signed_weights",
+                "not distributed yet: the complement features need every shard's feature range; train on one machine".into(),
+            );
+        }
         Ok(())
     }
 }

@@ -105,6 +105,21 @@ pub fn train_from(
     if let Some(ck) = &checkpoint {
         ck.check_config(config)?;
     }
+    if config.signed_weights {
+        return super::signed::train_signed(dataset, config, |d, c| {
+            train_validated(d, c, checkpoint, observer)
+        });
+    }
+    train_validated(dataset, config, checkpoint, observer)
+}
+
+/// [`train_from`] after its checks, with nonnegative weights.
+fn train_validated(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    checkpoint: Option<Checkpoint>,
+    observer: &mut dyn Observer,
+) -> Result<Trained, TrainError> {
     let run = move || -> Result<Trained, TrainError> {
         if dataset.has_waypoints() {
             if checkpoint.is_some() {

@@ -88,6 +88,14 @@ impl Trained {
         } else if m.kind == ModelKind::Grid {
             out += &format!("bias {:.4}\n", m.bias());
         }
+        if let CostModel::Linear {
+            floor: Some(floor), ..
+        } = m.cost
+        {
+            out += &format!(
+                "weights of either sign: cost = max({floor:.4}, bias + w·φ), ≥ {floor:.4} on the training features' range\n"
+            );
+        }
         let gaps: Vec<(usize, f64, f64)> = m
             .training
             .expert_policy_gap
