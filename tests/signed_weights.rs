@@ -342,3 +342,52 @@ fn signed_weights_are_refused_where_they_do_not_apply() {
         "{e}"
     );
 }
+
+#[test]
+fn graph_routes_take_signed_weights_too() {
+    let (ds, test) = mmp::roads::RoadSynth {
+        nodes: 64,
+        routes: 6,
+        test_routes: 6,
+        seed: 3,
+    }
+    .generate()
+    .unwrap();
+    let data = Dataset::Graph(ds.clone());
+    let qp = TrainConfig {
+        learner: LearnerParams::Qp(QpOptions {
+            lambda: Some(0.05),
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let a = train(&data, &signed(bundle(0.05)), &mut Silent)
+        .unwrap()
+        .model;
+    let b = train(&data, &signed(qp), &mut Silent).unwrap().model;
+    assert!((a.objective - b.objective).abs() <= 1e-5 * a.objective.abs().max(1.0));
+    assert_eq!(a.feature_names, ds.feature_names);
+    let floor = match a.cost {
+        CostModel::Linear { floor: Some(f), .. } => f,
+        _ => panic!("no floor: {:?}", a.cost),
+    };
+    let k = Complements::of_graph(&ds);
+    assert_eq!(a.training.signed_weights.as_deref(), Some(&k.upper[..]));
+    for rec in &ds.graphs {
+        for e in 0..rec.map.graph().n_edges() {
+            let raw = rec.map.edge_cost(&a.theta(), e);
+            assert!(raw >= floor - 1e-6 * floor, "edge {e}: {raw} < {floor}");
+        }
+    }
+    let boxed = train(&data, &bundle(0.05), &mut Silent).unwrap().model;
+    assert!(a.objective <= boxed.objective + 1e-6 * boxed.objective);
+    // the model plans held-out routes under its floored costs
+    let g = &test.graphs[0];
+    let route = test.graphs[0].routes[0].clone();
+    let (start, goal) = (
+        g.map.graph().edge(route[0]).0,
+        g.map.graph().edge(*route.last().unwrap()).1,
+    );
+    let planned = a.plan_route(&g.map, start, goal).unwrap();
+    assert!(planned.cost.is_finite() && planned.cost > 0.0);
+}

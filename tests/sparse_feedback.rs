@@ -343,36 +343,43 @@ fn dagger_labels_equal_to_the_demonstrations_leave_the_model_unchanged() {
     // the original queries, labelled from the start only (`every` beyond every path): each
     // label is the expert's path for a demonstrated query — the demonstration itself (were
     // it added again, λ_r = λ₀·n₀/n_r would count the demonstrations twice and move w)
-    let (train_ds, test) = nav(32, 2, 3, 5);
-    let c = DaggerConfig {
-        rounds: 3,
-        every: 10_000,
-        queries: mmp::nav::interactive::DaggerQueries::Original,
-        train: mmp::train::TrainConfig::from(
-            mmp::train::LearnerParams::default().with_lambda(0.01),
-        ),
-        ..Default::default()
-    };
-    let out = dagger(&train_ds, Some(&test), &c, &mut |_| Control::Continue).unwrap();
-    let first = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
-    let n0 = out.rounds[0].aggregate;
-    assert_eq!(n0, 6);
-    for r in &out.rounds {
-        // the expert was asked, but nothing new entered the aggregate, and λ stayed
-        assert_eq!(r.aggregate, n0, "{r:?}");
-        assert_eq!(r.lambda, Some(0.01));
+    // with weights of either sign too: each round's warm start is unfolded from the signed
+    // model and folded back (`train::signed`)
+    for signed_weights in [false, true] {
+        let (train_ds, test) = nav(32, 2, 3, 5);
+        let c = DaggerConfig {
+            rounds: 3,
+            every: 10_000,
+            queries: mmp::nav::interactive::DaggerQueries::Original,
+            train: mmp::train::TrainConfig {
+                signed_weights,
+                ..mmp::train::TrainConfig::from(
+                    mmp::train::LearnerParams::default().with_lambda(0.01),
+                )
+            },
+            ..Default::default()
+        };
+        let out = dagger(&train_ds, Some(&test), &c, &mut |_| Control::Continue).unwrap();
+        let first = dagger(&train_ds, None, &c, &mut |_| Control::Stop).unwrap();
+        let n0 = out.rounds[0].aggregate;
+        assert_eq!(n0, 6);
+        for r in &out.rounds {
+            // the expert was asked, but nothing new entered the aggregate, and λ stayed
+            assert_eq!(r.aggregate, n0, "{r:?}");
+            assert_eq!(r.lambda, Some(0.01));
+        }
+        // the expert was asked once per query and round
+        assert_eq!(out.rounds.last().unwrap().expert_paths, n0 * 4);
+        let (w0, w) = (first.model.theta(), out.model.theta());
+        let scale = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            w0.iter()
+                .zip(&w)
+                .all(|(a, b)| (a - b).abs() <= 1e-6 * scale),
+            "{w0:?} → {w:?}"
+        );
+        assert_eq!(out.rounds[0].held_out, out.rounds.last().unwrap().held_out);
     }
-    // the expert was asked once per query and round
-    assert_eq!(out.rounds.last().unwrap().expert_paths, n0 * 4);
-    let (w0, w) = (first.model.theta(), out.model.theta());
-    let scale = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        w0.iter()
-            .zip(&w)
-            .all(|(a, b)| (a - b).abs() <= 1e-6 * scale),
-        "{w0:?} → {w:?}"
-    );
-    assert_eq!(out.rounds[0].held_out, out.rounds.last().unwrap().held_out);
 }
 
 #[test]
