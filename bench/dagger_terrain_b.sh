@@ -4,7 +4,8 @@
 # of 96² with PATHS expert paths each, 4 held-out maps, 4 rounds, the expert asked every 8
 # cells. Prints each seed's curve and the mean held-out cost ratio per round.
 # Usage: bash bench/dagger_terrain_b.sh [OUT] [SEEDS] [PATHS]   (needs python3 with numpy;
-# default target/dagger-terrain-b, seeds 1..6, 3 paths; about 1 min per seed on 2 cores)
+# default target/dagger-terrain-b, seeds 1..6, 3 paths; about 1 min per seed on 2 cores).
+# FLAGS="--signed-weights" passes options to `mmp interactive` (DAgger and its baseline).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-target/dagger-terrain-b}"
@@ -17,7 +18,8 @@ mkdir -p "$OUT"
 for s in $(seq 1 "$SEEDS"); do
   d="$OUT/seed$s"
   [ -f "$d/test/manifest.json" ] || "$PY" bench/terrain_b.py --out "$d" --paths "$PATHS" --seed "$s"
-  $MMP interactive "$d/train/manifest.json" --mode dagger --rounds 4 --every 8 \
+  # shellcheck disable=SC2086
+  $MMP interactive "$d/train/manifest.json" --mode dagger --rounds 4 --every 8 ${FLAGS:-} \
     --test "$d/test/manifest.json" -o "$d/dagger.json" --plot "$d/dagger.png" -q
 done
 "$PY" - "$OUT" "$SEEDS" <<'PY'

@@ -607,10 +607,10 @@ impl Model {
     ///   terminal states and of actions a state does not have are 0. Training on the T-step
     ///   unrolled MDP (`horizon`) learns the same reward for every copy (x, t, a) of a row,
     ///   so this is also that model's reward;
-    /// * grid: the cost of every cell, shape `[H, W]`: bias + w·φ(x) (LEARCH: exp(log-cost)),
-    ///   +∞ on blocked cells;
+    /// * grid: the cost of every cell, shape `[H, W]`: bias + w·φ(x), or max(floor, bias +
+    ///   w·φ(x)) for a model with a cost floor (LEARCH: exp(log-cost)), +∞ on blocked cells;
     /// * graph: the cost of every edge, shape `[E]`, in the order of the graph's `edges`:
-    ///   bias + w·φ(e) (LEARCH: exp(log-cost)).
+    ///   bias + w·φ(e), floored alike (LEARCH: exp(log-cost)).
     ///
     /// Errors: a model of the other kind, or of another number of features.
     pub fn reward_of(&self, data: &crate::data::Dataset) -> Result<Vec<RewardArray>, ModelError> {

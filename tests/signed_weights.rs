@@ -110,7 +110,7 @@ fn bundle(lambda: f64) -> TrainConfig {
 
 fn signed(c: TrainConfig) -> TrainConfig {
     TrainConfig {
-        signed_weights: true,
+        signed_weights: Some(true),
         ..c
     }
 }
@@ -305,18 +305,18 @@ fn a_checkpointed_signed_run_resumes_to_the_same_model() {
         .run(&mut Silent)
         .unwrap();
     let checkpoint = mmp::train::Checkpoint::read(&ck).unwrap();
-    assert!(checkpoint.signed_weights);
+    assert_eq!(checkpoint.signed_weights, Some(true));
     let resumed = train_from(&data, &config, Some(checkpoint.clone()), &mut Silent)
         .unwrap()
         .model;
     assert_eq!(resumed.theta(), whole.theta());
     // resuming it without signed weights is refused, naming the difference
     let plain = TrainConfig {
-        signed_weights: false,
+        signed_weights: Some(false),
         ..config
     };
     let e = train_from(&data, &plain, Some(checkpoint), &mut Silent).unwrap_err();
-    assert!(e.to_string().contains("signed weights true"), "{e}");
+    assert!(e.to_string().contains("weights of either sign"), "{e}");
 }
 
 #[test]
@@ -333,7 +333,7 @@ fn signed_weights_are_refused_where_they_do_not_apply() {
     let grid = Dataset::Grid(dataset(1..2, 2));
     let learch = TrainConfig {
         learner: LearnerParams::Learch(Default::default()),
-        signed_weights: true,
+        signed_weights: Some(true),
         ..Default::default()
     };
     let e = train(&grid, &learch, &mut Silent).unwrap_err().to_string();
@@ -390,4 +390,40 @@ fn graph_routes_take_signed_weights_too() {
     );
     let planned = a.plan_route(&g.map, start, goal).unwrap();
     assert!(planned.cost.is_finite() && planned.cost > 0.0);
+}
+
+#[test]
+fn cross_validation_chooses_the_signs_with_lambda_when_neither_is_given() {
+    // 18 paths: λ is cross-validated, and the signs with it
+    let data = Dataset::Grid(dataset(1..4, 6));
+    let auto = train(&data, &TrainConfig::default(), &mut Silent).unwrap();
+    let signs = auto.signs.expect("the signs were chosen");
+    let fixed = |s: bool| {
+        let c = TrainConfig {
+            signed_weights: Some(s),
+            ..Default::default()
+        };
+        train(&data, &c, &mut Silent).unwrap()
+    };
+    let (signed, boxed) = (fixed(true), fixed(false));
+    // each score is that of the selection with those signs, and the lower one won: here
+    // the signed one, on terrain whose true cost falls on tracks
+    assert_eq!(signs.signed_score, signed.selection.unwrap().chosen().score);
+    assert_eq!(
+        signs.nonnegative_score,
+        boxed.selection.unwrap().chosen().score
+    );
+    assert!(signs.signed && signs.signed_score < signs.nonnegative_score);
+    // and the model is the one trained with those signs fixed
+    assert_eq!(auto.model.theta(), signed.model.theta());
+    assert_eq!(auto.model.lambda, signed.model.lambda);
+    assert!(auto.model.training.sign_selection.is_some());
+    assert!(signed.signs.is_none() && boxed.signs.is_none());
+    // a given λ is not cross-validated, and neither are the signs: the box
+    let given = train(&data, &bundle(1e-3), &mut Silent).unwrap();
+    assert!(given.signs.is_none());
+    assert!(matches!(
+        given.model.cost,
+        CostModel::Linear { floor: None, .. }
+    ));
 }

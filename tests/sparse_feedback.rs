@@ -352,7 +352,7 @@ fn dagger_labels_equal_to_the_demonstrations_leave_the_model_unchanged() {
             every: 10_000,
             queries: mmp::nav::interactive::DaggerQueries::Original,
             train: mmp::train::TrainConfig {
-                signed_weights,
+                signed_weights: Some(signed_weights),
                 ..mmp::train::TrainConfig::from(
                     mmp::train::LearnerParams::default().with_lambda(0.01),
                 )

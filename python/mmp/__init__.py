@@ -629,7 +629,7 @@ def train(
     step: Optional[str] = None,
     mode: Optional[str] = None,
     select: bool = False,
-    signed_weights: bool = False,
+    signed_weights: Optional[bool] = None,
     callback: Optional[Callable[[dict], Any]] = None,
     checkpoint: Optional[PathLike] = None,
     checkpoint_every: int = 10,
@@ -655,6 +655,9 @@ def train(
     such as tracks cheaper than open ground — with the cost kept ≥ ℓ + ε over the training
     features' range (complement features, folded back); the model then has a cost floor
     (``model.cost_floor``) below which no cell or edge is costed on maps outside that range.
+    ``False`` keeps every weight ≥ 0; ``None`` (default) lets the cross-validation that
+    chooses λ choose the signs too on grid and graph data (the lower held-out score;
+    ``model.report["sign_selection"]``), and is nonnegative when λ is not chosen so.
     ``learch_step`` defaults to 0.5 (graphs 0.02),
     ``learch_margin`` to 0.5 (graphs 0). ``callback(record)`` receives each iteration as a dict
     (``phase`` ``"iteration"``, ``weights`` and the fields of ``mmp train --log``'s lines:
@@ -701,10 +704,13 @@ def train(
     return _mmp.train(inner, config, callback, ckpt, checkpoint_every, res)
 
 
-def _flag(name: str) -> Callable[[Any], bool]:
-    def check(value: Any) -> bool:
+def _flag(name: str, allow_none: bool = False) -> Callable[[Any], Optional[bool]]:
+    def check(value: Any) -> Optional[bool]:
+        if value is None and allow_none:
+            return None
         if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"{name}: expected True or False, got {value!r}")
+            expected = "True, False or None" if allow_none else "True or False"
+            raise TypeError(f"{name}: expected {expected}, got {value!r}")
         return bool(value)
 
     return check
@@ -726,7 +732,7 @@ _TRAINING_OPTIONS: Mapping[str, Callable[[Any], Any]] = {
     "step": lambda v: _c.text(v, "step"),
     "mode": lambda v: _c.text(v, "mode"),
     "select": _flag("select"),
-    "signed_weights": _flag("signed_weights"),
+    "signed_weights": _flag("signed_weights", allow_none=True),
 }
 
 
@@ -751,7 +757,7 @@ def dagger(
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
     queries: str = "fresh",
-    signed_weights: bool = False,
+    signed_weights: Optional[bool] = None,
 ) -> Tuple[Model, list]:
     """DAgger with a simulated expert (the optimal planner under each map's or graph's
     ``true_cost``): ``mmp interactive --mode dagger``, on grid maps (cells) and road networks
@@ -765,11 +771,12 @@ def dagger(
     batch baseline with as many expert paths for random queries. Returns
     ``(model, rounds)``, ``rounds`` a list of dicts (round, expert_paths, aggregate,
     held_out, batch_held_out, lambda); ``callback(round)`` returning ``False`` stops after
-    that round. ``signed_weights``: as for :func:`train` (DAgger and its baseline alike)."""
+    that round. ``signed_weights``: as for :func:`train`, decided at round 0 and kept (DAgger and
+    its baseline alike)."""
     config = _mmp.Config(
         _c.text(algo, "algo", allow_none=False),
         _c.number(lam, "lam", allow_none=True),
-        signed_weights=_flag("signed_weights")(signed_weights),
+        signed_weights=_flag("signed_weights", allow_none=True)(signed_weights),
     )
     return _mmp.dagger_py(
         _inner_of(dataset), None if test is None else _inner_of(test),

@@ -154,7 +154,7 @@ class Config:
         step: Optional[str] = None,
         mode: Optional[str] = None,
         select: bool = False,
-        signed_weights: bool = False,
+        signed_weights: Optional[bool] = None,
     ) -> None: ...
     @property
     def iterations(self) -> int: ...

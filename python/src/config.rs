@@ -58,7 +58,7 @@ impl PyConfig {
 #[pymethods]
 impl PyConfig {
     #[new]
-    #[pyo3(signature = (algo=None, lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false, signed_weights=false))]
+    #[pyo3(signature = (algo=None, lam=None, loss=None, loss_scale=None, iterations=None, horizon=None, tolerance=None, threads=None, seed=None, step=None, mode=None, select=false, signed_weights=None))]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         algo: Option<&str>,
@@ -73,7 +73,7 @@ impl PyConfig {
         step: Option<&str>,
         mode: Option<&str>,
         select: bool,
-        signed_weights: bool,
+        signed_weights: Option<bool>,
     ) -> PyResult<Self> {
         let parsed = |option: &str, e: String| value_error(format!("{option}: {e}"));
         let flat = FlatOptions {

@@ -238,6 +238,13 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
     cli("interactive", tmp_path / "train" / "manifest.json", "--mode", "dagger", "--rounds", 2,
         "--every", 6, "--test", tmp_path / "test" / "manifest.json", "-o", tmp_path / "d.json", "-q")
     assert np.array_equal(mmp.Model.load(tmp_path / "d.json").weights, model.weights)
+    # with weights of either sign, as `--signed-weights` runs it
+    signed, _ = mmp.dagger(train, test, rounds=1, every=6, signed_weights=True)
+    cli("interactive", tmp_path / "train" / "manifest.json", "--mode", "dagger", "--rounds", 1,
+        "--every", 6, "--test", tmp_path / "test" / "manifest.json", "--signed-weights",
+        "-o", tmp_path / "ds.json", "-q")
+    assert signed.cost_floor is not None and model.cost_floor is None
+    assert np.array_equal(mmp.Model.load(tmp_path / "ds.json").weights, signed.weights)
     co, co_rounds = mmp.coactive(train, rounds=40, callback=lambda r: r["round"] < 10)
     assert len(co_rounds) == 10 and co.algorithm == "coactive"
     # stopped after round 10: the model is that round's averaged iterate (bias first), and
@@ -272,7 +279,11 @@ def test_signed_weights_learn_a_track_bonus_as_the_cli_does(cli, tmp_path):
     model = mmp.train(ds, lam=1e-3, signed_weights=True)
     assert model.weights[1] < 0 < model.weights[0]
     assert model.cost_floor is not None and model.cost_floor > 1.0
-    assert mmp.train(ds, lam=1e-3).cost_floor is None
+    assert mmp.train(ds, lam=1e-3).cost_floor is None  # λ given: not cross-validated
+    assert mmp.train(ds, lam=1e-3, signed_weights=False).cost_floor is None
+    # λ and the signs chosen by cross-validation (6 paths): signed, as the CLI chooses
+    auto = mmp.train(ds)
+    assert auto.report["sign_selection"]["signed"] is True and auto.cost_floor is not None
     # the CLI trains the same model on the same data written out
     (tmp_path / "data").mkdir()
     ds.save(tmp_path / "data" / "manifest.json")
@@ -280,7 +291,7 @@ def test_signed_weights_learn_a_track_bonus_as_the_cli_does(cli, tmp_path):
     cli("train", tmp_path / "data" / "manifest.json", "--lambda", "0.001", "--signed-weights", "-o", out, "-q")
     m = load_json(out)
     assert m["weights"] == model.weights.tolist() and m["cost_floor"] == model.cost_floor
-    with pytest.raises(TypeError, match="signed_weights: expected True or False"):
+    with pytest.raises(TypeError, match="signed_weights: expected True, False or None"):
         mmp.train(ds, signed_weights="yes")
     with pytest.raises(ValueError, match="signed_weights: applies to the linear learners, not algorithm learch"):
         mmp.train(ds, algo="learch", signed_weights=True)

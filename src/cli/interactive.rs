@@ -73,9 +73,13 @@ pub struct InteractiveArgs {
     #[arg(long)]
     pub last_iterate: bool,
     /// DAgger: weights of either sign, the cost kept ≥ ε over the training features' range
-    /// (as `mmp train --signed-weights`; DAgger and its batch baseline alike).
-    #[arg(long)]
+    /// (as `mmp train --signed-weights`; DAgger and its batch baseline alike). [default:
+    /// chosen with λ at round 0, as `mmp train` does, and kept]
+    #[arg(long, conflicts_with = "nonnegative_weights")]
     pub signed_weights: bool,
+    /// DAgger: nonnegative weights, without cross-validating the choice.
+    #[arg(long)]
+    pub nonnegative_weights: bool,
     /// Seed (coactive query order and windows; DAgger's fresh and baseline queries).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -159,7 +163,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             every: a.every.unwrap_or(defaults.every),
             train: TrainConfig {
                 learner,
-                signed_weights: a.signed_weights,
+                signed_weights: crate::cli::train::signs(a.signed_weights, a.nonnegative_weights),
                 ..train
             },
             baseline: !a.no_baseline,
@@ -192,6 +196,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             (a.algo.is_some(), "--algo"),
             (a.lambda.is_some(), "--lambda"),
             (a.signed_weights, "--signed-weights"),
+            (a.nonnegative_weights, "--nonnegative-weights"),
         ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode dagger only");

@@ -138,9 +138,14 @@ pub struct TrainArgs {
     /// as a track cheaper than open ground), the cost kept ≥ ε over the range of the
     /// training features (complement features, folded back: the model stores signed
     /// weights and a cost floor for maps outside that range). Not with learch, whose cost
-    /// takes either sign already. [default: nonnegative weights]
-    #[arg(long)]
+    /// takes either sign already. [default: chosen with λ by cross-validation when λ is
+    /// chosen so (the lower held-out score; the run says which), else nonnegative]
+    #[arg(long, conflicts_with = "nonnegative_weights")]
     pub signed_weights: bool,
+    /// Grid and graph data: nonnegative weights (every feature can only raise the cost),
+    /// without cross-validating the choice.
+    #[arg(long)]
+    pub nonnegative_weights: bool,
     /// Print nothing but errors.
     #[arg(short, long)]
     pub quiet: bool,
@@ -180,8 +185,18 @@ impl TrainArgs {
                 folds: self.folds,
             }),
             latent_rounds: self.latent_rounds,
-            signed_weights: self.signed_weights,
+            signed_weights: signs(self.signed_weights, self.nonnegative_weights),
         })
+    }
+}
+
+/// The weights' signs of `--signed-weights` / `--nonnegative-weights` (`None`: neither,
+/// the library decides).
+pub fn signs(signed: bool, nonnegative: bool) -> Option<bool> {
+    match (signed, nonnegative) {
+        (true, _) => Some(true),
+        (_, true) => Some(false),
+        _ => None,
     }
 }
 

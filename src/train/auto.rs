@@ -228,6 +228,22 @@ pub(crate) fn plan(dataset: &Dataset, config: &TrainConfig) -> LambdaPlan {
     }
 }
 
+/// Whether the cross-validation of `select` chooses the weights' signs as well as λ: they
+/// are not given, the data are grid or graph data (tabular rewards take either sign
+/// already), and — for an automatic choice — the two selections together (one on the
+/// complement features) are estimated within [`AUTO_BUDGET_SECONDS`].
+pub(crate) fn chooses_signs(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    select: &SelectConfig,
+    automatic: bool,
+) -> bool {
+    config.signed_weights.is_none()
+        && matches!(dataset, Dataset::Grid(_) | Dataset::Graph(_))
+        && (!automatic
+            || 2.0 * selection_seconds(dataset, select, config.horizon) <= AUTO_BUDGET_SECONDS)
+}
+
 /// Why the automatic choice does not apply to `config` on `dataset`, if it does not.
 fn auto_skip(dataset: &Dataset, config: &TrainConfig) -> Option<AutoSkip> {
     if !config.algorithm().is_mmp() {

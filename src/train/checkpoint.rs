@@ -22,9 +22,9 @@ pub struct Checkpoint {
     pub loss: Option<Loss>,
     /// The loss scale as the user gave it.
     pub loss_scale: Option<f64>,
-    /// Trained with weights of either sign ([`TrainConfig::signed_weights`]): the state's
-    /// weights are then those of the complement problem.
-    pub signed_weights: bool,
+    /// The weights' signs as the user gave them ([`TrainConfig::signed_weights`]; with
+    /// signed weights the state's weights are those of the complement problem).
+    pub signed_weights: Option<bool>,
     /// The learner's state (`None` in a template, before the first write).
     pub state: Option<LearnerSnapshot>,
 }
@@ -44,9 +44,9 @@ struct CheckpointFile<S = serde_json::Value> {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     loss_sigma: Option<f64>,
     loss_scale: Option<f64>,
-    /// Absent (false) in checkpoints written before signed weights existed.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    signed_weights: bool,
+    /// Absent (`None`: as the user left it) in checkpoints written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    signed_weights: Option<bool>,
     state: S,
 }
 
@@ -190,7 +190,11 @@ impl Checkpoint {
                 .unwrap_or_default();
             return Err(bad(
                 "params",
-                format!("the checkpoint was written with {params} (loss {:?}, scale {:?}, signed weights {}); resume with the same parameters (only iterations may change)", self.loss.map(|l| l.name()), self.loss_scale, self.signed_weights),
+                format!("the checkpoint was written with {params} (loss {:?}, scale {:?}, {}); resume with the same parameters (only iterations may change)", self.loss.map(|l| l.name()), self.loss_scale, match self.signed_weights {
+                    Some(true) => "weights of either sign",
+                    Some(false) => "nonnegative weights",
+                    None => "the weights' signs not given",
+                }),
             ));
         }
         Ok(())

@@ -67,11 +67,14 @@ pub struct TrainConfig {
     /// Grid data with waypoint demonstrations: at most this many completion rounds
     /// (default [`super::latent::DEFAULT_LATENT_ROUNDS`]).
     pub latent_rounds: Option<usize>,
-    /// Grid and graph data: weights of either sign, the cost kept ≥ ℓ + ε over the training
-    /// features' range (complement features, [`super::signed`]); the model keeps a cost
-    /// floor for maps outside that range. Default: nonnegative weights (the positive-cost
-    /// box). Not with LEARCH, whose log-linear cost takes either sign already.
-    pub signed_weights: bool,
+    /// Grid and graph data: `Some(true)`: weights of either sign, the cost kept ≥ ℓ + ε over
+    /// the training features' range (complement features, [`super::signed`]; the model
+    /// keeps a cost floor for maps outside that range); `Some(false)`: nonnegative weights
+    /// (the positive-cost box). `None` (the default): chosen with λ by cross-validation
+    /// when λ is chosen so and the data are grid or graph data ([`super::SignChoice`]),
+    /// else nonnegative. `Some(true)` is refused with LEARCH, whose log-linear cost takes
+    /// either sign already, and with tabular data, whose rewards do.
+    pub signed_weights: Option<bool>,
 }
 
 impl From<LearnerParams> for TrainConfig {
@@ -236,7 +239,7 @@ impl TrainConfig {
                 format!("applies to {data} datasets with algorithm maxent only ({paths} end at their goal), not algorithm {name}"),
             ));
         }
-        if self.signed_weights {
+        if self.signed_weights == Some(true) {
             if !(grid || graph) {
                 return Err(config_error(
                     "signed_weights",

@@ -37,7 +37,7 @@ pub(crate) use dataset::read_tagged;
 pub(crate) use error::config_error;
 pub use error::TrainError;
 pub(crate) use model_of::{fitted_model, grid_loss, tabular_loss};
-pub use run::{train, train_from, HistoryPoint, Trained};
+pub use run::{train, train_from, HistoryPoint, SignSelection, Trained};
 pub(crate) use run::{train_checked, Recording};
 
 pub use crate::learn::Loss;

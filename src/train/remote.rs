@@ -509,7 +509,7 @@ impl TrainConfig {
                 "cross-validation is not distributed; choose λ on one machine (or a sample) and pass it".into(),
             );
         }
-        if self.signed_weights {
+        if self.signed_weights == Some(true) {
             return bad(
                 "signed_weights",
                 "not distributed yet: the complement features need every shard's feature range; train on one machine".into(),
@@ -629,6 +629,7 @@ pub fn train_remote(
         selection: None,
         lambda_choice: super::LambdaChoice::Given,
         trees_choice: None,
+        signs: None,
         seconds,
     };
     t.set_lambda_choice(match config.learner.lambda() {

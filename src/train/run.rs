@@ -49,6 +49,8 @@ pub struct Trained {
     pub lambda_choice: LambdaChoice,
     /// LEARCH: where the number of trees came from (`None` for the other learners).
     pub trees_choice: Option<super::TreesChoice>,
+    /// How cross-validation chose the weights' signs, when it did.
+    pub signs: Option<SignSelection>,
     /// Wall-clock seconds of the run.
     pub seconds: f64,
 }
@@ -105,7 +107,7 @@ pub fn train_from(
     if let Some(ck) = &checkpoint {
         ck.check_config(config)?;
     }
-    if config.signed_weights {
+    if config.signed_weights == Some(true) {
         return super::signed::train_signed(dataset, config, |d, c| {
             train_validated(d, c, checkpoint, observer)
         });
@@ -161,30 +163,44 @@ fn train_validated(
             folds: select.folds,
             learner: config.selection_learner(),
         };
-        let selection = match dataset {
-            Dataset::Grid(ds) => params
-                .select_grid_observed(ds, grid_loss(config), observer)
-                .map_err(|e| locate(ds, e))?,
-            Dataset::Tabular(ds) => params.select_tabular_observed(
-                ds,
-                tabular_loss(config),
-                config.horizon,
-                observer,
-            )?,
-            Dataset::Graph(ds) => params
-                .select_graph_observed(ds, observer)
-                .map_err(|e| locate_route(ds, e))?,
-        };
+        let automatic = matches!(choice, LambdaChoice::Selected { automatic: true });
+        let mut selection = select_on(&params, dataset, config, observer)?;
+        // the weights' signs too, when not given: the same cross-validation on the
+        // complement features, the lower score kept (a tie keeps the nonnegative box)
+        let mut signs = None;
+        if auto::chooses_signs(dataset, config, &select, automatic) {
+            let (expanded, _) = super::signed::expand(dataset)?;
+            let signed = select_on(&params, &expanded, config, observer)?;
+            let (s, n) = (signed.chosen().score, selection.chosen().score);
+            let pick = s < n;
+            signs = Some(SignSelection {
+                signed: pick,
+                signed_score: s,
+                nonnegative_score: n,
+            });
+            if pick {
+                selection = signed;
+            }
+        }
         let chosen = selection.chosen();
         let final_config = TrainConfig {
             learner: config.learner.with_lambda(chosen.lambda),
             loss_scale: Some(chosen.loss_scale),
             select: None,
+            signed_weights: signs.map(|s| s.signed).or(config.signed_weights),
             ..config.clone()
         };
-        let mut t = train_checked(dataset, &final_config, checkpoint, observer)?;
+        let mut t = if final_config.signed_weights == Some(true) {
+            super::signed::train_signed(dataset, &final_config, |d, c| {
+                train_checked(d, c, checkpoint, observer)
+            })?
+        } else {
+            train_checked(dataset, &final_config, checkpoint, observer)?
+        };
         t.model.training.selection = serde_json::to_value(&selection).ok();
+        t.model.training.sign_selection = signs.and_then(|s| serde_json::to_value(s).ok());
         t.selection = Some(selection);
+        t.signs = signs;
         t.set_lambda_choice(choice);
         Ok(t)
     };
@@ -206,6 +222,39 @@ fn train_validated(
     result
 }
 
+/// The cross-validation of `params` on `dataset` (errors located in it).
+fn select_on(
+    params: &crate::select::SelectParams,
+    dataset: &Dataset,
+    config: &TrainConfig,
+    observer: &mut dyn Observer,
+) -> Result<crate::select::Selection, TrainError> {
+    Ok(match dataset {
+        Dataset::Grid(ds) => params
+            .select_grid_observed(ds, grid_loss(config), observer)
+            .map_err(|e| locate(ds, e))?,
+        Dataset::Tabular(ds) => {
+            params.select_tabular_observed(ds, tabular_loss(config), config.horizon, observer)?
+        }
+        Dataset::Graph(ds) => params
+            .select_graph_observed(ds, observer)
+            .map_err(|e| locate_route(ds, e))?,
+    })
+}
+
+/// How cross-validation chose the weights' signs (grid and graph data, when
+/// [`TrainConfig::signed_weights`] is `None` and λ is chosen by cross-validation): the
+/// best mean held-out score with weights of either sign and with nonnegative ones.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SignSelection {
+    /// Whether weights of either sign were chosen (their score was lower).
+    pub signed: bool,
+    /// The best score with weights of either sign.
+    pub signed_score: f64,
+    /// The best score with nonnegative weights.
+    pub nonnegative_score: f64,
+}
+
 /// LEARCH: its number of trees and step as given, or chosen first ([`super::trees`]); the
 /// choice's time is included in the run's.
 fn train_learch(
@@ -221,8 +270,11 @@ fn train_learch(
     let mut base_learner = None;
     if let (Dataset::Graph(_), None) = (dataset, &o.base) {
         // on graphs the trees boost on the default linear model (λ as `train` decides it)
+        // nonnegative: the base multiplies the trees' exp(·), so it must stay positive
+        // everywhere, not only on the training range
         let linear = TrainConfig {
             learner: crate::train::LearnerParams::default(),
+            signed_weights: Some(false),
             ..config.clone()
         };
         let lin = train_from(
@@ -416,6 +468,7 @@ pub(crate) fn train_checked(
         selection: None,
         lambda_choice: LambdaChoice::Given,
         trees_choice: None,
+        signs: None,
         seconds,
     })
 }

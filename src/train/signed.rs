@@ -155,7 +155,7 @@ impl Complements {
 }
 
 /// What [`train_signed`] trains: the expanded dataset and its complements.
-fn expand(dataset: &Dataset) -> Result<(Dataset, Complements), TrainError> {
+pub(crate) fn expand(dataset: &Dataset) -> Result<(Dataset, Complements), TrainError> {
     match dataset {
         Dataset::Grid(ds) => {
             let k = Complements::of_grid(ds);
@@ -182,7 +182,7 @@ pub(crate) fn train_signed(
 ) -> Result<Trained, TrainError> {
     let (expanded, complements) = expand(dataset)?;
     let inner = super::TrainConfig {
-        signed_weights: false,
+        signed_weights: Some(false),
         learner: config
             .learner
             .with_start(config.learner.start().map(|s| complements.unfold(s))),

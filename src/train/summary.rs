@@ -73,6 +73,13 @@ impl Trained {
             }
             None => out += &format!("λ = {} {}\n", m.lambda, self.lambda_choice),
         }
+        if let Some(s) = &self.signs {
+            out += &if s.signed {
+                format!("weights of either sign, chosen by cross-validation (score {:.4}; {:.4} with nonnegative weights)\n", s.signed_score, s.nonnegative_score)
+            } else {
+                format!("nonnegative weights, chosen by cross-validation (score {:.4}; {:.4} with weights of either sign)\n", s.nonnegative_score, s.signed_score)
+            };
+        }
         if let Some(g) = m.training.gap {
             let rel = m.training.relative_gap.unwrap_or(f64::NAN);
             out += &format!(

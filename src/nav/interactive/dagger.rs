@@ -105,20 +105,23 @@ fn fit(ds: Dataset, c: &TrainConfig) -> Result<Model, InteractiveError> {
 }
 
 /// `c` for a fit on `n` paths under the λ rule λ_n = λ₀·n₀/n (unchanged without λ₀),
-/// warm-started at `start`.
+/// with round 0's weight signs (given, or chosen with λ₀), warm-started at `start`.
 fn per_demonstration(
     c: &TrainConfig,
-    lambda0: Option<f64>,
+    round0: Option<(f64, bool)>,
     n0: f64,
     n: usize,
     start: Option<Vec<f64>>,
 ) -> TrainConfig {
     let mut learner = c.learner.with_start(start);
-    if let Some(l) = lambda0 {
+    let mut signed_weights = c.signed_weights;
+    if let Some((l, signed)) = round0 {
         learner = learner.with_lambda(l * n0 / n as f64);
+        signed_weights = Some(signed);
     }
     TrainConfig {
         learner,
+        signed_weights,
         ..c.clone()
     }
 }
@@ -201,17 +204,17 @@ pub fn dagger_on<T: Terrain>(
     let mut round = 0;
     let warm = c.train.learner.resumable();
     let mut start: Option<Vec<f64>> = None;
-    // λ₀: round 0's, given or chosen on the original demonstrations
-    let mut lambda0: Option<f64> = None;
+    // λ₀ and the weights' signs: round 0's, given or chosen on the original demonstrations
+    let mut round0: Option<(f64, bool)> = None;
     let n0 = qs.len() as f64;
     loop {
         // retrain on the aggregate, warm-started at the previous round's weights, with the
         // regularisation per original demonstration of round 0
-        let lambda = lambda0.map(|l| l * n0 / aggregate.len() as f64);
-        let config = per_demonstration(&c.train, lambda0, n0, aggregate.len(), start.clone());
+        let lambda = round0.map(|(l, _)| l * n0 / aggregate.len() as f64);
+        let config = per_demonstration(&c.train, round0, n0, aggregate.len(), start.clone());
         model = fit(ds.with_paths(&aggregate), &config)?;
         if round == 0 && c.train.learner.has_lambda() {
-            lambda0 = Some(model.lambda);
+            round0 = Some((model.lambda, model.training.signed_weights.is_some()));
         }
         if warm {
             start = Some(model.theta());
@@ -228,7 +231,7 @@ pub fn dagger_on<T: Terrain>(
             for q in &extra[batch.len() - qs.len()..] {
                 batch.push((q.map, ds.expert(q.map, q.start, q.goal, &mut ws)?.0));
             }
-            let config = per_demonstration(&c.train, lambda0, n0, batch.len(), None);
+            let config = per_demonstration(&c.train, round0, n0, batch.len(), None);
             score(&fit(ds.with_paths(&batch), &config)?)?
         } else {
             None
@@ -239,7 +242,7 @@ pub fn dagger_on<T: Terrain>(
             aggregate: aggregate.len(),
             held_out: score(&model)?,
             batch_held_out,
-            lambda: lambda.or(lambda0),
+            lambda: lambda.or(round0.map(|(l, _)| l)),
         };
         let stop = progress(&r) == Control::Stop;
         rounds.push(r);
