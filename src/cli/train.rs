@@ -105,7 +105,8 @@ pub struct TrainArgs {
     pub resume: Option<PathBuf>,
     /// Choose λ and the loss scale by k-fold cross-validation on held-out demonstrations
     /// (examples, or the demonstrations of a single tabular example), print the validation
-    /// table, then train the final model with the chosen pair (bundle, subgradient or qp).
+    /// table, then train the final model with the chosen pair (bundle, subgradient or qp);
+    /// on grid and graph data the weights' signs are chosen too unless given.
     #[arg(long, conflicts_with_all = ["lambda", "loss_scale"])]
     pub select: bool,
     /// --select: the λ values to try.
