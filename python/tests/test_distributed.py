@@ -196,6 +196,7 @@ def test_options_that_cannot_be_distributed_are_refused_before_any_work(client, 
         (dict(algo="maxent"), "^algo: maxent: "),
         (dict(algo="subgradient", mode="online"), "^mode: "),
         (dict(select=True, lam=None), "^select: "),
+        (dict(signed_weights=True), "^signed_weights: not distributed yet"),
         (dict(shards=0), "^shards: 0"),
         (dict(lam=-1.0), "^lam: -1 must be finite and > 0"),
     ]:

@@ -1,5 +1,5 @@
 //! The paper's 2-D navigation experiment end to end (what `mmp demo` runs): generate terrain
-//! and a road-loving expert's paths, train with `mmp train --select`'s defaults, evaluate on
+//! and a road-loving expert's paths, train with `mmp train --select --nonnegative-weights`, evaluate on
 //! held-out maps, learn two behaviours from one map, compare the bundle learner with the
 //! subgradient method, and write pictures, `metrics.json`, `report.md`, `index.html`, the
 //! model and the datasets into one folder.
@@ -265,8 +265,11 @@ pub fn run_demo(
     ));
     let mut written: Vec<PathBuf> = Vec::new();
 
+    // nonnegative weights: the generator's costs only rise with the features, and the
+    // demo compares the bundle method with the subgradient method on the paper's box
     let main_config = TrainConfig {
         select: Some(SelectConfig::default()),
+        signed_weights: Some(false),
         ..Default::default()
     };
     // the training data as the pipeline takes it, once for both runs
