@@ -92,14 +92,7 @@ fn dagger_labels_equal_to_the_demonstrations_leave_the_route_model_unchanged() {
         assert_eq!(r.aggregate, 5, "{r:?}");
     }
     assert_eq!(out.rounds.last().unwrap().expert_paths, 15);
-    let (w0, w) = (first.model.theta(), out.model.theta());
-    let scale = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        w0.iter()
-            .zip(&w)
-            .all(|(a, b)| (a - b).abs() <= 1e-6 * scale),
-        "{w0:?} vs {w:?}"
-    );
+    common::assert_same_weights(&first.model.theta(), &out.model.theta(), 1e-6);
 }
 
 #[test]

@@ -3,6 +3,8 @@
 //! ordinary learner, CCCP rounds, DAgger and coactive learning deterministic for a seed, and
 //! the coactive update with an always-optimal user as a perceptron that stops changing.
 
+mod common;
+
 use mmp::data::GridDataset;
 use mmp::learn::{Control, Silent};
 use mmp::nav::interactive::{coactive, dagger, CoactiveConfig, DaggerConfig};
@@ -370,14 +372,7 @@ fn dagger_labels_equal_to_the_demonstrations_leave_the_model_unchanged() {
         }
         // the expert was asked once per query and round
         assert_eq!(out.rounds.last().unwrap().expert_paths, n0 * 4);
-        let (w0, w) = (first.model.theta(), out.model.theta());
-        let scale = w0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(
-            w0.iter()
-                .zip(&w)
-                .all(|(a, b)| (a - b).abs() <= 1e-6 * scale),
-            "{w0:?} → {w:?}"
-        );
+        common::assert_same_weights(&first.model.theta(), &out.model.theta(), 1e-6);
         assert_eq!(out.rounds[0].held_out, out.rounds.last().unwrap().held_out);
     }
 }

@@ -112,7 +112,7 @@ class Model:
     def cost_map(self, features: npt.ArrayLike, blocked: Optional[npt.ArrayLike] = None) -> npt.NDArray[np.float64]: ...
     def reward(self, features: Any) -> Any:
         """An (n, d) feature array: the reward per row (tabular models F w; grid models minus
-        the cost, −(b + F w)). A dataset: a list of arrays, one per example or map, as
+        the cost, −(b + F w), or −max(cost_floor, b + F w) with a floor). A dataset: a list of arrays, one per example or map, as
         ``mmp reward`` writes them."""
     def plan(
         self,

@@ -252,11 +252,14 @@ impl PyModel {
         }
         let f = Features::new(n, d, a.iter().copied().collect()).map_err(value_error)?;
         let mut reward = self.inner.tabular_reward(&f);
-        if self.inner.kind == ModelKind::Grid
-            && matches!(self.inner.cost, mmp::model::CostModel::Linear { .. })
+        if let (ModelKind::Grid, mmp::model::CostModel::Linear { bias, floor, .. }) =
+            (self.inner.kind, &self.inner.cost)
         {
-            let b = self.inner.bias();
-            reward.iter_mut().for_each(|r| *r = -(b + *r));
+            // minus the cell cost: max(floor, b + F w) with a floor (signed weights)
+            let floor = floor.unwrap_or(f64::NEG_INFINITY);
+            reward
+                .iter_mut()
+                .for_each(|r| *r = -(bias + *r).max(floor));
         }
         Ok(reward.into_pyarray(py).into_any())
     }

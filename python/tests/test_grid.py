@@ -291,6 +291,11 @@ def test_signed_weights_learn_a_track_bonus_as_the_cli_does(cli, tmp_path):
     cli("train", tmp_path / "data" / "manifest.json", "--lambda", "0.001", "--signed-weights", "-o", out, "-q")
     m = load_json(out)
     assert m["weights"] == model.weights.tolist() and m["cost_floor"] == model.cost_floor
+    # the reward of feature rows is minus the floored cost, as the planner sees it
+    rows = np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 50.0]])
+    raw = model.bias + rows @ model.weights
+    assert raw[2] < model.cost_floor
+    assert model.reward(rows).tolist() == (-np.maximum(raw, model.cost_floor)).tolist()
     with pytest.raises(TypeError, match="signed_weights: expected True, False or None"):
         mmp.train(ds, signed_weights="yes")
     with pytest.raises(ValueError, match="signed_weights: applies to the linear learners, not algorithm learch"):

@@ -187,3 +187,12 @@ pub fn mmp_ok(args: &[&str]) -> (String, String) {
         String::from_utf8(o.stderr).unwrap(),
     )
 }
+
+/// Asserts that weights `b` equal `a` within `rel` of a's largest magnitude.
+pub fn assert_same_weights(a: &[f64], b: &[f64], rel: f64) {
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= rel * scale),
+        "{a:?} vs {b:?}"
+    );
+}
