@@ -257,9 +257,7 @@ impl PyModel {
         {
             // minus the cell cost: max(floor, b + F w) with a floor (signed weights)
             let floor = floor.unwrap_or(f64::NEG_INFINITY);
-            reward
-                .iter_mut()
-                .for_each(|r| *r = -(bias + *r).max(floor));
+            reward.iter_mut().for_each(|r| *r = -(bias + *r).max(floor));
         }
         Ok(reward.into_pyarray(py).into_any())
     }
