@@ -427,3 +427,45 @@ fn cross_validation_chooses_the_signs_with_lambda_when_neither_is_given() {
         CostModel::Linear { floor: None, .. }
     ));
 }
+
+#[test]
+fn coactive_learning_takes_signed_weights_and_reports_them_folded() {
+    use mmp::nav::interactive::{coactive, CoactiveConfig};
+    let ds = dataset(1..4, 6);
+    let test = dataset(10..13, 6);
+    let run = |signed_weights| {
+        let c = CoactiveConfig {
+            rounds: 150,
+            window: 12,
+            signed_weights,
+            ..Default::default()
+        };
+        coactive(&ds, Some(&test), &c, &mut |_| mmp::learn::Control::Continue).unwrap()
+    };
+    let (signed, boxed) = (run(true), run(false));
+    // the model is the last round's averaged iterate, folded onto the two features, with
+    // its floor; the box's has none
+    let last = signed.rounds.last().unwrap();
+    assert_eq!(last.averaged, signed.model.theta());
+    assert_eq!(last.averaged.len(), 3);
+    assert!(matches!(
+        signed.model.cost,
+        CostModel::Linear { floor: Some(_), .. }
+    ));
+    assert!(matches!(
+        boxed.model.cost,
+        CostModel::Linear { floor: None, .. }
+    ));
+    // tracks learned as a bonus, and the held-out plans better for it
+    assert!(
+        signed.model.weights()[1] < 0.0,
+        "{:?}",
+        signed.model.weights()
+    );
+    let (s, b) = (
+        last.held_out.unwrap(),
+        boxed.rounds.last().unwrap().held_out.unwrap(),
+    );
+    assert!(s < b, "held out: signed {s}, box {b}");
+    assert_eq!(s, held_out_ratio(&signed.model, &test));
+}

@@ -796,6 +796,7 @@ def coactive(
     test: Optional[Union[GridDataset, GraphDataset]] = None,
     normalized: bool = False,
     averaged: bool = True,
+    signed_weights: bool = False,
 ) -> Tuple[Model, list]:
     """Coactive learning with a simulated user: ``mmp interactive --mode coactive``. Each
     round proposes the plan for one query, the user replaces ``window`` moves (edges, on a
@@ -804,12 +805,14 @@ def coactive(
     box. The model is the averaged iterate θ̄ (the mean of θ over the rounds; ``averaged=False``:
     the last θ). With ``test``, the model's held-out cost ratio is scored every 10 rounds and
     at the last. Returns ``(model, rounds)``, ``rounds`` a list of dicts (round, regret,
-    average_regret, improved, weights, averaged, held_out)."""
+    average_regret, improved, weights, averaged, held_out). ``signed_weights=True``: weights of
+    either sign (as for :func:`train`; the perceptron runs on each feature and its
+    complement, and the weights reported are folded back onto the features)."""
     return _mmp.coactive_py(
         _inner_of(dataset), _c.integer(rounds, "rounds", minimum=1),
         _c.integer(window, "window", minimum=1), _c.number(step, "step"),
         _c.integer(seed, "seed"), callback, None if test is None else _inner_of(test),
-        bool(normalized), bool(averaged),
+        bool(normalized), bool(averaged), _flag("signed_weights")(signed_weights),
     )
 
 

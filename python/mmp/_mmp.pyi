@@ -213,6 +213,7 @@ def coactive_py(
     test: Optional[Any] = None,
     normalized: bool = False,
     averaged: bool = True,
+    signed_weights: bool = False,
 ) -> Tuple[Model, List[dict]]: ...
 def dataset_part(dataset: Any, start: int, end: int) -> Any: ...
 def train_remote_py(

@@ -119,7 +119,7 @@ pub(crate) fn dagger_py(
 
 /// Coactive learning (see `mmp.coactive`): returns (model, rounds).
 #[pyfunction]
-#[pyo3(signature = (dataset, rounds=200, window=16, step=0.1, seed=1, callback=None, test=None, normalized=false, averaged=true))]
+#[pyo3(signature = (dataset, rounds=200, window=16, step=0.1, seed=1, callback=None, test=None, normalized=false, averaged=true, signed_weights=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn coactive_py(
     py: Python<'_>,
@@ -132,6 +132,7 @@ pub(crate) fn coactive_py(
     test: Option<&Bound<'_, PyAny>>,
     normalized: bool,
     averaged: bool,
+    signed_weights: bool,
 ) -> PyResult<(PyModel, Py<PyAny>)> {
     let (train, test) = interactive_data(dataset, test)?;
     let c = CoactiveConfig {
@@ -141,6 +142,7 @@ pub(crate) fn coactive_py(
         normalized,
         averaged,
         seed,
+        signed_weights,
         ..CoactiveConfig::default()
     };
     let mut error = None;

@@ -245,6 +245,9 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
         "-o", tmp_path / "ds.json", "-q")
     assert signed.cost_floor is not None and model.cost_floor is None
     assert np.array_equal(mmp.Model.load(tmp_path / "ds.json").weights, signed.weights)
+    co_signed, signed_rounds = mmp.coactive(train, rounds=20, signed_weights=True)
+    assert co_signed.cost_floor is not None
+    assert signed_rounds[-1]["averaged"] == np.concatenate([[co_signed.bias], co_signed.weights]).tolist()
     co, co_rounds = mmp.coactive(train, rounds=40, callback=lambda r: r["round"] < 10)
     assert len(co_rounds) == 10 and co.algorithm == "coactive"
     # stopped after round 10: the model is that round's averaged iterate (bias first), and

@@ -72,12 +72,14 @@ pub struct InteractiveArgs {
     /// Coactive: return the last iterate θ_T instead of the averaged θ̄_T.
     #[arg(long)]
     pub last_iterate: bool,
-    /// DAgger: weights of either sign, the cost kept ≥ ε over the training features' range
-    /// (as `mmp train --signed-weights`; DAgger and its batch baseline alike). [default:
-    /// chosen with λ at round 0, as `mmp train` does, and kept]
+    /// Weights of either sign, the cost kept ≥ ε over the training features' range (as
+    /// `mmp train --signed-weights`). DAgger: its fits and batch baseline alike [default:
+    /// chosen with λ at round 0, as `mmp train` does, and kept]; coactive: the perceptron
+    /// on each feature and its complement [default: nonnegative].
     #[arg(long, conflicts_with = "nonnegative_weights")]
     pub signed_weights: bool,
-    /// DAgger: nonnegative weights, without cross-validating the choice.
+    /// Nonnegative weights (DAgger: without cross-validating the choice; coactive: the
+    /// default).
     #[arg(long)]
     pub nonnegative_weights: bool,
     /// Seed (coactive query order and windows; DAgger's fresh and baseline queries).
@@ -195,8 +197,6 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             (a.no_baseline, "--no-baseline"),
             (a.algo.is_some(), "--algo"),
             (a.lambda.is_some(), "--lambda"),
-            (a.signed_weights, "--signed-weights"),
-            (a.nonnegative_weights, "--nonnegative-weights"),
         ] {
             if given {
                 anyhow::bail!("{option}: applies to --mode dagger only");
@@ -210,6 +210,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             normalized: a.normalized_step,
             averaged: !a.last_iterate,
             seed: a.seed,
+            signed_weights: a.signed_weights,
             ..defaults
         };
         let b = bar(a.rounds, a.quiet);

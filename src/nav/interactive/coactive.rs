@@ -49,6 +49,11 @@ pub struct CoactiveConfig {
     pub eval_every: usize,
     /// Seed of the query order.
     pub seed: u64,
+    /// Weights of either sign ([`crate::train::TrainConfig::signed_weights`]): the
+    /// perceptron runs on each feature and its complement u_j − φ_j over the positive box,
+    /// and every θ reported (rounds, model) is folded back onto the features, the model
+    /// with its cost floor.
+    pub signed_weights: bool,
 }
 
 impl Default for CoactiveConfig {
@@ -61,6 +66,7 @@ impl Default for CoactiveConfig {
             averaged: true,
             eval_every: 10,
             seed: 1,
+            signed_weights: false,
         }
     }
 }
@@ -76,9 +82,10 @@ pub struct CoactiveRound {
     pub average_regret: f64,
     /// Whether the user's improvement changed the proposal (else no update).
     pub improved: bool,
-    /// θ after the round's update.
+    /// θ after the round's update (bias first; with signed weights, folded onto the
+    /// features).
     pub weights: Vec<f64>,
-    /// θ̄ = the mean of θ over rounds 1..=round.
+    /// θ̄ = the mean of θ over rounds 1..=round (folded alike: the fold is linear).
     pub averaged: Vec<f64>,
     /// Held-out mean cost ratio of the model's iterate (θ̄ when `averaged`, else θ) on the
     /// test set, on the rounds it was scored.
@@ -132,8 +139,52 @@ pub fn coactive_on<T: Terrain>(
     if qs.is_empty() {
         return Err(InteractiveError::NoQueries(ds.demonstrations()));
     }
-    let bounds = Bounds::positive_costs(ds.dim() + 1, 0.0, POSITIVITY_EPSILON);
-    let mut theta = vec![0.0; ds.dim() + 1];
+    // with signed weights θ = (b, a, c) over (1, φ, u − φ): a path's complement features
+    // are u_j·Φ_0 − Φ_j (Φ_0 its length), and the planner takes the fold (b + c·u, a − c),
+    // the same cost on every training cell
+    let complements = c.signed_weights.then(|| ds.complements());
+    let lift = |phi: Vec<f64>| match &complements {
+        Some(k) => {
+            let extra: Vec<f64> = k
+                .upper
+                .iter()
+                .zip(&phi[1..])
+                .map(|(u, p)| u * phi[0] - p)
+                .collect();
+            phi.into_iter().chain(extra).collect()
+        }
+        None => phi,
+    };
+    let fold = |theta: &[f64]| match &complements {
+        Some(k) => k.fold(theta),
+        None => (theta.to_vec(), f64::NAN),
+    };
+    let dim = match &complements {
+        Some(k) => 2 * k.upper.len() + 1,
+        None => ds.dim() + 1,
+    };
+    let model_of = |theta: &[f64]| {
+        let (folded, floor) = fold(theta);
+        let mut model = Model::linear(
+            ds.kind(),
+            ds.feature_names(),
+            &folded,
+            Origin::Coactive,
+            0.0,
+            ds.connectivity(),
+            LossSpec::default(),
+        );
+        if complements.is_some() {
+            model.cost = crate::model::CostModel::Linear {
+                bias: folded[0],
+                weights: folded[1..].to_vec(),
+                floor: Some(floor),
+            };
+        }
+        model
+    };
+    let bounds = Bounds::positive_costs(dim, 0.0, POSITIVITY_EPSILON);
+    let mut theta = vec![0.0; dim];
     theta[0] = 1.0;
     bounds.project(&mut theta);
     let mut rng = Rng(c.seed);
@@ -150,7 +201,7 @@ pub fn coactive_on<T: Terrain>(
     for t in 1..=c.rounds {
         let qi = rng.below(qs.len());
         let q = qs[qi];
-        let proposal = ds.plan_linear(&theta, q.map, q.start, q.goal, &mut ws)?;
+        let proposal = ds.plan_linear(&fold(&theta).0, q.map, q.start, q.goal, &mut ws)?;
         let proposed_cost = ds.true_cost(q.map, &proposal);
         let regret = (proposed_cost / optimum[qi] - 1.0).max(0.0);
         // the user's improvement: the optimal sub-path over a window of the proposal
@@ -167,8 +218,8 @@ pub fn coactive_on<T: Terrain>(
         let improved = ds.true_cost(q.map, &improved_path) < proposed_cost;
         if improved {
             let (fy, fi) = (
-                ds.features(q.map, &proposal),
-                ds.features(q.map, &improved_path),
+                lift(ds.features(q.map, &proposal)),
+                lift(ds.features(q.map, &improved_path)),
             );
             let delta: Vec<f64> = fy.iter().zip(&fi).map(|(a, b)| a - b).collect();
             let norm = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
@@ -191,7 +242,10 @@ pub fn coactive_on<T: Terrain>(
         regret_sum += regret;
         let scored = if c.averaged { &mean } else { &theta };
         let held_out = match test {
-            Some(test) if t % c.eval_every == 0 || t == c.rounds => test.held_out_linear(scored)?,
+            Some(test) if t % c.eval_every == 0 || t == c.rounds => match &complements {
+                Some(_) => test.held_out_model(&model_of(scored))?,
+                None => test.held_out_linear(scored)?,
+            },
             _ => None,
         };
         let r = CoactiveRound {
@@ -199,8 +253,8 @@ pub fn coactive_on<T: Terrain>(
             regret,
             average_regret: regret_sum / t as f64,
             improved,
-            weights: theta.clone(),
-            averaged: mean.clone(),
+            weights: fold(&theta).0,
+            averaged: fold(&mean).0,
             held_out,
         };
         let stop = progress(&r) == Control::Stop;
@@ -210,19 +264,8 @@ pub fn coactive_on<T: Terrain>(
             break;
         }
     }
-    let no_loss = LossSpec::default();
-    let conn = ds.connectivity();
-    let names = ds.feature_names();
     let returned = if c.averaged { &mean } else { &theta };
-    let mut model = Model::linear(
-        ds.kind(),
-        names,
-        returned,
-        Origin::Coactive,
-        0.0,
-        conn,
-        no_loss,
-    );
+    let mut model = model_of(returned);
     model.iterations = rounds.len();
     model.objective = rounds.last().map_or(f64::NAN, |r| r.average_regret);
     model.training = TrainingReport {
@@ -243,6 +286,7 @@ pub fn coactive_on<T: Terrain>(
             .into(),
         ),
         regret: Some(rounds.iter().map(|r| r.regret).collect()),
+        signed_weights: complements.map(|k| k.upper),
         ..Default::default()
     };
     Ok(CoactiveOutcome {

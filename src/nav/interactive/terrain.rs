@@ -99,6 +99,8 @@ pub trait Terrain: Sync {
     fn held_out_model(&self, model: &Model) -> Result<Option<f64>, InteractiveError>;
     /// The same under the linear cost θ·(1, φ).
     fn held_out_linear(&self, theta: &[f64]) -> Result<Option<f64>, InteractiveError>;
+    /// Each feature's largest value on this data (signed weights' complements).
+    fn complements(&self) -> crate::train::signed::Complements;
 }
 
 /// Grid datasets with `true_cost` ([`super::Expert`] plans under it).
@@ -144,6 +146,9 @@ impl Terrain for GridTerrain<'_> {
 
     fn kind(&self) -> ModelKind {
         ModelKind::Grid
+    }
+    fn complements(&self) -> crate::train::signed::Complements {
+        crate::train::signed::Complements::of_grid(self.ds)
     }
     fn dim(&self) -> usize {
         self.ds.dim()
@@ -303,6 +308,9 @@ impl Terrain for GraphTerrain<'_> {
 
     fn kind(&self) -> ModelKind {
         ModelKind::Graph
+    }
+    fn complements(&self) -> crate::train::signed::Complements {
+        crate::train::signed::Complements::of_graph(self.ds)
     }
     fn dim(&self) -> usize {
         self.ds.dim()
