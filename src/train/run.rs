@@ -115,7 +115,8 @@ pub fn train_from(
     train_validated(dataset, config, checkpoint, observer)
 }
 
-/// [`train_from`] after its checks, with nonnegative weights.
+/// [`train_from`] after its checks, the weights' signs not given as signed: nonnegative, or
+/// chosen with λ by cross-validation.
 fn train_validated(
     dataset: &Dataset,
     config: &TrainConfig,
@@ -168,8 +169,9 @@ fn train_validated(
         // the weights' signs too, when not given: the same cross-validation on the
         // complement features, the lower score kept (a tie keeps the nonnegative box)
         let mut signs = None;
+        let mut expansion = None;
         if auto::chooses_signs(dataset, config, &select, automatic) {
-            let (expanded, _) = super::signed::expand(dataset)?;
+            let (expanded, complements) = super::signed::expand(dataset)?;
             let signed = select_on(&params, &expanded, config, observer)?;
             let (s, n) = (signed.chosen().score, selection.chosen().score);
             let pick = s < n;
@@ -180,6 +182,7 @@ fn train_validated(
             });
             if pick {
                 selection = signed;
+                expansion = Some((expanded, complements));
             }
         }
         let chosen = selection.chosen();
@@ -190,12 +193,15 @@ fn train_validated(
             signed_weights: signs.map(|s| s.signed).or(config.signed_weights),
             ..config.clone()
         };
-        let mut t = if final_config.signed_weights == Some(true) {
-            super::signed::train_signed(dataset, &final_config, |d, c| {
-                train_checked(d, c, checkpoint, observer)
-            })?
-        } else {
-            train_checked(dataset, &final_config, checkpoint, observer)?
+        let mut t = match &expansion {
+            Some((expanded, complements)) => super::signed::train_expanded(
+                dataset,
+                expanded,
+                complements,
+                &final_config,
+                |d, c| train_checked(d, c, checkpoint, observer),
+            )?,
+            None => train_checked(dataset, &final_config, checkpoint, observer)?,
         };
         t.model.training.selection = serde_json::to_value(&selection).ok();
         t.model.training.sign_selection = signs.and_then(|s| serde_json::to_value(s).ok());

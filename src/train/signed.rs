@@ -181,6 +181,18 @@ pub(crate) fn train_signed(
     train: impl FnOnce(&Dataset, &super::TrainConfig) -> Result<Trained, TrainError>,
 ) -> Result<Trained, TrainError> {
     let (expanded, complements) = expand(dataset)?;
+    train_expanded(dataset, &expanded, &complements, config, train)
+}
+
+/// [`train_signed`] on `expanded`, the dataset [`expand`] made of `dataset` with
+/// `complements`.
+pub(crate) fn train_expanded(
+    dataset: &Dataset,
+    expanded: &Dataset,
+    complements: &Complements,
+    config: &super::TrainConfig,
+    train: impl FnOnce(&Dataset, &super::TrainConfig) -> Result<Trained, TrainError>,
+) -> Result<Trained, TrainError> {
     let inner = super::TrainConfig {
         signed_weights: Some(false),
         learner: config
@@ -188,7 +200,7 @@ pub(crate) fn train_signed(
             .with_start(config.learner.start().map(|s| complements.unfold(s))),
         ..config.clone()
     };
-    let mut t = train(&expanded, &inner)?;
+    let mut t = train(expanded, &inner)?;
     let (folded, floor) = complements.fold(&t.model.theta());
     let names = dataset_feature_names(dataset);
     t.model.feature_names = names;
