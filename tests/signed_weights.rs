@@ -469,3 +469,30 @@ fn coactive_learning_takes_signed_weights_and_reports_them_folded() {
     assert!(s < b, "held out: signed {s}, box {b}");
     assert_eq!(s, held_out_ratio(&signed.model, &test));
 }
+
+#[test]
+fn signed_weights_must_win_by_more_than_one_standard_error_of_the_folds() {
+    use mmp::select::Trial;
+    use mmp::train::SignSelection;
+    let trial = |folds: &[f64]| Trial {
+        lambda: 0.01,
+        loss_scale: 1.0,
+        score: folds.iter().sum::<f64>() / folds.len() as f64,
+        fold_scores: folds.to_vec(),
+    };
+    let boxed = trial(&[0.3, 0.2, 0.4, 0.1, 0.2]);
+    for (signed, chosen) in [
+        // better on every fold by the same amount: no spread, chosen
+        (vec![0.2, 0.1, 0.3, 0.0, 0.1], true),
+        // better on one fold alone: mean δ/5 = its standard error exactly, not more
+        (vec![0.3, 0.2, 0.4, 0.0, 0.2], false),
+        // better on average, but by less than the folds' spread
+        (vec![0.1, 0.3, 0.2, 0.2, 0.25], false),
+        // worse
+        (vec![0.4, 0.3, 0.5, 0.2, 0.3], false),
+    ] {
+        let s = SignSelection::of(&boxed, &trial(&signed));
+        assert_eq!(s.signed, chosen, "{signed:?}: {s:?}");
+        assert_eq!(s.nonnegative_score, boxed.score);
+    }
+}

@@ -166,20 +166,18 @@ fn train_validated(
         };
         let automatic = matches!(choice, LambdaChoice::Selected { automatic: true });
         let mut selection = select_on(&params, dataset, config, observer)?;
-        // the weights' signs too, when not given: the same cross-validation on the
-        // complement features, the lower score kept (a tie keeps the nonnegative box)
+        // the weights' signs too, when not given: the same cross-validation (the same
+        // folds) on the complement features; signed weights are kept when their score is
+        // lower by more than one standard error of the folds' paired differences (the
+        // one-standard-error rule, for the model with twice the weights)
         let mut signs = None;
         let mut expansion = None;
         if auto::chooses_signs(dataset, config, &select, automatic) {
             let (expanded, complements) = super::signed::expand(dataset)?;
             let signed = select_on(&params, &expanded, config, observer)?;
-            let (s, n) = (signed.chosen().score, selection.chosen().score);
-            let pick = s < n;
-            signs = Some(SignSelection {
-                signed: pick,
-                signed_score: s,
-                nonnegative_score: n,
-            });
+            let choice = SignSelection::of(selection.chosen(), signed.chosen());
+            let pick = choice.signed;
+            signs = Some(choice);
             if pick {
                 selection = signed;
                 expansion = Some((expanded, complements));
@@ -250,15 +248,48 @@ fn select_on(
 
 /// How cross-validation chose the weights' signs (grid and graph data, when
 /// [`TrainConfig::signed_weights`] is `None` and λ is chosen by cross-validation): the
-/// best mean held-out score with weights of either sign and with nonnegative ones.
+/// best mean held-out score with weights of either sign and with nonnegative ones, on the
+/// same folds, and the standard error of their paired per-fold difference.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SignSelection {
-    /// Whether weights of either sign were chosen (their score was lower).
+    /// Whether weights of either sign were chosen: their score is lower than the box's by
+    /// more than `difference_se`.
     pub signed: bool,
     /// The best score with weights of either sign.
     pub signed_score: f64,
     /// The best score with nonnegative weights.
     pub nonnegative_score: f64,
+    /// The standard error of the mean of d_k = nonnegative_k − signed_k over the folds k,
+    /// s_d/√K.
+    pub difference_se: f64,
+}
+
+impl SignSelection {
+    /// The choice between the best trials of the two selections (the one-standard-error
+    /// rule: the box unless signed weights are better by more than the standard error).
+    pub fn of(nonnegative: &crate::select::Trial, signed: &crate::select::Trial) -> Self {
+        let d: Vec<f64> = nonnegative
+            .fold_scores
+            .iter()
+            .zip(&signed.fold_scores)
+            .map(|(n, s)| n - s)
+            .collect();
+        let k = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / k.max(1.0);
+        let se = if d.len() > 1 {
+            (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt() / k.sqrt()
+        } else {
+            0.0
+        };
+        SignSelection {
+            // strictly more, beyond rounding: one fold better alone (d = (δ, 0, …, 0))
+            // has mean = s_d/√K = δ/K exactly
+            signed: mean > se * (1.0 + 1e-9) + 1e-12,
+            signed_score: signed.score,
+            nonnegative_score: nonnegative.score,
+            difference_se: se,
+        }
+    }
 }
 
 /// LEARCH: its number of trees and step as given, or chosen first ([`super::trees`]); the

@@ -75,9 +75,9 @@ impl Trained {
         }
         if let Some(s) = &self.signs {
             out += &if s.signed {
-                format!("weights of either sign, chosen by cross-validation (score {:.4}; {:.4} with nonnegative weights)\n", s.signed_score, s.nonnegative_score)
+                format!("weights of either sign, chosen by cross-validation (score {:.4}; {:.4} with nonnegative weights, better by more than the standard error {:.4})\n", s.signed_score, s.nonnegative_score, s.difference_se)
             } else {
-                format!("nonnegative weights, chosen by cross-validation (score {:.4}; {:.4} with weights of either sign)\n", s.nonnegative_score, s.signed_score)
+                format!("nonnegative weights, chosen by cross-validation (score {:.4}; {:.4} with weights of either sign, not better by more than the standard error {:.4})\n", s.nonnegative_score, s.signed_score, s.difference_se)
             };
         }
         if let Some(g) = m.training.gap {
