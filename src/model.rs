@@ -682,6 +682,18 @@ impl Model {
         }
     }
 
+    /// The reward of feature rows (an n × d array): a linear grid model's minus its cost,
+    /// −max(floor, b + F w) (−(b + F w) without a floor); otherwise
+    /// [`Model::tabular_reward`].
+    pub fn feature_rewards(&self, features: &crate::mdp::Features) -> Vec<f64> {
+        let mut reward = self.tabular_reward(features);
+        if let (ModelKind::Grid, CostModel::Linear { bias, floor, .. }) = (self.kind, &self.cost) {
+            let floor = floor.unwrap_or(f64::NEG_INFINITY);
+            reward.iter_mut().for_each(|r| *r = -(bias + *r).max(floor));
+        }
+        reward
+    }
+
     /// Reads and validates a model file.
     pub fn read(path: &Path) -> Result<Model, IoError> {
         Model::parse(&crate::io::read_bytes(path)?, path)

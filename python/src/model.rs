@@ -251,15 +251,7 @@ impl PyModel {
             )));
         }
         let f = Features::new(n, d, a.iter().copied().collect()).map_err(value_error)?;
-        let mut reward = self.inner.tabular_reward(&f);
-        if let (ModelKind::Grid, mmp::model::CostModel::Linear { bias, floor, .. }) =
-            (self.inner.kind, &self.inner.cost)
-        {
-            // minus the cell cost: max(floor, b + F w) with a floor (signed weights)
-            let floor = floor.unwrap_or(f64::NEG_INFINITY);
-            reward.iter_mut().for_each(|r| *r = -(bias + *r).max(floor));
-        }
-        Ok(reward.into_pyarray(py).into_any())
+        Ok(self.inner.feature_rewards(&f).into_pyarray(py).into_any())
     }
 
     /// Plans from `start` to `goal` ((row, col) pairs: tuples, lists or arrays) on an

@@ -176,12 +176,11 @@ fn train_validated(
             let (expanded, complements) = super::signed::expand(dataset)?;
             let signed = select_on(&params, &expanded, config, observer)?;
             let choice = SignSelection::of(selection.chosen(), signed.chosen());
-            let pick = choice.signed;
-            signs = Some(choice);
-            if pick {
+            if choice.signed {
                 selection = signed;
                 expansion = Some((expanded, complements));
             }
+            signs = Some(choice);
         }
         let chosen = selection.chosen();
         let final_config = TrainConfig {

@@ -140,6 +140,30 @@ impl Complements {
         (folded, b)
     }
 
+    /// The folded cost of θ' = (b, a, c): the linear model (b + Σ c_j·u_j, a − c) with
+    /// its floor b.
+    pub fn cost(&self, theta: &[f64]) -> CostModel {
+        let (folded, floor) = self.fold(theta);
+        CostModel::Linear {
+            bias: folded[0],
+            weights: folded[1..].to_vec(),
+            floor: Some(floor),
+        }
+    }
+
+    /// Cost-form path features Φ = (Φ₀, Φ_1..d) (Φ₀ the path's length, or edges) with the
+    /// complements' appended: Σ over the path of u_j − φ_j is u_j·Φ₀ − Φ_j (the features
+    /// within their training range).
+    pub fn lift(&self, phi: Vec<f64>) -> Vec<f64> {
+        let extra: Vec<f64> = self
+            .upper
+            .iter()
+            .zip(&phi[1..])
+            .map(|(u, p)| u * phi[0] - p)
+            .collect();
+        phi.into_iter().chain(extra).collect()
+    }
+
     /// θ = (b', w) of a signed model as a start of the complement problem: a = max(w, 0),
     /// c = max(−w, 0), b = b' − Σ c_j·u_j (its fold is θ again); the learner clips it into
     /// its box.
@@ -201,14 +225,8 @@ pub(crate) fn train_expanded(
         ..config.clone()
     };
     let mut t = train(expanded, &inner)?;
-    let (folded, floor) = complements.fold(&t.model.theta());
-    let names = dataset_feature_names(dataset);
-    t.model.feature_names = names;
-    t.model.cost = CostModel::Linear {
-        bias: folded[0],
-        weights: folded[1..].to_vec(),
-        floor: Some(floor),
-    };
+    t.model.feature_names = dataset_feature_names(dataset);
+    t.model.cost = complements.cost(&t.model.theta());
     t.model.training.signed_weights = Some(complements.upper.clone());
     Ok(t)
 }

@@ -144,42 +144,29 @@ pub fn coactive_on<T: Terrain>(
     // the same cost on every training cell
     let complements = c.signed_weights.then(|| ds.complements());
     let lift = |phi: Vec<f64>| match &complements {
-        Some(k) => {
-            let extra: Vec<f64> = k
-                .upper
-                .iter()
-                .zip(&phi[1..])
-                .map(|(u, p)| u * phi[0] - p)
-                .collect();
-            phi.into_iter().chain(extra).collect()
-        }
+        Some(k) => k.lift(phi),
         None => phi,
     };
     let fold = |theta: &[f64]| match &complements {
-        Some(k) => k.fold(theta),
-        None => (theta.to_vec(), f64::NAN),
+        Some(k) => k.fold(theta).0,
+        None => theta.to_vec(),
     };
     let dim = match &complements {
         Some(k) => 2 * k.upper.len() + 1,
         None => ds.dim() + 1,
     };
     let model_of = |theta: &[f64]| {
-        let (folded, floor) = fold(theta);
         let mut model = Model::linear(
             ds.kind(),
             ds.feature_names(),
-            &folded,
+            &fold(theta),
             Origin::Coactive,
             0.0,
             ds.connectivity(),
             LossSpec::default(),
         );
-        if complements.is_some() {
-            model.cost = crate::model::CostModel::Linear {
-                bias: folded[0],
-                weights: folded[1..].to_vec(),
-                floor: Some(floor),
-            };
+        if let Some(k) = &complements {
+            model.cost = k.cost(theta);
         }
         model
     };
@@ -201,7 +188,7 @@ pub fn coactive_on<T: Terrain>(
     for t in 1..=c.rounds {
         let qi = rng.below(qs.len());
         let q = qs[qi];
-        let proposal = ds.plan_linear(&fold(&theta).0, q.map, q.start, q.goal, &mut ws)?;
+        let proposal = ds.plan_linear(&fold(&theta), q.map, q.start, q.goal, &mut ws)?;
         let proposed_cost = ds.true_cost(q.map, &proposal);
         let regret = (proposed_cost / optimum[qi] - 1.0).max(0.0);
         // the user's improvement: the optimal sub-path over a window of the proposal
@@ -253,8 +240,8 @@ pub fn coactive_on<T: Terrain>(
             regret,
             average_regret: regret_sum / t as f64,
             improved,
-            weights: fold(&theta).0,
-            averaged: fold(&mean).0,
+            weights: fold(&theta),
+            averaged: fold(&mean),
             held_out,
         };
         let stop = progress(&r) == Control::Stop;
