@@ -758,6 +758,7 @@ def dagger(
     callback: Optional[Callable[[dict], Any]] = None,
     queries: str = "fresh",
     signed_weights: Optional[bool] = None,
+    candidates: Optional[int] = None,
 ) -> Tuple[Model, list]:
     """DAgger with a simulated expert (the optimal planner under each map's or graph's
     ``true_cost``): ``mmp interactive --mode dagger``, on grid maps (cells) and road networks
@@ -772,7 +773,11 @@ def dagger(
     ``(model, rounds)``, ``rounds`` a list of dicts (round, expert_paths, aggregate,
     held_out, batch_held_out, lambda); ``callback(round)`` returning ``False`` stops after
     that round. ``signed_weights``: as for :func:`train`, decided at round 0 and kept (DAgger and
-    its baseline alike)."""
+    its baseline alike). ``candidates`` (fresh queries): each round plans that many random
+    queries for each one asked, asks the expert about the first half as they come and about
+    the plans of the rest the model doubts most (the largest hinge each plan would pay as a
+    demonstration, relative to its cost); 1 asks about random queries as they come;
+    ``None``: 16 with fresh queries, 1 with the original ones."""
     config = _mmp.Config(
         _c.text(algo, "algo", allow_none=False),
         _c.number(lam, "lam", allow_none=True),
@@ -783,6 +788,7 @@ def dagger(
         _c.integer(rounds, "rounds", minimum=1), _c.integer(every, "every", minimum=1),
         config, bool(baseline), _c.integer(seed, "seed"), callback,
         _c.text(queries, "queries", allow_none=False),
+        _c.integer(candidates, "candidates", minimum=1, allow_none=True),
     )
 
 

@@ -202,6 +202,8 @@ def dagger_py(
     baseline: bool = True,
     seed: int = 1,
     callback: Optional[Callable[[dict], Any]] = None,
+    queries: str = "fresh",
+    candidates: Optional[int] = None,
 ) -> Tuple[Model, List[dict]]: ...
 def coactive_py(
     dataset: Any,

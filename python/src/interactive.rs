@@ -75,7 +75,7 @@ fn rounds_list<T: serde::Serialize>(py: Python<'_>, rounds: &[T]) -> PyResult<Py
 
 /// DAgger (see `mmp.dagger`): returns (model, rounds).
 #[pyfunction]
-#[pyo3(signature = (dataset, test=None, rounds=5, every=8, config=None, baseline=true, seed=1, callback=None, queries="fresh"))]
+#[pyo3(signature = (dataset, test=None, rounds=5, every=8, config=None, baseline=true, seed=1, callback=None, queries="fresh", candidates=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dagger_py(
     py: Python<'_>,
@@ -88,6 +88,7 @@ pub(crate) fn dagger_py(
     seed: u64,
     callback: Option<Py<PyAny>>,
     queries: &str,
+    candidates: Option<usize>,
 ) -> PyResult<(PyModel, Py<PyAny>)> {
     let queries: DaggerQueries = queries.parse().map_err(|e: mmp::names::UnknownName| {
         pyo3::exceptions::PyValueError::new_err(e.to_string())
@@ -100,6 +101,7 @@ pub(crate) fn dagger_py(
         baseline,
         seed,
         queries,
+        candidates,
     };
     c.train
         .validate_for_kind(train.kind())

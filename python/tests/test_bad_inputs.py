@@ -127,6 +127,8 @@ def test_other_integers_are_range_checked_by_name(grid, repo):
         mmp.generate_nav(maps=-1)
     with pytest.raises(ValueError, match="rounds: -1 is out of range"):
         mmp.dagger(ds, rounds=-1)
+    with pytest.raises(ValueError, match="candidates: 0 is out of range"):
+        mmp.dagger(ds, candidates=0)
     with pytest.raises(ValueError, match="window: 0 is out of range"):
         mmp.coactive(ds, window=0)
 

@@ -245,6 +245,16 @@ def test_dagger_and_coactive_from_python(cli, repo, tmp_path):
         "-o", tmp_path / "ds.json", "-q")
     assert signed.cost_floor is not None and model.cost_floor is None
     assert np.array_equal(mmp.Model.load(tmp_path / "ds.json").weights, signed.weights)
+    # random queries as they come (`--candidates 1`) rather than the most doubted of 16 each
+    plain, _ = mmp.dagger(train, test, rounds=1, every=6, candidates=1)
+    cli("interactive", tmp_path / "train" / "manifest.json", "--mode", "dagger", "--rounds", 1,
+        "--every", 6, "--test", tmp_path / "test" / "manifest.json", "--candidates", 1,
+        "-o", tmp_path / "d1.json", "-q")
+    assert np.array_equal(mmp.Model.load(tmp_path / "d1.json").weights, plain.weights)
+    assert mmp.Model.load(tmp_path / "d1.json").report["dagger"]["candidates"] == 1
+    assert model.report["dagger"]["candidates"] == 16
+    with pytest.raises(ValueError, match="candidates 4: applies to fresh queries only"):
+        mmp.dagger(train, rounds=1, queries="original", candidates=4)
     co_signed, signed_rounds = mmp.coactive(train, rounds=20, signed_weights=True)
     assert co_signed.cost_floor is not None
     assert signed_rounds[-1]["averaged"] == np.concatenate([[co_signed.bias], co_signed.weights]).tolist()

@@ -48,6 +48,13 @@ pub struct InteractiveArgs {
     /// the start) [default: fresh].
     #[arg(long, value_enum)]
     pub queries: Option<DaggerQueries>,
+    /// DAgger with fresh queries: plan N random queries for each one asked; ask the expert
+    /// about the first half as they come and about the plans of the rest the model doubts
+    /// most (the largest hinge each plan would pay as a demonstration, relative to its
+    /// cost); 1 asks about random queries as they come [default: 16; 1 with --queries
+    /// original].
+    #[arg(long, value_name = "N")]
+    pub candidates: Option<usize>,
     /// DAgger: skip the batch baseline (as many expert paths for random queries).
     #[arg(long)]
     pub no_baseline: bool,
@@ -171,6 +178,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
             baseline: !a.no_baseline,
             seed: a.seed,
             queries: a.queries.unwrap_or_default(),
+            candidates: a.candidates,
         };
         // the learner trains on full expert paths of grid maps (routes of graphs)
         config
@@ -194,6 +202,7 @@ pub fn run(a: &InteractiveArgs) -> Result<()> {
         for (given, option) in [
             (a.every.is_some(), "--every"),
             (a.queries.is_some(), "--queries"),
+            (a.candidates.is_some(), "--candidates"),
             (a.no_baseline, "--no-baseline"),
             (a.algo.is_some(), "--algo"),
             (a.lambda.is_some(), "--lambda"),

@@ -31,6 +31,12 @@ pub struct DaggerConfig {
     /// the original ones again; the expert labels each plan from its start and every
     /// `every`-th cell.
     pub queries: DaggerQueries,
+    /// Candidates per query (fresh queries only; ≥ 1): each round plans `candidates` times
+    /// as many random queries as it asks, asks the expert about the first half as they come
+    /// and about the other half's most doubted plans ([`doubtful_queries`]); 1 asks about
+    /// random queries as they come.
+    /// `None`: [`DEFAULT_CANDIDATES`] with fresh queries, 1 with the original ones.
+    pub candidates: Option<usize>,
 }
 
 /// The queries a DAgger round asks the learner to plan (see [`DaggerConfig::queries`]).
@@ -49,6 +55,16 @@ crate::names::named_enum!(DaggerQueries, "queries", {
     Original => "original",
 });
 
+impl DaggerConfig {
+    /// The candidates planned per query asked: [`DaggerConfig::candidates`] or its default.
+    pub fn candidates_per_query(&self) -> usize {
+        self.candidates.unwrap_or(match self.queries {
+            DaggerQueries::Fresh => DEFAULT_CANDIDATES,
+            DaggerQueries::Original => 1,
+        })
+    }
+}
+
 impl Default for DaggerConfig {
     fn default() -> Self {
         DaggerConfig {
@@ -58,8 +74,64 @@ impl Default for DaggerConfig {
             baseline: true,
             seed: 1,
             queries: DaggerQueries::Fresh,
+            candidates: None,
         }
     }
+}
+
+/// [`DaggerConfig::candidates`]' default (BENCHMARKS.md, "DAgger against batch MMP").
+pub const DEFAULT_CANDIDATES: usize = 16;
+
+/// A query and the model's plan for it.
+pub type Planned<T> = (Query<<T as Terrain>::Node>, <T as Terrain>::Path);
+
+/// The `count` queries of a DAgger round with their plans under `model`, from the first
+/// `count · candidates` seeded random queries ([`Terrain::random_queries`]): the first
+/// ⌈count/2⌉ as they come, then the ⌊count/2⌋ of the rest whose plans `model` doubts most
+/// ([`Terrain::doubt`] with loss `loss`; most doubtful first, ties in candidate order); with
+/// `candidates` = 1, the first `count` queries in order.
+///
+/// A plan the model is sure of (every rival costlier by its loss) is the plan a label would
+/// most likely confirm, so half the expert's effort goes where the model would be corrected,
+/// as margin-based active learning asks about the examples nearest the decision boundary.
+/// The random half keeps the aggregate covering the maps as the demonstrations do: asking
+/// only about doubted plans concentrates on near-ties, and on one seed of our own terrain
+/// (BENCHMARKS.md) it never asked about the terrain the held-out maps needed.
+pub fn doubtful_queries<T: Terrain>(
+    ds: &T,
+    model: &Model,
+    count: usize,
+    candidates: usize,
+    seed: u64,
+    loss: f64,
+) -> Result<Vec<Planned<T>>, InteractiveError> {
+    let pool = ds.random_queries(count * candidates.max(1), seed);
+    let random = if candidates > 1 {
+        count.div_ceil(2)
+    } else {
+        count
+    };
+    let mut scored = pool
+        .into_iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let plan = ds.plan_model(model, q.map, q.start, q.goal)?;
+            // the random share first, whatever its doubt
+            let doubt = if i < random {
+                f64::INFINITY
+            } else {
+                ds.doubt(model, q.map, &plan, loss)?
+            };
+            Ok((doubt, q, plan))
+        })
+        .collect::<Result<Vec<_>, InteractiveError>>()?;
+    // stable: equal doubts keep the candidates' order
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Ok(scored
+        .into_iter()
+        .take(count)
+        .map(|(_, q, plan)| (q, plan))
+        .collect())
 }
 
 /// One round of [`dagger`].
@@ -179,6 +251,17 @@ pub fn dagger_on<T: Terrain>(
     if c.every == 0 {
         return Err(setting("every", 0, "must be at least 1"));
     }
+    let candidates = c.candidates_per_query();
+    if candidates == 0 {
+        return Err(setting("candidates", 0, "must be at least 1"));
+    }
+    if candidates > 1 && c.queries == DaggerQueries::Original {
+        return Err(setting(
+            "candidates",
+            candidates,
+            "applies to fresh queries only (the original queries are asked again as they are)",
+        ));
+    }
     if c.train.select.is_some() || c.train.latent_rounds.is_some() {
         return Err(setting(
             "select",
@@ -248,7 +331,11 @@ pub fn dagger_on<T: Terrain>(
         rounds.push(r);
         if stop || round == c.rounds {
             model.algorithm = crate::model::Origin::Dagger(c.train.algorithm());
-            model.training.dagger = Some(json!({"rounds": rounds, "every": c.every}));
+            model.training.dagger = Some(json!({
+                "rounds": rounds,
+                "every": c.every,
+                "candidates": candidates,
+            }));
             return Ok(DaggerOutcome {
                 model,
                 interrupted: stop && round < c.rounds,
@@ -259,16 +346,25 @@ pub fn dagger_on<T: Terrain>(
         // the learner's plans for this round's queries, labelled by the expert from the
         // start and every k-th cell off the expert paths already known
         let round_queries = match c.queries {
-            DaggerQueries::Fresh => ds.random_queries(qs.len(), round_seed(c.seed, round)),
-            DaggerQueries::Original => qs.clone(),
+            DaggerQueries::Fresh => doubtful_queries(
+                ds,
+                &model,
+                qs.len(),
+                candidates,
+                round_seed(c.seed, round),
+                c.train.loss_scale.unwrap_or(1.0),
+            )?,
+            DaggerQueries::Original => qs
+                .iter()
+                .map(|q| Ok((*q, ds.plan_model(&model, q.map, q.start, q.goal)?)))
+                .collect::<Result<_, InteractiveError>>()?,
         };
-        for q in &round_queries {
-            let plan = ds.plan_model(&model, q.map, q.start, q.goal)?;
+        for (q, plan) in &round_queries {
             // places on an expert path to this goal already labelled this round: their
             // optimal continuation is known (that path's suffix) and its margin constraints
             // are implied by the whole path's, so the expert is not asked
             let starts: Vec<T::Node> = ds
-                .places(q.map, &plan)
+                .places(q.map, plan)
                 .into_iter()
                 .step_by(c.every)
                 .collect();

@@ -39,7 +39,8 @@ pub use coactive::{
     coactive, coactive_graph, coactive_on, CoactiveConfig, CoactiveOutcome, CoactiveRound,
 };
 pub use dagger::{
-    dagger, dagger_graph, dagger_on, DaggerConfig, DaggerOutcome, DaggerQueries, DaggerRound,
+    dagger, dagger_graph, dagger_on, doubtful_queries, DaggerConfig, DaggerOutcome, DaggerQueries,
+    DaggerRound, DEFAULT_CANDIDATES,
 };
 pub use terrain::{GraphTerrain, GridTerrain, Terrain};
 

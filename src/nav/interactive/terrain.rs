@@ -101,6 +101,46 @@ pub trait Terrain: Sync {
     fn held_out_linear(&self, theta: &[f64]) -> Result<Option<f64>, InteractiveError>;
     /// Each feature's largest value on this data (signed weights' complements).
     fn complements(&self) -> crate::train::signed::Complements;
+    /// How unsure `model` is of its own `plan` on map `k` (a path from its first place to
+    /// its last): the hinge the plan would pay as a demonstration, relative to its cost,
+    ///
+    /// doubt = (c(p) − min_ξ c̃(ξ)) / c(p) ∈ [0, 1),  c̃ = c − ℓ off the plan,
+    ///
+    /// with c the model's costs (cells or edges) and c̃ the loss-augmented costs the MMP
+    /// learners search (ℓ = `loss` on every cell or edge the plan does not use, floored at
+    /// [`crate::learn::POSITIVITY_EPSILON`]). 0 when every other path is costlier than the
+    /// plan by at least its loss — the plan already has the margin a demonstration asks
+    /// for; near 1 when a rival that shares little with the plan costs about as much.
+    fn doubt(
+        &self,
+        model: &Model,
+        k: usize,
+        plan: &Self::Path,
+        loss: f64,
+    ) -> Result<f64, InteractiveError>;
+}
+
+/// c − ℓ on every finite entry whose `used` is false, floored at the positivity ε.
+fn loss_augmented(cost: &[f64], loss: f64, used: impl Fn(usize) -> bool) -> Vec<f64> {
+    cost.iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            if c.is_finite() && !used(i) {
+                (c - loss).max(crate::learn::POSITIVITY_EPSILON)
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
+/// (c(p) − c̃*) / c(p), 0 for a plan of cost 0 (start = goal).
+fn relative_hinge(plan_cost: f64, rival_cost: f64) -> f64 {
+    if plan_cost > 0.0 {
+        ((plan_cost - rival_cost) / plan_cost).max(0.0)
+    } else {
+        0.0
+    }
 }
 
 /// Grid datasets with `true_cost` ([`super::Expert`] plans under it).
@@ -252,6 +292,32 @@ impl Terrain for GridTerrain<'_> {
     }
     fn held_out_linear(&self, theta: &[f64]) -> Result<Option<f64>, InteractiveError> {
         super::mean_ratio(self.ds, &|m: &GridMap| m.cost_map(theta))
+    }
+    fn doubt(
+        &self,
+        model: &Model,
+        k: usize,
+        plan: &Self::Path,
+        loss: f64,
+    ) -> Result<f64, InteractiveError> {
+        let (Some(&start), Some(&goal)) = (plan.first(), plan.last()) else {
+            return Ok(0.0);
+        };
+        let map = &self.ds.maps[k].map;
+        let planner = self.ds.planner(k);
+        let cost = model.grid_cost_map(map);
+        let cols = map.cols();
+        let on: std::collections::HashSet<usize> =
+            plan.iter().map(|&(r, c)| r * cols + c).collect();
+        let augmented = loss_augmented(&cost, loss, |i| on.contains(&i));
+        let rival = planner
+            .shortest_path(&augmented, start, goal, &mut GridSearch::default())
+            .map_err(|source| InteractiveError::Plan {
+                list: "maps",
+                map: k,
+                source,
+            })?;
+        Ok(relative_hinge(planner.path_cost(&cost, plan), rival.cost))
     }
 }
 
@@ -467,6 +533,26 @@ impl Terrain for GraphTerrain<'_> {
     ) -> Result<Self::Path, InteractiveError> {
         let costs = self.map(k).edge_costs(theta);
         Ok(self.route(k, &costs, (start, goal), ws)?.edges)
+    }
+    fn doubt(
+        &self,
+        model: &Model,
+        k: usize,
+        plan: &Self::Path,
+        loss: f64,
+    ) -> Result<f64, InteractiveError> {
+        let places = self.places(k, plan);
+        let (Some(&start), Some(&goal)) = (places.first(), places.last()) else {
+            return Ok(0.0);
+        };
+        let cost = model.graph_edge_costs(self.map(k));
+        let on: std::collections::HashSet<usize> = plan.iter().copied().collect();
+        let augmented = loss_augmented(&cost, loss, |e| on.contains(&e));
+        let rival = self.route(k, &augmented, (start, goal), &mut GraphSearch::default())?;
+        Ok(relative_hinge(
+            plan.iter().map(|&e| cost[e]).sum(),
+            rival.cost,
+        ))
     }
     fn features(&self, k: usize, path: &Self::Path) -> Vec<f64> {
         self.map(k).route_features(path)
