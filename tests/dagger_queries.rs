@@ -2,6 +2,8 @@
 //! as a demonstration, relative to its cost) against a hand computation and an independent
 //! search, and a round's queries: half random, half the most doubted of their candidates.
 
+mod common;
+
 use mmp::data::{GridDataset, GridRecord};
 use mmp::learn::{Control, GridMap};
 use mmp::model::{LossSpec, Model, ModelKind, Origin};
@@ -9,40 +11,8 @@ use mmp::nav::interactive::{
     dagger, doubtful_queries, DaggerConfig, DaggerQueries, GridTerrain, Terrain,
 };
 use mmp::nav::{generate_split, NavSynth};
-use mmp::plan::{Connectivity, GridPlanner};
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use mmp::plan::Connectivity;
 use std::sync::Arc;
-
-/// Dijkstra over cells with the planner's move costs, written here from the definition.
-fn distance(p: &GridPlanner, cost: &[f64], a: (usize, usize), b: (usize, usize)) -> f64 {
-    let mut dist = vec![f64::INFINITY; p.rows * p.cols];
-    let mut heap = BinaryHeap::new();
-    dist[a.0 * p.cols + a.1] = 0.0;
-    heap.push(Reverse((0u64, a.0 * p.cols + a.1)));
-    while let Some(Reverse((d, x))) = heap.pop() {
-        let d = f64::from_bits(d);
-        if d > dist[x] {
-            continue;
-        }
-        let (r, c) = (x / p.cols, x % p.cols);
-        for dr in -1i64..=1 {
-            for dc in -1i64..=1 {
-                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
-                if nr < 0 || nc < 0 || nr as usize >= p.rows || nc as usize >= p.cols {
-                    continue;
-                }
-                let y = nr as usize * p.cols + nc as usize;
-                let step = p.move_cost(cost, (r, c), (nr as usize, nc as usize));
-                if step.is_finite() && d + step < dist[y] {
-                    dist[y] = d + step;
-                    heap.push(Reverse(((d + step).to_bits(), y)));
-                }
-            }
-        }
-    }
-    dist[b.0 * p.cols + b.1]
-}
 
 /// A one-map dataset of `rows` × `cols` with one feature (0 everywhere), `blocked` cells,
 /// a true cost of 1, and one demonstration from `start` to `goal` along `path`.
@@ -154,7 +124,8 @@ fn doubt_equals_the_relative_hinge_by_an_independent_search() {
             })
             .collect();
         let plan_cost = p.path_cost(&cost, &plan);
-        let expected = (plan_cost - distance(&p, &augmented, q.start, q.goal)) / plan_cost;
+        let expected =
+            (plan_cost - common::grid_distance(&p, &augmented, q.start, q.goal)) / plan_cost;
         let doubt = terrain.doubt(&model, q.map, &plan, 1.0).unwrap();
         assert!(
             (doubt - expected).abs() < 1e-9,

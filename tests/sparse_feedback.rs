@@ -12,39 +12,6 @@ use mmp::nav::{generate_split, NavSynth};
 use mmp::plan::{GridPlanner, GridSearch};
 use mmp::rng::Rng;
 use mmp::train::{train, Dataset, TrainConfig, TrainError};
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-/// Dijkstra over cells with the planner's move costs, written here from the definition.
-fn brute_distance(p: &GridPlanner, cost: &[f64], a: (usize, usize), b: (usize, usize)) -> f64 {
-    let n = p.rows * p.cols;
-    let mut dist = vec![f64::INFINITY; n];
-    let mut heap = BinaryHeap::new();
-    dist[a.0 * p.cols + a.1] = 0.0;
-    heap.push(Reverse((0u64, a.0 * p.cols + a.1)));
-    while let Some(Reverse((d, x))) = heap.pop() {
-        let d = f64::from_bits(d);
-        if d > dist[x] {
-            continue;
-        }
-        let (r, c) = (x / p.cols, x % p.cols);
-        for dr in -1i64..=1 {
-            for dc in -1i64..=1 {
-                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
-                if nr < 0 || nc < 0 || nr as usize >= p.rows || nc as usize >= p.cols {
-                    continue;
-                }
-                let y = nr as usize * p.cols + nc as usize;
-                let step = p.move_cost(cost, (r, c), (nr as usize, nc as usize));
-                if step.is_finite() && d + step < dist[y] {
-                    dist[y] = d + step;
-                    heap.push(Reverse(((d + step).to_bits(), y)));
-                }
-            }
-        }
-    }
-    dist[b.0 * p.cols + b.1]
-}
 
 #[test]
 fn waypoint_completion_is_the_optimal_path_through_the_waypoints() {
@@ -70,7 +37,7 @@ fn waypoint_completion_is_the_optimal_path_through_the_waypoints() {
             .collect();
         let expected: f64 = waypoints
             .windows(2)
-            .map(|l| brute_distance(&p, &cost, l[0], l[1]))
+            .map(|l| common::grid_distance(&p, &cost, l[0], l[1]))
             .sum();
         match p.path_through(&cost, &waypoints, &mut GridSearch::default()) {
             Ok(path) => {
@@ -868,7 +835,7 @@ fn grid_expert_labels_toward_one_goal_are_optimal_and_skip_known_cells() {
         assert_eq!(label[0], start);
         assert_eq!(*label.last().unwrap(), goal);
         let cost = planner.path_cost(&truth, label);
-        let best = brute_distance(&planner, &truth, start, goal);
+        let best = common::grid_distance(&planner, &truth, start, goal);
         assert!(
             (cost - best).abs() <= 1e-9 * best,
             "{start:?}: {cost} vs {best}"

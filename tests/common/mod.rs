@@ -196,3 +196,39 @@ pub fn assert_same_weights(a: &[f64], b: &[f64], rel: f64) {
         "{a:?} vs {b:?}"
     );
 }
+
+/// Dijkstra over cells with the planner's move costs, written here from the definition.
+pub fn grid_distance(
+    p: &mmp::plan::GridPlanner,
+    cost: &[f64],
+    a: (usize, usize),
+    b: (usize, usize),
+) -> f64 {
+    let n = p.rows * p.cols;
+    let mut dist = vec![f64::INFINITY; n];
+    let mut heap = std::collections::BinaryHeap::new();
+    dist[a.0 * p.cols + a.1] = 0.0;
+    heap.push(std::cmp::Reverse((0u64, a.0 * p.cols + a.1)));
+    while let Some(std::cmp::Reverse((d, x))) = heap.pop() {
+        let d = f64::from_bits(d);
+        if d > dist[x] {
+            continue;
+        }
+        let (r, c) = (x / p.cols, x % p.cols);
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                if nr < 0 || nc < 0 || nr as usize >= p.rows || nc as usize >= p.cols {
+                    continue;
+                }
+                let y = nr as usize * p.cols + nc as usize;
+                let step = p.move_cost(cost, (r, c), (nr as usize, nc as usize));
+                if step.is_finite() && d + step < dist[y] {
+                    dist[y] = d + step;
+                    heap.push(std::cmp::Reverse(((d + step).to_bits(), y)));
+                }
+            }
+        }
+    }
+    dist[b.0 * p.cols + b.1]
+}
