@@ -61,7 +61,8 @@ pub fn dagger_chart(rounds: &[DaggerRound]) -> Result<Canvas, RenderError> {
         ("expert-labelled paths", "held-out mean cost ratio (1 = optimal)"),
         series,
         "Cost ratio = true cost of the planned path / true cost of the expert's, on held-out maps; lower is better.",
-        LegendPosition::LowerRight,
+        // the curves fall toward 1 as labels accumulate: the upper right stays clear
+        LegendPosition::UpperRight,
     )
 }
 
