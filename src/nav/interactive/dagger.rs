@@ -79,7 +79,8 @@ impl Default for DaggerConfig {
     }
 }
 
-/// [`DaggerConfig::candidates`]' default (BENCHMARKS.md, "DAgger against batch MMP").
+/// [`DaggerConfig::candidates`]' default (BENCHMARKS.md, "DAgger chooses half its queries by the
+/// model's doubt": measured against 1 and against asking about doubted plans only).
 pub const DEFAULT_CANDIDATES: usize = 16;
 
 /// A query and the model's plan for it.
