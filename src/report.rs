@@ -37,7 +37,7 @@ pub struct TrainingReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub signed_weights: Option<Vec<f64>>,
     /// How cross-validation chose the weights' signs: `{"signed": bool, "signed_score",
-    /// "nonnegative_score"}` (`mmp::train::SignSelection`).
+    /// "nonnegative_score", "difference_se"}` (`mmp::train::SignSelection`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sign_selection: Option<serde_json::Value>,
     /// Where λ came from: `given`, `chosen` (cross-validation) or why the default was used.

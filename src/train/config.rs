@@ -71,7 +71,7 @@ pub struct TrainConfig {
     /// the training features' range (complement features, [`super::signed`]; the model
     /// keeps a cost floor for maps outside that range); `Some(false)`: nonnegative weights
     /// (the positive-cost box). `None` (the default): chosen with λ by cross-validation
-    /// when λ is chosen so and the data are grid or graph data ([`super::SignChoice`]),
+    /// when λ is chosen so and the data are grid or graph data ([`super::SignSelection`]),
     /// else nonnegative. `Some(true)` is refused with LEARCH, whose log-linear cost takes
     /// either sign already, and with tabular data, whose rewards do.
     pub signed_weights: Option<bool>,

@@ -107,32 +107,35 @@ pub fn doubtful_queries<T: Terrain>(
     loss: f64,
 ) -> Result<Vec<Planned<T>>, InteractiveError> {
     let pool = ds.random_queries(count * candidates.max(1), seed);
+    let plan = |q: Query<T::Node>| -> Result<Planned<T>, InteractiveError> {
+        Ok((q, ds.plan_model(model, q.map, q.start, q.goal)?))
+    };
     let random = if candidates > 1 {
         count.div_ceil(2)
     } else {
         count
     };
-    let mut scored = pool
-        .into_iter()
-        .enumerate()
-        .map(|(i, q)| {
-            let plan = ds.plan_model(model, q.map, q.start, q.goal)?;
-            // the random share first, whatever its doubt
-            let doubt = if i < random {
-                f64::INFINITY
-            } else {
-                ds.doubt(model, q.map, &plan, loss)?
-            };
-            Ok((doubt, q, plan))
+    let (first, rest) = pool.split_at(random.min(pool.len()));
+    let mut chosen = first
+        .iter()
+        .map(|&q| plan(q))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut doubted = rest
+        .iter()
+        .map(|&q| {
+            let (q, path) = plan(q)?;
+            Ok((ds.doubt(model, q.map, &path, loss)?, (q, path)))
         })
         .collect::<Result<Vec<_>, InteractiveError>>()?;
     // stable: equal doubts keep the candidates' order
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    Ok(scored
-        .into_iter()
-        .take(count)
-        .map(|(_, q, plan)| (q, plan))
-        .collect())
+    doubted.sort_by(|a, b| b.0.total_cmp(&a.0));
+    chosen.extend(
+        doubted
+            .into_iter()
+            .take(count - chosen.len())
+            .map(|(_, p)| p),
+    );
+    Ok(chosen)
 }
 
 /// One round of [`dagger`].
